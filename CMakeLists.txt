@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(omnid)
+
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs)
+
+# The pure-Python library in src/omnid (see setup.py).
+catkin_python_setup()
+
+add_message_files(
+  FILES
+  DeltaRawTelemetry.msg
+)
+generate_messages(DEPENDENCIES std_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
+
+catkin_install_python(
+  PROGRAMS nodes/robot_params
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
+)
+
+install(DIRECTORY config launch
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
+)
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch)
+  find_package(rostest REQUIRED)
+  add_rostest(test/ros/robot_params.test)
+endif()

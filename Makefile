@@ -1,0 +1,95 @@
+# omnid: set-up, build and tests in two commands (`make demo`, `make test`).
+# Everything lands in .ws/ (ignored): the catkin workspace, the venvs, the stamps.
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := help
+
+ROOT    := $(abspath .)
+WS      := $(ROOT)/.ws
+ROS_PY  := /usr/bin/python3
+VENV    := $(WS)/venv
+VPY     := $(VENV)/bin/python
+PY38ENV := $(WS)/py38
+NOETIC  := /opt/ros/noetic
+SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+# A Python 3.8 for the Noetic-versions test run: Ubuntu 20.04's own, or one under pyenv.
+PY38    ?= $(shell for p in $${PYENV_ROOT:-$$HOME/.pyenv}/versions/3.8*/bin/python3.8 /usr/bin/python3.8; do \
+             [ -x $$p ] && $$p -c 'import sys; assert sys.version_info[:2] == (3, 8)' 2>/dev/null && { echo $$p; break; }; done)
+# The ROS environment every build and ROS test step runs in.
+ROSENV  := if [ -f $(NOETIC)/setup.bash ]; then set +u; . $(NOETIC)/setup.bash; set -u; fi; \
+           export ROS_PYTHON_VERSION=3 PATH=/usr/bin:$$PATH;
+DEVEL   := $(ROSENV) set +u; . $(WS)/devel/setup.bash; set -u;
+
+.PHONY: help deps build demo test test-fast lint bench clean
+help:
+	@echo "make demo   install what is missing, build, print the robot's derived parameters"
+	@echo "make test   install what is missing, build, run the whole suite"
+
+# --- set-up -----------------------------------------------------------------------------------
+$(WS)/.apt: deps/debian-packages.txt
+	@mkdir -p $(WS)
+	@if [ -d $(NOETIC) ]; then \
+	  echo "ROS Noetic found in $(NOETIC): rosdep installs package.xml's dependencies"; \
+	  $(ROSENV) rosdep install --from-paths $(ROOT) --ignore-src -y; \
+	else \
+	  missing=$$(grep -v '^\s*#' deps/debian-packages.txt | xargs -n1 | while read p; do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
+	  if [ -n "$$missing" ]; then \
+	    echo "installing Debian packages:" $$missing; \
+	    $(SUDO) apt-get update -qq; \
+	    DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
+	  fi; \
+	fi
+	@touch $@
+
+$(WS)/.venv: $(WS)/.apt deps/requirements.txt
+	@[ -x $(VPY) ] || $(ROS_PY) -m venv --system-site-packages $(VENV)
+	@$(VPY) -m pip install -q --disable-pip-version-check -r deps/requirements.txt
+	@touch $@
+
+$(WS)/.py38: deps/requirements-py38.txt
+	@if [ -z "$(PY38)" ]; then echo "no Python 3.8 found (python3.8 or pyenv): cannot run the Noetic-versions tests"; exit 1; fi
+	@[ -x $(PY38ENV)/bin/python ] || $(PY38) -m venv $(PY38ENV)
+	@$(PY38ENV)/bin/python -m pip install -q --disable-pip-version-check -r deps/requirements-py38.txt
+	@touch $@
+
+deps: $(WS)/.apt $(WS)/.venv
+
+# --- build ------------------------------------------------------------------------------------
+$(WS)/src/omnid:
+	@mkdir -p $(WS)/src
+	@ln -sfn $(ROOT) $@
+
+build: deps $(WS)/src/omnid
+	@$(ROSENV) catkin_make -C $(WS) -DPYTHON_EXECUTABLE=$(ROS_PY) -DCATKIN_ENABLE_TESTING=ON \
+	  --cmake-args -Wno-dev > $(WS)/build.log 2>&1 || { tail -n 40 $(WS)/build.log; exit 1; }
+	@echo "built $(WS) (log: .ws/build.log)"
+
+# --- run --------------------------------------------------------------------------------------
+demo: build
+	@$(DEVEL) $(ROS_PY) -m omnid params
+
+# --- tests ------------------------------------------------------------------------------------
+lint: build
+	@echo "== catkin_lint"
+	@$(ROSENV) catkin_lint -W2 --strict --explain $(WS)/src/omnid
+	@echo "== vermin (Python 3.8 syntax and library use)"
+	@$(VENV)/bin/vermin --no-tips --violations --eval-annotations -t=3.8- src nodes test setup.py
+
+test-fast: deps
+	@echo "== ROS-free tests, ROS Python ($$($(VPY) --version))"
+	@cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test --ignore=test/ros
+
+test: build lint $(WS)/.py38
+	@echo "== ROS-free tests, ROS Python ($$($(VPY) --version))"
+	@cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test --ignore=test/ros
+	@echo "== ROS-free tests, Noetic's versions (Python 3.8, numpy 1.17, rosbags 0.9.23)"
+	@cd $(ROOT) && $(PY38ENV)/bin/python -m pytest -q -p no:cacheprovider test --ignore=test/ros
+	@echo "== rostest and launch-file checks (catkin run_tests)"
+	@rm -rf $(WS)/build/test_results
+	@$(DEVEL) catkin_make -C $(WS) run_tests > $(WS)/run_tests.log 2>&1 || { tail -n 60 $(WS)/run_tests.log; exit 1; }
+	@$(DEVEL) catkin_test_results --verbose $(WS)/build/test_results || { tail -n 60 $(WS)/run_tests.log; exit 1; }
+	@echo "all tests passed"
+
+clean:
+	rm -rf $(WS)

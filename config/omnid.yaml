@@ -1,0 +1,54 @@
+# Parameters of one Omnid mocobot.  SI units, angles in radians (degrees in the comments only).
+# Loaded by omnid.config.load_robot_config (tools) or from rosparam (nodes): one schema, one
+# validator; a missing, mistyped or out-of-range value stops the program naming its key.
+name: omnid
+
+delta:
+  # Table I of the paper gives the link lengths, limits and home pose.  Its base and platform
+  # radii are not given; these are the Omnid design values (only their difference enters).
+  base_radius: 0.18          # m, proximal joints from the base centre
+  platform_radius: 0.062     # m, platform joints from the platform centre
+  proximal_length: 0.200     # m
+  distal_length: 0.368       # m, parallelogram length
+  joint_min: -0.2617993878   # rad (-15 deg)
+  joint_max: 1.7453292520    # rad (100 deg)
+  home_theta: 0.6387905062   # rad (36.6 deg) on every leg
+  # Gimbal centre height at home (Table I: (0, 0, 0.420) m).  The gimbal centre sits above the
+  # platform-joint plane by an offset the paper does not give; it is derived from the home pose:
+  #   rho      = R - r + L cos(theta_home)              = 0.118 + 0.2 cos 36.6 deg = 0.27860 m
+  #   z_plat   = L sin(theta_home) + sqrt(l^2 - rho^2)  = 0.11923 + 0.24049      = 0.35972 m
+  #   offset   = home_height - z_plat                   = 0.420 - 0.35972        = 0.06028 m
+  # (set gimbal_offset explicitly to override the derivation).
+  home_height: 0.420         # m
+  workspace_radius: 0.15     # m, sphere about home inscribed in the workspace (Table I)
+  boundary_band: 0.02        # m, band inside that sphere where boundary repulsion acts
+
+sea:
+  stiffness: 60.1            # Nm/rad, k of tau = k (phi - theta)
+  torque_limit: 9.0          # Nm, continuous
+  encoder_bits: 23           # absolute encoders on both sides of each spring
+
+gimbal:
+  encoder_bits: 12           # absolute encoders on the three gimbal joints
+
+masses:
+  # Lumped moving masses of the arm (estimates; weigh your arm and put its numbers here).
+  proximal_mass: 0.35        # kg, each proximal link
+  proximal_com_fraction: 0.5 # its COM as a fraction of the way from joint to elbow
+  proximal_inertia: 0.0012   # kg m^2, about its own COM
+  distal_mass: 0.15          # kg, each distal parallelogram pair (half at elbow, half at platform)
+  platform_mass: 0.45        # kg
+  gimbal_mass: 0.55          # kg, gimbal and wrist plate
+
+base:
+  # SuperDroid IG52-DB4 with 6-inch mecanum wheels, X roller layout.
+  wheel_radius: 0.0762       # m
+  half_track: 0.2159         # m, half the left-right wheel separation
+  half_wheelbase: 0.1905     # m, half the front-rear wheel separation
+  encoder_ticks_per_rev: 4096  # counts per wheel revolution (after the gearbox)
+
+safety:
+  # The paper's safety conditions (Section "Passive Compliance"): upper bounds on passive stiffness.
+  max_wrist_stiffness: 2500.0             # N/m, largest eigenvalue of each K_i
+  max_payload_stiffness: 7500.0           # N/m, translational block of the payload's K
+  max_payload_rotational_stiffness: 2000.0  # Nm/rad, rotational block of the payload's K

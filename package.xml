@@ -1,0 +1,38 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>omnid</name>
+  <version>0.1.0</version>
+  <description>
+    Robot software for the Omnid mocobots: mecanum-base mobile collaborative robots with a
+    series-elastic Delta arm and a passive gimbal wrist that carry payloads together with people.
+    Kinematics, statics, stiffness and manipulability of the paper's robot model, RS-485 drivers
+    and controllers.
+  </description>
+  <maintainer email="omnid-dev@example.org">omnid developers</maintainer>
+  <license>BSD-3-Clause</license>
+  <url type="website">https://tinyurl.com/omnids</url>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
+
+  <build_depend>message_generation</build_depend>
+  <build_depend>std_msgs</build_depend>
+  <build_export_depend>std_msgs</build_export_depend>
+
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>python3-rospkg</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>roslaunch</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+
+  <export>
+  </export>
+</package>

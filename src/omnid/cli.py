@@ -1,0 +1,196 @@
+"""``python3 -m omnid <command>``: the robot model from the command line.
+
+Commands: params, manipulability, shares.  A bad argument or file prints one line on stderr
+naming the problem and exits with status 2; nothing prints a traceback for bad input.
+"""
+import argparse
+import json
+import math
+import sys
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from omnid.errors import OmnidError
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that fails with one line (not the usage block) and status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write("%s: error: %s\n" % (self.prog, message))
+        sys.exit(EXIT_USAGE)
+
+
+def _floats(text: str, n: int, what: str) -> List[float]:
+    parts = text.split(",")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError("%s: expected %d comma-separated numbers, got %r"
+                                         % (what, n, text))
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError("%s: expected %d comma-separated finite numbers, got %r"
+                                         % (what, n, text))
+    return values
+
+
+def _vec3(text: str) -> List[float]:
+    return _floats(text, 3, "--grasp")
+
+
+def _hinge(text: str) -> List[float]:
+    return _floats(text, 6, "--hinge")
+
+
+def _ints(text: str) -> List[int]:
+    try:
+        return [int(p) for p in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError("--body-of-grasp: expected comma-separated integers, "
+                                         "got %r" % text)
+
+
+def _rpy(text: str) -> List[float]:
+    return _floats(text, 3, "--rpy")
+
+
+def _print_table(rows: Sequence[Sequence[str]]) -> None:
+    width = max(len(r[0]) for r in rows)
+    for name, value in rows:
+        print("%-*s  %s" % (width, name, value))
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    from omnid.config import load_robot_config
+    from omnid.model.derived import home_properties
+
+    cfg = load_robot_config(args.config)
+    props = home_properties(cfg.delta, cfg.sea)
+    if args.json:
+        print(json.dumps(props.as_dict(), indent=2, sort_keys=True))
+        return 0
+    d = props
+    print("omnid '%s' from %s, at home:" % (cfg.name, cfg.source))
+    _print_table([
+        ("proximal angles", "%.2f deg on every leg" % d.home_theta_deg[0]),
+        ("gimbal centre", "(%.4f, %.4f, %.4f) m" % tuple(d.home_position_m)),
+        ("gimbal offset above platform", "%.4f m (derived from the home pose)" % d.gimbal_offset_m),
+        ("stiffness K_xx, K_yy, K_zz", "%.0f, %.0f, %.0f N/m   (Table I: 1396, 1396, 1985)"
+         % tuple(d.stiffness_home_N_per_m)),
+        ("max continuous force along z", "%.1f N   (Table I: 90)" % d.max_force_z_N),
+        ("position resolution", "%.3f um   (Table I: 0.3)" % d.position_resolution_um),
+        ("force resolution", "%.0f uN   (Table I: 500)" % d.force_resolution_uN),
+        ("torque resolution", "%.1f uNm   (paper: ~45)" % d.torque_resolution_uNm),
+        ("0.15 m sphere reachable", "%.3f %%" % (100.0 * d.workspace_sphere_reachable_fraction)),
+    ])
+    return 0
+
+
+def cmd_manipulability(args: argparse.Namespace) -> int:
+    from omnid.model.manipulability import Hinge, payload_manipulability
+
+    grasps = args.grasp or []
+    if not grasps:
+        raise OmnidError("--grasp: expected at least one X,Y,Z")
+    hinges = [Hinge(point=tuple(h[:3]), axis=tuple(h[3:])) for h in (args.hinge or [])]
+    body_of_grasp = args.body_of_grasp
+    if hinges and body_of_grasp is None:
+        raise OmnidError("--body-of-grasp: expected one body index per grasp with --hinge")
+    if body_of_grasp is not None and len(body_of_grasp) != len(grasps):
+        raise OmnidError("--body-of-grasp: expected %d indices (one per grasp), got %d"
+                         % (len(grasps), len(body_of_grasp)))
+    result = payload_manipulability(grasps, hinges=hinges, body_of_grasp=body_of_grasp)
+    if args.json:
+        print(json.dumps({"rank": int(result.rank), "n_p": int(result.n_p)}))
+    else:
+        print("payload manipulability rank F_p = %d of n_p = %d (%s)" % (
+            result.rank, result.n_p,
+            "fully manipulable" if result.rank == result.n_p else "not fully manipulable"))
+    return 0
+
+
+def cmd_shares(args: argparse.Namespace) -> int:
+    from omnid.config import load_payload
+    from omnid.model.payload import ShareStatus, payload_shares, rotation_from_rpy
+
+    payload = load_payload(args.payload)
+    roll, pitch, yaw = args.rpy
+    result = payload_shares(payload, rotation_from_rpy(roll, pitch, yaw))
+    if result.status is ShareStatus.SINGULAR:
+        sys.stderr.write("omnid shares: %s: singular grasp layout: %s\n"
+                         % (args.payload, result.message))
+        return EXIT_USAGE
+    if result.message:
+        sys.stderr.write("omnid shares: warning: %s\n" % result.message)
+    forces = np.asarray(result.forces)
+    if args.json:
+        print(json.dumps({"forces_N": [[float(v) for v in f] for f in forces],
+                          "weight_N": float(result.weight)}))
+    else:
+        print("payload '%s', weight %.2f N, rpy (%.3f, %.3f, %.3f) rad:"
+              % (payload.name, result.weight, roll, pitch, yaw))
+        for i, f in enumerate(forces):
+            print("  robot %d: f_pay = (%8.3f, %8.3f, %8.3f) N" % (i, f[0], f[1], f[2]))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="omnid", description="Omnid mocobot model tools (SI units, radians).")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    p = sub.add_parser("params", help="the robot's derived quantities at home (Table I)")
+    p.add_argument("--config", help="robot parameter file (default: config/omnid.yaml)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_params)
+
+    p = sub.add_parser("manipulability", help="rank of F_p for a grasp layout (Table II)")
+    p.add_argument("--grasp", type=_vec3, action="append", metavar="X,Y,Z",
+                   help="a gimbal centre in the payload frame (m); repeat per robot")
+    p.add_argument("--hinge", type=_hinge, action="append", metavar="PX,PY,PZ,AX,AY,AZ",
+                   help="a revolute hinge: point (m) and axis in the payload frame")
+    p.add_argument("--body-of-grasp", type=_ints, metavar="0,0,1",
+                   help="the body each grasp holds (with --hinge)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_manipulability)
+
+    p = sub.add_parser("shares", help="each robot's share f_pay of the payload weight")
+    p.add_argument("--payload", required=True, help="payload file (see config/payloads/)")
+    p.add_argument("--rpy", type=_rpy, default=[0.0, 0.0, 0.0], metavar="R,P,Y",
+                   help="payload roll, pitch, yaw in rad (default 0,0,0)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_shares)
+    return parser
+
+
+_VECTOR_OPTIONS = ("--grasp", "--hinge", "--rpy", "--body-of-grasp")
+
+
+def _join_negative_vectors(argv: Sequence[str]) -> List[str]:
+    """``--grasp -0.5,0,0`` -> ``--grasp=-0.5,0,0``: argparse would take the value for an option."""
+    out = []  # type: List[str]
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if a in _VECTOR_OPTIONS and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+            out.append("%s=%s" % (a, nxt))
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(_join_negative_vectors(sys.argv[1:] if argv is None else argv))
+    if not getattr(args, "command", None):
+        parser.print_usage(sys.stderr)
+        return EXIT_USAGE
+    try:
+        return args.func(args)
+    except OmnidError as e:
+        sys.stderr.write("omnid %s: %s\n" % (args.command, e))
+        return EXIT_USAGE

@@ -1,0 +1,313 @@
+"""The one parameter schema: robot and payload files -> frozen, validated config objects.
+
+Nodes pass the dict they read from rosparam, tools the YAML file; both go through the same
+functions, so a bad value is the same one-line error naming the key wherever it is found:
+
+    config/omnid.yaml: delta.distal_length: expected a positive number, got -0.368
+
+Every value is SI (m, kg, N, Nm/rad) and every angle radians; see config/omnid.yaml for the
+meaning of each key.
+"""
+import math
+import os
+from dataclasses import dataclass
+from typing import Any, List, Mapping, Optional, Tuple
+
+import yaml
+
+from omnid.errors import OmnidError
+from omnid.model.delta import DeltaGeometry, KinematicsError, gimbal_offset_from_home
+from omnid.model.dynamics import ArmMasses
+from omnid.model.mecanum import MecanumGeometry
+from omnid.model.payload import Body, Grasp, Hinge, Payload
+from omnid.model.sea import GIMBAL_ENCODER_BITS, SeaParameters
+
+PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+"""The package root when running from the source tree (config/ lives there)."""
+
+
+class ConfigError(OmnidError):
+    """A parameter file or rosparam tree with a missing, mistyped or out-of-range value."""
+
+
+def default_config_dir() -> str:
+    """config/ of the source tree, or of the installed package share directory."""
+    here = os.path.join(PACKAGE_DIR, "config")
+    if os.path.isdir(here):
+        return here
+    try:  # installed: resolve through catkin/rospkg without importing rospy
+        import rospkg  # type: ignore
+        return os.path.join(rospkg.RosPack().get_path("omnid"), "config")
+    except Exception:  # noqa: BLE001 - any failure means "not found"; say where we looked
+        raise ConfigError("config directory: expected %s or the installed omnid package, found "
+                          "neither" % here)
+
+
+def default_robot_file() -> str:
+    return os.path.join(default_config_dir(), "omnid.yaml")
+
+
+class _Section:
+    """A mapping being read, which knows its dotted path and the file it came from."""
+
+    def __init__(self, data: Any, path: str, source: str) -> None:
+        self.source = source
+        self.path = path
+        if not isinstance(data, Mapping):
+            raise self.error("", "expected a mapping, got %s" % type(data).__name__)
+        self.data = data
+
+    def key(self, name: str) -> str:
+        return "%s.%s" % (self.path, name) if self.path else name
+
+    def error(self, name: str, what: str) -> ConfigError:
+        key = self.key(name) if name else (self.path or "<top>")
+        return ConfigError("%s: %s: %s" % (self.source, key, what))
+
+    def section(self, name: str, required: bool = True) -> "_Section":
+        if name not in self.data:
+            if required:
+                raise self.error(name, "missing")
+            return _Section({}, self.key(name), self.source)
+        return _Section(self.data[name], self.key(name), self.source)
+
+    def number(self, name: str, default: Optional[float] = None, positive: bool = False,
+               non_negative: bool = False, low: Optional[float] = None,
+               high: Optional[float] = None) -> float:
+        if name not in self.data:
+            if default is None:
+                raise self.error(name, "missing")
+            return float(default)
+        v = self.data[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.error(name, "expected a number, got %r" % (v,))
+        v = float(v)
+        if not math.isfinite(v):
+            raise self.error(name, "expected a finite number, got %r" % (v,))
+        if positive and v <= 0:
+            raise self.error(name, "expected a positive number, got %r" % (v,))
+        if non_negative and v < 0:
+            raise self.error(name, "expected a non-negative number, got %r" % (v,))
+        if low is not None and v < low or high is not None and v > high:
+            raise self.error(name, "expected within [%r, %r], got %r" % (low, high, v))
+        return v
+
+    def integer(self, name: str, default: Optional[int] = None, low: int = 1,
+                high: int = 2 ** 31) -> int:
+        if name not in self.data:
+            if default is None:
+                raise self.error(name, "missing")
+            return int(default)
+        v = self.data[name]
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.error(name, "expected an integer, got %r" % (v,))
+        if not low <= v <= high:
+            raise self.error(name, "expected an integer within [%d, %d], got %r" % (low, high, v))
+        return v
+
+    def vector(self, name: str, length: int = 3, default: Optional[Tuple[float, ...]] = None
+               ) -> Tuple[float, ...]:
+        if name not in self.data:
+            if default is None:
+                raise self.error(name, "missing")
+            return tuple(float(x) for x in default)
+        v = self.data[name]
+        if not isinstance(v, (list, tuple)) or len(v) != length:
+            raise self.error(name, "expected a list of %d numbers, got %r" % (length, v))
+        out = []
+        for x in v:
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise self.error(name, "expected a list of %d finite numbers, got %r" % (length, v))
+            out.append(float(x))
+        return tuple(out)
+
+    def items(self, name: str) -> List["_Section"]:
+        if name not in self.data:
+            raise self.error(name, "missing")
+        v = self.data[name]
+        if not isinstance(v, (list, tuple)) or not v:
+            raise self.error(name, "expected a non-empty list, got %r" % (v,))
+        return [_Section(x, "%s[%d]" % (self.key(name), i), self.source) for i, x in enumerate(v)]
+
+    def unknown_keys(self, known: Tuple[str, ...]) -> None:
+        """A misspelt key is an error, not a silently ignored default."""
+        for k in self.data:
+            if k not in known:
+                raise self.error(str(k), "unknown key (expected one of: %s)" % ", ".join(known))
+
+
+@dataclass(frozen=True)
+class SafetyBounds:
+    """Upper bounds of the paper's safety conditions on passive stiffness.
+
+    max_wrist_stiffness: N/m, largest eigenvalue of any K_i; max_payload_stiffness: N/m, of the
+    translational block of the payload's K; max_payload_rotational_stiffness: Nm/rad.
+    """
+
+    max_wrist_stiffness: float
+    max_payload_stiffness: float
+    max_payload_rotational_stiffness: float
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Everything the model needs to know about one Omnid."""
+
+    name: str
+    delta: DeltaGeometry
+    sea: SeaParameters
+    masses: ArmMasses
+    base: MecanumGeometry
+    gimbal_encoder_bits: int
+    safety: SafetyBounds
+    home_height: float
+    source: str
+
+
+def _read_yaml(path: str) -> Any:
+    try:
+        with open(path) as f:
+            return yaml.safe_load(f)
+    except OSError as e:
+        raise ConfigError("%s: cannot read: %s" % (path, e.strerror or e))
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = " line %d" % (mark.line + 1) if mark is not None else ""
+        raise ConfigError("%s:%s: not valid YAML: %s" % (path, where, getattr(e, "problem", e)))
+
+
+def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConfig:
+    """Validate a robot parameter tree (the content of config/omnid.yaml, or rosparam's)."""
+    top = _Section(data, "", source)
+    top.unknown_keys(("name", "delta", "sea", "gimbal", "masses", "base", "safety"))
+    name = str(top.data.get("name", "omnid"))
+
+    d = top.section("delta")
+    d.unknown_keys(("base_radius", "platform_radius", "proximal_length", "distal_length",
+                    "joint_min", "joint_max", "home_theta", "home_height", "gimbal_offset",
+                    "workspace_radius", "boundary_band"))
+    R = d.number("base_radius", positive=True)
+    r = d.number("platform_radius", positive=True)
+    L = d.number("proximal_length", positive=True)
+    l = d.number("distal_length", positive=True)
+    jmin = d.number("joint_min", low=-math.pi, high=math.pi)
+    jmax = d.number("joint_max", low=-math.pi, high=math.pi)
+    home = d.number("home_theta", low=-math.pi, high=math.pi)
+    home_height = d.number("home_height", positive=True)
+    if r >= R:
+        raise d.error("platform_radius", "expected less than base_radius (%r), got %r" % (R, r))
+    if jmin >= jmax:
+        raise d.error("joint_max", "expected greater than joint_min (%r), got %r" % (jmin, jmax))
+    if not jmin <= home <= jmax:
+        raise d.error("home_theta", "expected within [joint_min, joint_max], got %r" % home)
+    if "gimbal_offset" in d.data:
+        offset = d.number("gimbal_offset")
+    else:
+        try:
+            offset = gimbal_offset_from_home(R, r, L, l, home, home_height)
+        except KinematicsError as e:
+            raise d.error("home_height", str(e))
+    ws = d.number("workspace_radius", positive=True)
+    band = d.number("boundary_band", non_negative=True)
+    if band >= ws:
+        raise d.error("boundary_band", "expected less than workspace_radius (%r), got %r" % (ws, band))
+    delta = DeltaGeometry(base_radius=R, platform_radius=r, proximal_length=L, distal_length=l,
+                          gimbal_offset=offset, joint_min=jmin, joint_max=jmax, home_theta=home,
+                          workspace_radius=ws, boundary_band=band)
+
+    s = top.section("sea")
+    s.unknown_keys(("stiffness", "torque_limit", "encoder_bits"))
+    sea = SeaParameters(stiffness=s.number("stiffness", positive=True),
+                        torque_limit=s.number("torque_limit", positive=True),
+                        encoder_bits=s.integer("encoder_bits", low=8, high=32))
+
+    gm = top.section("gimbal", required=False)
+    gm.unknown_keys(("encoder_bits",))
+    gimbal_bits = gm.integer("encoder_bits", default=GIMBAL_ENCODER_BITS, low=8, high=32)
+
+    m = top.section("masses")
+    m.unknown_keys(("proximal_mass", "proximal_com_fraction", "proximal_inertia", "distal_mass",
+                    "platform_mass", "gimbal_mass"))
+    masses = ArmMasses(proximal_mass=m.number("proximal_mass", non_negative=True),
+                       proximal_com_fraction=m.number("proximal_com_fraction", low=0.0, high=1.0),
+                       proximal_inertia=m.number("proximal_inertia", non_negative=True),
+                       distal_mass=m.number("distal_mass", non_negative=True),
+                       platform_mass=m.number("platform_mass", non_negative=True),
+                       gimbal_mass=m.number("gimbal_mass", non_negative=True))
+
+    b = top.section("base")
+    b.unknown_keys(("wheel_radius", "half_track", "half_wheelbase", "encoder_ticks_per_rev"))
+    base = MecanumGeometry(wheel_radius=b.number("wheel_radius", positive=True),
+                           half_track=b.number("half_track", positive=True),
+                           half_wheelbase=b.number("half_wheelbase", positive=True),
+                           encoder_ticks_per_rev=b.integer("encoder_ticks_per_rev", low=1))
+
+    sf = top.section("safety")
+    sf.unknown_keys(("max_wrist_stiffness", "max_payload_stiffness",
+                     "max_payload_rotational_stiffness"))
+    safety = SafetyBounds(
+        max_wrist_stiffness=sf.number("max_wrist_stiffness", positive=True),
+        max_payload_stiffness=sf.number("max_payload_stiffness", positive=True),
+        max_payload_rotational_stiffness=sf.number("max_payload_rotational_stiffness",
+                                                   positive=True))
+    return RobotConfig(name=name, delta=delta, sea=sea, masses=masses, base=base,
+                       gimbal_encoder_bits=gimbal_bits, safety=safety, home_height=home_height,
+                       source=source)
+
+
+def load_robot_config(path: Optional[str] = None) -> RobotConfig:
+    """Read and validate a robot file (default: config/omnid.yaml)."""
+    path = path or default_robot_file()
+    return robot_config_from_dict(_read_yaml(path), source=path)
+
+
+def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
+    """Validate a payload tree: mass properties of each body, each robot's grasp, the hinges.
+
+    A rigid payload may give ``mass``/``com``/``inertia`` at the top level instead of ``bodies``.
+    """
+    top = _Section(data, "", source)
+    top.unknown_keys(("name", "mass", "com", "inertia", "bodies", "grasps", "hinges"))
+    name = str(top.data.get("name", os.path.splitext(os.path.basename(source))[0]))
+
+    def body(sec: _Section) -> Body:
+        sec.unknown_keys(("mass", "com", "inertia", "name"))
+        return Body(mass=sec.number("mass", positive=True), com=sec.vector("com"),
+                    inertia=sec.vector("inertia", 9, default=(0.0,) * 9))
+
+    if "bodies" in top.data:
+        if "mass" in top.data:
+            raise top.error("mass", "give either a top-level mass or bodies, not both")
+        bodies = tuple(body(sec) for sec in top.items("bodies"))
+    else:
+        bodies = (body(_Section({k: top.data[k] for k in ("mass", "com", "inertia")
+                                 if k in top.data}, "", source)),)
+    grasps = []
+    for sec in top.items("grasps"):
+        sec.unknown_keys(("position", "body", "rpy", "robot"))
+        g_body = sec.integer("body", default=0, low=0, high=len(bodies) - 1)
+        grasps.append(Grasp(position=sec.vector("position"), body=g_body,
+                            rpy=sec.vector("rpy", default=(0.0, 0.0, 0.0))))
+    hinges = []
+    if "hinges" in top.data:
+        for sec in top.items("hinges"):
+            sec.unknown_keys(("point", "axis", "parent", "child"))
+            axis = sec.vector("axis")
+            if math.sqrt(sum(a * a for a in axis)) < 1e-9:
+                raise sec.error("axis", "expected a non-zero vector, got %r" % (list(axis),))
+            hinges.append(Hinge(point=sec.vector("point"), axis=axis,
+                                parent=sec.integer("parent", default=0, low=0, high=len(bodies) - 1),
+                                child=sec.integer("child", default=1, low=0, high=len(bodies) - 1)))
+    if len(hinges) != len(bodies) - 1:
+        raise top.error("hinges", "expected %d hinge(s) joining %d bodies, got %d"
+                        % (len(bodies) - 1, len(bodies), len(hinges)))
+    try:
+        return Payload(name=name, bodies=bodies, grasps=tuple(grasps), hinges=tuple(hinges))
+    except OmnidError as e:
+        raise ConfigError("%s: %s" % (source, e))
+
+
+def load_payload(path: str) -> Payload:
+    """Read and validate a payload file (see config/payloads/)."""
+    return payload_from_dict(_read_yaml(path), source=path)
+

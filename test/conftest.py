@@ -1,0 +1,18 @@
+"""Shared test set-up: deterministic property tests (fixed seed, no deadline) everywhere."""
+import os
+import sys
+
+from hypothesis import HealthCheck, settings
+
+# Run the tests against the source tree, whichever Python runs them.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src"))
+
+settings.register_profile(
+    "ci",
+    derandomize=True,
+    deadline=None,
+    max_examples=200,
+    suppress_health_check=[HealthCheck.too_slow],
+    print_blob=True,
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))

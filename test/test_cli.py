@@ -1,0 +1,116 @@
+"""python3 -m omnid: params, manipulability, shares, and one-line errors with exit status 2."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PAYLOADS = os.path.join(ROOT, "config", "payloads")
+
+
+def omnid(*args, timeout=60):
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
+    return subprocess.run([sys.executable, "-m", "omnid"] + list(args), cwd=ROOT, env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          universal_newlines=True, timeout=timeout)
+
+
+def ok_json(*args):
+    r = omnid(*(args + ("--json",)))
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def test_params_json_matches_table_one():
+    d = ok_json("params")
+    assert d["home_theta_deg"] == pytest.approx([36.6] * 3)
+    assert d["home_position_m"] == pytest.approx([0, 0, 0.42], abs=1e-9)
+    kxx, kyy, kzz = d["stiffness_home_N_per_m"]
+    assert kxx == pytest.approx(1396, rel=0.04) and kzz == pytest.approx(1985, rel=0.04)
+    assert d["max_force_z_N"] == pytest.approx(90, rel=0.05)
+    assert d["position_resolution_um"] == pytest.approx(0.3, rel=0.15)
+    assert d["force_resolution_uN"] == pytest.approx(500, rel=0.15)
+    assert d["torque_resolution_uNm"] == pytest.approx(45.0, rel=0.01)
+    assert d["workspace_sphere_reachable_fraction"] >= 0.999
+
+
+def test_params_text_names_table_one():
+    r = omnid("params")
+    assert r.returncode == 0
+    assert "Table I: 1396, 1396, 1985" in r.stdout
+
+
+@pytest.mark.parametrize("grasps, rank", [
+    (["0,0,0"], 3),
+    (["0.5,0,0", "-0.5,0,0"], 5),
+    (["0.9,0,0", "-0.45,0.75,0", "-0.45,-0.75,0"], 6),
+    (["0.5,0,0", "0,0,0", "-0.5,0,0"], 5),
+])
+def test_manipulability_table_two(grasps, rank):
+    args = ["manipulability"]
+    for g in grasps:
+        args += ["--grasp", g]
+    d = ok_json(*args)
+    assert d == {"rank": rank, "n_p": 6}
+
+
+def test_manipulability_hinged():
+    base = ["manipulability", "--hinge", "0,0,0,0,0,1", "--body-of-grasp", "0,0,1"]
+    d = ok_json(*(base + ["--grasp", "0.5,0.3,0", "--grasp", "0.5,-0.3,0", "--grasp", "-0.5,0.1,0"]))
+    assert d == {"rank": 7, "n_p": 7}
+    d = ok_json(*(base + ["--grasp", "0.5,0,0", "--grasp", "0.2,0,0", "--grasp", "-0.5,0,0"]))
+    assert d == {"rank": 6, "n_p": 7}
+
+
+def test_shares_pvc_payload_carries_its_weight():
+    d = ok_json("shares", "--payload", os.path.join(PAYLOADS, "pvc_pipes.yaml"), "--rpy", "0.1,-0.05,0.3")
+    assert d["weight_N"] == pytest.approx(15.6 * 9.81)
+    assert sum(f[2] for f in d["forces_N"]) == pytest.approx(15.6 * 9.81)
+    assert len(d["forces_N"]) == 3
+
+
+def test_shares_single_robot_takes_it_all():
+    d = ok_json("shares", "--payload", os.path.join(PAYLOADS, "single_5kg.yaml"))
+    assert d["forces_N"] == [pytest.approx([0.0, 0.0, 5.0 * 9.81])]
+
+
+def test_shares_refuses_a_singular_layout(tmp_path):
+    p = tmp_path / "line.yaml"
+    p.write_text("mass: 3.0\ncom: [0, 0, 0]\ngrasps:\n  - {position: [0.5, 0, 0]}\n"
+                 "  - {position: [0, 0, 0]}\n  - {position: [-0.5, 0, 0]}\n")
+    r = omnid("shares", "--payload", str(p))
+    assert r.returncode == 2
+    assert "singular grasp layout" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args, message", [
+    (["manipulability", "--grasp", "1,2"], "--grasp: expected 3 comma-separated"),
+    (["manipulability"], "--grasp: expected at least one"),
+    (["manipulability", "--grasp", "0,0,0", "--hinge", "0,0,0,0,0,1"], "--body-of-grasp: expected"),
+    (["manipulability", "--grasp", "0,0,0", "--grasp", "1,0,0", "--hinge", "0,0,0,0,0,0",
+      "--body-of-grasp", "0,1"], "axis"),
+    (["shares", "--payload", "/nonexistent.yaml"], "cannot read"),
+    (["shares", "--payload", os.path.join(PAYLOADS, "pvc_pipes.yaml"), "--rpy", "a,b,c"], "--rpy: expected 3"),
+    (["params", "--config", "/nonexistent.yaml"], "cannot read"),
+    (["fly"], "invalid choice"),
+    ([], "usage"),
+])
+def test_bad_arguments_are_one_line_and_exit_2(args, message):
+    r = omnid(*args)
+    assert r.returncode == 2, r.stdout
+    assert message in r.stderr
+    assert "Traceback" not in r.stderr
+    if args:
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_bad_config_value_names_key(tmp_path):
+    src = open(os.path.join(ROOT, "config", "omnid.yaml")).read()
+    p = tmp_path / "bad.yaml"
+    p.write_text(src.replace("stiffness: 60.1", "stiffness: -60.1"))
+    r = omnid("params", "--config", str(p))
+    assert r.returncode == 2
+    assert "sea.stiffness: expected a positive number, got -60.1" in r.stderr

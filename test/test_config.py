@@ -1,0 +1,130 @@
+"""The one parameter schema: every bad value is one error naming its key."""
+import copy
+import os
+
+import pytest
+import yaml
+
+from omnid.config import (ConfigError, default_robot_file, load_payload, load_robot_config,
+                          payload_from_dict, robot_config_from_dict)
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PAYLOADS = os.path.join(ROOT, "config", "payloads")
+
+
+@pytest.fixture()
+def robot():
+    with open(default_robot_file()) as f:
+        return yaml.safe_load(f)
+
+
+def test_robot_file_loads_into_frozen_objects():
+    cfg = load_robot_config()
+    assert cfg.delta.distal_length == 0.368
+    assert cfg.delta.gimbal_offset == pytest.approx(0.06028, abs=1e-5)
+    assert cfg.sea.stiffness == 60.1 and cfg.sea.encoder_bits == 23
+    assert cfg.gimbal_encoder_bits == 12
+    with pytest.raises(Exception):
+        cfg.delta.distal_length = 1.0  # frozen
+
+
+def test_explicit_gimbal_offset_overrides_the_derivation(robot):
+    robot["delta"]["gimbal_offset"] = 0.05
+    cfg = robot_config_from_dict(robot)
+    assert cfg.delta.gimbal_offset == 0.05
+    assert cfg.delta.home_position[2] == pytest.approx(0.420 - (0.06028 - 0.05), abs=1e-5)
+
+
+@pytest.mark.parametrize("path, value, message", [
+    (("delta", "distal_length"), -0.368, "delta.distal_length: expected a positive number, got -0.368"),
+    (("delta", "distal_length"), "long", "delta.distal_length: expected a number, got 'long'"),
+    (("delta", "distal_length"), None, "delta.distal_length: expected a number, got None"),
+    (("delta", "platform_radius"), 0.3, "delta.platform_radius: expected less than base_radius"),
+    (("delta", "joint_max"), -0.5, "delta.joint_max: expected greater than joint_min"),
+    (("delta", "home_theta"), 1.9, "delta.home_theta: expected within"),
+    (("delta", "base_radius"), 0.35, r"delta.home_height: home pose: expected R - r \+ L cos"),
+    (("delta", "boundary_band"), 0.2, "delta.boundary_band: expected less than workspace_radius"),
+    (("sea", "stiffness"), 0, "sea.stiffness: expected a positive number, got 0"),
+    (("sea", "encoder_bits"), 23.5, "sea.encoder_bits: expected an integer, got 23.5"),
+    (("sea", "encoder_bits"), 40, r"sea.encoder_bits: expected an integer within \[8, 32\]"),
+    (("masses", "gimbal_mass"), -0.1, "masses.gimbal_mass: expected a non-negative number"),
+    (("base", "wheel_radius"), float("nan"), "base.wheel_radius: expected a finite number"),
+    (("safety", "max_wrist_stiffness"), True, "safety.max_wrist_stiffness: expected a number, got True"),
+])
+def test_bad_robot_value_names_the_key(robot, path, value, message):
+    robot[path[0]][path[1]] = value
+    with pytest.raises(ConfigError, match=message):
+        robot_config_from_dict(robot, source="test.yaml")
+
+
+@pytest.mark.parametrize("path, message", [
+    (("delta", "distal_length"), "test.yaml: delta.distal_length: missing"),
+    (("sea",), "test.yaml: sea: missing"),
+])
+def test_missing_robot_key_is_named(robot, path, message):
+    node = robot
+    for k in path[:-1]:
+        node = node[k]
+    del node[path[-1]]
+    with pytest.raises(ConfigError, match=message):
+        robot_config_from_dict(robot, source="test.yaml")
+
+
+def test_misspelt_key_is_an_error_not_a_default(robot):
+    robot["sea"]["stifness"] = 60.1
+    with pytest.raises(ConfigError, match="sea.stifness: unknown key"):
+        robot_config_from_dict(robot)
+
+
+def test_unreadable_and_invalid_files(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_robot_config(str(tmp_path / "nope.yaml"))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("delta: [unclosed\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_robot_config(str(bad))
+    top = tmp_path / "list.yaml"
+    top.write_text("- 1\n- 2\n")
+    with pytest.raises(ConfigError, match="<top>: expected a mapping, got list"):
+        load_robot_config(str(top))
+
+
+def test_payload_files_load():
+    pvc = load_payload(os.path.join(PAYLOADS, "pvc_pipes.yaml"))
+    assert pvc.mass == pytest.approx(15.6)
+    assert len(pvc.grasps) == 3
+    hinged = load_payload(os.path.join(PAYLOADS, "hinged_panel.yaml"))
+    assert len(hinged.bodies) == 2 and len(hinged.hinges) == 1
+    assert [g.body for g in hinged.grasps] == [0, 0, 1]
+    single = load_payload(os.path.join(PAYLOADS, "single_5kg.yaml"))
+    assert single.mass == 5.0 and len(single.grasps) == 1
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d.update(mass=-1.0), "mass: expected a positive number, got -1.0"),
+    (lambda d: d.update(com=[0, 0]), "com: expected a list of 3 numbers"),
+    (lambda d: d.pop("grasps"), "grasps: missing"),
+    (lambda d: d.update(grasps=[]), "grasps: expected a non-empty list"),
+    (lambda d: d["grasps"][1].update(position=[0, "x", 0]), r"grasps\[1\].position: expected a list of 3 finite numbers"),
+    (lambda d: d["grasps"][0].update(body=1), r"grasps\[0\].body: expected an integer within \[0, 0\]"),
+    (lambda d: d.update(hinges=[{"point": [0, 0, 0], "axis": [0, 0, 1]}]), "hinges: expected 0 hinge"),
+])
+def test_bad_payload_value_names_the_key(change, message):
+    with open(os.path.join(PAYLOADS, "pvc_pipes.yaml")) as f:
+        data = yaml.safe_load(f)
+    change(data)
+    with pytest.raises(ConfigError, match=message):
+        payload_from_dict(data, source="p.yaml")
+
+
+def test_bad_hinge_axis_is_named():
+    with open(os.path.join(PAYLOADS, "hinged_panel.yaml")) as f:
+        data = yaml.safe_load(f)
+    broken = copy.deepcopy(data)
+    broken["hinges"][0]["axis"] = [0, 0, 0]
+    with pytest.raises(ConfigError, match=r"hinges\[0\].axis: expected a non-zero vector"):
+        payload_from_dict(broken)
+    both = copy.deepcopy(data)
+    both["mass"] = 3.0
+    with pytest.raises(ConfigError, match="give either a top-level mass or bodies"):
+        payload_from_dict(both)

@@ -1,0 +1,82 @@
+"""package.xml: every dependency key resolves for Ubuntu 20.04 / Noetic, offline.
+
+catkin_lint on this machine cannot check keys, and a wrong key breaks ``rosdep install`` only on
+real Noetic.  The rosdep rules and Noetic's distribution file live outside the repository
+(../shared/rosdep, a copy of ros/rosdistro); OMNID_ROSDEP_DIR overrides where to look.
+"""
+import os
+import xml.etree.ElementTree as ET
+
+import pytest
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DEP_TAGS = ("depend", "build_depend", "build_export_depend", "buildtool_depend",
+            "buildtool_export_depend", "exec_depend", "test_depend", "doc_depend")
+
+
+def rosdep_dir():
+    candidates = [os.environ.get("OMNID_ROSDEP_DIR", ""),
+                  os.path.join(os.path.dirname(ROOT), "shared", "rosdep"),
+                  "/work/shared/rosdep"]
+    for c in candidates:
+        if c and os.path.isfile(os.path.join(c, "noetic-distribution.yaml")):
+            return c
+    raise AssertionError("rosdep data not found in %s; set OMNID_ROSDEP_DIR" % candidates)
+
+
+@pytest.fixture(scope="module")
+def resolvers():
+    d = rosdep_dir()
+    with open(os.path.join(d, "noetic-distribution.yaml")) as f:
+        dist = yaml.safe_load(f)
+    released = set()
+    for name, repo in dist["repositories"].items():
+        release = repo.get("release")
+        if release:
+            released.update(release.get("packages", [name]))
+    rules = {}
+    for fname in ("base.yaml", "python.yaml"):
+        with open(os.path.join(d, fname)) as f:
+            rules.update(yaml.safe_load(f))
+    return released, rules
+
+
+def package_keys():
+    root = ET.parse(os.path.join(ROOT, "package.xml")).getroot()
+    return sorted({el.text.strip() for tag in DEP_TAGS for el in root.iter(tag)})
+
+
+def resolves_on_focal(key, released, rules):
+    if key in released:
+        return True
+    rule = rules.get(key)
+    if not isinstance(rule, dict) or "ubuntu" not in rule:
+        return False
+    ubuntu = rule["ubuntu"]
+    if isinstance(ubuntu, dict) and "focal" in ubuntu:
+        return ubuntu["focal"] is not None
+    if isinstance(ubuntu, dict) and not ({"pip", "apt", "packages"} & set(ubuntu)) and "*" in ubuntu:
+        return ubuntu["*"] is not None
+    return ubuntu is not None
+
+
+def test_package_xml_is_format_3_named_omnid():
+    root = ET.parse(os.path.join(ROOT, "package.xml")).getroot()
+    assert root.get("format") == "3"
+    assert root.find("name").text == "omnid"
+
+
+def test_every_dependency_key_resolves_for_noetic_on_focal(resolvers):
+    released, rules = resolvers
+    keys = package_keys()
+    assert "rospy" in keys and "catkin" in keys
+    bad = [k for k in keys if not resolves_on_focal(k, released, rules)]
+    assert not bad, "keys rosdep cannot resolve on Ubuntu 20.04: %s" % bad
+
+
+def test_checker_rejects_a_wrong_key(resolvers):
+    released, rules = resolvers
+    assert not resolves_on_focal("python3-rosbags", released, rules)  # the pip key is -pip
+    assert not resolves_on_focal("numpy", released, rules)
+    assert resolves_on_focal("python3-numpy", released, rules)
