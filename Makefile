@@ -85,6 +85,8 @@ test: build lint $(WS)/.py38
 	@cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test --ignore=test/ros
 	@echo "== ROS-free tests, Noetic's versions (Python 3.8, numpy 1.17, rosbags 0.9.23)"
 	@cd $(ROOT) && $(PY38ENV)/bin/python -m pytest -q -p no:cacheprovider test --ignore=test/ros
+	@echo "== node tests against a real ROS master"
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros
 	@echo "== rostest and launch-file checks (catkin run_tests)"
 	@rm -rf $(WS)/build/test_results
 	@$(DEVEL) catkin_make -C $(WS) run_tests > $(WS)/run_tests.log 2>&1 || { tail -n 60 $(WS)/run_tests.log; exit 1; }

@@ -161,3 +161,11 @@ def test_bad_geometry_is_rejected_by_name(kwargs, message):
 def test_impossible_home_pose_is_rejected():
     with pytest.raises(KinematicsError, match="expected R - r \\+ L cos\\(theta\\) < distal length"):
         gimbal_offset_from_home(0.5, 0.062, 0.2, 0.368, 0.0, 0.42)
+
+
+def test_jacobian_at_a_singular_configuration_raises():
+    short = DeltaGeometry(distal_length=0.12, gimbal_offset=0.0)
+    with pytest.raises(KinematicsError, match="jacobian: singular configuration"):
+        jacobian(short, [math.radians(-14)] * 3)
+    with pytest.raises(KinematicsError, match="inverse_jacobian: singular configuration"):
+        inverse_jacobian(short, [math.radians(-14)] * 3)

@@ -237,25 +237,25 @@ def _constraint_matrices(geometry: DeltaGeometry, theta, position) -> Tuple[np.n
     return A, b
 
 
+def _regular_constraints(geometry: DeltaGeometry, theta, what: str) -> Tuple[np.ndarray, np.ndarray]:
+    """A and diag(B) at theta, or KinematicsError naming ``what`` at a singular configuration."""
+    theta = _as_vector3(theta, "proximal angles")
+    if singularity_measure(geometry, theta) < 1e-9:
+        raise KinematicsError("%s: singular configuration at theta = %s deg"
+                              % (what, np.round(np.degrees(theta), 3)))
+    x = forward_kinematics(geometry, theta, check_limits=False)
+    return _constraint_matrices(geometry, theta, x)
+
+
 def jacobian(geometry: DeltaGeometry, theta) -> np.ndarray:
     """J(theta) = dh/dtheta (3, 3) m/rad, column i the gimbal-centre velocity per rad/s of leg i."""
-    theta = _as_vector3(theta, "proximal angles")
-    x = forward_kinematics(geometry, theta, check_limits=False)
-    A, b = _constraint_matrices(geometry, theta, x)
-    if singularity_measure(geometry, theta) < 1e-9:
-        raise KinematicsError("jacobian: singular configuration at theta = %s deg"
-                              % np.round(np.degrees(theta), 3))
+    A, b = _regular_constraints(geometry, theta, "jacobian")
     return np.linalg.solve(A, np.diag(b))
 
 
 def inverse_jacobian(geometry: DeltaGeometry, theta) -> np.ndarray:
     """J^-1(theta) (3, 3) rad/m, computed directly as B^-1 A (no matrix inversion)."""
-    theta = _as_vector3(theta, "proximal angles")
-    x = forward_kinematics(geometry, theta, check_limits=False)
-    A, b = _constraint_matrices(geometry, theta, x)
-    if singularity_measure(geometry, theta) < 1e-9:
-        raise KinematicsError("inverse_jacobian: singular configuration at theta = %s deg"
-                              % np.round(np.degrees(theta), 3))
+    A, b = _regular_constraints(geometry, theta, "inverse_jacobian")
     return A / b[:, None]
 
 
