@@ -24,6 +24,7 @@ DEVEL   := $(ROSENV) set +u; . $(WS)/devel/setup.bash; set -u;
 help:
 	@echo "make demo   install what is missing, build, print the robot's derived parameters"
 	@echo "make test   install what is missing, build, run the whole suite"
+	@echo "make bench  the benchmarks (p50/p99 on this machine)"
 
 # --- set-up -----------------------------------------------------------------------------------
 $(WS)/.apt: deps/debian-packages.txt
@@ -68,6 +69,9 @@ build: deps $(WS)/src/omnid
 # --- run --------------------------------------------------------------------------------------
 demo: build
 	@$(DEVEL) $(ROS_PY) -m omnid params
+
+bench: build
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid bench
 
 # --- tests ------------------------------------------------------------------------------------
 lint: build

@@ -4,8 +4,10 @@ import sys
 
 from hypothesis import HealthCheck, settings
 
-# Run the tests against the source tree, whichever Python runs them.
+# Run the tests against the source tree, whichever Python runs them; the test directory itself
+# too, for the helpers the test modules share (support.py).
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 settings.register_profile(
     "ci",

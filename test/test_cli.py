@@ -114,3 +114,34 @@ def test_bad_config_value_names_key(tmp_path):
     r = omnid("params", "--config", str(p))
     assert r.returncode == 2
     assert "sea.stiffness: expected a positive number, got -60.1" in r.stderr
+
+
+def test_emulate_serves_both_controllers_until_terminated(tmp_path):
+    import signal
+    import time
+
+    from omnid.link.messages import DeviceKind
+    from omnid.link.serial_link import LinkConfig, SerialLink
+
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
+    proc = subprocess.Popen([sys.executable, "-m", "omnid", "emulate", "--dir", str(tmp_path),
+                             "--robot", "omnid2"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, universal_newlines=True)
+    try:
+        paths = {k: str(tmp_path / "omnid2" / k) for k in ("delta", "base")}
+        deadline = time.monotonic() + 20.0
+        while not all(os.path.exists(p) for p in paths.values()):
+            assert proc.poll() is None, proc.stderr.read()
+            assert time.monotonic() < deadline, "the emulator links never appeared"
+            time.sleep(0.02)  # polling for the links, bounded by the deadline
+        for kind, address, name in ((DeviceKind.DELTA, 0x10, "delta"), (DeviceKind.BASE, 0x20, "base")):
+            link = SerialLink(LinkConfig(port=paths[name], address=address, kind=kind))
+            link.open()
+            assert link.handshake().device_kind == kind
+            link.close()
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert "delta emulator: %s" % paths["delta"] in out
+    assert not os.path.exists(paths["delta"])  # links removed on the way out

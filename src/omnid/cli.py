@@ -1,6 +1,6 @@
 """``python3 -m omnid <command>``: the robot model from the command line.
 
-Commands: params, manipulability, shares.  A bad argument or file prints one line on stderr
+Commands: params, manipulability, shares, emulate, bench.  A bad argument or file prints one line on stderr
 naming the problem and exits with status 2; nothing prints a traceback for bad input.
 """
 import argparse
@@ -137,6 +137,38 @@ def cmd_shares(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_emulate(args: argparse.Namespace) -> int:
+    """Serve emulated controllers on ptys until SIGINT/SIGTERM (hardware-free driver runs)."""
+    import os
+    import signal
+    import threading
+
+    from omnid.sim.firmware.runner import BaseEmulator, DeltaEmulator
+
+    devices = [d for d in args.devices.split(",") if d]
+    unknown = [d for d in devices if d not in ("delta", "base")]
+    if unknown or not devices:
+        raise OmnidError("--devices: expected delta and/or base, got %r" % args.devices)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    runners = []
+    try:
+        for i, name in enumerate(devices):
+            path = os.path.join(args.dir, args.robot, name)
+            make = DeltaEmulator if name == "delta" else BaseEmulator
+            runner = make(path, serial_number=args.serial + i,
+                          watchdog_ticks=max(1, int(round(args.watchdog * 800))))
+            runner.start()
+            runners.append(runner)
+            print("%s emulator: %s -> %s" % (name, path, os.path.realpath(path)), flush=True)
+        stop.wait()
+    finally:
+        for runner in runners:
+            runner.stop()
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="omnid", description="Omnid mocobot model tools (SI units, radians).")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
@@ -154,6 +186,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the body each grasp holds (with --hinge)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_manipulability)
+
+    p = sub.add_parser("emulate", help="serve emulated Delta/base controllers on ptys until "
+                       "interrupted")
+    p.add_argument("--dir", default="/tmp/omnid", help="where the stable links go (default "
+                   "/tmp/omnid)")
+    p.add_argument("--robot", default="omnid1", help="robot namespace (default omnid1)")
+    p.add_argument("--devices", default="delta,base", help="delta,base (default both)")
+    p.add_argument("--watchdog", type=float, default=0.05, help="firmware watchdog, s (default "
+                   "0.05)")
+    p.add_argument("--serial", type=int, default=1, help="serial number of the first device")
+    p.set_defaults(func=cmd_emulate)
+
+    sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
+                   "[--json] [--quick] [--list]")
 
     p = sub.add_parser("shares", help="each robot's share f_pay of the payload weight")
     p.add_argument("--payload", required=True, help="payload file (see config/payloads/)")
@@ -184,8 +230,12 @@ def _join_negative_vectors(argv: Sequence[str]) -> List[str]:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["bench"]:  # the bench runner parses its own options
+        from omnid.bench.runner import main as bench_main
+        return bench_main(argv[1:])
     parser = build_parser()
-    args = parser.parse_args(_join_negative_vectors(sys.argv[1:] if argv is None else argv))
+    args = parser.parse_args(_join_negative_vectors(argv))
     if not getattr(args, "command", None):
         parser.print_usage(sys.stderr)
         return EXIT_USAGE

@@ -1,0 +1,341 @@
+"""The message catalogue of the Delta and base controllers (docs/protocol.md is the contract).
+
+Every message is a small frozen dataclass with a fixed little-endian payload layout (``LAYOUT``)
+and a type byte (``TYPE``).  Raw values stay raw here — encoder ticks, status bits, the
+firmware's microsecond clock — so bags keep what the wire carried; ``to_state`` converts to SI
+units through the model's encoder functions.
+"""
+import enum
+import math
+import struct
+from dataclasses import dataclass
+from typing import Dict, Sequence, Tuple, Type
+
+import numpy as np
+
+from omnid.errors import OmnidError
+from omnid.model import sea
+from omnid.model.mecanum import MecanumGeometry
+
+_U16 = 0xFFFF
+_U32 = 0xFFFFFFFF
+
+
+class MessageError(OmnidError):
+    """A message the host is asked to send that the protocol cannot carry."""
+
+
+class DeviceKind(enum.IntEnum):
+    DELTA = 1
+    BASE = 2
+
+
+class MsgType(enum.IntEnum):
+    IDENTIFY = 0x01          # host -> any device: who are you?
+    IDENTITY = 0x81          # reply
+    DELTA_POLL = 0x10        # host -> Delta: sample and reply with telemetry
+    DELTA_COMMAND = 0x11     # host -> Delta: apply on arrival, no reply
+    DELTA_TELEMETRY = 0x90   # reply to DELTA_POLL
+    BASE_POLL = 0x20
+    BASE_COMMAND = 0x21
+    BASE_TELEMETRY = 0xA0
+
+
+class DeltaMode(enum.IntEnum):
+    """brake: motor brakes on (holds the payload with power off); torque: track the set-points;
+    hold: servo each actuator at the angle it had when hold began (springs keep compliance)."""
+
+    BRAKE = 0
+    TORQUE = 1
+    HOLD = 2
+
+
+class DeltaStatus(enum.IntFlag):
+    BRAKES_ENGAGED = 0x01
+    ENCODER_FAULT = 0x02
+    TORQUE_LIMIT = 0x04      # a set-point was clamped since the last telemetry
+    WATCHDOG = 0x08          # latched: no valid command within the watchdog; cleared by release
+    HOLDING = 0x10
+    TORQUE_ACTIVE = 0x20
+    COMMAND_REJECTED = 0x40  # the last command was invalid (non-finite or unknown mode)
+
+
+class CommandFlags(enum.IntFlag):
+    RELEASE_BRAKES = 0x01    # the explicit request that ends a brake (also clears WATCHDOG)
+
+
+class BaseCommandKind(enum.IntEnum):
+    STOP = 0
+    TWIST = 1                # values = (v_x m/s, v_y m/s, omega_z rad/s, unused)
+    WHEEL_SPEEDS = 2         # values = (fl, fr, rl, rr) rad/s
+
+
+class BaseStatus(enum.IntFlag):
+    STOPPED = 0x01           # wheels commanded to zero by stop, watchdog or fault
+    WATCHDOG = 0x02          # latched; cleared by a command with RELEASE_BRAKES
+    MOTOR_FAULT = 0x04
+    ENCODER_FAULT = 0x08
+    SPEED_LIMIT = 0x10       # wheel speeds were scaled to the limit since the last telemetry
+    COMMAND_REJECTED = 0x40
+
+
+_F32_MAX = 3.4028234663852886e38
+
+
+def _int(value: int, low: int, high: int, what: str, expected: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        raise MessageError("%s: expected %s, got %r" % (what, expected, value))
+    return int(value)
+
+
+def _u(value: int, mask: int, what: str) -> int:
+    return _int(value, 0, mask, what, "0..%d" % mask)
+
+
+def _finite(values: Sequence[float], n: int, what: str) -> Tuple[float, ...]:
+    """n numbers that a little-endian f32 carries: finite and within float32's range."""
+    try:
+        vals = tuple(float(v) for v in values)
+    except (TypeError, ValueError):
+        raise MessageError("%s: expected %d numbers, got %r" % (what, n, values))
+    if len(vals) != n or not all(math.isfinite(v) and abs(v) <= _F32_MAX for v in vals):
+        raise MessageError("%s: expected %d finite numbers (within float32's range), got %r"
+                           % (what, n, values))
+    return vals
+
+
+class _Empty:
+    """A message without payload (identify, polls)."""
+
+    LAYOUT = struct.Struct("<")
+
+    def pack(self) -> bytes:
+        return b""
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "_Empty":
+        return cls()
+
+
+@dataclass(frozen=True)
+class Identify(_Empty):
+    TYPE = MsgType.IDENTIFY
+
+
+@dataclass(frozen=True)
+class Identity:
+    """device_kind (DeviceKind), protocol_version, firmware_version (major << 8 | minor), serial."""
+
+    device_kind: int
+    protocol_version: int
+    firmware_version: int
+    serial_number: int
+    TYPE = MsgType.IDENTITY
+    LAYOUT = struct.Struct("<BBHI")
+
+    def pack(self) -> bytes:
+        return self.LAYOUT.pack(_u(self.device_kind, 0xFF, "device_kind"),
+                                _u(self.protocol_version, 0xFF, "protocol_version"),
+                                _u(self.firmware_version, _U16, "firmware_version"),
+                                _u(self.serial_number, _U32, "serial_number"))
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "Identity":
+        return cls(*cls.LAYOUT.unpack(payload))
+
+    def describe(self) -> str:
+        try:
+            kind = DeviceKind(self.device_kind).name.lower()
+        except ValueError:
+            kind = "unknown device kind %d" % self.device_kind
+        return "%s controller, protocol %d, firmware %d.%d, serial %d" % (
+            kind, self.protocol_version, self.firmware_version >> 8, self.firmware_version & 0xFF,
+            self.serial_number)
+
+
+@dataclass(frozen=True)
+class DeltaPoll(_Empty):
+    TYPE = MsgType.DELTA_POLL
+
+
+@dataclass(frozen=True)
+class DeltaCommand:
+    """mode (DeltaMode), joint torque set-points (3,) Nm, flags (CommandFlags)."""
+
+    mode: int
+    torques: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    flags: int = 0
+    TYPE = MsgType.DELTA_COMMAND
+    LAYOUT = struct.Struct("<BB3f")
+
+    def pack(self) -> bytes:
+        return self.LAYOUT.pack(_u(self.mode, 0xFF, "mode"), _u(self.flags, 0xFF, "flags"),
+                                *_finite(self.torques, 3, "torques"))
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "DeltaCommand":
+        mode, flags, t1, t2, t3 = cls.LAYOUT.unpack(payload)
+        return cls(mode, (t1, t2, t3), flags)
+
+
+@dataclass(frozen=True)
+class DeltaState:
+    """Delta telemetry in SI units: angles rad, torques Nm, firmware time s."""
+
+    proximal_angles: np.ndarray   # theta (3,)
+    actuator_angles: np.ndarray   # phi (3,)
+    gimbal_angles: np.ndarray     # alpha (3,) (x, y, z)
+    spring_torques: np.ndarray    # k (phi - theta) from the tick difference (3,)
+    joint_torques: np.ndarray     # as measured by the joint controllers (3,)
+    status: DeltaStatus
+    applied_sequence: int
+    firmware_time: float
+
+
+@dataclass(frozen=True)
+class DeltaCalibration:
+    """Encoder zeros (the raw reading at angle 0) and the SEA parameters (stiffness, bits)."""
+
+    proximal_zero: Tuple[int, int, int] = (0, 0, 0)
+    actuator_zero: Tuple[int, int, int] = (0, 0, 0)
+    gimbal_zero: Tuple[int, int, int] = (0, 0, 0)
+    spring: sea.SeaParameters = sea.SeaParameters()
+    gimbal_bits: int = sea.GIMBAL_ENCODER_BITS
+
+
+@dataclass(frozen=True)
+class DeltaTelemetry:
+    """Raw reply to a poll: 23-bit proximal and actuator ticks, 12-bit gimbal ticks, measured
+    joint torques (Nm), status bits, last applied command sequence, firmware clock (us), and the
+    sequence number of the poll it answers (so a late reply is never taken for a newer one's)."""
+
+    proximal_ticks: Tuple[int, int, int]
+    actuator_ticks: Tuple[int, int, int]
+    gimbal_ticks: Tuple[int, int, int]
+    joint_torques: Tuple[float, float, float]
+    status: int
+    applied_sequence: int
+    firmware_time_us: int
+    poll_sequence: int = 0
+    TYPE = MsgType.DELTA_TELEMETRY
+    LAYOUT = struct.Struct("<3I3I3H3fHHIH")
+
+    def pack(self) -> bytes:
+        return self.LAYOUT.pack(
+            *[_u(t, (1 << 23) - 1, "proximal_ticks") for t in self.proximal_ticks],
+            *[_u(t, (1 << 23) - 1, "actuator_ticks") for t in self.actuator_ticks],
+            *[_u(t, (1 << 12) - 1, "gimbal_ticks") for t in self.gimbal_ticks],
+            *_finite(self.joint_torques, 3, "joint_torques"),
+            _u(self.status, _U16, "status"), _u(self.applied_sequence, _U16, "applied_sequence"),
+            _u(self.firmware_time_us, _U32, "firmware_time_us"),
+            _u(self.poll_sequence, _U16, "poll_sequence"))
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "DeltaTelemetry":
+        v = cls.LAYOUT.unpack(payload)
+        return cls(v[0:3], v[3:6], v[6:9], v[9:12], v[12], v[13], v[14], v[15])
+
+    def to_state(self, calibration: DeltaCalibration = DeltaCalibration()) -> DeltaState:
+        """SI units through the model's wrap-around-safe encoder conversions.
+
+        Ticks beyond an encoder's range (the frame passed its CRC but the firmware misbehaved)
+        raise omnid.model.sea.EncoderError, which callers treat like a lost reply.
+        """
+        bits = calibration.spring.encoder_bits
+        theta = sea.ticks_to_radians(np.array(self.proximal_ticks), bits,
+                                     np.array(calibration.proximal_zero))
+        phi = sea.ticks_to_radians(np.array(self.actuator_ticks), bits,
+                                   np.array(calibration.actuator_zero))
+        alpha = sea.ticks_to_radians(np.array(self.gimbal_ticks), calibration.gimbal_bits,
+                                     np.array(calibration.gimbal_zero))
+        deflection_zero = np.array(calibration.actuator_zero, dtype=np.int64) - np.array(
+            calibration.proximal_zero, dtype=np.int64)
+        tau = sea.spring_torque_from_ticks(calibration.spring, np.array(self.actuator_ticks),
+                                           np.array(self.proximal_ticks), deflection_zero)
+        return DeltaState(theta, phi, alpha, tau, np.array(self.joint_torques, dtype=float),
+                          DeltaStatus(self.status), self.applied_sequence,
+                          self.firmware_time_us * 1e-6)
+
+
+@dataclass(frozen=True)
+class BasePoll(_Empty):
+    TYPE = MsgType.BASE_POLL
+
+
+@dataclass(frozen=True)
+class BaseCommand:
+    """kind (BaseCommandKind), four values (see BaseCommandKind), flags (CommandFlags)."""
+
+    kind: int
+    values: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    flags: int = 0
+    TYPE = MsgType.BASE_COMMAND
+    LAYOUT = struct.Struct("<BB4f")
+
+    def pack(self) -> bytes:
+        return self.LAYOUT.pack(_u(self.kind, 0xFF, "kind"), _u(self.flags, 0xFF, "flags"),
+                                *_finite(self.values, 4, "values"))
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "BaseCommand":
+        kind, flags, *values = cls.LAYOUT.unpack(payload)
+        return cls(kind, tuple(values), flags)
+
+    @classmethod
+    def twist(cls, vx: float, vy: float, wz: float, flags: int = 0) -> "BaseCommand":
+        return cls(BaseCommandKind.TWIST, (vx, vy, wz, 0.0), flags)
+
+
+@dataclass(frozen=True)
+class BaseState:
+    """Base telemetry in SI units: wheel angles rad (from counts), wheel speeds rad/s."""
+
+    wheel_ticks: Tuple[int, int, int, int]
+    wheel_angles: np.ndarray
+    wheel_speeds: np.ndarray
+    status: BaseStatus
+    applied_sequence: int
+    firmware_time: float
+
+
+@dataclass(frozen=True)
+class BaseTelemetry:
+    """Raw reply to a base poll: four free-running signed 32-bit wheel counts (fl, fr, rl, rr),
+    wheel speeds (rad/s), status bits, last applied command sequence, firmware clock (us), the
+    sequence number of the poll it answers."""
+
+    wheel_ticks: Tuple[int, int, int, int]
+    wheel_speeds: Tuple[float, float, float, float]
+    status: int
+    applied_sequence: int
+    firmware_time_us: int
+    poll_sequence: int = 0
+    TYPE = MsgType.BASE_TELEMETRY
+    LAYOUT = struct.Struct("<4i4fHHIH")
+
+    def pack(self) -> bytes:
+        ticks = [_int(t, -(1 << 31), (1 << 31) - 1, "wheel_ticks", "signed 32-bit counts")
+                 for t in self.wheel_ticks]
+        return self.LAYOUT.pack(*ticks, *_finite(self.wheel_speeds, 4, "wheel_speeds"),
+                                _u(self.status, _U16, "status"),
+                                _u(self.applied_sequence, _U16, "applied_sequence"),
+                                _u(self.firmware_time_us, _U32, "firmware_time_us"),
+                                _u(self.poll_sequence, _U16, "poll_sequence"))
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "BaseTelemetry":
+        v = cls.LAYOUT.unpack(payload)
+        return cls(v[0:4], v[4:8], v[8], v[9], v[10], v[11])
+
+    def to_state(self, geometry: MecanumGeometry) -> BaseState:
+        angles = np.array(self.wheel_ticks, dtype=float) * (2.0 * math.pi / geometry.encoder_ticks_per_rev)
+        return BaseState(tuple(self.wheel_ticks), angles, np.array(self.wheel_speeds, dtype=float),
+                         BaseStatus(self.status), self.applied_sequence,
+                         self.firmware_time_us * 1e-6)
+
+
+Message = object
+CATALOGUE = {cls.TYPE: cls for cls in (
+    Identify, Identity, DeltaPoll, DeltaCommand, DeltaTelemetry, BasePoll, BaseCommand,
+    BaseTelemetry)}  # type: Dict[int, Type]
+PAYLOAD_SIZES = {t: cls.LAYOUT.size for t, cls in CATALOGUE.items()}  # type: Dict[int, int]

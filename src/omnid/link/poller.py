@@ -1,0 +1,318 @@
+"""The host-clocked control tick of one device, with staleness in tiers, and its thread.
+
+One tick (docs/protocol.md): poll; the firmware replies with telemetry; the command function
+computes this tick's command from it at once; the command is written; the firmware reports its
+sequence number in the next reply.  The command function runs inside the tick (the 100 Hz loop has
+no topic hop); it must be fast and must not block.
+
+Tiers, so a scheduling hiccup on a busy PC is not a fault:
+- a missed reply is polled again within the same tick, while the tick's budget lasts;
+- ``stale_after_ticks`` consecutive ticks without telemetry make the link STALE: the command
+  function is told so (controllers answer with hold) and the link leaves STALE by itself on the
+  next fresh telemetry;
+- STALE for longer than ``lost_after`` seconds, or the port failing, makes it LOST: the poller
+  sends the device's brake command once if the port still works, then stops commanding, so the
+  firmware's watchdog brakes in any case.  It keeps polling (and reopening the port) and returns
+  to OK by itself; the firmware stays braked until a command explicitly releases it.
+"""
+import enum
+import logging
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, List, Optional, Type
+
+from omnid.link.messages import (BaseCommand, BaseCommandKind, BasePoll, BaseTelemetry,
+                                 DeltaCommand, DeltaMode, DeltaPoll, DeltaTelemetry)
+from omnid.link.serial_link import LinkDown, LinkError, SerialLink
+from omnid.errors import OmnidError
+
+_log = logging.getLogger(__name__)
+
+
+class LinkState(enum.Enum):
+    CONNECTING = "connecting"  # never connected yet
+    OK = "ok"
+    STALE = "stale"
+    LOST = "lost"
+
+
+@dataclass(frozen=True)
+class PollerConfig:
+    """rate_hz: ticks per second; max_attempts: polls per tick (first try + retries);
+    attempt_budget: fraction of the tick period the attempts may use; stale_after_ticks;
+    lost_after (s); reconnect_interval (s) between attempts to reopen a lost port."""
+
+    rate_hz: float = 100.0
+    max_attempts: int = 3
+    attempt_budget: float = 0.6
+    stale_after_ticks: int = 3
+    lost_after: float = 0.5
+    reconnect_interval: float = 0.25
+
+    def __post_init__(self) -> None:
+        if not self.rate_hz > 0 or not 0 < self.attempt_budget <= 1:
+            raise OmnidError("poller: expected rate_hz > 0 and 0 < attempt_budget <= 1, got %r, %r"
+                             % (self.rate_hz, self.attempt_budget))
+        if self.max_attempts < 1 or self.stale_after_ticks < 1:
+            raise OmnidError("poller: expected max_attempts >= 1 and stale_after_ticks >= 1, "
+                             "got %r, %r" % (self.max_attempts, self.stale_after_ticks))
+        if not self.lost_after > 0 or not self.reconnect_interval > 0:
+            raise OmnidError("poller: expected lost_after > 0 and reconnect_interval > 0, got "
+                             "%r, %r" % (self.lost_after, self.reconnect_interval))
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass(frozen=True)
+class DeviceProfile:
+    """What the poller needs to know of a device: its poll, its telemetry, its safe command."""
+
+    poll: object
+    telemetry_type: Type
+    brake_command: object
+
+
+DELTA = DeviceProfile(DeltaPoll(), DeltaTelemetry, DeltaCommand(DeltaMode.BRAKE))
+BASE = DeviceProfile(BasePoll(), BaseTelemetry, BaseCommand(BaseCommandKind.STOP))
+
+
+@dataclass(frozen=True)
+class TickInput:
+    """What the command function sees: the latest telemetry (fresh this tick or not), its age."""
+
+    tick: int
+    now: float
+    state: LinkState
+    telemetry: Optional[object]
+    fresh: bool
+    telemetry_age: Optional[float]
+
+
+@dataclass(frozen=True)
+class TickReport:
+    """What happened in one tick (for the owner's diagnostics and for tests)."""
+
+    tick: int
+    started: float
+    state: LinkState
+    telemetry: Optional[object]
+    fresh: bool
+    attempts: int
+    command: Optional[object]
+    command_sequence: Optional[int]
+    acknowledged: Optional[bool]   # did this telemetry report the previous tick's command?
+    error: str
+
+
+CommandFn = Callable[[TickInput], Optional[object]]
+
+
+class DevicePoller:
+    """Runs ticks on a SerialLink; owns the link (call it from one thread only)."""
+
+    def __init__(self, link: SerialLink, profile: DeviceProfile, command_fn: CommandFn,
+                 config: PollerConfig = PollerConfig()) -> None:
+        self.link = link
+        self.profile = profile
+        self.command_fn = command_fn
+        self.config = config
+        self.state = LinkState.CONNECTING
+        self.tick_count = 0
+        self.missed_ticks = 0
+        self.last_error = ""
+        self.acknowledged = 0
+        self.unacknowledged = 0
+        self._telemetry = None  # type: Optional[object]
+        self._telemetry_time = None  # type: Optional[float]
+        self._stale_since = None  # type: Optional[float]
+        self._next_reconnect = 0.0
+        self._brake_sent = False
+        self._last_command_sequence = None  # type: Optional[int]
+
+    def connect(self) -> None:
+        """Open and handshake now; raises LinkError (naming the port) on failure."""
+        self.link.open()
+        try:
+            self.link.handshake()
+        except LinkError:
+            self.link.close()
+            raise
+        self._last_command_sequence = None
+
+    def _reconnect(self, now: float) -> bool:
+        if now < self._next_reconnect:
+            return False
+        self._next_reconnect = now + self.config.reconnect_interval
+        try:
+            self.connect()
+        except LinkError as e:
+            self.last_error = str(e)
+            return False
+        if self.state is not LinkState.CONNECTING:
+            self.link.stats.update(reconnects=1)
+        return True
+
+    def _lose(self, error: str) -> None:
+        self.state = LinkState.LOST
+        self.last_error = error
+
+    def tick(self, now: float) -> TickReport:
+        """One control tick started at ``now`` (monotonic s)."""
+        self.tick_count += 1
+        cfg = self.config
+        if not self.link.is_open and not self._reconnect(now):
+            if self.state is not LinkState.CONNECTING:
+                self._lose(self.last_error)
+            return self._report(now, None, False, 0, None, None, None)
+        telemetry, attempts = None, 0
+        budget_end = now + cfg.attempt_budget * cfg.period
+        try:
+            while attempts < cfg.max_attempts:
+                remaining = budget_end - self.link.clock()
+                if remaining <= 0 and attempts > 0:
+                    break
+                attempts += 1
+                timeout = max(min(self.link.config.reply_timeout, remaining), 1e-4)
+                packet = self.link.request(self.profile.poll, self.profile.telemetry_type, timeout)
+                if packet is not None:
+                    telemetry = packet.message
+                    break
+        except LinkDown as e:
+            self._lose(str(e))
+            self._next_reconnect = now + cfg.reconnect_interval
+            return self._report(now, None, False, attempts, None, None, None)
+
+        acknowledged = None  # type: Optional[bool]
+        if telemetry is not None:
+            if self._last_command_sequence is not None:
+                acknowledged = telemetry.applied_sequence == self._last_command_sequence
+                if acknowledged:
+                    self.acknowledged += 1
+                else:
+                    self.unacknowledged += 1
+            self._telemetry, self._telemetry_time = telemetry, now
+            self.missed_ticks = 0
+            self._stale_since = None
+            self._brake_sent = False
+            self.state = LinkState.OK
+        else:
+            self.missed_ticks += 1
+            if self.missed_ticks >= cfg.stale_after_ticks:
+                if self._stale_since is None:
+                    self._stale_since = now
+                if self.state is not LinkState.LOST:
+                    self.state = LinkState.STALE
+                if now - self._stale_since >= cfg.lost_after:
+                    self._lose("no telemetry for %.3f s" % (now - self._stale_since))
+
+        command = None
+        sequence = None
+        try:
+            if self.state is LinkState.LOST:
+                if not self._brake_sent:
+                    command = self.profile.brake_command
+                    sequence = self.link.send(command)
+                    self._brake_sent = True
+            else:
+                age = None if self._telemetry_time is None else now - self._telemetry_time
+                try:
+                    command = self.command_fn(TickInput(self.tick_count, now, self.state,
+                                                        self._telemetry, telemetry is not None, age))
+                except Exception as e:  # noqa: BLE001 - a controller bug must not kill the link
+                    _log.exception("command function failed; sending the brake command")
+                    self.last_error = "command function failed: %r" % (e,)
+                    command = self.profile.brake_command
+                if command is not None:
+                    sequence = self.link.send(command)
+        except LinkDown as e:
+            self._lose(str(e))
+            self._next_reconnect = now + cfg.reconnect_interval
+        if sequence is not None:
+            self._last_command_sequence = sequence
+        return self._report(now, telemetry, telemetry is not None, attempts, command, sequence,
+                            acknowledged)
+
+    def _report(self, now: float, telemetry: Optional[object], fresh: bool, attempts: int,
+                command: Optional[object], sequence: Optional[int],
+                acknowledged: Optional[bool]) -> TickReport:
+        return TickReport(self.tick_count, now, self.state, telemetry, fresh, attempts, command,
+                          sequence, acknowledged, self.last_error)
+
+
+class LinkRunner:
+    """The thread that owns one device's port and runs its ticks at the configured rate.
+
+    Other threads only read :meth:`latest` and the link's statistics; ``on_report`` (optional)
+    is called in the tick thread with each TickReport and must return at once (e.g. enqueue).
+    """
+
+    def __init__(self, poller: DevicePoller, on_report: Optional[Callable[[TickReport], None]] = None,
+                 clock: Callable[[], float] = time.monotonic, name: str = "omnid-link") -> None:
+        self.poller = poller
+        self.on_report = on_report
+        self.clock = clock
+        self.overruns = 0
+        self._lock = threading.Lock()
+        self._latest = None  # type: Optional[TickReport]
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> "LinkRunner":
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        self._thread.join(timeout)
+        self.poller.link.close()
+
+    def __enter__(self) -> "LinkRunner":
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def latest(self) -> Optional[TickReport]:
+        with self._lock:
+            return self._latest
+
+    def _run(self) -> None:
+        period = self.poller.config.period
+        next_tick = self.clock()
+        while not self._stop.is_set():
+            try:
+                report = self.poller.tick(self.clock())
+            except Exception:  # noqa: BLE001 - keep owning the port; the firmware watchdog brakes
+                _log.exception("link tick failed")
+                self.poller.link.close()
+                self._stop.wait(self.poller.config.reconnect_interval)
+                continue
+            with self._lock:
+                self._latest = report
+            if self.on_report is not None:
+                self.on_report(report)
+            next_tick += period
+            now = self.clock()
+            if next_tick < now:  # overran: skip the ticks we missed rather than bunching them
+                self.overruns += 1
+                next_tick = now
+            self._stop.wait(max(0.0, next_tick - now))
+
+
+class ReportLog:
+    """A thread-safe list of tick reports, handy as ``on_report`` in tests and tools."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._items = []  # type: List[TickReport]
+
+    def __call__(self, report: TickReport) -> None:
+        with self._lock:
+            self._items.append(report)
+
+    def items(self) -> List[TickReport]:
+        with self._lock:
+            return list(self._items)

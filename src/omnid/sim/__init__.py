@@ -1,0 +1,1 @@
+"""Simulation of the Omnid's hardware: firmware emulators behind pseudo-terminals."""

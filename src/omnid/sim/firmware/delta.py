@@ -1,0 +1,259 @@
+"""The emulated Delta controller: three SEA torque loops at 800 Hz, encoders, brakes, watchdog.
+
+Per joint i the spring torque is tau_i = k (phi_i - theta_i) (Nm; phi the actuator angle before
+the spring, theta the proximal angle after it, rad, docs/conventions.md).  The joint controllers'
+closed torque loop is modelled by its response: in torque mode phi follows a well-damped
+second-order system toward phi_target = theta_q + tau_set / k (theta_q the 23-bit encoder
+reading), with natural frequency ``natural_frequency_hz`` (22 Hz) and damping ratio
+``damping_ratio`` (0.9), so a 5 Nm step on a blocked joint settles within 2 % in about 35 ms
+(the paper: under 0.1 s; bandwidth 20-30 Hz).  The encoder's velocity estimate of theta is fed
+forward, so the torque error obeys that response whether or not the joint moves (a joint
+swinging at constant speed does not make the torque lag).  Hold servoes phi the same way to the phi held when
+hold began; brake freezes phi (phi' = 0).  The spring torques act on the plant
+(omnid.sim.firmware.plants) every tick.
+
+Modes, flags, status bits, the torque clamp and the watchdog follow docs/protocol.md; telemetry
+reports theta and phi as 23-bit ticks, alpha as 12-bit ticks (omnid.model.sea.radians_to_ticks
+with configurable zeros) and the measured torques k x (tick difference), exact to one count.
+A non-finite plant angle is a failed encoder read: the firmware brakes (event ("brake",
+"encoder_fault")), reports ENCODER_FAULT and its last good readings, refuses RELEASE_BRAKES
+while the fault lasts, and leaves the plant unstepped until the readings are finite again.
+"""
+import math
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from omnid.link import frames
+from omnid.link.messages import (
+    DeltaCommand, DeltaMode, DeltaPoll, DeltaStatus, DeltaTelemetry, DeviceKind, Identity)
+from omnid.model import sea
+from omnid.sim.firmware.core import (
+    DEFAULT_WATCHDOG_TICKS, DT, FirmwareCore, FirmwareError, check_int)
+from omnid.sim.firmware.plants import BlockedJoints
+
+DELTA_ADDRESS = 0x10
+HOME_THETA = math.radians(36.6)
+"""rad: the paper's home pose, every leg (the default plant sits there)."""
+
+
+def second_order_transition(natural_frequency_hz: float, damping_ratio: float,
+                            dt: float) -> np.ndarray:
+    """(2, 2) exact one-step transition of e'' = -w^2 e - 2 zeta w e' for the state (e, e').
+
+    e is the tracking error (rad), w = 2 pi natural_frequency_hz (rad/s), dt in s: the matrix
+    exponential of [[0, 1], [-w^2, -2 zeta w]] dt by scaling and squaring of its Taylor series
+    (valid for any damping, under-, critically or over-damped).
+    """
+    for name, value in (("natural_frequency_hz", natural_frequency_hz),
+                        ("damping_ratio", damping_ratio), ("dt", dt)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(float(value)) or float(value) <= 0.0:
+            raise FirmwareError("%s: expected a positive number, got %r" % (name, value))
+    w = 2.0 * math.pi * float(natural_frequency_hz)
+    m = np.array([[0.0, 1.0], [-w * w, -2.0 * float(damping_ratio) * w]]) * float(dt)
+    norm = float(np.abs(m).sum(axis=1).max())
+    squarings = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
+    a = m / float(1 << squarings)
+    term = np.eye(2)
+    result = np.eye(2)
+    for k in range(1, 18):
+        term = term @ a / k
+        result = result + term
+    for _ in range(squarings):
+        result = result @ result
+    return result
+
+
+def _ticks3(values: Sequence[int], bits: int, name: str) -> np.ndarray:
+    if not hasattr(values, "__len__") or len(values) != 3:
+        raise FirmwareError("%s: expected 3 tick counts, got %r" % (name, values))
+    return np.array([check_int(v, name, 0, (1 << bits) - 1) for v in values], dtype=np.int64)
+
+
+class DeltaFirmware(FirmwareCore):
+    """The Delta controller.  Power-on state: braked, phi = theta (springs relaxed).
+
+    plant: a Delta plant (default BlockedJoints at the home pose); serial_number, device_kind,
+    protocol_version, firmware_version (major << 8 | minor): what IDENTITY reports;
+    params: the SEA (stiffness k Nm/rad, torque_limit Nm, encoder bits); natural_frequency_hz,
+    damping_ratio: the torque loop's response; watchdog_ticks: loop ticks (40 = 50 ms);
+    proximal_zero, actuator_zero (23-bit), gimbal_zero (gimbal_bits): the encoder reading at
+    angle 0 (3 each); frame_version: see FirmwareCore.
+    """
+
+    POLL = DeltaPoll
+    COMMAND = DeltaCommand
+    WATCHDOG_EVENT = "brake"
+
+    def __init__(self, plant: Optional[object] = None, serial_number: int = 0,
+                 address: int = DELTA_ADDRESS, device_kind: int = int(DeviceKind.DELTA),
+                 protocol_version: int = frames.PROTOCOL_VERSION, firmware_version: int = 0x0100,
+                 params: sea.SeaParameters = sea.SeaParameters(),
+                 natural_frequency_hz: float = 22.0, damping_ratio: float = 0.9,
+                 watchdog_ticks: int = DEFAULT_WATCHDOG_TICKS,
+                 proximal_zero: Sequence[int] = (0, 0, 0),
+                 actuator_zero: Sequence[int] = (0, 0, 0),
+                 gimbal_zero: Sequence[int] = (0, 0, 0),
+                 gimbal_bits: int = sea.GIMBAL_ENCODER_BITS,
+                 frame_version: int = frames.PROTOCOL_VERSION) -> None:
+        identity = Identity(check_int(device_kind, "device_kind", 0, 255),
+                            check_int(protocol_version, "protocol_version", 0, 255),
+                            check_int(firmware_version, "firmware_version", 0, 0xFFFF),
+                            check_int(serial_number, "serial_number", 0, 0xFFFFFFFF))
+        super().__init__(address, identity, watchdog_ticks, frame_version)
+        if not isinstance(params, sea.SeaParameters):
+            raise FirmwareError("params: expected omnid.model.sea.SeaParameters, got %r"
+                                % (params,))
+        self.params = params
+        self.plant = plant if plant is not None else BlockedJoints(np.full(3, HOME_THETA))
+        for method in ("proximal_angles", "gimbal_angles", "step"):
+            if not callable(getattr(self.plant, method, None)):
+                raise FirmwareError("plant: expected an object with %s(), got %r"
+                                    % (method, self.plant))
+        self.gimbal_bits = check_int(gimbal_bits, "gimbal_bits", 1, 16)
+        bits = params.encoder_bits
+        self.proximal_zero = _ticks3(proximal_zero, bits, "proximal_zero")
+        self.actuator_zero = _ticks3(actuator_zero, bits, "actuator_zero")
+        self.gimbal_zero = _ticks3(gimbal_zero, self.gimbal_bits, "gimbal_zero")
+        self._transition = second_order_transition(natural_frequency_hz, damping_ratio, DT)
+        self._resolution = params.angle_resolution
+        self._phi = np.array(self.plant.proximal_angles(), dtype=float).reshape(3)
+        self._phi_dot = np.zeros(3)
+        self._theta_q = np.round(self._phi / self._resolution) * self._resolution
+        self._phi_hold = self._phi.copy()
+        self._tau_set = np.zeros(3)
+        self._mode = DeltaMode.BRAKE
+        self.torque_limited = False  # a set-point was clamped since the last telemetry
+        self.encoder_fault = False  # the last encoder read failed (a non-finite plant angle)
+        readings = self._read()
+        if readings is None:
+            raise FirmwareError("plant: expected finite initial angles, got %r"
+                                % (self.plant.proximal_angles(),))
+        self._last_readings = readings
+
+    # -- state, for tests and tools -------------------------------------------------------------
+    @property
+    def mode(self) -> DeltaMode:
+        """The mode in force (BRAKE while the brakes are engaged)."""
+        return self._mode
+
+    @property
+    def brakes_engaged(self) -> bool:
+        return self._mode == DeltaMode.BRAKE
+
+    def actuator_angles(self) -> np.ndarray:
+        """phi (3,) rad, exact (not quantised)."""
+        return self._phi.copy()
+
+    def torque_setpoints(self) -> np.ndarray:
+        """The clamped set-points in force (3,) Nm."""
+        return self._tau_set.copy()
+
+    def spring_torques(self) -> np.ndarray:
+        """k (phi - theta) (3,) Nm, exact (not quantised): what acts on the plant."""
+        return self.params.stiffness * (self._phi - np.asarray(self.plant.proximal_angles()))
+
+    def status(self) -> DeltaStatus:
+        """The status bits the next telemetry would carry."""
+        s = DeltaStatus(0)
+        if self._mode == DeltaMode.BRAKE:
+            s |= DeltaStatus.BRAKES_ENGAGED
+        elif self._mode == DeltaMode.HOLD:
+            s |= DeltaStatus.HOLDING
+        else:
+            s |= DeltaStatus.TORQUE_ACTIVE
+        if self.encoder_fault:
+            s |= DeltaStatus.ENCODER_FAULT
+        if self.torque_limited:
+            s |= DeltaStatus.TORQUE_LIMIT
+        if self.watchdog_latched:
+            s |= DeltaStatus.WATCHDOG
+        if self.command_rejected:
+            s |= DeltaStatus.COMMAND_REJECTED
+        return s
+
+    # -- the loop -------------------------------------------------------------------------------
+    def _read(self) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """(theta (3,), alpha (3,)) rad from the plant, or None if a reading is not finite."""
+        theta = np.asarray(self.plant.proximal_angles(), dtype=float).reshape(3)
+        alpha = np.asarray(self.plant.gimbal_angles(), dtype=float).reshape(3)
+        if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(alpha))):
+            return None
+        return theta, alpha
+
+    def _step(self, dt: float) -> None:
+        readings = self._read()
+        if readings is None:  # an encoder read failed: brake, report, leave the plant alone
+            if not self.encoder_fault:
+                self.encoder_fault = True
+                self._set_mode(DeltaMode.BRAKE)
+                self._event("brake", "encoder_fault")
+            return
+        self.encoder_fault = False
+        self._last_readings = readings
+        theta = readings[0]
+        theta_q = np.round(theta / self._resolution) * self._resolution
+        theta_q_dot = (theta_q - self._theta_q) / dt  # the encoder's velocity estimate
+        self._theta_q = theta_q
+        if self._mode == DeltaMode.BRAKE:
+            self._phi_dot[:] = 0.0
+        else:
+            if self._mode == DeltaMode.TORQUE:
+                target = theta_q + self._tau_set / self.params.stiffness
+                target_dot = theta_q_dot
+            else:
+                target = self._phi_hold
+                target_dot = np.zeros(3)
+            a = self._transition
+            e = self._phi - target
+            v = self._phi_dot - target_dot
+            self._phi = target + target_dot * dt + a[0, 0] * e + a[0, 1] * v
+            self._phi_dot = target_dot + a[1, 0] * e + a[1, 1] * v
+        self.plant.step(dt, self.params.stiffness * (self._phi - theta))
+
+    def _on_watchdog(self) -> None:
+        self._set_mode(DeltaMode.BRAKE)
+
+    def _set_mode(self, mode: DeltaMode) -> None:
+        if mode == DeltaMode.HOLD and self._mode != DeltaMode.HOLD:
+            self._phi_hold = self._phi.copy()
+        if mode == DeltaMode.BRAKE:
+            self._phi_dot[:] = 0.0
+        self._mode = mode
+
+    # -- commands and telemetry -----------------------------------------------------------------
+    def _valid(self, command: DeltaCommand) -> bool:
+        return command.mode in (m.value for m in DeltaMode) and all(
+            math.isfinite(t) for t in command.torques)
+
+    def _apply(self, command: DeltaCommand, release: bool) -> bool:
+        mode = DeltaMode(command.mode)
+        if mode == DeltaMode.TORQUE:
+            tau = np.array(command.torques, dtype=float)
+            limit = self.params.torque_limit
+            clamped = np.clip(tau, -limit, limit)
+            if np.any(clamped != tau):
+                self.torque_limited = True
+            self._tau_set = clamped
+        braked = self._mode == DeltaMode.BRAKE
+        if braked and (not release or self.encoder_fault):
+            return False  # applied as brake: the brakes stay on
+        self._set_mode(mode)
+        return braked and mode != DeltaMode.BRAKE
+
+    def _telemetry(self) -> DeltaTelemetry:
+        bits = self.params.encoder_bits
+        readings = self._read()  # sampled now; the last good reads if this one fails
+        theta, alpha = readings if readings is not None else self._last_readings
+        prox = sea.radians_to_ticks(theta, bits, self.proximal_zero)
+        act = sea.radians_to_ticks(self._phi, bits, self.actuator_zero)
+        gim = sea.radians_to_ticks(alpha, self.gimbal_bits, self.gimbal_zero)
+        tau = sea.spring_torque_from_ticks(self.params, act, prox,
+                                           self.actuator_zero - self.proximal_zero)
+        return DeltaTelemetry(tuple(int(t) for t in prox), tuple(int(t) for t in act),
+                              tuple(int(t) for t in gim), tuple(float(t) for t in tau),
+                              int(self.status()), self.applied_sequence, self.firmware_time_us)
+
+    def _after_telemetry(self) -> None:
+        self.torque_limited = False

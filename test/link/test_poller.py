@@ -1,0 +1,167 @@
+"""The tick engine's tiers, driven tick by tick with a scripted link (no port, no threads)."""
+from typing import List, Optional
+
+import pytest
+
+from omnid.errors import OmnidError
+from omnid.link.codec import Packet
+from omnid.link.messages import DeltaCommand, DeltaMode, DeltaTelemetry
+from omnid.link.poller import DELTA, DevicePoller, LinkState, PollerConfig
+from omnid.link.serial_link import LinkConfig, LinkDown, LinkStats
+from omnid.link.messages import DeviceKind
+
+PERIOD = 0.01
+
+
+class ScriptedLink:
+    """Stands in for SerialLink: replies (or not) as the test says; time only moves when told."""
+
+    def __init__(self) -> None:
+        self.config = LinkConfig(port="/dev/scripted", address=0x10, kind=DeviceKind.DELTA)
+        self.stats = LinkStats()
+        self.now = 0.0
+        self.open_ok = True
+        self.is_open = False
+        self.answer = True           # reply to polls?
+        self.fail_io = False         # raise LinkDown on the next I/O
+        self.sent = []  # type: List[object]
+        self.seq = 0
+        self.applied = 0
+        self.ticks = 0
+
+    def clock(self) -> float:
+        return self.now
+
+    def open(self) -> None:
+        if not self.open_ok:
+            from omnid.link.serial_link import LinkError
+            raise LinkError("/dev/scripted: cannot open: gone")
+        self.is_open = True
+
+    def close(self) -> None:
+        self.is_open = False
+
+    def handshake(self) -> None:
+        pass
+
+    def send(self, message: object) -> int:
+        if self.fail_io:
+            self.is_open = False
+            raise LinkDown("/dev/scripted: write failed")
+        self.seq += 1
+        self.sent.append(message)
+        if isinstance(message, DeltaCommand):
+            self.applied = self.seq
+        return self.seq
+
+    def request(self, message: object, reply_type: type, timeout: Optional[float] = None):
+        self.send(message)
+        self.now += 0.0005
+        if not self.answer:
+            self.now += timeout or 0.003
+            return None
+        return Packet(0x10, 0, DeltaTelemetry((0, 0, 0), (0, 0, 0), (0, 0, 0), (0.0, 0.0, 0.0),
+                                              0, self.applied & 0xFFFF, 0))
+
+
+def hold_when_stale(inp):
+    if inp.state is LinkState.STALE:
+        return DeltaCommand(DeltaMode.HOLD)
+    return DeltaCommand(DeltaMode.TORQUE, (1.0, 1.0, 1.0))
+
+
+def run(poller, link, n, answer=True):
+    """n ticks, one every PERIOD of scripted time."""
+    reports = []
+    for _ in range(n):
+        link.answer = answer
+        link.ticks += 1
+        link.now = link.ticks * PERIOD
+        reports.append(poller.tick(link.now))
+    return reports
+
+
+@pytest.fixture()
+def setup():
+    link = ScriptedLink()
+    poller = DevicePoller(link, DELTA, hold_when_stale, PollerConfig(rate_hz=100.0))
+    return link, poller
+
+
+def test_every_command_is_acknowledged_in_the_next_reply(setup):
+    link, poller = setup
+    reports = run(poller, link, 50)
+    assert all(r.state is LinkState.OK for r in reports)
+    assert all(r.acknowledged for r in reports[1:])
+    assert poller.acknowledged == 49 and poller.unacknowledged == 0
+
+
+def test_missed_replies_are_retried_within_the_tick(setup):
+    link, poller = setup
+    run(poller, link, 1)
+    start = link.now
+    r = run(poller, link, 1, answer=False)[0]
+    # Each scripted attempt takes its whole timeout: the second uses what is left of the 6 ms
+    # budget (60 % of the 10 ms tick) and the third is not started.
+    assert r.attempts == 2
+    assert link.now - (start + PERIOD) <= 0.6 * PERIOD + 1e-3
+    assert r.state is LinkState.OK
+
+
+def test_a_stall_one_tick_short_of_stale_changes_nothing(setup):
+    link, poller = setup
+    run(poller, link, 5)
+    stalled = run(poller, link, 2, answer=False)   # stale_after_ticks = 3
+    after = run(poller, link, 3)
+    assert [r.state for r in stalled] == [LinkState.OK, LinkState.OK]
+    # The controller kept commanding as before (no hold), and the link is OK throughout.
+    assert all(r.command.mode == DeltaMode.TORQUE for r in stalled + after)
+    assert all(r.state is LinkState.OK for r in after)
+
+
+def test_stale_after_three_missed_ticks_then_recovers_by_itself(setup):
+    link, poller = setup
+    run(poller, link, 5)
+    stalled = run(poller, link, 5, answer=False)
+    assert [r.state for r in stalled] == [LinkState.OK, LinkState.OK] + [LinkState.STALE] * 3
+    assert all(r.command.mode == DeltaMode.HOLD for r in stalled[2:])
+    back = run(poller, link, 1)[0]
+    assert back.state is LinkState.OK and back.command.mode == DeltaMode.TORQUE
+
+
+def test_stale_past_the_bound_is_lost_brakes_once_then_recovers(setup):
+    link, poller = setup
+    run(poller, link, 2)
+    stalled = run(poller, link, 60, answer=False)   # 0.6 s > lost_after 0.5 s
+    lost = [r for r in stalled if r.state is LinkState.LOST]
+    assert lost, "never lost"
+    brakes = [r for r in lost if r.command is not None]
+    assert len(brakes) == 1 and brakes[0].command.mode == DeltaMode.BRAKE
+    assert "no telemetry for" in lost[0].error
+    back = run(poller, link, 1)[0]
+    assert back.state is LinkState.OK
+
+
+def test_port_failure_is_lost_and_reopened_later(setup):
+    link, poller = setup
+    run(poller, link, 3)
+    link.fail_io = True
+    r = run(poller, link, 1)[0]
+    assert r.state is LinkState.LOST and "write failed" in r.error
+    link.fail_io = False
+    link.open_ok = False
+    for r in run(poller, link, 30):
+        assert r.state is LinkState.LOST
+    link.open_ok = True
+    reports = run(poller, link, 30)   # reopened within reconnect_interval = 0.25 s
+    assert reports[-1].state is LinkState.OK
+    assert link.stats.snapshot()["reconnects"] == 1
+
+
+def test_bad_poller_config_is_refused():
+    with pytest.raises(OmnidError, match="max_attempts >= 1"):
+        PollerConfig(max_attempts=0)
+    with pytest.raises(OmnidError, match="rate_hz > 0"):
+        PollerConfig(rate_hz=0)
+    with pytest.raises(OmnidError, match="lost_after > 0"):
+        PollerConfig(lost_after=-1)
