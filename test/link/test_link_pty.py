@@ -219,3 +219,17 @@ def test_base_twist_round_trip(link_dir):
     # 0.2 m/s forward on 0.0762 m wheels: every wheel at 2.62 rad/s.
     assert last.wheel_speeds == pytest.approx([0.2 / 0.0762] * 4, rel=0.02)
     assert all(r.acknowledged for r in log.items()[1:] if r.fresh)
+
+
+def test_port_options_on_a_pty(link_dir):
+    path = os.path.join(link_dir, "delta")
+    with DeltaEmulator(path):
+        # Low latency is asked for and its absence on a pty tolerated.
+        link = delta_link(path)
+        link.open()
+        assert link.is_open and link.low_latency is False
+        assert link.handshake().device_kind == DeviceKind.DELTA
+        link.close()
+        # The kernel's RS-485 mode needs a UART that has it: a pty does not, and says so.
+        with pytest.raises(LinkError, match="%s: cannot open: .*RS485" % path):
+            delta_link(path, rs485=True).open()
