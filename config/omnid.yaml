@@ -52,3 +52,47 @@ safety:
   max_wrist_stiffness: 2500.0             # N/m, largest eigenvalue of each K_i
   max_payload_stiffness: 7500.0           # N/m, translational block of the payload's K
   max_payload_rotational_stiffness: 2000.0  # Nm/rad, rotational block of the payload's K
+
+control:
+  # The manipulator controller (src/omnid/control/arm_controller.py; docs/safe_states.md).
+  startup:
+    window: 0.5              # s, averaging window of the start-up measurements
+    timeout: 3.0             # s without a still, steady window before the start-up is refused
+    max_speed: 0.01          # m/s of the wrist counted as still
+    max_spread: 3.0          # N of force deviation counted as steady
+  limits:
+    torque_limit: 9.0        # Nm per joint (at most sea.torque_limit)
+    max_force: 150.0         # N, bound on |f_com|
+    max_torque_step: 1.0     # Nm per tick: bumpless switching
+  boundary_stiffness: 1000.0 # N/m, f_rest inside the 2 cm band of the workspace sphere
+  mass_tolerance: 0.05       # measured vs payload-file weight, fraction (float mode)
+  wrist_damping: 0.0         # N s/m, optional viscous damping of the wrist
+  velocity_filter: 0.02      # s, time constant of the wrist velocity estimate
+  approx_spring: 200.0       # N/m, c of f_spring = c (z0 - z) (approximate float)
+  approx_epsilon: 0.01       # m, the set height follows beyond this band
+  share_warn_below: 0.05     # conditioning of the statics share: keep the last good share, warn
+  share_hold_below: 0.001    # conditioning below which float goes to hold
+  stale_brake_after: 0.5     # s of stale telemetry before hold gives way to brake
+  release_ticks: 20          # ticks for the brakes to report released after a request
+  impedance:
+    stiffness: [300.0, 300.0, 300.0]   # N/m
+    damping: [30.0, 30.0, 30.0]        # N s/m
+    max_force: 40.0                    # N
+  motion:
+    kp: [400.0, 400.0, 400.0]          # 1/s^2
+    kd: [40.0, 40.0, 40.0]             # 1/s
+    max_force: 60.0                    # N
+
+recenter:
+  # The mobile base's recentering PD law on the wrist offset (x, y, alpha_z).
+  kp_xy: 1.5                 # 1/s
+  kd_xy: 0.1                 # s
+  kp_yaw: 1.0                # 1/s
+  kd_yaw: 0.05               # s
+  derivative_time_constant: 0.05  # s
+  dead_zone_radius: 0.005    # m
+  dead_zone_yaw: 0.0174533   # rad (1 deg)
+  v_max: 0.5                 # m/s
+  omega_max: 1.0             # rad/s
+  a_max: 1.0                 # m/s^2
+  alpha_max: 2.0             # rad/s^2

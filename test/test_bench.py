@@ -9,7 +9,7 @@ from omnid.bench import runner
 from omnid.bench.runner import BenchmarkUnavailable, Registry, Timing
 
 FIGURES = ["frame_encode_us", "frame_decode_us", "message_decode_us", "codec_vs_dynamixel_ratio",
-           "codec_vs_dynamixel_encode_ratio", "pty_roundtrip_ms"]
+           "codec_vs_dynamixel_encode_ratio", "control_tick_us", "pty_roundtrip_ms"]
 
 
 def _check_figure(fig):
@@ -169,7 +169,7 @@ def test_main_lists_and_refuses_unknown_names(capsys):
     assert capsys.readouterr().out.split() == [
         "frame_encode_us", "(us)", "frame_decode_us", "(us)", "message_decode_us", "(us)",
         "codec_vs_dynamixel_ratio", "(x)", "codec_vs_dynamixel_encode_ratio", "(x)",
-        "pty_roundtrip_ms", "(ms)"]
+        "control_tick_us", "(us)", "pty_roundtrip_ms", "(ms)"]
     assert runner.main(["no_such_figure", "--quick"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("omnid bench: unknown benchmark 'no_such_figure' (known: ")

@@ -8,6 +8,7 @@ functions, so a bad value is the same one-line error naming the key wherever it 
 Every value is SI (m, kg, N, Nm/rad) and every angle radians; see config/omnid.yaml for the
 meaning of each key.
 """
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
@@ -15,6 +16,8 @@ from typing import Any, List, Mapping, Optional, Tuple
 
 import yaml
 
+from omnid.control.arm_controller import ArmControlConfig
+from omnid.control.recenter import RecenterConfig
 from omnid.errors import OmnidError
 from omnid.model.delta import DeltaGeometry, KinematicsError, gimbal_offset_from_home
 from omnid.model.dynamics import ArmMasses
@@ -136,6 +139,40 @@ class _Section:
                 raise self.error(str(k), "unknown key (expected one of: %s)" % ", ".join(known))
 
 
+def dataclass_from_section(cls: Any, sec: _Section) -> Any:
+    """Build a frozen config dataclass from a section, field by field, typed by its defaults.
+
+    Missing keys take the dataclass's defaults; numbers, integers, vectors (tuples) and nested
+    config dataclasses are read with the section's checks; the dataclass's own validation error
+    becomes a ConfigError naming the section.
+    """
+    names = tuple(f.name for f in dataclasses.fields(cls))
+    sec.unknown_keys(names)
+    defaults = cls()
+    kwargs = {}
+    for name in names:
+        if name not in sec.data:
+            continue
+        default = getattr(defaults, name)
+        if dataclasses.is_dataclass(default):
+            kwargs[name] = dataclass_from_section(type(default), sec.section(name))
+        elif isinstance(default, bool):
+            v = sec.data[name]
+            if not isinstance(v, bool):
+                raise sec.error(name, "expected true or false, got %r" % (v,))
+            kwargs[name] = v
+        elif isinstance(default, int):
+            kwargs[name] = sec.integer(name, low=0)
+        elif isinstance(default, tuple):
+            kwargs[name] = sec.vector(name, len(default))
+        else:
+            kwargs[name] = sec.number(name)
+    try:
+        return cls(**kwargs)
+    except OmnidError as e:
+        raise ConfigError("%s: %s: %s" % (sec.source, sec.path or "<top>", e))
+
+
 @dataclass(frozen=True)
 class SafetyBounds:
     """Upper bounds of the paper's safety conditions on passive stiffness.
@@ -162,6 +199,8 @@ class RobotConfig:
     safety: SafetyBounds
     home_height: float
     source: str
+    control: ArmControlConfig = ArmControlConfig()
+    recenter: RecenterConfig = RecenterConfig()
 
 
 def _read_yaml(path: str) -> Any:
@@ -179,7 +218,8 @@ def _read_yaml(path: str) -> Any:
 def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConfig:
     """Validate a robot parameter tree (the content of config/omnid.yaml, or rosparam's)."""
     top = _Section(data, "", source)
-    top.unknown_keys(("name", "delta", "sea", "gimbal", "masses", "base", "safety"))
+    top.unknown_keys(("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
+                      "recenter"))
     name = str(top.data.get("name", "omnid"))
 
     d = top.section("delta")
@@ -250,9 +290,15 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
         max_payload_stiffness=sf.number("max_payload_stiffness", positive=True),
         max_payload_rotational_stiffness=sf.number("max_payload_rotational_stiffness",
                                                    positive=True))
+    control = dataclass_from_section(ArmControlConfig, top.section("control", required=False))
+    if control.limits.torque_limit > sea.torque_limit:
+        raise top.error("control.limits.torque_limit", "expected at most the SEA's continuous "
+                        "limit sea.torque_limit (%r Nm), got %r" % (sea.torque_limit,
+                                                                    control.limits.torque_limit))
+    recenter = dataclass_from_section(RecenterConfig, top.section("recenter", required=False))
     return RobotConfig(name=name, delta=delta, sea=sea, masses=masses, base=base,
                        gimbal_encoder_bits=gimbal_bits, safety=safety, home_height=home_height,
-                       source=source)
+                       source=source, control=control, recenter=recenter)
 
 
 def load_robot_config(path: Optional[str] = None) -> RobotConfig:

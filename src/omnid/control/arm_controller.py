@@ -1,0 +1,381 @@
+"""The manipulator controller of one Omnid: its modes, their start-up phases, the safety layer.
+
+Modes (docs/safe_states.md has the table of triggers):
+- ``brake``: the motors' brakes on, the springs carry the load (faults, non-finite data).
+- ``hold``: the actuators held where they are (firmware hold), the springs keep carrying the
+  load (refusals, stale telemetry, singular layouts, stop requests).
+- ``gravity_comp``: f_com = f_manip + f_res (the start-up residual)            ("walk the dog")
+- ``float``: f_com = f_manip + f_pay + f_rest                           (payload float mode)
+- ``approx_float``: f_com = f_manip + f'_pay + f_spring + f_rest   (approximate payload float)
+- ``impedance`` / ``motion``: f_com = f_manip + the controller's force.
+Every torque mode adds the optional wrist damping -D xdot (zero by default) and passes the safety
+layer: the support (f_manip + payload terms) is kept first, the rest scaled down, torques ramped
+between ticks (bumpless), never beyond the SEA limit.
+
+``step(measurement)`` is a function of the measurement and the object's declared state; mode
+requests are inputs too (``request``), so a recorded session replays to identical commands.
+"""
+import enum
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence, Tuple
+
+from omnid.control.arm import ArmKinematics, ArmKinematicsError, ArmSnapshot
+from omnid.control.boundary import BoundaryConfig, boundary_force
+from omnid.control.float_share import FloatShare
+from omnid.control.impedance import ImpedanceConfig, ImpedanceController
+from omnid.control.limits import LimitsConfig, TorqueCounter, ramp_torques, shape_torques
+from omnid.control.motion import CartesianTrajectory, MotionConfig, MotionController
+from omnid.control.startup import StartupAverager, StartupConfig
+from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
+from omnid.errors import OmnidError
+from omnid.model.payload import Payload, ShareStatus
+
+Vec3 = Tuple[float, float, float]
+ZERO = (0.0, 0.0, 0.0)
+
+
+class Mode(enum.Enum):
+    BRAKE = "brake"
+    HOLD = "hold"
+    GRAVITY_COMP = "gravity_comp"
+    FLOAT = "float"
+    APPROX_FLOAT = "approx_float"
+    IMPEDANCE = "impedance"
+    MOTION = "motion"
+
+
+STARTUP_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
+TORQUE_MODES = STARTUP_MODES + (Mode.IMPEDANCE, Mode.MOTION)
+
+
+class ControlError(OmnidError):
+    """A controller configuration that cannot work."""
+
+
+@dataclass(frozen=True)
+class ArmControlConfig:
+    """Gains, limits and thresholds of the manipulator controller (config/omnid.yaml: control).
+
+    mass_tolerance: how far the measured payload weight may differ from the file's (fraction);
+    wrist_damping (N s/m); velocity_filter (s) time constant of the wrist velocity estimate;
+    approx_spring c (N/m) and approx_epsilon (m) of approximate float; share_warn_below and
+    share_hold_below: conditioning thresholds of the statics share (warn and keep the last
+    well-conditioned share; go to hold); stale_brake_after (s) of stale telemetry before hold
+    gives way to brake; release_ticks: ticks allowed for the brakes to report released.
+    """
+
+    startup: StartupConfig = StartupConfig()
+    limits: LimitsConfig = LimitsConfig()
+    boundary_stiffness: float = 1000.0
+    mass_tolerance: float = 0.05
+    wrist_damping: float = 0.0
+    velocity_filter: float = 0.02
+    approx_spring: float = 200.0
+    approx_epsilon: float = 0.01
+    share_warn_below: float = 0.05
+    share_hold_below: float = 1e-3
+    stale_brake_after: float = 0.5
+    release_ticks: int = 20
+    impedance: ImpedanceConfig = ImpedanceConfig()
+    motion: MotionConfig = MotionConfig()
+
+    def __post_init__(self) -> None:
+        for name in ("boundary_stiffness", "wrist_damping"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ControlError("control.%s: expected a non-negative number, got %r" % (name, v))
+        for name in ("mass_tolerance", "velocity_filter", "approx_spring", "approx_epsilon",
+                     "stale_brake_after"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ControlError("control.%s: expected a positive number, got %r" % (name, v))
+        if not 0 < self.share_hold_below <= self.share_warn_below < 1:
+            raise ControlError("control: expected 0 < share_hold_below <= share_warn_below < 1, "
+                               "got %r and %r" % (self.share_hold_below, self.share_warn_below))
+        if not (isinstance(self.release_ticks, int) and self.release_ticks >= 1):
+            raise ControlError("control.release_ticks: expected a positive integer, got %r"
+                               % (self.release_ticks,))
+
+
+def _add(a: Sequence[float], b: Sequence[float]) -> Vec3:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _scale(v: Sequence[float], s: float) -> Vec3:
+    return (v[0] * s, v[1] * s, v[2] * s)
+
+
+def _floats(v: Sequence[float]) -> list:
+    """A plain list of floats (numpy arrays become lists once, not element by element)."""
+    return v.tolist() if hasattr(v, "tolist") else [float(x) for x in v]
+
+
+def _finite(v: Sequence[float]) -> bool:
+    return all(math.isfinite(x) for x in v)
+
+
+class ArmController:
+    """One robot's manipulator controller (see the module docstring)."""
+
+    def __init__(self, kinematics: ArmKinematics, config: ArmControlConfig = ArmControlConfig(),
+                 payload: Optional[Payload] = None, grasp_index: int = 0) -> None:
+        self.kin = kinematics
+        self.config = config
+        self.payload = payload
+        self.grasp_index = grasp_index
+        g = kinematics.geometry
+        self.boundary = BoundaryConfig(tuple(float(v) for v in g.home_position), g.workspace_radius,
+                                       g.boundary_band, config.boundary_stiffness)
+        self.counter = TorqueCounter()
+        self.impedance = ImpedanceController(config.impedance)
+        self.motion = MotionController(config.motion)
+        self.mode = Mode.BRAKE
+        self.reason = "start-up: braked until a mode is requested"
+        self.warning = ""
+        self._startup = StartupAverager(config.startup)
+        self._running = False          # past the start-up phase of the current mode
+        self._pending = None  # type: Optional[Mode]
+        self._releasing = 0            # ticks left for the brakes to report released
+        self._last_t = None  # type: Optional[float]
+        self._last_x = None  # type: Optional[Vec3]
+        self._xdot = ZERO
+        self._previous_torques = None  # type: Optional[Vec3]
+        self._stale_since = None  # type: Optional[float]
+        self._snapshot = None  # type: Optional[ArmSnapshot]
+        # start-up results
+        self.f_res = ZERO              # gravity_comp residual
+        self.weight = 0.0              # float: the payload weight from the start-up (N)
+        self.f_const = ZERO            # float: what the model does not predict, kept constant
+        self.f_pay_prime = ZERO        # approx float: the constant nominal force
+        self.z0 = 0.0                  # approx float: the set height
+        self._last_share = None  # type: Optional[Vec3]
+        self._share = None  # type: Optional[FloatShare]
+
+    # -- requests -------------------------------------------------------------------------------
+    def request(self, mode: Mode, trajectory: Optional[CartesianTrajectory] = None,
+                set_point: Optional[Sequence[float]] = None) -> Tuple[bool, str]:
+        """Ask for a mode; refused (with the reason, the current mode kept) when unsafe."""
+        if mode in (Mode.BRAKE, Mode.HOLD):
+            self._enter(mode, "requested")
+            return True, ""
+        snap = self._snapshot
+        if snap is None:
+            return False, "refused %s: no valid measurement yet" % mode.value
+        home = self.boundary.centre
+        r = math.sqrt(sum((a - b) ** 2 for a, b in zip(snap.x, home)))
+        if r > self.boundary.radius:
+            return False, ("refused %s: the wrist is %.3f m from the workspace centre, outside the "
+                           "%.2f m sphere" % (mode.value, r, self.boundary.radius))
+        if mode is Mode.FLOAT and self.payload is None:
+            return False, "refused float: no payload file"
+        if mode is Mode.FLOAT and not 0 <= self.grasp_index < len(self.payload.grasps):
+            return False, "refused float: grasp %d not in the payload file" % self.grasp_index
+        if mode is Mode.MOTION:
+            if trajectory is None:
+                return False, "refused motion: no trajectory"
+            self.motion.reset()
+            self.motion.set_trajectory(trajectory)
+        if mode is Mode.IMPEDANCE:
+            self.impedance.reset()
+            if set_point is not None:
+                self.impedance.set_point(set_point)
+        if self.mode is Mode.BRAKE:
+            self._releasing = self.config.release_ticks
+        self._enter(mode, "")
+        return True, ""
+
+    def _enter(self, mode: Mode, reason: str) -> None:
+        if mode is not self.mode or mode in STARTUP_MODES:
+            self._running = mode not in STARTUP_MODES
+            self._startup.reset(self._last_t or 0.0)
+        self.mode = mode
+        self.reason = reason
+        if mode in (Mode.BRAKE, Mode.HOLD):
+            self._previous_torques = None
+            self._releasing = 0 if mode is Mode.BRAKE else self._releasing
+
+    def _safe(self, mode: Mode, reason: str) -> ArmCommand:
+        """Go to hold or brake with the reason, and say so in this tick's command."""
+        self._enter(mode, reason)
+        return self._hold_or_brake()
+
+    def _hold_or_brake(self, startup: bool = False) -> ArmCommand:
+        arm_mode = ArmMode.BRAKE if self.mode is Mode.BRAKE else ArmMode.HOLD
+        return ArmCommand(arm_mode, ZERO, ZERO, self.reason or ("start-up" if startup else ""),
+                          release_brakes=self._releasing > 0 and arm_mode is ArmMode.HOLD)
+
+    # -- the tick -------------------------------------------------------------------------------
+    def step(self, m: ArmMeasurement) -> ArmCommand:
+        cfg = self.config
+        th, al, tq = _floats(m.proximal_angles), _floats(m.gimbal_angles), _floats(m.spring_torques)
+        if not (len(th) == len(al) == len(tq) == 3
+                and all(map(math.isfinite, th + al + tq + [m.t]))):
+            return self._safe(Mode.BRAKE, "non-finite measurement")
+        if not m.fresh:
+            if self._stale_since is None:
+                self._stale_since = m.t
+            if m.t - self._stale_since >= cfg.stale_brake_after and self.mode is not Mode.BRAKE:
+                return self._safe(Mode.BRAKE, "telemetry stale for %.2f s" % (m.t - self._stale_since))
+            self._previous_torques = None  # resume bumplessly from what the springs carry
+            return ArmCommand(ArmMode.BRAKE if self.mode is Mode.BRAKE else ArmMode.HOLD, ZERO,
+                              ZERO, "stale telemetry")
+        self._stale_since = None
+        try:
+            snap = self.kin.evaluate(th)
+        except ArmKinematicsError as e:
+            self._snapshot = None
+            return self._safe(Mode.BRAKE, "kinematics: %s" % e)
+        self._snapshot = snap
+        self._update_velocity(m.t, snap.x)
+        if self._releasing:
+            if not m.firmware_braked:
+                self._releasing = 0
+            else:
+                self._releasing -= 1
+                if not self._releasing:
+                    return self._safe(Mode.BRAKE, "the brakes did not release")
+        elif m.firmware_braked and self.mode is not Mode.BRAKE:
+            return self._safe(Mode.BRAKE, "the firmware braked (watchdog or fault)")
+        if self.mode not in TORQUE_MODES:
+            return self._hold_or_brake()
+
+        f_manip = self.kin.f_manip(snap)
+        f_meas = _add(snap.wrist_force(tq), _scale(f_manip, -1.0))
+        if not self._running:
+            return self._startup_tick(m, snap, f_meas)
+
+        support, other = f_manip, ZERO
+        if self.mode is Mode.GRAVITY_COMP:
+            support = _add(f_manip, self.f_res)
+        elif self.mode is Mode.FLOAT:
+            f_pay = self._float_share(m)
+            if f_pay is None:
+                return self._hold_or_brake()
+            support = _add(f_manip, f_pay)
+        elif self.mode is Mode.APPROX_FLOAT:
+            z = snap.x[2]
+            eps = cfg.approx_epsilon
+            if self.z0 - z > eps:
+                self.z0 = z + eps
+            elif z - self.z0 > eps:
+                self.z0 = z - eps
+            support = _add(f_manip, self.f_pay_prime)
+            other = (0.0, 0.0, cfg.approx_spring * (self.z0 - z))
+        elif self.mode in (Mode.IMPEDANCE, Mode.MOTION):
+            try:
+                if self.mode is Mode.IMPEDANCE:
+                    f = self.impedance.step(m.t, snap.x, self._xdot)
+                else:
+                    f = self.motion.step(m.t, snap.x, self._xdot, self._task_inertia(snap))
+            except OmnidError as e:  # e.g. time going backwards: stop, keep the load
+                return self._safe(Mode.HOLD, "%s: %s" % (self.mode.value, e))
+            other = (float(f[0]), float(f[1]), float(f[2]))
+        if self.mode in STARTUP_MODES:
+            other = _add(other, boundary_force(self.boundary, snap.x))
+        if cfg.wrist_damping:
+            other = _add(other, _scale(self._xdot, -cfg.wrist_damping))
+        return self._torque_command(snap, support, other, tq)
+
+    def _torque_command(self, snap: ArmSnapshot, support: Vec3, other: Vec3,
+                        spring_torques: Sequence[float]) -> ArmCommand:
+        limits = self.config.limits
+        shaped = shape_torques(snap.jacobian(), support, other, limits)
+        self.counter.record(shaped)
+        if not _finite(shaped.torques) or shaped.reason == "non-finite input":
+            return self._safe(Mode.BRAKE, "non-finite command")
+        previous = self._previous_torques
+        if previous is None:  # from hold/brake: start from what the springs carry now
+            previous = tuple(max(-limits.torque_limit, min(limits.torque_limit, t))
+                             for t in spring_torques)
+        torques = tuple(float(t) for t in ramp_torques(previous, shaped.torques,
+                                                       limits.max_torque_step))
+        self._previous_torques = torques  # type: ignore[assignment]
+        f_com = snap.wrist_force(torques)
+        return ArmCommand(ArmMode.TORQUE, torques, f_com,  # type: ignore[arg-type]
+                          shaped.reason if shaped.limited else self.warning,
+                          release_brakes=self._releasing > 0)
+
+    # -- pieces ---------------------------------------------------------------------------------
+    def _update_velocity(self, t: float, x: Vec3) -> None:
+        if self._last_t is not None and t > self._last_t and self._last_x is not None:
+            dt = t - self._last_t
+            a = dt / (self.config.velocity_filter + dt)
+            raw = tuple((x[i] - self._last_x[i]) / dt for i in range(3))
+            self._xdot = tuple(self._xdot[i] + a * (raw[i] - self._xdot[i]) for i in range(3))  # type: ignore
+        self._last_t, self._last_x = t, x
+
+    def _task_inertia(self, snap: ArmSnapshot) -> Tuple[Vec3, Vec3, Vec3]:
+        """Lambda = J^-T M J^-1 = I_j J^-T J^-1 + m_moving I (kg), from the snapshot."""
+        Jinv = [[snap.A[r][c] / snap.b[r] for c in range(3)] for r in range(3)]
+        ij = self.kin.joint_inertia
+        m = self.kin.masses.moving_mass
+        return tuple(tuple(ij * sum(Jinv[k][r] * Jinv[k][c] for k in range(3)) + (m if r == c else 0.0)
+                           for c in range(3)) for r in range(3))  # type: ignore[return-value]
+
+    def _share_at_file_weight(self, m: ArmMeasurement) -> Tuple[Vec3, ShareStatus, str]:
+        """This robot's share at the file's weight, from its own gimbal encoders only (the base
+        is level, so the wrist orientation in delta_base gives the payload's, through the
+        grasp's rpy): no communication with the other robots."""
+        if self._share is None:
+            self._share = FloatShare(self.payload, self.grasp_index,  # type: ignore[arg-type]
+                                     self.config.share_warn_below, self.config.share_hold_below)
+        force, status, _, message = self._share.share(m.gimbal_angles)
+        return force, status, message
+
+    def _float_share(self, m: ArmMeasurement) -> Optional[Vec3]:
+        force, status, message = self._share_at_file_weight(m)
+        if status is ShareStatus.SINGULAR:
+            self._enter(Mode.HOLD, "singular grasp layout: %s" % message)
+            return None
+        if status is ShareStatus.ILL_CONDITIONED and self._last_share is not None:
+            self.warning = "ill-conditioned grasp layout: keeping the last well-conditioned share"
+            base = self._last_share
+        else:
+            self.warning = ""
+            base = _scale(force, self.weight / self._share.weight)  # type: ignore[union-attr]
+            self._last_share = base
+        return _add(base, self.f_const)
+
+    def _startup_tick(self, m: ArmMeasurement, snap: ArmSnapshot, f_meas: Vec3) -> ArmCommand:
+        speed = math.sqrt(sum(v * v for v in self._xdot))
+        self._startup.add(m.t, f_meas, snap.x[2], speed)
+        if self._startup.refused:
+            return self._safe(Mode.HOLD, "%s: %s" % (self.mode.value, self._startup.refused))
+        result = self._startup.done
+        if result is None:
+            return self._hold_or_brake(startup=True)
+        if self.mode is Mode.GRAVITY_COMP:
+            self.f_res = result.force
+        elif self.mode is Mode.APPROX_FLOAT:
+            self.f_pay_prime, self.z0 = result.force, result.height
+        elif self.mode is Mode.FLOAT:
+            refusal = self._float_startup(m, result.force)
+            if refusal:
+                return self._safe(Mode.HOLD, refusal)
+        self._running = True
+        self.reason = ""
+        self._previous_torques = None
+        return self._hold_or_brake()
+
+    def _float_startup(self, m: ArmMeasurement, f_meas: Vec3) -> str:
+        """Weight from the measured vertical load and this robot's share; '' or the refusal."""
+        force, status, message = self._share_at_file_weight(m)
+        if status is ShareStatus.SINGULAR:
+            return "float refused: singular grasp layout: %s" % message
+        file_weight = self._share.weight  # type: ignore[union-attr]
+        fraction = force[2] / file_weight
+        if abs(fraction) < 1e-3:
+            return "float refused: this robot's share of the weight is ~0; cannot measure it"
+        measured = f_meas[2] / fraction
+        error = (measured - file_weight) / file_weight
+        if abs(error) > self.config.mass_tolerance:
+            return ("float refused: measured payload weight %.1f N (%.2f kg) disagrees with the "
+                    "payload file's %.1f N (%.2f kg) by %+.1f %% (tolerance %.0f %%)"
+                    % (measured, measured / 9.81, file_weight, file_weight / 9.81, 100 * error,
+                       100 * self.config.mass_tolerance))
+        self.weight = measured
+        predicted = _scale(force, measured / file_weight)
+        self.f_const = _add(f_meas, _scale(predicted, -1.0))
+        self._last_share = predicted  # type: ignore[assignment]
+        return ""

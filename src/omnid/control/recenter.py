@@ -1,0 +1,286 @@
+"""Recentering: the mobile-base controller of payload float mode (the paper's "Mobile Base
+Controller for Payload Float Mode").
+
+The base moves to keep the wrist's horizontal offset (x, y) from the workspace centre and the
+gimbal yaw alpha_z near zero, so the Delta keeps its full range of motion for force control.  A PD
+law turns the offset into a chassis twist that moves the base *toward* the wrist:
+
+    e     = R(mount_yaw) (x, y)              the offset in base_link axes
+    e_dz  = dz(e)                            smooth dead zone (below)
+    v     = kp_xy e_dz + kd_xy d/dt e_dz     (v_x, v_y) in base_link
+    omega = kp_yaw a_dz + kd_yaw d/dt a_dz   a_dz = dz(alpha_z)
+
+so that as the base moves the offset shrinks: the human drags the wrist, the base follows.
+
+Smooth dead zone: the dead-zone radius is subtracted from the error's magnitude and its direction
+kept, dz(e) = e (|e| - r0) / |e| for |e| > r0 and 0 inside; likewise for the yaw with the
+dead-zone angle.  The output is therefore continuous at the edge and no chatter comes from
+crossing it.  A channel whose error is inside its dead zone commands exactly zero (before the
+limits); the derivative filter keeps running.  Note the consequence of a smooth dead zone on a
+kinematic base: the offset converges *onto* the dead-zone edge (the command vanishes there), it
+does not have to go inside.
+
+Derivatives are finite differences of the dead-zoned errors through a first-order low-pass of
+time constant ``derivative_time_constant`` (backward Euler: rate += dt/(tau + dt) (raw - rate),
+stable for any dt); on the first tick the rate is zero.  The yaw difference is wrapped.
+
+Limits (:func:`limit_twist`, shared with the trajectory tracker): the (v_x, v_y) vector is scaled
+to at most v_max (direction kept), |omega_z| clipped to omega_max, then the change from the
+previous command is limited to a_max dt (on the vector) and alpha_max dt.  The first tick, or a
+tick whose time is not after the previous one (dt <= 0), is a zero-length step: the previous
+command is output again.
+
+Assumption: the delta_base origin is on base_link's z axis (only its mount yaw is modelled); a
+horizontal mount offset is not compensated.
+
+Pure and deterministic: ``step()`` uses the arguments and the attributes the object declares
+(``t_prev``, ``error_prev``, ``rate``, ``command``), plain float arithmetic, no clock, no I/O.
+"""
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+
+from omnid.control.types import Twist2D
+from omnid.errors import OmnidError
+from omnid.model.mecanum import wrap_angle
+
+
+class ControlConfigError(OmnidError):
+    """A controller configuration value out of range; the message names the field."""
+
+
+class ControlInputError(OmnidError):
+    """A controller was handed a non-finite or mistyped measurement; the message names it."""
+
+
+# -- validation helpers (shared with base_trajectory) ---------------------------------------------
+
+def _is_number(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+
+
+def check_number(owner: str, name: str, value, low: float = 0.0, strict: bool = True) -> float:
+    """``value`` as a float if it is a finite number > low (``strict``) or >= low, else raise
+    ControlConfigError "owner.name: expected a positive number, got -1" (or "... a non-negative
+    number ...")."""
+    what = "a positive number" if (strict and low == 0.0) else \
+        "a non-negative number" if low == 0.0 else \
+        "a number > %r" % (low,) if strict else "a number >= %r" % (low,)
+    if not _is_number(value) or not math.isfinite(float(value)):
+        raise ControlConfigError("%s.%s: expected %s, got %r" % (owner, name, what, value))
+    v = float(value)
+    if (strict and not v > low) or (not strict and not v >= low):
+        raise ControlConfigError("%s.%s: expected %s, got %r" % (owner, name, what, value))
+    return v
+
+
+def check_fields(obj, positive: Tuple[str, ...] = (), non_negative: Tuple[str, ...] = ()) -> None:
+    """Validate and float-convert the named fields of the frozen dataclass ``obj`` in place."""
+    owner = type(obj).__name__
+    for name in positive:
+        object.__setattr__(obj, name, check_number(owner, name, getattr(obj, name)))
+    for name in non_negative:
+        object.__setattr__(obj, name, check_number(owner, name, getattr(obj, name),
+                                                   strict=False))
+
+
+def check_input(owner: str, name: str, value) -> float:
+    """``value`` as a float if it is a finite number, else raise ControlInputError."""
+    if not _is_number(value) or not math.isfinite(value):
+        raise ControlInputError("%s: %s: expected a finite number, got %r" % (owner, name, value))
+    return float(value)
+
+
+# -- the shared limiter ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TwistLimits:
+    """Speed and acceleration bounds of a chassis twist: v_max (m/s, on the (v_x, v_y) vector),
+    omega_max (rad/s), a_max (m/s^2, on the vector), alpha_max (rad/s^2); all > 0."""
+
+    v_max: float = 0.5
+    omega_max: float = 1.0
+    a_max: float = 1.0
+    alpha_max: float = 2.0
+
+    def __post_init__(self) -> None:
+        check_fields(self, positive=("v_max", "omega_max", "a_max", "alpha_max"))
+
+
+def limit_twist(previous: Twist2D, desired: Twist2D, dt: float, limits: TwistLimits) -> Twist2D:
+    """The command closest to ``desired`` reachable from ``previous`` in ``dt`` s.
+
+    ``desired``'s (v_x, v_y) is scaled to |v| <= v_max (direction kept) and omega_z clipped to
+    [-omega_max, omega_max]; the change from ``previous`` is then limited to |dv| <= a_max dt
+    (scaled as a vector, direction kept) and |d omega| <= alpha_max dt.  dt <= 0 (or NaN) is a
+    zero-length step: ``previous`` is returned unchanged.  ``limits`` is any object with the four
+    attributes of :class:`TwistLimits` (both controller configs have them).  If ``previous`` is
+    within the speed limits so is the result (it is on the segment between two points of the
+    convex limit set); a result still above v_max by rounding is rescaled onto it.
+    """
+    if not dt > 0.0:
+        return previous
+    v_max, w_max = limits.v_max, limits.omega_max
+    vx, vy, w = desired.v_x, desired.v_y, desired.omega_z
+    speed = math.hypot(vx, vy)
+    if speed > v_max:
+        k = v_max / speed
+        vx, vy = vx * k, vy * k
+    if w > w_max:
+        w = w_max
+    elif w < -w_max:
+        w = -w_max
+    px, py, pw = previous.v_x, previous.v_y, previous.omega_z
+    dvx, dvy = vx - px, vy - py
+    dv = math.hypot(dvx, dvy)
+    dv_max = limits.a_max * dt
+    if dv > dv_max:
+        k = dv_max / dv
+        vx, vy = px + dvx * k, py + dvy * k
+        speed = math.hypot(vx, vy)
+        if speed > v_max:  # only by rounding, or a previous command above the limit
+            k = v_max / speed
+            vx, vy = vx * k, vy * k
+    dw_max = limits.alpha_max * dt
+    if w - pw > dw_max:
+        w = min(pw + dw_max, w_max)
+    elif w - pw < -dw_max:
+        w = max(pw - dw_max, -w_max)
+    return Twist2D(vx, vy, w)
+
+
+# -- recentering ----------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class RecenterConfig:
+    """Gains, filter, dead zone and limits of the recentering controller (SI units).
+
+    kp_xy (1/s, > 0), kd_xy (s, >= 0): PD gains on the (x, y) offset; kp_yaw (1/s, > 0), kd_yaw
+    (s, >= 0): on alpha_z; derivative_time_constant (s, >= 0): the derivative's low-pass (0: raw
+    finite difference); dead_zone_radius (m, >= 0), dead_zone_yaw (rad, >= 0, < pi); v_max (m/s),
+    omega_max (rad/s), a_max (m/s^2), alpha_max (rad/s^2), all > 0.
+    """
+
+    kp_xy: float = 1.5
+    kd_xy: float = 0.1
+    kp_yaw: float = 1.0
+    kd_yaw: float = 0.05
+    derivative_time_constant: float = 0.05
+    dead_zone_radius: float = 0.005
+    dead_zone_yaw: float = math.radians(1.0)
+    v_max: float = 0.5
+    omega_max: float = 1.0
+    a_max: float = 1.0
+    alpha_max: float = 2.0
+
+    def __post_init__(self) -> None:
+        check_fields(self, positive=("kp_xy", "kp_yaw", "v_max", "omega_max", "a_max",
+                                     "alpha_max"),
+                     non_negative=("kd_xy", "kd_yaw", "derivative_time_constant",
+                                   "dead_zone_radius", "dead_zone_yaw"))
+        if not self.dead_zone_yaw < math.pi:
+            raise ControlConfigError("RecenterConfig.dead_zone_yaw: expected less than pi rad, "
+                                     "got %r" % (self.dead_zone_yaw,))
+
+    @property
+    def limits(self) -> TwistLimits:
+        """The speed and acceleration limits as a :class:`TwistLimits`."""
+        return TwistLimits(self.v_max, self.omega_max, self.a_max, self.alpha_max)
+
+
+class Recenterer:
+    """The recentering PD controller; one ``step()`` per tick.
+
+    State (all of it): ``t_prev`` (s, None before the first tick), ``error_prev`` (the dead-zoned
+    (e_x, e_y, alpha_z) of the previous tick), ``rate`` (their filtered derivatives), ``command``
+    (the last output).  ``config`` and ``limits`` are constant.
+    """
+
+    def __init__(self, config: Optional[RecenterConfig] = None) -> None:
+        if config is None:
+            config = RecenterConfig()
+        if not isinstance(config, RecenterConfig):
+            raise ControlConfigError("Recenterer: expected a RecenterConfig, got %r" % (config,))
+        self.config = config
+        self.limits = config.limits
+        self.t_prev = None  # type: Optional[float]
+        self.error_prev = (0.0, 0.0, 0.0)  # type: Tuple[float, float, float]
+        self.rate = (0.0, 0.0, 0.0)  # type: Tuple[float, float, float]
+        self.command = Twist2D()
+        self.reset()
+
+    def reset(self, command: Twist2D = Twist2D()) -> None:
+        """Forget the past: the next tick is a first tick.  ``command`` is the twist the base is
+        taken to be doing now (the acceleration limit starts from it); zero by default."""
+        if not isinstance(command, Twist2D):
+            raise ControlInputError("Recenterer.reset: command: expected a Twist2D, got %r"
+                                    % (command,))
+        self.t_prev = None
+        self.error_prev = (0.0, 0.0, 0.0)
+        self.rate = (0.0, 0.0, 0.0)
+        self.command = Twist2D(check_input("Recenterer.reset", "command.v_x", command.v_x),
+                               check_input("Recenterer.reset", "command.v_y", command.v_y),
+                               check_input("Recenterer.reset", "command.omega_z",
+                                           command.omega_z))
+
+    def step(self, t: float, x: float, y: float, alpha_z: float,
+             mount_yaw: float = 0.0) -> Twist2D:
+        """The chassis twist (base_link) for this tick.
+
+        t: time (s, the caller's clock); x, y: the gimbal centre's offset from the workspace
+        centre in delta_base axes (m); alpha_z: the gimbal yaw (rad); mount_yaw: the yaw of
+        delta_base in base_link (rad).  Raises ControlInputError on a non-finite input (state
+        unchanged).
+        """
+        t = check_input("Recenterer.step", "t", t)
+        x = check_input("Recenterer.step", "x", x)
+        y = check_input("Recenterer.step", "y", y)
+        alpha_z = check_input("Recenterer.step", "alpha_z", alpha_z)
+        mount_yaw = check_input("Recenterer.step", "mount_yaw", mount_yaw)
+        cfg = self.config
+
+        # The offset in base_link axes, through the smooth dead zones.
+        c, s = math.cos(mount_yaw), math.sin(mount_yaw)
+        ex, ey = c * x - s * y, s * x + c * y
+        r = math.hypot(ex, ey)
+        r0 = cfg.dead_zone_radius
+        inside_xy = not r > r0
+        if inside_xy:
+            ex = ey = 0.0
+        else:
+            k = (r - r0) / r
+            ex, ey = ex * k, ey * k
+        ea = wrap_angle(alpha_z)
+        a0 = cfg.dead_zone_yaw
+        inside_yaw = not abs(ea) > a0
+        ea = 0.0 if inside_yaw else ea - math.copysign(a0, ea)
+
+        # Filtered finite differences; zero on the first tick, unchanged on a dt <= 0 tick.
+        if self.t_prev is None:
+            dt = 0.0
+            rx = ry = ra = 0.0
+        else:
+            dt = t - self.t_prev
+            rx, ry, ra = self.rate
+            if dt > 0.0:
+                px, py, pa = self.error_prev
+                beta = dt / (cfg.derivative_time_constant + dt)
+                rx += beta * ((ex - px) / dt - rx)
+                ry += beta * ((ey - py) / dt - ry)
+                ra += beta * (wrap_angle(ea - pa) / dt - ra)
+
+        if inside_xy:
+            vx = vy = 0.0
+        else:
+            vx = cfg.kp_xy * ex + cfg.kd_xy * rx
+            vy = cfg.kp_xy * ey + cfg.kd_xy * ry
+        w = 0.0 if inside_yaw else cfg.kp_yaw * ea + cfg.kd_yaw * ra
+
+        command = limit_twist(self.command, Twist2D(vx, vy, w), dt, self.limits)
+        self.t_prev = t
+        self.error_prev = (ex, ey, ea)
+        self.rate = (rx, ry, ra)
+        self.command = command
+        return command

@@ -1,0 +1,60 @@
+"""What the controllers take and give: one tick's measurements and one tick's commands.
+
+Units SI, angles rad, frames per docs/conventions.md: positions and forces in delta_base axes
+(z up, gravity -z), wrench sign = the force the robot applies to the payload.
+"""
+import enum
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+
+class ArmMode(enum.Enum):
+    """What the Delta firmware is told to do this tick (docs/protocol.md)."""
+
+    BRAKE = "brake"    # motor brakes on: the springs carry the load
+    HOLD = "hold"      # actuators servoed where they are: the springs carry the load, motors on
+    TORQUE = "torque"  # track the joint torque set-points
+
+
+@dataclass(frozen=True)
+class ArmMeasurement:
+    """One tick of the Delta's sensors, in SI units.
+
+    t: time (s, the caller's clock, e.g. the firmware's or the bag's); proximal_angles theta (3,),
+    actuator_angles phi (3,), gimbal_angles alpha (3,) (x, y, z) rad; spring_torques tau (3,) Nm
+    (k (phi - theta)); fresh: False when the link had no new telemetry this tick (stale data);
+    firmware_braked: the firmware reports its brakes engaged (status BRAKES_ENGAGED).
+    """
+
+    t: float
+    proximal_angles: np.ndarray
+    actuator_angles: np.ndarray
+    gimbal_angles: np.ndarray
+    spring_torques: np.ndarray
+    fresh: bool = True
+    firmware_braked: bool = False
+
+
+@dataclass(frozen=True)
+class ArmCommand:
+    """mode; torques (3,) Nm (used in TORQUE mode, zeros otherwise); f_com (3,) N the wrist force
+    they realise; reason: why this command (a refusal, a safety trigger), '' in normal running;
+    release_brakes: ask the firmware to release its brakes (only after an explicit request out
+    of brake)."""
+
+    mode: ArmMode
+    torques: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    f_com: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    reason: str = ""
+    release_brakes: bool = False
+
+
+@dataclass(frozen=True)
+class Twist2D:
+    """Chassis twist in base_link (REP 103): v_x, v_y m/s, omega_z rad/s."""
+
+    v_x: float = 0.0
+    v_y: float = 0.0
+    omega_z: float = 0.0
