@@ -96,3 +96,14 @@ recenter:
   omega_max: 1.0             # rad/s
   a_max: 1.0                 # m/s^2
   alpha_max: 2.0             # rad/s^2
+
+base_trajectory:
+  # The mobile base's trajectory tracking on odometry: feed-forward plus feedback.
+  kp_xy: 1.0                 # 1/s
+  kp_yaw: 1.0                # 1/s
+  v_max: 0.5                 # m/s
+  omega_max: 1.0             # rad/s
+  a_max: 1.0                 # m/s^2
+  alpha_max: 2.0             # rad/s^2
+  position_tolerance: 0.01   # m, "done" within this
+  yaw_tolerance: 0.02        # rad

@@ -128,3 +128,33 @@ def test_bad_hinge_axis_is_named():
     both["mass"] = 3.0
     with pytest.raises(ConfigError, match="give either a top-level mass or bodies"):
         payload_from_dict(both)
+
+
+def test_control_sections_load_and_are_validated(robot):
+    cfg = robot_config_from_dict(robot)
+    assert cfg.control.limits.torque_limit == 9.0
+    assert cfg.control.startup.window == 0.5
+    assert cfg.control.impedance.stiffness == (300.0, 300.0, 300.0)
+    assert cfg.recenter.kp_xy == 1.5 and cfg.base_trajectory.kp_xy == 1.0
+    bad = copy.deepcopy(robot)
+    bad["control"]["limits"]["torque_limit"] = 12.0
+    with pytest.raises(ConfigError, match=r"control.limits.torque_limit: expected at most the "
+                                          r"SEA's continuous limit"):
+        robot_config_from_dict(bad, source="t.yaml")
+    bad = copy.deepcopy(robot)
+    bad["control"]["startup"]["window"] = -0.5
+    with pytest.raises(ConfigError, match=r"t.yaml: control.startup: StartupConfig.window: "
+                                          r"expected a positive number, got -0.5"):
+        robot_config_from_dict(bad, source="t.yaml")
+    bad = copy.deepcopy(robot)
+    bad["control"]["impedance"]["stiffness"] = [300, 300]
+    with pytest.raises(ConfigError, match=r"control.impedance.stiffness: expected a list of 3"):
+        robot_config_from_dict(bad, source="t.yaml")
+    bad = copy.deepcopy(robot)
+    bad["recenter"]["kp_xy"] = "fast"
+    with pytest.raises(ConfigError, match=r"recenter.kp_xy: expected a number, got 'fast'"):
+        robot_config_from_dict(bad, source="t.yaml")
+    bad = copy.deepcopy(robot)
+    bad["control"]["gain"] = 1.0
+    with pytest.raises(ConfigError, match=r"control.gain: unknown key"):
+        robot_config_from_dict(bad, source="t.yaml")

@@ -17,6 +17,7 @@ from typing import Any, List, Mapping, Optional, Tuple
 import yaml
 
 from omnid.control.arm_controller import ArmControlConfig
+from omnid.control.base_trajectory import BaseTrajectoryConfig
 from omnid.control.recenter import RecenterConfig
 from omnid.errors import OmnidError
 from omnid.model.delta import DeltaGeometry, KinematicsError, gimbal_offset_from_home
@@ -201,6 +202,7 @@ class RobotConfig:
     source: str
     control: ArmControlConfig = ArmControlConfig()
     recenter: RecenterConfig = RecenterConfig()
+    base_trajectory: BaseTrajectoryConfig = BaseTrajectoryConfig()
 
 
 def _read_yaml(path: str) -> Any:
@@ -219,7 +221,7 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
     """Validate a robot parameter tree (the content of config/omnid.yaml, or rosparam's)."""
     top = _Section(data, "", source)
     top.unknown_keys(("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
-                      "recenter"))
+                      "recenter", "base_trajectory"))
     name = str(top.data.get("name", "omnid"))
 
     d = top.section("delta")
@@ -296,9 +298,12 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
                         "limit sea.torque_limit (%r Nm), got %r" % (sea.torque_limit,
                                                                     control.limits.torque_limit))
     recenter = dataclass_from_section(RecenterConfig, top.section("recenter", required=False))
+    trajectory = dataclass_from_section(BaseTrajectoryConfig,
+                                        top.section("base_trajectory", required=False))
     return RobotConfig(name=name, delta=delta, sea=sea, masses=masses, base=base,
                        gimbal_encoder_bits=gimbal_bits, safety=safety, home_height=home_height,
-                       source=source, control=control, recenter=recenter)
+                       source=source, control=control, recenter=recenter,
+                       base_trajectory=trajectory)
 
 
 def load_robot_config(path: Optional[str] = None) -> RobotConfig:

@@ -354,3 +354,20 @@ def test_motion_mode_tracks_a_trajectory_and_impedance_holds_a_set_point():
     assert ctl.request(Mode.IMPEDANCE, set_point=home + [0, 0, 0.01]) == (True, "")
     cmd = ctl.step(measure(HOME, (0, 0, 0), t=0.01))
     np.testing.assert_allclose(np.subtract(cmd.f_com, f_manip), [0, 0, 3.0], atol=0.2)
+
+
+def test_over_the_limit_the_support_keeps_its_direction():
+    # Approximate float with a 120 N load: more than the 90 N the arm has at home.
+    load = (10.0, -5.0, 120.0)
+    cfg = ArmControlConfig()
+    ctl, _, t = started(Mode.APPROX_FLOAT, f_load=load, config=cfg)
+    assert ctl.mode is Mode.APPROX_FLOAT, ctl.reason
+    for k in range(100):
+        cmd = ctl.step(measure(HOME, load, t=t + k * DT))
+    assert cmd.mode is ArmMode.TORQUE
+    assert max(abs(v) for v in cmd.torques) == pytest.approx(9.0, abs=1e-9)
+    support = np.add(KIN.f_manip(KIN.evaluate(HOME)), load)
+    f = np.array(cmd.f_com)
+    assert np.linalg.norm(np.cross(f, support)) <= 1e-6 * np.linalg.norm(support) * np.linalg.norm(f)
+    assert f @ support > 0 and "support exceeds the torque limit" in cmd.reason
+    assert ctl.counter.support_scaled > 0

@@ -208,6 +208,7 @@ def test_huge_finite_input_does_not_overflow_into_nan():
     assert is_finite_command(out) and out.torques == pytest.approx((9.0, 9.0, 9.0))
     out = shape_torques(np.full((3, 3), 1e308), (1e10, 1e10, 1e10), (0.0, 0.0, 0.0), CONFIG)
     assert not is_finite_command(out) and out.torques == (0.0, 0.0, 0.0) and out.limited
+    assert out.reason == "non-finite input"   # the one reason a caller must brake on
     counter = TorqueCounter()
     counter.record(out)
     assert counter.nonfinite == 1

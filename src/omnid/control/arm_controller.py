@@ -339,6 +339,8 @@ class ArmController:
 
     def _startup_tick(self, m: ArmMeasurement, snap: ArmSnapshot, f_meas: Vec3) -> ArmCommand:
         speed = math.sqrt(sum(v * v for v in self._xdot))
+        if math.sqrt(sum(v * v for v in f_meas)) > self.config.limits.max_force:
+            speed = math.inf  # an implausible reading: the window starts again
         self._startup.add(m.t, f_meas, snap.x[2], speed)
         if self._startup.refused:
             return self._safe(Mode.HOLD, "%s: %s" % (self.mode.value, self._startup.refused))

@@ -55,9 +55,9 @@ from omnid.errors import OmnidError
 Vector3 = Tuple[float, float, float]
 _Matrix3 = Tuple[float, float, float, float, float, float, float, float, float]
 
+# The one reason of an unusable result: NaN or inf in the input, or finite input so large that
+# J^T f leaves the float range (e.g. a Jacobian of 1e308 m/rad), which is no more usable.
 REASON_NONFINITE_INPUT = "non-finite input"
-REASON_OVERFLOW = "non-finite result: the input overflowed"
-_NONFINITE_REASONS = (REASON_NONFINITE_INPUT, REASON_OVERFLOW)
 
 # ramp_torques: a remaining change within this fraction of a step is finished in one step, so
 # rounding drift never adds a sliver of a step at the end.
@@ -113,7 +113,6 @@ class ShapedTorques:
 
 
 _NONFINITE_INPUT = ShapedTorques(_ZERO3, _ZERO3, 0.0, 0.0, True, REASON_NONFINITE_INPUT)
-_OVERFLOW = ShapedTorques(_ZERO3, _ZERO3, 0.0, 0.0, True, REASON_OVERFLOW)
 
 
 def _vector3(value, what: str) -> Vector3:
@@ -199,7 +198,7 @@ def _shape_limited(j: _Matrix3, f_s: Vector3, f_o: Vector3, limit: float,
         u0, u1, u2 = s0 / m_s, s1 / m_s, s2 / m_s
         ua = _joint_torques(j, u0, u1, u2)
         if not _all_finite(ua):
-            return _OVERFLOW
+            return _NONFINITE_INPUT
         # Largest multiple k of u that fits: k |ua_i| <= limit and k |u| <= max_force.
         k_torque = math.inf
         for a in ua:
@@ -225,7 +224,7 @@ def _shape_limited(j: _Matrix3, f_s: Vector3, f_o: Vector3, limit: float,
         w0, w1, w2 = o0 / m_o, o1 / m_o, o2 / m_o
         wb = _joint_torques(j, w0, w1, w2)
         if not _all_finite(wb):
-            return _OVERFLOW
+            return _NONFINITE_INPUT
         sa = _joint_torques(j, s0, s1, s2)
         s_w = math.inf
         binding = "torque"
@@ -261,7 +260,7 @@ def _finish(j: _Matrix3, f_com: Vector3, other_scale: float, support_scale: floa
             limit: float) -> ShapedTorques:
     torques = _joint_torques(j, f_com[0], f_com[1], f_com[2])
     if not (_all_finite(torques) and _all_finite(f_com)):
-        return _OVERFLOW
+        return _NONFINITE_INPUT
     # f_com was chosen to fit; this only removes the few ulp of excess rounding can leave.
     t0, t1, t2 = torques
     clamped = (min(limit, max(-limit, t0)), min(limit, max(-limit, t1)),
@@ -272,11 +271,12 @@ def _finish(j: _Matrix3, f_com: Vector3, other_scale: float, support_scale: floa
 def is_finite_command(shaped: ShapedTorques) -> bool:
     """True when ``shaped`` is a command the arm may track in TORQUE mode.
 
-    False when :func:`shape_torques` met non-finite input (or an overflow): its zero torques are
+    False when :func:`shape_torques` met non-finite input (reason "non-finite input", also
+    given when finite input overflows J^T f): its zero torques are
     a placeholder, not a stop.  The caller must then command ``ArmMode.BRAKE`` (brakes on, the
     springs keep carrying the payload), never TORQUE with zeros, which would drop the payload.
     """
-    if shaped.reason in _NONFINITE_REASONS:
+    if shaped.reason == REASON_NONFINITE_INPUT:
         return False
     return _all_finite(shaped.torques) and _all_finite(shaped.f_com)
 

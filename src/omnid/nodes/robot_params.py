@@ -12,7 +12,8 @@ import rospy
 from omnid.config import ConfigError, robot_config_from_dict
 from omnid.model.derived import home_properties
 
-SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety")
+SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
+               "recenter", "base_trajectory")
 
 
 def main() -> None:
