@@ -24,7 +24,8 @@ from omnid.control.arm import ArmKinematics, ArmKinematicsError, ArmSnapshot
 from omnid.control.boundary import BoundaryConfig, boundary_force
 from omnid.control.float_share import FloatShare
 from omnid.control.impedance import ImpedanceConfig, ImpedanceController
-from omnid.control.limits import LimitsConfig, TorqueCounter, ramp_torques, shape_torques
+from omnid.control.limits import (LimitsConfig, TorqueCounter, is_finite_command, ramp_torques,
+                                  shape_torques)
 from omnid.control.motion import CartesianTrajectory, MotionConfig, MotionController
 from omnid.control.startup import StartupAverager, StartupConfig
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
@@ -109,10 +110,6 @@ def _scale(v: Sequence[float], s: float) -> Vec3:
 def _floats(v: Sequence[float]) -> list:
     """A plain list of floats (numpy arrays become lists once, not element by element)."""
     return v.tolist() if hasattr(v, "tolist") else [float(x) for x in v]
-
-
-def _finite(v: Sequence[float]) -> bool:
-    return all(math.isfinite(x) for x in v)
 
 
 class ArmController:
@@ -282,7 +279,7 @@ class ArmController:
         limits = self.config.limits
         shaped = shape_torques(snap.jacobian(), support, other, limits)
         self.counter.record(shaped)
-        if not _finite(shaped.torques) or shaped.reason == "non-finite input":
+        if not is_finite_command(shaped):
             return self._safe(Mode.BRAKE, "non-finite command")
         previous = self._previous_torques
         if previous is None:  # from hold/brake: start from what the springs carry now
