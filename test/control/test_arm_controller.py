@@ -371,3 +371,25 @@ def test_over_the_limit_the_support_keeps_its_direction():
     assert np.linalg.norm(np.cross(f, support)) <= 1e-6 * np.linalg.norm(support) * np.linalg.norm(f)
     assert f @ support > 0 and "support exceeds the torque limit" in cmd.reason
     assert ctl.counter.support_scaled > 0
+
+
+def test_ill_conditioned_layout_keeps_the_last_good_share_then_holds_when_singular():
+    # Two grasps on the x axis and a third 0.3 m below, 3 cm off the axis: level, the three
+    # are nearly collinear seen from above; rolled by -0.3 rad the third swings out of line.
+    payload = Payload("p", (Body(6.0, (0.1, 0.01, 0.0)),),
+                      (Grasp((0.5, 0.0, 0.0)), Grasp((-0.5, 0.0, 0.0)), Grasp((0.0, 0.03, -0.3))))
+    good = gimbal_angles(rotation_from_rpy(0.3, 0.0, 0.0))
+    truth = payload_shares(payload, rotation_from_rpy(0.3, 0.0, 0.0)).forces
+    ctl, _, t = started(Mode.FLOAT, payload, 0, truth[0], alpha=good)
+    assert ctl.mode is Mode.FLOAT and ctl.reason == ""
+    kept = ctl._float_share(measure(HOME, truth[0], good, t))
+    level = ctl._float_share(measure(HOME, truth[0], (0.0, 0.0, 0.0), t + DT))
+    assert "ill-conditioned" in ctl.warning
+    fresh_level = payload_shares(payload, np.eye(3)).forces[0]
+    assert abs(fresh_level[2] - kept[2]) > 0.5          # the statics at level would differ...
+    np.testing.assert_allclose(level, kept)             # ...but the last good share is kept
+    # Rolled to where the third grasp is exactly in line with the other two: singular -> hold.
+    roll = -math.atan(0.03 / 0.3)
+    cmd = ctl.step(measure(HOME, truth[0], gimbal_angles(rotation_from_rpy(roll, 0, 0)), t + 2 * DT))
+    assert cmd.mode is ArmMode.HOLD and ctl.mode is Mode.HOLD
+    assert "singular grasp layout" in ctl.reason
