@@ -145,3 +145,8 @@ def test_emulate_serves_both_controllers_until_terminated(tmp_path):
     assert proc.returncode == 0, err
     assert "delta emulator: %s" % paths["delta"] in out
     assert not os.path.exists(paths["delta"])  # links removed on the way out
+
+
+def test_sim_sea_step_json():
+    d = ok_json("sim", "--scenario", "sea_step")
+    assert d["settling_time_s"] < 0.1

@@ -1,6 +1,6 @@
 """``python3 -m omnid <command>``: the robot model from the command line.
 
-Commands: params, manipulability, shares, emulate, bench.  A bad argument or file prints one line on stderr
+Commands: params, manipulability, shares, sim, emulate, bench.  A bad argument or file prints one line on stderr
 naming the problem and exits with status 2; nothing prints a traceback for bad input.
 """
 import argparse
@@ -169,6 +169,40 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     return 0
 
 
+SEA_SCENARIOS = ("sea_step", "sea_freq")
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    """Run a scenario in batch (virtual time) and print its metrics."""
+    if args.scenario in SEA_SCENARIOS:
+        from omnid.sim import sea_scenarios
+        metrics = getattr(sea_scenarios, args.scenario)()
+    else:
+        try:
+            from omnid.sim.scenarios import run_scenario
+        except ImportError as e:
+            raise OmnidError("--scenario: %r needs the team simulator (%s)" % (args.scenario, e))
+        try:
+            metrics = run_scenario(args.scenario, duration=args.duration, robots=args.robots,
+                                   payload=args.payload)
+        except KeyError as e:
+            raise OmnidError("--scenario: unknown scenario %s" % e)
+    if args.json:
+        print(json.dumps(metrics, indent=2, sort_keys=True, default=float))
+    else:
+        print("scenario %s:" % args.scenario)
+        _print_table([(k, _short(v)) for k, v in sorted(metrics.items())])
+    return 0
+
+
+def _short(value: object) -> str:
+    if isinstance(value, float):
+        return "%.6g" % value
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_short(v) for v in value) + "]"
+    return str(value)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="omnid", description="Omnid mocobot model tools (SI units, radians).")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
@@ -197,6 +231,15 @@ def build_parser() -> argparse.ArgumentParser:
                    "0.05)")
     p.add_argument("--serial", type=int, default=1, help="serial number of the first device")
     p.set_defaults(func=cmd_emulate)
+
+    p = sub.add_parser("sim", help="run a scenario in batch (virtual time) and print its metrics")
+    p.add_argument("--scenario", required=True, help="scenario name (config/scenarios/, or "
+                   "sea_step, sea_freq)")
+    p.add_argument("--payload", help="payload file (default: the scenario's)")
+    p.add_argument("--robots", type=int, help="number of robots (default: the scenario's)")
+    p.add_argument("--duration", type=float, help="s of virtual time (default: the scenario's)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_sim)
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
                    "[--json] [--quick] [--list]")

@@ -5,8 +5,8 @@ the spring, theta the proximal angle after it, rad, docs/conventions.md).  The j
 closed torque loop is modelled by its response: in torque mode phi follows a well-damped
 second-order system toward phi_target = theta_q + tau_set / k (theta_q the 23-bit encoder
 reading), with natural frequency ``natural_frequency_hz`` (22 Hz) and damping ratio
-``damping_ratio`` (0.9), so a 5 Nm step on a blocked joint settles within 2 % in about 35 ms
-(the paper: under 0.1 s; bandwidth 20-30 Hz).  The encoder's velocity estimate of theta is fed
+``damping_ratio`` (0.7), so a 5 Nm step on a blocked joint settles within 2 % in about 43 ms
+(the paper: under 0.1 s), and a -3 dB bandwidth of about 22 Hz (the paper: 20-30 Hz).  The encoder's velocity estimate of theta is fed
 forward, so the torque error obeys that response whether or not the joint moves (a joint
 swinging at constant speed does not make the torque lag).  Hold servoes phi the same way to the phi held when
 hold began; brake freezes phi (phi' = 0).  The spring torques act on the plant
@@ -90,7 +90,7 @@ class DeltaFirmware(FirmwareCore):
                  address: int = DELTA_ADDRESS, device_kind: int = int(DeviceKind.DELTA),
                  protocol_version: int = frames.PROTOCOL_VERSION, firmware_version: int = 0x0100,
                  params: sea.SeaParameters = sea.SeaParameters(),
-                 natural_frequency_hz: float = 22.0, damping_ratio: float = 0.9,
+                 natural_frequency_hz: float = 22.0, damping_ratio: float = 0.7,
                  watchdog_ticks: int = DEFAULT_WATCHDOG_TICKS,
                  proximal_zero: Sequence[int] = (0, 0, 0),
                  actuator_zero: Sequence[int] = (0, 0, 0),
