@@ -14,6 +14,7 @@ last-valid-command-tick + ``watchdog_ticks``; it is armed by the first valid com
 device being stopped before that anyway).  Subclasses supply the loop step, the telemetry and
 what a command and a watchdog trip do.
 """
+import abc
 import collections
 import dataclasses
 from typing import Deque, Dict, List, NamedTuple, Optional, Type
@@ -61,7 +62,7 @@ def check_int(value, name: str, low: int, high: int) -> int:
     return v
 
 
-class FirmwareCore:
+class FirmwareCore(abc.ABC):
     """Shared firmware machinery; see the module docstring.
 
     address: bus address (both directions); identity: what IDENTITY reports (device_kind,
@@ -199,25 +200,25 @@ class FirmwareCore:
             self.watchdog_latched = False
 
     # -- what a device supplies ---------------------------------------------------------------
+    @abc.abstractmethod
     def _step(self, dt: float) -> None:
         """One loop tick of dt seconds (after the watchdog)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _on_watchdog(self) -> None:
         """The watchdog tripped: stop (brake the Delta, stop the wheels)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _telemetry(self) -> object:
         """The telemetry message, sampled now."""
-        raise NotImplementedError
 
     def _after_telemetry(self) -> None:
         """Telemetry went out: clear the flags that report 'since the last telemetry'."""
 
+    @abc.abstractmethod
     def _valid(self, command: object) -> bool:
         """Whether a command is valid (known mode/kind, finite values)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _apply(self, command: object, release: bool) -> bool:
         """Apply a valid command; return True if it released a brake or a latched stop."""
-        raise NotImplementedError
