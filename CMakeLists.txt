@@ -8,7 +8,9 @@ catkin_python_setup()
 
 add_message_files(
   FILES
+  DeltaCommandRecord.msg
   DeltaRawTelemetry.msg
+  LinkRecord.msg
 )
 generate_messages(DEPENDENCIES std_msgs)
 

@@ -69,6 +69,9 @@ build: deps $(WS)/src/omnid
 # --- run --------------------------------------------------------------------------------------
 demo: build
 	@$(DEVEL) $(ROS_PY) -m omnid params
+	@echo
+	@echo "Three Omnids float the paper's 15.6 kg PVC assembly (batch simulation, virtual time):"
+	@$(DEVEL) $(ROS_PY) -m omnid sim --scenario pvc_float
 
 bench: build
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid bench

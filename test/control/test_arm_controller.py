@@ -393,3 +393,15 @@ def test_ill_conditioned_layout_keeps_the_last_good_share_then_holds_when_singul
     cmd = ctl.step(measure(HOME, truth[0], gimbal_angles(rotation_from_rpy(roll, 0, 0)), t + 2 * DT))
     assert cmd.mode is ArmMode.HOLD and ctl.mode is Mode.HOLD
     assert "singular grasp layout" in ctl.reason
+
+
+def test_float_refuses_a_payload_beyond_one_arms_capacity():
+    # The paper: 15.6 kg is "significantly more than a single Omnid's 9 kg capacity" at home.
+    heavy = Payload("pvc on one", (Body(15.6, (0.0, 0.0, 0.0)),), (Grasp((0.0, 0.0, 0.0)),))
+    ctl, cmd, _ = started(Mode.FLOAT, heavy, 0, (0.0, 0.0, 0.0))
+    assert ctl.mode is Mode.HOLD and cmd.mode is ArmMode.HOLD
+    assert "share of the payload, 153.0 N (15.60 kg), is beyond its capacity" in ctl.reason
+    capacity = ctl._vertical_capacity()
+    f_manip = KIN.f_manip(KIN.evaluate(HOME))[2]
+    assert capacity == pytest.approx(90.4 - f_manip, abs=0.5)     # (90 N - |f_manip|)
+    assert 7.0 < capacity / G < 9.0

@@ -357,12 +357,33 @@ class ArmController:
         self._previous_torques = None
         return self._hold_or_brake()
 
+    def _vertical_capacity(self) -> float:
+        """The largest upward force (N) the arm can add at this pose, on top of holding itself,
+        with every joint within the torque limit: max f with |J^T (f_manip + f z)| <= limit."""
+        snap = self._snapshot
+        limit = self.config.limits.torque_limit
+        base = snap.joint_torques(self.kin.f_manip(snap))  # type: ignore[union-attr]
+        per_newton = snap.joint_torques((0.0, 0.0, 1.0))  # type: ignore[union-attr]
+        capacity = math.inf
+        for t0, c in zip(base, per_newton):
+            if c > 0:
+                capacity = min(capacity, (limit - t0) / c)
+            elif c < 0:
+                capacity = min(capacity, (-limit - t0) / c)
+        return max(0.0, capacity)
+
     def _float_startup(self, m: ArmMeasurement, f_meas: Vec3) -> str:
         """Weight from the measured vertical load and this robot's share; '' or the refusal."""
         force, status, message = self._share_at_file_weight(m)
         if status is ShareStatus.SINGULAR:
             return "float refused: singular grasp layout: %s" % message
         file_weight = self._share.weight  # type: ignore[union-attr]
+        capacity = self._vertical_capacity()
+        if force[2] > capacity:
+            return ("float refused: this robot's share of the payload, %.1f N (%.2f kg), is beyond "
+                    "its capacity of %.1f N (%.2f kg) here (the %.0f Nm joint limit less the arm's "
+                    "own weight)" % (force[2], force[2] / 9.81, capacity, capacity / 9.81,
+                                     self.config.limits.torque_limit))
         fraction = force[2] / file_weight
         if abs(fraction) < 1e-3:
             return "float refused: this robot's share of the weight is ~0; cannot measure it"

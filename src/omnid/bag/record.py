@@ -1,0 +1,493 @@
+"""Record a session into a ROS 1 bag, and read one back, with rosbags (no rospy).
+
+The bag is an ordinary ROS 1 bag (format 2.0): ``rosbag info`` describes it and ``rosbag.Bag``
+reads it. Each connection carries its message definition, so ROS can decode the omnid types even
+where the package's messages are not built. The topics and types are those of
+:mod:`omnid.bag.topics`.
+
+Times are seconds (float) on the caller's clock. Each record's time becomes both its header
+stamp and its record time in the bag (integer ns, rounded to the nearest ns). Near the Unix epoch
+of today a float second has a resolution of about 0.24 us, so wall-clock times round-trip to
+within a microsecond, and times counted from the start of a session round-trip exactly to the ns.
+``header.seq`` counts the records of each topic from 1, as rospy's publishers do.
+
+Failures are never silent. Some records cannot be written: a wrong shape, an integer outside its
+field's range, a robot the recorder was not given, a time before the topic's last record, a
+closed bag, an I/O error. Each is counted in ``failures`` under its topic, and
+:class:`BagRecordError` is raised, chained to the cause. The recorder stays usable: a record is
+built and serialised before any of it reaches the bag, so a bad value leaves nothing half-written. Floating-point values are recorded as given, NaN included,
+because a recording has to show what happened.
+"""
+import math
+import numbers
+import threading
+from collections import Counter
+from pathlib import Path
+from typing import (Any, Callable, Dict, Iterable, Iterator, List, NamedTuple, Optional,
+                    Sequence, Union)
+
+import numpy as np
+from rosbags.rosbag1 import Reader, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from omnid.bag import topics as T
+from omnid.errors import OmnidError
+
+PathLike = Union[str, Path]
+
+_PACKAGE = "omnid"
+_NS_PER_S = 10 ** 9
+_MAX_SECONDS = 2 ** 32  # ROS 1 time: uint32 seconds
+
+
+class BagRecordError(OmnidError):
+    """A record that could not be written (it has been counted in ``BagRecorder.failures``)."""
+
+
+class BagReadError(OmnidError):
+    """A bag that cannot be read with this package's message types."""
+
+
+# --- message types ------------------------------------------------------------------------------
+
+def package_msg_dir() -> Path:
+    """The package's msg/ directory, found from this module's path. In the source tree (which is
+    also what the devel space runs) it is <root>/msg next to src/. In an install space it is
+    <prefix>/share/omnid/msg, next to lib/python3/dist-packages/omnid."""
+    here = Path(__file__).resolve()
+    candidates = [here.parents[3] / "msg", here.parents[5] / "share" / _PACKAGE / "msg"]
+    for c in candidates:
+        if (c / "DeltaRawTelemetry.msg").is_file():
+            return c
+    raise BagReadError("omnid's message files not found: looked for DeltaRawTelemetry.msg in %s"
+                       % ", ".join(str(c) for c in candidates))
+
+
+def make_typestore(msg_dir: Optional[PathLike] = None) -> Any:
+    """A rosbags ROS 1 Noetic typestore with every omnid/msg/*.msg type registered."""
+    directory = Path(msg_dir) if msg_dir is not None else package_msg_dir()
+    store = get_typestore(Stores.ROS1_NOETIC)
+    types = {}  # type: Dict[str, Any]
+    for path in sorted(directory.glob("*.msg")):
+        types.update(get_types_from_msg(path.read_text(encoding="utf-8"),
+                                        "%s/msg/%s" % (_PACKAGE, path.stem)))
+    if not types:
+        raise BagReadError("no message files in %s" % directory)
+    store.register(types)
+    return store
+
+
+# --- time and value checks ----------------------------------------------------------------------
+
+def to_ns(t: float) -> int:
+    """Seconds (float) -> integer ns, rounded to the nearest ns. ROS 1 time: 0 <= t < 2^32 s."""
+    if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(t):
+        raise BagRecordError("t: expected finite seconds, got %r" % (t,))
+    if not 0 <= t < _MAX_SECONDS:
+        raise BagRecordError("t: expected 0 <= t < 2^32 s (ROS 1 time), got %r" % (t,))
+    t = float(t)
+    sec = math.floor(t)
+    ns = sec * _NS_PER_S + int(round((t - sec) * _NS_PER_S))  # t - sec is exact
+    return min(ns, _MAX_SECONDS * _NS_PER_S - 1)
+
+
+def to_seconds(ns: int) -> float:
+    """Integer ns -> seconds, the float nearest to the exact value."""
+    return ns / _NS_PER_S
+
+
+def _is_int(v: object) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+
+def _is_real(v: object) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def _uint(value: object, bits: int, what: str) -> int:
+    if not _is_int(value) or not 0 <= value < (1 << bits):  # type: ignore[operator]
+        raise BagRecordError("%s: expected an integer 0..%d, got %r" % (what, (1 << bits) - 1, value))
+    return int(value)  # type: ignore[call-overload]
+
+
+def _real(value: object, what: str) -> float:
+    if not _is_real(value):
+        raise BagRecordError("%s: expected a number, got %r" % (what, value))
+    return float(value)  # type: ignore[arg-type]
+
+
+def _values(values: object, n: int, what: str) -> List[object]:
+    if isinstance(values, (str, bytes)):
+        raise BagRecordError("%s: expected %d values, got %r" % (what, n, values))
+    try:
+        out = list(values)  # type: ignore[call-overload]
+    except TypeError:
+        raise BagRecordError("%s: expected %d values, got %r" % (what, n, values))
+    if len(out) != n:
+        raise BagRecordError("%s: expected %d values, got %d: %r" % (what, n, len(out), values))
+    return out
+
+
+def _uints(values: object, n: int, bits: int, what: str, dtype: Any) -> np.ndarray:
+    return np.array([_uint(v, bits, what) for v in _values(values, n, what)], dtype=dtype)
+
+
+def _reals(values: object, n: int, what: str, dtype: Any = np.float64) -> np.ndarray:
+    return np.array([_real(v, what) for v in _values(values, n, what)], dtype=dtype)
+
+
+def _text(value: object, what: str) -> str:
+    # An enum (ArmMode, LinkState) is recorded by its string value.
+    value = getattr(value, "value", value)
+    if not isinstance(value, str):
+        raise BagRecordError("%s: expected a string, got %r" % (what, value))
+    return value
+
+
+def _flag(value: object, what: str) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise BagRecordError("%s: expected True or False, got %r" % (what, value))
+    return bool(value)
+
+
+# --- the recorder -------------------------------------------------------------------------------
+
+class BagRecorder:
+    """Writes one session's records to a new ROS 1 bag at ``path`` (an existing file is never
+    overwritten). ``robots``: the robots' namespaces (``['omnid1', 'omnid2']``). Each record
+    method takes the time ``t`` (s), then the robot where the topic is per robot.
+
+    Each topic's records must come in time order (equal times allowed); the topics may
+    interleave in any order. ROS's rosbag expects it: it reads a connection's index as sorted, and
+    rosbags' writer keeps the order it is given. ``chunk_size``: bytes of records per chunk.
+
+    A connection is added the first time its topic is written, so the bag lists the topics that
+    have records. ``counts`` and ``failures`` are copies of the per-topic tallies. Safe to use from
+    several threads (one lock). ``close()`` writes the bag's index. Leaving the ``with`` block
+    closes the bag too, even on an exception, so everything recorded until then is kept.
+    """
+
+    def __init__(self, path: PathLike, robots: Sequence[str], chunk_size: int = 1 << 20,
+                 msg_dir: Optional[PathLike] = None) -> None:
+        self.path = Path(path)
+        if isinstance(robots, str):
+            raise T.TopicError("robots: expected a list of namespaces, got the string %r" % robots)
+        topics = T.session_topics(list(robots))
+        self.robots = list(robots)  # type: List[str]
+        self._topics = {t.name: t for t in topics}  # type: Dict[str, T.Topic]
+        self._typestore = make_typestore(msg_dir)
+        self._types = self._typestore.types
+        self._lock = threading.Lock()
+        self._counts = Counter()  # type: Counter
+        self._failures = Counter()  # type: Counter
+        self._connections = {}  # type: Dict[str, Any]
+        self._last_ns = {}  # type: Dict[str, int]
+        self.last_error = ""
+        if self.path.exists():
+            raise BagRecordError("%s exists already: a bag is never overwritten" % self.path)
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+            raise BagRecordError("chunk_size: expected bytes >= 1, got %r" % (chunk_size,))
+        self._writer = Writer(self.path)
+        self._writer.chunk_threshold = chunk_size
+        self._writer.open()
+        self._closed = False
+
+    # --- bookkeeping ---
+
+    @property
+    def counts(self) -> Dict[str, int]:
+        """Records written, per topic."""
+        with self._lock:
+            return dict(self._counts)
+
+    @property
+    def failures(self) -> Dict[str, int]:
+        """Records that could not be written, per topic (each also raised BagRecordError)."""
+        with self._lock:
+            return dict(self._failures)
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def topics(self) -> List[T.Topic]:
+        """The topics this session may record (whether written yet or not)."""
+        return list(self._topics.values())
+
+    def summary(self) -> str:
+        counts, failures = self.counts, self.failures
+        return "%s: %d records on %d topics, %d failed" % (
+            self.path, sum(counts.values()), len(counts), sum(failures.values()))
+
+    # --- writing ---
+
+    def _header(self, seq: int, ns: int, frame_id: str) -> Any:
+        time = self._types["builtin_interfaces/msg/Time"](sec=ns // _NS_PER_S,
+                                                           nanosec=ns % _NS_PER_S)
+        return self._types["std_msgs/msg/Header"](seq=seq, stamp=time, frame_id=frame_id)
+
+    def _connection(self, topic: T.Topic) -> Any:
+        conn = self._connections.get(topic.name)
+        if conn is None:
+            conn = self._writer.add_connection(topic.name, topic.typename,
+                                               typestore=self._typestore,
+                                               latching=1 if topic.latched else None)
+            self._connections[topic.name] = conn
+        return conn
+
+    def _record(self, name: Callable[[], str], t: float, build: Callable[[int, int], Any]) -> None:
+        """Write one record: name() gives the topic, build(seq, ns) the message. Any failure is
+        counted under the topic name (a robot not given to the recorder too) and raised."""
+        with self._lock:
+            key = "?"  # a name() that fails is counted here
+            try:
+                key = name()
+                topic = self._topics.get(key)
+                if topic is None:
+                    raise BagRecordError("not a topic of this session (robots %s)"
+                                         % (", ".join(self.robots) or "none"))
+                if self._closed:
+                    raise BagRecordError("the bag %s is closed" % self.path)
+                if topic.latched and self._counts[key]:
+                    raise BagRecordError("it is recorded once per session, and was already")
+                ns = to_ns(t)
+                last = self._last_ns.get(key)
+                if last is not None and ns < last:
+                    raise BagRecordError("earlier than this topic's last record (t=%r): a topic's "
+                                         "records must come in time order" % to_seconds(last))
+                msg = build(self._counts[key] + 1, ns)
+                data = self._typestore.serialize_ros1(msg, topic.typename)
+                self._writer.write(self._connection(topic), ns, bytes(data))
+            except Exception as e:
+                self._failures[key] += 1
+                self.last_error = "%s at t=%r: %s" % (key, t, e)
+                raise BagRecordError(self.last_error) from e
+            self._counts[key] += 1
+            self._last_ns[key] = ns
+
+    @staticmethod
+    def _robot_topic(robot: str, relative: str) -> Callable[[], str]:
+        # Not checked here: a robot not given to the recorder names no topic of the session.
+        return lambda: "/%s/%s" % (robot, relative)
+
+    def raw_telemetry(self, t: float, robot: str, proximal_ticks: Sequence[int],
+                      actuator_ticks: Sequence[int], gimbal_ticks: Sequence[int],
+                      joint_torques: Sequence[float], status: int, applied_sequence: int,
+                      firmware_time_us: int) -> None:
+        """omnid/DeltaRawTelemetry: one telemetry reply as received (omnid.link.messages
+        .DeltaTelemetry's fields except poll_sequence, which the message has no field for)."""
+        def build(seq: int, ns: int) -> Any:
+            return self._types["omnid/msg/DeltaRawTelemetry"](
+                header=self._header(seq, ns, ""),
+                proximal_ticks=_uints(proximal_ticks, 3, 32, "proximal_ticks", np.uint32),
+                actuator_ticks=_uints(actuator_ticks, 3, 32, "actuator_ticks", np.uint32),
+                gimbal_ticks=_uints(gimbal_ticks, 3, 16, "gimbal_ticks", np.uint16),
+                joint_torques=_reals(joint_torques, 3, "joint_torques", np.float32),
+                status=_uint(status, 16, "status"),
+                applied_sequence=_uint(applied_sequence, 32, "applied_sequence"),
+                firmware_time_us=_uint(firmware_time_us, 32, "firmware_time_us"))
+        self._record(self._robot_topic(robot, T.DELTA_RAW), t, build)
+
+    def raw_telemetry_of(self, t: float, robot: str, telemetry: Any) -> None:
+        """raw_telemetry from an omnid.link.messages.DeltaTelemetry (or anything with its fields)."""
+        self.raw_telemetry(t, robot, telemetry.proximal_ticks, telemetry.actuator_ticks,
+                           telemetry.gimbal_ticks, telemetry.joint_torques, telemetry.status,
+                           telemetry.applied_sequence, telemetry.firmware_time_us)
+
+    def command(self, t: float, robot: str, mode: Any, torques: Sequence[float],
+                release_brakes: bool, f_com: Sequence[float], reason: str, sequence: int) -> None:
+        """omnid/DeltaCommandRecord: mode ('brake', 'hold', 'torque' or an ArmMode), joint torques
+        (3,) Nm, release_brakes, f_com (3,) N, reason, the link sequence number it was sent under."""
+        def build(seq: int, ns: int) -> Any:
+            return self._types["omnid/msg/DeltaCommandRecord"](
+                header=self._header(seq, ns, ""), mode=_text(mode, "mode"),
+                torques=_reals(torques, 3, "torques"),
+                release_brakes=_flag(release_brakes, "release_brakes"),
+                f_com=_reals(f_com, 3, "f_com"), reason=_text(reason, "reason"),
+                sequence=_uint(sequence, 32, "sequence"))
+        self._record(self._robot_topic(robot, T.DELTA_COMMAND), t, build)
+
+    def command_of(self, t: float, robot: str, command: Any, sequence: int) -> None:
+        """command from an omnid.control.types.ArmCommand and its link sequence number."""
+        self.command(t, robot, command.mode, command.torques, command.release_brakes,
+                     command.f_com, command.reason, sequence)
+
+    def link(self, t: float, robot: str, state: Any, missed: int, attempts: int,
+             error: str = "") -> None:
+        """omnid/LinkRecord: state ('ok', ... or a LinkState), consecutive missed ticks, polls sent
+        this tick, the link's last error."""
+        def build(seq: int, ns: int) -> Any:
+            return self._types["omnid/msg/LinkRecord"](
+                header=self._header(seq, ns, ""), state=_text(state, "state"),
+                missed_ticks=_uint(missed, 32, "missed"), attempts=_uint(attempts, 16, "attempts"),
+                error=_text(error, "error"))
+        self._record(self._robot_topic(robot, T.DELTA_LINK), t, build)
+
+    def joint_states(self, t: float, robot: str, theta: Sequence[float], phi: Sequence[float],
+                     alpha: Sequence[float], torques: Sequence[float]) -> None:
+        """sensor_msgs/JointState: positions theta (3,), phi (3,), alpha (x, y, z) rad; efforts: the
+        SEA torques (3,) Nm on theta_i and on phi_i (a spring carries the same torque at both
+        ends), 0 on the passive gimbal joints. No velocities (the field stays empty)."""
+        def build(seq: int, ns: int) -> Any:
+            tau = _reals(torques, 3, "torques")
+            position = np.concatenate([_reals(theta, 3, "theta"), _reals(phi, 3, "phi"),
+                                       _reals(alpha, 3, "alpha")])
+            return self._types["sensor_msgs/msg/JointState"](
+                header=self._header(seq, ns, ""), name=T.joint_names(robot), position=position,
+                velocity=np.zeros(0, dtype=np.float64),
+                effort=np.concatenate([tau, tau, np.zeros(3, dtype=np.float64)]))
+        self._record(self._robot_topic(robot, T.JOINT_STATES), t, build)
+
+    def _wrench(self, seq: int, ns: int, frame_id: str, force: Sequence[float],
+                torque: Sequence[float]) -> Any:
+        return self._types["geometry_msgs/msg/WrenchStamped"](
+            header=self._header(seq, ns, frame_id),
+            wrench=self._types["geometry_msgs/msg/Wrench"](
+                force=self._vector3(force, "f"), torque=self._vector3(torque, "torque")))
+
+    def _vector3(self, values: Sequence[float], what: str) -> Any:
+        x, y, z = _reals(values, 3, what).tolist()
+        return self._types["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
+
+    def wrench(self, t: float, robot: str, f: Sequence[float]) -> None:
+        """geometry_msgs/WrenchStamped: the wrist force estimate f (3,) N, the force on the payload
+        in omnidN/delta_base axes; torque 0 (the gimbal transmits none)."""
+        self._record(self._robot_topic(robot, T.DELTA_WRENCH), t,
+                     lambda seq, ns: self._wrench(seq, ns, T.frame(robot, "delta_base"), f,
+                                                  (0.0, 0.0, 0.0)))
+
+    def _twist(self, vx: float, vy: float, wz: float) -> Any:
+        return self._types["geometry_msgs/msg/Twist"](
+            linear=self._vector3((vx, vy, 0.0), "v"), angular=self._vector3((0.0, 0.0, wz), "w"))
+
+    def twist(self, t: float, robot: str, vx: float, vy: float, wz: float) -> None:
+        """geometry_msgs/Twist on base/cmd_vel: v_x, v_y m/s, omega_z rad/s in base_link. The
+        message has no header: t is the record time only."""
+        self._record(self._robot_topic(robot, T.BASE_CMD_VEL), t,
+                     lambda seq, ns: self._twist(vx, vy, wz))
+
+    def odom(self, t: float, robot: str, x: float, y: float, yaw: float, vx: float, vy: float,
+             wz: float) -> None:
+        """nav_msgs/Odometry: pose (x, y m, yaw rad) of omnidN/base_link in omnidN/odom; twist
+        (v_x, v_y m/s, omega_z rad/s) in base_link (REP 105). Covariances 0 (not estimated)."""
+        def build(seq: int, ns: int) -> Any:
+            ty = self._types
+            half = _real(yaw, "yaw") / 2.0
+            pose = ty["geometry_msgs/msg/Pose"](
+                position=self._point((x, y, 0.0), "position"),
+                orientation=ty["geometry_msgs/msg/Quaternion"](
+                    x=0.0, y=0.0, z=math.sin(half), w=math.cos(half)))
+            return ty["nav_msgs/msg/Odometry"](
+                header=self._header(seq, ns, T.frame(robot, "odom")),
+                child_frame_id=T.frame(robot, "base_link"),
+                pose=ty["geometry_msgs/msg/PoseWithCovariance"](
+                    pose=pose, covariance=np.zeros(36, dtype=np.float64)),
+                twist=ty["geometry_msgs/msg/TwistWithCovariance"](
+                    twist=self._twist(vx, vy, wz), covariance=np.zeros(36, dtype=np.float64)))
+        self._record(self._robot_topic(robot, T.ODOM), t, build)
+
+    def _point(self, values: Sequence[float], what: str) -> Any:
+        x, y, z = _reals(values, 3, what).tolist()
+        return self._types["geometry_msgs/msg/Point"](x=x, y=y, z=z)
+
+    def _string(self, text: str, what: str) -> Any:
+        return self._types["std_msgs/msg/String"](data=_text(text, what))
+
+    def mode_request(self, t: float, robot: str, text: str) -> None:
+        """std_msgs/String: the arm mode asked for, as text."""
+        self._record(self._robot_topic(robot, T.MODE_REQUEST), t,
+                     lambda seq, ns: self._string(text, "text"))
+
+    def payload_truth(self, t: float, position: Sequence[float],
+                      quaternion_xyzw: Sequence[float], frame_id: str = T.WORLD_FRAME) -> None:
+        """geometry_msgs/PoseStamped: the simulator's payload pose, position (3,) m and orientation
+        (x, y, z, w) in frame_id (recorded as given, not normalised)."""
+        def build(seq: int, ns: int) -> Any:
+            qx, qy, qz, qw = _reals(quaternion_xyzw, 4, "quaternion_xyzw").tolist()
+            return self._types["geometry_msgs/msg/PoseStamped"](
+                header=self._header(seq, ns, _text(frame_id, "frame_id")),
+                pose=self._types["geometry_msgs/msg/Pose"](
+                    position=self._point(position, "position"),
+                    orientation=self._types["geometry_msgs/msg/Quaternion"](
+                        x=qx, y=qy, z=qz, w=qw)))
+        self._record(lambda: T.PAYLOAD_TRUTH, t, build)
+
+    def human_wrench(self, t: float, f: Sequence[float], torque: Sequence[float],
+                     frame_id: str = T.WORLD_FRAME) -> None:
+        """geometry_msgs/WrenchStamped: the human's force (3,) N and torque (3,) Nm on the payload,
+        in frame_id axes."""
+        self._record(lambda: T.HUMAN_WRENCH, t,
+                     lambda seq, ns: self._wrench(seq, ns, _text(frame_id, "frame_id"), f, torque))
+
+    def config(self, t: float, yaml_text: str) -> None:
+        """std_msgs/String on /omnid/config (latched): the resolved configuration as YAML. Once per
+        bag: a second call is a failure."""
+        self._record(lambda: T.CONFIG, t, lambda seq, ns: self._string(yaml_text, "yaml_text"))
+
+    # --- closing ---
+
+    def close(self) -> None:
+        """Write the index and close the file (a second call does nothing)."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            try:
+                self._writer.close()
+            except Exception as e:
+                self.last_error = "closing %s: %s" % (self.path, e)
+                raise BagRecordError(self.last_error) from e
+
+    def __enter__(self) -> "BagRecorder":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# --- reading ------------------------------------------------------------------------------------
+
+class BagMessage(NamedTuple):
+    """One record read back: topic, record time t (s), the message (a rosbags dataclass)."""
+
+    topic: str
+    t: float
+    message: Any
+
+
+def _msgdef_text(connection: Any) -> str:
+    msgdef = connection.msgdef  # rosbags 0.9: str; 0.10 and later: MessageDefinition(format, data)
+    return getattr(msgdef, "data", msgdef)
+
+
+def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None,
+             msg_dir: Optional[PathLike] = None) -> Iterator[BagMessage]:
+    """Every record of the bag (or of ``topics``) in time order (records of equal time: in
+    connection order), deserialised with the package's types. A type this package does not
+    define is read with the definition the bag carries. A type whose definition in the bag differs
+    from the package's (its md5sum differs) raises BagReadError rather than being misread."""
+    store = make_typestore(msg_dir)
+    wanted = None if topics is None else set(topics)
+    with Reader(Path(path)) as reader:
+        connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
+        if wanted is not None:
+            missing = wanted - {c.topic for c in connections}
+            if missing:
+                raise BagReadError("%s has no topic %s" % (path, ", ".join(sorted(missing))))
+        unknown = {}  # type: Dict[str, Any]
+        for c in connections:
+            if c.msgtype not in store.types and c.msgtype not in unknown:
+                unknown.update(get_types_from_msg(_msgdef_text(c), c.msgtype))
+        if unknown:
+            store.register(unknown)
+        for c in connections:
+            md5 = store.generate_msgdef(c.msgtype)[1]
+            if md5 != c.digest:
+                raise BagReadError("%s: %s in %s has md5sum %s, this package's %s has %s: the bag "
+                                   "was recorded with another definition"
+                                   % (c.topic, c.msgtype, path, c.digest, c.msgtype, md5))
+        if not connections:
+            return
+        for connection, ns, raw in reader.messages(connections=connections):
+            yield BagMessage(connection.topic, to_seconds(ns),
+                             store.deserialize_ros1(raw, connection.msgtype))

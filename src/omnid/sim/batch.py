@@ -1,0 +1,156 @@
+"""Building a team simulation from files, and recording its metrics.
+
+``build_team`` lays the robots out so that every gimbal centre starts at its arm's home position
+(payload level, payload frame origin at world height home_z - grasp z), builds the truth (the
+payload file with the profile's COM error; the arm masses scaled; torque-sensing errors and
+friction per robot) and, with ``preload``, starts each firmware with the actuator angles that make
+the springs carry the payload's static share (the payload put on braked arms and settled).
+
+``Recorder`` samples after every control tick: payload drift and tilt against a reference pose,
+the human and inertial force (both through the same 20 ms first-order filter), support forces,
+and at the end the counters (boundary contacts, brakes, saturation, the largest true joint
+torque).  Units SI; forces N in world axes; angles reported in degrees only in metric names
+ending ``_deg``.
+"""
+import math
+import time
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from omnid.config import RobotConfig
+from omnid.model.payload import Body, Payload, payload_shares
+from omnid.sim.physics import RobotState, Stand, TeamPhysics, joint_torques_for
+from omnid.sim.plant_errors import PlantErrors
+from omnid.sim.rigid import combined_body
+from omnid.sim.team import TeamSim
+
+
+def truth_payload(payload: Payload, errors: PlantErrors) -> Payload:
+    """The payload as it really is: one rigid body, the file's mass and inertia, its COM moved by
+    errors.com_error (not for a single grasp: a point mass hangs under its one ball joint)."""
+    if len(payload.bodies) != 1:
+        raise ValueError("the team physics carries one rigid body; %s has %d"
+                         % (payload.name, len(payload.bodies)))
+    b = payload.bodies[0]
+    e = errors.com_error if len(payload.grasps) > 1 else (0.0, 0.0, 0.0)
+    com = tuple(b.com[k] + e[k] for k in range(3))
+    return Payload(payload.name + "_truth", (Body(b.mass, com, b.inertia),), payload.grasps)
+
+
+def build_team(cfg: RobotConfig, payload: Payload, errors: PlantErrors, robots: Optional[int] = None,
+               preload: bool = True, stand: bool = False, humans: Sequence = (),
+               gravity: bool = True, control=None, recenter=None) -> TeamSim:
+    """A TeamSim for the payload file (see the module docstring); ``robots`` (default: one per
+    grasp) uses the first grasps; ``stand`` puts a stand under the true COM at its start height."""
+    n = len(payload.grasps) if robots is None else int(robots)
+    if not 1 <= n <= len(payload.grasps):
+        raise ValueError("robots: expected 1..%d for %s, got %r" % (len(payload.grasps),
+                                                                    payload.name, robots))
+    if n < len(payload.grasps):
+        payload = Payload(payload.name, payload.bodies, payload.grasps[:n], payload.hinges)
+    truth = truth_payload(payload, errors)
+    home = [float(v) for v in cfg.delta.home_position]
+    states = []
+    for i, g in enumerate(payload.grasps):
+        e = errors.robot(i)
+        states.append(RobotState(
+            grasp=tuple(g.position), x=g.position[0] - home[0], y=g.position[1] - home[1],
+            grasp_rpy=tuple(g.rpy), masses=e.true_masses(cfg.masses),
+            torque_gain_error=tuple(e.torque_gain_error), torque_bias=tuple(e.torque_bias),
+            stiction=e.stiction, coulomb=e.coulomb))
+    tb = truth.bodies[0]
+    body = combined_body(tb.mass, tb.com, tb.inertia,
+                         [(s.masses.moving_mass, s.grasp) for s in states])
+    z0 = home[2] - payload.grasps[0].position[2]
+    body.p = [body.com[0], body.com[1], body.com[2] + z0]
+    st = None
+    if stand:
+        st = Stand(tuple(tb.com), tb.com[2] + z0)
+    physics = TeamPhysics(body, tb.mass, tb.com, cfg.delta, states, cfg.sea.stiffness,
+                          errors.base_lag, gravity, st, humans)
+    phis = None
+    if preload and gravity:
+        shares = payload_shares(truth, np.eye(3)).forces
+        phis = []
+        for s, f in zip(states, shares):
+            tau = joint_torques_for(cfg.delta, s.masses, s.theta, s.wrist, f.tolist())
+            phis.append([s.theta[k] + ((1.0 + s.torque_gain_error[k]) * tau[k] + s.torque_bias[k])
+                         / cfg.sea.stiffness for k in range(3)])
+    return TeamSim(cfg, payload, physics, phis, control, recenter)
+
+
+def tilt_deg(R, R0) -> float:
+    """Angle (deg) between the payload's z axis now and in the reference pose."""
+    c = sum(R[k][2] * R0[k][2] for k in range(3))
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+class Recorder:
+    """Metrics of one run (see the module docstring); call ``sample(sim)`` per control tick."""
+
+    def __init__(self, sim: TeamSim, filter_tc: float = 0.02) -> None:
+        self.sim = sim
+        self.filter_tc = filter_tc
+        self.wall_start = time.perf_counter()
+        self.virtual_start = sim.t
+        self.reference = None  # type: Optional[tuple]
+        self.drift = 0.0
+        self.tilt = 0.0
+        self.human_peak = 0.0
+        self.inertial_peak = 0.0
+        self._v_prev = None  # type: Optional[List[float]]
+        self._fh = [0.0, 0.0, 0.0]
+        self._fi = [0.0, 0.0, 0.0]
+        self.support = [[] for _ in sim.physics.robots]  # type: List[List[float]]
+        self.track_forces = False
+
+    def set_reference(self) -> None:
+        """Drift and tilt are measured from the pose now."""
+        b = self.sim.physics.body
+        self.reference = (list(b.p), [list(r) for r in b.R])
+        self.drift = self.tilt = 0.0
+
+    def sample(self, sim: TeamSim) -> None:
+        ph = sim.physics
+        b = ph.body
+        if self.reference is not None:
+            p0, R0 = self.reference
+            self.drift = max(self.drift, math.sqrt(sum((b.p[k] - p0[k]) ** 2 for k in range(3))))
+            self.tilt = max(self.tilt, tilt_deg(b.R, R0))
+        dt = 0.01
+        a = dt / (self.filter_tc + dt)
+        if self._v_prev is not None:
+            acc = [(b.v[k] - self._v_prev[k]) / dt for k in range(3)]
+            fi = [b.mass * x for x in acc]
+            self._fi = [self._fi[k] + a * (fi[k] - self._fi[k]) for k in range(3)]
+        self._v_prev = list(b.v)
+        self._fh = [self._fh[k] + a * (ph.human_force[k] - self._fh[k]) for k in range(3)]
+        if self.track_forces:
+            self.human_peak = max(self.human_peak, math.sqrt(sum(x * x for x in self._fh)))
+            self.inertial_peak = max(self.inertial_peak, math.sqrt(sum(x * x for x in self._fi)))
+        for i, r in enumerate(ph.robots):
+            self.support[i].append(r.force[2])
+
+    def metrics(self) -> Dict[str, object]:
+        """The common metric dict (see omnid.sim.scenarios)."""
+        sim = self.sim
+        wall = time.perf_counter() - self.wall_start
+        virtual = sim.t - self.virtual_start
+        links = sim.links
+        sat = sum(l.torque_limit_reports + l.controller.counter.support_scaled
+                  + l.controller.counter.other_scaled for l in links)
+        return {
+            "payload_drift_m": self.drift,
+            "payload_tilt_deg": self.tilt,
+            "human_force_peak_N": self.human_peak,
+            "inertial_force_peak_N": self.inertial_peak,
+            "support_force_N": [float(np.mean(s)) if s else 0.0 for s in self.support],
+            "max_joint_torque_Nm": max(r.max_torque for r in sim.physics.robots),
+            "boundary_contacts": sum(r.contacts for r in sim.physics.robots),
+            "brake_events": sum(l.brake_commands + sum(1 for e in l.firmware.events()
+                                                       if e.name == "brake") for l in links),
+            "saturation_events": sat,
+            "real_time_factor": virtual / wall if wall > 0 else float("inf"),
+            "virtual_time_s": virtual,
+        }

@@ -1,0 +1,137 @@
+"""Simulated humans: a wrench at a handle point on the payload.
+
+Each human is a callable ``(t, body) -> (force (3,) N world, handle (3,) m payload frame)``, the
+omnid.sim.physics.Wrench signature, called once per physics tick; ``last_force`` keeps what it
+applied.  Two kinds:
+
+- PathTracker: a bounded PD "hand" moving the handle along a minimum-jerk path from where it is
+  at ``start`` by ``displacement`` (m, world) over ``duration`` s, then holding the end point
+  until ``release``, on all three axes (a person also keeps the height); with ``kr`` > 0 the
+  hand grips: a bounded rotational PD (kr Nm/rad, dr Nm s/rad, max_torque Nm) keeps the
+  payload's orientation at ``start``, returned as a third element (torque, world).
+- RampPush: a force ramping at ``rate`` N/s along a unit direction from ``start`` until the
+  handle has moved ``threshold`` m from where it was at ``start`` (the push found the deadband:
+  ``breakaway_force`` N, ``breakaway_time`` s) or ``max_force`` is reached; then it lets go.
+"""
+import math
+from typing import Optional, Sequence, Tuple
+
+from omnid.sim.rigid import RigidBody
+
+ZERO = (0.0, 0.0, 0.0)
+
+
+def min_jerk(s: float) -> Tuple[float, float, float]:
+    """Position, velocity and acceleration of the unit minimum-jerk profile at s in [0, 1]
+    (per unit duration): 10 s^3 - 15 s^4 + 6 s^5 and its derivatives."""
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
+    if s >= 1.0:
+        return 1.0, 0.0, 0.0
+    return (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5, 30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4,
+            60 * s - 180 * s ** 2 + 120 * s ** 3)
+
+
+class PathTracker:
+    """A bounded PD tracker (see the module docstring).  kp N/m, kd N s/m, max_force N; axes:
+    which world axes the hand acts on."""
+
+    def __init__(self, start: float, duration: float, displacement: Sequence[float],
+                 handle: Sequence[float] = ZERO, kp: float = 150.0, kd: float = 40.0,
+                 max_force: float = 40.0, release: Optional[float] = None,
+                 axes: Sequence[int] = (0, 1, 2), kr: float = 0.0, dr: float = 0.0,
+                 max_torque: float = 10.0) -> None:
+        self.start, self.duration = float(start), float(duration)
+        self.displacement = [float(d) for d in displacement]
+        self.handle = tuple(float(h) for h in handle)
+        self.kp, self.kd, self.max_force = kp, kd, max_force
+        self.release = release if release is not None else self.start + self.duration + 1.0
+        self.axes = tuple(axes)
+        self.kr, self.dr, self.max_torque = kr, dr, max_torque
+        self.origin = None  # type: Optional[list]
+        self.R0 = None  # type: Optional[list]
+        self.last_force = [0.0, 0.0, 0.0]
+        self.last_torque = [0.0, 0.0, 0.0]
+
+    def reference(self, t: float) -> Tuple[list, list, list]:
+        """The path: position (m), velocity (m/s), acceleration (m/s^2) at t (s)."""
+        s, ds, dds = min_jerk((t - self.start) / self.duration)
+        T = self.duration
+        o = self.origin or [0.0, 0.0, 0.0]
+        d = self.displacement
+        return ([o[k] + s * d[k] for k in range(3)], [ds * d[k] / T for k in range(3)],
+                [dds * d[k] / (T * T) for k in range(3)])
+
+    def __call__(self, t: float, body: RigidBody):
+        if t < self.start or t >= self.release:
+            self.last_force = [0.0, 0.0, 0.0]
+            self.last_torque = [0.0, 0.0, 0.0]
+            return self.last_force, self.handle, self.last_torque
+        h = body.point(self.handle)
+        if self.origin is None:
+            self.origin = list(h)
+            self.R0 = [list(r) for r in body.R]
+        w = body.omega()
+        r = [h[k] - body.p[k] for k in range(3)]
+        vh = [body.v[0] + w[1] * r[2] - w[2] * r[1], body.v[1] + w[2] * r[0] - w[0] * r[2],
+              body.v[2] + w[0] * r[1] - w[1] * r[0]]
+        p, v, _ = self.reference(t)
+        f = [0.0, 0.0, 0.0]
+        for k in self.axes:
+            f[k] = self.kp * (p[k] - h[k]) + self.kd * (v[k] - vh[k])
+        mag = math.sqrt(sum(x * x for x in f))
+        if mag > self.max_force:
+            f = [x * self.max_force / mag for x in f]
+        self.last_force = f
+        tq = [0.0, 0.0, 0.0]
+        if self.kr > 0.0:
+            R, R0 = body.R, self.R0
+            # small-angle rotation error of R0 relative to R: 1/2 sum_k R[:, k] x R0[:, k]
+            e = [0.0, 0.0, 0.0]
+            for k in range(3):
+                a = [R[0][k], R[1][k], R[2][k]]
+                b = [R0[0][k], R0[1][k], R0[2][k]]
+                e[0] += 0.5 * (a[1] * b[2] - a[2] * b[1])
+                e[1] += 0.5 * (a[2] * b[0] - a[0] * b[2])
+                e[2] += 0.5 * (a[0] * b[1] - a[1] * b[0])
+            tq = [self.kr * e[k] - self.dr * w[k] for k in range(3)]
+            mag = math.sqrt(sum(x * x for x in tq))
+            if mag > self.max_torque:
+                tq = [x * self.max_torque / mag for x in tq]
+        self.last_torque = tq
+        return f, self.handle, tq
+
+
+class RampPush:
+    """A ramped push that stops when the handle moves (see the module docstring)."""
+
+    def __init__(self, start: float, direction: Sequence[float], rate: float = 0.5,
+                 threshold: float = 6e-4, max_force: float = 3.0,
+                 handle: Sequence[float] = ZERO) -> None:
+        n = math.sqrt(sum(d * d for d in direction))
+        self.direction = [d / n for d in direction]
+        self.start, self.rate, self.threshold, self.max_force = start, rate, threshold, max_force
+        self.handle = tuple(float(h) for h in handle)
+        self.origin = None  # type: Optional[list]
+        self.breakaway_force = None  # type: Optional[float]
+        self.breakaway_time = None  # type: Optional[float]
+        self.done = False
+        self.last_force = [0.0, 0.0, 0.0]
+
+    def __call__(self, t: float, body: RigidBody):
+        if t < self.start or self.done:
+            self.last_force = [0.0, 0.0, 0.0]
+            return self.last_force, self.handle
+        h = body.point(self.handle)
+        if self.origin is None:
+            self.origin = list(h)
+        moved = math.sqrt(sum((h[k] - self.origin[k]) ** 2 for k in range(3)))
+        mag = self.rate * (t - self.start)
+        if moved > self.threshold or mag > self.max_force:
+            self.done = True
+            if moved > self.threshold:
+                self.breakaway_force, self.breakaway_time = mag, t
+            self.last_force = [0.0, 0.0, 0.0]
+            return self.last_force, self.handle
+        self.last_force = [mag * d for d in self.direction]
+        return self.last_force, self.handle

@@ -1,0 +1,340 @@
+"""Team physics: one rigid payload carried by N Omnids (ball-joint gimbals) and pushed by humans.
+
+Virtual time, fixed step (``DT`` = 1/800 s, the firmware loop).  Frames: ``world`` is z up,
+gravity (0, 0, -9.81) m/s^2; each robot's ``base_link`` sits on the floor (z = 0) at (x, y, yaw)
+in the world and its ``delta_base`` coincides with it (mount yaw 0, docs/conventions.md).
+
+The payload is one rigid body (pose: COM position p (m) and rotation R, payload frame -> world;
+twist: v (m/s) and world angular momentum Lw (kg m^2/s)).  Its mass properties are the *true*
+payload's plus each arm's moving mass (omnid.model.dynamics.ArmMasses.moving_mass) lumped at the
+grasp point; gravity acts on the payload mass only, at the true COM, because the wrist force each
+arm applies is taken net of the arm's own weight (NOTES-modelling.md, "A workable team
+simulation"):
+
+    f_i = J^-T (tau_i - dV/dtheta)  = A^T ((tau_i - link_i cos theta_i) / b_i) - m_moving g z
+
+with A, b the differentiated leg constraints (omnid.control.arm) at theta_i, which the arm is
+slaved to: theta_i = IK(grasp point in delta_base).  tau_i is the true spring torque
+(1 + gamma) k (phi - theta) recovered from what the firmware computed (see ArmPlantState).
+
+Per robot also: wrist friction (an elasto-plastic bristle, 3-D, delta_base axes: stiffness
+``bristle_stiffness`` N/m, stiction ``stiction`` N, sliding ``coulomb`` N, so a payload at rest
+stays at rest below the deadband) and a stiff damped penalty where the grasp leaves the 0.15 m
+workspace sphere (or a joint passes its limit), counted in ``boundary_contacts`` (rising edges).
+Bases: first-order lag (``base_lag`` s) of the chassis twist toward the commanded one.
+
+Integration is semi-implicit Euler: v and Lw first, then p and R with the new velocities
+(R by Rodrigues' formula, re-orthonormalised every step).  Pure Python floats on the hot path.
+"""
+import math
+from dataclasses import dataclass, field
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from omnid.model.delta import DeltaGeometry
+from omnid.model.dynamics import ArmMasses
+from omnid.sim.rigid import RigidBody, combined_body, cross, matmul  # noqa: F401 (re-export)
+
+G = 9.81
+"""m/s^2, magnitude of gravity (world -z)."""
+DT = 1.0 / 800.0
+"""s, the physics step (one firmware loop tick)."""
+
+Vec = List[float]
+
+
+def scalar_ik(geometry: DeltaGeometry, x: Sequence[float]) -> Optional[Vec]:
+    """Closed-form IK (omnid.model.delta.inverse_kinematics, outward knee) in floats: theta (3,)
+    rad for the gimbal centre at x (m, delta_base), or None when out of reach."""
+    px, py, pz = x[0], x[1], x[2] - geometry.gimbal_offset
+    L, l = geometry.proximal_length, geometry.distal_length
+    r0 = geometry.base_radius - geometry.platform_radius
+    out = []
+    for c, s in _LEGS:
+        along = px * c + py * s
+        across = -px * s + py * c
+        a = along - r0
+        rho = math.hypot(a, pz)
+        if rho < 1e-12:
+            return None
+        cc = (a * a + across * across + pz * pz + L * L - l * l) / (2.0 * L * rho)
+        if abs(cc) > 1.0:
+            return None
+        t = math.atan2(pz, a) - math.acos(cc)
+        out.append((t + math.pi) % (2.0 * math.pi) - math.pi)
+    return out
+
+
+_LEGS = [(math.cos(a), math.sin(a)) for a in (0.0, 2.0 * math.pi / 3, 4.0 * math.pi / 3)]
+
+
+def wrist_force(geometry: DeltaGeometry, masses: ArmMasses, theta: Sequence[float],
+                x: Sequence[float], tau: Sequence[float], g: float = G) -> Vec:
+    """f = J^-T (tau - dV/dtheta) (N, delta_base) at theta (rad) with gimbal centre x (m):
+    the force the arm applies to the payload beyond holding its own moving parts."""
+    L = geometry.proximal_length
+    r0 = geometry.base_radius - geometry.platform_radius
+    p = (x[0], x[1], x[2] - geometry.gimbal_offset)
+    link = g * (masses.proximal_mass * masses.proximal_com_fraction * L + 0.5 * masses.distal_mass * L)
+    f = [0.0, 0.0, -g * masses.moving_mass]
+    for (c, s), t, tq in zip(_LEGS, theta, tau):
+        ct, st = math.cos(t), math.sin(t)
+        radial = r0 + L * ct
+        r = (p[0] - radial * c, p[1] - radial * s, p[2] - L * st)
+        b = r[0] * (-L * st * c) + r[1] * (-L * st * s) + r[2] * (L * ct)
+        q = (tq - link * ct) / b
+        f[0] += r[0] * q
+        f[1] += r[1] * q
+        f[2] += r[2] * q
+    return f
+
+
+def joint_torques_for(geometry: DeltaGeometry, masses: ArmMasses, theta: Sequence[float],
+                      x: Sequence[float], f: Sequence[float], g: float = G) -> Vec:
+    """Inverse of wrist_force: tau = J^T f + dV/dtheta (Nm) for a wrist force f (N)."""
+    base = wrist_force(geometry, masses, theta, x, (0.0, 0.0, 0.0), g)  # = -J^-T dV/dtheta
+    # tau = J^T (f - base) with J^T = B A^-T: solve A^T s = (f - base), tau_i = b_i s_i.
+    L = geometry.proximal_length
+    r0 = geometry.base_radius - geometry.platform_radius
+    p = (x[0], x[1], x[2] - geometry.gimbal_offset)
+    rows, bs = [], []
+    for (c, s), t in zip(_LEGS, theta):
+        ct, st = math.cos(t), math.sin(t)
+        radial = r0 + L * ct
+        r = (p[0] - radial * c, p[1] - radial * s, p[2] - L * st)
+        rows.append(r)
+        bs.append(r[0] * (-L * st * c) + r[1] * (-L * st * s) + r[2] * (L * ct))
+    s_ = np.linalg.solve(np.array(rows).T, np.array(f, float) - np.array(base))
+    return [float(bs[k] * s_[k]) for k in range(3)]
+
+
+@dataclass
+class RobotState:
+    """One Omnid in the physics.  Base pose x, y (m), yaw (rad) in the world; twist (v_x, v_y
+    m/s, omega_z rad/s, base_link) actual and commanded; grasp (payload-frame point, m) and
+    grasp_rpy; the true arm masses; plant errors: torque gain (1 + gain) and bias (Nm) of the
+    sensed spring torque; friction parameters (N, N/m, N s/m)."""
+
+    grasp: Tuple[float, float, float]
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+    grasp_rpy: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    masses: ArmMasses = ArmMasses()
+    torque_gain_error: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    torque_bias: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    stiction: float = 0.0
+    coulomb: float = 0.0
+    bristle_stiffness: float = 3000.0
+    bristle_damping: float = 200.0
+    twist: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    twist_cmd: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # derived each step
+    theta: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    wrist: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    tau_fw: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    anchor: Optional[Vec] = None
+    force: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    in_contact: bool = False
+    contacts: int = 0
+    max_torque: float = 0.0
+
+
+Wrench = Callable[[float, RigidBody], Tuple[Sequence[float], ...]]
+"""A human: (t s, payload) -> (force (3,) N world, payload-frame point (3,) m where it acts[,
+torque (3,) Nm world])."""
+
+
+@dataclass
+class Stand:
+    """A floor stand under payload-frame ``point`` (m): unilateral penalty below world height
+    ``z`` (m), ``stiffness`` N/m, ``damping`` N s/m, plus horizontal viscous grip (N s/m)."""
+
+    point: Tuple[float, float, float]
+    z: float
+    stiffness: float = 1.0e6
+    damping: float = 4.0e3
+    grip: float = 2.0e3
+    force: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+class TeamPhysics:
+    """The payload, the robots, the humans and an optional stand, stepped in virtual time.
+
+    body: the combined RigidBody; payload_mass (kg) and payload_com (payload frame, m): where
+    gravity acts; geometry, stiffness (k, Nm/rad): the Delta and its springs; base_lag (s);
+    gravity: False for free-flight tests; boundary_stiffness (N/m), boundary_damping (N s/m):
+    the hard-stop penalty; limit_stiffness (Nm/rad) at the joint limits.
+    """
+
+    def __init__(self, body: RigidBody, payload_mass: float, payload_com: Sequence[float],
+                 geometry: DeltaGeometry, robots: Sequence[RobotState], stiffness: float = 60.1,
+                 base_lag: float = 0.1, gravity: bool = True, stand: Optional[Stand] = None,
+                 humans: Sequence[Wrench] = (), boundary_stiffness: float = 2.0e4,
+                 boundary_damping: float = 300.0, limit_stiffness: float = 300.0) -> None:
+        self.body = body
+        self.payload_mass = float(payload_mass)
+        self.payload_com = tuple(float(c) for c in payload_com)
+        self.geometry = geometry
+        self.home = [float(v) for v in geometry.home_position]
+        self.robots = list(robots)
+        self.k = float(stiffness)
+        self.base_lag = float(base_lag)
+        self.g = G if gravity else 0.0
+        self.stand = stand
+        self.humans = list(humans)
+        self.kb, self.cb, self.kl = boundary_stiffness, boundary_damping, limit_stiffness
+        self.t = 0.0
+        self.ticks = 0
+        self.human_force = [0.0, 0.0, 0.0]
+        self.update_kinematics()
+
+    # -- kinematics ------------------------------------------------------------------------------
+    def _to_delta(self, r: RobotState, w: Sequence[float]) -> Vec:
+        c, s = math.cos(r.yaw), math.sin(r.yaw)
+        dx, dy = w[0] - r.x, w[1] - r.y
+        return [c * dx + s * dy, -s * dx + c * dy, w[2]]
+
+    def _rel_velocity(self, r: RobotState, gw: Sequence[float], w: Sequence[float]) -> Vec:
+        """Velocity (m/s, delta_base) of the grasp point relative to the robot's base."""
+        b = self.body
+        vg = cross(w, [gw[0] - b.p[0], gw[1] - b.p[1], gw[2] - b.p[2]])
+        c, s = math.cos(r.yaw), math.sin(r.yaw)
+        vbx = c * r.twist[0] - s * r.twist[1] - r.twist[2] * (gw[1] - r.y)
+        vby = s * r.twist[0] + c * r.twist[1] + r.twist[2] * (gw[0] - r.x)
+        rx, ry = b.v[0] + vg[0] - vbx, b.v[1] + vg[1] - vby
+        return [c * rx + s * ry, -s * rx + c * ry, b.v[2] + vg[2]]
+
+    def update_kinematics(self) -> None:
+        """theta and the wrist position of every robot from the current poses."""
+        geo = self.geometry
+        for r in self.robots:
+            x = self._to_delta(r, self.body.point(r.grasp))
+            r.wrist = x
+            d = [x[k] - self.home[k] for k in range(3)]
+            dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+            ws = geo.workspace_radius
+            xs = x if dist <= ws else [self.home[k] + d[k] * ws / dist for k in range(3)]
+            theta = scalar_ik(geo, xs)
+            if theta is not None:
+                r.theta = theta
+            if r.anchor is None:
+                r.anchor = list(x)
+
+    def gimbal_angles(self, i: int) -> Vec:
+        """alpha (x, y, z) rad of robot i: R_delta_wrist = Rz(-yaw) R_payload R(grasp_rpy)."""
+        r = self.robots[i]
+        W = self.body.R
+        if any(r.grasp_rpy):
+            from omnid.model.gimbal import rotation_from_rpy
+            W = matmul(W, rotation_from_rpy(*r.grasp_rpy).tolist())
+        c, s = math.cos(r.yaw), math.sin(r.yaw)
+        W0 = [c * W[0][k] + s * W[1][k] for k in range(3)]
+        W1 = [-s * W[0][k] + c * W[1][k] for k in range(3)]
+        ay = math.asin(max(-1.0, min(1.0, -W[2][0])))
+        return [math.atan2(W[2][1], W[2][2]), ay, math.atan2(W1[0], W0[0])]
+
+    # -- forces ----------------------------------------------------------------------------------
+    def true_torques(self, r: RobotState) -> Vec:
+        """The physical spring torques (Nm) from the firmware's k (phi - theta_reported)."""
+        out = []
+        for k in range(3):
+            sensed_zero = r.torque_bias[k]
+            out.append((r.tau_fw[k] - sensed_zero) / (1.0 + r.torque_gain_error[k]))
+        return out
+
+    def _robot_force(self, r: RobotState, w: Sequence[float]) -> Vec:
+        """World force (N) robot r applies to the payload at its grasp: springs, friction, stops."""
+        geo = self.geometry
+        tau = self.true_torques(r)
+        r.max_torque = max(r.max_torque, max(abs(t) for t in tau))
+        contact = False
+        for k in range(3):  # joint hard stops
+            t = r.theta[k]
+            if t < geo.joint_min:
+                tau[k] += self.kl * (geo.joint_min - t)
+                contact = True
+            elif t > geo.joint_max:
+                tau[k] -= self.kl * (t - geo.joint_max)
+                contact = True
+        f = wrist_force(geo, r.masses, r.theta, r.wrist, tau, self.g)
+        gw = self.body.point(r.grasp)
+        vrel = self._rel_velocity(r, gw, w)
+        x = r.wrist
+        d = [x[k] - self.home[k] for k in range(3)]
+        dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+        if dist > geo.workspace_radius:  # the workspace hard stop
+            n = [v / dist for v in d]
+            vn = sum(vrel[k] * n[k] for k in range(3))
+            mag = max(0.0, self.kb * (dist - geo.workspace_radius) + self.cb * vn)
+            f = [f[k] - mag * n[k] for k in range(3)]
+            contact = True
+        if contact and not r.in_contact:
+            r.contacts += 1
+        r.in_contact = contact
+        if r.stiction > 0.0:  # elasto-plastic bristle friction
+            # breakaway on the bristle's deflection; damping only while it sticks; |f| <= stiction
+            kb, a = r.bristle_stiffness, r.anchor
+            fs = [-kb * (x[k] - a[k]) for k in range(3)]
+            mag = math.sqrt(fs[0] ** 2 + fs[1] ** 2 + fs[2] ** 2)
+            if mag > r.stiction:
+                ft = [v * r.coulomb / mag for v in fs]
+                r.anchor = [x[k] + ft[k] / kb for k in range(3)]
+            else:
+                ft = [fs[k] - r.bristle_damping * vrel[k] for k in range(3)]
+                mag = math.sqrt(ft[0] ** 2 + ft[1] ** 2 + ft[2] ** 2)
+                if mag > r.stiction:
+                    ft = [v * r.stiction / mag for v in ft]
+            f = [f[k] + ft[k] for k in range(3)]
+        c, s = math.cos(r.yaw), math.sin(r.yaw)
+        fw = [c * f[0] - s * f[1], s * f[0] + c * f[1], f[2]]
+        r.force = fw
+        return fw
+
+    def step(self, h: float = DT) -> None:
+        """Advance everything by h (s): forces at the current state, then integrate."""
+        b = self.body
+        w = b.omega()
+        F = [0.0, 0.0, -self.payload_mass * self.g]
+        gp = b.point(self.payload_com)
+        T = cross([gp[k] - b.p[k] for k in range(3)], F)
+
+        def apply(force: Sequence[float], point_w: Sequence[float]) -> None:
+            for k in range(3):
+                F[k] += force[k]
+            m = cross([point_w[k] - b.p[k] for k in range(3)], force)
+            for k in range(3):
+                T[k] += m[k]
+
+        for r in self.robots:
+            apply(self._robot_force(r, w), b.point(r.grasp))
+        self.human_force = [0.0, 0.0, 0.0]
+        for human in self.humans:
+            wrench = human(self.t, b)
+            fh, point = wrench[0], wrench[1]
+            apply(fh, b.point(point))
+            if len(wrench) > 2:  # a pure torque (Nm, world) from a gripping human
+                for k in range(3):
+                    T[k] += wrench[2][k]
+            self.human_force = [self.human_force[k] + fh[k] for k in range(3)]
+        st = self.stand
+        if st is not None:
+            sp = b.point(st.point)
+            vs = [b.v[k] + cross(w, [sp[j] - b.p[j] for j in range(3)])[k] for k in range(3)]
+            fz = st.stiffness * (st.z - sp[2]) - st.damping * vs[2] if sp[2] < st.z else 0.0
+            fz = max(0.0, fz)
+            st.force = [-st.grip * vs[0], -st.grip * vs[1], fz] if fz > 0.0 else [0.0, 0.0, 0.0]
+            apply(st.force, sp)
+        b.step(h, F, T)
+        a = 1.0 - math.exp(-h / self.base_lag)
+        for r in self.robots:
+            for k in range(3):
+                r.twist[k] += a * (r.twist_cmd[k] - r.twist[k])
+            c, s = math.cos(r.yaw), math.sin(r.yaw)
+            r.x += h * (c * r.twist[0] - s * r.twist[1])
+            r.y += h * (s * r.twist[0] + c * r.twist[1])
+            r.yaw += h * r.twist[2]
+        self.t += h
+        self.ticks += 1
+        self.update_kinematics()

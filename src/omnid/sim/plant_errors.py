@@ -1,0 +1,115 @@
+"""Plant-error profiles: how the simulated truth differs from what the controllers are told.
+
+A profile (config/sim/*.yaml) gives, per robot (cycled when a scenario has more robots):
+- ``torque_bias`` (3,) Nm and ``torque_gain_error`` (3,) (fraction): the sensed spring torque is
+  (1 + gain) tau_true + bias (up to +-2 % of the 9 Nm full scale = 0.18 Nm, and +-2 %);
+- ``stiction`` N and ``coulomb`` N: the wrist friction deadband (0.3-1 N) and its sliding level;
+- ``mass_scale`` (6,): factors on ArmMasses' fields in declaration order (+-5 %);
+and for the team: ``com_error`` (3,) m, the true payload COM minus the payload file's (|e| = 1 cm),
+and ``base_lag`` s, the bases' first-order time constant.
+
+``generate(seed)`` draws a profile from a fixed seed (numpy.random.RandomState, identical on
+numpy 1.17 and later); ``load``/``save`` read and write the YAML.  The controllers never see these
+numbers: they act only through the physics and the firmware's telemetry.
+"""
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import List, Tuple
+
+import numpy as np
+import yaml
+
+from omnid.model.dynamics import ArmMasses
+
+FULL_SCALE = 9.0
+"""Nm, the SEA's continuous torque, the full scale of the torque-sensing errors."""
+MASS_FIELDS = ("proximal_mass", "proximal_com_fraction", "proximal_inertia", "distal_mass",
+               "platform_mass", "gimbal_mass")
+
+
+@dataclass(frozen=True)
+class RobotErrors:
+    """One robot's errors (see the module docstring)."""
+
+    torque_bias: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    torque_gain_error: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    stiction: float = 0.0
+    coulomb: float = 0.0
+    mass_scale: Tuple[float, ...] = (1.0,) * 6
+
+    def true_masses(self, nominal: ArmMasses) -> ArmMasses:
+        """The arm's true masses: the nominal ones scaled (the COM fraction capped at 1)."""
+        values = {}
+        for name, s in zip(MASS_FIELDS, self.mass_scale):
+            v = getattr(nominal, name) * s
+            values[name] = min(v, 1.0) if name == "proximal_com_fraction" else v
+        return ArmMasses(**values)
+
+
+@dataclass(frozen=True)
+class PlantErrors:
+    """The team's errors: per-robot entries (cycled), the payload COM error (m), base lag (s)."""
+
+    robots: Tuple[RobotErrors, ...] = (RobotErrors(),)
+    com_error: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    base_lag: float = 0.1
+    seed: int = -1
+
+    def robot(self, i: int) -> RobotErrors:
+        return self.robots[i % len(self.robots)]
+
+
+def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
+             gain: float = 0.02, deadband: Tuple[float, float] = (0.3, 1.0),
+             com_error: float = 0.01, mass_fraction: float = 0.05,
+             base_lag: Tuple[float, float] = (0.08, 0.15)) -> PlantErrors:
+    """A profile drawn from ``seed``: biases uniform within +-torque_fraction * 9 Nm, gains within
+    +-gain, stiction uniform in ``deadband`` (N) with coulomb 0.8 of it, mass scales within
+    +-mass_fraction, the COM error a random direction of length ``com_error`` (m) kept within
+    15 deg of horizontal, base lag uniform in ``base_lag`` (s)."""
+    rng = np.random.RandomState(seed)
+    out = []  # type: List[RobotErrors]
+    for _ in range(robots):
+        bias = rng.uniform(-1, 1, 3) * torque_fraction * FULL_SCALE
+        g = rng.uniform(-1, 1, 3) * gain
+        st = rng.uniform(*deadband)
+        ms = 1.0 + rng.uniform(-1, 1, 6) * mass_fraction
+        out.append(RobotErrors(tuple(round(float(v), 5) for v in bias),
+                               tuple(round(float(v), 5) for v in g), round(float(st), 4),
+                               round(0.8 * float(st), 4), tuple(round(float(v), 5) for v in ms)))
+    az = rng.uniform(-math.pi, math.pi)
+    el = rng.uniform(-1, 1) * math.radians(15.0)
+    e = com_error * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
+                              math.sin(el)])
+    return PlantErrors(tuple(out), tuple(round(float(v), 6) for v in e),
+                       round(float(rng.uniform(*base_lag)), 4), seed)
+
+
+def to_dict(errors: PlantErrors) -> dict:
+    return {"seed": errors.seed, "com_error": list(errors.com_error), "base_lag": errors.base_lag,
+            "robots": [{k: (list(v) if isinstance(v, tuple) else v)
+                        for k, v in dataclasses.asdict(r).items()} for r in errors.robots]}
+
+
+def from_dict(data: dict) -> PlantErrors:
+    robots = tuple(RobotErrors(tuple(r["torque_bias"]), tuple(r["torque_gain_error"]),
+                               float(r["stiction"]), float(r["coulomb"]), tuple(r["mass_scale"]))
+                   for r in data["robots"])
+    return PlantErrors(robots, tuple(data["com_error"]), float(data["base_lag"]),
+                       int(data.get("seed", -1)))
+
+
+def load(path: str) -> PlantErrors:
+    """Read a profile YAML (config/sim/paper_plant.yaml)."""
+    with open(path) as f:
+        return from_dict(yaml.safe_load(f))
+
+
+def save(errors: PlantErrors, path: str) -> None:
+    header = ("# Plant-error profile drawn by omnid.sim.plant_errors.generate(seed=%d): the truth the\n"
+              "# simulated robots differ from their own model by.  SI units (Nm, N, m, s); gains and\n"
+              "# mass scales are fractions.  Regenerate, do not hand-edit.\n" % errors.seed)
+    with open(path, "w") as f:
+        f.write(header)
+        yaml.safe_dump(to_dict(errors), f, default_flow_style=None, sort_keys=False)

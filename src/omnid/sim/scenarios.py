@@ -1,0 +1,199 @@
+"""Named team-simulation scenarios (config/scenarios/NAME.yaml) and their metrics.
+
+``run_scenario(name, duration=None, robots=None, payload=None) -> dict``:
+- name: a key of ``SCENARIOS`` (the YAML file config/scenarios/NAME.yaml gives its numbers);
+- duration (s): the length of the scenario's main phase (pvc_float: the quiet
+  float period; single_overload: how long the mass is watched after the refusal; deadband: the
+  time allowed per push), default the YAML's;
+- robots: how many Omnids (the first grasps of the payload file), default one per grasp;
+- payload: a payload file path instead of the YAML's.
+
+Every result has the common metrics (omnid.sim.batch.Recorder.metrics): payload_drift_m,
+payload_tilt_deg, human_force_peak_N, inertial_force_peak_N, support_force_N (per robot mean
+vertical force on the payload, N), max_joint_torque_Nm, boundary_contacts, brake_events,
+saturation_events, real_time_factor, virtual_time_s; plus ``scenario``, ``refused``, ``reason``,
+``claims`` (each claim of the scenario -> bool) and scenario-specific keys.
+"""
+import dataclasses
+import os
+from typing import Callable, Dict, Optional
+
+from omnid.config import default_config_dir, load_payload, load_robot_config, payload_from_dict
+from omnid.control.arm_controller import Mode
+from omnid.control.types import ArmMode
+from omnid.sim import plant_errors
+from omnid.sim.batch import Recorder, build_team
+from omnid.sim.humans import PathTracker, RampPush
+from omnid.sim.team import TeamSim
+
+
+def scenario_file(name: str) -> str:
+    return os.path.join(default_config_dir(), "scenarios", name + ".yaml")
+
+
+def load_spec(name: str) -> dict:
+    import yaml
+    with open(scenario_file(name)) as f:
+        return yaml.safe_load(f)
+
+
+def _payload(spec: dict, override: Optional[str]):
+    if override is not None:
+        return load_payload(override)
+    p = spec["payload"]
+    if isinstance(p, dict):
+        return payload_from_dict(p, source="scenario %s" % spec.get("name", "?"))
+    return load_payload(os.path.join(default_config_dir(), p))
+
+
+def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand: bool = False,
+           preload: bool = True):
+    cfg = load_robot_config()
+    errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
+        "plant", "sim/paper_plant.yaml")))
+    recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
+    payload = _payload(spec, payload_path)
+    sim = build_team(cfg, payload, errors, robots, preload=preload, stand=stand,
+                     recenter=recenter)
+    return sim
+
+
+def _floating(sim: TeamSim) -> bool:
+    return all(l.controller.mode is Mode.FLOAT and l.last_command is not None
+               and l.last_command.mode is ArmMode.TORQUE for l in sim.links)
+
+
+def _start_float(sim: TeamSim, rec: Recorder, timeout: float) -> str:
+    """Request float and run until every robot floats; '' or the first refusal/reason."""
+    sim.control_step(None)
+    rec.sample(sim)
+    refusals = [r for r in sim.request(Mode.FLOAT) if r]
+    if refusals:
+        return refusals[0]
+    while sim.t < timeout:
+        sim.control_step(None)
+        rec.sample(sim)
+        if _floating(sim):
+            return ""
+        for l in sim.links:
+            if l.controller.mode is not Mode.FLOAT:
+                return l.controller.reason or "left float"
+    return "float start-up did not finish within %.1f s" % timeout
+
+
+def _run(sim: TeamSim, rec: Recorder, duration: float) -> None:
+    end = sim.t + duration
+    while sim.t < end - 1e-9:
+        sim.control_step(None)
+        rec.sample(sim)
+
+
+def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
+                payload: Optional[str]) -> Dict[str, object]:
+    """Float start-up; a quiet period (drift, tilt); a human moves the payload along a path."""
+    sim = _setup(spec, payload, robots)
+    rec = Recorder(sim)
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
+    out = {}  # type: Dict[str, object]
+    if not reason:
+        _run(sim, rec, spec.get("settle", 0.2))
+        rec.set_reference()
+        _run(sim, rec, duration if duration is not None else spec["quiet"])
+        quiet = (rec.drift, rec.tilt)
+        mv = spec["move"]
+        human = PathTracker(sim.t + 0.01, mv["duration"], mv["displacement"],
+                            mv.get("handle", (0.0, 0.0, 0.0)), mv.get("kp", 150.0),
+                            mv.get("kd", 40.0), mv.get("max_force", 40.0),
+                            kr=mv.get("kr", 0.0), dr=mv.get("dr", 0.0))
+        sim.physics.humans.append(human)
+        rec.track_forces = True
+        start = list(sim.physics.body.p)
+        _run(sim, rec, mv["duration"] + mv.get("settle", 1.0))
+        rec.track_forces = False
+        moved = [sim.physics.body.p[k] - start[k] for k in range(3)]
+        out["moved_m"] = sum(x * x for x in moved) ** 0.5
+        out["base_travel_m"] = [((r.x - l.home[0] - r.grasp[0]) ** 2 + (r.y - r.grasp[1]) ** 2)
+                                ** 0.5 for r, l in zip(sim.physics.robots, sim.links)]
+    m = rec.metrics()
+    if not reason:
+        m["payload_drift_m"], m["payload_tilt_deg"] = quiet
+    m.update(out)
+    m.update({"refused": bool(reason), "reason": reason})
+    c = spec.get("claims", {})
+    m["claims"] = {
+        "floats": not reason,
+        "drift": not reason and m["payload_drift_m"] < c.get("drift_m", 0.005),
+        "tilt": not reason and m["payload_tilt_deg"] < c.get("tilt_deg", 0.5),
+        "human_force": not reason and m["human_force_peak_N"]
+        <= 1.2 * m["inertial_force_peak_N"] + 3.0,
+        "no_boundary_contacts": m["boundary_contacts"] == 0,
+        "no_saturation": m["saturation_events"] == 0,
+    }
+    return m
+
+
+def overload(spec: dict, duration: Optional[float], robots: Optional[int],
+             payload: Optional[str]) -> Dict[str, object]:
+    """One Omnid asked to float a mass resting on a stand: the start-up must refuse."""
+    sim = _setup(spec, payload, robots, stand=True, preload=False)
+    rec = Recorder(sim)
+    rec.set_reference()
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
+    _run(sim, rec, duration if duration is not None else spec.get("watch", 1.0))
+    m = rec.metrics()
+    ctrl = sim.links[0].controller
+    refused = bool(reason) and ctrl.mode is not Mode.FLOAT and "refused" in reason
+    st = sim.physics.stand
+    m.update({"refused": refused, "reason": reason, "controller_mode": ctrl.mode.value,
+              "stand_force_N": st.force[2] if st is not None else 0.0})
+    m["claims"] = {"refused": refused, "weight_in_reason": refused and "N" in reason,
+                   "on_stand": m["payload_drift_m"] < spec.get("claims", {}).get("drift_m", 0.002)
+                   and m["stand_force_N"] > 0.0}
+    return m
+
+
+def deadband(spec: dict, duration: Optional[float], robots: Optional[int],
+             payload: Optional[str]) -> Dict[str, object]:
+    """One Omnid floating a mass: ramped pushes in several directions find the breakaway force."""
+    sim = _setup(spec, payload, robots)
+    rec = Recorder(sim)
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
+    forces = []
+    if not reason:
+        _run(sim, rec, spec.get("settle", 0.5))
+        rec.set_reference()
+        per_push = duration if duration is not None else spec.get("push_time", 3.0)
+        for d in spec["directions"]:
+            push = RampPush(sim.t + 0.01, d, spec.get("rate", 0.5), spec.get("threshold", 6e-4),
+                            spec.get("max_force", 3.0))
+            sim.physics.humans[:] = [push]
+            _run(sim, rec, per_push)
+            forces.append(push.breakaway_force)
+            sim.physics.humans[:] = []
+            _run(sim, rec, spec.get("rest", 0.5))
+    m = rec.metrics()
+    found = [f for f in forces if f is not None]
+    band = sum(found) / len(found) if found else None
+    m.update({"refused": bool(reason), "reason": reason, "deadband_N": band,
+              "breakaway_forces_N": forces})
+    m["claims"] = {"floats": not reason, "all_found": bool(forces) and len(found) == len(forces),
+                   "deadband": band is not None and 0.2 <= band < 1.0}
+    return m
+
+
+SCENARIOS = {
+    "pvc_float": float_carry,
+    "single_overload": overload,
+    "deadband": deadband,
+}  # type: Dict[str, Callable[..., Dict[str, object]]]
+
+
+def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[int] = None,
+                 payload: Optional[str] = None) -> Dict[str, object]:
+    """Run scenario ``name`` (see the module docstring) and return its metrics."""
+    if name not in SCENARIOS:
+        raise KeyError("unknown scenario %r; known: %s" % (name, ", ".join(sorted(SCENARIOS))))
+    spec = load_spec(name)
+    m = SCENARIOS[name](spec, duration, robots, payload)
+    m["scenario"] = name
+    return m

@@ -1,0 +1,193 @@
+"""The team simulation: N Delta firmware emulators, N arm controllers, N bases, one payload.
+
+Lockstep in virtual time.  One control tick (100 Hz, ``TICKS_PER_CONTROL`` = 8 firmware ticks)
+per robot: poll the Delta firmware with bytes through omnid.link.codec.CobsCrcCodec, decode its
+telemetry, DeltaTelemetry.to_state(calibration) -> ArmMeasurement (firmware_braked from the
+BRAKES_ENGAGED status bit), ArmController.step, send the DeltaCommand (TORQUE/HOLD/BRAKE, the
+RELEASE_BRAKES flag when asked); the base's commanded twist comes from the Recenterer on the
+measured wrist offset while the arm floats.  Then 8 times: every firmware advances one loop tick
+(its plant, an ArmPlant, reads the physics and stores the spring torques), then the physics
+integrates one tick.  The controllers see only the telemetry, never the physics' truth.
+
+Bases are driven directly (their commanded twist enters the physics' first-order lag); the base
+firmware (omnid.sim.firmware.base) and wheel odometry are not in the loop yet.
+"""
+import math
+from typing import Callable, List, Optional, Sequence
+
+from omnid.config import RobotConfig
+from omnid.control.arm import ArmKinematics, ArmKinematicsError
+from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
+from omnid.control.recenter import RecenterConfig, Recenterer
+from omnid.control.types import ArmMeasurement, ArmMode
+from omnid.link.codec import CobsCrcCodec
+from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
+                                 DeltaPoll, DeltaStatus, DeltaTelemetry)
+from omnid.model.payload import Payload
+from omnid.sim.firmware.delta import DELTA_ADDRESS, DeltaFirmware
+from omnid.sim.physics import TeamPhysics
+
+TICKS_PER_CONTROL = 8
+"""Firmware (and physics) ticks per control tick: 800 Hz / 100 Hz."""
+_MODES = {ArmMode.TORQUE: DeltaMode.TORQUE, ArmMode.HOLD: DeltaMode.HOLD,
+          ArmMode.BRAKE: DeltaMode.BRAKE}
+
+
+class ArmPlant:
+    """The firmware's plant for robot ``index``: angles from the physics, torques stored into it.
+
+    ``initial_phi`` (3,) rad, when given, is what proximal_angles() reports until the first
+    step(): the firmware takes its power-on actuator angles from it, so the springs start
+    preloaded (the payload was put on the braked arms and has settled).
+    """
+
+    def __init__(self, physics: TeamPhysics, index: int,
+                 initial_phi: Optional[Sequence[float]] = None) -> None:
+        self.physics = physics
+        self.index = index
+        self._initial = list(initial_phi) if initial_phi is not None else None
+        self._gimbal_tick = -1
+        self._gimbal = [0.0, 0.0, 0.0]
+
+    def proximal_angles(self) -> List[float]:
+        """theta (3,) rad, the true proximal angles (before the first step: initial_phi)."""
+        if self._initial is not None:
+            return self._initial
+        return self.physics.robots[self.index].theta
+
+    def gimbal_angles(self) -> List[float]:
+        """alpha (3,) rad (x, y, z), computed once per physics tick."""
+        if self._gimbal_tick != self.physics.ticks:
+            self._gimbal = self.physics.gimbal_angles(self.index)
+            self._gimbal_tick = self.physics.ticks
+        return self._gimbal
+
+    def step(self, dt: float, spring_torques) -> None:
+        """Store the firmware's k (phi - theta) (3,) Nm; the physics integrates afterwards."""
+        self._initial = None
+        self.physics.robots[self.index].tau_fw = [float(t) for t in spring_torques]
+
+
+class RobotLink:
+    """One robot's host side: codec, calibration, controller, recenterer, counters."""
+
+    def __init__(self, cfg: RobotConfig, firmware: DeltaFirmware, controller: ArmController,
+                 recenter: Recenterer) -> None:
+        self.cfg = cfg
+        self.firmware = firmware
+        self.controller = controller
+        self.recenter = recenter
+        self.kin = ArmKinematics(cfg.delta, cfg.masses)
+        self.codec = CobsCrcCodec()
+        self.decoder = self.codec.decoder()
+        self.calibration = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+        self.sequence = 0
+        self.home = [float(v) for v in cfg.delta.home_position]
+        self.torque_limit_reports = 0
+        self.brake_commands = 0
+        self.last_command = None
+        self.last_state = None
+        self.wrist = None  # measured gimbal centre (m, delta_base)
+        self._was_unbraked = False
+
+    def _send(self, message: object, tick: int) -> bytes:
+        wire = self.codec.encode(DELTA_ADDRESS, self.sequence, message)
+        self.sequence = (self.sequence + 1) & 0xFFFF
+        return self.firmware.receive(wire, tick)
+
+    def control(self, tick: int) -> None:
+        """Poll, step the controller, command; set the base's twist command target."""
+        reply = self._send(DeltaPoll(), tick)
+        packets = [p for p in self.decoder.feed(reply) if isinstance(p.message, DeltaTelemetry)]
+        if not packets:
+            raise RuntimeError("no telemetry from the Delta firmware at tick %d" % tick)
+        state = packets[-1].message.to_state(self.calibration)
+        self.last_state = state
+        if state.status & DeltaStatus.TORQUE_LIMIT:
+            self.torque_limit_reports += 1
+        m = ArmMeasurement(state.firmware_time, state.proximal_angles, state.actuator_angles,
+                           state.gimbal_angles, state.spring_torques, True,
+                           bool(state.status & DeltaStatus.BRAKES_ENGAGED))
+        cmd = self.controller.step(m)
+        self.last_command = cmd
+        if cmd.mode is ArmMode.BRAKE:
+            if self._was_unbraked:
+                self.brake_commands += 1
+            self._was_unbraked = False
+        else:
+            self._was_unbraked = True
+        flags = int(CommandFlags.RELEASE_BRAKES) if cmd.release_brakes else 0
+        torques = cmd.torques if cmd.mode is ArmMode.TORQUE else (0.0, 0.0, 0.0)
+        self._send(DeltaCommand(int(_MODES[cmd.mode]), tuple(torques), flags), tick)
+        try:
+            self.wrist = list(self.kin.evaluate(state.proximal_angles.tolist()).x)
+        except ArmKinematicsError:
+            self.wrist = None
+
+    def base_twist(self, t: float) -> List[float]:
+        """The recentering twist (v_x, v_y, omega_z) while floating, else zero."""
+        c = self.controller
+        floating = c.mode in (Mode.FLOAT, Mode.APPROX_FLOAT) and self.last_command is not None \
+            and self.last_command.mode is ArmMode.TORQUE
+        if not floating or self.wrist is None:
+            self.recenter.reset()
+            return [0.0, 0.0, 0.0]
+        alpha_z = float(self.last_state.gimbal_angles[2])
+        tw = self.recenter.step(t, self.wrist[0] - self.home[0], self.wrist[1] - self.home[1],
+                                alpha_z)
+        return [tw.v_x, tw.v_y, tw.omega_z]
+
+
+class TeamSim:
+    """Firmwares, controllers and physics in lockstep (see the module docstring).
+
+    cfg: the robots' nominal configuration (all robots alike); payload: the payload *file* the
+    controllers use; physics: the truth; initial_phi: per robot the preloaded actuator angles
+    (or None: springs relaxed); control: ArmControlConfig (default cfg.control); recenter:
+    RecenterConfig (default cfg.recenter).
+    """
+
+    def __init__(self, cfg: RobotConfig, payload: Optional[Payload], physics: TeamPhysics,
+                 initial_phi: Optional[Sequence[Optional[Sequence[float]]]] = None,
+                 control: Optional[ArmControlConfig] = None,
+                 recenter: Optional[RecenterConfig] = None) -> None:
+        self.cfg = cfg
+        self.physics = physics
+        self.tick = 0
+        self.links = []  # type: List[RobotLink]
+        for i in range(len(physics.robots)):
+            phi = initial_phi[i] if initial_phi is not None else None
+            fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
+                               params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+            ctrl = ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control,
+                                 payload, i)
+            self.links.append(RobotLink(cfg, fw, ctrl, Recenterer(recenter or cfg.recenter)))
+
+    @property
+    def t(self) -> float:
+        """Virtual time, s."""
+        return self.tick / 800.0
+
+    def request(self, mode: Mode) -> List[str]:
+        """Ask every controller for ``mode``; the refusals ('' when accepted)."""
+        return [link.controller.request(mode)[1] for link in self.links]
+
+    def control_step(self, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
+        """One control tick, then TICKS_PER_CONTROL firmware+physics ticks; ``on_tick(self)``
+        after each physics tick."""
+        for link, robot in zip(self.links, self.physics.robots):
+            link.control(self.tick)
+            robot.twist_cmd = link.base_twist(self.t)
+        for _ in range(TICKS_PER_CONTROL):
+            self.tick += 1
+            for link in self.links:
+                link.firmware.advance_to(self.tick)
+            self.physics.step()
+            if on_tick is not None:
+                on_tick(self)
+
+    def run(self, duration: float, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
+        """Control ticks for ``duration`` s of virtual time."""
+        n = int(math.ceil(duration * 100.0 - 1e-9))
+        for _ in range(n):
+            self.control_step(on_tick)

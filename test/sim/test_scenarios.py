@@ -1,0 +1,62 @@
+"""Each scenario's claims, checked on its metrics; and determinism."""
+import pytest
+
+from omnid.sim.scenarios import SCENARIOS, run_scenario
+
+COMMON = ("payload_drift_m", "payload_tilt_deg", "human_force_peak_N", "inertial_force_peak_N",
+          "support_force_N", "max_joint_torque_Nm", "boundary_contacts", "brake_events",
+          "saturation_events", "real_time_factor")
+
+
+@pytest.fixture(scope="module")
+def pvc():
+    return run_scenario("pvc_float")
+
+
+def test_pvc_float(pvc):
+    m = pvc
+    assert set(COMMON) <= set(m)
+    assert not m["refused"], m["reason"]
+    assert m["payload_drift_m"] < 0.005
+    assert m["payload_tilt_deg"] < 0.5
+    assert m["moved_m"] == pytest.approx(0.5, abs=0.02)
+    assert m["inertial_force_peak_N"] > 1.0
+    assert m["human_force_peak_N"] <= 1.2 * m["inertial_force_peak_N"] + 3.0
+    assert m["boundary_contacts"] == 0
+    assert m["saturation_events"] == 0
+    assert m["brake_events"] == 0
+    assert sum(m["support_force_N"]) == pytest.approx(15.6 * 9.81, rel=0.02)
+    assert all(m["claims"].values()), m["claims"]
+
+
+def test_single_overload_refuses_with_the_weights():
+    m = run_scenario("single_overload", duration=0.5)
+    assert m["refused"] is True
+    assert "153.0 N" in m["reason"] and "beyond its capacity of 74.4 N" in m["reason"]
+    assert m["controller_mode"] == "hold"
+    assert m["payload_drift_m"] < 0.002
+    assert m["stand_force_N"] > 15.6 * 9.81
+    assert all(m["claims"].values()), m["claims"]
+
+
+def test_deadband():
+    m = run_scenario("deadband", duration=2.5)
+    assert not m["refused"], m["reason"]
+    assert all(f is not None for f in m["breakaway_forces_N"])
+    assert 0.2 <= m["deadband_N"] < 1.0
+    assert all(m["claims"].values()), m["claims"]
+
+
+@pytest.mark.parametrize("name,duration", [("single_overload", 0.5), ("deadband", 2.5)])
+def test_deterministic(name, duration):
+    a = run_scenario(name, duration=duration)
+    b = run_scenario(name, duration=duration)
+    a.pop("real_time_factor")
+    b.pop("real_time_factor")
+    assert a == b
+
+
+def test_registry_and_unknown_name():
+    assert {"pvc_float", "single_overload", "deadband"} <= set(SCENARIOS)
+    with pytest.raises(KeyError):
+        run_scenario("no_such_scenario")

@@ -1,0 +1,49 @@
+"""The lockstep team runner: firmware bytes, preload equilibrium, the plant adapter."""
+import os
+
+import pytest
+
+from omnid.config import default_config_dir, load_payload, load_robot_config
+from omnid.control.arm_controller import Mode
+from omnid.sim import plant_errors
+from omnid.sim.batch import build_team
+
+CFG = load_robot_config()
+PVC = load_payload(os.path.join(default_config_dir(), "payloads", "pvc_pipes.yaml"))
+PAPER = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant.yaml"))
+
+
+def test_paper_plant_is_the_seeded_profile():
+    assert PAPER == plant_errors.generate(PAPER.seed)
+    for r in PAPER.robots:
+        assert max(abs(b) for b in r.torque_bias) <= 0.02 * 9.0
+        assert max(abs(g) for g in r.torque_gain_error) <= 0.02
+        assert 0.3 <= r.stiction <= 1.0
+        assert all(abs(s - 1.0) <= 0.05 for s in r.mass_scale)
+    assert sum(e * e for e in PAPER.com_error) ** 0.5 == pytest.approx(0.01, abs=1e-5)
+
+
+def test_preloaded_braked_team_stays_put():
+    sim = build_team(CFG, PVC, PAPER)
+    p0 = list(sim.physics.body.p)
+    sim.run(0.5)
+    assert all(l.controller.mode is Mode.BRAKE for l in sim.links)
+    assert all(l.firmware.brakes_engaged for l in sim.links)
+    drift = sum((a - b) ** 2 for a, b in zip(sim.physics.body.p, p0)) ** 0.5
+    assert drift < 2e-4
+    # the springs carry the payload's true weight (plus nothing else)
+    support = sum(r.force[2] for r in sim.physics.robots)
+    assert support == pytest.approx(15.6 * 9.81, rel=2e-3)
+
+
+def test_float_start_up_goes_through_the_link():
+    sim = build_team(CFG, PVC, PAPER)
+    sim.control_step()
+    assert sim.request(Mode.FLOAT) == ["", "", ""]
+    sim.run(1.0)
+    for link in sim.links:
+        assert link.controller.mode is Mode.FLOAT
+        assert not link.firmware.brakes_engaged
+        assert link.firmware.frames_received == 2 * 101  # a poll and a command per tick
+        assert link.firmware.rx_errors() == {k: 0 for k in link.firmware.rx_errors()}
+        assert link.decoder.error_counts() == {k: 0 for k in link.decoder.error_counts()}
