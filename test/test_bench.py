@@ -9,7 +9,9 @@ from omnid.bench import runner
 from omnid.bench.runner import BenchmarkUnavailable, Registry, Timing
 
 FIGURES = ["frame_encode_us", "frame_decode_us", "message_decode_us", "codec_vs_dynamixel_ratio",
-           "codec_vs_dynamixel_encode_ratio", "control_tick_us", "pty_roundtrip_ms"]
+           "codec_vs_dynamixel_encode_ratio", "control_tick_us", "pty_roundtrip_ms",
+           "sim_real_time_factor", "sim_real_time_factor_3", "sim_real_time_factor_6",
+           "sim_real_time_factor_12"]
 
 
 def _check_figure(fig):
@@ -169,7 +171,9 @@ def test_main_lists_and_refuses_unknown_names(capsys):
     assert capsys.readouterr().out.split() == [
         "frame_encode_us", "(us)", "frame_decode_us", "(us)", "message_decode_us", "(us)",
         "codec_vs_dynamixel_ratio", "(x)", "codec_vs_dynamixel_encode_ratio", "(x)",
-        "control_tick_us", "(us)", "pty_roundtrip_ms", "(ms)"]
+        "control_tick_us", "(us)", "pty_roundtrip_ms", "(ms)", "sim_real_time_factor", "(x)",
+        "sim_real_time_factor_3", "(x)", "sim_real_time_factor_6", "(x)", "sim_real_time_factor_12",
+        "(x)"]
     assert runner.main(["no_such_figure", "--quick"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("omnid bench: unknown benchmark 'no_such_figure' (known: ")
