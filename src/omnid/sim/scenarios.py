@@ -132,6 +132,38 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
     return m
 
 
+def quiet_float(spec: dict, duration: Optional[float], robots: Optional[int],
+                payload: Optional[str]) -> Dict[str, object]:
+    """Float start-up, then a quiet period with no human: drift, tilt, and each robot's support
+    as a fraction of its capacity at its pose (the most it can add on top of holding itself)."""
+    sim = _setup(spec, payload, robots)
+    rec = Recorder(sim)
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
+    capacity = [l.controller._vertical_capacity() for l in sim.links]
+    quiet = (0.0, 0.0)
+    if not reason:
+        _run(sim, rec, spec.get("settle", 0.2))
+        rec.set_reference()
+        _run(sim, rec, duration if duration is not None else spec["quiet"])
+        quiet = (rec.drift, rec.tilt)
+    m = rec.metrics()
+    m["payload_drift_m"], m["payload_tilt_deg"] = quiet
+    fractions = [f / c if c > 0 else float("inf") for f, c in zip(m["support_force_N"], capacity)]
+    m.update({"refused": bool(reason), "reason": reason, "capacity_N": capacity,
+              "support_fraction": fractions})
+    c = spec.get("claims", {})
+    m["claims"] = {
+        "floats": not reason,
+        "drift": not reason and m["payload_drift_m"] < c.get("drift_m", 0.005),
+        "tilt": not reason and m["payload_tilt_deg"] < c.get("tilt_deg", 0.5),
+        "support_within_capacity": not reason and all(
+            c.get("support_min", 0.2) <= f <= c.get("support_max", 0.9) for f in fractions),
+        "no_boundary_contacts": m["boundary_contacts"] == 0,
+        "no_saturation": m["saturation_events"] == 0,
+    }
+    return m
+
+
 def overload(spec: dict, duration: Optional[float], robots: Optional[int],
              payload: Optional[str]) -> Dict[str, object]:
     """One Omnid asked to float a mass resting on a stand: the start-up must refuse."""
@@ -183,6 +215,7 @@ def deadband(spec: dict, duration: Optional[float], robots: Optional[int],
 
 SCENARIOS = {
     "pvc_float": float_carry,
+    "four_robot_float": quiet_float,
     "single_overload": overload,
     "deadband": deadband,
 }  # type: Dict[str, Callable[..., Dict[str, object]]]
