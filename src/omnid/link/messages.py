@@ -104,6 +104,26 @@ def _finite(values: Sequence[float], n: int, what: str) -> Tuple[float, ...]:
     return vals
 
 
+_U23 = (1 << 23) - 1
+_U12 = (1 << 12) - 1
+
+
+def _ints_in(values, mask: int) -> bool:
+    """All plain ints (not bool) in 0..mask: what _u accepts without a question."""
+    for v in values:
+        if type(v) is not int or not 0 <= v <= mask:
+            return False
+    return True
+
+
+def _floats_ok(values) -> bool:
+    """All plain floats, finite and within float32's range: what _finite accepts as is."""
+    for v in values:
+        if type(v) is not float or not -_F32_MAX <= v <= _F32_MAX:  # False for nan
+            return False
+    return True
+
+
 class _Empty:
     """A message without payload (identify, polls)."""
 
@@ -169,6 +189,10 @@ class DeltaCommand:
     LAYOUT = struct.Struct("<BB3f")
 
     def pack(self) -> bytes:
+        tq = self.torques
+        if type(tq) is tuple and len(tq) == 3 and _floats_ok(tq) \
+                and _ints_in((self.mode, self.flags), 0xFF):  # fast path: nothing to check
+            return self.LAYOUT.pack(self.mode, self.flags, *tq)
         return self.LAYOUT.pack(_u(self.mode, 0xFF, "mode"), _u(self.flags, 0xFF, "flags"),
                                 *_finite(self.torques, 3, "torques"))
 
@@ -221,6 +245,18 @@ class DeltaTelemetry:
     LAYOUT = struct.Struct("<3I3I3H3fHHIH")
 
     def pack(self) -> bytes:
+        # fast path: every field already a plain int in range and every torque a finite float
+        # within float32's range; anything else goes through the checks below (same errors)
+        prox, act, gim, tq = (self.proximal_ticks, self.actuator_ticks, self.gimbal_ticks,
+                              self.joint_torques)
+        if (type(prox) is tuple and type(act) is tuple and type(gim) is tuple
+                and type(tq) is tuple and len(prox) == 3 and len(act) == 3 and len(gim) == 3
+                and len(tq) == 3 and _ints_in(prox, _U23) and _ints_in(act, _U23)
+                and _ints_in(gim, _U12) and _ints_in((self.status, self.applied_sequence,
+                                                      self.poll_sequence), _U16)
+                and _ints_in((self.firmware_time_us,), _U32) and _floats_ok(tq)):
+            return self.LAYOUT.pack(*prox, *act, *gim, *tq, self.status, self.applied_sequence,
+                                    self.firmware_time_us, self.poll_sequence)
         return self.LAYOUT.pack(
             *[_u(t, (1 << 23) - 1, "proximal_ticks") for t in self.proximal_ticks],
             *[_u(t, (1 << 23) - 1, "actuator_ticks") for t in self.actuator_ticks],
@@ -242,17 +278,18 @@ class DeltaTelemetry:
         raise omnid.model.sea.EncoderError, which callers treat like a lost reply.
         """
         bits = calibration.spring.encoder_bits
-        theta = sea.ticks_to_radians(np.array(self.proximal_ticks), bits,
-                                     np.array(calibration.proximal_zero))
-        phi = sea.ticks_to_radians(np.array(self.actuator_ticks), bits,
-                                   np.array(calibration.actuator_zero))
-        alpha = sea.ticks_to_radians(np.array(self.gimbal_ticks), calibration.gimbal_bits,
-                                     np.array(calibration.gimbal_zero))
-        deflection_zero = np.array(calibration.actuator_zero, dtype=np.int64) - np.array(
-            calibration.proximal_zero, dtype=np.int64)
-        tau = sea.spring_torque_from_ticks(calibration.spring, np.array(self.actuator_ticks),
-                                           np.array(self.proximal_ticks), deflection_zero)
-        return DeltaState(theta, phi, alpha, tau, np.array(self.joint_torques, dtype=float),
+        # per joint in Python ints and floats (omnid.model.sea's scalar paths: the same results
+        # and, through their fallback to the array functions, the same EncoderErrors)
+        prox, act = self.proximal_ticks, self.actuator_ticks
+        theta = sea.ticks_to_radians3(prox, bits, calibration.proximal_zero)
+        phi = sea.ticks_to_radians3(act, bits, calibration.actuator_zero)
+        alpha = sea.ticks_to_radians3(self.gimbal_ticks, calibration.gimbal_bits,
+                                      calibration.gimbal_zero)
+        deflection_zero = [int(a) - int(p) for a, p in zip(calibration.actuator_zero,
+                                                           calibration.proximal_zero)]
+        tau = sea.spring_torques_from_ticks3(calibration.spring, act, prox, deflection_zero)
+        return DeltaState(np.array(theta), np.array(phi), np.array(alpha), np.array(tau),
+                          np.array(self.joint_torques, dtype=float),
                           DeltaStatus(self.status), self.applied_sequence,
                           self.firmware_time_us * 1e-6)
 

@@ -152,3 +152,91 @@ def clamp_torques(params: SeaParameters, torques: Union[Sequence[float], np.ndar
     if not np.all(np.isfinite(tau)):
         raise EncoderError("torques: expected finite Nm, got %r" % (torques,))
     return np.clip(tau, -params.torque_limit, params.torque_limit)
+
+
+# -- scalar fast paths -------------------------------------------------------------------------
+# The same conversions for one joint at a time in plain Python ints and floats (per-call numpy on
+# 3-vectors costs far more in dispatch than the arithmetic).  Results are identical to the array
+# functions above (the same IEEE operations in the same order; Python's round() and numpy's
+# round both round half to even); bad input raises the same EncoderError with the same message,
+# by falling back to the array functions.
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _tick_ok(t, bits: int) -> bool:
+    return type(t) is int and 0 <= t < (1 << bits)
+
+
+def _ticks3_ok(ticks, bits: int) -> bool:
+    """Three plain ints (not bool) in [0, 2**bits)."""
+    if len(ticks) != 3:
+        return False
+    a, b, c = ticks
+    m = 1 << bits
+    return (type(a) is int and type(b) is int and type(c) is int
+            and 0 <= a < m and 0 <= b < m and 0 <= c < m)
+
+
+def _bits_ok(bits) -> bool:
+    return type(bits) is int and 1 <= bits <= 32
+
+
+def ticks_to_radians_scalar(ticks: int, bits: int, zero_ticks: int = 0,
+                            direction: int = 1) -> float:
+    """ticks_to_radians for one int reading and one int zero: a float in [-pi, pi)."""
+    if not (type(bits) is int and 1 <= bits <= 32 and (direction == 1 or direction == -1)
+            and type(direction) is int and _tick_ok(ticks, bits) and _tick_ok(zero_ticks, bits)):
+        return float(ticks_to_radians(ticks, bits, zero_ticks, direction))
+    modulus = 1 << bits
+    half = modulus >> 1
+    return float(((direction * (ticks - zero_ticks)) + half) % modulus - half) \
+        * (_TWO_PI / float(modulus))
+
+
+def _finite_floats3(values) -> bool:
+    a, b, c = values
+    return (type(a) is float and type(b) is float and type(c) is float
+            and math.isfinite(a) and math.isfinite(b) and math.isfinite(c))
+
+
+def ticks_to_radians3(ticks: Sequence[int], bits: int, zero_ticks: Sequence[int]) -> list:
+    """ticks_to_radians for three readings and three zeros (direction +1): three floats."""
+    if not (_bits_ok(bits) and _ticks3_ok(ticks, bits) and _ticks3_ok(zero_ticks, bits)):
+        return [float(v) for v in ticks_to_radians(np.asarray(ticks), bits,
+                                                   np.asarray(zero_ticks))]
+    modulus = 1 << bits
+    half = modulus >> 1
+    scale = _TWO_PI / float(modulus)
+    return [float((t - z + half) % modulus - half) * scale for t, z in zip(ticks, zero_ticks)]
+
+
+def radians_to_ticks3(angles: Sequence[float], bits: int, zero_ticks: Sequence[int]) -> list:
+    """radians_to_ticks for three finite float angles and three int zeros: three ints."""
+    if not (_bits_ok(bits) and len(angles) == 3 and _ticks3_ok(zero_ticks, bits)
+            and _finite_floats3(angles)):
+        return [int(t) for t in radians_to_ticks(np.asarray(angles, dtype=float), bits,
+                                                 np.asarray(zero_ticks))]
+    modulus = 1 << bits
+    counts_per_rad = float(modulus)
+    return [(round(a * counts_per_rad / _TWO_PI) + z) % modulus
+            for a, z in zip(angles, zero_ticks)]
+
+
+def spring_torques_from_ticks3(params: SeaParameters, actuator_ticks: Sequence[int],
+                               proximal_ticks: Sequence[int],
+                               zero_deflection_ticks: Sequence[int]) -> list:
+    """spring_torque_from_ticks for three int readings per side and three int zeros: floats."""
+    bits = params.encoder_bits
+    if not (_bits_ok(bits) and _ticks3_ok(actuator_ticks, bits)
+            and _ticks3_ok(proximal_ticks, bits) and len(zero_deflection_ticks) == 3
+            and all(type(z) is int for z in zero_deflection_ticks)):
+        return [float(v) for v in spring_torque_from_ticks(
+            params, np.asarray(actuator_ticks), np.asarray(proximal_ticks),
+            np.asarray(zero_deflection_ticks, dtype=np.int64))]
+    modulus = 1 << bits
+    half = modulus >> 1
+    scale = _TWO_PI / float(modulus)
+    k = params.stiffness
+    return [k * (float((a - p - z + half) % modulus - half) * scale)
+            for a, p, z in zip(actuator_ticks, proximal_ticks, zero_deflection_ticks)]

@@ -90,6 +90,56 @@ def wrist_force(geometry: DeltaGeometry, masses: ArmMasses, theta: Sequence[floa
     return f
 
 
+class _Geo:
+    """A DeltaGeometry's numbers for the unrolled per-tick kinematics below (geometry is frozen)."""
+
+    def __init__(self, geometry: DeltaGeometry) -> None:
+        self.geometry = geometry
+        self.L, self.l = geometry.proximal_length, geometry.distal_length
+        self.r0 = geometry.base_radius - geometry.platform_radius
+        self.goff = geometry.gimbal_offset
+        self.L2, self.l2 = self.L * self.L, self.l * self.l
+
+
+def _ik3(gc: _Geo, px: float, py: float, z: float) -> Optional[Vec]:
+    """scalar_ik written out for the three legs (the same operations in the same order)."""
+    pz = z - gc.goff
+    L, r0, L2, l2 = gc.L, gc.r0, gc.L2, gc.l2
+    pz2 = pz * pz
+    two_pi, pi = 2.0 * math.pi, math.pi
+    out = []
+    for c, s in _LEGS:
+        a = (px * c + py * s) - r0
+        across = -px * s + py * c
+        rho = math.hypot(a, pz)
+        if rho < 1e-12:
+            return None
+        cc = (a * a + across * across + pz2 + L2 - l2) / (2.0 * L * rho)
+        if abs(cc) > 1.0:
+            return None
+        t = math.atan2(pz, a) - math.acos(cc)
+        out.append((t + pi) % two_pi - pi)
+    return out
+
+
+def _wrist_force3(gc: _Geo, link: float, moving_weight: float, theta: Sequence[float],
+                  x: Sequence[float], tau: Sequence[float]) -> Vec:
+    """wrist_force written out (link = g (m_p c_p L + m_d L / 2), moving_weight = g m_moving)."""
+    L, r0 = gc.L, gc.r0
+    p0, p1, p2 = x[0], x[1], x[2] - gc.goff
+    f0, f1, f2 = 0.0, 0.0, -moving_weight
+    for (c, s), t, tq in zip(_LEGS, theta, tau):
+        ct, st = math.cos(t), math.sin(t)
+        radial = r0 + L * ct
+        r_0, r_1, r_2 = p0 - radial * c, p1 - radial * s, p2 - L * st
+        b = r_0 * (-L * st * c) + r_1 * (-L * st * s) + r_2 * (L * ct)
+        q = (tq - link * ct) / b
+        f0 += r_0 * q
+        f1 += r_1 * q
+        f2 += r_2 * q
+    return [f0, f1, f2]
+
+
 def joint_torques_for(geometry: DeltaGeometry, masses: ArmMasses, theta: Sequence[float],
                       x: Sequence[float], f: Sequence[float], g: float = G) -> Vec:
     """Inverse of wrist_force: tau = J^T f + dV/dtheta (Nm) for a wrist force f (N)."""
@@ -188,7 +238,28 @@ class TeamPhysics:
         self.t = 0.0
         self.ticks = 0
         self.human_force = [0.0, 0.0, 0.0]
+        self._gc = None  # type: Optional[_Geo]
+        self._mass_terms_cache = {}  # type: dict
         self.update_kinematics()
+
+    def _geo(self) -> _Geo:
+        """The geometry's numbers for the unrolled kinematics (rebuilt if geometry is replaced)."""
+        gc = self._gc
+        if gc is None or gc.geometry is not self.geometry:
+            gc = self._gc = _Geo(self.geometry)
+        return gc
+
+    def _mass_terms(self, masses: ArmMasses) -> Tuple[float, float]:
+        """(link, moving_weight) of wrist_force for these masses and the current g and geometry."""
+        key = id(masses)
+        g, L = self.g, self.geometry.proximal_length
+        hit = self._mass_terms_cache.get(key)
+        if hit is None or hit[0] is not masses or hit[1] != g or hit[2] != L:
+            link = g * (masses.proximal_mass * masses.proximal_com_fraction * L
+                        + 0.5 * masses.distal_mass * L)
+            hit = (masses, g, L, link, g * masses.moving_mass)
+            self._mass_terms_cache[key] = hit
+        return hit[3], hit[4]
 
     # -- kinematics ------------------------------------------------------------------------------
     def _to_delta(self, r: RobotState, w: Sequence[float]) -> Vec:
@@ -209,14 +280,21 @@ class TeamPhysics:
     def update_kinematics(self) -> None:
         """theta and the wrist position of every robot from the current poses."""
         geo = self.geometry
+        gc = self._geo()
+        ws = geo.workspace_radius
+        h0, h1, h2 = self.home
+        point = self.body.point
         for r in self.robots:
-            x = self._to_delta(r, self.body.point(r.grasp))
+            w = point(r.grasp)
+            c, s = math.cos(r.yaw), math.sin(r.yaw)  # _to_delta, written out
+            dx, dy = w[0] - r.x, w[1] - r.y
+            x = [c * dx + s * dy, -s * dx + c * dy, w[2]]
             r.wrist = x
-            d = [x[k] - self.home[k] for k in range(3)]
-            dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
-            ws = geo.workspace_radius
-            xs = x if dist <= ws else [self.home[k] + d[k] * ws / dist for k in range(3)]
-            theta = scalar_ik(geo, xs)
+            d0, d1, d2 = x[0] - h0, x[1] - h1, x[2] - h2
+            dist = math.sqrt(d0 ** 2 + d1 ** 2 + d2 ** 2)
+            xs = x if dist <= ws else [h0 + d0 * ws / dist, h1 + d1 * ws / dist,
+                                       h2 + d2 * ws / dist]
+            theta = _ik3(gc, xs[0], xs[1], xs[2])
             if theta is not None:
                 r.theta = theta
             if r.anchor is None:
@@ -230,10 +308,11 @@ class TeamPhysics:
             from omnid.model.gimbal import rotation_from_rpy
             W = matmul(W, rotation_from_rpy(*r.grasp_rpy).tolist())
         c, s = math.cos(r.yaw), math.sin(r.yaw)
-        W0 = [c * W[0][k] + s * W[1][k] for k in range(3)]
-        W1 = [-s * W[0][k] + c * W[1][k] for k in range(3)]
-        ay = math.asin(max(-1.0, min(1.0, -W[2][0])))
-        return [math.atan2(W[2][1], W[2][2]), ay, math.atan2(W1[0], W0[0])]
+        Wa, _, W2 = W
+        w00 = c * Wa[0] + s * W[1][0]  # W0[0] and W1[0]; the other entries are not used
+        w10 = -s * Wa[0] + c * W[1][0]
+        ay = math.asin(max(-1.0, min(1.0, -W2[0])))
+        return [math.atan2(W2[1], W2[2]), ay, math.atan2(w10, w00)]
 
     # -- forces ----------------------------------------------------------------------------------
     def true_torques(self, r: RobotState) -> Vec:
@@ -244,25 +323,63 @@ class TeamPhysics:
             out.append((r.tau_fw[k] - sensed_zero) / (1.0 + r.torque_gain_error[k]))
         return out
 
-    def _robot_force(self, r: RobotState, w: Sequence[float]) -> Vec:
-        """World force (N) robot r applies to the payload at its grasp: springs, friction, stops."""
+    def _robot_force(self, r: RobotState, w: Sequence[float],
+                     gw: Optional[Sequence[float]] = None) -> Vec:
+        """World force (N) robot r applies to the payload at its grasp: springs, friction, stops.
+        ``gw``: the grasp point in the world (m), when the caller has it already."""
         geo = self.geometry
-        tau = self.true_torques(r)
-        r.max_torque = max(r.max_torque, max(abs(t) for t in tau))
+        # true_torques, written out
+        tf, bias, gain = r.tau_fw, r.torque_bias, r.torque_gain_error
+        tau = [(tf[0] - bias[0]) / (1.0 + gain[0]), (tf[1] - bias[1]) / (1.0 + gain[1]),
+               (tf[2] - bias[2]) / (1.0 + gain[2])]
+        r.max_torque = max(r.max_torque, max(abs(tau[0]), abs(tau[1]), abs(tau[2])))
         contact = False
+        jmin, jmax = geo.joint_min, geo.joint_max
+        theta = r.theta
         for k in range(3):  # joint hard stops
-            t = r.theta[k]
-            if t < geo.joint_min:
-                tau[k] += self.kl * (geo.joint_min - t)
+            t = theta[k]
+            if t < jmin:
+                tau[k] += self.kl * (jmin - t)
                 contact = True
-            elif t > geo.joint_max:
-                tau[k] -= self.kl * (t - geo.joint_max)
+            elif t > jmax:
+                tau[k] -= self.kl * (t - jmax)
                 contact = True
-        f = wrist_force(geo, r.masses, r.theta, r.wrist, tau, self.g)
-        gw = self.body.point(r.grasp)
-        vrel = self._rel_velocity(r, gw, w)
+        link, moving_weight = self._mass_terms(r.masses)
+        gc = self._gc
+        if gc is None or gc.geometry is not geo:
+            gc = self._geo()
+        # _wrist_force3 (= wrist_force), written out
+        L, r0 = gc.L, gc.r0
         x = r.wrist
-        d = [x[k] - self.home[k] for k in range(3)]
+        p0, p1, p2 = x[0], x[1], x[2] - gc.goff
+        f0, f1, f2 = 0.0, 0.0, -moving_weight
+        cos, sin = math.cos, math.sin
+        for (c, s), t, tq in zip(_LEGS, theta, tau):
+            ct, st = cos(t), sin(t)
+            radial = r0 + L * ct
+            q_0, q_1, q_2 = p0 - radial * c, p1 - radial * s, p2 - L * st
+            bb = q_0 * (-L * st * c) + q_1 * (-L * st * s) + q_2 * (L * ct)
+            q = (tq - link * ct) / bb
+            f0 += q_0 * q
+            f1 += q_1 * q
+            f2 += q_2 * q
+        f = [f0, f1, f2]
+        b = self.body
+        if gw is None:
+            gw = b.point(r.grasp)
+        # _rel_velocity, written out (same operations, same order)
+        bp, bv = b.p, b.v
+        a0, a1, a2 = gw[0] - bp[0], gw[1] - bp[1], gw[2] - bp[2]
+        w0, w1, w2 = w[0], w[1], w[2]
+        vg0, vg1, vg2 = w1 * a2 - w2 * a1, w2 * a0 - w0 * a2, w0 * a1 - w1 * a0
+        c, s = math.cos(r.yaw), math.sin(r.yaw)
+        tw0, tw1, tw2 = r.twist
+        vbx = c * tw0 - s * tw1 - tw2 * (gw[1] - r.y)
+        vby = s * tw0 + c * tw1 + tw2 * (gw[0] - r.x)
+        rx, ry = bv[0] + vg0 - vbx, bv[1] + vg1 - vby
+        vrel = [c * rx + s * ry, -s * rx + c * ry, bv[2] + vg2]
+        home = self.home
+        d = [x[0] - home[0], x[1] - home[1], x[2] - home[2]]
         dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
         if dist > geo.workspace_radius:  # the workspace hard stop
             n = [v / dist for v in d]
@@ -276,18 +393,18 @@ class TeamPhysics:
         if r.stiction > 0.0:  # elasto-plastic bristle friction
             # breakaway on the bristle's deflection; damping only while it sticks; |f| <= stiction
             kb, a = r.bristle_stiffness, r.anchor
-            fs = [-kb * (x[k] - a[k]) for k in range(3)]
+            fs = [-kb * (x[0] - a[0]), -kb * (x[1] - a[1]), -kb * (x[2] - a[2])]
             mag = math.sqrt(fs[0] ** 2 + fs[1] ** 2 + fs[2] ** 2)
             if mag > r.stiction:
                 ft = [v * r.coulomb / mag for v in fs]
                 r.anchor = [x[k] + ft[k] / kb for k in range(3)]
             else:
-                ft = [fs[k] - r.bristle_damping * vrel[k] for k in range(3)]
+                bd = r.bristle_damping
+                ft = [fs[0] - bd * vrel[0], fs[1] - bd * vrel[1], fs[2] - bd * vrel[2]]
                 mag = math.sqrt(ft[0] ** 2 + ft[1] ** 2 + ft[2] ** 2)
                 if mag > r.stiction:
                     ft = [v * r.stiction / mag for v in ft]
-            f = [f[k] + ft[k] for k in range(3)]
-        c, s = math.cos(r.yaw), math.sin(r.yaw)
+            f = [f[0] + ft[0], f[1] + ft[1], f[2] + ft[2]]
         fw = [c * f[0] - s * f[1], s * f[0] + c * f[1], f[2]]
         r.force = fw
         return fw
@@ -298,7 +415,8 @@ class TeamPhysics:
         w = b.omega()
         F = [0.0, 0.0, -self.payload_mass * self.g]
         gp = b.point(self.payload_com)
-        T = cross([gp[k] - b.p[k] for k in range(3)], F)
+        bp = b.p
+        T = cross([gp[0] - bp[0], gp[1] - bp[1], gp[2] - bp[2]], F)
 
         def apply(force: Sequence[float], point_w: Sequence[float]) -> None:
             for k in range(3):
@@ -307,8 +425,18 @@ class TeamPhysics:
             for k in range(3):
                 T[k] += m[k]
 
+        point = b.point
+        robot_force = self._robot_force
         for r in self.robots:
-            apply(self._robot_force(r, w), b.point(r.grasp))
+            gw = point(r.grasp)
+            f0, f1, f2 = robot_force(r, w, gw)  # apply(), written out
+            F[0] += f0
+            F[1] += f1
+            F[2] += f2
+            d0, d1, d2 = gw[0] - bp[0], gw[1] - bp[1], gw[2] - bp[2]
+            T[0] += d1 * f2 - d2 * f1
+            T[1] += d2 * f0 - d0 * f2
+            T[2] += d0 * f1 - d1 * f0
         self.human_force = [0.0, 0.0, 0.0]
         for human in self.humans:
             wrench = human(self.t, b)
@@ -329,12 +457,14 @@ class TeamPhysics:
         b.step(h, F, T)
         a = 1.0 - math.exp(-h / self.base_lag)
         for r in self.robots:
-            for k in range(3):
-                r.twist[k] += a * (r.twist_cmd[k] - r.twist[k])
+            tw, tc = r.twist, r.twist_cmd
+            tw[0] += a * (tc[0] - tw[0])
+            tw[1] += a * (tc[1] - tw[1])
+            tw[2] += a * (tc[2] - tw[2])
             c, s = math.cos(r.yaw), math.sin(r.yaw)
-            r.x += h * (c * r.twist[0] - s * r.twist[1])
-            r.y += h * (s * r.twist[0] + c * r.twist[1])
-            r.yaw += h * r.twist[2]
+            r.x += h * (c * tw[0] - s * tw[1])
+            r.y += h * (s * tw[0] + c * tw[1])
+            r.yaw += h * tw[2]
         self.t += h
         self.ticks += 1
         self.update_kinematics()

@@ -81,15 +81,32 @@ class RigidBody:
 
     def omega(self) -> Vec:
         """World angular velocity (rad/s): R I^-1 R^T Lw."""
-        return matvec(self.R, matvec(self.I_inv, tmatvec(self.R, self.Lw)))
+        # matvec(R, matvec(I_inv, tmatvec(R, Lw))) written out (same operations, same order)
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self.R
+        l0, l1, l2 = self.Lw
+        a0 = r00 * l0 + r10 * l1 + r20 * l2
+        a1 = r01 * l0 + r11 * l1 + r21 * l2
+        a2 = r02 * l0 + r12 * l1 + r22 * l2
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self.I_inv
+        b0 = i00 * a0 + i01 * a1 + i02 * a2
+        b1 = i10 * a0 + i11 * a1 + i12 * a2
+        b2 = i20 * a0 + i21 * a1 + i22 * a2
+        return [r00 * b0 + r01 * b1 + r02 * b2,
+                r10 * b0 + r11 * b1 + r12 * b2,
+                r20 * b0 + r21 * b1 + r22 * b2]
 
     def set_omega(self, w: Sequence[float]) -> None:
         self.Lw = matvec(self.R, matvec(self.I, tmatvec(self.R, w)))
 
     def point(self, r_payload: Sequence[float]) -> Vec:
         """World position (m) of a payload-frame point (m)."""
-        d = matvec(self.R, [r_payload[k] - self.com[k] for k in range(3)])
-        return [self.p[0] + d[0], self.p[1] + d[1], self.p[2] + d[2]]
+        c = self.com
+        x, y, z = r_payload[0] - c[0], r_payload[1] - c[1], r_payload[2] - c[2]
+        R0, R1, R2 = self.R
+        p = self.p
+        return [p[0] + (R0[0] * x + R0[1] * y + R0[2] * z),
+                p[1] + (R1[0] * x + R1[1] * y + R1[2] * z),
+                p[2] + (R2[0] * x + R2[1] * y + R2[2] * z)]
 
     def kinetic_energy(self) -> float:
         w = self.omega()
@@ -99,11 +116,33 @@ class RigidBody:
     def step(self, h: float, force: Sequence[float], torque: Sequence[float]) -> None:
         """Semi-implicit Euler over h (s) with the net force (N) and torque about the COM (Nm)."""
         m = self.mass
+        v, p, Lw = self.v, self.p, self.Lw
         for k in range(3):
-            self.v[k] += h * force[k] / m
-            self.p[k] += h * self.v[k]
-            self.Lw[k] += h * torque[k]
-        self.R = orthonormalise(matmul(rodrigues(self.omega(), h), self.R))
+            v[k] += h * force[k] / m
+            p[k] += h * v[k]
+            Lw[k] += h * torque[k]
+        self.R = _orthonormalised_product(rodrigues(self.omega(), h), self.R)
+
+
+def _orthonormalised_product(A, B) -> List[List[float]]:
+    """orthonormalise(matmul(A, B)) written out (the same operations in the same order)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = B
+    # the columns 0 and 1 of A B; column 2 is not used by Gram-Schmidt
+    m00 = a00 * b00 + a01 * b10 + a02 * b20
+    m10 = a10 * b00 + a11 * b10 + a12 * b20
+    m20 = a20 * b00 + a21 * b10 + a22 * b20
+    m01 = a00 * b01 + a01 * b11 + a02 * b21
+    m11 = a10 * b01 + a11 * b11 + a12 * b21
+    m21 = a20 * b01 + a21 * b11 + a22 * b21
+    n = math.sqrt(m00 ** 2 + m10 ** 2 + m20 ** 2)
+    c00, c01, c02 = m00 / n, m10 / n, m20 / n
+    d = c00 * m01 + c01 * m11 + c02 * m21
+    e0, e1, e2 = m01 - d * c00, m11 - d * c01, m21 - d * c02
+    n = math.sqrt(e0 ** 2 + e1 ** 2 + e2 ** 2)
+    c10, c11, c12 = e0 / n, e1 / n, e2 / n
+    c20, c21, c22 = c01 * c12 - c02 * c11, c02 * c10 - c00 * c12, c00 * c11 - c01 * c10
+    return [[c00, c10, c20], [c01, c11, c21], [c02, c12, c22]]
 
 
 def combined_body(mass: float, com: Sequence[float], inertia: Sequence[float],

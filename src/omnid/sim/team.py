@@ -31,6 +31,10 @@ TICKS_PER_CONTROL = 8
 """Firmware (and physics) ticks per control tick: 800 Hz / 100 Hz."""
 _MODES = {ArmMode.TORQUE: DeltaMode.TORQUE, ArmMode.HOLD: DeltaMode.HOLD,
           ArmMode.BRAKE: DeltaMode.BRAKE}
+_MODE_INTS = {k: int(v) for k, v in _MODES.items()}
+_TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
+_BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
+_RELEASE_BRAKES = int(CommandFlags.RELEASE_BRAKES)
 
 
 class ArmPlant:
@@ -40,6 +44,10 @@ class ArmPlant:
     step(): the firmware takes its power-on actuator angles from it, so the springs start
     preloaded (the payload was put on the braked arms and has settled).
     """
+
+    FLOAT_LISTS = True
+    """proximal_angles() and gimbal_angles() return lists of floats and step() takes a list: the
+    firmware may skip its numpy conversions."""
 
     def __init__(self, physics: TeamPhysics, index: int,
                  initial_phi: Optional[Sequence[float]] = None) -> None:
@@ -65,7 +73,12 @@ class ArmPlant:
     def step(self, dt: float, spring_torques) -> None:
         """Store the firmware's k (phi - theta) (3,) Nm; the physics integrates afterwards."""
         self._initial = None
-        self.physics.robots[self.index].tau_fw = [float(t) for t in spring_torques]
+        if type(spring_torques) is list and len(spring_torques) == 3 and \
+                type(spring_torques[0]) is float and type(spring_torques[1]) is float and \
+                type(spring_torques[2]) is float:
+            self.physics.robots[self.index].tau_fw = list(spring_torques)
+        else:
+            self.physics.robots[self.index].tau_fw = [float(t) for t in spring_torques]
 
 
 class RobotLink:
@@ -103,11 +116,12 @@ class RobotLink:
             raise RuntimeError("no telemetry from the Delta firmware at tick %d" % tick)
         state = packets[-1].message.to_state(self.calibration)
         self.last_state = state
-        if state.status & DeltaStatus.TORQUE_LIMIT:
+        bits = int(state.status)  # plain int operations: IntFlag's operators are slow
+        if bits & _TORQUE_LIMIT:
             self.torque_limit_reports += 1
         m = ArmMeasurement(state.firmware_time, state.proximal_angles, state.actuator_angles,
                            state.gimbal_angles, state.spring_torques, True,
-                           bool(state.status & DeltaStatus.BRAKES_ENGAGED))
+                           bool(bits & _BRAKES_ENGAGED))
         cmd = self.controller.step(m)
         self.last_command = cmd
         if cmd.mode is ArmMode.BRAKE:
@@ -116,9 +130,9 @@ class RobotLink:
             self._was_unbraked = False
         else:
             self._was_unbraked = True
-        flags = int(CommandFlags.RELEASE_BRAKES) if cmd.release_brakes else 0
+        flags = _RELEASE_BRAKES if cmd.release_brakes else 0
         torques = cmd.torques if cmd.mode is ArmMode.TORQUE else (0.0, 0.0, 0.0)
-        self._send(DeltaCommand(int(_MODES[cmd.mode]), tuple(torques), flags), tick)
+        self._send(DeltaCommand(_MODE_INTS[cmd.mode], tuple(torques), flags), tick)
         try:
             self.wrist = list(self.kin.evaluate(state.proximal_angles.tolist()).x)
         except ArmKinematicsError:

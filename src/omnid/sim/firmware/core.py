@@ -33,6 +33,7 @@ US_PER_TICK = 1250
 """One loop tick of the firmware clock, us (firmware_time_us = tick * 1250, wrapping at 2^32)."""
 DEFAULT_WATCHDOG_TICKS = 40
 """50 ms at 800 Hz."""
+_RELEASE_BRAKES = int(CommandFlags.RELEASE_BRAKES)
 
 
 class FirmwareError(OmnidError):
@@ -100,6 +101,7 @@ class FirmwareCore(abc.ABC):
         self.watchdog_latched = False
         self._last_valid_tick = None  # type: Optional[int]
         self._watchdog_tripped = False
+        self._poll_sequence = 0  # the sequence number of the poll being answered
         self.frames_received = 0
         self.ignored_frames = 0  # intact frames for another address or of a type not ours
 
@@ -120,10 +122,13 @@ class FirmwareCore(abc.ABC):
         Per tick: the watchdog first, then the subclass's loop step (dt = DT).  A tick before the
         current one raises FirmwareError; the current one does nothing.
         """
-        target = check_int(tick, "tick", 0, 1 << 62)
-        if target < self._tick:
-            raise FirmwareError("tick: expected >= the device's tick %d, got %d"
-                                % (self._tick, target))
+        if type(tick) is int and self._tick <= tick <= (1 << 62):
+            target = tick  # the common case, already valid
+        else:
+            target = check_int(tick, "tick", 0, 1 << 62)
+            if target < self._tick:
+                raise FirmwareError("tick: expected >= the device's tick %d, got %d"
+                                    % (self._tick, target))
         while self._tick < target:
             self._tick += 1
             if (self._last_valid_tick is not None and not self._watchdog_tripped
@@ -153,7 +158,13 @@ class FirmwareCore(abc.ABC):
             if isinstance(message, Identify):
                 replies.append(self._send(self.identity))
             elif self.POLL is not None and isinstance(message, self.POLL):
-                telemetry = dataclasses.replace(self._telemetry(), poll_sequence=packet.sequence)
+                self._poll_sequence = packet.sequence  # a subclass may build it in already
+                try:
+                    telemetry = self._telemetry()
+                finally:
+                    self._poll_sequence = 0
+                if getattr(telemetry, "poll_sequence", None) != packet.sequence:
+                    telemetry = dataclasses.replace(telemetry, poll_sequence=packet.sequence)
                 replies.append(self._send(telemetry))
                 self._after_telemetry()
             elif self.COMMAND is not None and isinstance(message, self.COMMAND):
@@ -192,7 +203,7 @@ class FirmwareCore(abc.ABC):
         self._last_valid_tick = self._tick
         self._watchdog_tripped = False
         self.applied_sequence = sequence
-        release = bool(getattr(command, "flags", 0) & CommandFlags.RELEASE_BRAKES)
+        release = bool(getattr(command, "flags", 0) & _RELEASE_BRAKES)
         self._event("command", sequence)
         if self._apply(command, release):
             self._event("release", sequence)

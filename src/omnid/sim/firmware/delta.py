@@ -20,7 +20,7 @@ A non-finite plant angle is a failed encoder read: the firmware brakes (event ("
 while the fault lasts, and leaves the plant unstepped until the readings are finite again.
 """
 import math
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -117,12 +117,18 @@ class DeltaFirmware(FirmwareCore):
         self.actuator_zero = _ticks3(actuator_zero, bits, "actuator_zero")
         self.gimbal_zero = _ticks3(gimbal_zero, self.gimbal_bits, "gimbal_zero")
         self._transition = second_order_transition(natural_frequency_hz, damping_ratio, DT)
+        # the loop's state in plain floats, one per joint (numpy on 3-vectors costs more in
+        # dispatch than the arithmetic; the operations and their order are the array ones)
+        a = self._transition
+        self._a = (float(a[0, 0]), float(a[0, 1]), float(a[1, 0]), float(a[1, 1]))
         self._resolution = params.angle_resolution
-        self._phi = np.array(self.plant.proximal_angles(), dtype=float).reshape(3)
-        self._phi_dot = np.zeros(3)
-        self._theta_q = np.round(self._phi / self._resolution) * self._resolution
-        self._phi_hold = self._phi.copy()
-        self._tau_set = np.zeros(3)
+        res = self._resolution
+        self._phi = [float(v) for v in
+                     np.array(self.plant.proximal_angles(), dtype=float).reshape(3)]
+        self._phi_dot = [0.0, 0.0, 0.0]
+        self._theta_q = [round(v / res) * res if math.isfinite(v) else v for v in self._phi]
+        self._phi_hold = list(self._phi)
+        self._tau_set = [0.0, 0.0, 0.0]
         self._mode = DeltaMode.BRAKE
         self.torque_limited = False  # a set-point was clamped since the last telemetry
         self.encoder_fault = False  # the last encoder read failed (a non-finite plant angle)
@@ -144,41 +150,67 @@ class DeltaFirmware(FirmwareCore):
 
     def actuator_angles(self) -> np.ndarray:
         """phi (3,) rad, exact (not quantised)."""
-        return self._phi.copy()
+        return np.array(self._phi)
 
     def torque_setpoints(self) -> np.ndarray:
         """The clamped set-points in force (3,) Nm."""
-        return self._tau_set.copy()
+        return np.array(self._tau_set)
 
     def spring_torques(self) -> np.ndarray:
         """k (phi - theta) (3,) Nm, exact (not quantised): what acts on the plant."""
-        return self.params.stiffness * (self._phi - np.asarray(self.plant.proximal_angles()))
+        return self.params.stiffness * (np.array(self._phi)
+                                        - np.asarray(self.plant.proximal_angles()))
 
     def status(self) -> DeltaStatus:
         """The status bits the next telemetry would carry."""
-        s = DeltaStatus(0)
-        if self._mode == DeltaMode.BRAKE:
-            s |= DeltaStatus.BRAKES_ENGAGED
-        elif self._mode == DeltaMode.HOLD:
-            s |= DeltaStatus.HOLDING
+        return DeltaStatus(self._status_bits())
+
+    def _status_bits(self) -> int:
+        """status() as a plain int (IntFlag's operators are slow on the per-poll path)."""
+        mode = self._mode
+        if mode == DeltaMode.BRAKE:
+            s = _BRAKES_ENGAGED
+        elif mode == DeltaMode.HOLD:
+            s = _HOLDING
         else:
-            s |= DeltaStatus.TORQUE_ACTIVE
+            s = _TORQUE_ACTIVE
         if self.encoder_fault:
-            s |= DeltaStatus.ENCODER_FAULT
+            s |= _ENCODER_FAULT
         if self.torque_limited:
-            s |= DeltaStatus.TORQUE_LIMIT
+            s |= _TORQUE_LIMIT
         if self.watchdog_latched:
-            s |= DeltaStatus.WATCHDOG
+            s |= _WATCHDOG
         if self.command_rejected:
-            s |= DeltaStatus.COMMAND_REJECTED
+            s |= _COMMAND_REJECTED
         return s
 
     # -- the loop -------------------------------------------------------------------------------
-    def _read(self) -> Optional[Tuple[np.ndarray, np.ndarray]]:
-        """(theta (3,), alpha (3,)) rad from the plant, or None if a reading is not finite."""
-        theta = np.asarray(self.plant.proximal_angles(), dtype=float).reshape(3)
-        alpha = np.asarray(self.plant.gimbal_angles(), dtype=float).reshape(3)
-        if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(alpha))):
+    def _read(self) -> Optional[Tuple[List[float], List[float]]]:
+        """(theta (3,), alpha (3,)) rad from the plant as float lists, or None if a reading is
+        not finite."""
+        plant = self.plant
+        theta = plant.proximal_angles()
+        alpha = plant.gimbal_angles()
+        # _floats3 inlined for the common case: lists of three floats
+        if type(theta) is list and len(theta) == 3:
+            t0, t1, t2 = theta
+            if type(t0) is float and type(t1) is float and type(t2) is float:
+                theta = [t0, t1, t2]
+            else:
+                theta = _floats3(theta)
+        else:
+            theta = _floats3(theta)
+        if type(alpha) is list and len(alpha) == 3:
+            a0, a1, a2 = alpha
+            if type(a0) is float and type(a1) is float and type(a2) is float:
+                alpha = [a0, a1, a2]
+            else:
+                alpha = _floats3(alpha)
+        else:
+            alpha = _floats3(alpha)
+        isfinite = math.isfinite
+        if not (isfinite(theta[0]) and isfinite(theta[1]) and isfinite(theta[2])
+                and isfinite(alpha[0]) and isfinite(alpha[1]) and isfinite(alpha[2])):
             return None
         return theta, alpha
 
@@ -193,48 +225,71 @@ class DeltaFirmware(FirmwareCore):
         self.encoder_fault = False
         self._last_readings = readings
         theta = readings[0]
-        theta_q = np.round(theta / self._resolution) * self._resolution
-        theta_q_dot = (theta_q - self._theta_q) / dt  # the encoder's velocity estimate
-        self._theta_q = theta_q
-        if self._mode == DeltaMode.BRAKE:
-            self._phi_dot[:] = 0.0
+        res = self._resolution
+        t0, t1, t2 = theta
+        q0, q1, q2 = round(t0 / res) * res, round(t1 / res) * res, round(t2 / res) * res
+        p0, p1, p2 = self._theta_q
+        # the encoder's velocity estimate
+        d0, d1, d2 = (q0 - p0) / dt, (q1 - p1) / dt, (q2 - p2) / dt
+        self._theta_q = [q0, q1, q2]
+        mode = self._mode
+        phi = self._phi
+        if mode is DeltaMode.BRAKE:
+            self._phi_dot = [0.0, 0.0, 0.0]
         else:
-            if self._mode == DeltaMode.TORQUE:
-                target = theta_q + self._tau_set / self.params.stiffness
-                target_dot = theta_q_dot
-            else:
-                target = self._phi_hold
-                target_dot = np.zeros(3)
-            a = self._transition
-            e = self._phi - target
-            v = self._phi_dot - target_dot
-            self._phi = target + target_dot * dt + a[0, 0] * e + a[0, 1] * v
-            self._phi_dot = target_dot + a[1, 0] * e + a[1, 1] * v
-        self.plant.step(dt, self.params.stiffness * (self._phi - theta))
+            a00, a01, a10, a11 = self._a
+            f0, f1, f2 = phi
+            v0, v1, v2 = self._phi_dot
+            if mode is DeltaMode.TORQUE:
+                k = self.params.stiffness
+                ts = self._tau_set
+                g0, g1, g2 = q0 + ts[0] / k, q1 + ts[1] / k, q2 + ts[2] / k
+            else:  # hold: the target is the phi held, not moving
+                g0, g1, g2 = self._phi_hold
+                d0 = d1 = d2 = 0.0
+            e0, e1, e2 = f0 - g0, f1 - g1, f2 - g2
+            v0, v1, v2 = v0 - d0, v1 - d1, v2 - d2
+            self._phi = phi = [g0 + d0 * dt + a00 * e0 + a01 * v0,
+                               g1 + d1 * dt + a00 * e1 + a01 * v1,
+                               g2 + d2 * dt + a00 * e2 + a01 * v2]
+            self._phi_dot = [d0 + a10 * e0 + a11 * v0, d1 + a10 * e1 + a11 * v1,
+                             d2 + a10 * e2 + a11 * v2]
+        k = self.params.stiffness
+        torques = [k * (phi[0] - t0), k * (phi[1] - t1), k * (phi[2] - t2)]
+        if getattr(self.plant, "FLOAT_LISTS", False):
+            self.plant.step(dt, torques)
+        else:
+            self.plant.step(dt, np.array(torques))
 
     def _on_watchdog(self) -> None:
         self._set_mode(DeltaMode.BRAKE)
 
     def _set_mode(self, mode: DeltaMode) -> None:
         if mode == DeltaMode.HOLD and self._mode != DeltaMode.HOLD:
-            self._phi_hold = self._phi.copy()
+            self._phi_hold = list(self._phi)
         if mode == DeltaMode.BRAKE:
-            self._phi_dot[:] = 0.0
-        self._mode = mode
+            self._phi_dot = [0.0, 0.0, 0.0]
+        self._mode = DeltaMode(mode)  # a member, so that _step may compare by identity
 
     # -- commands and telemetry -----------------------------------------------------------------
     def _valid(self, command: DeltaCommand) -> bool:
-        return command.mode in (m.value for m in DeltaMode) and all(
-            math.isfinite(t) for t in command.torques)
+        try:
+            known = command.mode in _MODE_VALUES
+        except TypeError:  # unhashable: not equal to any mode either
+            known = False
+        return known and all(math.isfinite(t) for t in command.torques)
 
     def _apply(self, command: DeltaCommand, release: bool) -> bool:
         mode = DeltaMode(command.mode)
         if mode == DeltaMode.TORQUE:
-            tau = np.array(command.torques, dtype=float)
             limit = self.params.torque_limit
-            clamped = np.clip(tau, -limit, limit)
-            if np.any(clamped != tau):
-                self.torque_limited = True
+            clamped = []
+            for t in command.torques:
+                t = float(t)
+                c = -limit if t < -limit else (limit if t > limit else t)  # as np.clip
+                if c != t:
+                    self.torque_limited = True
+                clamped.append(float(c))
             self._tau_set = clamped
         braked = self._mode == DeltaMode.BRAKE
         if braked and (not release or self.encoder_fault):
@@ -246,14 +301,42 @@ class DeltaFirmware(FirmwareCore):
         bits = self.params.encoder_bits
         readings = self._read()  # sampled now; the last good reads if this one fails
         theta, alpha = readings if readings is not None else self._last_readings
-        prox = sea.radians_to_ticks(theta, bits, self.proximal_zero)
-        act = sea.radians_to_ticks(self._phi, bits, self.actuator_zero)
-        gim = sea.radians_to_ticks(alpha, self.gimbal_bits, self.gimbal_zero)
-        tau = sea.spring_torque_from_ticks(self.params, act, prox,
-                                           self.actuator_zero - self.proximal_zero)
-        return DeltaTelemetry(tuple(int(t) for t in prox), tuple(int(t) for t in act),
-                              tuple(int(t) for t in gim), tuple(float(t) for t in tau),
-                              int(self.status()), self.applied_sequence, self.firmware_time_us)
+        # the scalar paths check what they are given as the array functions do (and fall back
+        # to them for anything unusual, e.g. zeros changed to something odd after construction)
+        pz = self.proximal_zero.tolist() if hasattr(self.proximal_zero, "tolist") \
+            else self.proximal_zero
+        az = self.actuator_zero.tolist() if hasattr(self.actuator_zero, "tolist") \
+            else self.actuator_zero
+        gz = self.gimbal_zero.tolist() if hasattr(self.gimbal_zero, "tolist") \
+            else self.gimbal_zero
+        prox = sea.radians_to_ticks3(theta, bits, pz)
+        act = sea.radians_to_ticks3(self._phi, bits, az)
+        gim = sea.radians_to_ticks3(alpha, self.gimbal_bits, gz)
+        tau = sea.spring_torques_from_ticks3(self.params, act, prox,
+                                             [int(a) - int(p) for a, p in zip(az, pz)])
+        return DeltaTelemetry(tuple(prox), tuple(act), tuple(gim), tuple(tau),
+                              self._status_bits(), self.applied_sequence, self.firmware_time_us,
+                              self._poll_sequence)
 
     def _after_telemetry(self) -> None:
         self.torque_limited = False
+
+
+_MODE_VALUES = frozenset(m.value for m in DeltaMode)
+_BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
+_HOLDING = int(DeltaStatus.HOLDING)
+_TORQUE_ACTIVE = int(DeltaStatus.TORQUE_ACTIVE)
+_ENCODER_FAULT = int(DeltaStatus.ENCODER_FAULT)
+_TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
+_WATCHDOG = int(DeltaStatus.WATCHDOG)
+_COMMAND_REJECTED = int(DeltaStatus.COMMAND_REJECTED)
+
+
+def _floats3(values) -> List[float]:
+    """Three angles as Python floats: a list or tuple of three floats as is, anything else
+    through numpy exactly as before (np.asarray(values, dtype=float).reshape(3))."""
+    if type(values) in (list, tuple) and len(values) == 3:
+        a, b, c = values
+        if type(a) is float and type(b) is float and type(c) is float:
+            return [a, b, c]
+    return np.asarray(values, dtype=float).reshape(3).tolist()
