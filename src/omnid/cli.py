@@ -175,6 +175,8 @@ SEA_SCENARIOS = ("sea_step", "sea_freq")
 def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in batch (virtual time) and print its metrics."""
     if args.scenario in SEA_SCENARIOS:
+        if args.bag:
+            raise OmnidError("--bag: the SEA scenarios have no team to record")
         from omnid.sim import sea_scenarios
         metrics = getattr(sea_scenarios, args.scenario)()
     else:
@@ -184,7 +186,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
             raise OmnidError("--scenario: %r needs the team simulator (%s)" % (args.scenario, e))
         try:
             metrics = run_scenario(args.scenario, duration=args.duration, robots=args.robots,
-                                   payload=args.payload)
+                                   payload=args.payload, bag=args.bag)
         except KeyError as e:
             raise OmnidError("--scenario: unknown scenario %s" % e)
     if args.json:
@@ -238,6 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--payload", help="payload file (default: the scenario's)")
     p.add_argument("--robots", type=int, help="number of robots (default: the scenario's)")
     p.add_argument("--duration", type=float, help="s of virtual time (default: the scenario's)")
+    p.add_argument("--bag", help="record the session to this ROS 1 bag")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_sim)
 

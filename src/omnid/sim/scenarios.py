@@ -16,7 +16,7 @@ saturation_events, real_time_factor, virtual_time_s; plus ``scenario``, ``refuse
 """
 import dataclasses
 import os
-from typing import Callable, Dict, Optional
+from typing import Callable, Dict, List, Optional
 
 from omnid.config import default_config_dir, load_payload, load_robot_config, payload_from_dict
 from omnid.control.arm_controller import Mode
@@ -46,6 +46,10 @@ def _payload(spec: dict, override: Optional[str]):
     return load_payload(os.path.join(default_config_dir(), p))
 
 
+_TAPS = []  # type: List[Callable[[TeamSim], None]]
+"""Taps attached to every team built while a scenario runs (run_scenario's ``bag``)."""
+
+
 def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand: bool = False,
            preload: bool = True):
     cfg = load_robot_config()
@@ -55,6 +59,7 @@ def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand
     payload = _payload(spec, payload_path)
     sim = build_team(cfg, payload, errors, robots, preload=preload, stand=stand,
                      recenter=recenter)
+    sim.taps.extend(_TAPS)
     return sim
 
 
@@ -222,11 +227,31 @@ SCENARIOS = {
 
 
 def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[int] = None,
-                 payload: Optional[str] = None) -> Dict[str, object]:
-    """Run scenario ``name`` (see the module docstring) and return its metrics."""
+                 payload: Optional[str] = None, bag: Optional[str] = None) -> Dict[str, object]:
+    """Run scenario ``name`` (see the module docstring) and return its metrics.
+
+    bag: a path to record the session to (omnid.sim.bagtap): every control tick's raw telemetry,
+    commands, joint states, wrist forces and the payload's ground truth, and the resolved
+    scenario once.  The metrics then carry ``bag_records`` and ``bag_failures`` (0: nothing lost).
+    """
     if name not in SCENARIOS:
         raise KeyError("unknown scenario %r; known: %s" % (name, ", ".join(sorted(SCENARIOS))))
     spec = load_spec(name)
-    m = SCENARIOS[name](spec, duration, robots, payload)
+    tap = None
+    if bag is not None:
+        import yaml
+        from omnid.sim.bagtap import BagTap
+        n = robots or len(_payload(spec, payload).grasps)
+        tap = BagTap(bag, n, yaml.safe_dump({"scenario": name, "spec": spec}))
+        _TAPS.append(tap)
+    try:
+        m = SCENARIOS[name](spec, duration, robots, payload)
+    finally:
+        if tap is not None:
+            _TAPS.remove(tap)
+            tap.close()
+    if tap is not None:
+        m["bag_records"] = sum(tap.bag.counts.values())
+        m["bag_failures"] = sum(tap.bag.failures.values())
     m["scenario"] = name
     return m

@@ -99,6 +99,8 @@ class RobotLink:
         self.torque_limit_reports = 0
         self.brake_commands = 0
         self.last_command = None
+        self.last_command_sequence = 0
+        self.last_telemetry = None  # the raw DeltaTelemetry the controller last consumed
         self.last_state = None
         self.wrist = None  # measured gimbal centre (m, delta_base)
         self._was_unbraked = False
@@ -114,7 +116,8 @@ class RobotLink:
         packets = [p for p in self.decoder.feed(reply) if isinstance(p.message, DeltaTelemetry)]
         if not packets:
             raise RuntimeError("no telemetry from the Delta firmware at tick %d" % tick)
-        state = packets[-1].message.to_state(self.calibration)
+        self.last_telemetry = packets[-1].message
+        state = self.last_telemetry.to_state(self.calibration)
         self.last_state = state
         bits = int(state.status)  # plain int operations: IntFlag's operators are slow
         if bits & _TORQUE_LIMIT:
@@ -132,6 +135,7 @@ class RobotLink:
             self._was_unbraked = True
         flags = _RELEASE_BRAKES if cmd.release_brakes else 0
         torques = cmd.torques if cmd.mode is ArmMode.TORQUE else (0.0, 0.0, 0.0)
+        self.last_command_sequence = self.sequence
         self._send(DeltaCommand(_MODE_INTS[cmd.mode], tuple(torques), flags), tick)
         try:
             self.wrist = list(self.kin.evaluate(state.proximal_angles.tolist()).x)
@@ -169,6 +173,7 @@ class TeamSim:
         self.physics = physics
         self.tick = 0
         self.links = []  # type: List[RobotLink]
+        self.taps = []  # type: List[Callable[[TeamSim], None]]
         for i in range(len(physics.robots)):
             phi = initial_phi[i] if initial_phi is not None else None
             fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
@@ -192,6 +197,8 @@ class TeamSim:
         for link, robot in zip(self.links, self.physics.robots):
             link.control(self.tick)
             robot.twist_cmd = link.base_twist(self.t)
+        for tap in self.taps:  # e.g. a bag recorder: what the controllers consumed and sent
+            tap(self)
         for _ in range(TICKS_PER_CONTROL):
             self.tick += 1
             for link in self.links:
