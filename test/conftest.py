@@ -9,6 +9,11 @@ from hypothesis import HealthCheck, settings
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "ros_python: needs the ROS Python's own modules (rosbag); "
+                                       "run under the ROS Python, deselected in the Python 3.8 run")
+
+
 settings.register_profile(
     "ci",
     derandomize=True,

@@ -407,13 +407,12 @@ def _devel_classes() -> Dict[str, Any]:
     return out
 
 
+@pytest.mark.ros_python
 def test_ros_rosbag_reads_the_session(session):
-    try:
-        import rosbag
-        import roslib.message
-    except ImportError as e:
-        pytest.skip("ROS's rosbag module does not import in this Python (%s): it comes with the "
-                    "ROS Python's site-packages (/usr/bin/python3 and the venv made from it)" % e)
+    # ROS's rosbag comes with the ROS Python's site-packages (the venv made from it): this test
+    # runs in that run of the suite; the Python 3.8 run deselects the ros_python marker.
+    import rosbag
+    import roslib.message
     path, records, rec = session
     bag = rosbag.Bag(str(path))
     try:

@@ -348,22 +348,8 @@ class TeamPhysics:
         gc = self._gc
         if gc is None or gc.geometry is not geo:
             gc = self._geo()
-        # _wrist_force3 (= wrist_force), written out
-        L, r0 = gc.L, gc.r0
         x = r.wrist
-        p0, p1, p2 = x[0], x[1], x[2] - gc.goff
-        f0, f1, f2 = 0.0, 0.0, -moving_weight
-        cos, sin = math.cos, math.sin
-        for (c, s), t, tq in zip(_LEGS, theta, tau):
-            ct, st = cos(t), sin(t)
-            radial = r0 + L * ct
-            q_0, q_1, q_2 = p0 - radial * c, p1 - radial * s, p2 - L * st
-            bb = q_0 * (-L * st * c) + q_1 * (-L * st * s) + q_2 * (L * ct)
-            q = (tq - link * ct) / bb
-            f0 += q_0 * q
-            f1 += q_1 * q
-            f2 += q_2 * q
-        f = [f0, f1, f2]
+        f = _wrist_force3(gc, link, moving_weight, theta, x, tau)
         b = self.body
         if gw is None:
             gw = b.point(r.grasp)

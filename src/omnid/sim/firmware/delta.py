@@ -191,23 +191,7 @@ class DeltaFirmware(FirmwareCore):
         plant = self.plant
         theta = plant.proximal_angles()
         alpha = plant.gimbal_angles()
-        # _floats3 inlined for the common case: lists of three floats
-        if type(theta) is list and len(theta) == 3:
-            t0, t1, t2 = theta
-            if type(t0) is float and type(t1) is float and type(t2) is float:
-                theta = [t0, t1, t2]
-            else:
-                theta = _floats3(theta)
-        else:
-            theta = _floats3(theta)
-        if type(alpha) is list and len(alpha) == 3:
-            a0, a1, a2 = alpha
-            if type(a0) is float and type(a1) is float and type(a2) is float:
-                alpha = [a0, a1, a2]
-            else:
-                alpha = _floats3(alpha)
-        else:
-            alpha = _floats3(alpha)
+        theta, alpha = _list3(theta), _list3(alpha)
         isfinite = math.isfinite
         if not (isfinite(theta[0]) and isfinite(theta[1]) and isfinite(theta[2])
                 and isfinite(alpha[0]) and isfinite(alpha[1]) and isfinite(alpha[2])):
@@ -330,6 +314,15 @@ _ENCODER_FAULT = int(DeltaStatus.ENCODER_FAULT)
 _TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
 _WATCHDOG = int(DeltaStatus.WATCHDOG)
 _COMMAND_REJECTED = int(DeltaStatus.COMMAND_REJECTED)
+
+
+def _list3(values) -> List[float]:
+    """A fresh list of three floats: the plant's list copied when it is one, else _floats3."""
+    if type(values) is list and len(values) == 3:
+        a, b, c = values
+        if type(a) is float and type(b) is float and type(c) is float:
+            return [a, b, c]
+    return _floats3(values)
 
 
 def _floats3(values) -> List[float]:
