@@ -44,6 +44,10 @@ def test_deadband():
     assert not m["refused"], m["reason"]
     assert all(f is not None for f in m["breakaway_forces_N"])
     assert 0.2 <= m["deadband_N"] < 1.0
+    # the largest over the six directions; with the payload settled on its springs the
+    # friction is the same both ways along every axis (no preload left over from start-up)
+    assert m["deadband_N"] == max(m["breakaway_forces_N"])
+    assert max(m["breakaway_forces_N"]) - min(m["breakaway_forces_N"]) < 0.05
     assert all(m["claims"].values()), m["claims"]
 
 

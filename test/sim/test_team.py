@@ -30,10 +30,21 @@ def test_preloaded_braked_team_stays_put():
     assert all(l.controller.mode is Mode.BRAKE for l in sim.links)
     assert all(l.firmware.brakes_engaged for l in sim.links)
     drift = sum((a - b) ** 2 for a, b in zip(sim.physics.body.p, p0)) ** 0.5
-    assert drift < 2e-4
+    assert drift < 1e-6
     # the springs carry the payload's true weight (plus nothing else)
     support = sum(r.force[2] for r in sim.physics.robots)
     assert support == pytest.approx(15.6 * 9.81, rel=2e-3)
+
+
+def test_springs_carry_the_weight_from_the_first_physics_tick():
+    # the firmware reads its power-on actuator angles once; its first loop tick already sees the
+    # arm's true angles, so the preloaded springs hold the payload (no free-fall tick at start)
+    sim = build_team(CFG, PVC, PAPER)
+    supports = []
+    sim.control_step(lambda s: supports.append(sum(r.force[2] for r in s.physics.robots)))
+    assert len(supports) == 8
+    for f in supports:
+        assert f == pytest.approx(15.6 * 9.81, abs=1e-6)
 
 
 def test_float_start_up_goes_through_the_link():

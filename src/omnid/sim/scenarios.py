@@ -210,8 +210,9 @@ def deadband(spec: dict, duration: Optional[float], robots: Optional[int],
             _run(sim, rec, spec.get("rest", 0.5))
     m = rec.metrics()
     found = [f for f in forces if f is not None]
-    band = sum(found) / len(found) if found else None
+    band = max(found) if found else None  # the largest over directions (the measure)
     m.update({"refused": bool(reason), "reason": reason, "deadband_N": band,
+              "deadband_mean_N": sum(found) / len(found) if found else None,
               "breakaway_forces_N": forces})
     m["claims"] = {"floats": not reason, "all_found": bool(forces) and len(found) == len(forces),
                    "deadband": band is not None and 0.2 <= band < 1.0}

@@ -40,9 +40,10 @@ _RELEASE_BRAKES = int(CommandFlags.RELEASE_BRAKES)
 class ArmPlant:
     """The firmware's plant for robot ``index``: angles from the physics, torques stored into it.
 
-    ``initial_phi`` (3,) rad, when given, is what proximal_angles() reports until the first
-    step(): the firmware takes its power-on actuator angles from it, so the springs start
-    preloaded (the payload was put on the braked arms and has settled).
+    ``initial_phi`` (3,) rad, when given, is what the first proximal_angles() call reports: the
+    firmware takes its power-on actuator angles from it, so the springs start preloaded (the
+    payload was put on the braked arms and has settled).  Every later call, including the
+    firmware's first loop tick, reads the physics.
     """
 
     FLOAT_LISTS = True
@@ -58,9 +59,10 @@ class ArmPlant:
         self._gimbal = [0.0, 0.0, 0.0]
 
     def proximal_angles(self) -> List[float]:
-        """theta (3,) rad, the true proximal angles (before the first step: initial_phi)."""
+        """theta (3,) rad, the true proximal angles (on the first call: initial_phi)."""
         if self._initial is not None:
-            return self._initial
+            initial, self._initial = self._initial, None
+            return initial
         return self.physics.robots[self.index].theta
 
     def gimbal_angles(self) -> List[float]:
@@ -72,7 +74,6 @@ class ArmPlant:
 
     def step(self, dt: float, spring_torques) -> None:
         """Store the firmware's k (phi - theta) (3,) Nm; the physics integrates afterwards."""
-        self._initial = None
         if type(spring_torques) is list and len(spring_torques) == 3 and \
                 type(spring_torques[0]) is float and type(spring_torques[1]) is float and \
                 type(spring_torques[2]) is float:
