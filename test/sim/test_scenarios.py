@@ -19,9 +19,19 @@ def test_pvc_float(pvc):
     assert not m["refused"], m["reason"]
     assert m["payload_drift_m"] < 0.005
     assert m["payload_tilt_deg"] < 0.5
-    assert m["moved_m"] == pytest.approx(0.5, abs=0.02)
+    # the human's three segments: 0.5 m across in 4 s, 0.1 m up, 20 deg about the vertical
+    assert m["moved_xy_m"] == pytest.approx(0.5, abs=0.02)
+    assert m["lifted_m"] == pytest.approx(0.1, abs=0.01)
+    assert m["turned_deg"] == pytest.approx(20.0, abs=1.0)
+    # minimum jerk over 4 s peaks at 1.875 * 0.5 / 4 = 0.234 m/s
+    assert 0.22 < m["payload_speed_peak_m_s"] < 0.25
     assert m["inertial_force_peak_N"] > 1.0
     assert m["human_force_peak_N"] <= 1.2 * m["inertial_force_peak_N"] + 3.0
+    assert m["inertial_torque_peak_Nm"] > 1.0 and m["human_torque_peak_Nm"] > 1.0
+    # the bases followed (recentering), robot by robot further for those on the turn's outside
+    assert min(m["base_travel_m"]) > 0.3
+    # every robot kept (well over) 20 % of its static share while the payload was held
+    assert min(m["support_share_min"]) > 0.2
     assert m["boundary_contacts"] == 0
     assert m["saturation_events"] == 0
     assert m["brake_events"] == 0

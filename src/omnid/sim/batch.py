@@ -99,11 +99,23 @@ class Recorder:
         self.tilt = 0.0
         self.human_peak = 0.0
         self.inertial_peak = 0.0
+        self.human_torque_peak = 0.0
+        self.inertial_torque_peak = 0.0
+        self.speed_peak = 0.0
         self._v_prev = None  # type: Optional[List[float]]
+        self._L_prev = None  # type: Optional[List[float]]
         self._fh = [0.0, 0.0, 0.0]
         self._fi = [0.0, 0.0, 0.0]
+        self._th = [0.0, 0.0, 0.0]
+        self._ti = [0.0, 0.0, 0.0]
         self.support = [[] for _ in sim.physics.robots]  # type: List[List[float]]
         self.track_forces = False
+        # each robot's static share of the payload file's weight at the start pose (N, up): the
+        # support is watched against it from set_reference() on (the payload is held)
+        self.shares = [0.0] * len(sim.physics.robots)
+        if sim.payload is not None:
+            self.shares = [float(f[2]) for f in payload_shares(sim.payload, np.eye(3)).forces]
+        self.share_min = [math.inf] * len(self.shares)
 
     def set_reference(self) -> None:
         """Drift and tilt are measured from the pose now."""
@@ -124,13 +136,24 @@ class Recorder:
             acc = [(b.v[k] - self._v_prev[k]) / dt for k in range(3)]
             fi = [b.mass * x for x in acc]
             self._fi = [self._fi[k] + a * (fi[k] - self._fi[k]) for k in range(3)]
+            ti = [(b.Lw[k] - self._L_prev[k]) / dt for k in range(3)]  # dL/dt about the COM
+            self._ti = [self._ti[k] + a * (ti[k] - self._ti[k]) for k in range(3)]
         self._v_prev = list(b.v)
+        self._L_prev = list(b.Lw)
         self._fh = [self._fh[k] + a * (ph.human_force[k] - self._fh[k]) for k in range(3)]
+        self._th = [self._th[k] + a * (ph.human_torque[k] - self._th[k]) for k in range(3)]
         if self.track_forces:
             self.human_peak = max(self.human_peak, math.sqrt(sum(x * x for x in self._fh)))
             self.inertial_peak = max(self.inertial_peak, math.sqrt(sum(x * x for x in self._fi)))
+            self.human_torque_peak = max(self.human_torque_peak,
+                                         math.sqrt(sum(x * x for x in self._th)))
+            self.inertial_torque_peak = max(self.inertial_torque_peak,
+                                            math.sqrt(sum(x * x for x in self._ti)))
+            self.speed_peak = max(self.speed_peak, math.sqrt(sum(x * x for x in b.v)))
         for i, r in enumerate(ph.robots):
             self.support[i].append(r.force[2])
+            if self.reference is not None and self.shares[i] > 0.0:
+                self.share_min[i] = min(self.share_min[i], r.force[2] / self.shares[i])
 
     def metrics(self) -> Dict[str, object]:
         """The common metric dict (see omnid.sim.scenarios)."""
@@ -145,7 +168,11 @@ class Recorder:
             "payload_tilt_deg": self.tilt,
             "human_force_peak_N": self.human_peak,
             "inertial_force_peak_N": self.inertial_peak,
+            "human_torque_peak_Nm": self.human_torque_peak,
+            "inertial_torque_peak_Nm": self.inertial_torque_peak,
+            "payload_speed_peak_m_s": self.speed_peak,
             "support_force_N": [float(np.mean(s)) if s else 0.0 for s in self.support],
+            "support_share_min": [v if math.isfinite(v) else None for v in self.share_min],
             "max_joint_torque_Nm": max(r.max_torque for r in sim.physics.robots),
             "boundary_contacts": sum(r.contacts for r in sim.physics.robots),
             "brake_events": sum(l.brake_commands + sum(1 for e in l.firmware.events()

@@ -7,8 +7,11 @@ applied.  Two kinds:
 - PathTracker: a bounded PD "hand" moving the handle along a minimum-jerk path from where it is
   at ``start`` by ``displacement`` (m, world) over ``duration`` s, then holding the end point
   until ``release``, on all three axes (a person also keeps the height); with ``kr`` > 0 the
-  hand grips: a bounded rotational PD (kr Nm/rad, dr Nm s/rad, max_torque Nm) keeps the
-  payload's orientation at ``start``, returned as a third element (torque, world).
+  hands grip: a bounded rotational PD (kr Nm/rad, dr Nm s/rad, max_torque Nm) keeps the
+  payload's orientation at ``start`` turned by ``turn`` rad about the world vertical along the
+  same minimum-jerk profile, returned as a third element (torque, world).  ``ff_mass`` (kg)
+  adds the feedforward ff_mass * a_ref of a person who knows the payload's heft (the bound
+  still applies).
 - RampPush: a force ramping at ``rate`` N/s along a unit direction from ``start`` until the
   handle has moved ``threshold`` m from where it was at ``start`` (the push found the deadband:
   ``breakaway_force`` N, ``breakaway_time`` s) or ``max_force`` is reached; then it lets go.
@@ -40,7 +43,7 @@ class PathTracker:
                  handle: Sequence[float] = ZERO, kp: float = 150.0, kd: float = 40.0,
                  max_force: float = 40.0, release: Optional[float] = None,
                  axes: Sequence[int] = (0, 1, 2), kr: float = 0.0, dr: float = 0.0,
-                 max_torque: float = 10.0) -> None:
+                 max_torque: float = 10.0, turn: float = 0.0, ff_mass: float = 0.0) -> None:
         self.start, self.duration = float(start), float(duration)
         self.displacement = [float(d) for d in displacement]
         self.handle = tuple(float(h) for h in handle)
@@ -48,6 +51,8 @@ class PathTracker:
         self.release = release if release is not None else self.start + self.duration + 1.0
         self.axes = tuple(axes)
         self.kr, self.dr, self.max_torque = kr, dr, max_torque
+        self.turn = float(turn)
+        self.ff_mass = float(ff_mass)
         self.origin = None  # type: Optional[list]
         self.R0 = None  # type: Optional[list]
         self.last_force = [0.0, 0.0, 0.0]
@@ -75,26 +80,33 @@ class PathTracker:
         r = [h[k] - body.p[k] for k in range(3)]
         vh = [body.v[0] + w[1] * r[2] - w[2] * r[1], body.v[1] + w[2] * r[0] - w[0] * r[2],
               body.v[2] + w[0] * r[1] - w[1] * r[0]]
-        p, v, _ = self.reference(t)
+        p, v, acc = self.reference(t)
         f = [0.0, 0.0, 0.0]
         for k in self.axes:
-            f[k] = self.kp * (p[k] - h[k]) + self.kd * (v[k] - vh[k])
+            f[k] = self.kp * (p[k] - h[k]) + self.kd * (v[k] - vh[k]) + self.ff_mass * acc[k]
         mag = math.sqrt(sum(x * x for x in f))
         if mag > self.max_force:
             f = [x * self.max_force / mag for x in f]
         self.last_force = f
         tq = [0.0, 0.0, 0.0]
         if self.kr > 0.0:
-            R, R0 = body.R, self.R0
-            # small-angle rotation error of R0 relative to R: 1/2 sum_k R[:, k] x R0[:, k]
+            R, Rr, wz = body.R, self.R0, 0.0
+            if self.turn:  # the reference: R0 turned about the world z along the path's profile
+                s, ds, _ = min_jerk((t - self.start) / self.duration)
+                c, sn = math.cos(s * self.turn), math.sin(s * self.turn)
+                Rr = [[c * Rr[0][k] - sn * Rr[1][k] for k in range(3)],
+                      [sn * Rr[0][k] + c * Rr[1][k] for k in range(3)], list(Rr[2])]
+                wz = ds * self.turn / self.duration
+            # rotation error of the reference relative to R: 1/2 sum_k R[:, k] x Rr[:, k]
             e = [0.0, 0.0, 0.0]
             for k in range(3):
                 a = [R[0][k], R[1][k], R[2][k]]
-                b = [R0[0][k], R0[1][k], R0[2][k]]
+                b = [Rr[0][k], Rr[1][k], Rr[2][k]]
                 e[0] += 0.5 * (a[1] * b[2] - a[2] * b[1])
                 e[1] += 0.5 * (a[2] * b[0] - a[0] * b[2])
                 e[2] += 0.5 * (a[0] * b[1] - a[1] * b[0])
-            tq = [self.kr * e[k] - self.dr * w[k] for k in range(3)]
+            tq = [self.kr * e[0] - self.dr * w[0], self.kr * e[1] - self.dr * w[1],
+                  self.kr * e[2] + self.dr * (wz - w[2])]
             mag = math.sqrt(sum(x * x for x in tq))
             if mag > self.max_torque:
                 tq = [x * self.max_torque / mag for x in tq]

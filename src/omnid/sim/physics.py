@@ -237,7 +237,8 @@ class TeamPhysics:
         self.kb, self.cb, self.kl = boundary_stiffness, boundary_damping, limit_stiffness
         self.t = 0.0
         self.ticks = 0
-        self.human_force = [0.0, 0.0, 0.0]
+        self.human_force = [0.0, 0.0, 0.0]   # N, world: the humans' total force
+        self.human_torque = [0.0, 0.0, 0.0]  # Nm, world, about the body's COM
         self._gc = None  # type: Optional[_Geo]
         self._mass_terms_cache = {}  # type: dict
         self.update_kinematics()
@@ -423,15 +424,21 @@ class TeamPhysics:
             T[0] += d1 * f2 - d2 * f1
             T[1] += d2 * f0 - d0 * f2
             T[2] += d0 * f1 - d1 * f0
-        self.human_force = [0.0, 0.0, 0.0]
+        hf = [0.0, 0.0, 0.0]
+        ht = [0.0, 0.0, 0.0]
         for human in self.humans:
             wrench = human(self.t, b)
             fh, point = wrench[0], wrench[1]
-            apply(fh, b.point(point))
+            pw = b.point(point)
+            apply(fh, pw)
+            m = cross([pw[k] - bp[k] for k in range(3)], fh)
             if len(wrench) > 2:  # a pure torque (Nm, world) from a gripping human
                 for k in range(3):
                     T[k] += wrench[2][k]
-            self.human_force = [self.human_force[k] + fh[k] for k in range(3)]
+                    m[k] += wrench[2][k]
+            hf = [hf[k] + fh[k] for k in range(3)]
+            ht = [ht[k] + m[k] for k in range(3)]
+        self.human_force, self.human_torque = hf, ht
         st = self.stand
         if st is not None:
             sp = b.point(st.point)

@@ -15,6 +15,7 @@ saturation_events, real_time_factor, virtual_time_s; plus ``scenario``, ``refuse
 ``claims`` (each claim of the scenario -> bool) and scenario-specific keys.
 """
 import dataclasses
+import math
 import os
 from typing import Callable, Dict, List, Optional
 
@@ -86,6 +87,12 @@ def _start_float(sim: TeamSim, rec: Recorder, timeout: float) -> str:
     return "float start-up did not finish within %.1f s" % timeout
 
 
+def _supports(m: Dict[str, object], least: float = 0.2) -> bool:
+    """No robot's support fell below ``least`` of its static share while the payload was held."""
+    mins = m["support_share_min"]
+    return all(v is not None and v >= least for v in mins)  # type: ignore[union-attr]
+
+
 def _run(sim: TeamSim, rec: Recorder, duration: float) -> None:
     end = sim.t + duration
     while sim.t < end - 1e-9:
@@ -106,17 +113,32 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         _run(sim, rec, duration if duration is not None else spec["quiet"])
         quiet = (rec.drift, rec.tilt)
         mv = spec["move"]
-        human = PathTracker(sim.t + 0.01, mv["duration"], mv["displacement"],
-                            mv.get("handle", (0.0, 0.0, 0.0)), mv.get("kp", 150.0),
-                            mv.get("kd", 40.0), mv.get("max_force", 40.0),
-                            kr=mv.get("kr", 0.0), dr=mv.get("dr", 0.0))
-        sim.physics.humans.append(human)
+        segments = mv.get("segments") or [{}]
+        b = sim.physics.body
+        start, x0 = list(b.p), [b.R[0][0], b.R[1][0]]
         rec.track_forces = True
-        start = list(sim.physics.body.p)
-        _run(sim, rec, mv["duration"] + mv.get("settle", 1.0))
+        for i, seg in enumerate(segments):  # one hand per segment, each from where the last left
+            get = lambda k, d=None: seg.get(k, mv.get(k, d))  # noqa: E731
+            last = i == len(segments) - 1
+            t0 = sim.t + 0.01
+            human = PathTracker(t0, get("duration"), get("displacement", (0.0, 0.0, 0.0)),
+                                get("handle", (0.0, 0.0, 0.0)), get("kp", 150.0),
+                                get("kd", 40.0), get("max_force", 40.0),
+                                release=t0 + get("duration") + (mv.get("settle", 1.0) if last
+                                                                 else 0.0),
+                                kr=get("kr", 0.0), dr=get("dr", 0.0),
+                                ff_mass=get("ff_mass", 0.0),
+                                turn=math.radians(get("turn_deg", 0.0)))
+            sim.physics.humans[:] = [human]
+            _run(sim, rec, human.release - sim.t)
         rec.track_forces = False
-        moved = [sim.physics.body.p[k] - start[k] for k in range(3)]
+        sim.physics.humans[:] = []
+        moved = [b.p[k] - start[k] for k in range(3)]
         out["moved_m"] = sum(x * x for x in moved) ** 0.5
+        out["moved_xy_m"] = math.hypot(moved[0], moved[1])
+        out["lifted_m"] = moved[2]
+        out["turned_deg"] = math.degrees(math.atan2(x0[0] * b.R[1][0] - x0[1] * b.R[0][0],
+                                                    x0[0] * b.R[0][0] + x0[1] * b.R[1][0]))
         out["base_travel_m"] = [((r.x - l.home[0] - r.grasp[0]) ** 2 + (r.y - r.grasp[1]) ** 2)
                                 ** 0.5 for r, l in zip(sim.physics.robots, sim.links)]
     m = rec.metrics()
@@ -131,6 +153,8 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         "tilt": not reason and m["payload_tilt_deg"] < c.get("tilt_deg", 0.5),
         "human_force": not reason and m["human_force_peak_N"]
         <= 1.2 * m["inertial_force_peak_N"] + 3.0,
+        "peak_speed": not reason and m["payload_speed_peak_m_s"] < c.get("peak_speed", 0.25),
+        "support_share": _supports(m),
         "no_boundary_contacts": m["boundary_contacts"] == 0,
         "no_saturation": m["saturation_events"] == 0,
     }
@@ -163,6 +187,7 @@ def quiet_float(spec: dict, duration: Optional[float], robots: Optional[int],
         "tilt": not reason and m["payload_tilt_deg"] < c.get("tilt_deg", 0.5),
         "support_within_capacity": not reason and all(
             c.get("support_min", 0.2) <= f <= c.get("support_max", 0.9) for f in fractions),
+        "support_share": _supports(m),
         "no_boundary_contacts": m["boundary_contacts"] == 0,
         "no_saturation": m["saturation_events"] == 0,
     }

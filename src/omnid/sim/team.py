@@ -171,6 +171,7 @@ class TeamSim:
                  control: Optional[ArmControlConfig] = None,
                  recenter: Optional[RecenterConfig] = None) -> None:
         self.cfg = cfg
+        self.payload = payload
         self.physics = physics
         self.tick = 0
         self.links = []  # type: List[RobotLink]
