@@ -74,3 +74,25 @@ def test_registry_and_unknown_name():
     assert {"pvc_float", "single_overload", "deadband"} <= set(SCENARIOS)
     with pytest.raises(KeyError):
         run_scenario("no_such_scenario")
+
+
+def test_walk_the_dog_a_light_touch_leads_the_wrist_and_the_base_follows():
+    m = run_scenario("walk_the_dog")
+    assert not m["refused"], m["reason"]
+    assert m["touch_force_peak_N"] < 1.0
+    assert m["wrist_travel_m"] == pytest.approx(1.0, abs=0.05)
+    assert m["base_travel_m"][0] == pytest.approx(m["wrist_travel_m"], abs=0.02)
+    # the base lagged at most a few cm under the 0.23 m/s walk and ends recentred under it
+    assert m["wrist_offset_peak_m"] < 0.1 and m["wrist_offset_final_m"] < 0.02
+    assert m["boundary_contacts"] == 0 and m["saturation_events"] == 0
+    assert all(m["claims"].values()), m["claims"]
+
+
+def test_walk_the_dog_a_touch_below_the_friction_moves_nothing():
+    from omnid.sim import scenarios
+    spec = scenarios.load_spec("walk_the_dog")
+    spec["walk"] = dict(spec["walk"], max_force=0.5)  # below robot 1's 0.81 N stiction
+    m = scenarios.walk_the_dog(spec, 3.0, None, None)
+    assert not m["refused"], m["reason"]
+    assert m["wrist_travel_m"] < 1e-3
+    assert m["base_travel_m"][0] < 1e-3

@@ -38,11 +38,16 @@ def truth_payload(payload: Payload, errors: PlantErrors) -> Payload:
     return Payload(payload.name + "_truth", (Body(b.mass, com, b.inertia),), payload.grasps)
 
 
-def build_team(cfg: RobotConfig, payload: Payload, errors: PlantErrors, robots: Optional[int] = None,
-               preload: bool = True, stand: bool = False, humans: Sequence = (),
-               gravity: bool = True, control=None, recenter=None) -> TeamSim:
+def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors,
+               robots: Optional[int] = None, preload: bool = True, stand: bool = False,
+               humans: Sequence = (), gravity: bool = True, control=None,
+               recenter=None) -> TeamSim:
     """A TeamSim for the payload file (see the module docstring); ``robots`` (default: one per
-    grasp) uses the first grasps; ``stand`` puts a stand under the true COM at its start height."""
+    grasp) uses the first grasps; ``stand`` puts a stand under the true COM at its start height.
+    ``payload`` None: one Omnid with nothing on its wrist (the body is the arm's moving mass at
+    the gimbal centre; the controller gets no payload file)."""
+    if payload is None:
+        return _build_bare(cfg, errors, humans, gravity, control, recenter)
     n = len(payload.grasps) if robots is None else int(robots)
     if not 1 <= n <= len(payload.grasps):
         raise ValueError("robots: expected 1..%d for %s, got %r" % (len(payload.grasps),
@@ -78,6 +83,26 @@ def build_team(cfg: RobotConfig, payload: Payload, errors: PlantErrors, robots: 
             phis.append([s.theta[k] + ((1.0 + s.torque_gain_error[k]) * tau[k] + s.torque_bias[k])
                          / cfg.sea.stiffness for k in range(3)])
     return TeamSim(cfg, payload, physics, phis, control, recenter)
+
+
+def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity: bool,
+                control, recenter) -> TeamSim:
+    """One Omnid, no payload: the springs start carrying the arm's own moving parts."""
+    home = [float(v) for v in cfg.delta.home_position]
+    e = errors.robot(0)
+    state = RobotState(grasp=(0.0, 0.0, 0.0), x=-home[0], y=-home[1],
+                       masses=e.true_masses(cfg.masses),
+                       torque_gain_error=tuple(e.torque_gain_error),
+                       torque_bias=tuple(e.torque_bias), stiction=e.stiction, coulomb=e.coulomb)
+    body = combined_body(0.0, (0.0, 0.0, 0.0), [0.0] * 9, [(state.masses.moving_mass,
+                                                           (0.0, 0.0, 0.0))])
+    body.p = [0.0, 0.0, home[2]]
+    physics = TeamPhysics(body, 0.0, (0.0, 0.0, 0.0), cfg.delta, [state], cfg.sea.stiffness,
+                          errors.base_lag, gravity, None, humans)
+    tau = joint_torques_for(cfg.delta, state.masses, state.theta, state.wrist, [0.0, 0.0, 0.0])
+    phi = [state.theta[k] + ((1.0 + state.torque_gain_error[k]) * tau[k] + state.torque_bias[k])
+           / cfg.sea.stiffness for k in range(3)]
+    return TeamSim(cfg, None, physics, [phi], control, recenter)
 
 
 def tilt_deg(R, R0) -> float:

@@ -64,27 +64,28 @@ def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand
     return sim
 
 
-def _floating(sim: TeamSim) -> bool:
-    return all(l.controller.mode is Mode.FLOAT and l.last_command is not None
+def _running(sim: TeamSim, mode: Mode) -> bool:
+    return all(l.controller.mode is mode and l.last_command is not None
                and l.last_command.mode is ArmMode.TORQUE for l in sim.links)
 
 
-def _start_float(sim: TeamSim, rec: Recorder, timeout: float) -> str:
-    """Request float and run until every robot floats; '' or the first refusal/reason."""
+def _start_float(sim: TeamSim, rec: Recorder, timeout: float, mode: Mode = Mode.FLOAT) -> str:
+    """Request ``mode`` and run until every robot runs it (its start-up done, torque commands
+    flowing); '' or the first refusal/reason."""
     sim.control_step(None)
     rec.sample(sim)
-    refusals = [r for r in sim.request(Mode.FLOAT) if r]
+    refusals = [r for r in sim.request(mode) if r]
     if refusals:
         return refusals[0]
     while sim.t < timeout:
         sim.control_step(None)
         rec.sample(sim)
-        if _floating(sim):
+        if _running(sim, mode):
             return ""
         for l in sim.links:
-            if l.controller.mode is not Mode.FLOAT:
-                return l.controller.reason or "left float"
-    return "float start-up did not finish within %.1f s" % timeout
+            if l.controller.mode is not mode:
+                return l.controller.reason or "left %s" % mode.value
+    return "%s start-up did not finish within %.1f s" % (mode.value, timeout)
 
 
 def _supports(m: Dict[str, object], least: float = 0.2) -> bool:
@@ -244,7 +245,73 @@ def deadband(spec: dict, duration: Optional[float], robots: Optional[int],
     return m
 
 
+def walk_the_dog(spec: dict, duration: Optional[float], robots: Optional[int],
+                 payload: Optional[str]) -> Dict[str, object]:
+    """One Omnid, nothing on its wrist, gravity compensation with recentering: a light touch on
+    the wrist leads it along a path and the base follows under it."""
+    if payload is not None or robots not in (None, 1):
+        raise ValueError("walk_the_dog: one Omnid and no payload (got robots=%r, payload=%r)"
+                         % (robots, payload))
+    cfg = load_robot_config()
+    errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
+        "plant", "sim/paper_plant.yaml")))
+    recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
+    sim = build_team(cfg, None, errors, recenter=recenter)
+    sim.taps.extend(_TAPS)
+    rec = Recorder(sim)
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0), Mode.GRAVITY_COMP)
+    out = {}  # type: Dict[str, object]
+    if not reason:
+        _run(sim, rec, spec.get("settle", 0.2))
+        rec.set_reference()
+        w = spec["walk"]
+        T = duration if duration is not None else w["duration"]
+        touch = PathTracker(sim.t + 0.01, T, w["displacement"], (0.0, 0.0, 0.0), w["kp"],
+                            w["kd"], w["max_force"], release=sim.t + 0.01 + T + w["settle"],
+                            axes=(0, 1))
+        sim.physics.humans[:] = [touch]
+        peak = [0.0]
+        r = sim.physics.robots[0]
+        start_wrist, start_base = list(sim.physics.body.p), (r.x, r.y)
+        offsets = []
+
+        def watch(s: TeamSim) -> None:
+            peak[0] = max(peak[0], math.sqrt(sum(f * f for f in touch.last_force)))
+
+        rec.track_forces = True
+        end = touch.release
+        while sim.t < end - 1e-9:
+            sim.control_step(watch)
+            rec.sample(sim)
+            home = sim.links[0].home
+            offsets.append(math.hypot(r.wrist[0] - home[0], r.wrist[1] - home[1]))
+        rec.track_forces = False
+        p = sim.physics.body.p
+        out.update({
+            "touch_force_peak_N": peak[0],
+            "wrist_travel_m": math.hypot(p[0] - start_wrist[0], p[1] - start_wrist[1]),
+            "base_travel_m": [math.hypot(r.x - start_base[0], r.y - start_base[1])],
+            "wrist_offset_peak_m": max(offsets),
+            "wrist_offset_final_m": offsets[-1],
+        })
+    m = rec.metrics()
+    m.update(out)
+    m.update({"refused": bool(reason), "reason": reason})
+    c = spec.get("claims", {})
+    m["claims"] = {
+        "gravity_comp": not reason,
+        "light_touch": not reason and m["touch_force_peak_N"] < c.get("touch_N", 1.0),
+        "wrist_moved": not reason and m["wrist_travel_m"] >= c.get("travel_m", 1.0) - 0.02,
+        "base_followed": not reason and m["base_travel_m"][0] >= c.get("travel_m", 1.0) - 0.05
+        and m["wrist_offset_final_m"] < c.get("final_offset_m", 0.02),
+        "no_boundary_contacts": m["boundary_contacts"] == 0,
+        "no_saturation": m["saturation_events"] == 0,
+    }
+    return m
+
+
 SCENARIOS = {
+    "walk_the_dog": walk_the_dog,
     "pvc_float": float_carry,
     "four_robot_float": quiet_float,
     "single_overload": overload,

@@ -35,6 +35,8 @@ _MODE_INTS = {k: int(v) for k, v in _MODES.items()}
 _TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
 _BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
 _RELEASE_BRAKES = int(CommandFlags.RELEASE_BRAKES)
+_RECENTER_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
+"""Arm modes in which the base recenters under the wrist (the wrist moves where people push)."""
 
 
 class ArmPlant:
@@ -144,9 +146,10 @@ class RobotLink:
             self.wrist = None
 
     def base_twist(self, t: float) -> List[float]:
-        """The recentering twist (v_x, v_y, omega_z) while floating, else zero."""
+        """The recentering twist (v_x, v_y, omega_z) while the arm is compliant (gravity
+        compensation or a float mode, torque commands flowing), else zero."""
         c = self.controller
-        floating = c.mode in (Mode.FLOAT, Mode.APPROX_FLOAT) and self.last_command is not None \
+        floating = c.mode in _RECENTER_MODES and self.last_command is not None \
             and self.last_command.mode is ArmMode.TORQUE
         if not floating or self.wrist is None:
             self.recenter.reset()
