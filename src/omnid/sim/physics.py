@@ -23,6 +23,13 @@ stays at rest below the deadband) and a stiff damped penalty where the grasp lea
 workspace sphere (or a joint passes its limit), counted in ``boundary_contacts`` (rising edges).
 Bases: first-order lag (``base_lag`` s) of the chassis twist toward the commanded one.
 
+An articulated payload is several rigid bodies (``bodies``), each with its own gravity load,
+joined by ``hinges`` (HingeJoint): a stiff damped penalty holds the hinge point of parent and
+child together and their hinge axes aligned, and leaves the rotation about the axis free (a
+little viscous hinge friction).  Every body's frame is the payload frame at the nominal pose, so
+grasps, handles and hinge points are all given in payload-frame coordinates; each robot and each
+human acts on one body (RobotState.body, a human's ``body`` attribute, default 0).
+
 Integration is semi-implicit Euler: v and Lw first, then p and R with the new velocities
 (R by Rodrigues' formula, re-orthonormalised every step).  Pure Python floats on the hot path.
 """
@@ -167,6 +174,7 @@ class RobotState:
     sensed spring torque; friction parameters (N, N/m, N s/m)."""
 
     grasp: Tuple[float, float, float]
+    body: int = 0
     x: float = 0.0
     y: float = 0.0
     yaw: float = 0.0
@@ -209,23 +217,69 @@ class Stand:
     force: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
+@dataclass
+class HingeJoint:
+    """A hinge between bodies ``parent`` and ``child`` at payload-frame ``point`` (m) about the
+    payload-frame unit ``axis``: point penalty ``stiffness`` N/m and ``damping`` N s/m, axis
+    alignment penalty ``angular_stiffness`` Nm/rad and ``angular_damping`` Nm s/rad, viscous
+    ``friction`` Nm s/rad about the axis.  ``force`` (N, world): what the hinge applies to the
+    child (the parent gets its opposite), for inspection."""
+
+    parent: int
+    child: int
+    point: Tuple[float, float, float]
+    axis: Tuple[float, float, float] = (0.0, 0.0, 1.0)
+    stiffness: float = 1.0e5
+    damping: float = 800.0
+    angular_stiffness: float = 2.0e3
+    angular_damping: float = 60.0
+    friction: float = 0.05
+    force: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    def angle(self, bodies: Sequence[RigidBody]) -> float:
+        """The hinge angle (rad): the child's rotation about the axis relative to the parent,
+        0 at the nominal pose."""
+        Rp, Rc = bodies[self.parent].R, bodies[self.child].R
+        a = self.axis
+        # a reference direction perpendicular to the axis, in payload coordinates
+        ref = (1.0, 0.0, 0.0) if abs(a[0]) < 0.9 else (0.0, 1.0, 0.0)
+        d = sum(ref[k] * a[k] for k in range(3))
+        u = [ref[k] - d * a[k] for k in range(3)]
+        up = [sum(Rp[r][k] * u[k] for k in range(3)) for r in range(3)]
+        uc = [sum(Rc[r][k] * u[k] for k in range(3)) for r in range(3)]
+        aw = [sum(Rp[r][k] * a[k] for k in range(3)) for r in range(3)]
+        cr = cross(up, uc)
+        return math.atan2(sum(cr[k] * aw[k] for k in range(3)), sum(up[k] * uc[k] for k in range(3)))
+
+
 class TeamPhysics:
     """The payload, the robots, the humans and an optional stand, stepped in virtual time.
 
-    body: the combined RigidBody; payload_mass (kg) and payload_com (payload frame, m): where
-    gravity acts; geometry, stiffness (k, Nm/rad): the Delta and its springs; base_lag (s);
+    body: the combined RigidBody, or a list of them (an articulated payload, joined by
+    ``hinges``); payload_mass (kg) and payload_com (payload frame, m): where gravity acts (per
+    body when a list); geometry, stiffness (k, Nm/rad): the Delta and its springs; base_lag (s);
     gravity: False for free-flight tests; boundary_stiffness (N/m), boundary_damping (N s/m):
     the hard-stop penalty; limit_stiffness (Nm/rad) at the joint limits.
     """
 
-    def __init__(self, body: RigidBody, payload_mass: float, payload_com: Sequence[float],
+    def __init__(self, body, payload_mass, payload_com,
                  geometry: DeltaGeometry, robots: Sequence[RobotState], stiffness: float = 60.1,
                  base_lag: float = 0.1, gravity: bool = True, stand: Optional[Stand] = None,
                  humans: Sequence[Wrench] = (), boundary_stiffness: float = 2.0e4,
-                 boundary_damping: float = 300.0, limit_stiffness: float = 300.0) -> None:
-        self.body = body
-        self.payload_mass = float(payload_mass)
-        self.payload_com = tuple(float(c) for c in payload_com)
+                 boundary_damping: float = 300.0, limit_stiffness: float = 300.0,
+                 hinges: Sequence[HingeJoint] = ()) -> None:
+        if isinstance(body, RigidBody):
+            body, payload_mass, payload_com = [body], [payload_mass], [payload_com]
+        self.bodies = list(body)  # type: List[RigidBody]
+        self.body = self.bodies[0]
+        self.loads = [(float(m), tuple(float(c) for c in com))
+                      for m, com in zip(payload_mass, payload_com)]
+        if len(self.loads) != len(self.bodies):
+            raise ValueError("payload_mass/payload_com: one per body (%d), got %d"
+                             % (len(self.bodies), len(self.loads)))
+        self.payload_mass = sum(m for m, _ in self.loads)
+        self.payload_com = self.loads[0][1]
+        self.hinges = list(hinges)
         self.geometry = geometry
         self.home = [float(v) for v in geometry.home_position]
         self.robots = list(robots)
@@ -284,9 +338,9 @@ class TeamPhysics:
         gc = self._geo()
         ws = geo.workspace_radius
         h0, h1, h2 = self.home
-        point = self.body.point
+        bodies = self.bodies
         for r in self.robots:
-            w = point(r.grasp)
+            w = bodies[r.body].point(r.grasp)
             c, s = math.cos(r.yaw), math.sin(r.yaw)  # _to_delta, written out
             dx, dy = w[0] - r.x, w[1] - r.y
             x = [c * dx + s * dy, -s * dx + c * dy, w[2]]
@@ -304,7 +358,7 @@ class TeamPhysics:
     def gimbal_angles(self, i: int) -> Vec:
         """alpha (x, y, z) rad of robot i: R_delta_wrist = Rz(-yaw) R_payload R(grasp_rpy)."""
         r = self.robots[i]
-        W = self.body.R
+        W = self.bodies[r.body].R
         if any(r.grasp_rpy):
             from omnid.model.gimbal import rotation_from_rpy
             W = matmul(W, rotation_from_rpy(*r.grasp_rpy).tolist())
@@ -316,6 +370,42 @@ class TeamPhysics:
         return [math.atan2(W2[1], W2[2]), ay, math.atan2(w10, w00)]
 
     # -- forces ----------------------------------------------------------------------------------
+    @staticmethod
+    def _apply(b: RigidBody, F: Vec, T: Vec, force: Sequence[float],
+               point_w: Sequence[float]) -> Vec:
+        """Add a world force at a world point to body b's net force F and torque T (about its
+        COM); returns the force's moment (Nm)."""
+        m = cross([point_w[k] - b.p[k] for k in range(3)], force)
+        for k in range(3):
+            F[k] += force[k]
+            T[k] += m[k]
+        return m
+
+    def _hinge(self, j: HingeJoint, ws: Sequence[Vec], Fs: List[Vec], Ts: List[Vec]) -> None:
+        """The hinge's penalty forces and torques on its parent and child."""
+        bp, bc = self.bodies[j.parent], self.bodies[j.child]
+        wp, wc = ws[j.parent], ws[j.child]
+        pp, pc = bp.point(j.point), bc.point(j.point)
+        rp = [pp[k] - bp.p[k] for k in range(3)]
+        rc = [pc[k] - bc.p[k] for k in range(3)]
+        vp = [bp.v[k] + cross(wp, rp)[k] for k in range(3)]
+        vc = [bc.v[k] + cross(wc, rc)[k] for k in range(3)]
+        f = [-j.stiffness * (pc[k] - pp[k]) - j.damping * (vc[k] - vp[k]) for k in range(3)]
+        j.force = f
+        self._apply(bc, Fs[j.child], Ts[j.child], f, pc)
+        self._apply(bp, Fs[j.parent], Ts[j.parent], [-x for x in f], pp)
+        a = j.axis
+        ap = [sum(bp.R[r][k] * a[k] for k in range(3)) for r in range(3)]
+        ac = [sum(bc.R[r][k] * a[k] for k in range(3)) for r in range(3)]
+        wr = [wc[k] - wp[k] for k in range(3)]
+        along = sum(wr[k] * ap[k] for k in range(3))
+        e = cross(ac, ap)  # turns the child's axis toward the parent's
+        tau = [j.angular_stiffness * e[k] - j.angular_damping * (wr[k] - along * ap[k])
+               - j.friction * along * ap[k] for k in range(3)]
+        for k in range(3):
+            Ts[j.child][k] += tau[k]
+            Ts[j.parent][k] -= tau[k]
+
     def true_torques(self, r: RobotState) -> Vec:
         """The physical spring torques (Nm) from the firmware's k (phi - theta_reported)."""
         out = []
@@ -351,7 +441,7 @@ class TeamPhysics:
             gc = self._geo()
         x = r.wrist
         f = _wrist_force3(gc, link, moving_weight, theta, x, tau)
-        b = self.body
+        b = self.bodies[r.body]
         if gw is None:
             gw = b.point(r.grasp)
         # _rel_velocity, written out (same operations, same order)
@@ -398,56 +488,68 @@ class TeamPhysics:
 
     def step(self, h: float = DT) -> None:
         """Advance everything by h (s): forces at the current state, then integrate."""
-        b = self.body
-        w = b.omega()
-        F = [0.0, 0.0, -self.payload_mass * self.g]
-        gp = b.point(self.payload_com)
-        bp = b.p
-        T = cross([gp[0] - bp[0], gp[1] - bp[1], gp[2] - bp[2]], F)
-
-        def apply(force: Sequence[float], point_w: Sequence[float]) -> None:
-            for k in range(3):
-                F[k] += force[k]
-            m = cross([point_w[k] - b.p[k] for k in range(3)], force)
-            for k in range(3):
-                T[k] += m[k]
-
-        point = b.point
-        robot_force = self._robot_force
-        for r in self.robots:
-            gw = point(r.grasp)
-            f0, f1, f2 = robot_force(r, w, gw)  # apply(), written out
-            F[0] += f0
-            F[1] += f1
-            F[2] += f2
-            d0, d1, d2 = gw[0] - bp[0], gw[1] - bp[1], gw[2] - bp[2]
-            T[0] += d1 * f2 - d2 * f1
-            T[1] += d2 * f0 - d0 * f2
-            T[2] += d0 * f1 - d1 * f0
+        bodies = self.bodies
+        if len(bodies) == 1:
+            b = bodies[0]
+            w = b.omega()
+            bp = b.p
+            m, com = self.loads[0]
+            F = [0.0, 0.0, -m * self.g]
+            gp = b.point(com)
+            T = cross([gp[0] - bp[0], gp[1] - bp[1], gp[2] - bp[2]], F)
+            robot_force = self._robot_force
+            for r in self.robots:
+                gw = b.point(r.grasp)
+                f0, f1, f2 = robot_force(r, w, gw)
+                F[0] += f0
+                F[1] += f1
+                F[2] += f2
+                d0, d1, d2 = gw[0] - bp[0], gw[1] - bp[1], gw[2] - bp[2]
+                T[0] += d1 * f2 - d2 * f1
+                T[1] += d2 * f0 - d0 * f2
+                T[2] += d0 * f1 - d1 * f0
+            Fs, Ts, ws = [F], [T], [w]
+        else:
+            ws = [b.omega() for b in bodies]
+            Fs, Ts = [], []
+            for b, (m, com) in zip(bodies, self.loads):
+                F = [0.0, 0.0, -m * self.g]
+                gp = b.point(com)
+                Fs.append(F)
+                Ts.append(cross([gp[k] - b.p[k] for k in range(3)], F))
+            for r in self.robots:
+                b = bodies[r.body]
+                gw = b.point(r.grasp)
+                self._apply(b, Fs[r.body], Ts[r.body], self._robot_force(r, ws[r.body], gw), gw)
+            for j in self.hinges:
+                self._hinge(j, ws, Fs, Ts)
         hf = [0.0, 0.0, 0.0]
         ht = [0.0, 0.0, 0.0]
         for human in self.humans:
+            i = getattr(human, "body", 0)
+            b = bodies[i]
             wrench = human(self.t, b)
-            fh, point = wrench[0], wrench[1]
-            pw = b.point(point)
-            apply(fh, pw)
-            m = cross([pw[k] - bp[k] for k in range(3)], fh)
+            fh = wrench[0]
+            pw = b.point(wrench[1])
+            m = self._apply(b, Fs[i], Ts[i], fh, pw)
             if len(wrench) > 2:  # a pure torque (Nm, world) from a gripping human
                 for k in range(3):
-                    T[k] += wrench[2][k]
+                    Ts[i][k] += wrench[2][k]
                     m[k] += wrench[2][k]
             hf = [hf[k] + fh[k] for k in range(3)]
             ht = [ht[k] + m[k] for k in range(3)]
         self.human_force, self.human_torque = hf, ht
         st = self.stand
         if st is not None:
+            b, w = bodies[0], ws[0]
             sp = b.point(st.point)
             vs = [b.v[k] + cross(w, [sp[j] - b.p[j] for j in range(3)])[k] for k in range(3)]
             fz = st.stiffness * (st.z - sp[2]) - st.damping * vs[2] if sp[2] < st.z else 0.0
             fz = max(0.0, fz)
             st.force = [-st.grip * vs[0], -st.grip * vs[1], fz] if fz > 0.0 else [0.0, 0.0, 0.0]
-            apply(st.force, sp)
-        b.step(h, F, T)
+            self._apply(b, Fs[0], Ts[0], st.force, sp)
+        for b, F, T in zip(bodies, Fs, Ts):
+            b.step(h, F, T)
         a = 1.0 - math.exp(-h / self.base_lag)
         for r in self.robots:
             tw, tc = r.twist, r.twist_cmd
