@@ -33,6 +33,7 @@ __all__ = [
     "ManipulabilityError",
     "ManipulabilityResult",
     "RobotInertia",
+    "grasp_force_rank",
     "payload_manipulability",
 ]
 
@@ -317,3 +318,29 @@ def payload_manipulability(
     for arr in (f, f_p, sv):
         arr.setflags(write=False)
     return ManipulabilityResult(rank=rank, n_p=n_p, F=f, F_p=f_p, singular_values=sv, tolerance=tol)
+
+
+def grasp_force_rank(grasps: Sequence[Sequence[float]], hinges: Sequence[Hinge] = (),
+                     body_of_grasp: Optional[Sequence[int]] = None,
+                     rtol: float = 1e-6) -> Tuple[int, int, float]:
+    """The statics counterpart of :func:`payload_manipulability`: (rank, n_p, sigma_min /
+    sigma_max) of the map from
+    the robots' wrist forces (3 per grasp, N) to the payload's generalised forces (the wrench
+    on body 0 plus one torque per hinge): G = [J_1^T ... J_N^T] with J_i the grasp point's
+    Jacobian.  rank < n_p means some payload wrench no robot force can give (three wrists in
+    a line: no torque about the line); someone else (the people) must supply it.
+    ``rtol``: singular values above rtol * sigma_max count.  Units and frames as above."""
+    pts = _real_array(grasps, "grasps", (None, 3), "a sequence of N >= 1 points (x, y, z) in m")
+    n_b = 1 + len(hinges)
+    n_p = 6 + len(hinges)
+    bodies = [0] * len(pts) if body_of_grasp is None else [_index(b, "body_of_grasp")
+                                                          for b in body_of_grasp]
+    if len(bodies) != len(pts):
+        raise ManipulabilityError("expected body_of_grasp of length {}, got {}".format(
+            len(pts), len(bodies)))
+    paths = _hinge_paths(hinges, n_b)
+    G = np.hstack([_point_jacobian(x, paths[b], hinges, n_p).T for x, b in zip(pts, bodies)])
+    sv = np.linalg.svd(G, compute_uv=False)[:n_p]
+    if not sv.size or sv[0] <= 0:
+        return 0, n_p, 0.0
+    return int(np.sum(sv > rtol * sv[0])), n_p, float(sv[-1] / sv[0]) if sv.size == n_p else 0.0

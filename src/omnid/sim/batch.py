@@ -20,22 +20,21 @@ import numpy as np
 
 from omnid.config import RobotConfig
 from omnid.model.payload import Body, Payload, payload_shares
-from omnid.sim.physics import RobotState, Stand, TeamPhysics, joint_torques_for
+from omnid.sim.physics import HingeJoint, RobotState, Stand, TeamPhysics, joint_torques_for
 from omnid.sim.plant_errors import PlantErrors
 from omnid.sim.rigid import combined_body
 from omnid.sim.team import TeamSim
 
 
 def truth_payload(payload: Payload, errors: PlantErrors) -> Payload:
-    """The payload as it really is: one rigid body, the file's mass and inertia, its COM moved by
-    errors.com_error (not for a single grasp: a point mass hangs under its one ball joint)."""
-    if len(payload.bodies) != 1:
-        raise ValueError("the team physics carries one rigid body; %s has %d"
-                         % (payload.name, len(payload.bodies)))
-    b = payload.bodies[0]
+    """The payload as it really is: the file's bodies, masses, inertias and hinges, body 0's COM
+    moved by errors.com_error (not for a single grasp: a point mass hangs under its one ball
+    joint)."""
     e = errors.com_error if len(payload.grasps) > 1 else (0.0, 0.0, 0.0)
-    com = tuple(b.com[k] + e[k] for k in range(3))
-    return Payload(payload.name + "_truth", (Body(b.mass, com, b.inertia),), payload.grasps)
+    bodies = list(payload.bodies)
+    b = bodies[0]
+    bodies[0] = Body(b.mass, tuple(b.com[k] + e[k] for k in range(3)), b.inertia)
+    return Payload(payload.name + "_truth", tuple(bodies), payload.grasps, payload.hinges)
 
 
 def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors,
@@ -60,20 +59,26 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
     for i, g in enumerate(payload.grasps):
         e = errors.robot(i)
         states.append(RobotState(
-            grasp=tuple(g.position), x=g.position[0] - home[0], y=g.position[1] - home[1],
-            grasp_rpy=tuple(g.rpy), masses=e.true_masses(cfg.masses),
+            grasp=tuple(g.position), body=g.body, x=g.position[0] - home[0],
+            y=g.position[1] - home[1], grasp_rpy=tuple(g.rpy), masses=e.true_masses(cfg.masses),
             torque_gain_error=tuple(e.torque_gain_error), torque_bias=tuple(e.torque_bias),
             stiction=e.stiction, coulomb=e.coulomb))
-    tb = truth.bodies[0]
-    body = combined_body(tb.mass, tb.com, tb.inertia,
-                         [(s.masses.moving_mass, s.grasp) for s in states])
     z0 = home[2] - payload.grasps[0].position[2]
-    body.p = [body.com[0], body.com[1], body.com[2] + z0]
+    bodies = []
+    for j, tb in enumerate(truth.bodies):  # each body with its robots' moving masses lumped on
+        body = combined_body(tb.mass, tb.com, tb.inertia,
+                             [(s.masses.moving_mass, s.grasp) for s in states if s.body == j])
+        body.p = [body.com[0], body.com[1], body.com[2] + z0]
+        bodies.append(body)
+    hinges = [HingeJoint(h.parent, h.child, tuple(h.point), tuple(h.axis))
+              for h in truth.hinges]
     st = None
+    tb = truth.bodies[0]
     if stand:
         st = Stand(tuple(tb.com), tb.com[2] + z0)
-    physics = TeamPhysics(body, tb.mass, tb.com, cfg.delta, states, cfg.sea.stiffness,
-                          errors.base_lag, gravity, st, humans)
+    physics = TeamPhysics(bodies, [b.mass for b in truth.bodies], [b.com for b in truth.bodies],
+                          cfg.delta, states, cfg.sea.stiffness, errors.base_lag, gravity, st,
+                          humans, hinges=hinges)
     phis = None
     if preload and gravity:
         shares = payload_shares(truth, np.eye(3)).forces

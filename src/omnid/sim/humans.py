@@ -8,8 +8,9 @@ applied.  Two kinds:
   at ``start`` by ``displacement`` (m, world) over ``duration`` s, then holding the end point
   until ``release``, on all three axes (a person also keeps the height); with ``kr`` > 0 the
   hands grip: a bounded rotational PD (kr Nm/rad, dr Nm s/rad, max_torque Nm) keeps the
-  payload's orientation at ``start`` turned by ``turn`` rad about the world vertical along the
-  same minimum-jerk profile, returned as a third element (torque, world).  ``ff_mass`` (kg)
+  payload's orientation at ``start`` turned by ``turn`` along the same minimum-jerk profile
+  (rad about the world vertical, or a world rotation vector, rad), returned as a third element
+  (torque, world).  ``body``: which body of an articulated payload the hand holds.  ``ff_mass`` (kg)
   adds the feedforward ff_mass * a_ref of a person who knows the payload's heft (the bound
   still applies).
 - RampPush: a force ramping at ``rate`` N/s along a unit direction from ``start`` until the
@@ -19,7 +20,7 @@ applied.  Two kinds:
 import math
 from typing import Optional, Sequence, Tuple
 
-from omnid.sim.rigid import RigidBody
+from omnid.sim.rigid import RigidBody, matmul, rodrigues
 
 ZERO = (0.0, 0.0, 0.0)
 
@@ -43,7 +44,8 @@ class PathTracker:
                  handle: Sequence[float] = ZERO, kp: float = 150.0, kd: float = 40.0,
                  max_force: float = 40.0, release: Optional[float] = None,
                  axes: Sequence[int] = (0, 1, 2), kr: float = 0.0, dr: float = 0.0,
-                 max_torque: float = 10.0, turn: float = 0.0, ff_mass: float = 0.0) -> None:
+                 max_torque: float = 10.0, turn=0.0, ff_mass: float = 0.0,
+                 body: int = 0) -> None:
         self.start, self.duration = float(start), float(duration)
         self.displacement = [float(d) for d in displacement]
         self.handle = tuple(float(h) for h in handle)
@@ -51,7 +53,10 @@ class PathTracker:
         self.release = release if release is not None else self.start + self.duration + 1.0
         self.axes = tuple(axes)
         self.kr, self.dr, self.max_torque = kr, dr, max_torque
-        self.turn = float(turn)
+        if isinstance(turn, (int, float)):
+            turn = (0.0, 0.0, float(turn))
+        self.turn = [float(t) for t in turn]  # rotation vector, rad, world
+        self.body = int(body)
         self.ff_mass = float(ff_mass)
         self.origin = None  # type: Optional[list]
         self.R0 = None  # type: Optional[list]
@@ -90,13 +95,11 @@ class PathTracker:
         self.last_force = f
         tq = [0.0, 0.0, 0.0]
         if self.kr > 0.0:
-            R, Rr, wz = body.R, self.R0, 0.0
-            if self.turn:  # the reference: R0 turned about the world z along the path's profile
+            R, Rr, wr = body.R, self.R0, [0.0, 0.0, 0.0]
+            if any(self.turn):  # the reference: R0 turned along the path's profile
                 s, ds, _ = min_jerk((t - self.start) / self.duration)
-                c, sn = math.cos(s * self.turn), math.sin(s * self.turn)
-                Rr = [[c * Rr[0][k] - sn * Rr[1][k] for k in range(3)],
-                      [sn * Rr[0][k] + c * Rr[1][k] for k in range(3)], list(Rr[2])]
-                wz = ds * self.turn / self.duration
+                Rr = matmul(rodrigues(self.turn, s), Rr)
+                wr = [ds * x / self.duration for x in self.turn]
             # rotation error of the reference relative to R: 1/2 sum_k R[:, k] x Rr[:, k]
             e = [0.0, 0.0, 0.0]
             for k in range(3):
@@ -105,8 +108,7 @@ class PathTracker:
                 e[0] += 0.5 * (a[1] * b[2] - a[2] * b[1])
                 e[1] += 0.5 * (a[2] * b[0] - a[0] * b[2])
                 e[2] += 0.5 * (a[0] * b[1] - a[1] * b[0])
-            tq = [self.kr * e[0] - self.dr * w[0], self.kr * e[1] - self.dr * w[1],
-                  self.kr * e[2] + self.dr * (wz - w[2])]
+            tq = [self.kr * e[k] + self.dr * (wr[k] - w[k]) for k in range(3)]
             mag = math.sqrt(sum(x * x for x in tq))
             if mag > self.max_torque:
                 tq = [x * self.max_torque / mag for x in tq]
