@@ -9,3 +9,4 @@ float32[3] joint_torques     # Nm, as measured by the joint controllers
 uint16 status                # status bits, see docs/protocol.md
 uint32 applied_sequence      # sequence number of the last command the firmware applied
 uint32 firmware_time_us      # the controller's own clock, microseconds, wraps at 2^32
+uint32 poll_sequence         # sequence number of the poll this reply answers

@@ -23,7 +23,7 @@ from rosbags.rosbag1 import Reader  # noqa: E402
 
 from omnid.bag import topics as T  # noqa: E402
 from omnid.bag.record import (BagReadError, BagRecordError, BagRecorder, make_typestore,  # noqa: E402
-                              package_msg_dir, read_bag, to_ns, to_seconds)
+                              package_msg_dir, read_bag, snapshot_state, to_ns, to_seconds)
 from omnid.control.types import ArmCommand, ArmMode  # noqa: E402
 from omnid.link.messages import DeltaTelemetry  # noqa: E402
 from omnid.link.poller import LinkState  # noqa: E402
@@ -32,7 +32,7 @@ ROBOTS = ["omnid1", "omnid2"]
 PER_KIND = 150  # records of each kind per robot (and of each session-wide kind)
 CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
-CUSTOM = ("DeltaRawTelemetry", "DeltaCommandRecord", "LinkRecord")
+CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "LinkRecord")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 
@@ -42,7 +42,7 @@ Record = Tuple[str, int, Callable[[BagRecorder], None], Dict[str, Any]]
 def _session() -> List[Record]:
     """PER_KIND records of each kind and robot, at distinct times (ns)."""
     rng = random.Random(7)
-    kinds = 8 * len(ROBOTS) + 2
+    kinds = 9 * len(ROBOTS) + 2
     times = rng.sample(range(1, 600 * 10 ** 9), kinds * PER_KIND + 1)  # within 600 s, distinct
     records = []  # type: List[Record]
 
@@ -66,7 +66,7 @@ def _session() -> List[Record]:
                 {"proximal_ticks": list(tel.proximal_ticks), "actuator_ticks": list(tel.actuator_ticks),
                  "gimbal_ticks": list(tel.gimbal_ticks), "joint_torques": list(tel.joint_torques),
                  "status": tel.status, "applied_sequence": tel.applied_sequence,
-                 "firmware_time_us": tel.firmware_time_us})
+                 "firmware_time_us": tel.firmware_time_us, "poll_sequence": tel.poll_sequence})
 
             cmd = ArmCommand(rng.choice(list(ArmMode)), tuple(f3()), tuple(f3()),
                              rng.choice(["", "start-up: braked until a mode is requested",
@@ -108,6 +108,17 @@ def _session() -> List[Record]:
             add(T.robot_topic(robot, T.MODE_REQUEST),
                 lambda r, t, robot=robot, text=text: r.mode_request(t, robot, text), {"data": text})
 
+            which = rng.choice(T.SNAPSHOT_CONTROLLERS)
+            state = {"controller": which, "version": 1, "t_prev": rng.uniform(0, 600),
+                     "rate": f3(), "nested": {"n": rng.randrange(100), "done": None,
+                                              "mode": rng.choice(["float", "brake"])},
+                     "tiny": 5e-324, "negative_zero": -0.0, "flag": rng.random() < 0.5}
+            tick = rng.randrange(1 << 32)
+            add(T.robot_topic(robot, T.SNAPSHOT),
+                lambda r, t, robot=robot, a=(which, state, tick):
+                    r.controller_snapshot(t, robot, *a),
+                {"controller": which, "state": state, "tick": tick})
+
     for _ in range(PER_KIND):
         p, q = f3(), [rng.uniform(-1, 1) for _ in range(4)]
         add(T.PAYLOAD_TRUTH, lambda r, t, p=p, q=q: r.payload_truth(t, p, q),
@@ -136,7 +147,9 @@ def _fields(topic: str, msg: Any) -> Dict[str, Any]:
     if topic.endswith("/delta/raw"):
         return {k: np.asarray(getattr(msg, k)).tolist() for k in (
             "proximal_ticks", "actuator_ticks", "gimbal_ticks", "joint_torques", "status",
-            "applied_sequence", "firmware_time_us")}
+            "applied_sequence", "firmware_time_us", "poll_sequence")}
+    if topic.endswith("/delta/snapshot"):
+        return {"controller": msg.controller, "state": snapshot_state(msg), "tick": msg.tick}
     if topic.endswith("/delta/command"):
         return {"mode": msg.mode, "torques": msg.torques.tolist(), "release_brakes": msg.release_brakes,
                 "f_com": msg.f_com.tolist(), "reason": msg.reason, "sequence": msg.sequence}
@@ -185,15 +198,16 @@ def session(tmp_path_factory: Any) -> Tuple[Path, List[Record], BagRecorder]:
 def test_session_topics_name_every_stream_per_robot():
     topics = T.session_topics(2)
     names = [t.name for t in topics]
-    assert names[:8] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
+    assert names[:9] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
                          "/omnid1/joint_states", "/omnid1/delta/wrench", "/omnid1/base/cmd_vel",
-                         "/omnid1/odom", "/omnid1/delta/mode_request"]
-    assert names[8:16] == [n.replace("omnid1", "omnid2") for n in names[:8]]
-    assert names[16:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
+                         "/omnid1/odom", "/omnid1/delta/mode_request", "/omnid1/delta/snapshot"]
+    assert names[9:18] == [n.replace("omnid1", "omnid2") for n in names[:9]]
+    assert names[18:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
     types = {t.name: t.msgtype for t in topics}
     assert types["/omnid2/delta/raw"] == "omnid/DeltaRawTelemetry"
     assert types["/omnid1/joint_states"] == "sensor_msgs/JointState"
     assert types["/omnid1/odom"] == "nav_msgs/Odometry"
+    assert types["/omnid2/delta/snapshot"] == "omnid/ControllerSnapshot"
     assert [t.name for t in topics if t.latched] == ["/omnid/config"]
     assert {t.robot for t in topics} == {"omnid1", "omnid2", None}
     assert T.session_topics(ROBOTS) == topics
@@ -326,6 +340,71 @@ def test_a_record_that_cannot_be_written_is_counted_and_raised(tmp_path):
     assert rec.failures["/omnid1/delta/link"] == 4
 
 
+def test_a_snapshot_that_cannot_be_written_is_counted_and_raised(tmp_path):
+    class Broken:
+        def snapshot(self):
+            raise RuntimeError("no state")
+
+    path = tmp_path / "snapshots.bag"
+    topic = "/omnid1/delta/snapshot"
+    with BagRecorder(path, ROBOTS) as rec:
+        rec.controller_snapshot(1.0, "omnid1", "arm", {"controller": "arm"}, 7)
+        bad = [
+            lambda: rec.controller_snapshot(2.0, "omnid1", "base", {"a": 1}, 8),  # not a controller
+            lambda: rec.controller_snapshot(2.0, "omnid1", "arm", "[1, 2]", 8),  # not an object
+            lambda: rec.controller_snapshot(2.0, "omnid1", "arm", "{'a': 1}", 8),  # not JSON
+            lambda: rec.controller_snapshot(2.0, "omnid1", "arm", [("a", 1)], 8),  # not a dict
+            lambda: rec.controller_snapshot(2.0, "omnid1", "arm", {"a": object()}, 8),
+            lambda: rec.controller_snapshot(2.0, "omnid1", "arm", {"a": 1}, 1 << 32),  # tick
+            lambda: rec.controller_snapshot(2.0, "omnid1", "arm", {"a": 1}, -1),
+            lambda: rec.controller_snapshot_of(2.0, "omnid1", "recenter", Broken(), 8),
+        ]
+        for call in bad:
+            with pytest.raises(BagRecordError) as err:
+                call()
+            assert err.value.args[0].startswith(topic + " at t=2.0: "), err.value
+        rec.controller_snapshot(3.0, "omnid1", "recenter", '{"b": [0.5, null]}', 9)
+    assert rec.failures == {topic: len(bad)} and rec.counts == {topic: 2}
+    read = [(m.t, m.message.controller, snapshot_state(m.message), m.message.tick)
+            for m in read_bag(path)]
+    assert read == [(1.0, "arm", {"controller": "arm"}, 7), (3.0, "recenter", {"b": [0.5, None]}, 9)]
+
+
+def test_a_controller_snapshot_read_back_restores_the_controller_exactly(tmp_path):
+    from omnid.config import load_robot_config
+    from omnid.control.arm import ArmKinematics
+    from omnid.control.arm_controller import ArmController, Mode
+    from omnid.control.types import ArmMeasurement
+
+    cfg = load_robot_config()
+    kin = ArmKinematics(cfg.delta, cfg.masses)
+    theta = np.array(cfg.delta.home_angles, dtype=float)
+    snap = kin.evaluate(theta)
+    tau = np.array(snap.joint_torques(np.add(kin.f_manip(snap), (0.0, 0.0, 7.0))))
+
+    def m(k):
+        th = theta + 1e-4 * math.sin(0.1 * k)
+        return ArmMeasurement(0.01 * k, th, th + tau / cfg.sea.stiffness, np.zeros(3), tau)
+
+    ctl = ArmController(kin, cfg.control)
+    ctl.step(m(0))
+    assert ctl.request(Mode.GRAVITY_COMP) == (True, "")
+    for k in range(1, 40):  # the start-up's window is 0.5 s: in progress
+        ctl.step(m(k))
+    path = tmp_path / "one.bag"
+    with BagRecorder(path, ["omnid1"]) as rec:
+        rec.controller_snapshot_of(0.39, "omnid1", "arm", ctl, 40)
+    (msg,) = read_bag(path)
+    assert (msg.topic, msg.t, msg.message.controller, msg.message.tick) == (
+        "/omnid1/delta/snapshot", 0.39, "arm", 40)
+    assert msg.message.header.stamp.sec == 0 and msg.message.header.stamp.nanosec == 390000000
+    fresh = ArmController(ArmKinematics(cfg.delta, cfg.masses), cfg.control)
+    fresh.restore(snapshot_state(msg.message))
+    assert fresh.snapshot() == ctl.snapshot()
+    assert [fresh.step(m(k)) for k in range(40, 200)] == [ctl.step(m(k)) for k in range(40, 200)]
+    assert ctl.mode is Mode.GRAVITY_COMP and ctl._running
+
+
 def test_an_existing_file_is_never_overwritten(tmp_path):
     path = tmp_path / "kept.bag"
     path.write_bytes(b"not yours")
@@ -446,8 +525,9 @@ def test_ros_rosbag_reads_the_session(session):
         assert [list(raw.proximal_ticks), list(raw.actuator_ticks), list(raw.gimbal_ticks)] == [
             raw_expect["proximal_ticks"], raw_expect["actuator_ticks"], raw_expect["gimbal_ticks"]]
         assert list(raw.joint_torques) == raw_expect["joint_torques"]  # float32 values, exactly
-        assert (raw.status, raw.applied_sequence, raw.firmware_time_us) == (
-            raw_expect["status"], raw_expect["applied_sequence"], raw_expect["firmware_time_us"])
+        assert (raw.status, raw.applied_sequence, raw.firmware_time_us, raw.poll_sequence) == (
+            raw_expect["status"], raw_expect["applied_sequence"], raw_expect["firmware_time_us"],
+            raw_expect["poll_sequence"])
         assert raw._md5sum == _genmsg_md5("DeltaRawTelemetry")
 
         # The classes catkin built (in .ws/devel, for the types it has built) read the same bytes.

@@ -18,6 +18,7 @@ closed bag, an I/O error. Each is counted in ``failures`` under its topic, and
 built and serialised before any of it reaches the bag, so a bad value leaves nothing half-written. Floating-point values are recorded as given, NaN included,
 because a recording has to show what happened.
 """
+import json
 import math
 import numbers
 import threading
@@ -273,9 +274,9 @@ class BagRecorder:
     def raw_telemetry(self, t: float, robot: str, proximal_ticks: Sequence[int],
                       actuator_ticks: Sequence[int], gimbal_ticks: Sequence[int],
                       joint_torques: Sequence[float], status: int, applied_sequence: int,
-                      firmware_time_us: int) -> None:
+                      firmware_time_us: int, poll_sequence: int = 0) -> None:
         """omnid/DeltaRawTelemetry: one telemetry reply as received (omnid.link.messages
-        .DeltaTelemetry's fields except poll_sequence, which the message has no field for)."""
+        .DeltaTelemetry's fields, in its order, the message's too)."""
         def build(seq: int, ns: int) -> Any:
             return self._types["omnid/msg/DeltaRawTelemetry"](
                 header=self._header(seq, ns, ""),
@@ -285,14 +286,17 @@ class BagRecorder:
                 joint_torques=_reals(joint_torques, 3, "joint_torques", np.float32),
                 status=_uint(status, 16, "status"),
                 applied_sequence=_uint(applied_sequence, 32, "applied_sequence"),
-                firmware_time_us=_uint(firmware_time_us, 32, "firmware_time_us"))
+                firmware_time_us=_uint(firmware_time_us, 32, "firmware_time_us"),
+                poll_sequence=_uint(poll_sequence, 32, "poll_sequence"))
         self._record(self._robot_topic(robot, T.DELTA_RAW), t, build)
 
     def raw_telemetry_of(self, t: float, robot: str, telemetry: Any) -> None:
-        """raw_telemetry from an omnid.link.messages.DeltaTelemetry (or anything with its fields)."""
+        """raw_telemetry from an omnid.link.messages.DeltaTelemetry (or anything with its fields;
+        one without poll_sequence records 0)."""
         self.raw_telemetry(t, robot, telemetry.proximal_ticks, telemetry.actuator_ticks,
                            telemetry.gimbal_ticks, telemetry.joint_torques, telemetry.status,
-                           telemetry.applied_sequence, telemetry.firmware_time_us)
+                           telemetry.applied_sequence, telemetry.firmware_time_us,
+                           getattr(telemetry, "poll_sequence", 0))
 
     def command(self, t: float, robot: str, mode: Any, torques: Sequence[float],
                 release_brakes: bool, f_com: Sequence[float], reason: str, sequence: int) -> None:
@@ -398,6 +402,43 @@ class BagRecorder:
         self._record(self._robot_topic(robot, T.MODE_REQUEST), t,
                      lambda seq, ns: self._string(text, "text"))
 
+    def controller_snapshot(self, t: float, robot: str, controller: str, state: Any,
+                            tick: int) -> None:
+        """omnid/ControllerSnapshot on delta/snapshot: a controller's ``snapshot()`` dict (or its
+        JSON text), ``controller`` one of topics.SNAPSHOT_CONTROLLERS ('arm', 'recenter'), taken
+        before control tick ``tick``. The dict is written as JSON, keys sorted, every float exactly
+        (non-finite ones as NaN and Infinity, which Python's json reads back)."""
+        self._controller_snapshot(t, robot, controller, lambda: state, tick)
+
+    def controller_snapshot_of(self, t: float, robot: str, controller: str, obj: Any,
+                               tick: int) -> None:
+        """controller_snapshot of ``obj.snapshot()`` (an ArmController or a Recenterer); an error
+        of snapshot() is this record's failure, counted like any other."""
+        self._controller_snapshot(t, robot, controller, lambda: obj.snapshot(), tick)
+
+    def _controller_snapshot(self, t: float, robot: str, controller: str,
+                             get_state: Callable[[], Any], tick: int) -> None:
+        def build(seq: int, ns: int) -> Any:
+            name = _text(controller, "controller")
+            if name not in T.SNAPSHOT_CONTROLLERS:
+                raise BagRecordError("controller: expected one of %s, got %r"
+                                     % (", ".join(T.SNAPSHOT_CONTROLLERS), name))
+            state = get_state()
+            if isinstance(state, str):
+                text = state
+                if not isinstance(json.loads(text), dict):
+                    raise BagRecordError("state: expected the JSON of a snapshot dict, got %r"
+                                         % (text,))
+            elif isinstance(state, dict):
+                text = json.dumps(state, sort_keys=True)
+            else:
+                raise BagRecordError("state: expected a snapshot dict or its JSON, got %r"
+                                     % (state,))
+            return self._types["omnid/msg/ControllerSnapshot"](
+                header=self._header(seq, ns, ""), controller=name, state_json=text,
+                tick=_uint(tick, 32, "tick"))
+        self._record(self._robot_topic(robot, T.SNAPSHOT), t, build)
+
     def payload_truth(self, t: float, position: Sequence[float],
                       quaternion_xyzw: Sequence[float], frame_id: str = T.WORLD_FRAME) -> None:
         """geometry_msgs/PoseStamped: the simulator's payload pose, position (3,) m and orientation
@@ -491,3 +532,16 @@ def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None,
         for connection, ns, raw in reader.messages(connections=connections):
             yield BagMessage(connection.topic, to_seconds(ns),
                              store.deserialize_ros1(raw, connection.msgtype))
+
+
+def snapshot_state(message: Any) -> Dict[str, Any]:
+    """The snapshot dict of a delta/snapshot record (an omnid/ControllerSnapshot read back), ready
+    for the controller's ``restore()``."""
+    try:
+        state = json.loads(message.state_json)
+    except ValueError as e:
+        raise BagReadError("ControllerSnapshot.state_json: not JSON: %s" % e) from e
+    if not isinstance(state, dict):
+        raise BagReadError("ControllerSnapshot.state_json: expected a JSON object, got %r"
+                           % (state,))
+    return state

@@ -27,6 +27,9 @@ DELTA_WRENCH = "delta/wrench"
 BASE_CMD_VEL = "base/cmd_vel"
 ODOM = "odom"
 MODE_REQUEST = "delta/mode_request"
+SNAPSHOT = "delta/snapshot"
+SNAPSHOT_CONTROLLERS = ("arm", "recenter")
+"""What ControllerSnapshot.controller names: the ArmController's, the Recenterer's state."""
 
 ROBOT_TOPICS = (
     (DELTA_RAW, "omnid/DeltaRawTelemetry",
@@ -41,6 +44,9 @@ ROBOT_TOPICS = (
     (BASE_CMD_VEL, "geometry_msgs/Twist", "the base's commanded twist in base_link"),
     (ODOM, "nav_msgs/Odometry", "the base's odometry: odom -> base_link, twist in base_link"),
     (MODE_REQUEST, "std_msgs/String", "the arm mode asked for"),
+    (SNAPSHOT, "omnid/ControllerSnapshot",
+     "a controller's state (arm or recenter) as JSON, taken before control tick `tick`: restored "
+     "into a fresh controller it replays the bag from there"),
 )  # type: Tuple[Tuple[str, str, str], ...]
 
 PAYLOAD_TRUTH = "/payload/truth"

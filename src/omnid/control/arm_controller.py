@@ -14,6 +14,8 @@ between ticks (bumpless), never beyond the SEA limit.
 
 ``step(measurement)`` is a function of the measurement and the object's declared state; mode
 requests are inputs too (``request``), so a recorded session replays to identical commands.
+``snapshot()`` gives that state as a JSON-ready dict and ``restore()`` takes it back, so a replay
+can start in the middle of a recording (the simulator's bags carry one every second).
 """
 import enum
 import math
@@ -27,6 +29,8 @@ from omnid.control.impedance import ImpedanceConfig, ImpedanceController
 from omnid.control.limits import (LimitsConfig, TorqueCounter, is_finite_command, ramp_torques,
                                   shape_torques)
 from omnid.control.motion import CartesianTrajectory, MotionConfig, MotionController
+from omnid.control.recenter import (SNAPSHOT_VERSION, SnapshotError, SnapshotReader,
+                                    snapshot_number, snapshot_vector)
 from omnid.control.startup import StartupAverager, StartupConfig
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
 from omnid.errors import OmnidError
@@ -399,3 +403,97 @@ class ArmController:
         self.f_const = _add(f_meas, _scale(predicted, -1.0))
         self._last_share = predicted  # type: ignore[assignment]
         return ""
+
+    # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
+    _STATE_KEYS = ("mode", "reason", "warning", "running", "pending", "releasing", "last_t",
+                   "last_x", "xdot", "previous_torques", "stale_since", "theta", "f_res",
+                   "weight", "f_const", "f_pay_prime", "z0", "last_share", "startup",
+                   "impedance", "motion", "counter")
+    _COUNTS = ("ticks", "other_scaled", "support_scaled", "nonfinite")
+
+    def snapshot(self) -> dict:
+        """Everything ``step()`` and ``request()`` depend on besides the constructor's arguments,
+        as a JSON-serialisable dict (floats, ints, strings, booleans, lists, None; modes by
+        value): the mode and its start-up, the filters, the ramp, the start-up results, the
+        start-up averager, the impedance and motion controllers, the limit counters.  The last
+        kinematic evaluation is kept as its proximal angles (``theta``) and evaluated again on
+        restore; the statics share is a cache of the payload file, rebuilt when needed.
+
+        A fresh controller of the same kinematics, config, payload and grasp that ``restore()``s
+        this dict gives exactly (==) the commands this one would from here on, for the same
+        requests and measurements."""
+        snap = self._snapshot
+        return {
+            "controller": "arm", "version": SNAPSHOT_VERSION,
+            "mode": self.mode.value, "reason": self.reason, "warning": self.warning,
+            "running": bool(self._running),
+            "pending": None if self._pending is None else self._pending.value,
+            "releasing": int(self._releasing),
+            "last_t": snapshot_number(self._last_t), "last_x": snapshot_vector(self._last_x),
+            "xdot": snapshot_vector(self._xdot),
+            "previous_torques": snapshot_vector(self._previous_torques),
+            "stale_since": snapshot_number(self._stale_since),
+            "theta": None if snap is None else snapshot_vector(snap.theta),
+            "f_res": snapshot_vector(self.f_res), "weight": float(self.weight),
+            "f_const": snapshot_vector(self.f_const),
+            "f_pay_prime": snapshot_vector(self.f_pay_prime), "z0": float(self.z0),
+            "last_share": snapshot_vector(self._last_share),
+            "startup": self._startup.snapshot(),
+            "impedance": self.impedance.snapshot(),
+            "motion": self.motion.snapshot(),
+            "counter": self.counter.as_dict(),
+        }
+
+    def restore(self, state: dict) -> None:
+        """Take the state of ``snapshot()``'s dict (module docstring: the replay of a recorded
+        session from its middle).  A dict that is not one (a key missing, unknown or of the
+        wrong type, a mode that does not exist, angles the kinematics reject) raises
+        SnapshotError naming the key, and then nothing of this controller has changed: every
+        value is checked, the parts restored into scratch copies first, before any is taken."""
+        owner = "ArmController.restore"
+        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm")
+        modes = tuple(m.value for m in Mode)
+        mode = Mode(r.text("mode", modes))
+        pending = r.text("pending", modes, optional=True)
+        reason, warning = r.text("reason"), r.text("warning")
+        running, releasing = r.flag("running"), r.integer("releasing")
+        last_t, stale_since = r.number("last_t", optional=True), r.number("stale_since",
+                                                                            optional=True)
+        last_x, xdot = r.vector("last_x", optional=True), r.vector("xdot")
+        previous = r.vector("previous_torques", optional=True)
+        theta = r.vector("theta", optional=True)
+        f_res, f_const = r.vector("f_res"), r.vector("f_const")
+        f_pay_prime = r.vector("f_pay_prime")
+        weight, z0 = r.number("weight"), r.number("z0")
+        last_share = r.vector("last_share", optional=True)
+        snap = None
+        if theta is not None:
+            try:
+                snap = self.kin.evaluate(theta)
+            except ArmKinematicsError as e:
+                raise SnapshotError("%s: key 'theta': %s" % (owner, e))
+        counts = SnapshotReader(owner + ": key 'counter'", r.part("counter"), self._COUNTS)
+        counter = [counts.integer(k) for k in self._COUNTS]
+        parts = (("startup", self._startup, StartupAverager(self.config.startup)),
+                 ("impedance", self.impedance, ImpedanceController(self.config.impedance)),
+                 ("motion", self.motion, MotionController(self.config.motion)))
+        for key, _, scratch in parts:
+            try:
+                scratch.restore(r.part(key))  # type: ignore[attr-defined]
+            except OmnidError as e:
+                raise SnapshotError("%s: key %r: %s" % (owner, key, e))
+        # Every value checked: from here on nothing can fail.
+        for key, part, _ in parts:
+            part.restore(state[key])  # type: ignore[attr-defined]
+        (self.counter.ticks, self.counter.other_scaled, self.counter.support_scaled,
+         self.counter.nonfinite) = counter
+        self.mode, self.reason, self.warning = mode, reason, warning
+        self._pending = None if pending is None else Mode(pending)
+        self._running, self._releasing = running, releasing
+        self._last_t, self._last_x, self._xdot = last_t, last_x, xdot  # type: ignore[assignment]
+        self._previous_torques = previous  # type: ignore[assignment]
+        self._stale_since = stale_since
+        self._snapshot = snap
+        self.f_res, self.f_const, self.f_pay_prime = f_res, f_const, f_pay_prime  # type: ignore
+        self.weight, self.z0 = weight, z0  # type: ignore[assignment]
+        self._last_share = last_share  # type: ignore[assignment]

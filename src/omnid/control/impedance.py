@@ -24,6 +24,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from omnid.control.recenter import SnapshotReader, snapshot_number, snapshot_vector
 from omnid.errors import OmnidError
 
 Vector3 = Tuple[float, float, float]
@@ -163,3 +164,25 @@ class ImpedanceController:
         self.last_t = t
         self.force = f.copy()
         return f
+
+    # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
+    _STATE_KEYS = ("x_d", "last_t", "force", "saturated")
+
+    def snapshot(self) -> dict:
+        """The state (the class docstring's attributes) as a JSON-serialisable dict; ``restore()``
+        on a controller of the same config makes it step exactly like this one."""
+        return {"x_d": snapshot_vector(self.x_d), "last_t": snapshot_number(self.last_t),
+                "force": snapshot_vector(self.force), "saturated": bool(self.saturated)}
+
+    def restore(self, state: dict) -> None:
+        """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
+        is not one, and then nothing has changed."""
+        r = SnapshotReader("ImpedanceController.restore", state, self._STATE_KEYS)
+        x_d = r.vector("x_d", optional=True)
+        last_t = r.number("last_t", optional=True)
+        force = np.array(r.vector("force"), dtype=float)
+        saturated = r.flag("saturated")
+        self.x_d = None if x_d is None else self._frozen(np.array(x_d, dtype=float))
+        self.last_t = last_t
+        self.force = force
+        self.saturated = saturated

@@ -27,6 +27,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from omnid.control.impedance import limit_force
+from omnid.control.recenter import SnapshotError, SnapshotReader, snapshot_number, snapshot_vector
 from omnid.errors import OmnidError
 
 Vector3 = Tuple[float, float, float]
@@ -360,3 +361,50 @@ class MotionController:
         if speed_tol is not None and float(np.linalg.norm(self.xdot)) > speed_tol:
             return False
         return True
+
+    # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
+    _STATE_KEYS = ("trajectory", "last_t", "x", "xdot", "x_d", "xdot_d", "xddot_d", "force",
+                   "saturated")
+    _VECTORS = ("x", "xdot", "x_d", "xdot_d", "xddot_d")
+
+    def snapshot(self) -> dict:
+        """The state (the class docstring's attributes) as a JSON-serialisable dict, the
+        trajectory as its shape and waypoints; ``restore()`` on a controller of the same config
+        makes it step exactly like this one."""
+        traj = self.trajectory
+        out = {"trajectory": None if traj is None else {
+            "shape": traj.shape,
+            "waypoints": [[float(t), p] for t, p in zip(traj.times.tolist(),
+                                                        traj.points.tolist())]},
+            "last_t": snapshot_number(self.last_t), "force": snapshot_vector(self.force),
+            "saturated": bool(self.saturated)}  # type: dict
+        for name in self._VECTORS:
+            out[name] = snapshot_vector(getattr(self, name))
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
+        is not one, and then nothing has changed."""
+        owner = "MotionController.restore"
+        r = SnapshotReader(owner, state, self._STATE_KEYS)
+        trajectory = None
+        if state["trajectory"] is not None:
+            t = SnapshotReader(owner + ": key 'trajectory'", r.part("trajectory"),
+                               ("shape", "waypoints"))
+            try:
+                trajectory = CartesianTrajectory(t.state["waypoints"], t.text("shape", SHAPES))
+            except MotionError as e:
+                raise SnapshotError("%s: key 'trajectory': %s" % (owner, e))
+        last_t = r.number("last_t", optional=True)
+        vectors = {}
+        for name in self._VECTORS:
+            v = r.vector(name, optional=True)
+            vectors[name] = None if v is None else np.array(v, dtype=float)
+        force = np.array(r.vector("force"), dtype=float)
+        saturated = r.flag("saturated")
+        self.trajectory = trajectory
+        self.last_t = last_t
+        for name, v in vectors.items():
+            setattr(self, name, v)
+        self.force = force
+        self.saturated = saturated

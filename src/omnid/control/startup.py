@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
+from omnid.control.recenter import SnapshotReader, snapshot_number, snapshot_vector
 from omnid.errors import OmnidError
 
 Vec3 = Tuple[float, float, float]
@@ -94,3 +95,43 @@ class StartupAverager:
             n = self._n
             self.done = StartupResult((self._sum[0] / n, self._sum[1] / n, self._sum[2] / n),
                                       self._sum[3] / n, n)
+
+    # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
+    _STATE_KEYS = ("started", "window_start", "sum", "n", "restarts", "done", "refused")
+
+    def snapshot(self) -> dict:
+        """The whole state as a JSON-serialisable dict (``done``: None or its force, height and
+        samples); ``restore()`` on an averager of the same config makes it continue exactly."""
+        done = self.done
+        return {"started": snapshot_number(self.started),
+                "window_start": snapshot_number(self._window_start),
+                "sum": snapshot_vector(self._sum), "n": int(self._n),
+                "restarts": int(self.restarts),
+                "done": None if done is None else {"force": snapshot_vector(done.force),
+                                                   "height": float(done.height),
+                                                   "samples": int(done.samples)},
+                "refused": self.refused}
+
+    def restore(self, state: dict) -> None:
+        """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
+        is not one, and then nothing has changed."""
+        owner = "StartupAverager.restore"
+        r = SnapshotReader(owner, state, self._STATE_KEYS)
+        started = r.number("started")
+        window_start = r.number("window_start", optional=True)
+        sums = list(r.vector("sum", n=4))  # type: ignore[arg-type]
+        n, restarts = r.integer("n"), r.integer("restarts")
+        refused = r.text("refused")
+        done = None
+        if state["done"] is not None:
+            d = SnapshotReader(owner + ": key 'done'", r.part("done"),
+                               ("force", "height", "samples"))
+            done = StartupResult(d.vector("force"), d.number("height"),  # type: ignore[arg-type]
+                                 d.integer("samples", low=1))
+        self.started = started
+        self._window_start = window_start
+        self._sum = sums
+        self._n = n
+        self.restarts = restarts
+        self.done = done
+        self.refused = refused

@@ -2,16 +2,32 @@
 
 A BagTap is called by the team simulator after every control tick.  Per robot it records what a
 replay needs and what the real nodes publish: the raw telemetry the controller consumed, the
-command it sent (with the frame's sequence number), the joint states and the wrist force; for the
-session, the payload's ground truth, the humans' wrench, and the resolved configuration once.
+command it sent (with the frame's sequence number), the link's report, the base's commanded
+twist, the joint states and the wrist force, every mode request, and the controllers' state; for
+the session, the payload's ground truth and the resolved configuration once.
+
+Replay (``omnid replay``): control tick n runs at t_n = n / 100 s of sim time, and every record of
+that tick has t_n as its time.  A mode request made between two ticks (``TeamSim.request``) is
+recorded at the sim time it was made, which is the next tick's, t_n: it acts before tick n's
+step.  The controllers' snapshots (delta/snapshot, one ``arm`` and one ``recenter`` per robot) are
+taken after tick n-1's control and recorded at t_{n-1} with ``tick`` = n, the control tick they
+were taken before: restore them into fresh controllers, then for each tick from n on apply the
+mode requests recorded at t_n, step with tick n's telemetry, and the commands are the recorded
+ones exactly.  Snapshots come at the first tapped tick and then every ``snapshot_period`` s.
+
+Mode requests: a link that keeps ``requests``, a list of (t, mode value) that TeamSim.request
+appends to, is read from that list; otherwise the tap wraps the robot's ``controller.request``
+(from the first tick it sees, unwrapped on close) and notes each call with the sim's time.
 """
 import math
-from typing import List, Optional
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
 from omnid.bag.record import BagRecorder
 from omnid.bag.topics import robot_names
+from omnid.errors import OmnidError
+from omnid.sim.team import TICKS_PER_CONTROL
 
 
 def _quaternion_xyzw(R) -> List[float]:
@@ -23,21 +39,96 @@ def _quaternion_xyzw(R) -> List[float]:
     return [x, y, z, w]
 
 
-class BagTap:
-    """tap(sim) after each control tick; close() when done (or use ``with``)."""
+class _RequestWatch:
+    """One robot's mode requests since the last tap: read from ``link.requests`` when the link
+    keeps that list, else noted by a wrapper around ``link.controller.request``."""
 
-    def __init__(self, path: str, robots: int, config_yaml: Optional[str] = None) -> None:
+    def __init__(self, sim: Any, link: Any) -> None:
+        self.link = link
+        requests = getattr(link, "requests", None)
+        self._list = requests if isinstance(requests, list) else None  # type: Optional[list]
+        self._read = 0
+        self._noted = []  # type: List[Tuple[float, str]]
+        self._controller = None  # type: Any
+        self._wrapper = None  # type: Any
+        if self._list is None:
+            controller = link.controller
+            original = controller.request
+            noted = self._noted
+
+            def request(mode: Any, *args: Any, **kwargs: Any) -> Any:
+                noted.append((float(sim.t), getattr(mode, "value", mode)))
+                return original(mode, *args, **kwargs)
+
+            request.__wrapped__ = original  # type: ignore[attr-defined]
+            controller.request = request
+            self._controller, self._wrapper = controller, request
+
+    def take(self) -> List[Tuple[float, str]]:
+        """The requests (t, mode value) not taken yet, in the order they were made."""
+        if self._list is not None:
+            new = [(float(t), getattr(mode, "value", mode)) for t, mode in self._list[self._read:]]
+            self._read += len(new)
+            return new
+        new, self._noted[:] = list(self._noted), []
+        return new
+
+    def unwrap(self) -> None:
+        c = self._controller
+        if c is not None and c.__dict__.get("request") is self._wrapper:
+            del c.request
+        self._controller = None
+
+
+class BagTap:
+    """tap(sim) after each control tick; close() when done (or use ``with``).
+
+    snapshot_period (s of sim time): how often the controllers' snapshots are recorded after the
+    first tick's.  ``ticks``: the ticks tapped; ``snapshot_ticks``: the control ticks the
+    snapshots were taken before, in order (the same for every robot)."""
+
+    def __init__(self, path: str, robots: int, config_yaml: Optional[str] = None,
+                 snapshot_period: float = 1.0) -> None:
+        if isinstance(snapshot_period, bool) or not isinstance(snapshot_period, (int, float)) \
+                or not (math.isfinite(snapshot_period) and snapshot_period > 0):
+            raise OmnidError("snapshot_period: expected a positive number of seconds, got %r"
+                             % (snapshot_period,))
         self.names = robot_names(robots)
         self.bag = BagRecorder(path, self.names)
         self._config = config_yaml
+        self.snapshot_period = float(snapshot_period)
         self.ticks = 0
+        self.snapshot_ticks = []  # type: List[int]
+        self._first_t = None  # type: Optional[float]
+        self._periods = 0  # the snapshots are due at _first_t + _periods * snapshot_period
+        self._watches = None  # type: Optional[List[_RequestWatch]]
+
+    def _snapshot_due(self, t: float) -> bool:
+        """Whether the snapshots are taken at this tap (sim time t): at the first, then at the
+        first tap at or past each further multiple of the period since it (to within 1 ns)."""
+        if self._first_t is None:
+            self._first_t = t
+        due = t >= self._first_t + self._periods * self.snapshot_period - 1e-9
+        while t >= self._first_t + self._periods * self.snapshot_period - 1e-9:
+            self._periods += 1
+        return due
+
+    def _record_requests(self) -> None:
+        for name, watch in zip(self.names, self._watches or ()):
+            for t, mode in watch.take():
+                self.bag.mode_request(t, name, str(mode))
 
     def __call__(self, sim) -> None:
         t = float(sim.t)
+        if self._watches is None:
+            self._watches = [_RequestWatch(sim, link) for link in sim.links]
         if self._config is not None:
             self.bag.config(t, self._config)
             self._config = None
-        for name, link in zip(self.names, sim.links):
+        self._record_requests()
+        tick = sim.tick // TICKS_PER_CONTROL  # this control tick's number (it has just run)
+        snapshot = self._snapshot_due(t)
+        for name, link, robot in zip(self.names, sim.links, sim.physics.robots):
             raw = getattr(link, "last_telemetry", None)
             if raw is not None:
                 self.bag.raw_telemetry_of(t, name, raw)
@@ -49,12 +140,30 @@ class BagTap:
             if cmd is not None:
                 self.bag.command_of(t, name, cmd, getattr(link, "last_command_sequence", 0))
                 self.bag.wrench(t, name, cmd.f_com)
+            # The batch sim's link is a byte exchange with the firmware core that never misses
+            # (RobotLink.control raises when a reply has no telemetry): one poll, fresh, no error.
+            self.bag.link(t, name, "ok", 0, 1, "")  # omnid.link.poller.LinkState.OK
+            vx, vy, wz = robot.twist_cmd  # RobotLink.base_twist's result, this tick's command
+            self.bag.twist(t, name, vx, vy, wz)
+            if snapshot:
+                self.bag.controller_snapshot_of(t, name, "arm", link.controller, tick + 1)
+                self.bag.controller_snapshot_of(t, name, "recenter", link.recenter, tick + 1)
+        if snapshot:
+            self.snapshot_ticks.append(tick + 1)
         body = sim.physics.body
         self.bag.payload_truth(t, list(body.p), _quaternion_xyzw(body.R))
         self.ticks += 1
 
     def close(self) -> None:
-        self.bag.close()
+        """Record the mode requests made after the last tick (at their time), undo the request
+        wrappers, write the bag's index."""
+        try:
+            if self._watches is not None:
+                self._record_requests()
+        finally:
+            for watch in self._watches or ():
+                watch.unwrap()
+            self.bag.close()
 
     def __enter__(self) -> "BagTap":
         return self
