@@ -11,6 +11,11 @@ from omnid.link import frames
 from omnid.link.messages import CATALOGUE, PAYLOAD_SIZES
 
 
+_encode_frame = frames.encode_frame
+_TYPE_BYTES = {cls: int(cls.TYPE) for cls in CATALOGUE.values()}
+"""int(message.TYPE) of the catalogue's own classes (an IntEnum's int() is slow-ish)."""
+
+
 class Packet(NamedTuple):
     """A decoded message with the header fields the link needs."""
 
@@ -53,10 +58,9 @@ class _CobsCrcDecoder(StreamDecoder):
         self._frames = frames.FrameDecoder(PAYLOAD_SIZES, version)
 
     def feed(self, data: bytes) -> List[Packet]:
-        out = []
-        for f in self._frames.feed(data):
-            out.append(Packet(f.address, f.sequence, CATALOGUE[f.msg_type].unpack(f.payload)))
-        return out
+        catalogue = CATALOGUE
+        return [Packet(f[1], f[3], catalogue[f[2]].unpack(f[4]))  # address, sequence, type, payload
+                for f in self._frames.feed(data)]
 
     def error_counts(self) -> Dict[str, int]:
         return self._frames.errors.as_dict()
@@ -79,8 +83,11 @@ class CobsCrcCodec(Codec):
         self.version = version
 
     def encode(self, address: int, sequence: int, message: object) -> bytes:
-        return frames.encode_frame(address, int(message.TYPE), sequence,  # type: ignore[attr-defined]
-                                   message.pack(), self.version)  # type: ignore[attr-defined]
+        msg_type = _TYPE_BYTES.get(type(message))
+        if msg_type is None:
+            msg_type = int(message.TYPE)  # type: ignore[attr-defined]
+        return _encode_frame(address, msg_type, sequence,
+                             message.pack(), self.version)  # type: ignore[attr-defined]
 
     def decoder(self) -> StreamDecoder:
         return _CobsCrcDecoder(self.version)

@@ -69,10 +69,8 @@ def cobs_decode(data: bytes) -> Optional[bytes]:
     buf = bytearray(data)
     n = len(buf)
     i = 0
-    while i < n:
+    while i < n:  # no code byte is 0: data holds none
         code = buf[i]
-        if code == 0:
-            return None
         buf[i] = 0
         i += code
     if i != n or n == 0:
@@ -109,19 +107,37 @@ class Frame(NamedTuple):
     payload: bytes
 
 
+_crc_hqx = binascii.crc_hqx
+_HEADER_PACK = HEADER.pack
+_HEADER_UNPACK_FROM = HEADER.unpack_from
+_CRC_PACK = CRC.pack
+_CRC_SIZE = CRC.size
+_HEADER_SIZE = HEADER.size
+
+
 def encode_frame(address: int, msg_type: int, sequence: int, payload: bytes,
                  version: int = PROTOCOL_VERSION) -> bytes:
     """The bytes on the wire for one frame (delimiter included)."""
-    if not all(isinstance(b, int) and not isinstance(b, bool) and 0 <= b <= 255
-               for b in (address, msg_type, version)) or not isinstance(sequence, int):
-        raise FrameError("frame header: expected bytes, got address=%r type=%r version=%r "
-                         "(and an integer sequence, got %r)" % (address, msg_type, version, sequence))
-    body = HEADER.pack(version, address, msg_type, sequence & 0xFFFF) + payload
-    if len(body) + CRC.size > MAX_BODY:
+    if not (type(address) is int and type(msg_type) is int and type(version) is int
+            and type(sequence) is int and 0 <= address <= 255 and 0 <= msg_type <= 255
+            and 0 <= version <= 255):  # the common case, plainly valid; else the full check
+        if not all(isinstance(b, int) and not isinstance(b, bool) and 0 <= b <= 255
+                   for b in (address, msg_type, version)) or not isinstance(sequence, int):
+            raise FrameError("frame header: expected bytes, got address=%r type=%r version=%r "
+                             "(and an integer sequence, got %r)"
+                             % (address, msg_type, version, sequence))
+    body = _HEADER_PACK(version, address, msg_type, sequence & 0xFFFF) + payload
+    if len(body) + _CRC_SIZE > MAX_BODY:
         raise FrameError("frame: expected a body of at most %d bytes, got %d"
-                         % (MAX_BODY, len(body) + CRC.size))
-    body += CRC.pack(crc16(body))
-    return cobs_encode(body) + DELIMITER
+                         % (MAX_BODY, len(body) + _CRC_SIZE))
+    body += _CRC_PACK(_crc_hqx(body, 0xFFFF))
+    # cobs_encode (the body is shorter than 254 bytes here), then the delimiter
+    out = bytearray()
+    for run in body.split(b"\x00"):
+        out.append(len(run) + 1)
+        out += run
+    out.append(0)
+    return bytes(out)
 
 
 class FrameDecoder:
@@ -149,8 +165,16 @@ class FrameDecoder:
         self._last_sequence.clear()
 
     def feed(self, data: bytes) -> List[Frame]:
-        if not isinstance(data, bytes):
+        if type(data) is not bytes:
             data = bytes(data)
+        if not self._buffer and not self._overflow:
+            # the common case: whole frames, nothing pending (the loop below, unrolled)
+            end = data.find(0)
+            if end >= 0 and end == len(data) - 1:
+                if end == 0:
+                    return []
+                frame = self._decode(data[:end])
+                return [] if frame is None else [frame]
         out = []  # type: List[Frame]
         start = 0
         while True:
@@ -181,20 +205,33 @@ class FrameDecoder:
         return out
 
     def _decode(self, chunk: bytes) -> Optional[Frame]:
-        if len(chunk) > MAX_FRAME - 1:
+        n = len(chunk)
+        if n > MAX_FRAME - 1:
             self.errors.length += 1
             return None
-        body = cobs_decode(chunk)
-        if body is None:
+        # cobs_decode, inline: without a 0x00 in the chunk no code byte is 0
+        if n == 0 or 0 in chunk:
             self.errors.framing += 1
             return None
-        if len(body) < OVERHEAD:
+        buf = bytearray(chunk)
+        i = 0
+        while i < n:
+            code = buf[i]
+            buf[i] = 0
+            i += code
+        if i != n:
+            self.errors.framing += 1
+            return None
+        del buf[0]
+        body = bytes(buf)
+        nb = n - 1
+        if nb < OVERHEAD:
             self.errors.length += 1
             return None
-        if crc16(body[:-2]) != CRC.unpack_from(body, len(body) - 2)[0]:
+        if _crc_hqx(body[:-2], 0xFFFF) != body[nb - 2] | (body[nb - 1] << 8):
             self.errors.crc += 1
             return None
-        version, address, msg_type, sequence = HEADER.unpack_from(body, 0)
+        version, address, msg_type, sequence = _HEADER_UNPACK_FROM(body, 0)
         if version != self.version:
             self.errors.version += 1
             self.versions_seen[version] = self.versions_seen.get(version, 0) + 1
@@ -213,4 +250,4 @@ class FrameDecoder:
                 self.errors.sequence_gap += gap
         self._last_sequence[address] = sequence
         self.frames += 1
-        return Frame(version, address, msg_type, sequence, body[HEADER.size:-2])
+        return Frame(version, address, msg_type, sequence, body[_HEADER_SIZE:-2])

@@ -108,22 +108,6 @@ _U23 = (1 << 23) - 1
 _U12 = (1 << 12) - 1
 
 
-def _ints_in(values, mask: int) -> bool:
-    """All plain ints (not bool) in 0..mask: what _u accepts without a question."""
-    for v in values:
-        if type(v) is not int or not 0 <= v <= mask:
-            return False
-    return True
-
-
-def _floats_ok(values) -> bool:
-    """All plain floats, finite and within float32's range: what _finite accepts as is."""
-    for v in values:
-        if type(v) is not float or not -_F32_MAX <= v <= _F32_MAX:  # False for nan
-            return False
-    return True
-
-
 class _Empty:
     """A message without payload (identify, polls)."""
 
@@ -189,16 +173,24 @@ class DeltaCommand:
     LAYOUT = struct.Struct("<BB3f")
 
     def pack(self) -> bytes:
-        tq = self.torques
-        if type(tq) is tuple and len(tq) == 3 and _floats_ok(tq) \
-                and _ints_in((self.mode, self.flags), 0xFF):  # fast path: nothing to check
-            return self.LAYOUT.pack(self.mode, self.flags, *tq)
+        tq, mode, flags = self.torques, self.mode, self.flags
+        if type(tq) is tuple and len(tq) == 3 and type(mode) is int and type(flags) is int \
+                and 0 <= mode <= 0xFF and 0 <= flags <= 0xFF:  # fast path: nothing to check
+            t0, t1, t2 = tq
+            if (type(t0) is float and type(t1) is float and type(t2) is float
+                    and -_F32_MAX <= t0 <= _F32_MAX and -_F32_MAX <= t1 <= _F32_MAX
+                    and -_F32_MAX <= t2 <= _F32_MAX):  # False for nan
+                return _COMMAND_PACK(mode, flags, t0, t1, t2)
         return self.LAYOUT.pack(_u(self.mode, 0xFF, "mode"), _u(self.flags, 0xFF, "flags"),
                                 *_finite(self.torques, 3, "torques"))
 
     @classmethod
     def unpack(cls, payload: bytes) -> "DeltaCommand":
         mode, flags, t1, t2, t3 = cls.LAYOUT.unpack(payload)
+        if cls is DeltaCommand:  # the dataclass __init__'s result, without its setattr calls
+            obj = _new(cls)
+            obj.__dict__.update(mode=mode, torques=(t1, t2, t3), flags=flags)
+            return obj
         return cls(mode, (t1, t2, t3), flags)
 
 
@@ -249,14 +241,28 @@ class DeltaTelemetry:
         # within float32's range; anything else goes through the checks below (same errors)
         prox, act, gim, tq = (self.proximal_ticks, self.actuator_ticks, self.gimbal_ticks,
                               self.joint_torques)
+        status, applied, fw_time, poll = (self.status, self.applied_sequence,
+                                          self.firmware_time_us, self.poll_sequence)
         if (type(prox) is tuple and type(act) is tuple and type(gim) is tuple
                 and type(tq) is tuple and len(prox) == 3 and len(act) == 3 and len(gim) == 3
-                and len(tq) == 3 and _ints_in(prox, _U23) and _ints_in(act, _U23)
-                and _ints_in(gim, _U12) and _ints_in((self.status, self.applied_sequence,
-                                                      self.poll_sequence), _U16)
-                and _ints_in((self.firmware_time_us,), _U32) and _floats_ok(tq)):
-            return self.LAYOUT.pack(*prox, *act, *gim, *tq, self.status, self.applied_sequence,
-                                    self.firmware_time_us, self.poll_sequence)
+                and len(tq) == 3 and type(status) is int and type(applied) is int
+                and type(fw_time) is int and type(poll) is int and 0 <= status <= _U16
+                and 0 <= applied <= _U16 and 0 <= poll <= _U16 and 0 <= fw_time <= _U32):
+            p0, p1, p2 = prox
+            a0, a1, a2 = act
+            g0, g1, g2 = gim
+            t0, t1, t2 = tq
+            if (type(p0) is int and type(p1) is int and type(p2) is int
+                    and type(a0) is int and type(a1) is int and type(a2) is int
+                    and type(g0) is int and type(g1) is int and type(g2) is int
+                    and type(t0) is float and type(t1) is float and type(t2) is float
+                    and 0 <= p0 <= _U23 and 0 <= p1 <= _U23 and 0 <= p2 <= _U23
+                    and 0 <= a0 <= _U23 and 0 <= a1 <= _U23 and 0 <= a2 <= _U23
+                    and 0 <= g0 <= _U12 and 0 <= g1 <= _U12 and 0 <= g2 <= _U12
+                    and -_F32_MAX <= t0 <= _F32_MAX and -_F32_MAX <= t1 <= _F32_MAX
+                    and -_F32_MAX <= t2 <= _F32_MAX):  # False for nan
+                return _TELEMETRY_PACK(p0, p1, p2, a0, a1, a2, g0, g1, g2, t0, t1, t2,
+                                       status, applied, fw_time, poll)
         return self.LAYOUT.pack(
             *[_u(t, (1 << 23) - 1, "proximal_ticks") for t in self.proximal_ticks],
             *[_u(t, (1 << 23) - 1, "actuator_ticks") for t in self.actuator_ticks],
@@ -269,6 +275,13 @@ class DeltaTelemetry:
     @classmethod
     def unpack(cls, payload: bytes) -> "DeltaTelemetry":
         v = cls.LAYOUT.unpack(payload)
+        if cls is DeltaTelemetry:  # the dataclass __init__'s result, without its setattr calls
+            obj = _new(cls)
+            obj.__dict__.update(proximal_ticks=v[0:3], actuator_ticks=v[3:6],
+                                gimbal_ticks=v[6:9], joint_torques=v[9:12], status=v[12],
+                                applied_sequence=v[13], firmware_time_us=v[14],
+                                poll_sequence=v[15])
+            return obj
         return cls(v[0:3], v[3:6], v[6:9], v[9:12], v[12], v[13], v[14], v[15])
 
     def to_state(self, calibration: DeltaCalibration = DeltaCalibration()) -> DeltaState:
@@ -277,6 +290,44 @@ class DeltaTelemetry:
         Ticks beyond an encoder's range (the frame passed its CRC but the firmware misbehaved)
         raise omnid.model.sea.EncoderError, which callers treat like a lost reply.
         """
+        fast = _calibration_constants(calibration)
+        if fast is not None:
+            (modulus, half, scale, pz0, pz1, pz2, az0, az1, az2, dz0, dz1, dz2,
+             gmodulus, ghalf, gscale, gz0, gz1, gz2, k) = fast
+            p0, p1, p2 = self.proximal_ticks
+            a0, a1, a2 = self.actuator_ticks
+            g0, g1, g2 = self.gimbal_ticks
+            if (type(p0) is int and type(p1) is int and type(p2) is int
+                    and type(a0) is int and type(a1) is int and type(a2) is int
+                    and type(g0) is int and type(g1) is int and type(g2) is int
+                    and 0 <= p0 < modulus and 0 <= p1 < modulus and 0 <= p2 < modulus
+                    and 0 <= a0 < modulus and 0 <= a1 < modulus and 0 <= a2 < modulus
+                    and 0 <= g0 < gmodulus and 0 <= g1 < gmodulus and 0 <= g2 < gmodulus):
+                # exactly omnid.model.sea's scalar paths (ticks_to_radians3,
+                # spring_torques_from_ticks3): the same operations in the same order
+                status = self.status
+                member = _STATUS_MEMBERS.get(status) if type(status) is int else None
+                if member is None:
+                    member = DeltaStatus(status)
+                state = _new(DeltaState)
+                state.__dict__.update(
+                    proximal_angles=_array([float((p0 - pz0 + half) % modulus - half) * scale,
+                                            float((p1 - pz1 + half) % modulus - half) * scale,
+                                            float((p2 - pz2 + half) % modulus - half) * scale]),
+                    actuator_angles=_array([float((a0 - az0 + half) % modulus - half) * scale,
+                                            float((a1 - az1 + half) % modulus - half) * scale,
+                                            float((a2 - az2 + half) % modulus - half) * scale]),
+                    gimbal_angles=_array([float((g0 - gz0 + ghalf) % gmodulus - ghalf) * gscale,
+                                          float((g1 - gz1 + ghalf) % gmodulus - ghalf) * gscale,
+                                          float((g2 - gz2 + ghalf) % gmodulus - ghalf) * gscale]),
+                    spring_torques=_array([
+                        k * (float((a0 - p0 - dz0 + half) % modulus - half) * scale),
+                        k * (float((a1 - p1 - dz1 + half) % modulus - half) * scale),
+                        k * (float((a2 - p2 - dz2 + half) % modulus - half) * scale)]),
+                    joint_torques=_array(self.joint_torques, dtype=float),
+                    status=member, applied_sequence=self.applied_sequence,
+                    firmware_time=self.firmware_time_us * 1e-6)
+                return state
         bits = calibration.spring.encoder_bits
         # per joint in Python ints and floats (omnid.model.sea's scalar paths: the same results
         # and, through their fallback to the array functions, the same EncoderErrors)
@@ -369,6 +420,85 @@ class BaseTelemetry:
         return BaseState(tuple(self.wheel_ticks), angles, np.array(self.wheel_speeds, dtype=float),
                          BaseStatus(self.status), self.applied_sequence,
                          self.firmware_time_us * 1e-6)
+
+
+_new = object.__new__
+_array = np.array
+_COMMAND_PACK = DeltaCommand.LAYOUT.pack
+_TELEMETRY_PACK = DeltaTelemetry.LAYOUT.pack
+for _cls in (DeltaCommand, DeltaTelemetry, DeltaState):
+    # the fast constructions above fill __dict__ as the dataclass __init__ would: only valid
+    # while the class has no __post_init__ and no __slots__
+    assert not hasattr(_cls, "__post_init__") and "__slots__" not in _cls.__dict__, _cls
+del _cls
+
+
+class _StatusMembers(dict):
+    """DeltaStatus(v) by plain int v, built once per value (IntFlag's constructor is slow; it
+    caches its members itself, so this returns the very objects it would)."""
+
+    def __missing__(self, value: int) -> DeltaStatus:
+        member = DeltaStatus(value)
+        if len(self) < 1024:
+            self[value] = member
+        return member
+
+    def get(self, value, default=None):  # type: ignore[override]
+        try:
+            return self[value]
+        except ValueError:  # a value DeltaStatus refuses: let the caller raise it
+            return default
+
+
+_STATUS_MEMBERS = _StatusMembers()
+
+
+def _bits_ok(bits) -> bool:
+    return type(bits) is int and 1 <= bits <= 32
+
+
+def _zeros_ok(zeros, modulus: int) -> bool:
+    if type(zeros) is not tuple or len(zeros) != 3:
+        return False
+    a, b, c = zeros
+    return (type(a) is int and type(b) is int and type(c) is int
+            and 0 <= a < modulus and 0 <= b < modulus and 0 <= c < modulus)
+
+
+_CALIBRATIONS = {}  # type: Dict[int, Tuple[DeltaCalibration, object]]
+
+
+def _calibration_constants(calibration: DeltaCalibration):
+    """The fast to_state's constants for ``calibration``, or None to take the general path.
+
+    Only for calibrations whose parts are immutable (tuples of plain ints, SeaParameters): the
+    constants are then computed once per calibration object (kept alive by the cache, so its id
+    is not reused while cached).
+    """
+    entry = _CALIBRATIONS.get(id(calibration))
+    if entry is not None and entry[0] is calibration:
+        return entry[1]
+    constants = None
+    if type(calibration) is DeltaCalibration:
+        spring = calibration.spring
+        bits = spring.encoder_bits if type(spring) is sea.SeaParameters else None
+        gbits = calibration.gimbal_bits
+        if _bits_ok(bits) and _bits_ok(gbits):
+            modulus = 1 << bits
+            gmodulus = 1 << gbits
+            pz, az, gz = (calibration.proximal_zero, calibration.actuator_zero,
+                          calibration.gimbal_zero)
+            if _zeros_ok(pz, modulus) and _zeros_ok(az, modulus) and _zeros_ok(gz, gmodulus):
+                k = spring.stiffness
+                constants = (modulus, modulus >> 1, sea._TWO_PI / float(modulus),
+                             pz[0], pz[1], pz[2], az[0], az[1], az[2],
+                             az[0] - pz[0], az[1] - pz[1], az[2] - pz[2],
+                             gmodulus, gmodulus >> 1, sea._TWO_PI / float(gmodulus),
+                             gz[0], gz[1], gz[2], k)
+    if len(_CALIBRATIONS) >= 64:
+        _CALIBRATIONS.clear()
+    _CALIBRATIONS[id(calibration)] = (calibration, constants)
+    return constants
 
 
 Message = object

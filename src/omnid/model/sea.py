@@ -168,16 +168,6 @@ def _tick_ok(t, bits: int) -> bool:
     return type(t) is int and 0 <= t < (1 << bits)
 
 
-def _ticks3_ok(ticks, bits: int) -> bool:
-    """Three plain ints (not bool) in [0, 2**bits)."""
-    if len(ticks) != 3:
-        return False
-    a, b, c = ticks
-    m = 1 << bits
-    return (type(a) is int and type(b) is int and type(c) is int
-            and 0 <= a < m and 0 <= b < m and 0 <= c < m)
-
-
 def _bits_ok(bits) -> bool:
     return type(bits) is int and 1 <= bits <= 32
 
@@ -194,33 +184,46 @@ def ticks_to_radians_scalar(ticks: int, bits: int, zero_ticks: int = 0,
         * (_TWO_PI / float(modulus))
 
 
-def _finite_floats3(values) -> bool:
-    a, b, c = values
-    return (type(a) is float and type(b) is float and type(c) is float
-            and math.isfinite(a) and math.isfinite(b) and math.isfinite(c))
-
+# (The checks below are inline, in this order: bits an int in 1..32 (_bits_ok), three plain
+# ints in [0, 2**bits), three finite plain floats; so
+# that anything unusual reaches the same fallback, or raises the same exception, as before.)
 
 def ticks_to_radians3(ticks: Sequence[int], bits: int, zero_ticks: Sequence[int]) -> list:
     """ticks_to_radians for three readings and three zeros (direction +1): three floats."""
-    if not (_bits_ok(bits) and _ticks3_ok(ticks, bits) and _ticks3_ok(zero_ticks, bits)):
-        return [float(v) for v in ticks_to_radians(np.asarray(ticks), bits,
-                                                   np.asarray(zero_ticks))]
-    modulus = 1 << bits
-    half = modulus >> 1
-    scale = _TWO_PI / float(modulus)
-    return [float((t - z + half) % modulus - half) * scale for t, z in zip(ticks, zero_ticks)]
+    if type(bits) is int and 1 <= bits <= 32 and len(ticks) == 3:
+        modulus = 1 << bits
+        t0, t1, t2 = ticks
+        if (type(t0) is int and type(t1) is int and type(t2) is int
+                and 0 <= t0 < modulus and 0 <= t1 < modulus and 0 <= t2 < modulus
+                and len(zero_ticks) == 3):
+            z0, z1, z2 = zero_ticks
+            if (type(z0) is int and type(z1) is int and type(z2) is int
+                    and 0 <= z0 < modulus and 0 <= z1 < modulus and 0 <= z2 < modulus):
+                half = modulus >> 1
+                scale = _TWO_PI / float(modulus)
+                return [float((t0 - z0 + half) % modulus - half) * scale,
+                        float((t1 - z1 + half) % modulus - half) * scale,
+                        float((t2 - z2 + half) % modulus - half) * scale]
+    return [float(v) for v in ticks_to_radians(np.asarray(ticks), bits, np.asarray(zero_ticks))]
 
 
 def radians_to_ticks3(angles: Sequence[float], bits: int, zero_ticks: Sequence[int]) -> list:
     """radians_to_ticks for three finite float angles and three int zeros: three ints."""
-    if not (_bits_ok(bits) and len(angles) == 3 and _ticks3_ok(zero_ticks, bits)
-            and _finite_floats3(angles)):
-        return [int(t) for t in radians_to_ticks(np.asarray(angles, dtype=float), bits,
-                                                 np.asarray(zero_ticks))]
-    modulus = 1 << bits
-    counts_per_rad = float(modulus)
-    return [(round(a * counts_per_rad / _TWO_PI) + z) % modulus
-            for a, z in zip(angles, zero_ticks)]
+    if type(bits) is int and 1 <= bits <= 32 and len(angles) == 3 and len(zero_ticks) == 3:
+        modulus = 1 << bits
+        z0, z1, z2 = zero_ticks
+        if (type(z0) is int and type(z1) is int and type(z2) is int
+                and 0 <= z0 < modulus and 0 <= z1 < modulus and 0 <= z2 < modulus):
+            a0, a1, a2 = angles
+            isfinite = math.isfinite
+            if (type(a0) is float and type(a1) is float and type(a2) is float
+                    and isfinite(a0) and isfinite(a1) and isfinite(a2)):
+                counts_per_rad = float(modulus)
+                return [(round(a0 * counts_per_rad / _TWO_PI) + z0) % modulus,
+                        (round(a1 * counts_per_rad / _TWO_PI) + z1) % modulus,
+                        (round(a2 * counts_per_rad / _TWO_PI) + z2) % modulus]
+    return [int(t) for t in radians_to_ticks(np.asarray(angles, dtype=float), bits,
+                                             np.asarray(zero_ticks))]
 
 
 def spring_torques_from_ticks3(params: SeaParameters, actuator_ticks: Sequence[int],
@@ -228,15 +231,24 @@ def spring_torques_from_ticks3(params: SeaParameters, actuator_ticks: Sequence[i
                                zero_deflection_ticks: Sequence[int]) -> list:
     """spring_torque_from_ticks for three int readings per side and three int zeros: floats."""
     bits = params.encoder_bits
-    if not (_bits_ok(bits) and _ticks3_ok(actuator_ticks, bits)
-            and _ticks3_ok(proximal_ticks, bits) and len(zero_deflection_ticks) == 3
-            and all(type(z) is int for z in zero_deflection_ticks)):
-        return [float(v) for v in spring_torque_from_ticks(
-            params, np.asarray(actuator_ticks), np.asarray(proximal_ticks),
-            np.asarray(zero_deflection_ticks, dtype=np.int64))]
-    modulus = 1 << bits
-    half = modulus >> 1
-    scale = _TWO_PI / float(modulus)
-    k = params.stiffness
-    return [k * (float((a - p - z + half) % modulus - half) * scale)
-            for a, p, z in zip(actuator_ticks, proximal_ticks, zero_deflection_ticks)]
+    if type(bits) is int and 1 <= bits <= 32 and len(actuator_ticks) == 3:
+        modulus = 1 << bits
+        a0, a1, a2 = actuator_ticks
+        if (type(a0) is int and type(a1) is int and type(a2) is int
+                and 0 <= a0 < modulus and 0 <= a1 < modulus and 0 <= a2 < modulus
+                and len(proximal_ticks) == 3):
+            p0, p1, p2 = proximal_ticks
+            if (type(p0) is int and type(p1) is int and type(p2) is int
+                    and 0 <= p0 < modulus and 0 <= p1 < modulus and 0 <= p2 < modulus
+                    and len(zero_deflection_ticks) == 3):
+                z0, z1, z2 = zero_deflection_ticks
+                if type(z0) is int and type(z1) is int and type(z2) is int:
+                    half = modulus >> 1
+                    scale = _TWO_PI / float(modulus)
+                    k = params.stiffness
+                    return [k * (float((a0 - p0 - z0 + half) % modulus - half) * scale),
+                            k * (float((a1 - p1 - z1 + half) % modulus - half) * scale),
+                            k * (float((a2 - p2 - z2 + half) % modulus - half) * scale)]
+    return [float(v) for v in spring_torque_from_ticks(
+        params, np.asarray(actuator_ticks), np.asarray(proximal_ticks),
+        np.asarray(zero_deflection_ticks, dtype=np.int64))]

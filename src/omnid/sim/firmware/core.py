@@ -129,15 +129,18 @@ class FirmwareCore(abc.ABC):
             if target < self._tick:
                 raise FirmwareError("tick: expected >= the device's tick %d, got %d"
                                     % (self._tick, target))
+        step = self._step
         while self._tick < target:
-            self._tick += 1
-            if (self._last_valid_tick is not None and not self._watchdog_tripped
-                    and self._tick - self._last_valid_tick >= self.watchdog_ticks):
+            t = self._tick + 1
+            self._tick = t
+            last = self._last_valid_tick
+            if (last is not None and t - last >= self.watchdog_ticks
+                    and not self._watchdog_tripped):
                 self._watchdog_tripped = True
                 self.watchdog_latched = True
                 self._on_watchdog()
                 self._event(self.WATCHDOG_EVENT, "watchdog")
-            self._step(DT)
+            step(DT)
 
     # -- the UART -----------------------------------------------------------------------------
     def receive(self, data: bytes, tick: int) -> bytes:
@@ -148,13 +151,13 @@ class FirmwareCore(abc.ABC):
         """As receive, but one bytes object per reply frame (each ends with its 0x00)."""
         self.advance_to(tick)
         replies = []  # type: List[bytes]
-        for packet in self._decoder.feed(bytes(data)):
-            broadcast_identify = packet.address == BROADCAST and isinstance(packet.message, Identify)
-            if packet.address != self.address and not broadcast_identify:
+        for packet in self._decoder.feed(data if type(data) is bytes else bytes(data)):
+            message = packet.message
+            if packet.address != self.address and not (
+                    packet.address == BROADCAST and isinstance(message, Identify)):
                 self.ignored_frames += 1
                 continue
             self.frames_received += 1
-            message = packet.message
             if isinstance(message, Identify):
                 replies.append(self._send(self.identity))
             elif self.POLL is not None and isinstance(message, self.POLL):

@@ -19,6 +19,7 @@ A non-finite plant angle is a failed encoder read: the firmware brakes (event ("
 "encoder_fault")), reports ENCODER_FAULT and its last good readings, refuses RELEASE_BRAKES
 while the fault lasts, and leaves the plant unstepped until the readings are finite again.
 """
+import dataclasses
 import math
 from typing import List, Optional, Sequence, Tuple
 
@@ -189,8 +190,11 @@ class DeltaFirmware(FirmwareCore):
         """(theta (3,), alpha (3,)) rad from the plant as float lists, or None if a reading is
         not finite."""
         plant = self.plant
-        theta = plant.proximal_angles()
-        alpha = plant.gimbal_angles()
+        return self._readings(plant.proximal_angles(), plant.gimbal_angles())
+
+    @staticmethod
+    def _readings(theta, alpha) -> Optional[Tuple[List[float], List[float]]]:
+        """_read's conversion and check of what the plant returned."""
         theta, alpha = _list3(theta), _list3(alpha)
         isfinite = math.isfinite
         if not (isfinite(theta[0]) and isfinite(theta[1]) and isfinite(theta[2])
@@ -199,32 +203,47 @@ class DeltaFirmware(FirmwareCore):
         return theta, alpha
 
     def _step(self, dt: float) -> None:
-        readings = self._read()
-        if readings is None:  # an encoder read failed: brake, report, leave the plant alone
-            if not self.encoder_fault:
-                self.encoder_fault = True
-                self._set_mode(DeltaMode.BRAKE)
-                self._event("brake", "encoder_fault")
-            return
+        plant = self.plant
+        theta = plant.proximal_angles()
+        alpha = plant.gimbal_angles()
+        # _read, inline for the common case (lists of three floats, all finite; a finite sum
+        # means finite terms), else _read itself
+        readings = None
+        if type(theta) is list and type(alpha) is list and len(theta) == 3 and len(alpha) == 3:
+            t0, t1, t2 = theta
+            x0, x1, x2 = alpha
+            if (type(t0) is float and type(t1) is float and type(t2) is float
+                    and type(x0) is float and type(x1) is float and type(x2) is float):
+                total = t0 + t1 + t2 + x0 + x1 + x2
+                if total - total == 0.0:
+                    readings = ([t0, t1, t2], [x0, x1, x2])
+        if readings is None:
+            readings = self._readings(theta, alpha)
+            if readings is None:  # an encoder read failed: brake, report, leave the plant alone
+                if not self.encoder_fault:
+                    self.encoder_fault = True
+                    self._set_mode(_BRAKE)
+                    self._event("brake", "encoder_fault")
+                return
+            t0, t1, t2 = readings[0]
         self.encoder_fault = False
         self._last_readings = readings
-        theta = readings[0]
         res = self._resolution
-        t0, t1, t2 = theta
         q0, q1, q2 = round(t0 / res) * res, round(t1 / res) * res, round(t2 / res) * res
-        p0, p1, p2 = self._theta_q
-        # the encoder's velocity estimate
-        d0, d1, d2 = (q0 - p0) / dt, (q1 - p1) / dt, (q2 - p2) / dt
-        self._theta_q = [q0, q1, q2]
         mode = self._mode
         phi = self._phi
-        if mode is DeltaMode.BRAKE:
+        if mode is _BRAKE:
+            self._theta_q = [q0, q1, q2]
             self._phi_dot = [0.0, 0.0, 0.0]
         else:
+            p0, p1, p2 = self._theta_q
+            self._theta_q = [q0, q1, q2]
             a00, a01, a10, a11 = self._a
             f0, f1, f2 = phi
             v0, v1, v2 = self._phi_dot
-            if mode is DeltaMode.TORQUE:
+            if mode is _TORQUE:
+                # the encoder's velocity estimate
+                d0, d1, d2 = (q0 - p0) / dt, (q1 - p1) / dt, (q2 - p2) / dt
                 k = self.params.stiffness
                 ts = self._tau_set
                 g0, g1, g2 = q0 + ts[0] / k, q1 + ts[1] / k, q2 + ts[2] / k
@@ -240,20 +259,21 @@ class DeltaFirmware(FirmwareCore):
                              d2 + a10 * e2 + a11 * v2]
         k = self.params.stiffness
         torques = [k * (phi[0] - t0), k * (phi[1] - t1), k * (phi[2] - t2)]
-        if getattr(self.plant, "FLOAT_LISTS", False):
-            self.plant.step(dt, torques)
+        if getattr(plant, "FLOAT_LISTS", False):
+            plant.step(dt, torques)
         else:
-            self.plant.step(dt, np.array(torques))
+            plant.step(dt, np.array(torques))
 
     def _on_watchdog(self) -> None:
         self._set_mode(DeltaMode.BRAKE)
 
     def _set_mode(self, mode: DeltaMode) -> None:
-        if mode == DeltaMode.HOLD and self._mode != DeltaMode.HOLD:
+        if mode == _HOLD and self._mode != _HOLD:
             self._phi_hold = list(self._phi)
-        if mode == DeltaMode.BRAKE:
+        if mode == _BRAKE:
             self._phi_dot = [0.0, 0.0, 0.0]
-        self._mode = DeltaMode(mode)  # a member, so that _step may compare by identity
+        member = _mode_member(mode)
+        self._mode = member  # a member, so that _step may compare by identity
 
     # -- commands and telemetry -----------------------------------------------------------------
     def _valid(self, command: DeltaCommand) -> bool:
@@ -261,11 +281,19 @@ class DeltaFirmware(FirmwareCore):
             known = command.mode in _MODE_VALUES
         except TypeError:  # unhashable: not equal to any mode either
             known = False
-        return known and all(math.isfinite(t) for t in command.torques)
+        if not known:
+            return False
+        torques = command.torques
+        if type(torques) is tuple and len(torques) == 3:
+            t0, t1, t2 = torques
+            if type(t0) is float and type(t1) is float and type(t2) is float:
+                isfinite = math.isfinite
+                return isfinite(t0) and isfinite(t1) and isfinite(t2)
+        return all(math.isfinite(t) for t in torques)
 
     def _apply(self, command: DeltaCommand, release: bool) -> bool:
-        mode = DeltaMode(command.mode)
-        if mode == DeltaMode.TORQUE:
+        mode = _mode_member(command.mode)
+        if mode == _TORQUE:
             limit = self.params.torque_limit
             clamped = []
             for t in command.torques:
@@ -275,11 +303,11 @@ class DeltaFirmware(FirmwareCore):
                     self.torque_limited = True
                 clamped.append(float(c))
             self._tau_set = clamped
-        braked = self._mode == DeltaMode.BRAKE
+        braked = self._mode == _BRAKE
         if braked and (not release or self.encoder_fault):
             return False  # applied as brake: the brakes stay on
         self._set_mode(mode)
-        return braked and mode != DeltaMode.BRAKE
+        return braked and mode != _BRAKE
 
     def _telemetry(self) -> DeltaTelemetry:
         bits = self.params.encoder_bits
@@ -293,20 +321,46 @@ class DeltaFirmware(FirmwareCore):
             else self.actuator_zero
         gz = self.gimbal_zero.tolist() if hasattr(self.gimbal_zero, "tolist") \
             else self.gimbal_zero
+        fast = _telemetry_ticks(theta, self._phi, alpha, bits, self.gimbal_bits, pz, az, gz,
+                                self.params.stiffness)
+        if fast is not None:
+            return _telemetry_message(fast[0], fast[1], fast[2], fast[3], self._status_bits(),
+                                      self.applied_sequence, self.firmware_time_us,
+                                      self._poll_sequence)
         prox = sea.radians_to_ticks3(theta, bits, pz)
         act = sea.radians_to_ticks3(self._phi, bits, az)
         gim = sea.radians_to_ticks3(alpha, self.gimbal_bits, gz)
-        tau = sea.spring_torques_from_ticks3(self.params, act, prox,
-                                             [int(a) - int(p) for a, p in zip(az, pz)])
-        return DeltaTelemetry(tuple(prox), tuple(act), tuple(gim), tuple(tau),
-                              self._status_bits(), self.applied_sequence, self.firmware_time_us,
-                              self._poll_sequence)
+        if type(az) is list and type(pz) is list and len(az) == 3 and len(pz) == 3:
+            a0, a1, a2 = az
+            p0, p1, p2 = pz
+            zero_deflection = [int(a0) - int(p0), int(a1) - int(p1), int(a2) - int(p2)]
+        else:
+            zero_deflection = [int(a) - int(p) for a, p in zip(az, pz)]
+        tau = sea.spring_torques_from_ticks3(self.params, act, prox, zero_deflection)
+        return _telemetry_message(tuple(prox), tuple(act), tuple(gim), tuple(tau),
+                                  self._status_bits(), self.applied_sequence,
+                                  self.firmware_time_us, self._poll_sequence)
 
     def _after_telemetry(self) -> None:
         self.torque_limited = False
 
 
 _MODE_VALUES = frozenset(m.value for m in DeltaMode)
+_MODE_MEMBERS = {m.value: m for m in DeltaMode}
+
+
+def _mode_member(mode) -> DeltaMode:
+    """DeltaMode(mode): the member by a dict look-up when mode is a plain int or a member."""
+    if type(mode) is int or type(mode) is DeltaMode:
+        member = _MODE_MEMBERS.get(mode)
+        if member is not None:
+            return member
+    return DeltaMode(mode)
+
+
+_BRAKE = DeltaMode.BRAKE
+_TORQUE = DeltaMode.TORQUE
+_HOLD = DeltaMode.HOLD
 _BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
 _HOLDING = int(DeltaStatus.HOLDING)
 _TORQUE_ACTIVE = int(DeltaStatus.TORQUE_ACTIVE)
@@ -314,6 +368,73 @@ _ENCODER_FAULT = int(DeltaStatus.ENCODER_FAULT)
 _TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
 _WATCHDOG = int(DeltaStatus.WATCHDOG)
 _COMMAND_REJECTED = int(DeltaStatus.COMMAND_REJECTED)
+
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _telemetry_ticks(theta, phi, alpha, bits, gimbal_bits, pz, az, gz, stiffness):
+    """(prox, act, gim, tau) tuples exactly as _telemetry's calls of omnid.model.sea's scalar
+    paths compute them, for the case in which all of them take their fast path (three finite
+    floats per angle, three in-range int zeros, valid bit counts); else None."""
+    if not (type(bits) is int and 1 <= bits <= 32 and type(gimbal_bits) is int
+            and 1 <= gimbal_bits <= 32 and type(theta) is list and type(phi) is list
+            and type(alpha) is list and len(theta) == 3 and len(phi) == 3 and len(alpha) == 3
+            and type(pz) is list and type(az) is list and type(gz) is list
+            and len(pz) == 3 and len(az) == 3 and len(gz) == 3):
+        return None
+    t0, t1, t2 = theta
+    f0, f1, f2 = phi
+    x0, x1, x2 = alpha
+    if not (type(t0) is float and type(t1) is float and type(t2) is float
+            and type(f0) is float and type(f1) is float and type(f2) is float
+            and type(x0) is float and type(x1) is float and type(x2) is float):
+        return None
+    total = t0 + t1 + t2 + f0 + f1 + f2 + x0 + x1 + x2
+    if total - total != 0.0:  # some angle not finite (or just a huge sum): the general path
+        return None
+    m = 1 << bits
+    gm = 1 << gimbal_bits
+    pz0, pz1, pz2 = pz
+    az0, az1, az2 = az
+    gz0, gz1, gz2 = gz
+    if not (type(pz0) is int and type(pz1) is int and type(pz2) is int
+            and type(az0) is int and type(az1) is int and type(az2) is int
+            and type(gz0) is int and type(gz1) is int and type(gz2) is int
+            and 0 <= pz0 < m and 0 <= pz1 < m and 0 <= pz2 < m
+            and 0 <= az0 < m and 0 <= az1 < m and 0 <= az2 < m
+            and 0 <= gz0 < gm and 0 <= gz1 < gm and 0 <= gz2 < gm):
+        return None
+    cpr = float(m)
+    p0 = (round(t0 * cpr / _TWO_PI) + pz0) % m
+    p1 = (round(t1 * cpr / _TWO_PI) + pz1) % m
+    p2 = (round(t2 * cpr / _TWO_PI) + pz2) % m
+    a0 = (round(f0 * cpr / _TWO_PI) + az0) % m
+    a1 = (round(f1 * cpr / _TWO_PI) + az1) % m
+    a2 = (round(f2 * cpr / _TWO_PI) + az2) % m
+    gcpr = float(gm)
+    gim = ((round(x0 * gcpr / _TWO_PI) + gz0) % gm, (round(x1 * gcpr / _TWO_PI) + gz1) % gm,
+           (round(x2 * gcpr / _TWO_PI) + gz2) % gm)
+    half = m >> 1
+    scale = _TWO_PI / float(m)
+    k = stiffness
+    tau = (k * (float((a0 - p0 - (az0 - pz0) + half) % m - half) * scale),
+           k * (float((a1 - p1 - (az1 - pz1) + half) % m - half) * scale),
+           k * (float((a2 - p2 - (az2 - pz2) + half) % m - half) * scale))
+    return (p0, p1, p2), (a0, a1, a2), gim, tau
+
+
+def _telemetry_message(*fields) -> DeltaTelemetry:
+    """DeltaTelemetry(*fields), without the frozen dataclass __init__'s setattr calls (the
+    fields are what _telemetry computed: plain ints and floats, three-tuples)."""
+    telemetry = _new(DeltaTelemetry)
+    telemetry.__dict__.update(zip(_TELEMETRY_FIELDS, fields))
+    return telemetry
+
+
+_new = object.__new__
+_TELEMETRY_FIELDS = tuple(f.name for f in dataclasses.fields(DeltaTelemetry))
+assert not hasattr(DeltaTelemetry, "__post_init__") and "__slots__" not in DeltaTelemetry.__dict__
 
 
 def _list3(values) -> List[float]:
