@@ -233,3 +233,29 @@ def test_port_options_on_a_pty(link_dir):
         # The kernel's RS-485 mode needs a UART that has it: a pty does not, and says so.
         with pytest.raises(LinkError, match="%s: cannot open: .*RS485" % path):
             delta_link(path, rs485=True).open()
+
+
+def test_a_write_that_went_through_is_not_a_timeout_however_late_the_thread_runs():
+    # pyserial's write raises "Write timeout" after a complete write whenever its thread was
+    # descheduled for write_timeout; ours asks the clock only while bytes are left to write.
+    import pty
+    import tty
+
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    late = iter(range(0, 10 ** 6, 1))  # every clock reading a second after the last
+    try:
+        link = SerialLink(LinkConfig(port=os.ttyname(slave), address=0x10, kind=DeviceKind.DELTA),
+                          clock=lambda: float(next(late)))
+        link.open()
+        seq = link.send(DeltaCommand(DeltaMode.HOLD))
+        assert seq == 0 and link.stats.snapshot()["frames_out"] == 1
+        assert os.read(master, 256).endswith(b"\x00")  # the whole frame, delimiter included
+        # a reader that never drains: the pty fills, then the deadline holds (a clock in s)
+        with pytest.raises(LinkError):
+            for _ in range(100000):
+                link.send(DeltaCommand(DeltaMode.HOLD))
+        assert link.stats.snapshot()["disconnects"] == 1
+    finally:
+        os.close(master)
+        os.close(slave)

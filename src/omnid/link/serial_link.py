@@ -10,6 +10,7 @@ emulators (through its stable link such as ``/tmp/omnid/omnid1/delta``), or an U
 that noticed; the owner closes the link and calls :meth:`open` again later.
 """
 import collections
+import os
 import select
 import threading
 import time
@@ -199,6 +200,32 @@ class SerialLink:
         return LinkDown("%s: %s failed: %s" % (self.config.port, what, error))
 
     # -- frames ---------------------------------------------------------------------------------
+    def _write(self, data: bytes) -> None:
+        """Write all of ``data`` within write_timeout.  On a real port (a tty or pty: pyserial's
+        posix Serial, whose descriptor is non-blocking) the write loop is ours: pyserial's own
+        raises "Write timeout" after a write that went through whenever its thread was kept
+        off the CPU for write_timeout (5 ms is one GIL switch interval), which read as a lost
+        link under load.  Other ports (URLs such as loop://) use pyserial's write."""
+        port = self._port
+        if not isinstance(port, serial.Serial):
+            port.write(data)  # type: ignore[union-attr]
+            return
+        fd = port.fileno()
+        deadline = self.clock() + self.config.write_timeout
+        view = memoryview(data)
+        while True:
+            try:
+                view = view[os.write(fd, view):]
+            except BlockingIOError:
+                pass
+            if not view:
+                return
+            remaining = deadline - self.clock()
+            if remaining <= 0.0:
+                raise serial.SerialTimeoutException("Write timeout (%d of %d bytes unsent)"
+                                                    % (len(view), len(data)))
+            select.select([], [fd], [], remaining)
+
     def send(self, message: object) -> int:
         """Encode and write one message; returns its sequence number."""
         if self._port is None:
@@ -207,7 +234,7 @@ class SerialLink:
         self._sequence = (self._sequence + 1) & 0xFFFF
         data = self.codec.encode(self.config.address, seq, message)
         try:
-            self._port.write(data)
+            self._write(data)
         except (serial.SerialException, serial.SerialTimeoutException, OSError) as e:
             raise self._lost("write", e)
         self.stats.update(frames_out=1, bytes_out=len(data))
@@ -297,7 +324,7 @@ class SerialLink:
         seq = self._sequence
         self._sequence = (seq + 1) & 0xFFFF
         try:
-            self._port.write(self.codec.encode(BROADCAST, seq, Identify()))  # type: ignore[union-attr]
+            self._write(self.codec.encode(BROADCAST, seq, Identify()))
         except (serial.SerialException, OSError) as e:
             raise self._lost("write", e)
         deadline = sent_at + self.config.handshake_timeout
