@@ -58,3 +58,37 @@ def test_float_start_up_goes_through_the_link():
         assert link.firmware.frames_received == 2 * 101  # a poll and a command per tick
         assert link.firmware.rx_errors() == {k: 0 for k in link.firmware.rx_errors()}
         assert link.decoder.error_counts() == {k: 0 for k in link.decoder.error_counts()}
+
+
+def test_bases_run_through_their_firmware_and_odometry_over_reports_by_the_slip():
+    from omnid.sim import scenarios
+    spec = scenarios.load_spec("walk_the_dog")
+    cfg = CFG
+    sim = build_team(cfg, None, PAPER)
+    slip = PAPER.robot(0).wheel_slip
+    assert 0.0 < slip < 0.03
+    # braked: the host commands stop, the base firmware reports it, nothing moves
+    sim.run(0.2)
+    base = sim.bases[0]
+    assert base.firmware.stopped and base.firmware.frames_received == 2 * 20
+    assert base.decoder.error_counts() == {k: 0 for k in base.decoder.error_counts()}
+    assert (base.odom.x, base.odom.y) == (0.0, 0.0)
+    # walk the dog: the base follows the wrist; its odometry integrates the wheel encoders
+    m = scenarios.walk_the_dog(spec, None, None, None)
+    assert m["base_travel_m"][0] > 0.95
+    # a steady twist on a bare team: the truth moves (1 - slip) of what the wheels report
+    sim = build_team(cfg, None, PAPER)
+    robot = sim.physics.robots[0]
+    x0 = robot.x
+    for _ in range(200):  # 2 s at 0.2 m/s forward, past the wheels' 0.1 s lag
+        sim.bases[0].drive(sim.tick, (0.2, 0.0, 0.0))
+        for _ in range(8):
+            sim.tick += 1
+            sim.bases[0].firmware.advance_to(sim.tick)
+            sim.physics.step()
+    sim.bases[0].drive(sim.tick, None)  # a last poll: odometry up to now (then stop)
+    travelled = robot.x - x0
+    odom = sim.bases[0].odom.x
+    assert travelled == pytest.approx((1.0 - slip) * odom, rel=1e-3)
+    assert odom == pytest.approx(0.2 * (2.0 - 0.097), rel=0.02)  # less the lag's 0.1 s
+    assert sim.bases[0].odom_twist[0] == pytest.approx(0.2, rel=1e-3)

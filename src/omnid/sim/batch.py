@@ -87,7 +87,8 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
             tau = joint_torques_for(cfg.delta, s.masses, s.theta, s.wrist, f.tolist())
             phis.append([s.theta[k] + ((1.0 + s.torque_gain_error[k]) * tau[k] + s.torque_bias[k])
                          / cfg.sea.stiffness for k in range(3)])
-    return TeamSim(cfg, payload, physics, phis, control, recenter)
+    return TeamSim(cfg, payload, physics, phis, control, recenter,
+                   [s_ for s_ in (errors.robot(i).wheel_slip for i in range(n))])
 
 
 def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity: bool,
@@ -107,7 +108,7 @@ def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity
     tau = joint_torques_for(cfg.delta, state.masses, state.theta, state.wrist, [0.0, 0.0, 0.0])
     phi = [state.theta[k] + ((1.0 + state.torque_gain_error[k]) * tau[k] + state.torque_bias[k])
            / cfg.sea.stiffness for k in range(3)]
-    return TeamSim(cfg, None, physics, [phi], control, recenter)
+    return TeamSim(cfg, None, physics, [phi], control, recenter, [e.wheel_slip])
 
 
 def tilt_deg(R, R0) -> float:

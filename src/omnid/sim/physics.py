@@ -21,7 +21,8 @@ Per robot also: wrist friction (an elasto-plastic bristle, 3-D, delta_base axes:
 ``bristle_stiffness`` N/m, stiction ``stiction`` N, sliding ``coulomb`` N, so a payload at rest
 stays at rest below the deadband) and a stiff damped penalty where the grasp leaves the 0.15 m
 workspace sphere (or a joint passes its limit), counted in ``boundary_contacts`` (rising edges).
-Bases: first-order lag (``base_lag`` s) of the chassis twist toward the commanded one.
+Bases: first-order lag (``base_lag`` s) of the chassis twist toward the commanded one, unless a
+wheel plant drives it (RobotState.wheel_driven: the team runner's base firmware and its wheels).
 
 An articulated payload is several rigid bodies (``bodies``), each with its own gravity load,
 joined by ``hinges`` (HingeJoint): a stiff damped penalty holds the hinge point of parent and
@@ -197,6 +198,7 @@ class RobotState:
     in_contact: bool = False
     contacts: int = 0
     max_torque: float = 0.0
+    wheel_driven: bool = False  # the twist is set by a wheel plant (omnid.sim.team.BasePlant)
 
 
 Wrench = Callable[[float, RigidBody], Tuple[Sequence[float], ...]]
@@ -553,9 +555,10 @@ class TeamPhysics:
         a = 1.0 - math.exp(-h / self.base_lag)
         for r in self.robots:
             tw, tc = r.twist, r.twist_cmd
-            tw[0] += a * (tc[0] - tw[0])
-            tw[1] += a * (tc[1] - tw[1])
-            tw[2] += a * (tc[2] - tw[2])
+            if not r.wheel_driven:
+                tw[0] += a * (tc[0] - tw[0])
+                tw[1] += a * (tc[1] - tw[1])
+                tw[2] += a * (tc[2] - tw[2])
             c, s = math.cos(r.yaw), math.sin(r.yaw)
             r.x += h * (c * tw[0] - s * tw[1])
             r.y += h * (s * tw[0] + c * tw[1])

@@ -5,6 +5,9 @@ A profile (config/sim/*.yaml) gives, per robot (cycled when a scenario has more 
   (1 + gain) tau_true + bias (up to +-2 % of the 9 Nm full scale = 0.18 Nm, and +-2 %);
 - ``stiction`` N and ``coulomb`` N: the wrist friction deadband (0.3-1 N) and its sliding level;
 - ``mass_scale`` (6,): factors on ArmMasses' fields in declaration order (+-5 %);
+- ``wheel_slip`` (fraction): the chassis moves (1 - slip) times what its wheels roll, so wheel
+  odometry over-reports its travel by that fraction (0-3 %; drawn from its own stream, seed + 1,
+  so adding it left the other numbers of a seed unchanged);
 and for the team: ``com_error`` (3,) m, the true payload COM minus the payload file's (|e| = 1 cm),
 and ``base_lag`` s, the bases' first-order time constant.
 
@@ -37,6 +40,7 @@ class RobotErrors:
     stiction: float = 0.0
     coulomb: float = 0.0
     mass_scale: Tuple[float, ...] = (1.0,) * 6
+    wheel_slip: float = 0.0
 
     def true_masses(self, nominal: ArmMasses) -> ArmMasses:
         """The arm's true masses: the nominal ones scaled (the COM fraction capped at 1)."""
@@ -63,7 +67,8 @@ class PlantErrors:
 def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
              gain: float = 0.02, deadband: Tuple[float, float] = (0.3, 1.0),
              com_error: float = 0.01, mass_fraction: float = 0.05,
-             base_lag: Tuple[float, float] = (0.08, 0.15)) -> PlantErrors:
+             base_lag: Tuple[float, float] = (0.08, 0.15),
+             wheel_slip: Tuple[float, float] = (0.0, 0.03)) -> PlantErrors:
     """A profile drawn from ``seed``: biases uniform within +-torque_fraction * 9 Nm, gains within
     +-gain, stiction uniform in ``deadband`` (N) with coulomb 0.8 of it, mass scales within
     +-mass_fraction, the COM error a random direction of length ``com_error`` (m) kept within
@@ -78,6 +83,8 @@ def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
         out.append(RobotErrors(tuple(round(float(v), 5) for v in bias),
                                tuple(round(float(v), 5) for v in g), round(float(st), 4),
                                round(0.8 * float(st), 4), tuple(round(float(v), 5) for v in ms)))
+    slips = np.random.RandomState(seed + 1).uniform(*wheel_slip, robots)
+    out = [dataclasses.replace(r, wheel_slip=round(float(sl), 4)) for r, sl in zip(out, slips)]
     az = rng.uniform(-math.pi, math.pi)
     el = rng.uniform(-1, 1) * math.radians(15.0)
     e = com_error * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
@@ -94,7 +101,8 @@ def to_dict(errors: PlantErrors) -> dict:
 
 def from_dict(data: dict) -> PlantErrors:
     robots = tuple(RobotErrors(tuple(r["torque_bias"]), tuple(r["torque_gain_error"]),
-                               float(r["stiction"]), float(r["coulomb"]), tuple(r["mass_scale"]))
+                               float(r["stiction"]), float(r["coulomb"]), tuple(r["mass_scale"]),
+                               float(r.get("wheel_slip", 0.0)))
                    for r in data["robots"])
     return PlantErrors(robots, tuple(data["com_error"]), float(data["base_lag"]),
                        int(data.get("seed", -1)))

@@ -9,11 +9,14 @@ measured wrist offset while the arm floats.  Then 8 times: every firmware advanc
 (its plant, an ArmPlant, reads the physics and stores the spring torques), then the physics
 integrates one tick.  The controllers see only the telemetry, never the physics' truth.
 
-Bases are driven directly (their commanded twist enters the physics' first-order lag); the base
-firmware (omnid.sim.firmware.base) and wheel odometry are not in the loop yet.
+Each base runs the same way: the host polls the base firmware (omnid.sim.firmware.base) over its
+own codec, integrates wheel odometry from the encoder counts (omnid.model.mecanum), and commands
+the recentering twist (or stop).  The firmware's wheels are a BasePlant: first-order wheels (the
+profile's base lag) whose kinematic chassis twist, reduced by the robot's wheel slip, moves the
+base in the physics, so odometry over-reports the travel by the slip, as on a real floor.
 """
 import math
-from typing import Callable, List, Optional, Sequence
+from typing import Callable, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig
 from omnid.control.arm import ArmKinematics, ArmKinematicsError
@@ -21,9 +24,13 @@ from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
 from omnid.control.recenter import RecenterConfig, Recenterer
 from omnid.control.types import ArmMeasurement, ArmMode
 from omnid.link.codec import CobsCrcCodec
-from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
+from omnid.link.messages import (BaseCommand, BaseCommandKind, BasePoll, BaseTelemetry,
+                                 CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
+from omnid.model import mecanum
+from omnid.model.mecanum import MecanumGeometry, Pose2D
 from omnid.model.payload import Payload
+from omnid.sim.firmware.base import BASE_ADDRESS, BaseFirmware
 from omnid.sim.firmware.delta import DELTA_ADDRESS, DeltaFirmware
 from omnid.sim.physics import TeamPhysics
 
@@ -82,6 +89,87 @@ class ArmPlant:
             self.physics.robots[self.index].tau_fw = list(spring_torques)
         else:
             self.physics.robots[self.index].tau_fw = [float(t) for t in spring_torques]
+
+
+class BasePlant:
+    """The base firmware's wheels for robot ``index``: omega' = (omega_cmd - omega) / T, stepped
+    exactly for a held command, and the physics' chassis twist (1 - slip) H^+ omega (base_link).
+    ``geometry``: MecanumGeometry; ``time_constant`` T (s); ``slip`` (fraction, [0, 1))."""
+
+    def __init__(self, physics: TeamPhysics, index: int, geometry: MecanumGeometry,
+                 time_constant: float, slip: float = 0.0) -> None:
+        if not (0.0 <= slip < 1.0 and time_constant > 0.0):
+            raise ValueError("BasePlant: expected 0 <= slip < 1 and time_constant > 0, got %r, %r"
+                             % (slip, time_constant))
+        self.physics, self.index = physics, index
+        self.time_constant, self.slip = float(time_constant), float(slip)
+        self._pinv = geometry.jacobian_pinv().tolist()
+        self._speeds = [0.0, 0.0, 0.0, 0.0]
+        self._angles = [0.0, 0.0, 0.0, 0.0]
+        physics.robots[index].wheel_driven = True
+
+    def speeds(self) -> List[float]:
+        """Wheel speeds (4,) rad/s [fl, fr, rl, rr]."""
+        return list(self._speeds)
+
+    def angles(self) -> List[float]:
+        """Wheel angles (4,) rad turned since start [fl, fr, rl, rr]."""
+        return list(self._angles)
+
+    def step(self, dt: float, commanded_speeds) -> None:
+        cmd = commanded_speeds.tolist() if hasattr(commanded_speeds, "tolist") \
+            else [float(c) for c in commanded_speeds]
+        T = self.time_constant
+        decay = math.exp(-dt / T)
+        sp, an = self._speeds, self._angles
+        for k in range(4):
+            e = sp[k] - cmd[k]
+            an[k] += cmd[k] * dt + e * T * (1.0 - decay)
+            sp[k] = cmd[k] + e * decay
+        keep = 1.0 - self.slip
+        self.physics.robots[self.index].twist = [
+            keep * (P[0] * sp[0] + P[1] * sp[1] + P[2] * sp[2] + P[3] * sp[3]) for P in self._pinv]
+
+
+class BaseLink:
+    """One robot's base host side: codec, odometry from the encoder counts, the twist sent."""
+
+    def __init__(self, geometry: MecanumGeometry, firmware: BaseFirmware) -> None:
+        self.geometry = geometry
+        self.firmware = firmware
+        self.codec = CobsCrcCodec()
+        self.decoder = self.codec.decoder()
+        self.sequence = 0
+        self.odom = Pose2D(0.0, 0.0, 0.0)  # base_link in odom (m, rad), from the wheels alone
+        self.odom_twist = [0.0, 0.0, 0.0]  # (v_x, v_y m/s, omega_z rad/s) base_link
+        self.last_telemetry = None  # type: Optional[BaseTelemetry]
+        self._ticks = None  # type: Optional[Tuple[int, ...]]
+
+    def _send(self, message: object, tick: int) -> bytes:
+        wire = self.codec.encode(BASE_ADDRESS, self.sequence, message)
+        self.sequence = (self.sequence + 1) & 0xFFFF
+        return self.firmware.receive(wire, tick)
+
+    def drive(self, tick: int, twist: Optional[Sequence[float]]) -> None:
+        """Poll (odometry), then command ``twist`` (base_link) or, with None, stop."""
+        packets = [p for p in self.decoder.feed(self._send(BasePoll(), tick))
+                   if isinstance(p.message, BaseTelemetry)]
+        if not packets:
+            raise RuntimeError("no telemetry from the base firmware at tick %d" % tick)
+        tel = self.last_telemetry = packets[-1].message
+        ticks = tuple(tel.wheel_ticks)
+        if self._ticks is not None:
+            self.odom = mecanum.integrate_odometry(
+                self.geometry, self.odom,
+                [mecanum.tick_delta(a, b) for a, b in zip(self._ticks, ticks)])
+        self._ticks = ticks
+        self.odom_twist = [float(v) for v in mecanum.chassis_twist(self.geometry,
+                                                                   tel.wheel_speeds)]
+        if twist is None:
+            command = BaseCommand(int(BaseCommandKind.STOP))
+        else:
+            command = BaseCommand.twist(float(twist[0]), float(twist[1]), float(twist[2]))
+        self._send(command, tick)
 
 
 class RobotLink:
@@ -145,15 +233,15 @@ class RobotLink:
         except ArmKinematicsError:
             self.wrist = None
 
-    def base_twist(self, t: float) -> List[float]:
+    def base_twist(self, t: float) -> Optional[List[float]]:
         """The recentering twist (v_x, v_y, omega_z) while the arm is compliant (gravity
-        compensation or a float mode, torque commands flowing), else zero."""
+        compensation or a float mode, torque commands flowing), else None: stop."""
         c = self.controller
         floating = c.mode in _RECENTER_MODES and self.last_command is not None \
             and self.last_command.mode is ArmMode.TORQUE
         if not floating or self.wrist is None:
             self.recenter.reset()
-            return [0.0, 0.0, 0.0]
+            return None
         alpha_z = float(self.last_state.gimbal_angles[2])
         tw = self.recenter.step(t, self.wrist[0] - self.home[0], self.wrist[1] - self.home[1],
                                 alpha_z)
@@ -166,13 +254,16 @@ class TeamSim:
     cfg: the robots' nominal configuration (all robots alike); payload: the payload *file* the
     controllers use; physics: the truth; initial_phi: per robot the preloaded actuator angles
     (or None: springs relaxed); control: ArmControlConfig (default cfg.control); recenter:
-    RecenterConfig (default cfg.recenter).
+    RecenterConfig (default cfg.recenter); wheel_slip: per robot (fraction, default 0); base_lag:
+    the wheels' time constant (s, default the physics' base_lag).
     """
 
     def __init__(self, cfg: RobotConfig, payload: Optional[Payload], physics: TeamPhysics,
                  initial_phi: Optional[Sequence[Optional[Sequence[float]]]] = None,
                  control: Optional[ArmControlConfig] = None,
-                 recenter: Optional[RecenterConfig] = None) -> None:
+                 recenter: Optional[RecenterConfig] = None,
+                 wheel_slip: Optional[Sequence[float]] = None,
+                 base_lag: Optional[float] = None) -> None:
         self.cfg = cfg
         self.payload = payload
         self.physics = physics
@@ -186,6 +277,13 @@ class TeamSim:
             ctrl = ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control,
                                  payload, i)
             self.links.append(RobotLink(cfg, fw, ctrl, Recenterer(recenter or cfg.recenter)))
+        lag = physics.base_lag if base_lag is None else base_lag
+        self.bases = []  # type: List[BaseLink]
+        for i, r in enumerate(physics.robots):
+            slip = wheel_slip[i] if wheel_slip is not None else 0.0
+            plant = BasePlant(physics, i, cfg.base, lag, slip)
+            self.bases.append(BaseLink(cfg.base, BaseFirmware(cfg.base, plant,
+                                                              serial_number=101 + i)))
 
     @property
     def t(self) -> float:
@@ -199,15 +297,19 @@ class TeamSim:
     def control_step(self, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
         """One control tick, then TICKS_PER_CONTROL firmware+physics ticks; ``on_tick(self)``
         after each physics tick."""
-        for link, robot in zip(self.links, self.physics.robots):
+        for link, base, robot in zip(self.links, self.bases, self.physics.robots):
             link.control(self.tick)
-            robot.twist_cmd = link.base_twist(self.t)
+            twist = link.base_twist(self.t)
+            base.drive(self.tick, twist)
+            robot.twist_cmd = twist if twist is not None else [0.0, 0.0, 0.0]
         for tap in self.taps:  # e.g. a bag recorder: what the controllers consumed and sent
             tap(self)
         for _ in range(TICKS_PER_CONTROL):
             self.tick += 1
             for link in self.links:
                 link.firmware.advance_to(self.tick)
+            for base in self.bases:
+                base.firmware.advance_to(self.tick)
             self.physics.step()
             if on_tick is not None:
                 on_tick(self)

@@ -33,6 +33,10 @@ DEFAULT_SPEED_LIMIT = 25.0
 """rad/s per wheel (about 1.9 m/s of wheel rim speed with 6-inch wheels)."""
 
 
+_KINDS = frozenset(int(k) for k in BaseCommandKind)
+_STOP, _TWIST = int(BaseCommandKind.STOP), int(BaseCommandKind.TWIST)
+
+
 def wrap_int32(value: int) -> int:
     """``value`` reduced to a signed 32-bit count, [-2^31, 2^31)."""
     return ((int(value) + (1 << 31)) % (1 << 32)) - (1 << 31)
@@ -82,6 +86,7 @@ class BaseFirmware(FirmwareCore):
         self.initial_ticks = [check_int(t, "initial_ticks", -(1 << 31), (1 << 31) - 1)
                               for t in initial_ticks]
         self._counts_per_rad = self.geometry.encoder_ticks_per_rev / (2.0 * math.pi)
+        self._H = self.geometry.jacobian().tolist()
         self._command_speeds = np.zeros(4)
         self.stopped = True
         self.speed_limited = False  # a wheel speed was limited since the last telemetry
@@ -121,18 +126,19 @@ class BaseFirmware(FirmwareCore):
     # -- commands and telemetry -----------------------------------------------------------------
     def _targets(self, command: BaseCommand) -> Optional[np.ndarray]:
         """The wheel speeds a command asks for (4,) rad/s, or None if it is invalid."""
-        if command.kind not in (k.value for k in BaseCommandKind):
+        kind = command.kind
+        if kind not in _KINDS:
             return None
-        values = np.array(command.values, dtype=float)
-        if not np.all(np.isfinite(values)):
+        values = [float(v) for v in command.values]
+        if not all(map(math.isfinite, values)):
             return None
-        if command.kind == BaseCommandKind.STOP:
+        if kind == _STOP:
             return np.zeros(4)
-        if command.kind == BaseCommandKind.TWIST:
-            speeds = mecanum.wheel_speeds(self.geometry, values[:3])
-        else:
-            speeds = values
-        return speeds if np.all(np.isfinite(speeds)) else None
+        if kind == _TWIST:  # H @ (v_x, v_y, omega_z), H from mecanum.MecanumGeometry.jacobian
+            H = self._H
+            vx, vy, wz = values[0], values[1], values[2]
+            values = [row[0] * vx + row[1] * vy + row[2] * wz for row in H]
+        return np.array(values) if all(map(math.isfinite, values)) else None
 
     def _valid(self, command: BaseCommand) -> bool:
         return self._targets(command) is not None
