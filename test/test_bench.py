@@ -57,7 +57,7 @@ def test_dynamixel_comparison_is_skipped_without_the_sdk(monkeypatch):
 
 
 def test_dynamixel_comparison_with_the_sdk():
-    pytest.importorskip("dynamixel_sdk")
+    import dynamixel_sdk  # noqa: F401 (deps/requirements*.txt: a missing SDK fails, not skips)
     results = runner.run_all(["codec_vs_dynamixel_ratio", "codec_vs_dynamixel_encode_ratio"],
                              quick=True)
     for fig in results.values():

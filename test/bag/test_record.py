@@ -14,11 +14,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 
-# The recorder is rosbags: a Python without it (the ROS Python itself; rosbags is installed in the
-# venvs, deps/requirements*.txt) has nothing here to test.
-pytest.importorskip("rosbags", reason="rosbags is not installed in this Python (it comes with "
-                    ".ws/venv and .ws/py38, see deps/requirements.txt)")
-
+# The recorder is rosbags, installed in both test venvs (deps/requirements*.txt): a Python
+# without it fails here rather than skipping.
 from rosbags.rosbag1 import Reader  # noqa: E402
 
 from omnid.bag import topics as T  # noqa: E402

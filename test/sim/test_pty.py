@@ -9,7 +9,7 @@ from omnid.sim.firmware.runner import BaseEmulator, DeltaEmulator, FirmwareRunne
 from omnid.sim.pty import PtyError, PtyPort
 from support import SerialHost, wait_until
 
-serial = pytest.importorskip("serial")
+import serial  # noqa: E402 (pyserial: deps/requirements*.txt)
 
 RELEASE = int(CommandFlags.RELEASE_BRAKES)
 

@@ -11,8 +11,6 @@ import os
 
 import pytest
 
-pytest.importorskip("rosbags", reason="rosbags is installed in the project's venvs, not here")
-
 from omnid.bag.record import read_bag, snapshot_state  # noqa: E402
 from omnid.config import default_config_dir, load_payload, load_robot_config  # noqa: E402
 from omnid.control.arm import ArmKinematics, ArmKinematicsError  # noqa: E402
@@ -27,7 +25,7 @@ from omnid.sim.scenarios import load_spec, run_scenario  # noqa: E402
 
 CFG = load_robot_config()
 PER_ROBOT_EVERY_TICK = ("delta/raw", "delta/command", "delta/link", "joint_states", "delta/wrench",
-                        "base/cmd_vel")
+                        "base/cmd_vel", "odom")
 RECENTER_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)  # omnid.sim.team's
 
 
@@ -282,3 +280,16 @@ def test_a_snapshot_period_that_is_not_a_positive_number_is_refused(tmp_path, pe
     with pytest.raises(OmnidError, match="snapshot_period"):
         BagTap(str(path), 1, snapshot_period=period)
     assert not path.exists()
+
+
+def test_the_bag_holds_the_wheel_odometry_of_a_walk(tmp_path):
+    path = str(tmp_path / "walk.bag")
+    m = run_scenario("walk_the_dog", bag=path)
+    assert m["bag_failures"] == 0
+    odom = [msg.message for msg in read_bag(path, topics=["/omnid1/odom"])]
+    assert odom[0].header.frame_id == "omnid1/odom" and odom[0].child_frame_id == "omnid1/base_link"
+    # the wheels report the travel plus the slip: the truth is (1 - slip) of it
+    slip = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant.yaml")) \
+        .robot(0).wheel_slip
+    x = odom[-1].pose.pose.position.x
+    assert (1.0 - slip) * x == pytest.approx(m["base_travel_m"][0], abs=0.005)

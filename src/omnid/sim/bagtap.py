@@ -128,7 +128,8 @@ class BagTap:
         self._record_requests()
         tick = sim.tick // TICKS_PER_CONTROL  # this control tick's number (it has just run)
         snapshot = self._snapshot_due(t)
-        for name, link, robot in zip(self.names, sim.links, sim.physics.robots):
+        bases = getattr(sim, "bases", None) or [None] * len(sim.links)
+        for name, link, robot, base in zip(self.names, sim.links, sim.physics.robots, bases):
             raw = getattr(link, "last_telemetry", None)
             if raw is not None:
                 self.bag.raw_telemetry_of(t, name, raw)
@@ -145,6 +146,9 @@ class BagTap:
             self.bag.link(t, name, "ok", 0, 1, "")  # omnid.link.poller.LinkState.OK
             vx, vy, wz = robot.twist_cmd  # RobotLink.base_twist's result, this tick's command
             self.bag.twist(t, name, vx, vy, wz)
+            if base is not None:  # the wheel odometry the base's host side integrated
+                o, ot = base.odom, base.odom_twist
+                self.bag.odom(t, name, o.x, o.y, o.yaw, ot[0], ot[1], ot[2])
             if snapshot:
                 self.bag.controller_snapshot_of(t, name, "arm", link.controller, tick + 1)
                 self.bag.controller_snapshot_of(t, name, "recenter", link.recenter, tick + 1)

@@ -590,7 +590,8 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
     if bag is not None:
         import yaml
         from omnid.sim.bagtap import BagTap
-        n = robots or len(_payload(spec, payload).grasps)
+        n = robots or (len(_payload(spec, payload).grasps)
+                       if "payload" in spec or payload is not None else 1)
         tap = BagTap(bag, n, yaml.safe_dump({"scenario": name, "spec": spec}))
         _TAPS.append(tap)
     try:
