@@ -11,14 +11,20 @@ add_message_files(
   ControllerSnapshot.msg
   DeltaCommandRecord.msg
   DeltaRawTelemetry.msg
+  DeltaState.msg
   LinkRecord.msg
+)
+add_service_files(
+  FILES
+  SetMode.srv
+  SimFault.srv
 )
 generate_messages(DEPENDENCIES std_msgs)
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 
 catkin_install_python(
-  PROGRAMS nodes/robot_params
+  PROGRAMS nodes/robot_params nodes/delta_node nodes/base_node nodes/sim_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

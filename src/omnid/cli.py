@@ -205,6 +205,13 @@ def _short(value: object) -> str:
     return str(value)
 
 
+def cmd_demo(args: argparse.Namespace) -> int:
+    from omnid.tools import demo
+    if args.summary_only:
+        return demo.summarize(args.bag, args.push_at)
+    return demo.run(args.bag, args.push_at)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="omnid", description="Omnid mocobot model tools (SI units, radians).")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
@@ -243,6 +250,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bag", help="record the session to this ROS 1 bag")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_sim)
+
+    p = sub.add_parser("demo", help="the simulated team through ROS: roscore, team_sim.launch "
+                       "with a scripted push, rosbag record, a summary (needs the built workspace)")
+    p.add_argument("--bag", default="/tmp/omnid_demo.bag", help="where the session goes "
+                   "(default /tmp/omnid_demo.bag)")
+    p.add_argument("--push-at", type=float, default=10.0, help="s of sim time before the "
+                   "human moves the payload (default 10)")
+    p.add_argument("--summary-only", action="store_true", help="summarise an existing --bag")
+    p.set_defaults(func=cmd_demo)
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
                    "[--json] [--quick] [--list]")

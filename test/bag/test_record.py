@@ -29,7 +29,8 @@ ROBOTS = ["omnid1", "omnid2"]
 PER_KIND = 150  # records of each kind per robot (and of each session-wide kind)
 CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
-CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "LinkRecord")
+CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
+          "LinkRecord")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 
@@ -538,8 +539,9 @@ def test_ros_rosbag_reads_the_session(session):
                 read[datatype] = read.get(datatype, 0) + 1
                 if topic == raw_topic and msg.header.stamp.to_nsec() == first[raw_topic][0]:
                     assert list(msg.proximal_ticks) == raw_expect["proximal_ticks"]
-        assert read == {datatype: sum(rec.counts[t.name] for t in T.session_topics(ROBOTS)
-                                      if t.msgtype == datatype) for datatype in built}
+        expected_counts = {datatype: sum(rec.counts[t.name] for t in T.session_topics(ROBOTS)
+                                         if t.msgtype == datatype) for datatype in built}
+        assert read == {k: v for k, v in expected_counts.items() if v}  # DeltaState: not recorded
     finally:
         bag.close()
 

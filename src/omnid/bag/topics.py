@@ -28,6 +28,8 @@ BASE_CMD_VEL = "base/cmd_vel"
 ODOM = "odom"
 MODE_REQUEST = "delta/mode_request"
 SNAPSHOT = "delta/snapshot"
+DELTA_STATE = "delta/state"
+"""omnid/DeltaState, published by delta_node (not a replay input, so not in ROBOT_TOPICS)."""
 SNAPSHOT_CONTROLLERS = ("arm", "recenter")
 """What ControllerSnapshot.controller names: the ArmController's, the Recenterer's state."""
 

@@ -16,7 +16,7 @@ profile's base lag) whose kinematic chassis twist, reduced by the robot's wheel 
 base in the physics, so odometry over-reports the travel by the slip, as on a real floor.
 """
 import math
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence
 
 from omnid.config import RobotConfig
 from omnid.control.arm import ArmKinematics, ArmKinematicsError
@@ -24,10 +24,10 @@ from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
 from omnid.control.recenter import RecenterConfig, Recenterer
 from omnid.control.types import ArmMeasurement, ArmMode
 from omnid.link.codec import CobsCrcCodec
-from omnid.link.messages import (BaseCommand, BaseCommandKind, BasePoll, BaseTelemetry,
-                                 CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
+from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry, DeltaCalibration,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
-from omnid.model import mecanum
+from omnid.driver.arm import to_delta_command
+from omnid.driver.base import STOP, Odometry
 from omnid.model.mecanum import MecanumGeometry, Pose2D
 from omnid.model.payload import Payload
 from omnid.sim.firmware.base import BASE_ADDRESS, BaseFirmware
@@ -36,12 +36,8 @@ from omnid.sim.physics import TeamPhysics
 
 TICKS_PER_CONTROL = 8
 """Firmware (and physics) ticks per control tick: 800 Hz / 100 Hz."""
-_MODES = {ArmMode.TORQUE: DeltaMode.TORQUE, ArmMode.HOLD: DeltaMode.HOLD,
-          ArmMode.BRAKE: DeltaMode.BRAKE}
-_MODE_INTS = {k: int(v) for k, v in _MODES.items()}
 _TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
 _BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
-_RELEASE_BRAKES = int(CommandFlags.RELEASE_BRAKES)
 _RECENTER_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
 """Arm modes in which the base recenters under the wrist (the wrist moves where people push)."""
 
@@ -140,10 +136,18 @@ class BaseLink:
         self.codec = CobsCrcCodec()
         self.decoder = self.codec.decoder()
         self.sequence = 0
-        self.odom = Pose2D(0.0, 0.0, 0.0)  # base_link in odom (m, rad), from the wheels alone
-        self.odom_twist = [0.0, 0.0, 0.0]  # (v_x, v_y m/s, omega_z rad/s) base_link
+        self.odometry = Odometry(geometry)  # base_link in odom, from the wheels alone
         self.last_telemetry = None  # type: Optional[BaseTelemetry]
-        self._ticks = None  # type: Optional[Tuple[int, ...]]
+
+    @property
+    def odom(self) -> Pose2D:
+        """base_link in odom (m, rad) from the wheel encoders."""
+        return self.odometry.pose
+
+    @property
+    def odom_twist(self) -> List[float]:
+        """(v_x, v_y m/s, omega_z rad/s) base_link, from the wheel speeds."""
+        return list(self.odometry.twist)
 
     def _send(self, message: object, tick: int) -> bytes:
         wire = self.codec.encode(BASE_ADDRESS, self.sequence, message)
@@ -157,16 +161,9 @@ class BaseLink:
         if not packets:
             raise RuntimeError("no telemetry from the base firmware at tick %d" % tick)
         tel = self.last_telemetry = packets[-1].message
-        ticks = tuple(tel.wheel_ticks)
-        if self._ticks is not None:
-            self.odom = mecanum.integrate_odometry(
-                self.geometry, self.odom,
-                [mecanum.tick_delta(a, b) for a, b in zip(self._ticks, ticks)])
-        self._ticks = ticks
-        self.odom_twist = [float(v) for v in mecanum.chassis_twist(self.geometry,
-                                                                   tel.wheel_speeds)]
+        self.odometry.update(tel)
         if twist is None:
-            command = BaseCommand(int(BaseCommandKind.STOP))
+            command = STOP
         else:
             command = BaseCommand.twist(float(twist[0]), float(twist[1]), float(twist[2]))
         self._send(command, tick)
@@ -224,10 +221,8 @@ class RobotLink:
             self._was_unbraked = False
         else:
             self._was_unbraked = True
-        flags = _RELEASE_BRAKES if cmd.release_brakes else 0
-        torques = cmd.torques if cmd.mode is ArmMode.TORQUE else (0.0, 0.0, 0.0)
         self.last_command_sequence = self.sequence
-        self._send(DeltaCommand(_MODE_INTS[cmd.mode], tuple(torques), flags), tick)
+        self._send(to_delta_command(cmd), tick)
         try:
             self.wrist = list(self.kin.evaluate(state.proximal_angles.tolist()).x)
         except ArmKinematicsError:

@@ -1,0 +1,41 @@
+<!-- One Omnid: its Delta node and its base node, in the robot's namespace.
+     On a robot's NUC:   roslaunch omnid omnid.launch robot:=omnid1 payload:=payloads/pvc_pipes.yaml grasp:=0
+     (with ROS_MASTER_URI pointing at the team's master and ROS_IP at this NUC's address).
+     In the simulator:   sim:=true names the emulators' ports under link_dir (team_sim.launch). -->
+<launch>
+  <arg name="robot" default="omnid1"/>
+  <arg name="sim" default="false"/>
+  <arg name="link_dir" default="/tmp/omnid"/>
+  <!-- the udev rule in config/udev/99-omnid.rules gives each adapter a stable name -->
+  <arg name="delta_port" default="$(eval (arg('link_dir') + '/' + arg('robot') + '/delta') if arg('sim') else '/dev/omnid_delta')"/>
+  <arg name="base_port" default="$(eval (arg('link_dir') + '/' + arg('robot') + '/base') if arg('sim') else '/dev/omnid_base')"/>
+  <arg name="config" default="$(find omnid)/config/omnid.yaml"/>
+  <arg name="payload" default=""/>         <!-- a payload file (config-relative or absolute); '' for none -->
+  <arg name="grasp" default="0"/>          <!-- this robot's grasp in the payload file -->
+  <arg name="mode" default="hold"/>        <!-- asked for once the link is up -->
+  <arg name="base_source" default="recenter"/>  <!-- recenter, cmd_vel or stop -->
+  <arg name="kp_xy" default="1.5"/>        <!-- 1/s, recentering gain (config/omnid.yaml's default) -->
+  <arg name="kd_xy" default="0.1"/>        <!-- s -->
+  <arg name="rate" default="100"/>         <!-- Hz, both links -->
+
+  <group ns="$(arg robot)">
+    <node pkg="omnid" type="delta_node" name="delta_node" output="log">
+      <rosparam command="load" file="$(arg config)"/>
+      <param name="robot" value="$(arg robot)"/>
+      <param name="port" value="$(arg delta_port)"/>
+      <param name="payload" value="$(arg payload)"/>
+      <param name="grasp" value="$(arg grasp)"/>
+      <param name="mode" value="$(arg mode)"/>
+      <param name="rate" value="$(arg rate)"/>
+    </node>
+    <node pkg="omnid" type="base_node" name="base_node" output="log">
+      <rosparam command="load" file="$(arg config)"/>
+      <param name="recenter/kp_xy" value="$(arg kp_xy)"/>
+      <param name="recenter/kd_xy" value="$(arg kd_xy)"/>
+      <param name="robot" value="$(arg robot)"/>
+      <param name="port" value="$(arg base_port)"/>
+      <param name="source" value="$(arg base_source)"/>
+      <param name="rate" value="$(arg rate)"/>
+    </node>
+  </group>
+</launch>

@@ -1,0 +1,38 @@
+<!-- The simulated team on one machine: the real-time simulator with its firmware emulators on
+     ptys, and three Omnids (omnid.launch, sim:=true) floating the PVC assembly.
+       roslaunch omnid team_sim.launch [push_at:=12] [rviz:=true] -->
+<launch>
+  <arg name="scenario" default="pvc_float"/>
+  <arg name="payload" default="payloads/pvc_pipes.yaml"/>
+  <arg name="mode" default="float"/>
+  <arg name="link_dir" default="/tmp/omnid"/>
+  <arg name="push_at" default="-1"/>       <!-- s of sim time: the scripted human's move; < 0: none -->
+  <arg name="kp_xy" default="8.0"/>        <!-- the scenario's recentering gains: the bases keep up with a walk -->
+  <arg name="kd_xy" default="0.2"/>
+  <arg name="rviz" default="false"/>
+
+  <node pkg="omnid" type="sim_node" name="sim_node" output="log">
+    <param name="scenario" value="$(arg scenario)"/>
+    <param name="link_dir" value="$(arg link_dir)"/>
+    <param name="push_at" value="$(arg push_at)"/>
+  </node>
+  <include file="$(find omnid)/launch/omnid.launch">
+    <arg name="robot" value="omnid1"/> <arg name="grasp" value="0"/>
+    <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
+    <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
+    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/>
+  </include>
+  <include file="$(find omnid)/launch/omnid.launch">
+    <arg name="robot" value="omnid2"/> <arg name="grasp" value="1"/>
+    <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
+    <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
+    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/>
+  </include>
+  <include file="$(find omnid)/launch/omnid.launch">
+    <arg name="robot" value="omnid3"/> <arg name="grasp" value="2"/>
+    <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
+    <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
+    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/>
+  </include>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find omnid)/config/omnid.rviz"/>
+</launch>

@@ -1,0 +1,21 @@
+# The Delta node's state after one control tick (omnid.driver.arm.ArmTick): what the arm
+# controller did and why, where the wrist is, and the link's health.  SI units, delta_base axes
+# (REP 103: x forward, z up); forces are what the arm applies to the payload.
+std_msgs/Header header       # stamp: when the node published; frame_id: <robot>/delta_base
+uint32 tick                  # the link's control-tick counter
+float64 tick_time            # s, the link's monotonic clock at the tick's start (the loop's own time)
+string mode                  # the controller's mode: brake, hold, gravity_comp, float, approx_float, impedance, motion
+bool compliant               # torques are flowing in gravity_comp or a float mode: the base may recenter
+string reason                # why the controller is in this mode ('' when asked for it)
+string warning               # a running condition worth knowing (ill-conditioned share, saturation)
+string command_mode          # what the firmware was told: brake, hold or torque
+float64[3] torques           # Nm, the joint torque set-points (zeros unless torque)
+float64[3] f_com             # N, the wrist force those torques realise
+float64[3] wrist             # m, the gimbal centre (NaN when the kinematics failed)
+float64[3] wrist_offset      # m, the gimbal centre minus home
+float64 gimbal_yaw           # rad, alpha_z: the payload's yaw relative to the base (recentering)
+float64 workspace_margin     # m, the workspace sphere's radius minus the wrist's distance from home
+string link_state            # connecting, ok, stale or lost
+bool fresh                   # this tick's telemetry was fresh
+uint32 missed_ticks          # consecutive ticks without fresh telemetry
+uint32 dropped_records       # tick records the node could not publish (queue full), since start

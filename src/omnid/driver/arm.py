@@ -1,0 +1,154 @@
+"""The Delta node's control tick, pure: telemetry -> ArmController -> DeltaCommand.
+
+``ArmDriver.command(TickInput)`` is the DevicePoller's command function (called in the link's
+thread, at the configured rate).  It converts the raw telemetry with the robot's calibration,
+steps the ArmController, and returns the DeltaCommand; each tick's inputs and outputs go into
+``ArmTick`` records that the node publishes from another thread (``on_tick``, which must not
+block: the node enqueues).
+
+Mode requests from other threads (a ROS service) are queued with ``request(mode)`` and applied at
+the start of the next tick, inside the link thread, so the controller is only ever touched from
+one thread and the request is part of that tick's record (a replay applies it at the same tick).
+``request`` returns a ``ModeRequest`` whose ``wait(timeout)`` gives (accepted, reason).
+Stale ticks (no fresh telemetry) feed the last telemetry with ``fresh`` False and the firmware
+clock advanced by the telemetry's age, so the controller's stale-brake timer runs.
+"""
+import collections
+import threading
+from dataclasses import dataclass
+from typing import Callable, Deque, List, Optional, Tuple
+
+from omnid.config import RobotConfig
+from omnid.control.arm import ArmKinematics, ArmKinematicsError
+from omnid.control.arm_controller import ArmController, Mode
+from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
+from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
+                                 DeltaState, DeltaStatus, DeltaTelemetry)
+from omnid.link.poller import LinkState, TickInput
+
+_MODES = {ArmMode.TORQUE: int(DeltaMode.TORQUE), ArmMode.HOLD: int(DeltaMode.HOLD),
+          ArmMode.BRAKE: int(DeltaMode.BRAKE)}
+_BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
+_RELEASE = int(CommandFlags.RELEASE_BRAKES)
+BRAKE = DeltaCommand(int(DeltaMode.BRAKE))
+
+
+class ModeRequest:
+    """A mode request waiting for the link thread; ``wait`` returns (accepted, reason)."""
+
+    def __init__(self, mode: Mode) -> None:
+        self.mode = mode
+        self.result = None  # type: Optional[Tuple[bool, str]]
+        self._done = threading.Event()
+
+    def resolve(self, accepted: bool, reason: str) -> None:
+        self.result = (accepted, reason)
+        self._done.set()
+
+    def wait(self, timeout: float) -> Tuple[bool, str]:
+        if not self._done.wait(timeout):
+            return False, "no control tick within %.2f s (link not running?)" % timeout
+        return self.result  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class ArmTick:
+    """One control tick: what came in, what the controller decided, where the wrist is.
+
+    tick and time (s, the link's monotonic clock at the tick's start); link state and fresh;
+    telemetry (raw, or None before the first) and its SI state; the requests applied before
+    the step ((mode value, accepted, reason)); the command; the wrist (gimbal centre, m,
+    delta_base) or None; the controller's mode and reason after the step.
+    """
+
+    tick: int
+    time: float
+    link_state: LinkState
+    fresh: bool
+    telemetry: Optional[DeltaTelemetry]
+    state: Optional[DeltaState]
+    requests: Tuple[Tuple[str, bool, str], ...]
+    command: ArmCommand
+    wrist: Optional[Tuple[float, float, float]]
+    mode: str
+    reason: str
+    warning: str
+
+
+class ArmDriver:
+    """cfg: the robot's validated configuration; controller: its ArmController;
+    on_tick: called with each ArmTick in the link thread (must return at once)."""
+
+    def __init__(self, cfg: RobotConfig, controller: ArmController,
+                 on_tick: Optional[Callable[[ArmTick], None]] = None) -> None:
+        self.cfg = cfg
+        self.controller = controller
+        self.on_tick = on_tick
+        self.calibration = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+        self.kin = ArmKinematics(cfg.delta, cfg.masses)
+        self.home = tuple(float(v) for v in cfg.delta.home_position)
+        self.last = None  # type: Optional[ArmTick]
+        self._requests = collections.deque()  # type: Deque[ModeRequest]
+        self._lock = threading.Lock()
+        self._shutdown = False
+
+    def request(self, mode: Mode) -> ModeRequest:
+        """Queue a mode request for the next tick (any thread)."""
+        r = ModeRequest(mode)
+        with self._lock:
+            self._requests.append(r)
+        return r
+
+    def shut_down(self) -> None:
+        """From now on every tick brakes (the node is stopping): the load stays on the springs."""
+        self._shutdown = True
+
+    def _apply_requests(self) -> List[Tuple[str, bool, str]]:
+        with self._lock:
+            pending, self._requests = list(self._requests), collections.deque()
+        out = []
+        for r in pending:
+            accepted, reason = self.controller.request(r.mode)
+            r.resolve(accepted, reason)
+            out.append((r.mode.value, accepted, reason))
+        return out
+
+    def measurement(self, inp: TickInput, state: DeltaState) -> ArmMeasurement:
+        t = state.firmware_time
+        if not inp.fresh and inp.telemetry_age is not None:
+            t += inp.telemetry_age
+        return ArmMeasurement(t, state.proximal_angles, state.actuator_angles,
+                              state.gimbal_angles, state.spring_torques, inp.fresh,
+                              bool(int(state.status) & _BRAKES_ENGAGED))
+
+    def command(self, inp: TickInput) -> DeltaCommand:
+        """The DevicePoller's command function (see the module docstring)."""
+        requests = tuple(self._apply_requests())
+        telemetry = inp.telemetry
+        state = None
+        wrist = None
+        if telemetry is None or self._shutdown:
+            cmd = ArmCommand(ArmMode.BRAKE, reason="shutting down" if self._shutdown
+                             else "no telemetry yet")
+            if self._shutdown:
+                self.controller.request(Mode.BRAKE)
+        else:
+            state = telemetry.to_state(self.calibration)
+            cmd = self.controller.step(self.measurement(inp, state))
+            try:
+                wrist = tuple(self.kin.evaluate(state.proximal_angles.tolist()).x)
+            except ArmKinematicsError:
+                wrist = None
+        c = self.controller
+        record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
+                         wrist, c.mode.value, c.reason, getattr(c, "warning", ""))  # type: ignore
+        self.last = record
+        if self.on_tick is not None:
+            self.on_tick(record)
+        return to_delta_command(cmd)
+
+
+def to_delta_command(cmd: ArmCommand) -> DeltaCommand:
+    """The firmware's command for an ArmCommand (torques only in TORQUE mode)."""
+    torques = tuple(cmd.torques) if cmd.mode is ArmMode.TORQUE else (0.0, 0.0, 0.0)
+    return DeltaCommand(_MODES[cmd.mode], torques, _RELEASE if cmd.release_brakes else 0)

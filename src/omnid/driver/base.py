@@ -1,0 +1,142 @@
+"""The base node's control tick, pure: wheel odometry, then the twist to command.
+
+``Odometry`` integrates the four wheel counters of BaseTelemetry (omnid.model.mecanum, wrap-safe
+deltas); the batch simulator's host side uses the same class.
+
+``BaseDriver.command(TickInput)`` is the DevicePoller's command function.  The twist comes from
+one source at a time (``source``):
+- ``recenter`` (the paper's robots): the Recenterer on the wrist offset the Delta node reports
+  (``set_wrist(t, dx, dy, alpha_z, compliant)``), while the arm is compliant and the report is
+  younger than ``max_age`` s; otherwise stop (and the recenterer resets);
+- ``cmd_vel``: the last ``set_cmd_vel`` twist while younger than ``max_age`` s, limited to the
+  recenter config's v_max / omega_max (a stale or missing cmd_vel stops the base);
+- ``stop``.
+A link that is not OK, or a driver shutting down, commands stop.  Times are the link's monotonic
+clock (s).  ``last`` holds the latest BaseTick for the node to publish.
+"""
+import math
+import threading
+from dataclasses import dataclass
+from typing import Optional, Sequence, Tuple
+
+from omnid.control.recenter import Recenterer
+from omnid.link.messages import BaseCommand, BaseCommandKind, BaseTelemetry
+from omnid.link.poller import LinkState, TickInput
+from omnid.model import mecanum
+from omnid.model.mecanum import MecanumGeometry, Pose2D
+
+STOP = BaseCommand(int(BaseCommandKind.STOP))
+SOURCES = ("recenter", "cmd_vel", "stop")
+
+
+class Odometry:
+    """Wheel odometry of base_link in odom (m, rad) from the encoder counters."""
+
+    def __init__(self, geometry: MecanumGeometry) -> None:
+        self.geometry = geometry
+        self.pose = Pose2D(0.0, 0.0, 0.0)
+        self.twist = (0.0, 0.0, 0.0)  # (v_x, v_y m/s, omega_z rad/s) base_link, from the speeds
+        self._ticks = None  # type: Optional[Tuple[int, ...]]
+
+    def update(self, telemetry: BaseTelemetry) -> Pose2D:
+        ticks = tuple(telemetry.wheel_ticks)
+        if self._ticks is not None:
+            self.pose = mecanum.integrate_odometry(
+                self.geometry, self.pose,
+                [mecanum.tick_delta(a, b) for a, b in zip(self._ticks, ticks)])
+        self._ticks = ticks
+        v = mecanum.chassis_twist(self.geometry, telemetry.wheel_speeds)
+        self.twist = (float(v[0]), float(v[1]), float(v[2]))
+        return self.pose
+
+
+@dataclass(frozen=True)
+class BaseTick:
+    tick: int
+    time: float
+    link_state: LinkState
+    fresh: bool
+    pose: Pose2D
+    odom_twist: Tuple[float, float, float]
+    command: Tuple[float, float, float]  # the twist commanded (zeros for stop)
+    source: str
+    reason: str  # why stopped, '' when moving as asked
+
+
+class BaseDriver:
+    """geometry: the base's MecanumGeometry; recenter: its Recenterer (its config's v_max and
+    omega_max also bound cmd_vel); source: one of SOURCES; max_age (s)."""
+
+    def __init__(self, geometry: MecanumGeometry, recenter: Recenterer, source: str = "recenter",
+                 max_age: float = 0.1, cmd_vel_max_age: float = 0.5) -> None:
+        if source not in SOURCES:
+            raise ValueError("source: expected one of %s, got %r" % (", ".join(SOURCES), source))
+        self.odometry = Odometry(geometry)
+        self.recenter = recenter
+        self.source = source
+        self.max_age, self.cmd_vel_max_age = float(max_age), float(cmd_vel_max_age)
+        self.last = None  # type: Optional[BaseTick]
+        self._lock = threading.Lock()
+        self._wrist = None  # type: Optional[Tuple[float, float, float, float, bool]]
+        self._cmd_vel = None  # type: Optional[Tuple[float, float, float, float]]
+        self._shutdown = False
+
+    def set_wrist(self, t: float, dx: float, dy: float, alpha_z: float, compliant: bool) -> None:
+        """The Delta's wrist offset from home (m, delta_base = base_link axes), its gimbal yaw
+        (rad), and whether the arm is compliant (gravity comp or a float mode, torques on)."""
+        with self._lock:
+            self._wrist = (float(t), float(dx), float(dy), float(alpha_z), bool(compliant))
+
+    def set_cmd_vel(self, t: float, vx: float, vy: float, wz: float) -> None:
+        with self._lock:
+            self._cmd_vel = (float(t), float(vx), float(vy), float(wz))
+
+    def shut_down(self) -> None:
+        self._shutdown = True
+
+    def _twist(self, now: float) -> Tuple[Tuple[float, float, float], str]:
+        with self._lock:
+            wrist, cmd_vel = self._wrist, self._cmd_vel
+        if self.source == "recenter":
+            if wrist is None or now - wrist[0] > self.max_age:
+                self.recenter.reset()
+                return (0.0, 0.0, 0.0), "no recent wrist state from the Delta"
+            if not wrist[4]:
+                self.recenter.reset()
+                return (0.0, 0.0, 0.0), "the arm is not compliant"
+            tw = self.recenter.step(now, wrist[1], wrist[2], wrist[3])
+            return (tw.v_x, tw.v_y, tw.omega_z), ""
+        if self.source == "cmd_vel":
+            if cmd_vel is None or now - cmd_vel[0] > self.cmd_vel_max_age:
+                return (0.0, 0.0, 0.0), "no recent cmd_vel"
+            cfg = self.recenter.config
+            vx, vy, wz = cmd_vel[1:]
+            v = math.hypot(vx, vy)
+            if v > cfg.v_max:
+                vx, vy = vx * cfg.v_max / v, vy * cfg.v_max / v
+            wz = max(-cfg.omega_max, min(cfg.omega_max, wz))
+            if not all(map(math.isfinite, (vx, vy, wz))):
+                return (0.0, 0.0, 0.0), "non-finite cmd_vel"
+            return (vx, vy, wz), ""
+        return (0.0, 0.0, 0.0), "source is stop"
+
+    def command(self, inp: TickInput) -> BaseCommand:
+        """The DevicePoller's command function (see the module docstring)."""
+        if inp.fresh and inp.telemetry is not None:
+            self.odometry.update(inp.telemetry)
+        if self._shutdown:
+            twist, reason = (0.0, 0.0, 0.0), "shutting down"
+        elif inp.state is not LinkState.OK:
+            twist, reason = (0.0, 0.0, 0.0), "link %s" % inp.state.value
+        else:
+            twist, reason = self._twist(inp.now)
+        self.last = BaseTick(inp.tick, inp.now, inp.state, inp.fresh, self.odometry.pose,
+                             self.odometry.twist, twist, self.source, reason)
+        if reason:
+            return STOP
+        return BaseCommand.twist(*twist)
+
+
+def wrist_offset(wrist: Sequence[float], home: Sequence[float]) -> Tuple[float, float]:
+    """(dx, dy) m of the wrist from home, delta_base axes."""
+    return float(wrist[0] - home[0]), float(wrist[1] - home[1])

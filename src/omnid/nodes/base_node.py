@@ -1,0 +1,154 @@
+"""base_node: owns one robot's base link; odometry, and the twist from recentering or cmd_vel.
+
+The link thread polls the base at ``~rate`` Hz and runs omnid.driver.base.BaseDriver inside the
+tick: wheel odometry from the encoder counters, then the twist: recentering under the wrist
+(from the Delta node's ``delta/state``: the wrist offset, the gimbal yaw, whether the arm is
+compliant), or ``cmd_vel`` (geometry_msgs/Twist, limited to the recentering limits), or stop
+(``~source``: recenter, cmd_vel, stop).  A stale Delta state, a stale cmd_vel or a link that is
+not OK stops the base.
+
+Parameters (private): the robot tree (validated; the recenter section gives the PD gains and the
+limits), ``~robot``, ``~port``, ``~source``, ``~rate`` (Hz, 100).
+Publishes: ``odom`` (nav_msgs/Odometry, <robot>/odom -> <robot>/base_link) and its TF,
+``base/cmd_vel`` (the twist commanded), ``~config`` (latched), /diagnostics (1 Hz).
+On shutdown the base stops before the port closes.
+"""
+import math
+import os
+import queue
+import threading
+import time
+
+import rospy
+import tf2_ros
+import yaml
+from geometry_msgs.msg import TransformStamped, Twist
+from nav_msgs.msg import Odometry as OdometryMsg
+
+from omnid.control.recenter import Recenterer
+from omnid.driver.base import SOURCES, BaseDriver, BaseTick
+from omnid.link.messages import DeviceKind
+from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
+from omnid.link.serial_link import LinkConfig, SerialLink
+from omnid.msg import DeltaState
+from omnid.nodes.common import (diagnostic, diagnostics_publisher, level_for, param,
+                                publish_config, publish_diagnostics, robot_config)
+
+
+class BaseNode:
+    def __init__(self) -> None:
+        self.cfg = robot_config()
+        self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
+                           lambda v: isinstance(v, str) and v.isidentifier(), "a robot name")
+        self.port = param("port", "/dev/ttyUSB1", lambda v: isinstance(v, str) and v, "a port")
+        self.source = param("source", "recenter", lambda v: v in SOURCES,
+                            "one of " + ", ".join(SOURCES))
+        self.rate = param("rate", 100.0, lambda v: 10.0 <= float(v) <= 1000.0,
+                          "a rate in Hz within 10..1000")
+        self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source)
+        link = SerialLink(LinkConfig(port=self.port, address=0x20, kind=DeviceKind.BASE))
+        self.poller = DevicePoller(link, BASE, self._command, PollerConfig(rate_hz=float(self.rate)))
+        self.runner = LinkRunner(self.poller, name="%s-base-link" % self.robot)
+        self.queue = queue.Queue(200)  # type: queue.Queue
+        self.dropped = 0
+        self.odom_frame, self.base_frame = "%s/odom" % self.robot, "%s/base_link" % self.robot
+        self.pub_odom = rospy.Publisher("odom", OdometryMsg, queue_size=10)
+        self.pub_cmd = rospy.Publisher("base/cmd_vel", Twist, queue_size=10)
+        self.pub_diag = diagnostics_publisher()
+        self.tf = tf2_ros.TransformBroadcaster()
+        publish_config({"robot": self.robot, "port": self.port, "source": self.source,
+                        "rate": self.rate,
+                        "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
+        rospy.Subscriber("delta/state", DeltaState, self._delta_state, queue_size=1)
+        rospy.Subscriber("cmd_vel", Twist, self._cmd_vel, queue_size=1)
+
+    def _command(self, inp):
+        cmd = self.driver.command(inp)
+        try:
+            self.queue.put_nowait(self.driver.last)
+        except queue.Full:
+            self.dropped += 1
+        return cmd
+
+    def _delta_state(self, msg: DeltaState) -> None:
+        if not all(map(math.isfinite, msg.wrist_offset)):
+            self.driver.set_wrist(time.monotonic(), 0.0, 0.0, 0.0, False)
+            return
+        self.driver.set_wrist(time.monotonic(), msg.wrist_offset[0], msg.wrist_offset[1],
+                              msg.gimbal_yaw, msg.compliant)
+
+    def _cmd_vel(self, msg: Twist) -> None:
+        self.driver.set_cmd_vel(time.monotonic(), msg.linear.x, msg.linear.y, msg.angular.z)
+
+    def _publish(self, r: BaseTick) -> None:
+        stamp = rospy.Time.now()
+        half = r.pose.yaw / 2.0
+        odom = OdometryMsg()
+        odom.header.stamp, odom.header.frame_id = stamp, self.odom_frame
+        odom.child_frame_id = self.base_frame
+        odom.pose.pose.position.x, odom.pose.pose.position.y = r.pose.x, r.pose.y
+        odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = math.sin(half), math.cos(half)
+        odom.twist.twist.linear.x, odom.twist.twist.linear.y = r.odom_twist[0], r.odom_twist[1]
+        odom.twist.twist.angular.z = r.odom_twist[2]
+        self.pub_odom.publish(odom)
+        t = TransformStamped()
+        t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, self.odom_frame, \
+            self.base_frame
+        t.transform.translation.x, t.transform.translation.y = r.pose.x, r.pose.y
+        t.transform.rotation.z, t.transform.rotation.w = math.sin(half), math.cos(half)
+        self.tf.sendTransform(t)
+        tw = Twist()
+        tw.linear.x, tw.linear.y, tw.angular.z = r.command
+        self.pub_cmd.publish(tw)
+
+    def _publisher_loop(self) -> None:
+        while not rospy.is_shutdown():
+            try:
+                r = self.queue.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            try:
+                self._publish(r)
+            except rospy.ROSException:
+                return
+
+    def _diagnostics(self, _event) -> None:
+        s = self.poller.link.stats.snapshot()
+        r = self.driver.last
+        state = self.poller.state.value
+        msg = "link %s, source %s" % (state, self.source)
+        if r is not None and r.reason:
+            msg += ", stopped: " + r.reason
+        publish_diagnostics(self.pub_diag, [diagnostic(
+            "%s/base" % self.robot, level_for(state), msg,
+            {"port": self.port, "link_state": state, "source": self.source,
+             "ticks": self.poller.tick_count, "overruns": self.runner.overruns,
+             "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
+             "frames_in": s.get("frames_in"), "disconnects": s.get("disconnects")},
+            hardware_id=self.port)])
+
+    def run(self) -> None:
+        self.runner.start()
+        threading.Thread(target=self._publisher_loop, daemon=True,
+                         name="%s-base-pub" % self.robot).start()
+        rospy.Timer(rospy.Duration(1.0), self._diagnostics)
+        rospy.on_shutdown(self.shutdown)
+        rospy.loginfo("%s: base on %s at %.0f Hz, twist from %s", self.robot, self.port,
+                      float(self.rate), self.source)
+        rospy.spin()
+
+    def shutdown(self) -> None:
+        self.driver.shut_down()
+        deadline = time.monotonic() + 3.0 / float(self.rate)
+        last = self.driver.last.tick if self.driver.last is not None else -1
+        while time.monotonic() < deadline:
+            r = self.driver.last
+            if r is not None and r.tick >= last + 2:
+                break
+            time.sleep(0.002)
+        self.runner.stop()
+
+
+def main() -> None:
+    rospy.init_node("base_node")
+    BaseNode().run()

@@ -1,0 +1,76 @@
+"""What every omnid node does the same way: parameters read once into the validated config (a bad
+one is one fatal line naming it, exit 1), its resolved configuration on a latched topic, and the
+diagnostics helpers."""
+import sys
+from typing import Any, Callable, Dict, Optional, Sequence
+
+import rospy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from std_msgs.msg import String
+
+from omnid.config import ConfigError, RobotConfig, robot_config_from_dict
+
+SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
+               "recenter", "base_trajectory")
+
+
+def fatal(message: str) -> None:
+    """One fatal line, exit status 1 (a bad parameter stops the node at start-up)."""
+    rospy.logfatal(message)
+    sys.exit(1)
+
+
+def robot_config(namespace: str = "~") -> RobotConfig:
+    """The robot's validated configuration from the parameter tree under ``namespace``."""
+    tree = {k: rospy.get_param(namespace + k) for k in SCHEMA_KEYS
+            if rospy.has_param(namespace + k)}
+    try:
+        return robot_config_from_dict(tree, source="rosparam %s" % rospy.get_name())
+    except ConfigError as e:
+        fatal(str(e))
+        raise  # not reached
+
+
+def param(name: str, default: Any, check: Callable[[Any], bool], expected: str) -> Any:
+    """A private parameter, or the fatal line naming it when ``check`` fails."""
+    value = rospy.get_param("~" + name, default)
+    try:
+        ok = check(value)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        fatal("%s: parameter ~%s: expected %s, got %r" % (rospy.get_name(), name, expected,
+                                                          value))
+    return value
+
+
+def publish_config(resolved: Dict[str, Any]) -> rospy.Publisher:
+    """The node's resolved configuration, once, latched on ~config (std_msgs/String, YAML)."""
+    pub = rospy.Publisher("~config", String, queue_size=1, latch=True)
+    pub.publish(String(data=yaml.safe_dump(resolved, sort_keys=True)))
+    return pub
+
+
+def diagnostic(name: str, level: int, message: str, values: Dict[str, Any],
+               hardware_id: str = "") -> DiagnosticStatus:
+    return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
+                            values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
+
+
+def diagnostics_publisher() -> rospy.Publisher:
+    return rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=10)
+
+
+def publish_diagnostics(pub: rospy.Publisher, statuses: Sequence[DiagnosticStatus]) -> None:
+    msg = DiagnosticArray(status=list(statuses))
+    msg.header.stamp = rospy.Time.now()
+    pub.publish(msg)
+
+
+def level_for(link_state: str, fault: Optional[str] = None) -> int:
+    if fault or link_state == "lost":
+        return DiagnosticStatus.ERROR
+    if link_state in ("stale", "connecting"):
+        return DiagnosticStatus.WARN
+    return DiagnosticStatus.OK

@@ -1,0 +1,230 @@
+"""delta_node: owns one robot's Delta link and runs its arm controller inside the link's tick.
+
+The link thread (omnid.link.poller.LinkRunner) polls the Delta at ``~rate`` Hz; each reply goes
+through omnid.driver.arm.ArmDriver (telemetry -> ArmController -> DeltaCommand) and the command is
+written at once: no topic hop inside the loop, and the rospy publish path is not in it either.
+Each tick's record goes onto a bounded queue that a publisher thread drains (a full queue drops
+the record and counts it, ``dropped_records`` in delta/state and on /diagnostics).
+
+Parameters (private): the robot tree (config/omnid.yaml, validated; a bad one is one fatal line
+naming it), ``~robot`` (the namespace's name, frames ``<robot>/...``), ``~port`` (the Delta's
+serial port; it may appear later: the node waits for it), ``~payload`` (a payload file, '' for
+none), ``~grasp`` (this robot's grasp index in it), ``~mode`` (the mode asked for once the link is
+up: hold, gravity_comp, float, approx_float), ``~rate`` (Hz, 100).
+
+Publishes (relative to the robot's namespace): ``joint_states`` (sensor_msgs/JointState),
+``delta/wrench`` (geometry_msgs/WrenchStamped, f_com in <robot>/delta_base), ``delta/state``
+(omnid/DeltaState), the replay records ``delta/raw``, ``delta/command``, ``delta/link``,
+``delta/mode_request``, ``~config`` (latched YAML), /diagnostics (1 Hz).  Service ``set_mode``
+(omnid/SetMode).  On shutdown the arm brakes (the springs keep the load) before the port closes.
+"""
+import math
+import os
+import queue
+import threading
+import time
+
+import rospy
+import yaml
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from omnid.bag.topics import JOINTS
+from omnid.config import ConfigError, default_config_dir, load_payload
+from omnid.control.arm_controller import ArmController, Mode
+from omnid.control.arm import ArmKinematics
+from omnid.driver.arm import ArmDriver, ArmTick
+from omnid.link.messages import DeviceKind
+from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
+from omnid.link.serial_link import LinkConfig, SerialLink
+from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
+from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, level_for, param,
+                                publish_config, publish_diagnostics, robot_config)
+from omnid.srv import SetMode, SetModeResponse
+
+COMPLIANT = ("gravity_comp", "float", "approx_float")
+MODES = {m.value: m for m in Mode}
+QUEUE_SIZE = 200  # 2 s of ticks
+
+
+class DeltaNode:
+    def __init__(self) -> None:
+        self.cfg = robot_config()
+        self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
+                           lambda v: isinstance(v, str) and v.isidentifier(), "a robot name")
+        self.port = param("port", "/dev/ttyUSB0", lambda v: isinstance(v, str) and v, "a port")
+        payload_path = param("payload", "", lambda v: isinstance(v, str), "a payload file or ''")
+        self.grasp = param("grasp", 0, lambda v: isinstance(v, int) and v >= 0,
+                           "a grasp index >= 0")
+        self.mode = param("mode", "hold", lambda v: v in MODES, "one of " + ", ".join(MODES))
+        self.rate = param("rate", 100.0, lambda v: 10.0 <= float(v) <= 1000.0,
+                          "a rate in Hz within 10..1000")
+        payload = None
+        if payload_path:
+            path = payload_path if os.path.isabs(payload_path) else os.path.join(
+                default_config_dir(), payload_path)
+            try:
+                payload = load_payload(path)
+            except (ConfigError, OSError) as e:
+                fatal("%s: parameter ~payload: %s" % (rospy.get_name(), e))
+            if self.grasp >= len(payload.grasps):
+                fatal("%s: parameter ~grasp: expected < %d (the grasps of %s), got %d"
+                      % (rospy.get_name(), len(payload.grasps), payload.name, self.grasp))
+        self.controller = ArmController(ArmKinematics(self.cfg.delta, self.cfg.masses),
+                                        self.cfg.control, payload, self.grasp)
+        self.queue = queue.Queue(QUEUE_SIZE)  # type: queue.Queue
+        self.dropped = 0
+        self.driver = ArmDriver(self.cfg, self.controller, self._enqueue)
+        self.home = tuple(float(v) for v in self.cfg.delta.home_position)
+        link = SerialLink(LinkConfig(port=self.port, address=0x10, kind=DeviceKind.DELTA))
+        self.poller = DevicePoller(link, DELTA, self.driver.command,
+                                   PollerConfig(rate_hz=float(self.rate)))
+        self.runner = LinkRunner(self.poller, name="%s-delta-link" % self.robot)
+        self._asked = False
+
+        frame = lambda name: "%s/%s" % (self.robot, name)  # noqa: E731
+        self.frame_delta = frame("delta_base")
+        self.joint_names = [frame(j) for j in JOINTS]
+        self.pub_joints = rospy.Publisher("joint_states", JointState, queue_size=10)
+        self.pub_wrench = rospy.Publisher("delta/wrench", WrenchStamped, queue_size=10)
+        self.pub_state = rospy.Publisher("delta/state", DeltaState, queue_size=10)
+        self.pub_raw = rospy.Publisher("delta/raw", DeltaRawTelemetry, queue_size=50)
+        self.pub_cmd = rospy.Publisher("delta/command", DeltaCommandRecord, queue_size=50)
+        self.pub_link = rospy.Publisher("delta/link", LinkRecord, queue_size=50)
+        self.pub_request = rospy.Publisher("delta/mode_request", String, queue_size=10)
+        self.pub_diag = diagnostics_publisher()
+        publish_config({"robot": self.robot, "port": self.port, "payload": payload_path,
+                        "grasp": self.grasp, "mode": self.mode, "rate": self.rate,
+                        "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
+        rospy.Service("set_mode", SetMode, self._set_mode)
+
+    # -- the link thread side -------------------------------------------------------------------
+    def _enqueue(self, record: ArmTick) -> None:
+        try:
+            self.queue.put_nowait(record)
+        except queue.Full:
+            self.dropped += 1
+
+    # -- ROS side -------------------------------------------------------------------------------
+    def _set_mode(self, req) -> SetModeResponse:
+        mode = MODES.get(req.mode)
+        if mode is None:
+            return SetModeResponse(False, "unknown mode %r; known: %s" % (
+                req.mode, ", ".join(MODES)), self.controller.mode.value)
+        accepted, reason = self.driver.request(mode).wait(1.0)
+        return SetModeResponse(accepted, reason, self.controller.mode.value)
+
+    def _publish(self, r: ArmTick) -> None:
+        stamp = rospy.Time.now()
+        if r.requests:
+            for mode, accepted, reason in r.requests:
+                self.pub_request.publish(String(data=mode))
+        if r.telemetry is not None and r.fresh:
+            t = r.telemetry
+            raw = DeltaRawTelemetry(proximal_ticks=list(t.proximal_ticks),
+                                    actuator_ticks=list(t.actuator_ticks),
+                                    gimbal_ticks=list(t.gimbal_ticks),
+                                    joint_torques=list(t.joint_torques), status=int(t.status),
+                                    applied_sequence=t.applied_sequence,
+                                    firmware_time_us=t.firmware_time_us,
+                                    poll_sequence=getattr(t, "poll_sequence", 0))
+            raw.header.stamp = stamp
+            self.pub_raw.publish(raw)
+        c = r.command
+        rec = DeltaCommandRecord(mode=c.mode.value, torques=list(c.torques),
+                                 release_brakes=c.release_brakes, f_com=list(c.f_com),
+                                 reason=c.reason, sequence=0)
+        rec.header.stamp = stamp
+        self.pub_cmd.publish(rec)
+        link = LinkRecord(state=r.link_state.value, missed_ticks=self.poller.missed_ticks,
+                          attempts=0, error=self.poller.last_error if r.link_state.value != "ok"
+                          else "")
+        link.header.stamp = stamp
+        self.pub_link.publish(link)
+        if r.state is not None:
+            s = r.state
+            js = JointState(name=self.joint_names,
+                            position=list(s.proximal_angles) + list(s.actuator_angles)
+                            + list(s.gimbal_angles),
+                            effort=list(s.spring_torques) * 2 + [0.0, 0.0, 0.0])
+            js.header.stamp = stamp
+            self.pub_joints.publish(js)
+        w = WrenchStamped()
+        w.header.stamp, w.header.frame_id = stamp, self.frame_delta
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = c.f_com
+        self.pub_wrench.publish(w)
+        wrist = r.wrist if r.wrist is not None else (math.nan,) * 3
+        offset = tuple(a - b for a, b in zip(wrist, self.home))
+        margin = self.cfg.delta.workspace_radius - math.sqrt(sum(x * x for x in offset))
+        st = DeltaState(tick=r.tick, tick_time=r.time, mode=r.mode,
+                        compliant=r.mode in COMPLIANT and c.mode.value == "torque",
+                        reason=r.reason, warning=r.warning, command_mode=c.mode.value,
+                        torques=list(c.torques), f_com=list(c.f_com), wrist=list(wrist),
+                        wrist_offset=list(offset),
+                        gimbal_yaw=float(r.state.gimbal_angles[2]) if r.state is not None
+                        else 0.0, workspace_margin=margin, link_state=r.link_state.value,
+                        fresh=r.fresh, missed_ticks=self.poller.missed_ticks,
+                        dropped_records=self.dropped)
+        st.header.stamp, st.header.frame_id = stamp, self.frame_delta
+        self.pub_state.publish(st)
+
+    def _publisher_loop(self) -> None:
+        while not rospy.is_shutdown():
+            try:
+                r = self.queue.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            if not self._asked and r.telemetry is not None and r.fresh \
+                    and self.mode not in ("brake",):
+                self._asked = True
+                self.driver.request(MODES[self.mode])  # resolved inside the next tick
+            try:
+                self._publish(r)
+            except rospy.ROSException:
+                return  # shutting down
+
+    def _diagnostics(self, _event) -> None:
+        s = self.poller.link.stats.snapshot()
+        r = self.driver.last
+        state = self.poller.state.value
+        msg = "mode %s, link %s" % (self.controller.mode.value, state)
+        if self.controller.reason:
+            msg += ": " + self.controller.reason
+        publish_diagnostics(self.pub_diag, [diagnostic(
+            "%s/delta" % self.robot, level_for(state), msg,
+            {"port": self.port, "link_state": state, "mode": self.controller.mode.value,
+             "reason": self.controller.reason, "ticks": self.poller.tick_count,
+             "missed_ticks": self.poller.missed_ticks, "overruns": self.runner.overruns,
+             "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
+             "frames_in": s.get("frames_in"), "timeouts": s.get("timeouts"),
+             "disconnects": s.get("disconnects"), "reconnects": s.get("reconnects"),
+             "roundtrip_p99_s": s.get("roundtrip_p99_s"),
+             "last_tick": r.tick if r is not None else None}, hardware_id=self.port)])
+
+    def run(self) -> None:
+        self.runner.start()
+        threading.Thread(target=self._publisher_loop, name="%s-delta-pub" % self.robot,
+                         daemon=True).start()
+        rospy.Timer(rospy.Duration(1.0), self._diagnostics)
+        rospy.on_shutdown(self.shutdown)
+        rospy.loginfo("%s: Delta on %s at %.0f Hz, asking for %s", self.robot, self.port,
+                      float(self.rate), self.mode)
+        rospy.spin()
+
+    def shutdown(self) -> None:
+        """Brake (the springs keep the load), give the link two ticks to send it, stop."""
+        self.driver.shut_down()
+        deadline = time.monotonic() + 3.0 / float(self.rate)
+        last = self.driver.last.tick if self.driver.last is not None else -1
+        while time.monotonic() < deadline:
+            r = self.driver.last
+            if r is not None and r.tick >= last + 2:
+                break
+            time.sleep(0.002)
+        self.runner.stop()
+
+
+def main() -> None:
+    rospy.init_node("delta_node")
+    DeltaNode().run()

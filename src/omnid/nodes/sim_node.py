@@ -1,0 +1,153 @@
+"""sim_node: the team simulator in real time, its firmware emulators on pty pairs.
+
+Builds the team of a scenario (``~scenario``: its payload file, plant-error profile; ``~robots``,
+default one per grasp) with omnid.sim.batch.build_team, and serves every robot's Delta and base
+firmware on ``~link_dir``/<robot>/delta and .../base (stable symlinks to /dev/pts/N, so
+omnid.launch's ``sim:=true`` names them the way it names /dev/ttyUSB0; a driver that starts first
+waits for its port).  The controllers run in the drivers, never here.
+
+Publishes ground truth: ``/payload/truth`` (geometry_msgs/PoseStamped, ``world``, 50 Hz),
+``/sim/support`` (std_msgs/Float64MultiArray: each robot's vertical force on the payload, N),
+``/human/applied`` (geometry_msgs/WrenchStamped, what the humans apply, world), and the TF
+``world -> <robot>/odom`` (each robot's odom where it started, latched static).  Takes
+``/human/wrench`` (geometry_msgs/WrenchStamped, world, at the payload's COM, held for
+``~human_hold`` s after each message), and ``~push_at`` (s of sim time, < 0: none): the
+scenario's scripted human move (its ``move`` segments) starting then.
+Services: ``~fault`` (omnid/SimFault: stop or start one robot's device, or garble its replies).
+"""
+import math
+import os
+
+import rospy
+import tf2_ros
+from geometry_msgs.msg import PoseStamped, TransformStamped, WrenchStamped
+from std_msgs.msg import Float64MultiArray
+
+from omnid.bag.topics import robot_names
+from omnid.config import load_robot_config
+from omnid.nodes.common import fatal, param
+from omnid.sim import scenarios
+from omnid.sim.humans import PathTracker
+from omnid.sim.realtime import RealTimeTeam
+from omnid.srv import SimFault, SimFaultResponse
+
+
+def _quaternion(R):
+    w = math.sqrt(max(0.0, 1.0 + R[0][0] + R[1][1] + R[2][2])) / 2.0
+    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0][0] - R[1][1] - R[2][2])) / 2.0, R[2][1] - R[1][2])
+    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0][0] + R[1][1] - R[2][2])) / 2.0, R[0][2] - R[2][0])
+    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0][0] - R[1][1] + R[2][2])) / 2.0, R[1][0] - R[0][1])
+    return x, y, z, w
+
+
+class SimNode:
+    def __init__(self) -> None:
+        name = param("scenario", "pvc_float", lambda v: v in scenarios.SCENARIOS,
+                     "one of " + ", ".join(sorted(scenarios.SCENARIOS)))
+        self.spec = scenarios.load_spec(name)
+        if "payload" not in self.spec:
+            fatal("%s: parameter ~scenario: %s has no payload to simulate a team with"
+                  % (rospy.get_name(), name))
+        n_max = len(scenarios._payload(self.spec, None).grasps)
+        robots = param("robots", n_max, lambda v: isinstance(v, int) and 1 <= v <= n_max,
+                       "1..%d robots (the grasps of the payload)" % n_max)
+        self.link_dir = param("link_dir", "/tmp/omnid", lambda v: isinstance(v, str) and v,
+                              "a directory")
+        self.push_at = float(param("push_at", -1.0, lambda v: math.isfinite(float(v)), "s"))
+        self.human_hold = float(param("human_hold", 0.5, lambda v: 0 < float(v) <= 10, "s"))
+        self.cfg = load_robot_config()
+        sim = scenarios._setup(self.spec, None, robots)
+        self.names = robot_names(robots)
+        self.team = RealTimeTeam(sim, self.link_dir, self.names)
+        self.pushed = False
+        self.pub_truth = rospy.Publisher("/payload/truth", PoseStamped, queue_size=10)
+        self.pub_support = rospy.Publisher("/sim/support", Float64MultiArray, queue_size=10)
+        self.pub_human = rospy.Publisher("/human/applied", WrenchStamped, queue_size=10)
+        self.static_tf = tf2_ros.StaticTransformBroadcaster()
+        rospy.Subscriber("/human/wrench", WrenchStamped, self._human, queue_size=1)
+        rospy.Service("~fault", SimFault, self._fault)
+
+    def _human(self, msg: WrenchStamped) -> None:
+        f, tq = msg.wrench.force, msg.wrench.torque
+        try:
+            with self.team.lock:
+                self.team.human.set((f.x, f.y, f.z), (tq.x, tq.y, tq.z),
+                                    self.team.t + self.human_hold)
+        except ValueError as e:
+            rospy.logwarn("ignoring /human/wrench: %s", e)
+
+    def _fault(self, req) -> SimFaultResponse:
+        if req.robot not in self.names:
+            return SimFaultResponse(False, "unknown robot %r; known: %s" % (
+                req.robot, ", ".join(self.names)))
+        i = self.names.index(req.robot)
+        try:
+            if req.action == "stop":
+                self.team.stop_device(i, req.device)
+            elif req.action == "start":
+                self.team.start_device(i, req.device)
+            elif req.action == "garble":
+                self.team.garble(i, req.device, max(1, req.count))
+            else:
+                return SimFaultResponse(False, "unknown action %r: stop, start or garble"
+                                        % req.action)
+        except ValueError as e:
+            return SimFaultResponse(False, str(e))
+        rospy.logwarn("fault injected: %s %s of %s", req.action, req.device, req.robot)
+        return SimFaultResponse(True, "")
+
+    def _start_push(self) -> None:
+        mv = self.spec.get("move")
+        if not mv:
+            return
+        seg = (mv.get("segments") or [mv])[0]
+        get = lambda k, d=None: seg.get(k, mv.get(k, d))  # noqa: E731
+        with self.team.lock:
+            t0 = self.team.physics.t + 0.01
+            self.team.physics.humans.append(PathTracker(
+                t0, get("duration"), get("displacement", (0.0, 0.0, 0.0)),
+                get("handle", (0.0, 0.0, 0.0)), get("kp", 150.0), get("kd", 40.0),
+                get("max_force", 40.0), release=t0 + get("duration") + mv.get("settle", 1.0),
+                kr=get("kr", 0.0), dr=get("dr", 0.0), ff_mass=get("ff_mass", 0.0)))
+        rospy.loginfo("the scripted human starts moving the payload (%s)",
+                      get("displacement", (0, 0, 0)))
+
+    def _publish(self, _event) -> None:
+        truth = self.team.truth()
+        stamp = rospy.Time.now()
+        p = PoseStamped()
+        p.header.stamp, p.header.frame_id = stamp, "world"
+        p.pose.position.x, p.pose.position.y, p.pose.position.z = truth["p"]
+        (p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
+         p.pose.orientation.w) = _quaternion(truth["R"])
+        self.pub_truth.publish(p)
+        self.pub_support.publish(Float64MultiArray(data=list(truth["support"])))
+        w = WrenchStamped()
+        w.header.stamp, w.header.frame_id = stamp, "world"
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = truth["human_force"]
+        self.pub_human.publish(w)
+        if self.push_at >= 0 and not self.pushed and truth["t"] >= self.push_at:
+            self.pushed = True
+            self._start_push()
+
+    def run(self) -> None:
+        self.team.start()
+        transforms = []
+        for name, (x, y, yaw) in zip(self.names, self.team.truth()["bases"]):
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id = rospy.Time.now(), "world"
+            t.child_frame_id = "%s/odom" % name
+            t.transform.translation.x, t.transform.translation.y = x, y
+            t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+            transforms.append(t)
+        self.static_tf.sendTransform(transforms)
+        rospy.Timer(rospy.Duration(0.02), self._publish)
+        rospy.on_shutdown(self.team.stop)
+        rospy.loginfo("simulating %d Omnids under %s; links in %s", len(self.names),
+                      self.spec.get("payload"), os.path.abspath(self.link_dir))
+        rospy.spin()
+
+
+def main() -> None:
+    rospy.init_node("sim_node")
+    SimNode().run()

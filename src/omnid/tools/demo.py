@@ -1,0 +1,174 @@
+"""``omnid demo``: the simulated team's main job, headless, start to finish.
+
+Starts a ROS master on a free port, launches ``team_sim.launch`` (the real-time simulator with its
+firmware emulators on ptys, three Omnids floating the PVC assembly, a scripted human push at
+``push_at`` s), records the session with ``rosbag record``, stops everything, and summarises the
+bag (read with rosbags): drift of the payload while nobody touches it, the human's effort against
+the payload's inertial force, each robot's support, and link health.  Every wait is bounded.
+"""
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Dict, List, Optional, Sequence
+
+RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics", "/tf",
+            "/tf_static"] + ["/omnid%d/%s" % (i, t) for i in (1, 2, 3)
+                             for t in ("delta/state", "delta/raw", "delta/command", "delta/link",
+                                       "delta/mode_request", "joint_states", "delta/wrench",
+                                       "odom", "base/cmd_vel", "delta_node/config",
+                                       "base_node/config")]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_master(env: Dict[str, str], timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        r = subprocess.run(["rosparam", "get", "/run_id"], env=env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+        if r.returncode == 0:
+            return
+        time.sleep(0.2)
+    raise RuntimeError("the ROS master did not come up within %.0f s" % timeout)
+
+
+def _stop(proc: Optional[subprocess.Popen], timeout: float = 15.0) -> None:
+    if proc is None or proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5.0)
+
+
+def run(bag: str, push_at: float = 10.0, after: float = 7.0, log_dir: Optional[str] = None,
+        out=sys.stdout) -> int:
+    """Run the demo, record ``bag``; returns the summary's exit status (0: the claims hold)."""
+    work = log_dir or tempfile.mkdtemp(prefix="omnid-demo-")
+    env = dict(os.environ)
+    port = _free_port()
+    env.update(ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_HOSTNAME="127.0.0.1",
+               ROS_HOME=work, ROS_LOG_DIR=os.path.join(work, "log"))
+    link_dir = os.path.join(work, "links")
+    procs = []  # type: List[subprocess.Popen]
+    logf = open(os.path.join(work, "demo.log"), "w")
+    try:
+        core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=logf,
+                                stderr=subprocess.STDOUT)
+        procs.append(core)
+        _wait_master(env, 20.0)
+        out.write("ROS master on port %d; launching the simulated team (logs in %s)\n"
+                  % (port, work))
+        launch = subprocess.Popen(["roslaunch", "omnid", "team_sim.launch",
+                                   "push_at:=%g" % push_at, "link_dir:=%s" % link_dir],
+                                  env=env, stdout=logf, stderr=subprocess.STDOUT)
+        procs.append(launch)
+        record = subprocess.Popen(["rosbag", "record", "-O", bag] + RECORDED, env=env,
+                                  stdout=logf, stderr=subprocess.STDOUT)
+        procs.append(record)
+        end = time.monotonic() + push_at + after + 2.0
+        out.write("recording %s for %.0f s (the human pushes at %.0f s of sim time)\n"
+                  % (bag, push_at + after + 2.0, push_at))
+        out.flush()
+        while time.monotonic() < end:
+            if launch.poll() is not None:
+                raise RuntimeError("roslaunch exited early (%s); see %s" % (
+                    launch.returncode, os.path.join(work, "demo.log")))
+            time.sleep(0.2)
+    finally:
+        for p in reversed(procs):
+            _stop(p)
+        logf.close()
+    return summarize(bag, push_at, out)
+
+
+def _norm(v: Sequence[float]) -> float:
+    return math.sqrt(sum(x * x for x in v))
+
+
+def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
+    """The demo's summary of a recorded session (see the module docstring); 0 when drift < 5 mm,
+    human effort <= 1.2 x inertial + 3 N, every link healthy."""
+    from omnid.bag.record import read_bag
+    truth, human, support, diags = [], [], [], {}  # type: ignore[var-annotated]
+    ready = None  # type: Optional[float]
+    modes = {}  # type: Dict[str, str]
+    for m in read_bag(bag, topics=["/payload/truth", "/human/applied", "/sim/support",
+                                   "/diagnostics"] + ["/omnid%d/delta/state" % i
+                                                      for i in (1, 2, 3)]):
+        msg = m.message
+        if m.topic == "/payload/truth":
+            p = msg.pose.position
+            truth.append((m.t, (p.x, p.y, p.z)))
+        elif m.topic == "/human/applied":
+            f = msg.wrench.force
+            human.append((m.t, (f.x, f.y, f.z)))
+        elif m.topic == "/sim/support":
+            support.append(list(msg.data))
+        elif m.topic == "/diagnostics":
+            for s in msg.status:
+                diags[s.name] = {kv.key: kv.value for kv in s.values}
+                diags[s.name]["_level"] = int(s.level)
+        else:
+            modes[m.topic.split("/")[1]] = msg.mode if msg.compliant else "-"
+            if ready is None and len(modes) == 3 and all(v == "float" for v in modes.values()):
+                ready = m.t
+    if ready is None or not truth:
+        out.write("the team never floated the payload (modes: %s)\n" % modes)
+        return 1
+    pushed = next((t for t, f in human if _norm(f) > 0.0), None)
+    quiet = [p for t, p in truth if ready + 0.5 <= t <= (pushed if pushed else 1e18)]
+    drift = max(_norm([a - b for a, b in zip(p, quiet[0])]) for p in quiet) if quiet else 0.0
+    # the inertial force m |a| of the payload (15.6 kg + the arms' moving masses on it), from the
+    # truth at 50 Hz, and the human's force, both through the same 0.1 s moving average
+    mass = 15.6
+    acc = []
+    for (t0, p0), (t1, p1), (t2, p2) in zip(truth, truth[1:], truth[2:]):
+        h0, h1 = t1 - t0, t2 - t1
+        if h0 > 0 and h1 > 0:
+            acc.append((t1, [2 * ((c - b) / h1 - (b - a) / h0) / (h0 + h1)
+                             for a, b, c in zip(p0, p1, p2)]))
+
+    def smoothed_peak(series, scale=1.0, after=None):
+        best = 0.0
+        for i in range(len(series)):
+            if after is not None and series[i][0] < after:
+                continue
+            window = [v for t, v in series[max(0, i - 2):i + 3]]
+            mean = [sum(v[k] for v in window) / len(window) for k in range(3)]
+            best = max(best, scale * _norm(mean))
+        return best
+    human_peak = smoothed_peak(human)
+    inertial_peak = smoothed_peak(acc, mass, pushed) if pushed else 0.0
+    moved = _norm([a - b for a, b in zip(truth[-1][1], quiet[-1])]) if quiet else 0.0
+    n = len(support)
+    means = [sum(s[k] for s in support) / n for k in range(len(support[0]))] if n else []
+    out.write("\nThe team floated the payload %.1f s after the launch.\n" % (ready - truth[0][0]))
+    out.write("  payload drift with nobody touching it: %.2f mm over %.1f s (claim: < 5 mm)\n"
+              % (1e3 * drift, (pushed or truth[-1][0]) - ready - 0.5))
+    if pushed:
+        out.write("  the human moved it %.3f m: peak effort %.1f N against an inertial force of "
+                  "%.1f N (claim: <= 1.2 x + 3 N)\n" % (moved, human_peak, inertial_peak))
+    out.write("  support per robot: %s N (sum %.1f N; the payload weighs %.1f N)\n"
+              % (", ".join("%.1f" % s for s in means), sum(means), mass * 9.81))
+    healthy = True
+    for name in sorted(diags):
+        d = diags[name]
+        out.write("  %-14s link %-5s frames out %s in %s, timeouts %s, disconnects %s\n"
+                  % (name, d.get("link_state"), d.get("frames_out"), d.get("frames_in"),
+                     d.get("timeouts", "-"), d.get("disconnects")))
+        healthy = healthy and d.get("link_state") == "ok"
+    ok = drift < 0.005 and healthy and (not pushed or human_peak <= 1.2 * inertial_peak + 3.0)
+    out.write("%s\n" % ("every claim holds" if ok else "A CLAIM FAILED"))
+    return 0 if ok else 1
