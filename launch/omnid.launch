@@ -17,9 +17,11 @@
   <arg name="kp_xy" default="1.5"/>        <!-- 1/s, recentering gain (config/omnid.yaml's default) -->
   <arg name="kd_xy" default="0.1"/>        <!-- s -->
   <arg name="rate" default="100"/>         <!-- Hz, both links -->
+  <arg name="output" default="screen"/>    <!-- the nodes' output: screen or log -->
+  <arg name="required" default="false"/>   <!-- true: a driver that dies ends the launch -->
 
   <group ns="$(arg robot)">
-    <node pkg="omnid" type="delta_node" name="delta_node" output="log">
+    <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)">
       <rosparam command="load" file="$(arg config)"/>
       <param name="robot" value="$(arg robot)"/>
       <param name="port" value="$(arg delta_port)"/>
@@ -28,7 +30,7 @@
       <param name="mode" value="$(arg mode)"/>
       <param name="rate" value="$(arg rate)"/>
     </node>
-    <node pkg="omnid" type="base_node" name="base_node" output="log">
+    <node pkg="omnid" type="base_node" name="base_node" output="$(arg output)" required="$(arg required)">
       <rosparam command="load" file="$(arg config)"/>
       <param name="recenter/kp_xy" value="$(arg kp_xy)"/>
       <param name="recenter/kd_xy" value="$(arg kd_xy)"/>

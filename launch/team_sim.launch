@@ -11,7 +11,8 @@
   <arg name="kd_xy" default="0.2"/>
   <arg name="rviz" default="false"/>
 
-  <node pkg="omnid" type="sim_node" name="sim_node" output="log">
+  <!-- the simulator yields the CPU to the drivers it hosts (on the robots each NUC runs its own) -->
+  <node pkg="omnid" type="sim_node" name="sim_node" output="log" launch-prefix="nice -n 10">
     <param name="scenario" value="$(arg scenario)"/>
     <param name="link_dir" value="$(arg link_dir)"/>
     <param name="push_at" value="$(arg push_at)"/>
@@ -20,19 +21,19 @@
     <arg name="robot" value="omnid1"/> <arg name="grasp" value="0"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
-    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/>
+    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid2"/> <arg name="grasp" value="1"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
-    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/>
+    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid3"/> <arg name="grasp" value="2"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
-    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/>
+    <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
   </include>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find omnid)/config/omnid.rviz"/>
 </launch>

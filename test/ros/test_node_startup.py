@@ -40,3 +40,43 @@ def test_bad_parameter_stops_the_node_naming_the_key(tmp_path, old, new, key):
     assert key in fatal[0]
     assert "exit code 1" in out
     assert "Traceback" not in out
+
+
+def launch_robot(args, timeout=60):
+    """omnid.launch (delta_node and base_node) with its own master; returns (status, output)."""
+    env = dict(os.environ, ROS_HOME=os.environ.get("ROS_HOME", "/tmp/omnid-ros-home"))
+    r = subprocess.run(["roslaunch", "-p", str(free_port()), "omnid", "omnid.launch",
+                        "required:=true"] + args,
+                       env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       universal_newlines=True, timeout=timeout)
+    return r.returncode, r.stdout
+
+
+@pytest.mark.parametrize("args, key, nodes", [
+    (["rate:=5000"], "parameter ~rate: expected a rate in Hz within 10..1000, got 5000", None),
+    (["mode:=fly"], "parameter ~mode: expected one of brake, hold, gravity_comp", 1),
+    (["payload:=payloads/no_such.yaml"], "parameter ~payload:", 1),
+    (["payload:=payloads/pvc_pipes.yaml", "grasp:=3"], "parameter ~grasp: expected < 3", 1),
+    (["base_source:=joystick"], "parameter ~source: expected one of recenter, cmd_vel, stop", 1),
+])
+def test_bad_driver_parameter_stops_the_node_naming_it(tmp_path, args, key, nodes):
+    link = str(tmp_path / "links")
+    _, out = launch_robot(["sim:=true", "link_dir:=%s" % link] + args)
+    fatal = [line for line in out.splitlines() if "[FATAL]" in line]
+    # both drivers check ~rate: the first to die ends the launch (required), the other may
+    # have had time to say it too
+    assert (1 <= len(fatal) <= 2) if nodes is None else len(fatal) == nodes, out
+    assert all(key in line for line in fatal), fatal
+    assert "exit code 1" in out and "Traceback" not in out
+
+
+def test_bad_robot_parameter_stops_both_drivers(tmp_path):
+    text = open(os.path.join(ROOT, "config", "omnid.yaml")).read()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("stiffness: 60.1 ", "stiffness: -60.1 "))
+    _, out = launch_robot(["sim:=true", "link_dir:=%s" % (tmp_path / "links"),
+                           "config:=%s" % bad])
+    fatal = [line for line in out.splitlines() if "[FATAL]" in line]
+    assert 1 <= len(fatal) <= 2, out  # delta_node and base_node, one line each (the first ends it)
+    assert all("sea.stiffness: expected a positive number, got -60.1" in f for f in fatal)
+    assert "exit code 1" in out and "Traceback" not in out

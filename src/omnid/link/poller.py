@@ -12,8 +12,10 @@ Tiers, so a scheduling hiccup on a busy PC is not a fault:
   next fresh telemetry;
 - STALE for longer than ``lost_after`` seconds, or the port failing, makes it LOST: the poller
   sends the device's brake command once if the port still works, then stops commanding, so the
-  firmware's watchdog brakes in any case.  It keeps polling (and reopening the port) and returns
-  to OK by itself; the firmware stays braked until a command explicitly releases it.
+  firmware's watchdog brakes in any case.  The command function is still called every tick (so
+  the controller sees the lost link and its record says so); what it returns is not sent.  The
+  poller keeps polling (and reopening the port) and returns to OK by itself; the firmware stays
+  braked until a command explicitly releases it.
 """
 import enum
 import logging
@@ -166,6 +168,7 @@ class DevicePoller:
         if not self.link.is_open and not self._reconnect(now):
             if self.state is not LinkState.CONNECTING:
                 self._lose(self.last_error)
+            self._tell(now, False)  # nothing can be sent: the command function only learns it
             return self._report(now, None, False, 0, None, None, None)
         telemetry, attempts = None, 0
         budget_end = now + cfg.attempt_budget * cfg.period
@@ -211,20 +214,14 @@ class DevicePoller:
         command = None
         sequence = None
         try:
+            asked = self._tell(now, telemetry is not None)
             if self.state is LinkState.LOST:
-                if not self._brake_sent:
+                if not self._brake_sent and self.link.is_open:
                     command = self.profile.brake_command
                     sequence = self.link.send(command)
                     self._brake_sent = True
             else:
-                age = None if self._telemetry_time is None else now - self._telemetry_time
-                try:
-                    command = self.command_fn(TickInput(self.tick_count, now, self.state,
-                                                        self._telemetry, telemetry is not None, age))
-                except Exception as e:  # noqa: BLE001 - a controller bug must not kill the link
-                    _log.exception("command function failed; sending the brake command")
-                    self.last_error = "command function failed: %r" % (e,)
-                    command = self.profile.brake_command
+                command = asked
                 if command is not None:
                     sequence = self.link.send(command)
         except LinkDown as e:
@@ -234,6 +231,17 @@ class DevicePoller:
             self._last_command_sequence = sequence
         return self._report(now, telemetry, telemetry is not None, attempts, command, sequence,
                             acknowledged)
+
+    def _tell(self, now: float, fresh: bool) -> Optional[object]:
+        """Call the command function (every tick, LOST included); a failure asks for the brake."""
+        age = None if self._telemetry_time is None else now - self._telemetry_time
+        try:
+            return self.command_fn(TickInput(self.tick_count, now, self.state, self._telemetry,
+                                             fresh, age))
+        except Exception as e:  # noqa: BLE001 - a controller bug must not kill the link
+            _log.exception("command function failed; sending the brake command")
+            self.last_error = "command function failed: %r" % (e,)
+            return self.profile.brake_command
 
     def _report(self, now: float, telemetry: Optional[object], fresh: bool, attempts: int,
                 command: Optional[object], sequence: Optional[int],

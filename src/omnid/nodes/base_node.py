@@ -14,6 +14,7 @@ Publishes: ``odom`` (nav_msgs/Odometry, <robot>/odom -> <robot>/base_link) and i
 On shutdown the base stops before the port closes.
 """
 import math
+import sys
 import os
 import queue
 import threading
@@ -31,7 +32,7 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.msg import DeltaState
-from omnid.nodes.common import (diagnostic, diagnostics_publisher, level_for, param,
+from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, level_for, param,
                                 publish_config, publish_diagnostics, robot_config)
 
 
@@ -151,4 +152,5 @@ class BaseNode:
 
 def main() -> None:
     rospy.init_node("base_node")
+    sys.setswitchinterval(SWITCH_INTERVAL)
     BaseNode().run()

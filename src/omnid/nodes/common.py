@@ -11,6 +11,11 @@ from std_msgs.msg import String
 
 from omnid.config import ConfigError, RobotConfig, robot_config_from_dict
 
+SWITCH_INTERVAL = 0.0005
+"""s: how long a Python thread may keep the GIL when another wants it (sys.setswitchinterval;
+CPython's default is 5 ms).  The nodes' link threads must not wait behind the rospy publisher
+thread for a whole default interval, or a 10 ms tick would be late by half its period."""
+
 SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
                "recenter", "base_trajectory")
 

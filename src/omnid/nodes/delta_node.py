@@ -14,19 +14,22 @@ up: hold, gravity_comp, float, approx_float), ``~rate`` (Hz, 100).
 
 Publishes (relative to the robot's namespace): ``joint_states`` (sensor_msgs/JointState),
 ``delta/wrench`` (geometry_msgs/WrenchStamped, f_com in <robot>/delta_base), ``delta/state``
-(omnid/DeltaState), the replay records ``delta/raw``, ``delta/command``, ``delta/link``,
+(omnid/DeltaState), TF <robot>/base_link -> <robot>/delta_base (static) -> <robot>/platform ->
+<robot>/gimbal (the gimbal centre and its orientation R(alpha), 50 Hz; docs/conventions.md), the replay records ``delta/raw``, ``delta/command``, ``delta/link``,
 ``delta/mode_request``, ``~config`` (latched YAML), /diagnostics (1 Hz).  Service ``set_mode``
 (omnid/SetMode).  On shutdown the arm brakes (the springs keep the load) before the port closes.
 """
 import math
+import sys
 import os
 import queue
 import threading
 import time
 
 import rospy
+import tf2_ros
 import yaml
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import TransformStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -39,7 +42,7 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
-from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, level_for, param,
+from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal, level_for, param,
                                 publish_config, publish_diagnostics, robot_config)
 from omnid.srv import SetMode, SetModeResponse
 
@@ -94,6 +97,14 @@ class DeltaNode:
         self.pub_link = rospy.Publisher("delta/link", LinkRecord, queue_size=50)
         self.pub_request = rospy.Publisher("delta/mode_request", String, queue_size=10)
         self.pub_diag = diagnostics_publisher()
+        self.frame_platform, self.frame_wrist = frame("platform"), frame("gimbal")
+        self.tf = tf2_ros.TransformBroadcaster()
+        self.static_tf = tf2_ros.StaticTransformBroadcaster()
+        mount = TransformStamped()  # the Delta's base sits on base_link (docs/conventions.md)
+        mount.header.stamp, mount.header.frame_id = rospy.Time.now(), frame("base_link")
+        mount.child_frame_id = self.frame_delta
+        mount.transform.rotation.w = 1.0
+        self.static_tf.sendTransform(mount)
         publish_config({"robot": self.robot, "port": self.port, "payload": payload_path,
                         "grasp": self.grasp, "mode": self.mode, "rate": self.rate,
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
@@ -168,6 +179,29 @@ class DeltaNode:
                         dropped_records=self.dropped)
         st.header.stamp, st.header.frame_id = stamp, self.frame_delta
         self.pub_state.publish(st)
+        if r.state is not None and r.wrist is not None and r.tick % 2 == 0:  # TF at 50 Hz
+            goff = self.cfg.delta.gimbal_offset
+            plat = TransformStamped()
+            plat.header.stamp, plat.header.frame_id, plat.child_frame_id = stamp, \
+                self.frame_delta, self.frame_platform
+            pt = plat.transform.translation
+            pt.x, pt.y, pt.z = r.wrist[0], r.wrist[1], r.wrist[2] - goff
+            plat.transform.rotation.w = 1.0
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, self.frame_platform, \
+                self.frame_wrist
+            t.transform.translation.z = goff
+            ax, ay, az = (float(a) for a in r.state.gimbal_angles)
+            # q = qz(az) qy(ay) qx(ax): the wrist frame's Rz Ry Rx (omnid.model.gimbal)
+            cx, sx = math.cos(ax / 2), math.sin(ax / 2)
+            cy, sy = math.cos(ay / 2), math.sin(ay / 2)
+            cz, sz = math.cos(az / 2), math.sin(az / 2)
+            q = t.transform.rotation
+            q.w = cz * cy * cx + sz * sy * sx
+            q.x = cz * cy * sx - sz * sy * cx
+            q.y = cz * sy * cx + sz * cy * sx
+            q.z = sz * cy * cx - cz * sy * sx
+            self.tf.sendTransform([plat, t])
 
     def _publisher_loop(self) -> None:
         while not rospy.is_shutdown():
@@ -227,4 +261,5 @@ class DeltaNode:
 
 def main() -> None:
     rospy.init_node("delta_node")
+    sys.setswitchinterval(SWITCH_INTERVAL)
     DeltaNode().run()

@@ -16,6 +16,7 @@ scenario's scripted human move (its ``move`` segments) starting then.
 Services: ``~fault`` (omnid/SimFault: stop or start one robot's device, or garble its replies).
 """
 import math
+import sys
 import os
 
 import rospy
@@ -25,7 +26,7 @@ from std_msgs.msg import Float64MultiArray
 
 from omnid.bag.topics import robot_names
 from omnid.config import load_robot_config
-from omnid.nodes.common import fatal, param
+from omnid.nodes.common import SWITCH_INTERVAL, fatal, param
 from omnid.sim import scenarios
 from omnid.sim.humans import PathTracker
 from omnid.sim.realtime import RealTimeTeam
@@ -150,4 +151,5 @@ class SimNode:
 
 def main() -> None:
     rospy.init_node("sim_node")
+    sys.setswitchinterval(SWITCH_INTERVAL)
     SimNode().run()

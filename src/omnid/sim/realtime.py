@@ -9,8 +9,9 @@ select() on every pty master until the next tick or until bytes arrive; advance 
 and the physics tick by tick to the wall clock's tick; feed the bytes that arrived to their
 firmware and write its replies at once (the firmware answers from its UART interrupt).
 
-If the loop falls behind by more than ``max_lag`` s (a loaded machine), the missing ticks are not
-bunched: the simulated clock slips (``slips`` counts it) and the physics stays stable.
+Bytes that arrived while the loop waited are fed at the tick it last ran, before it catches up
+to the wall clock.  If the loop falls behind by more than ``max_lag`` s (a loaded machine), the
+missing ticks are not bunched: the simulated clock slips (``slips`` counts it).
 
 ``lock`` guards the physics and the firmwares: hold it to read the truth or push the payload from
 another thread.  Fault injection per robot and device: ``stop_device(i, "delta")`` stops serving
@@ -64,7 +65,7 @@ class RealTimeTeam:
     """See the module docstring.  names: the robots' namespaces (default omnid1..N)."""
 
     def __init__(self, sim: TeamSim, link_dir: str, names: Optional[Sequence[str]] = None,
-                 loop_hz: float = LOOP_HZ, max_lag: float = 0.05) -> None:
+                 loop_hz: float = LOOP_HZ, max_lag: float = 0.02) -> None:
         self.sim = sim
         self.physics = sim.physics
         self.names = list(names) if names is not None else robot_names(len(sim.links))
@@ -173,7 +174,10 @@ class RealTimeTeam:
                 tick = self._advance(now)
                 wake = self._t0 + (tick + 1) / self.loop_hz
                 readable, _, _ = select.select(list(fds), [], [], max(0.0, min(0.05, wake - now)))
-                tick = self._advance(time.monotonic())
+                # bytes that arrived while this thread waited (or was kept off the CPU) count at
+                # the tick it last ran, before the catch-up: a late loop must not make the
+                # firmware's watchdog see a gap the host never left
+                tick = self.tick
                 for fd in readable:
                     i, device, port = fds[fd]
                     data = port.read()

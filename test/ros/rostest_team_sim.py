@@ -1,0 +1,155 @@
+#!/usr/bin/env python3
+"""rostest: the simulated team comes up, floats the payload, answers set_mode, survives a Delta
+emulator being stopped and restarted.  Waits are bounded; rates come from the controllers' own
+tick times in delta/state, not from delivery times."""
+import collections
+import math
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+import tf2_ros
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+
+from omnid.config import default_config_dir, load_payload
+from omnid.msg import DeltaState
+from omnid.srv import SetMode, SimFault
+
+ROBOTS = ("omnid1", "omnid2", "omnid3")
+
+
+class Watch:
+    """Everything the checks read, filled by subscriber callbacks."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.states = {r: collections.deque(maxlen=2000) for r in ROBOTS}
+        self.truth = collections.deque(maxlen=2000)
+        self.diag = {}
+        for r in ROBOTS:
+            rospy.Subscriber("/%s/delta/state" % r, DeltaState, self._state, r, queue_size=100)
+        rospy.Subscriber("/payload/truth", PoseStamped, self._truth, queue_size=100)
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self._diag, queue_size=100)
+
+    def _state(self, msg, robot):
+        with self.lock:
+            self.states[robot].append(msg)
+
+    def _truth(self, msg):
+        p = msg.pose.position
+        with self.lock:
+            self.truth.append((time.monotonic(), (p.x, p.y, p.z)))
+
+    def _diag(self, msg):
+        with self.lock:
+            for s in msg.status:
+                self.diag[s.name] = s
+
+    def last(self, robot):
+        with self.lock:
+            return self.states[robot][-1] if self.states[robot] else None
+
+    def wait(self, what, predicate, timeout):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise AssertionError("not within %.0f s: %s" % (timeout, what))
+            rospy.rostime.wallsleep(0.05)  # polling callbacks' results; bounded by the deadline
+
+
+class TeamSimTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.w = Watch()
+        cls.tf = tf2_ros.Buffer()
+        cls.tf_listener = tf2_ros.TransformListener(cls.tf)
+
+        def floating():
+            return all((cls.w.last(r) is not None and cls.w.last(r).mode == "float"
+                        and cls.w.last(r).compliant) for r in ROBOTS)
+        cls.w.wait("every robot floats", floating, 90.0)
+
+    def test_1_loops_run_at_100_hz_by_their_own_clocks(self):
+        rospy.rostime.wallsleep(3.5)  # collect 3.5 s of ticks (a measurement window, not a sync)
+        for r in ROBOTS:
+            with self.w.lock:
+                ticks = [(m.tick, m.tick_time) for m in self.w.states[r]][-300:]
+            periods = sorted((t1 - t0) / (k1 - k0) for (k0, t0), (k1, t1) in zip(ticks, ticks[1:])
+                             if k1 > k0)
+            self.assertGreater(len(periods), 250, r)
+            rate = (ticks[-1][0] - ticks[0][0]) / (ticks[-1][1] - ticks[0][1])
+            p99 = periods[int(0.99 * (len(periods) - 1))]
+            self.assertAlmostEqual(rate, 100.0, delta=5.0, msg="%s: %.1f Hz" % (r, rate))
+            self.assertLess(p99, 0.015, "%s: p99 period %.1f ms" % (r, 1e3 * p99))
+
+    def test_2_the_tf_tree_is_complete_under_world(self):
+        for r in ROBOTS:
+            for leaf in ("base_link", "delta_base", "platform", "gimbal"):
+                t = self.tf.lookup_transform("world", "%s/%s" % (r, leaf), rospy.Time(0),
+                                             rospy.Duration(5.0))
+                self.assertTrue(all(map(math.isfinite, (t.transform.translation.x,
+                                                        t.transform.translation.y,
+                                                        t.transform.translation.z))))
+        # the gimbal centres sit at the payload's grasps: as far apart as in the payload file
+        g = [self.tf.lookup_transform("world", "%s/gimbal" % r, rospy.Time(0),
+                                      rospy.Duration(5.0)).transform.translation for r in ROBOTS]
+        grasps = load_payload(default_config_dir() + "/payloads/pvc_pipes.yaml").grasps
+        for i, j in ((0, 1), (1, 2), (0, 2)):
+            want = math.dist(grasps[i].position, grasps[j].position)
+            got = math.dist((g[i].x, g[i].y, g[i].z), (g[j].x, g[j].y, g[j].z))
+            self.assertAlmostEqual(got, want, delta=0.005)
+
+    def test_3_float_holds_the_payload_still(self):
+        start = time.monotonic()
+        rospy.rostime.wallsleep(5.0)  # the 5 s observation window of the claim
+        with self.w.lock:
+            window = [p for t, p in self.w.truth if t >= start]
+        self.assertGreater(len(window), 200)
+        drift = max(math.dist(p, window[0]) for p in window)
+        self.assertLess(drift, 0.005, "drift %.2f mm" % (1e3 * drift))
+
+    def test_4_set_mode_refuses_with_reasons(self):
+        set_mode = rospy.ServiceProxy("/omnid1/set_mode", SetMode)
+        set_mode.wait_for_service(10.0)
+        r = set_mode("fly")
+        self.assertFalse(r.accepted)
+        self.assertIn("unknown mode", r.reason)
+        self.assertEqual(r.mode, "float")
+        r = set_mode("motion")
+        self.assertFalse(r.accepted)
+        self.assertIn("no trajectory", r.reason)
+        self.assertEqual(r.mode, "float")
+        r = set_mode("float")  # already floating: accepted, float start-up again from hold
+        self.assertTrue(r.accepted, r.reason)
+        self.w.wait("omnid1 floats again", lambda: self.w.last("omnid1").compliant, 10.0)
+
+    def test_5_a_stopped_delta_brakes_reports_and_resumes_on_command(self):
+        fault = rospy.ServiceProxy("/sim_node/fault", SimFault)
+        fault.wait_for_service(10.0)
+        self.assertTrue(fault("omnid2", "delta", "stop", 0).ok)
+        self.w.wait("omnid2's link is lost", lambda: self.w.last("omnid2").link_state == "lost",
+                    5.0)
+        self.w.wait("omnid2's controller brakes",
+                    lambda: self.w.last("omnid2").mode == "brake", 5.0)
+        self.w.wait("/diagnostics reports omnid2's Delta link as an error",
+                    lambda: self.w.diag.get("omnid2/delta") is not None
+                    and self.w.diag["omnid2/delta"].level == DiagnosticStatus.ERROR, 5.0)
+        for r in ("omnid1", "omnid3"):  # the others are unaffected
+            last = self.w.last(r)
+            self.assertEqual((last.mode, last.compliant), ("float", True),
+                             "%s: %s %s (%s)" % (r, last.mode, last.command_mode, last.reason))
+        self.assertTrue(fault("omnid2", "delta", "start", 0).ok)
+        self.w.wait("omnid2's link is back", lambda: self.w.last("omnid2").link_state == "ok",
+                    5.0)
+        self.assertEqual(self.w.last("omnid2").mode, "brake")  # resumes only on command
+        r = rospy.ServiceProxy("/omnid2/set_mode", SetMode)("float")
+        self.assertTrue(r.accepted, r.reason)
+        self.w.wait("omnid2 floats again", lambda: self.w.last("omnid2").compliant, 15.0)
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_team_sim", anonymous=True)
+    rostest.rosrun("omnid", "team_sim", TeamSimTest)
