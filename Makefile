@@ -22,7 +22,7 @@ DEVEL   := $(ROSENV) set +u; . $(WS)/devel/setup.bash; set -u;
 
 .PHONY: help deps build demo test test-fast lint bench clean
 help:
-	@echo "make demo   install what is missing, build, print the robot's derived parameters"
+	@echo "make demo   install what is missing, build, run the simulated team through ROS, summarise"
 	@echo "make test   install what is missing, build, run the whole suite"
 	@echo "make bench  the benchmarks (p50/p99 on this machine)"
 
@@ -70,8 +70,9 @@ build: deps $(WS)/src/omnid
 demo: build
 	@$(DEVEL) $(ROS_PY) -m omnid params
 	@echo
-	@echo "Three Omnids float the paper's 15.6 kg PVC assembly (batch simulation, virtual time):"
-	@$(DEVEL) $(ROS_PY) -m omnid sim --scenario pvc_float
+	@echo "Three simulated Omnids float the paper's 15.6 kg PVC assembly through ROS (roscore,"
+	@echo "team_sim.launch, a scripted push, rosbag record), then the session's summary:"
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid demo --bag $(WS)/demo.bag
 
 bench: build
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid bench

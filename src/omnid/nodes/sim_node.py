@@ -6,7 +6,8 @@ firmware on ``~link_dir``/<robot>/delta and .../base (stable symlinks to /dev/pt
 omnid.launch's ``sim:=true`` names them the way it names /dev/ttyUSB0; a driver that starts first
 waits for its port).  The controllers run in the drivers, never here.
 
-Publishes ground truth: ``/payload/truth`` (geometry_msgs/PoseStamped, ``world``, 50 Hz),
+Publishes ground truth: ``/payload/truth`` (geometry_msgs/PoseStamped, ``world``, 50 Hz, stamped
+with the simulated instant of the pose: the node's start time plus the simulated time),
 ``/sim/support`` (std_msgs/Float64MultiArray: each robot's vertical force on the payload, N),
 ``/human/applied`` (geometry_msgs/WrenchStamped, what the humans apply, world), and the TF
 ``world -> <robot>/odom`` (each robot's odom where it started, latched static).  Takes
@@ -116,8 +117,9 @@ class SimNode:
     def _publish(self, _event) -> None:
         truth = self.team.truth()
         stamp = rospy.Time.now()
-        p = PoseStamped()
-        p.header.stamp, p.header.frame_id = stamp, "world"
+        p = PoseStamped()  # stamped with the simulated time of the pose (start + sim t)
+        p.header.stamp = self.t0 + rospy.Duration.from_sec(truth["t"] - self.sim_t0)
+        p.header.frame_id = "world"
         p.pose.position.x, p.pose.position.y, p.pose.position.z = truth["p"]
         (p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
          p.pose.orientation.w) = _quaternion(truth["R"])
@@ -132,6 +134,7 @@ class SimNode:
             self._start_push()
 
     def run(self) -> None:
+        self.t0, self.sim_t0 = rospy.Time.now(), self.team.t
         self.team.start()
         transforms = []
         for name, (x, y, yaw) in zip(self.names, self.team.truth()["bases"]):

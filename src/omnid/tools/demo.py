@@ -16,12 +16,15 @@ import tempfile
 import time
 from typing import Dict, List, Optional, Sequence
 
-RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics", "/tf",
+RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics",
             "/tf_static"] + ["/omnid%d/%s" % (i, t) for i in (1, 2, 3)
-                             for t in ("delta/state", "delta/raw", "delta/command", "delta/link",
-                                       "delta/mode_request", "joint_states", "delta/wrench",
-                                       "odom", "base/cmd_vel", "delta_node/config",
-                                       "base_node/config")]
+                             for t in ("delta/raw", "delta/command", "delta/link",
+                                       "delta/mode_request", "odom", "base/cmd_vel",
+                                       "delta_node/config", "base_node/config")]
+"""What the demo records: the ground truth, the diagnostics, and per robot what a replay of its
+controllers needs (raw telemetry, commands, link records, mode requests, its configuration) with
+the base's odometry and commands.  The derived streams (delta/state, joint_states, wrench, TF) are
+left out: on this 2-core machine recording them too slows the simulated robots' links."""
 
 
 def _free_port() -> int:
@@ -105,12 +108,13 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
     ready = None  # type: Optional[float]
     modes = {}  # type: Dict[str, str]
     for m in read_bag(bag, topics=["/payload/truth", "/human/applied", "/sim/support",
-                                   "/diagnostics"] + ["/omnid%d/delta/state" % i
+                                   "/diagnostics"] + ["/omnid%d/delta/command" % i
                                                       for i in (1, 2, 3)]):
         msg = m.message
-        if m.topic == "/payload/truth":
+        if m.topic == "/payload/truth":  # stamped with the simulated instant of the pose
             p = msg.pose.position
-            truth.append((m.t, (p.x, p.y, p.z)))
+            truth.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                          (p.x, p.y, p.z)))
         elif m.topic == "/human/applied":
             f = msg.wrench.force
             human.append((m.t, (f.x, f.y, f.z)))
@@ -120,9 +124,9 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
             for s in msg.status:
                 diags[s.name] = {kv.key: kv.value for kv in s.values}
                 diags[s.name]["_level"] = int(s.level)
-        else:
-            modes[m.topic.split("/")[1]] = msg.mode if msg.compliant else "-"
-            if ready is None and len(modes) == 3 and all(v == "float" for v in modes.values()):
+        else:  # the team floats once every robot's commands are torques
+            modes[m.topic.split("/")[1]] = msg.mode
+            if ready is None and len(modes) == 3 and all(v == "torque" for v in modes.values()):
                 ready = m.t
     if ready is None or not truth:
         out.write("the team never floated the payload (modes: %s)\n" % modes)
@@ -130,26 +134,30 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
     pushed = next((t for t, f in human if _norm(f) > 0.0), None)
     quiet = [p for t, p in truth if ready + 0.5 <= t <= (pushed if pushed else 1e18)]
     drift = max(_norm([a - b for a, b in zip(p, quiet[0])]) for p in quiet) if quiet else 0.0
-    # the inertial force m |a| of the payload (15.6 kg + the arms' moving masses on it), from the
-    # truth at 50 Hz, and the human's force, both through the same 0.1 s moving average
+    # the inertial force m |a| of the payload and the human's force, both over the same 0.2 s:
+    # a from central differences of the 50 Hz truth 5 samples apart, the force's moving average
     mass = 15.6
     acc = []
-    for (t0, p0), (t1, p1), (t2, p2) in zip(truth, truth[1:], truth[2:]):
-        h0, h1 = t1 - t0, t2 - t1
-        if h0 > 0 and h1 > 0:
-            acc.append((t1, [2 * ((c - b) / h1 - (b - a) / h0) / (h0 + h1)
-                             for a, b, c in zip(p0, p1, p2)]))
+    k = 5
+    for i in range(2 * k, len(truth) - 2 * k):
+        def vel(j):
+            (ta, pa), (tb, pb) = truth[j - k], truth[j + k]
+            return [(y - x) / (tb - ta) for x, y in zip(pa, pb)] if tb > ta else None
+        v0, v1 = vel(i - k), vel(i + k)
+        dt = truth[i + k][0] - truth[i - k][0]
+        if v0 is not None and v1 is not None and dt > 0:
+            acc.append((truth[i][0], [(b_ - a_) / dt for a_, b_ in zip(v0, v1)]))
 
-    def smoothed_peak(series, scale=1.0, after=None):
+    def smoothed_peak(series, scale=1.0, after=None, half=0):
         best = 0.0
         for i in range(len(series)):
             if after is not None and series[i][0] < after:
                 continue
-            window = [v for t, v in series[max(0, i - 2):i + 3]]
-            mean = [sum(v[k] for v in window) / len(window) for k in range(3)]
+            window = [v for t, v in series[max(0, i - half):i + half + 1]]
+            mean = [sum(v[j] for v in window) / len(window) for j in range(3)]
             best = max(best, scale * _norm(mean))
         return best
-    human_peak = smoothed_peak(human)
+    human_peak = smoothed_peak(human, half=k)
     inertial_peak = smoothed_peak(acc, mass, pushed) if pushed else 0.0
     moved = _norm([a - b for a, b in zip(truth[-1][1], quiet[-1])]) if quiet else 0.0
     n = len(support)
