@@ -14,9 +14,9 @@ Publishes: ``odom`` (nav_msgs/Odometry, <robot>/odom -> <robot>/base_link) and i
 On shutdown the base stops before the port closes.
 """
 import math
-import sys
 import os
 import queue
+import sys
 import threading
 import time
 
@@ -32,8 +32,8 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.msg import DeltaState
-from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, level_for, param,
-                                publish_config, publish_diagnostics, robot_config)
+from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, level_for,
+                                param, publish_config, publish_diagnostics, robot_config)
 
 
 class BaseNode:
@@ -48,8 +48,10 @@ class BaseNode:
                           "a rate in Hz within 10..1000")
         self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source)
         link = SerialLink(LinkConfig(port=self.port, address=0x20, kind=DeviceKind.BASE))
-        self.poller = DevicePoller(link, BASE, self._command, PollerConfig(rate_hz=float(self.rate)))
-        self.runner = LinkRunner(self.poller, name="%s-base-link" % self.robot)
+        self.poller = DevicePoller(link, BASE, self.driver.command,
+                                   PollerConfig(rate_hz=float(self.rate)))
+        self.runner = LinkRunner(self.poller, on_report=self._enqueue,
+                                 name="%s-base-link" % self.robot)
         self.queue = queue.Queue(200)  # type: queue.Queue
         self.dropped = 0
         self.odom_frame, self.base_frame = "%s/odom" % self.robot, "%s/base_link" % self.robot
@@ -63,13 +65,14 @@ class BaseNode:
         rospy.Subscriber("delta/state", DeltaState, self._delta_state, queue_size=1)
         rospy.Subscriber("cmd_vel", Twist, self._cmd_vel, queue_size=1)
 
-    def _command(self, inp):
-        cmd = self.driver.command(inp)
+    def _enqueue(self, _report) -> None:
+        """After each tick (its command written): the tick's record for the publisher thread."""
+        if self.driver.last is None:
+            return
         try:
             self.queue.put_nowait(self.driver.last)
         except queue.Full:
             self.dropped += 1
-        return cmd
 
     def _delta_state(self, msg: DeltaState) -> None:
         if not all(map(math.isfinite, msg.wrist_offset)):

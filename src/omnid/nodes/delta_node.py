@@ -3,8 +3,9 @@
 The link thread (omnid.link.poller.LinkRunner) polls the Delta at ``~rate`` Hz; each reply goes
 through omnid.driver.arm.ArmDriver (telemetry -> ArmController -> DeltaCommand) and the command is
 written at once: no topic hop inside the loop, and the rospy publish path is not in it either.
-Each tick's record goes onto a bounded queue that a publisher thread drains (a full queue drops
-the record and counts it, ``dropped_records`` in delta/state and on /diagnostics).
+Each tick's record goes, once its command is written, onto a bounded queue that a publisher thread
+drains (a full queue drops the record and counts it, ``dropped_records`` in delta/state and on
+/diagnostics).
 
 Parameters (private): the robot tree (config/omnid.yaml, validated; a bad one is one fatal line
 naming it), ``~robot`` (the namespace's name, frames ``<robot>/...``), ``~port`` (the Delta's
@@ -15,14 +16,15 @@ up: hold, gravity_comp, float, approx_float), ``~rate`` (Hz, 100).
 Publishes (relative to the robot's namespace): ``joint_states`` (sensor_msgs/JointState),
 ``delta/wrench`` (geometry_msgs/WrenchStamped, f_com in <robot>/delta_base), ``delta/state``
 (omnid/DeltaState), TF <robot>/base_link -> <robot>/delta_base (static) -> <robot>/platform ->
-<robot>/gimbal (the gimbal centre and its orientation R(alpha), 50 Hz; docs/conventions.md), the replay records ``delta/raw``, ``delta/command``, ``delta/link``,
-``delta/mode_request``, ``~config`` (latched YAML), /diagnostics (1 Hz).  Service ``set_mode``
-(omnid/SetMode).  On shutdown the arm brakes (the springs keep the load) before the port closes.
+<robot>/gimbal (the gimbal centre and its orientation R(alpha), 50 Hz; docs/conventions.md), the
+replay records ``delta/raw``, ``delta/command``, ``delta/link``, ``delta/mode_request``,
+``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode`` (omnid/SetMode). On shutdown
+the arm brakes (the springs keep the load) before the port closes.
 """
 import math
-import sys
 import os
 import queue
+import sys
 import threading
 import time
 
@@ -42,8 +44,9 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
-from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal, level_for, param,
-                                publish_config, publish_diagnostics, robot_config)
+from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal,
+                                level_for, param, publish_config, publish_diagnostics,
+                                robot_config)
 from omnid.srv import SetMode, SetModeResponse
 
 COMPLIANT = ("gravity_comp", "float", "approx_float")
@@ -78,12 +81,15 @@ class DeltaNode:
                                         self.cfg.control, payload, self.grasp)
         self.queue = queue.Queue(QUEUE_SIZE)  # type: queue.Queue
         self.dropped = 0
-        self.driver = ArmDriver(self.cfg, self.controller, self._enqueue)
+        self.driver = ArmDriver(self.cfg, self.controller)
         self.home = tuple(float(v) for v in self.cfg.delta.home_position)
         link = SerialLink(LinkConfig(port=self.port, address=0x10, kind=DeviceKind.DELTA))
         self.poller = DevicePoller(link, DELTA, self.driver.command,
                                    PollerConfig(rate_hz=float(self.rate)))
-        self.runner = LinkRunner(self.poller, name="%s-delta-link" % self.robot)
+        # the tick's record is queued once the tick is done (its command written): the queue's
+        # wake-up of the publisher thread is not on the path from telemetry to command
+        self.runner = LinkRunner(self.poller, on_report=self._enqueue,
+                                 name="%s-delta-link" % self.robot)
         self._asked = False
 
         frame = lambda name: "%s/%s" % (self.robot, name)  # noqa: E731
@@ -111,7 +117,10 @@ class DeltaNode:
         rospy.Service("set_mode", SetMode, self._set_mode)
 
     # -- the link thread side -------------------------------------------------------------------
-    def _enqueue(self, record: ArmTick) -> None:
+    def _enqueue(self, _report) -> None:
+        record = self.driver.last  # this tick's (the link thread runs both)
+        if record is None:
+            return
         try:
             self.queue.put_nowait(record)
         except queue.Full:

@@ -17,8 +17,8 @@ scenario's scripted human move (its ``move`` segments) starting then.
 Services: ``~fault`` (omnid/SimFault: stop or start one robot's device, or garble its replies).
 """
 import math
-import sys
 import os
+import sys
 
 import rospy
 import tf2_ros
@@ -31,15 +31,12 @@ from omnid.nodes.common import SWITCH_INTERVAL, fatal, param
 from omnid.sim import scenarios
 from omnid.sim.humans import PathTracker
 from omnid.sim.realtime import RealTimeTeam
+from omnid.sim.rigid import quaternion_xyzw
 from omnid.srv import SimFault, SimFaultResponse
 
 
 def _quaternion(R):
-    w = math.sqrt(max(0.0, 1.0 + R[0][0] + R[1][1] + R[2][2])) / 2.0
-    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0][0] - R[1][1] - R[2][2])) / 2.0, R[2][1] - R[1][2])
-    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0][0] + R[1][1] - R[2][2])) / 2.0, R[0][2] - R[2][0])
-    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0][0] - R[1][1] + R[2][2])) / 2.0, R[1][0] - R[0][1])
-    return x, y, z, w
+    return tuple(quaternion_xyzw(R))
 
 
 class SimNode:

@@ -22,21 +22,12 @@ appends to, is read from that list; otherwise the tap wraps the robot's ``contro
 import math
 from typing import Any, List, Optional, Tuple
 
-import numpy as np
 
 from omnid.bag.record import BagRecorder
 from omnid.bag.topics import robot_names
 from omnid.errors import OmnidError
+from omnid.sim.rigid import quaternion_xyzw as _quaternion_xyzw
 from omnid.sim.team import TICKS_PER_CONTROL
-
-
-def _quaternion_xyzw(R) -> List[float]:
-    m = np.asarray(R, dtype=float)
-    w = math.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
-    x = math.copysign(math.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2.0, m[2, 1] - m[1, 2])
-    y = math.copysign(math.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2.0, m[0, 2] - m[2, 0])
-    z = math.copysign(math.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2.0, m[1, 0] - m[0, 1])
-    return [x, y, z, w]
 
 
 class _RequestWatch:

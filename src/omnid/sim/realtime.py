@@ -190,7 +190,7 @@ class RealTimeTeam:
                         n = self._garble.get((i, device), 0)
                         for frame in replies:
                             if n > 0:
-                                frame = bytes(frame[:2]) + bytes([frame[2] ^ 0x55]) + bytes(frame[3:])
+                                frame = frame[:2] + bytes([frame[2] ^ 0x55]) + frame[3:]
                                 n -= 1
                             port.write(frame)
                         if n or (i, device) in self._garble:

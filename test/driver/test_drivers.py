@@ -1,0 +1,146 @@
+"""The drivers' pure cores (what delta_node and base_node run inside their link tick) and the
+real-time team simulator they drive, without ROS."""
+import math
+import os
+
+import pytest
+
+from omnid.config import default_config_dir, load_payload, load_robot_config
+from omnid.control.arm import ArmKinematics
+from omnid.control.arm_controller import ArmController, Mode
+from omnid.control.recenter import Recenterer
+from omnid.driver.arm import ArmDriver
+from omnid.driver.base import STOP, BaseDriver
+from omnid.link.messages import (BaseCommandKind, BasePoll, BaseTelemetry, DeltaMode, DeltaPoll,
+                                 DeltaTelemetry, DeviceKind)
+from omnid.link.poller import LinkState, TickInput
+from omnid.link.serial_link import LinkConfig, SerialLink
+from omnid.sim import plant_errors
+from omnid.sim.batch import build_team
+from omnid.sim.realtime import RealTimeTeam
+
+CFG = load_robot_config()
+PVC = load_payload(os.path.join(default_config_dir(), "payloads", "pvc_pipes.yaml"))
+PAPER = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant.yaml"))
+
+
+def braked_telemetry():
+    """A real telemetry frame: the first reply of a preloaded team's Delta firmware."""
+    sim = build_team(CFG, PVC, PAPER)
+    sim.control_step()
+    return sim.links[0].last_telemetry
+
+
+def tick(n, telemetry, fresh=True, state=LinkState.OK, age=0.0, now=None):
+    return TickInput(n, now if now is not None else n / 100.0, state, telemetry, fresh, age)
+
+
+def test_arm_driver_applies_requests_inside_the_tick_and_brakes_without_telemetry():
+    ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
+    drv = ArmDriver(CFG, ctrl)
+    assert drv.command(tick(1, None, fresh=False, state=LinkState.CONNECTING)).mode == \
+        int(DeltaMode.BRAKE)
+    assert drv.last.command.reason == "no telemetry yet"
+    t = braked_telemetry()
+    drv.command(tick(2, t))
+    r = drv.request(Mode.GRAVITY_COMP)
+    assert r.result is None and ctrl.mode is Mode.BRAKE  # nothing until the next tick
+    drv.command(tick(3, t))
+    assert r.wait(0.0) == (True, "") and ctrl.mode is Mode.GRAVITY_COMP
+    assert drv.last.requests == (("gravity_comp", True, ""),)
+    refused = drv.request(Mode.MOTION)
+    drv.command(tick(4, t))
+    accepted, reason = refused.wait(0.0)
+    assert not accepted and "no trajectory" in reason
+    # the wrist is where the kinematics put the gimbal centre: at home, 0.42 m up
+    assert drv.last.wrist[2] == pytest.approx(0.42, abs=2e-3)
+    drv.shut_down()
+    cmd = drv.command(tick(5, t))
+    assert cmd.mode == int(DeltaMode.BRAKE) and ctrl.mode is Mode.BRAKE
+
+
+def test_arm_driver_times_stale_ticks_by_the_telemetry_age():
+    ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
+    drv = ArmDriver(CFG, ctrl)
+    t = braked_telemetry()
+    state = t.to_state(drv.calibration)
+    m = drv.measurement(tick(9, t, fresh=False, age=0.3), state)
+    assert not m.fresh and m.t == pytest.approx(state.firmware_time + 0.3)
+    assert m.firmware_braked  # the preloaded team starts braked
+
+
+def base_telemetry(ticks=(0, 0, 0, 0), speeds=(0.0, 0.0, 0.0, 0.0)):
+    return BaseTelemetry(ticks, speeds, 0, 0, 0)
+
+
+def test_base_driver_recenters_only_under_a_fresh_compliant_wrist():
+    drv = BaseDriver(CFG.base, Recenterer(CFG.recenter))
+    tel = base_telemetry()
+    assert drv.command(tick(1, tel, now=1.0)) == STOP
+    assert drv.last.reason == "no recent wrist state from the Delta"
+    drv.set_wrist(1.0, 0.05, 0.0, 0.0, compliant=False)
+    assert drv.command(tick(2, tel, now=1.01)) == STOP and "not compliant" in drv.last.reason
+    drv.set_wrist(1.02, 0.05, 0.0, 0.0, compliant=True)
+    drv.command(tick(3, tel, now=1.03))  # the recenterer's first step: its clock starts
+    drv.set_wrist(1.03, 0.05, 0.0, 0.0, compliant=True)
+    cmd = drv.command(tick(4, tel, now=1.04))
+    assert cmd.kind == int(BaseCommandKind.TWIST) and cmd.values[0] > 0  # toward the wrist
+    assert cmd.values[0] <= CFG.recenter.a_max * 0.01 + 1e-12  # within the acceleration limit
+    assert drv.command(tick(5, tel, now=1.5)) == STOP  # that wrist state is 0.47 s old
+    drv.set_wrist(1.5, 0.05, 0.0, 0.0, compliant=True)
+    assert drv.command(tick(6, tel, state=LinkState.STALE, now=1.51)) == STOP
+    assert drv.last.reason == "link stale"
+
+
+def test_base_driver_limits_cmd_vel_and_stops_when_it_goes_stale():
+    drv = BaseDriver(CFG.base, Recenterer(CFG.recenter), source="cmd_vel")
+    tel = base_telemetry()
+    drv.set_cmd_vel(0.0, 3.0, 4.0, 9.0)  # 5 m/s and 9 rad/s asked
+    cmd = drv.command(tick(1, tel, now=0.1))
+    vx, vy, wz = cmd.values[:3]
+    assert math.hypot(vx, vy) == pytest.approx(CFG.recenter.v_max, rel=1e-6)
+    assert vx / vy == pytest.approx(0.75, rel=1e-6)  # the direction kept
+    assert wz == pytest.approx(CFG.recenter.omega_max, rel=1e-6)
+    assert drv.command(tick(2, tel, now=0.61)) == STOP and drv.last.reason == "no recent cmd_vel"
+
+
+def test_base_driver_odometry_from_the_counters():
+    drv = BaseDriver(CFG.base, Recenterer(CFG.recenter), source="stop")
+    drv.command(tick(1, base_telemetry((0, 0, 0, 0))))
+    n = CFG.base.encoder_ticks_per_rev  # one revolution of every wheel: straight ahead 2 pi r
+    drv.command(tick(2, base_telemetry((n, n, n, n))))
+    assert drv.last.pose.x == pytest.approx(2 * math.pi * CFG.base.wheel_radius, rel=1e-9)
+    assert drv.last.pose.y == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_real_time_team_serves_every_firmware_and_injects_faults(tmp_path):
+    sim = build_team(CFG, PVC, PAPER)
+    team = RealTimeTeam(sim, str(tmp_path))
+    with team:
+        delta = SerialLink(LinkConfig(port=team.link_path(1, "delta"), address=0x10,
+                                      kind=DeviceKind.DELTA, reply_timeout=0.05))
+        base = SerialLink(LinkConfig(port=team.link_path(2, "base"), address=0x20,
+                                     kind=DeviceKind.BASE, reply_timeout=0.05))
+        for link in (delta, base):
+            link.open()
+            link.handshake()
+        try:
+            assert delta.request(DeltaPoll(), DeltaTelemetry) is not None
+            assert base.request(BasePoll(), BaseTelemetry) is not None
+            team.stop_device(1, "delta")
+            assert delta.request(DeltaPoll(), DeltaTelemetry) is None  # silence
+            team.start_device(1, "delta")
+            assert delta.request(DeltaPoll(), DeltaTelemetry) is not None
+            team.garble(1, "delta", 1)
+            assert delta.request(DeltaPoll(), DeltaTelemetry) is None  # the CRC catches it
+            assert delta.stats.snapshot()["errors"]["crc"] == 1
+            assert delta.request(DeltaPoll(), DeltaTelemetry) is not None
+        finally:
+            delta.close()
+            base.close()
+        truth = team.truth()
+    # the braked, preloaded team held the payload while it ran in real time
+    assert sum(truth["support"]) == pytest.approx(15.6 * 9.81, rel=5e-3)
+    assert truth["t"] > 0.0
+    with pytest.raises(ValueError):
+        team.stop_device(3, "delta")
