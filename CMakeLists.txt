@@ -13,6 +13,7 @@ add_message_files(
   DeltaRawTelemetry.msg
   DeltaState.msg
   LinkRecord.msg
+  TeamState.msg
 )
 add_service_files(
   FILES
@@ -25,6 +26,7 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 
 catkin_install_python(
   PROGRAMS nodes/robot_params nodes/delta_node nodes/base_node nodes/sim_node
+          nodes/team_monitor
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

@@ -35,5 +35,9 @@
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
   </include>
+  <node pkg="omnid" type="team_monitor" name="team_monitor" output="log">
+    <rosparam command="load" file="$(find omnid)/config/omnid.yaml"/>
+    <param name="payload" value="$(arg payload)"/>
+  </node>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find omnid)/config/omnid.rviz"/>
 </launch>

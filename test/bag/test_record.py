@@ -30,7 +30,7 @@ PER_KIND = 150  # records of each kind per robot (and of each session-wide kind)
 CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
 CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
-          "LinkRecord")
+          "LinkRecord", "TeamState")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 

@@ -15,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 
 from omnid.config import default_config_dir, load_payload
-from omnid.msg import DeltaState
+from omnid.msg import DeltaState, TeamState
 from omnid.srv import SetMode, SimFault
 
 ROBOTS = ("omnid1", "omnid2", "omnid3")
@@ -73,13 +73,13 @@ class TeamSimTest(unittest.TestCase):
         cls.w.wait("every robot floats", floating, 90.0)
 
     def test_1_loops_run_at_100_hz_by_their_own_clocks(self):
-        rospy.rostime.wallsleep(3.5)  # collect 3.5 s of ticks (a measurement window, not a sync)
+        rospy.rostime.wallsleep(8.5)  # collect 8.5 s of ticks (a measurement window, not a sync)
         for r in ROBOTS:
             with self.w.lock:
-                ticks = [(m.tick, m.tick_time) for m in self.w.states[r]][-300:]
+                ticks = [(m.tick, m.tick_time) for m in self.w.states[r]][-800:]
             periods = sorted((t1 - t0) / (k1 - k0) for (k0, t0), (k1, t1) in zip(ticks, ticks[1:])
                              if k1 > k0)
-            self.assertGreater(len(periods), 250, r)
+            self.assertGreater(len(periods), 700, r)
             rate = (ticks[-1][0] - ticks[0][0]) / (ticks[-1][1] - ticks[0][1])
             p99 = periods[int(0.99 * (len(periods) - 1))]
             self.assertAlmostEqual(rate, 100.0, delta=5.0, msg="%s: %.1f Hz" % (r, rate))
@@ -101,6 +101,33 @@ class TeamSimTest(unittest.TestCase):
             want = math.dist(grasps[i].position, grasps[j].position)
             got = math.dist((g[i].x, g[i].y, g[i].z), (g[j].x, g[j].y, g[j].z))
             self.assertAlmostEqual(got, want, delta=0.005)
+
+    def test_2b_the_team_monitor_estimates_the_payload_pose(self):
+        got = {}
+
+        def state(msg):
+            got["state"] = msg
+
+        def pose(msg):
+            got["pose"] = msg
+        subs = [rospy.Subscriber("/team/state", TeamState, state),
+                rospy.Subscriber("/team/payload_pose", PoseStamped, pose)]
+        try:
+            self.w.wait("the team monitor's view", lambda: "state" in got and "pose" in got
+                        and got["state"].robots == 3, 15.0)
+        finally:
+            for sub in subs:
+                sub.unregister()
+        st = got["state"]
+        self.assertEqual((st.rank, st.n_p, st.force_rank), (6, 6, 6))
+        self.assertGreater(st.collinearity, 0.1)
+        self.assertLess(st.pose_residual, 0.005)
+        # the fitted frame's origin is the payload file's origin; the truth reports the COM of the
+        # payload with the arms' moving masses on it, some centimetres from that origin
+        with self.w.lock:
+            truth = self.w.truth[-1][1]
+        p = got["pose"].pose.position
+        self.assertLess(math.dist((p.x, p.y, p.z), truth), 0.1)
 
     def test_3_float_holds_the_payload_still(self):
         start = time.monotonic()
@@ -124,6 +151,8 @@ class TeamSimTest(unittest.TestCase):
         self.assertEqual(r.mode, "float")
         r = set_mode("float")  # already floating: accepted, float start-up again from hold
         self.assertTrue(r.accepted, r.reason)
+        self.w.wait("omnid1's float start-up (hold)",
+                    lambda: self.w.last("omnid1").command_mode == "hold", 5.0)
         self.w.wait("omnid1 floats again", lambda: self.w.last("omnid1").compliant, 10.0)
 
     def test_5_a_stopped_delta_brakes_reports_and_resumes_on_command(self):
@@ -148,6 +177,9 @@ class TeamSimTest(unittest.TestCase):
         r = rospy.ServiceProxy("/omnid2/set_mode", SetMode)("float")
         self.assertTrue(r.accepted, r.reason)
         self.w.wait("omnid2 floats again", lambda: self.w.last("omnid2").compliant, 15.0)
+        with self.w.lock:  # the link thread ran real-time where the machine allows it
+            sched = {kv.key: kv.value for kv in self.w.diag["omnid2/delta"].values}["scheduling"]
+        self.assertTrue(sched.startswith("SCHED_FIFO") or "refused" in sched, sched)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ Tiers, so a scheduling hiccup on a busy PC is not a fault:
 """
 import enum
 import logging
+import os
 import threading
 import time
 from dataclasses import dataclass
@@ -258,11 +259,14 @@ class LinkRunner:
     """
 
     def __init__(self, poller: DevicePoller, on_report: Optional[Callable[[TickReport], None]] = None,
-                 clock: Callable[[], float] = time.monotonic, name: str = "omnid-link") -> None:
+                 clock: Callable[[], float] = time.monotonic, name: str = "omnid-link",
+                 realtime_priority: int = 0) -> None:
         self.poller = poller
         self.on_report = on_report
         self.clock = clock
         self.overruns = 0
+        self.realtime_priority = int(realtime_priority)
+        self.realtime = ""  # what the thread got: "SCHED_FIFO 10", or why not
         self._lock = threading.Lock()
         self._latest = None  # type: Optional[TickReport]
         self._stop = threading.Event()
@@ -287,7 +291,23 @@ class LinkRunner:
         with self._lock:
             return self._latest
 
+    def _set_priority(self) -> None:
+        """SCHED_FIFO at ``realtime_priority`` for this thread (Linux), when allowed: the tick
+        then preempts ordinary work on a busy PC (give the user the rtprio limit, e.g.
+        /etc/security/limits.d, as for any real-time driver).  Without the permission the loop
+        runs at normal priority and ``realtime`` says why."""
+        if self.realtime_priority <= 0:
+            self.realtime = "off"
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
+            self.realtime = "SCHED_FIFO %d" % self.realtime_priority
+        except (AttributeError, OSError) as e:
+            self.realtime = "normal priority (SCHED_FIFO refused: %s)" % e
+            _log.warning("link thread %s: %s", self._thread.name, self.realtime)
+
     def _run(self) -> None:
+        self._set_priority()
         period = self.poller.config.period
         next_tick = self.clock()
         while not self._stop.is_set():

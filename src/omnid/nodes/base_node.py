@@ -9,7 +9,7 @@ not OK stops the base.
 
 Parameters (private): the robot tree (validated; the recenter section gives the PD gains and the
 limits), ``~robot``, ``~port``, ``~source``, ``~rate`` (Hz, 100).
-Publishes: ``odom`` (nav_msgs/Odometry, <robot>/odom -> <robot>/base_link) and its TF,
+Publishes: ``odom`` (nav_msgs/Odometry, <robot>/odom -> <robot>/base_link) and its TF (50 Hz),
 ``base/cmd_vel`` (the twist commanded), ``~config`` (latched), /diagnostics (1 Hz).
 On shutdown the base stops before the port closes.
 """
@@ -46,12 +46,15 @@ class BaseNode:
                             "one of " + ", ".join(SOURCES))
         self.rate = param("rate", 100.0, lambda v: 10.0 <= float(v) <= 1000.0,
                           "a rate in Hz within 10..1000")
+        self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
+                                 "a SCHED_FIFO priority 1..99, or 0 for none")
         self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source)
         link = SerialLink(LinkConfig(port=self.port, address=0x20, kind=DeviceKind.BASE))
         self.poller = DevicePoller(link, BASE, self.driver.command,
                                    PollerConfig(rate_hz=float(self.rate)))
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
-                                 name="%s-base-link" % self.robot)
+                                 name="%s-base-link" % self.robot,
+                                 realtime_priority=self.rt_priority)
         self.queue = queue.Queue(200)  # type: queue.Queue
         self.dropped = 0
         self.odom_frame, self.base_frame = "%s/odom" % self.robot, "%s/base_link" % self.robot
@@ -95,15 +98,17 @@ class BaseNode:
         odom.twist.twist.linear.x, odom.twist.twist.linear.y = r.odom_twist[0], r.odom_twist[1]
         odom.twist.twist.angular.z = r.odom_twist[2]
         self.pub_odom.publish(odom)
+        tw = Twist()
+        tw.linear.x, tw.linear.y, tw.angular.z = r.command
+        self.pub_cmd.publish(tw)
+        if r.tick % 2:  # TF at 50 Hz (odom itself at the full rate)
+            return
         t = TransformStamped()
         t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, self.odom_frame, \
             self.base_frame
         t.transform.translation.x, t.transform.translation.y = r.pose.x, r.pose.y
         t.transform.rotation.z, t.transform.rotation.w = math.sin(half), math.cos(half)
         self.tf.sendTransform(t)
-        tw = Twist()
-        tw.linear.x, tw.linear.y, tw.angular.z = r.command
-        self.pub_cmd.publish(tw)
 
     def _publisher_loop(self) -> None:
         while not rospy.is_shutdown():
@@ -126,7 +131,8 @@ class BaseNode:
         publish_diagnostics(self.pub_diag, [diagnostic(
             "%s/base" % self.robot, level_for(state), msg,
             {"port": self.port, "link_state": state, "source": self.source,
-             "ticks": self.poller.tick_count, "overruns": self.runner.overruns,
+             "ticks": self.poller.tick_count, "scheduling": self.runner.realtime,
+             "overruns": self.runner.overruns,
              "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
              "frames_in": s.get("frames_in"), "disconnects": s.get("disconnects")},
             hardware_id=self.port)])

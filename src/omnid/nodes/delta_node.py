@@ -16,7 +16,7 @@ up: hold, gravity_comp, float, approx_float), ``~rate`` (Hz, 100).
 Publishes (relative to the robot's namespace): ``joint_states`` (sensor_msgs/JointState),
 ``delta/wrench`` (geometry_msgs/WrenchStamped, f_com in <robot>/delta_base), ``delta/state``
 (omnid/DeltaState), TF <robot>/base_link -> <robot>/delta_base (static) -> <robot>/platform ->
-<robot>/gimbal (the gimbal centre and its orientation R(alpha), 50 Hz; docs/conventions.md), the
+<robot>/gimbal (the gimbal centre and its orientation R(alpha), 20 Hz; docs/conventions.md), the
 replay records ``delta/raw``, ``delta/command``, ``delta/link``, ``delta/mode_request``,
 ``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode`` (omnid/SetMode). On shutdown
 the arm brakes (the springs keep the load) before the port closes.
@@ -66,6 +66,8 @@ class DeltaNode:
         self.mode = param("mode", "hold", lambda v: v in MODES, "one of " + ", ".join(MODES))
         self.rate = param("rate", 100.0, lambda v: 10.0 <= float(v) <= 1000.0,
                           "a rate in Hz within 10..1000")
+        self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
+                                 "a SCHED_FIFO priority 1..99, or 0 for none")
         payload = None
         if payload_path:
             path = payload_path if os.path.isabs(payload_path) else os.path.join(
@@ -89,7 +91,8 @@ class DeltaNode:
         # the tick's record is queued once the tick is done (its command written): the queue's
         # wake-up of the publisher thread is not on the path from telemetry to command
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
-                                 name="%s-delta-link" % self.robot)
+                                 name="%s-delta-link" % self.robot,
+                                 realtime_priority=self.rt_priority)
         self._asked = False
 
         frame = lambda name: "%s/%s" % (self.robot, name)  # noqa: E731
@@ -188,7 +191,7 @@ class DeltaNode:
                         dropped_records=self.dropped)
         st.header.stamp, st.header.frame_id = stamp, self.frame_delta
         self.pub_state.publish(st)
-        if r.state is not None and r.wrist is not None and r.tick % 2 == 0:  # TF at 50 Hz
+        if r.state is not None and r.wrist is not None and r.tick % 5 == 0:  # TF at 20 Hz
             goff = self.cfg.delta.gimbal_offset
             plat = TransformStamped()
             plat.header.stamp, plat.header.frame_id, plat.child_frame_id = stamp, \
@@ -238,6 +241,7 @@ class DeltaNode:
             "%s/delta" % self.robot, level_for(state), msg,
             {"port": self.port, "link_state": state, "mode": self.controller.mode.value,
              "reason": self.controller.reason, "ticks": self.poller.tick_count,
+             "scheduling": self.runner.realtime,
              "missed_ticks": self.poller.missed_ticks, "overruns": self.runner.overruns,
              "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
              "frames_in": s.get("frames_in"), "timeouts": s.get("timeouts"),

@@ -1,0 +1,124 @@
+"""team_monitor: the team's view of its payload, from every robot's TF and joint states.
+
+At ``~rate`` Hz (10) it looks up each robot's gimbal centre in ``world`` (TF ``world ->
+<robot>/gimbal``) and reads its proximal angles (``<robot>/joint_states``), and publishes
+omnid.team.monitor's view: ``/team/payload_pose`` (geometry_msgs/PoseStamped, world: the payload
+frame fitted to the wrists, the team's payload frame, also as TF ``world -> team/payload``),
+``/team/state`` (omnid/TeamState: manipulability rank, collinearity, stiffness against the
+bounds, warnings) and a "team" status on /diagnostics.  It is an observer: nothing in the robots'
+float loops depends on it.
+
+Parameters (private): the robot tree (validated), ``~payload`` (file, config-relative),
+``~robots`` (namespaces, default omnid1..N for the payload's grasps), ``~rate``.
+"""
+import math
+import os
+import threading
+
+import rospy
+import tf2_ros
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped, TransformStamped
+from sensor_msgs.msg import JointState
+
+from omnid.config import ConfigError, default_config_dir, load_payload
+from omnid.msg import TeamState
+from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, param,
+                                publish_diagnostics, robot_config)
+from omnid.sim.rigid import quaternion_xyzw
+from omnid.team.monitor import TeamMonitor
+
+
+class TeamMonitorNode:
+    def __init__(self) -> None:
+        self.cfg = robot_config()
+        path = param("payload", "payloads/pvc_pipes.yaml", lambda v: isinstance(v, str) and v,
+                     "a payload file")
+        try:
+            self.payload = load_payload(path if os.path.isabs(path)
+                                        else os.path.join(default_config_dir(), path))
+        except (ConfigError, OSError) as e:
+            fatal("%s: parameter ~payload: %s" % (rospy.get_name(), e))
+        n = len(self.payload.grasps)
+        self.robots = param("robots", ["omnid%d" % (i + 1) for i in range(n)],
+                            lambda v: isinstance(v, list) and len(v) == n
+                            and all(isinstance(r, str) for r in v),
+                            "a list of %d robot namespaces (one per grasp)" % n)
+        self.rate = float(param("rate", 10.0, lambda v: 0.5 <= float(v) <= 100.0, "0.5..100 Hz"))
+        self.monitor = TeamMonitor(self.cfg, self.payload)
+        self.lock = threading.Lock()
+        self.thetas = [None] * n
+        for i, r in enumerate(self.robots):
+            rospy.Subscriber("/%s/joint_states" % r, JointState, self._joints, i, queue_size=1)
+        self.tf = tf2_ros.Buffer()
+        self.listener = tf2_ros.TransformListener(self.tf)
+        self.broadcaster = tf2_ros.TransformBroadcaster()
+        self.pub_pose = rospy.Publisher("/team/payload_pose", PoseStamped, queue_size=10)
+        self.pub_state = rospy.Publisher("/team/state", TeamState, queue_size=10)
+        self.pub_diag = diagnostics_publisher()
+
+    def _joints(self, msg: JointState, i: int) -> None:
+        with self.lock:
+            self.thetas[i] = list(msg.position[:3]) if len(msg.position) >= 3 else None
+
+    def _wrist(self, robot: str):
+        try:
+            t = self.tf.lookup_transform("world", "%s/gimbal" % robot, rospy.Time(0))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException,
+                tf2_ros.ExtrapolationException):
+            return None
+        if (rospy.Time.now() - t.header.stamp).to_sec() > 0.5:
+            return None  # a robot not heard from for half a second is not part of the view
+        v = t.transform.translation
+        return [v.x, v.y, v.z]
+
+    def _tick(self, _event) -> None:
+        wrists = [self._wrist(r) for r in self.robots]
+        with self.lock:
+            thetas = list(self.thetas)
+        view = self.monitor.update(wrists, thetas)
+        stamp = rospy.Time.now()
+        if view.position is not None:
+            p = PoseStamped()
+            p.header.stamp, p.header.frame_id = stamp, "world"
+            p.pose.position.x, p.pose.position.y, p.pose.position.z = view.position
+            q = quaternion_xyzw(view.rotation)
+            o = p.pose.orientation
+            o.x, o.y, o.z, o.w = q
+            self.pub_pose.publish(p)
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, "world", "team/payload"
+            t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = \
+                view.position
+            r = t.transform.rotation
+            r.x, r.y, r.z, r.w = q
+            self.broadcaster.sendTransform(t)
+        st = TeamState(robots=view.robots, pose_residual=view.residual, rank=view.rank,
+                       n_p=view.n_p, force_rank=view.force_rank, collinearity=view.collinearity,
+                       wrist_stiffness=list(view.wrist_stiffness),
+                       payload_translational_stiffness=view.payload_stiffness[0],
+                       payload_rotational_stiffness=view.payload_stiffness[1],
+                       warnings=list(view.warnings))
+        st.header.stamp, st.header.frame_id = stamp, "world"
+        self.pub_state.publish(st)
+        level = DiagnosticStatus.OK if not view.warnings else DiagnosticStatus.WARN
+        if view.robots < len(self.robots):
+            level = DiagnosticStatus.WARN
+        publish_diagnostics(self.pub_diag, [diagnostic(
+            "team", level, "; ".join(view.warnings) or "%d robots, rank %d of %d" % (
+                view.robots, view.rank, view.n_p),
+            {"robots": view.robots, "rank": view.rank, "n_p": view.n_p,
+             "force_rank": view.force_rank, "collinearity": "%.4f" % view.collinearity,
+             "pose_residual_m": "%.4f" % view.residual if not math.isnan(view.residual) else "-",
+             "payload_translational_stiffness": "%.0f" % view.payload_stiffness[0],
+             "payload_rotational_stiffness": "%.0f" % view.payload_stiffness[1]})])
+
+    def run(self) -> None:
+        rospy.Timer(rospy.Duration(1.0 / self.rate), self._tick)
+        rospy.loginfo("team monitor: %s under %s", ", ".join(self.robots), self.payload.name)
+        rospy.spin()
+
+
+def main() -> None:
+    rospy.init_node("team_monitor")
+    TeamMonitorNode().run()
