@@ -120,12 +120,12 @@ class DeltaNode:
         rospy.Service("set_mode", SetMode, self._set_mode)
 
     # -- the link thread side -------------------------------------------------------------------
-    def _enqueue(self, _report) -> None:
+    def _enqueue(self, report) -> None:
         record = self.driver.last  # this tick's (the link thread runs both)
         if record is None:
             return
-        try:
-            self.queue.put_nowait(record)
+        try:  # with the link's view of the tick: the command's sequence number, the attempts
+            self.queue.put_nowait((record, report))
         except queue.Full:
             self.dropped += 1
 
@@ -138,7 +138,7 @@ class DeltaNode:
         accepted, reason = self.driver.request(mode).wait(1.0)
         return SetModeResponse(accepted, reason, self.controller.mode.value)
 
-    def _publish(self, r: ArmTick) -> None:
+    def _publish(self, r: ArmTick, report) -> None:
         stamp = rospy.Time.now()
         if r.requests:
             for mode, accepted, reason in r.requests:
@@ -157,12 +157,12 @@ class DeltaNode:
         c = r.command
         rec = DeltaCommandRecord(mode=c.mode.value, torques=list(c.torques),
                                  release_brakes=c.release_brakes, f_com=list(c.f_com),
-                                 reason=c.reason, sequence=0)
+                                 reason=c.reason, sequence=report.command_sequence or 0)
         rec.header.stamp = stamp
         self.pub_cmd.publish(rec)
         link = LinkRecord(state=r.link_state.value, missed_ticks=self.poller.missed_ticks,
-                          attempts=0, error=self.poller.last_error if r.link_state.value != "ok"
-                          else "")
+                          attempts=report.attempts, error=report.error
+                          if r.link_state.value != "ok" else "")
         link.header.stamp = stamp
         self.pub_link.publish(link)
         if r.state is not None:
@@ -218,7 +218,7 @@ class DeltaNode:
     def _publisher_loop(self) -> None:
         while not rospy.is_shutdown():
             try:
-                r = self.queue.get(timeout=0.1)
+                r, report = self.queue.get(timeout=0.1)
             except queue.Empty:
                 continue
             if not self._asked and r.telemetry is not None and r.fresh \
@@ -226,7 +226,7 @@ class DeltaNode:
                 self._asked = True
                 self.driver.request(MODES[self.mode])  # resolved inside the next tick
             try:
-                self._publish(r)
+                self._publish(r, report)
             except rospy.ROSException:
                 return  # shutting down
 
