@@ -169,3 +169,19 @@ def test_jacobian_at_a_singular_configuration_raises():
         jacobian(short, [math.radians(-14)] * 3)
     with pytest.raises(KinematicsError, match="inverse_jacobian: singular configuration"):
         inverse_jacobian(short, [math.radians(-14)] * 3)
+
+
+def test_link_segments_close_the_chain_with_the_papers_lengths():
+    from omnid.model.delta import link_segments
+    g = GEOM
+    for theta in ([0.6388] * 3, [0.3, 0.7, 0.9]):
+        x = forward_kinematics(g, theta)
+        segs = link_segments(g, theta, x)
+        assert len(segs) == 10
+        for i in range(3):
+            proximal, distal = segs[3 * i], segs[3 * i + 1]
+            assert math.dist(*proximal) == pytest.approx(g.proximal_length, abs=1e-9)
+            assert math.dist(*distal) == pytest.approx(g.distal_length, abs=1e-9)
+            assert distal[0] == proximal[1]  # the elbow joins them
+        assert segs[-1][1] == pytest.approx(tuple(x), abs=1e-12)
+        assert math.dist(*segs[-1]) == pytest.approx(g.gimbal_offset, abs=1e-12)

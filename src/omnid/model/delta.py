@@ -341,3 +341,22 @@ def workspace_sphere_reachable_fraction(geometry: DeltaGeometry, radius: Optiona
     grid = grid[np.linalg.norm(grid, axis=1) <= radius]
     _, ok = inverse_kinematics_many(geometry, grid + geometry.home_position)
     return float(np.mean(ok))
+
+
+def link_segments(geometry: DeltaGeometry, theta, position) -> list:
+    """The closed chain's segments for drawing, m, delta_base: per leg (proximal joint, elbow) and
+    (elbow, platform joint), then (platform joint, platform centre) spokes and (platform centre,
+    gimbal centre).  ``position``: the gimbal centre (from forward kinematics at theta)."""
+    theta = _as_vector3(theta, "proximal angles")
+    x = _as_vector3(position, "gimbal centre")
+    u = geometry.leg_directions
+    R, r, L = geometry.base_radius, geometry.platform_radius, geometry.proximal_length
+    centre = x - np.array([0.0, 0.0, geometry.gimbal_offset])
+    out = []
+    for i in range(3):
+        joint = R * u[i]
+        elbow = (R + L * math.cos(theta[i])) * u[i] + np.array([0.0, 0.0, L * math.sin(theta[i])])
+        platform_joint = centre + r * u[i]
+        out += [(joint, elbow), (elbow, platform_joint), (platform_joint, centre)]
+    out.append((centre, x))
+    return [(tuple(float(v) for v in a), tuple(float(v) for v in b)) for a, b in out]

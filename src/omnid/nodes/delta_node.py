@@ -18,8 +18,9 @@ Publishes (relative to the robot's namespace): ``joint_states`` (sensor_msgs/Joi
 (omnid/DeltaState), TF <robot>/base_link -> <robot>/delta_base (static) -> <robot>/platform ->
 <robot>/gimbal (the gimbal centre and its orientation R(alpha), 20 Hz; docs/conventions.md), the
 replay records ``delta/raw``, ``delta/command``, ``delta/link``, ``delta/mode_request``,
-``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode`` (omnid/SetMode). On shutdown
-the arm brakes (the springs keep the load) before the port closes.
+``delta/markers`` (visualization_msgs/MarkerArray, 10 Hz: the links, the gimbal, the wrist force,
+the workspace sphere), ``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode``
+(omnid/SetMode). On shutdown the arm brakes (the springs keep the load) before the port closes.
 """
 import math
 import os
@@ -31,9 +32,10 @@ import time
 import rospy
 import tf2_ros
 import yaml
-from geometry_msgs.msg import TransformStamped, WrenchStamped
+from geometry_msgs.msg import Point, TransformStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
 from omnid.config import ConfigError, default_config_dir, load_payload
@@ -43,6 +45,7 @@ from omnid.driver.arm import ArmDriver, ArmTick
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
+from omnid.model.delta import link_segments
 from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
 from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal,
                                 level_for, param, publish_config, publish_diagnostics,
@@ -105,6 +108,7 @@ class DeltaNode:
         self.pub_cmd = rospy.Publisher("delta/command", DeltaCommandRecord, queue_size=50)
         self.pub_link = rospy.Publisher("delta/link", LinkRecord, queue_size=50)
         self.pub_request = rospy.Publisher("delta/mode_request", String, queue_size=10)
+        self.pub_markers = rospy.Publisher("delta/markers", MarkerArray, queue_size=2)
         self.pub_diag = diagnostics_publisher()
         self.frame_platform, self.frame_wrist = frame("platform"), frame("gimbal")
         self.tf = tf2_ros.TransformBroadcaster()
@@ -191,6 +195,8 @@ class DeltaNode:
                         dropped_records=self.dropped)
         st.header.stamp, st.header.frame_id = stamp, self.frame_delta
         self.pub_state.publish(st)
+        if r.state is not None and r.wrist is not None and r.tick % 10 == 0:  # markers at 10 Hz
+            self.pub_markers.publish(self._markers(stamp, r))
         if r.state is not None and r.wrist is not None and r.tick % 5 == 0:  # TF at 20 Hz
             goff = self.cfg.delta.gimbal_offset
             plat = TransformStamped()
@@ -214,6 +220,31 @@ class DeltaNode:
             q.y = cz * sy * cx + sz * cy * sx
             q.z = sz * cy * cx - cz * sy * sx
             self.tf.sendTransform([plat, t])
+
+    def _markers(self, stamp, r: ArmTick) -> MarkerArray:
+        """The closed-chain Delta (links as lines), the gimbal, the wrist force (an arrow, 1 cm
+        per N) and the workspace sphere, in <robot>/delta_base."""
+        def marker(mid, kind, scale, rgba):
+            m = Marker()
+            m.header.stamp, m.header.frame_id = stamp, self.frame_delta
+            m.ns, m.id, m.type, m.action = self.robot, mid, kind, Marker.ADD
+            m.scale.x, m.scale.y, m.scale.z = scale
+            m.color.r, m.color.g, m.color.b, m.color.a = rgba
+            m.pose.orientation.w = 1.0
+            m.lifetime = rospy.Duration(0.5)
+            return m
+        links = marker(0, Marker.LINE_LIST, (0.012, 0.0, 0.0), (0.8, 0.8, 0.85, 1.0))
+        for a, b in link_segments(self.cfg.delta, r.state.proximal_angles, r.wrist):
+            links.points += [Point(*a), Point(*b)]
+        gimbal = marker(1, Marker.SPHERE, (0.04, 0.04, 0.04), (0.2, 0.4, 0.9, 1.0))
+        gimbal.pose.position = Point(*r.wrist)
+        force = marker(2, Marker.ARROW, (0.01, 0.02, 0.02), (0.9, 0.3, 0.1, 1.0))
+        f = r.command.f_com
+        force.points = [Point(*r.wrist), Point(*(w + 0.01 * fi for w, fi in zip(r.wrist, f)))]
+        sphere = marker(3, Marker.SPHERE, (2 * self.cfg.delta.workspace_radius,) * 3,
+                        (0.3, 0.8, 0.3, 0.15))
+        sphere.pose.position = Point(*self.home)
+        return MarkerArray(markers=[links, gimbal, force, sphere])
 
     def _publisher_loop(self) -> None:
         while not rospy.is_shutdown():
