@@ -20,7 +20,7 @@ ROSENV  := if [ -f $(NOETIC)/setup.bash ]; then set +u; . $(NOETIC)/setup.bash; 
            export ROS_PYTHON_VERSION=3 PATH=/usr/bin:$$PATH;
 DEVEL   := $(ROSENV) set +u; . $(WS)/devel/setup.bash; set -u;
 
-.PHONY: help deps build demo test test-fast lint bench clean
+.PHONY: help deps build demo test test-fast lint bench clean rviz-shot
 help:
 	@echo "make demo   install what is missing, build, run the simulated team through ROS, summarise"
 	@echo "make test   install what is missing, build, run the whole suite"
@@ -73,6 +73,15 @@ demo: build
 	@echo "Three simulated Omnids float the paper's 15.6 kg PVC assembly through ROS (roscore,"
 	@echo "team_sim.launch, a scripted push, rosbag record), then the session's summary:"
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid demo --bag $(WS)/demo.bag
+
+# rviz, Xvfb and ImageMagick only for the screenshot (not needed by demo or test)
+$(WS)/.rviz: $(WS)/.apt
+	@missing=""; for p in rviz xvfb xauth imagemagick; do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || missing="$$missing $$p"; done; \
+	  if [ -n "$$missing" ]; then $(SUDO) apt-get update -qq; DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; fi
+	@touch $@
+
+rviz-shot: build $(WS)/.rviz
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid demo --rviz-shot $(WS)/rviz.png
 
 bench: build
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid bench

@@ -207,6 +207,8 @@ def _short(value: object) -> str:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from omnid.tools import demo
+    if args.rviz_shot:
+        return demo.rviz_shot(args.rviz_shot)
     if args.summary_only:
         return demo.summarize(args.bag, args.push_at)
     return demo.run(args.bag, args.push_at)
@@ -258,6 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--push-at", type=float, default=10.0, help="s of sim time before the "
                    "human moves the payload (default 10)")
     p.add_argument("--summary-only", action="store_true", help="summarise an existing --bag")
+    p.add_argument("--rviz-shot", metavar="PNG", help="instead: render the team in rviz under "
+                   "Xvfb to PNG")
     p.set_defaults(func=cmd_demo)
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "

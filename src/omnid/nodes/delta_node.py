@@ -222,7 +222,7 @@ class DeltaNode:
             self.tf.sendTransform([plat, t])
 
     def _markers(self, stamp, r: ArmTick) -> MarkerArray:
-        """The closed-chain Delta (links as lines), the gimbal, the wrist force (an arrow, 1 cm
+        """The closed-chain Delta (links as lines), the gimbal, the wrist force (an arrow, 5 mm
         per N) and the workspace sphere, in <robot>/delta_base."""
         def marker(mid, kind, scale, rgba):
             m = Marker()
@@ -240,7 +240,7 @@ class DeltaNode:
         gimbal.pose.position = Point(*r.wrist)
         force = marker(2, Marker.ARROW, (0.01, 0.02, 0.02), (0.9, 0.3, 0.1, 1.0))
         f = r.command.f_com
-        force.points = [Point(*r.wrist), Point(*(w + 0.01 * fi for w, fi in zip(r.wrist, f)))]
+        force.points = [Point(*r.wrist), Point(*(w + 0.005 * fi for w, fi in zip(r.wrist, f)))]
         sphere = marker(3, Marker.SPHERE, (2 * self.cfg.delta.workspace_radius,) * 3,
                         (0.3, 0.8, 0.3, 0.15))
         sphere.pose.position = Point(*self.home)

@@ -180,3 +180,35 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
     ok = drift < 0.005 and healthy and (not pushed or human_peak <= 1.2 * inertial_peak + 3.0)
     out.write("%s\n" % ("every claim holds" if ok else "A CLAIM FAILED"))
     return 0 if ok else 1
+
+
+def rviz_shot(png: str, wait: float = 12.0, display: str = ":99", out=sys.stdout) -> int:
+    """The simulated team in rviz under Xvfb, screenshotted to ``png`` (ImageMagick's import)."""
+    work = tempfile.mkdtemp(prefix="omnid-rviz-")
+    env = dict(os.environ)
+    port = _free_port()
+    env.update(ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_HOSTNAME="127.0.0.1",
+               ROS_HOME=work, ROS_LOG_DIR=os.path.join(work, "log"), DISPLAY=display)
+    procs = []  # type: List[subprocess.Popen]
+    logf = open(os.path.join(work, "rviz.log"), "w")
+    try:
+        procs.append(subprocess.Popen(["Xvfb", display, "-screen", "0", "1024x720x24"],
+                                      stdout=logf, stderr=subprocess.STDOUT))
+        procs.append(subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=logf,
+                                      stderr=subprocess.STDOUT))
+        _wait_master(env, 20.0)
+        procs.append(subprocess.Popen(["roslaunch", "omnid", "team_sim.launch", "rviz:=true",
+                                       "link_dir:=%s" % os.path.join(work, "links")],
+                                      env=env, stdout=logf, stderr=subprocess.STDOUT))
+        time.sleep(wait)  # rviz draws the team; a fixed settling time before the screenshot
+        r = subprocess.run(["import", "-display", display, "-window", "root", png], env=env,
+                           stdout=logf, stderr=subprocess.STDOUT, timeout=30)
+        if r.returncode != 0 or not os.path.exists(png):
+            out.write("the screenshot failed; see %s\n" % os.path.join(work, "rviz.log"))
+            return 1
+        out.write("rviz screenshot of the simulated team: %s\n" % png)
+        return 0
+    finally:
+        for p in reversed(procs):
+            _stop(p)
+        logf.close()
