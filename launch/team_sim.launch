@@ -11,12 +11,11 @@
   <arg name="kd_xy" default="0.2"/>
   <arg name="rviz" default="false"/>
 
-  <!-- the simulator yields the CPU to the drivers it hosts (on the robots each NUC runs its own) -->
-  <node pkg="omnid" type="sim_node" name="sim_node" output="log" launch-prefix="nice -n 10">
-    <param name="scenario" value="$(arg scenario)"/>
-    <param name="link_dir" value="$(arg link_dir)"/>
-    <param name="push_at" value="$(arg push_at)"/>
-  </node>
+  <include file="$(find omnid)/launch/sim.launch">
+    <arg name="scenario" value="$(arg scenario)"/>
+    <arg name="link_dir" value="$(arg link_dir)"/>
+    <arg name="push_at" value="$(arg push_at)"/>
+  </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid1"/> <arg name="grasp" value="0"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>

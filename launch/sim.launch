@@ -1,0 +1,15 @@
+<!-- The team simulator alone: its firmware emulators on ptys under link_dir, for drivers started
+     elsewhere (team_sim.launch on one machine, or omnid.launch sim:=true per robot).
+       roslaunch omnid sim.launch [scenario:=pvc_float] [push_at:=12] -->
+<launch>
+  <arg name="scenario" default="pvc_float"/>
+  <arg name="link_dir" default="/tmp/omnid"/>
+  <arg name="push_at" default="-1"/>       <!-- s of sim time: the scripted human's move; < 0: none -->
+  <arg name="output" default="log"/>
+  <!-- the simulator yields the CPU to the drivers it hosts (on robots, each NUC runs its own) -->
+  <node pkg="omnid" type="sim_node" name="sim_node" output="$(arg output)" launch-prefix="nice -n 10">
+    <param name="scenario" value="$(arg scenario)"/>
+    <param name="link_dir" value="$(arg link_dir)"/>
+    <param name="push_at" value="$(arg push_at)"/>
+  </node>
+</launch>
