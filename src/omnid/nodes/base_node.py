@@ -17,7 +17,6 @@ import math
 import os
 import queue
 import sys
-import threading
 import time
 
 import rospy
@@ -33,7 +32,8 @@ from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.msg import DeltaState
 from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, level_for,
-                                param, publish_config, publish_diagnostics, robot_config)
+                                param, publish_config, publish_diagnostics, robot_config,
+                                start_driver, stop_driver)
 
 
 class BaseNode:
@@ -110,17 +110,6 @@ class BaseNode:
         t.transform.rotation.z, t.transform.rotation.w = math.sin(half), math.cos(half)
         self.tf.sendTransform(t)
 
-    def _publisher_loop(self) -> None:
-        while not rospy.is_shutdown():
-            try:
-                r = self.queue.get(timeout=0.1)
-            except queue.Empty:
-                continue
-            try:
-                self._publish(r)
-            except rospy.ROSException:
-                return
-
     def _diagnostics(self, _event) -> None:
         s = self.poller.link.stats.snapshot()
         r = self.driver.last
@@ -138,25 +127,10 @@ class BaseNode:
             hardware_id=self.port)])
 
     def run(self) -> None:
-        self.runner.start()
-        threading.Thread(target=self._publisher_loop, daemon=True,
-                         name="%s-base-pub" % self.robot).start()
-        rospy.Timer(rospy.Duration(1.0), self._diagnostics)
-        rospy.on_shutdown(self.shutdown)
         rospy.loginfo("%s: base on %s at %.0f Hz, twist from %s", self.robot, self.port,
                       float(self.rate), self.source)
-        rospy.spin()
-
-    def shutdown(self) -> None:
-        self.driver.shut_down()
-        deadline = time.monotonic() + 3.0 / float(self.rate)
-        last = self.driver.last.tick if self.driver.last is not None else -1
-        while time.monotonic() < deadline:
-            r = self.driver.last
-            if r is not None and r.tick >= last + 2:
-                break
-            time.sleep(0.002)
-        self.runner.stop()
+        start_driver(self.runner, self.queue, self._publish, "%s-base-pub" % self.robot,
+                     self._diagnostics, lambda: stop_driver(self.driver, self.runner, self.rate))
 
 
 def main() -> None:

@@ -1,7 +1,10 @@
 """What every omnid node does the same way: parameters read once into the validated config (a bad
 one is one fatal line naming it, exit 1), its resolved configuration on a latched topic, and the
 diagnostics helpers."""
+import queue
 import sys
+import threading
+import time
 from typing import Any, Callable, Dict, Optional, Sequence
 
 import rospy
@@ -79,3 +82,41 @@ def level_for(link_state: str, fault: Optional[str] = None) -> int:
     if link_state in ("stale", "connecting"):
         return DiagnosticStatus.WARN
     return DiagnosticStatus.OK
+
+
+def stop_driver(driver: Any, runner: Any, rate: float) -> None:
+    """A driver's shutdown: tell it (its ticks brake the arm or stop the base), give the link two
+    ticks to send that (at most three periods), then stop the link thread and close the port."""
+    driver.shut_down()
+    deadline = time.monotonic() + 3.0 / float(rate)
+    last = driver.last.tick if driver.last is not None else -1
+    while time.monotonic() < deadline:
+        r = driver.last
+        if r is not None and r.tick >= last + 2:
+            break
+        time.sleep(0.002)  # the link thread's ticks; bounded by the deadline
+    runner.stop()
+
+
+def drain(q: "queue.Queue", publish: Callable[..., None]) -> None:
+    """The publisher thread's loop: publish each queued tick record until ROS shuts down."""
+    while not rospy.is_shutdown():
+        try:
+            item = q.get(timeout=0.1)
+        except queue.Empty:
+            continue
+        try:
+            publish(item)
+        except rospy.ROSException:
+            return  # shutting down
+
+
+def start_driver(runner: Any, q: "queue.Queue", publish: Callable[..., None], name: str,
+                 diagnostics: Callable[[Any], None], shutdown: Callable[[], None]) -> None:
+    """Start the link thread, the publisher thread draining ``q`` into ``publish``, the 1 Hz
+    diagnostics, the shutdown hook; then spin."""
+    runner.start()
+    threading.Thread(target=drain, args=(q, publish), name=name, daemon=True).start()
+    rospy.Timer(rospy.Duration(1.0), diagnostics)
+    rospy.on_shutdown(shutdown)
+    rospy.spin()

@@ -26,8 +26,6 @@ import math
 import os
 import queue
 import sys
-import threading
-import time
 
 import rospy
 import tf2_ros
@@ -49,7 +47,7 @@ from omnid.model.delta import link_segments
 from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
 from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal,
                                 level_for, param, publish_config, publish_diagnostics,
-                                robot_config)
+                                robot_config, start_driver, stop_driver)
 from omnid.srv import SetMode, SetModeResponse
 
 COMPLIANT = ("gravity_comp", "float", "approx_float")
@@ -246,20 +244,14 @@ class DeltaNode:
         sphere.pose.position = Point(*self.home)
         return MarkerArray(markers=[links, gimbal, force, sphere])
 
-    def _publisher_loop(self) -> None:
-        while not rospy.is_shutdown():
-            try:
-                r, report = self.queue.get(timeout=0.1)
-            except queue.Empty:
-                continue
-            if not self._asked and r.telemetry is not None and r.fresh \
-                    and self.mode not in ("brake",):
-                self._asked = True
-                self.driver.request(MODES[self.mode])  # resolved inside the next tick
-            try:
-                self._publish(r, report)
-            except rospy.ROSException:
-                return  # shutting down
+    def _handle(self, item) -> None:
+        """One queued tick: ask for ``~mode`` once the link has brought fresh telemetry (the
+        request is resolved inside the next tick), then publish the tick."""
+        r, report = item
+        if not self._asked and r.telemetry is not None and r.fresh and self.mode != "brake":
+            self._asked = True
+            self.driver.request(MODES[self.mode])
+        self._publish(r, report)
 
     def _diagnostics(self, _event) -> None:
         s = self.poller.link.stats.snapshot()
@@ -281,26 +273,11 @@ class DeltaNode:
              "last_tick": r.tick if r is not None else None}, hardware_id=self.port)])
 
     def run(self) -> None:
-        self.runner.start()
-        threading.Thread(target=self._publisher_loop, name="%s-delta-pub" % self.robot,
-                         daemon=True).start()
-        rospy.Timer(rospy.Duration(1.0), self._diagnostics)
-        rospy.on_shutdown(self.shutdown)
         rospy.loginfo("%s: Delta on %s at %.0f Hz, asking for %s", self.robot, self.port,
                       float(self.rate), self.mode)
-        rospy.spin()
-
-    def shutdown(self) -> None:
-        """Brake (the springs keep the load), give the link two ticks to send it, stop."""
-        self.driver.shut_down()
-        deadline = time.monotonic() + 3.0 / float(self.rate)
-        last = self.driver.last.tick if self.driver.last is not None else -1
-        while time.monotonic() < deadline:
-            r = self.driver.last
-            if r is not None and r.tick >= last + 2:
-                break
-            time.sleep(0.002)
-        self.runner.stop()
+        # on shutdown: brake (the springs keep the load), then stop the link
+        start_driver(self.runner, self.queue, self._handle, "%s-delta-pub" % self.robot,
+                     self._diagnostics, lambda: stop_driver(self.driver, self.runner, self.rate))
 
 
 def main() -> None:
