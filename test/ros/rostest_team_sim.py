@@ -28,6 +28,7 @@ class Watch:
         self.lock = threading.Lock()
         self.states = {r: collections.deque(maxlen=2000) for r in ROBOTS}
         self.truth = collections.deque(maxlen=2000)
+        self.truth_q = collections.deque(maxlen=2000)
         self.diag = {}
         for r in ROBOTS:
             rospy.Subscriber("/%s/delta/state" % r, DeltaState, self._state, r, queue_size=100)
@@ -39,9 +40,10 @@ class Watch:
             self.states[robot].append(msg)
 
     def _truth(self, msg):
-        p = msg.pose.position
+        p, o = msg.pose.position, msg.pose.orientation
         with self.lock:
             self.truth.append((time.monotonic(), (p.x, p.y, p.z)))
+            self.truth_q.append((o.x, o.y, o.z, o.w))
 
     def _diag(self, msg):
         with self.lock:
@@ -128,6 +130,12 @@ class TeamSimTest(unittest.TestCase):
             truth = self.w.truth[-1][1]
         p = got["pose"].pose.position
         self.assertLess(math.dist((p.x, p.y, p.z), truth), 0.1)
+        # and its orientation is the truth's: the wrists fix it, within half a degree
+        with self.w.lock:
+            q_truth = self.w.truth_q[-1]
+        o = got["pose"].pose.orientation
+        dot = abs(sum(a * b for a, b in zip((o.x, o.y, o.z, o.w), q_truth)))
+        self.assertLess(math.degrees(2 * math.acos(min(1.0, dot))), 0.5)
 
     def test_3_float_holds_the_payload_still(self):
         start = time.monotonic()

@@ -187,14 +187,11 @@ class RealTimeTeam:
                         if (i, device) in self.stopped:
                             continue
                         replies = fw_of[(i, device)].receive_frames(data, tick)
-                        n = self._garble.get((i, device), 0)
                         for frame in replies:
-                            if n > 0:
+                            if self._garble.get((i, device), 0) > 0:  # flip one byte
                                 frame = frame[:2] + bytes([frame[2] ^ 0x55]) + frame[3:]
-                                n -= 1
+                                self._garble[(i, device)] -= 1
                             port.write(frame)
-                        if n or (i, device) in self._garble:
-                            self._garble[(i, device)] = n
         except BaseException as e:  # noqa: BLE001 - surfaced by stop()
             self.error = e
 

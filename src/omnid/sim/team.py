@@ -2,9 +2,8 @@
 
 Lockstep in virtual time.  One control tick (100 Hz, ``TICKS_PER_CONTROL`` = 8 firmware ticks)
 per robot: poll the Delta firmware with bytes through omnid.link.codec.CobsCrcCodec, decode its
-telemetry, DeltaTelemetry.to_state(calibration) -> ArmMeasurement (firmware_braked from the
-BRAKES_ENGAGED status bit), ArmController.step, send the DeltaCommand (TORQUE/HOLD/BRAKE, the
-RELEASE_BRAKES flag when asked); the base's commanded twist comes from the Recenterer on the
+telemetry, run the Delta node's own tick on it (omnid.driver.arm.ArmDriver: to_state, the
+ArmController, the DeltaCommand), send the command; the base's commanded twist comes from the Recenterer on the
 measured wrist offset while the arm floats.  Then 8 times: every firmware advances one loop tick
 (its plant, an ArmPlant, reads the physics and stores the spring torques), then the physics
 integrates one tick.  The controllers see only the telemetry, never the physics' truth.
@@ -19,14 +18,15 @@ import math
 from typing import Callable, List, Optional, Sequence
 
 from omnid.config import RobotConfig
-from omnid.control.arm import ArmKinematics, ArmKinematicsError
+from omnid.control.arm import ArmKinematics
 from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
 from omnid.control.recenter import RecenterConfig, Recenterer
-from omnid.control.types import ArmMeasurement, ArmMode
+from omnid.control.types import ArmMode
 from omnid.link.codec import CobsCrcCodec
-from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry, DeltaCalibration,
+from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
-from omnid.driver.arm import to_delta_command
+from omnid.driver.arm import ArmDriver
+from omnid.link.poller import LinkState, TickInput
 from omnid.driver.base import STOP, Odometry
 from omnid.model.mecanum import MecanumGeometry, Pose2D
 from omnid.model.payload import Payload
@@ -37,7 +37,6 @@ from omnid.sim.physics import TeamPhysics
 TICKS_PER_CONTROL = 8
 """Firmware (and physics) ticks per control tick: 800 Hz / 100 Hz."""
 _TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
-_BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
 _RECENTER_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
 """Arm modes in which the base recenters under the wrist (the wrist moves where people push)."""
 
@@ -178,10 +177,9 @@ class RobotLink:
         self.firmware = firmware
         self.controller = controller
         self.recenter = recenter
-        self.kin = ArmKinematics(cfg.delta, cfg.masses)
+        self.driver = ArmDriver(cfg, controller)
         self.codec = CobsCrcCodec()
         self.decoder = self.codec.decoder()
-        self.calibration = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
         self.sequence = 0
         self.home = [float(v) for v in cfg.delta.home_position]
         self.torque_limit_reports = 0
@@ -205,16 +203,15 @@ class RobotLink:
         if not packets:
             raise RuntimeError("no telemetry from the Delta firmware at tick %d" % tick)
         self.last_telemetry = packets[-1].message
-        state = self.last_telemetry.to_state(self.calibration)
-        self.last_state = state
-        bits = int(state.status)  # plain int operations: IntFlag's operators are slow
-        if bits & _TORQUE_LIMIT:
+        # the Delta node's own tick (omnid.driver.arm): to_state, the controller, the command
+        command = self.driver.command(TickInput(tick, tick / 800.0, LinkState.OK,
+                                                self.last_telemetry, True, 0.0))
+        record = self.driver.last
+        state, cmd = record.state, record.command
+        self.last_state, self.last_command = state, cmd
+        self.wrist = list(record.wrist) if record.wrist is not None else None
+        if int(state.status) & _TORQUE_LIMIT:  # plain int operations: IntFlag's are slow
             self.torque_limit_reports += 1
-        m = ArmMeasurement(state.firmware_time, state.proximal_angles, state.actuator_angles,
-                           state.gimbal_angles, state.spring_torques, True,
-                           bool(bits & _BRAKES_ENGAGED))
-        cmd = self.controller.step(m)
-        self.last_command = cmd
         if cmd.mode is ArmMode.BRAKE:
             if self._was_unbraked:
                 self.brake_commands += 1
@@ -222,11 +219,7 @@ class RobotLink:
         else:
             self._was_unbraked = True
         self.last_command_sequence = self.sequence
-        self._send(to_delta_command(cmd), tick)
-        try:
-            self.wrist = list(self.kin.evaluate(state.proximal_angles.tolist()).x)
-        except ArmKinematicsError:
-            self.wrist = None
+        self._send(command, tick)
 
     def base_twist(self, t: float) -> Optional[List[float]]:
         """The recentering twist (v_x, v_y, omega_z) while the arm is compliant (gravity
