@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.0.2)
 project(omnid)
 
-find_package(catkin REQUIRED COMPONENTS message_generation std_msgs)
+find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure message_generation std_msgs)
 
 # The pure-Python library in src/omnid (see setup.py).
 catkin_python_setup()
@@ -12,6 +12,7 @@ add_message_files(
   DeltaCommandRecord.msg
   DeltaRawTelemetry.msg
   DeltaState.msg
+  GainsRecord.msg
   LinkRecord.msg
   TeamState.msg
 )
@@ -22,7 +23,13 @@ add_service_files(
 )
 generate_messages(DEPENDENCIES std_msgs)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
+# The live-tunable gains (their table: src/omnid/control/gains.py).
+generate_dynamic_reconfigure_options(
+  cfg/BaseGains.cfg
+  cfg/DeltaGains.cfg
+)
+
+catkin_package(CATKIN_DEPENDS dynamic_reconfigure message_runtime std_msgs)
 
 catkin_install_python(
   PROGRAMS nodes/robot_params nodes/delta_node nodes/base_node nodes/sim_node

@@ -17,6 +17,7 @@
   <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
 
   <build_depend>message_generation</build_depend>
+  <depend>dynamic_reconfigure</depend>
   <build_depend>std_msgs</build_depend>
   <build_export_depend>std_msgs</build_export_depend>
 

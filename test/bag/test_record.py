@@ -1,5 +1,6 @@
 """The bag recorder: a two-robot session written with rosbags, read back with read_bag, and, where
 the ROS Python's ``rosbag`` imports, opened with ``rosbag.Bag`` and described by ``rosbag info``."""
+import json
 import math
 import random
 import re
@@ -30,6 +31,7 @@ PER_KIND = 150  # records of each kind per robot (and of each session-wide kind)
 CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
 CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
+          "GainsRecord",
           "LinkRecord", "TeamState")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
@@ -40,7 +42,7 @@ Record = Tuple[str, int, Callable[[BagRecorder], None], Dict[str, Any]]
 def _session() -> List[Record]:
     """PER_KIND records of each kind and robot, at distinct times (ns)."""
     rng = random.Random(7)
-    kinds = 9 * len(ROBOTS) + 2
+    kinds = len(T.ROBOT_TOPICS) * len(ROBOTS) + 2
     times = rng.sample(range(1, 600 * 10 ** 9), kinds * PER_KIND + 1)  # within 600 s, distinct
     records = []  # type: List[Record]
 
@@ -117,6 +119,16 @@ def _session() -> List[Record]:
                     r.controller_snapshot(t, robot, *a),
                 {"controller": which, "state": state, "tick": tick})
 
+            for which, topic in (("arm", T.DELTA_GAINS), ("recenter", T.BASE_GAINS)):
+                changes, after = {"kp_xy": rng.uniform(0, 5)}, {"kp_xy": 1.5, "kd_xy": 0.1}
+                accepted, reason = rng.random() < 0.5, rng.choice(["", "gain kp_xy: outside"])
+                tick = rng.randrange(1 << 32)
+                add(T.robot_topic(robot, topic),
+                    lambda r, t, robot=robot, a=(which, tick, changes, accepted, reason, after):
+                        r.gains_record(t, robot, *a),
+                    {"controller": which, "tick": tick, "changes": changes, "accepted": accepted,
+                     "reason": reason, "gains": after})
+
     for _ in range(PER_KIND):
         p, q = f3(), [rng.uniform(-1, 1) for _ in range(4)]
         add(T.PAYLOAD_TRUTH, lambda r, t, p=p, q=q: r.payload_truth(t, p, q),
@@ -146,6 +158,10 @@ def _fields(topic: str, msg: Any) -> Dict[str, Any]:
         return {k: np.asarray(getattr(msg, k)).tolist() for k in (
             "proximal_ticks", "actuator_ticks", "gimbal_ticks", "joint_torques", "status",
             "applied_sequence", "firmware_time_us", "poll_sequence")}
+    if topic.endswith("/gains"):
+        return {"controller": msg.controller, "tick": msg.tick,
+                "changes": json.loads(msg.changes_json), "accepted": msg.accepted,
+                "reason": msg.reason, "gains": json.loads(msg.gains_json)}
     if topic.endswith("/delta/snapshot"):
         return {"controller": msg.controller, "state": snapshot_state(msg), "tick": msg.tick}
     if topic.endswith("/delta/command"):
@@ -196,13 +212,15 @@ def session(tmp_path_factory: Any) -> Tuple[Path, List[Record], BagRecorder]:
 def test_session_topics_name_every_stream_per_robot():
     topics = T.session_topics(2)
     names = [t.name for t in topics]
-    assert names[:9] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
-                         "/omnid1/joint_states", "/omnid1/delta/wrench", "/omnid1/base/cmd_vel",
-                         "/omnid1/odom", "/omnid1/delta/mode_request", "/omnid1/delta/snapshot"]
-    assert names[9:18] == [n.replace("omnid1", "omnid2") for n in names[:9]]
-    assert names[18:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
+    assert names[:11] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
+                          "/omnid1/joint_states", "/omnid1/delta/wrench", "/omnid1/base/cmd_vel",
+                          "/omnid1/odom", "/omnid1/delta/mode_request", "/omnid1/delta/snapshot",
+                          "/omnid1/delta/gains", "/omnid1/base/gains"]
+    assert names[11:22] == [n.replace("omnid1", "omnid2") for n in names[:11]]
+    assert names[22:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
     types = {t.name: t.msgtype for t in topics}
     assert types["/omnid2/delta/raw"] == "omnid/DeltaRawTelemetry"
+    assert types["/omnid2/delta/gains"] == types["/omnid2/base/gains"] == "omnid/GainsRecord"
     assert types["/omnid1/joint_states"] == "sensor_msgs/JointState"
     assert types["/omnid1/odom"] == "nav_msgs/Odometry"
     assert types["/omnid2/delta/snapshot"] == "omnid/ControllerSnapshot"

@@ -421,6 +421,20 @@ BAD_RECENTER = [
 ]
 
 
+_GAINS = {"kp_xy": 1.5, "kd_xy": 0.1, "kp_yaw": 1.0, "kd_yaw": 0.05}
+BAD_RECENTER = [(what, dict(bad, gains=dict(_GAINS)) if isinstance(bad, dict) else bad, key)
+                for what, bad, key in BAD_RECENTER] + [
+    ("a gain out of range", {"controller": "recenter", "version": 1, "t_prev": 2.0,
+                             "rate": [0.0] * 3, "error_prev": [0.0] * 3,
+                             "command": [0.1, 0.0, 0.0], "gains": dict(_GAINS, kp_xy=50.0)},
+     "kp_xy"),
+    ("an unknown gain", {"controller": "recenter", "version": 1, "t_prev": 2.0,
+                         "rate": [0.0] * 3, "error_prev": [0.0] * 3,
+                         "command": [0.1, 0.0, 0.0], "gains": dict(_GAINS, ki_xy=1.0)},
+     "ki_xy"),
+]
+
+
 @pytest.mark.parametrize("what, bad, key", BAD_RECENTER, ids=[b[0] for b in BAD_RECENTER])
 def test_a_malformed_recenter_snapshot_is_refused_naming_the_key_and_leaves_it(what, bad, key):
     r = Recenterer(RECENTER)

@@ -59,6 +59,48 @@ def test_arm_driver_applies_requests_inside_the_tick_and_brakes_without_telemetr
     assert cmd.mode == int(DeltaMode.BRAKE) and ctrl.mode is Mode.BRAKE
 
 
+def test_arm_driver_retunes_in_order_with_mode_requests_and_snapshots_on_schedule():
+    ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
+    drv = ArmDriver(CFG, ctrl, snapshot_every=100)
+    t = braked_telemetry()
+    drv.command(tick(1, None, fresh=False, state=LinkState.CONNECTING))
+    assert drv.last.snapshot is None  # nothing to snapshot before telemetry
+    drv.command(tick(2, t))
+    assert drv.last.snapshot is not None and drv.last.snapshot["mode"] == "brake"
+    first = drv.request(Mode.GRAVITY_COMP)
+    tune = drv.retune({"wrist_damping": 12.5})
+    bad = drv.retune({"wrist_damping": 500.0})
+    assert ctrl.gains()["wrist_damping"] == CFG.control.wrist_damping  # not before the tick
+    drv.command(tick(3, t))
+    assert first.wait(0.0) == (True, "") and tune.wait(0.0) == (True, "")
+    accepted, reason = bad.wait(0.0)
+    assert not accepted and "wrist_damping" in reason and "0..60" in reason
+    assert ctrl.gains()["wrist_damping"] == 12.5
+    assert drv.last.requests == (("gravity_comp", True, ""),)
+    after = dict(ctrl.gains(), wrist_damping=12.5)
+    assert drv.last.retunes == (({"wrist_damping": 12.5}, True, "", after),
+                                ({"wrist_damping": 500.0}, False, reason, after))
+    assert drv.last.snapshot is None
+    for n in range(4, 103):
+        drv.command(tick(n, t))
+        assert (drv.last.snapshot is not None) == (n == 102), n  # every 100 ticks after tick 2
+    assert drv.last.snapshot["gains"]["wrist_damping"] == 12.5
+
+
+def test_base_driver_retunes_its_recentering_gains_inside_the_tick():
+    drv = BaseDriver(CFG.base, Recenterer(CFG.recenter))
+    r = drv.retune({"kp_xy": 4.0, "kd_xy": 0.2})
+    assert drv.recenter.gains()["kp_xy"] == CFG.recenter.kp_xy
+    drv.command(tick(1, base_telemetry(), now=1.0))
+    assert r.wait(0.0) == (True, "") and drv.recenter.gains()["kp_xy"] == 4.0
+    assert drv.last.retunes == (({"kp_xy": 4.0, "kd_xy": 0.2}, True, "",
+                                 dict(drv.recenter.gains(), kp_xy=4.0, kd_xy=0.2)),)
+    refused = drv.retune({"v_max": 3.0})  # a limit, not a tunable gain
+    drv.command(tick(2, base_telemetry(), now=1.01))
+    accepted, reason = refused.wait(0.0)
+    assert not accepted and "unknown gain 'v_max'" in reason
+
+
 def test_arm_driver_times_stale_ticks_by_the_telemetry_age():
     ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
     drv = ArmDriver(CFG, ctrl)

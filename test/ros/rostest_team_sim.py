@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """rostest: the simulated team comes up, floats the payload, answers set_mode, survives a Delta
-emulator being stopped and restarted.  Waits are bounded; rates come from the controllers' own
+emulator being stopped and restarted and a garbled link, follows a human push on /human/wrench,
+takes live gains through dynamic_reconfigure (recorded for replay) and records its controller
+snapshots.  Waits are bounded; rates come from the controllers' own
 tick times in delta/state, not from delivery times."""
 import collections
 import math
@@ -12,10 +14,13 @@ import rospy
 import rostest
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseStamped
+import json
+
+from dynamic_reconfigure.client import Client
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 
 from omnid.config import default_config_dir, load_payload
-from omnid.msg import DeltaState, TeamState
+from omnid.msg import ControllerSnapshot, DeltaState, GainsRecord, TeamState
 from omnid.srv import SetMode, SimFault
 
 ROBOTS = ("omnid1", "omnid2", "omnid3")
@@ -53,6 +58,21 @@ class Watch:
     def last(self, robot):
         with self.lock:
             return self.states[robot][-1] if self.states[robot] else None
+
+    def collect(self, topic, msg_type, until, timeout):
+        """The messages on ``topic`` until ``until(messages)`` holds (bounded by ``timeout``)."""
+        got = []
+        sub = rospy.Subscriber(topic, msg_type, got.append, queue_size=100)
+        try:
+            self.wait("messages on %s" % topic, lambda: until(got), timeout)
+        finally:
+            sub.unregister()
+        return got
+
+    def diag_values(self, name):
+        with self.lock:
+            s = self.diag.get(name)
+            return None if s is None else {kv.key: kv.value for kv in s.values}
 
     def wait(self, what, predicate, timeout):
         deadline = time.monotonic() + timeout
@@ -137,6 +157,15 @@ class TeamSimTest(unittest.TestCase):
         dot = abs(sum(a * b for a, b in zip((o.x, o.y, o.z, o.w), q_truth)))
         self.assertLess(math.degrees(2 * math.acos(min(1.0, dot))), 0.5)
 
+    def test_2c_the_delta_nodes_record_a_controller_snapshot_every_second(self):
+        snaps = self.w.collect("/omnid3/delta/snapshot", ControllerSnapshot,
+                               lambda got: len(got) >= 2, 5.0)
+        self.assertEqual(snaps[1].tick - snaps[0].tick, 100)  # 1 s of ticks at 100 Hz
+        state = json.loads(snaps[1].state_json)
+        self.assertEqual((snaps[1].controller, state["controller"], state["mode"]),
+                         ("arm", "arm", "float"))
+        self.assertAlmostEqual(state["gains"]["boundary_stiffness"], 1000.0)
+
     def test_3_float_holds_the_payload_still(self):
         start = time.monotonic()
         rospy.rostime.wallsleep(5.0)  # the 5 s observation window of the claim
@@ -188,6 +217,79 @@ class TeamSimTest(unittest.TestCase):
         with self.w.lock:  # the link thread ran real-time where the machine allows it
             sched = {kv.key: kv.value for kv in self.w.diag["omnid2/delta"].values}["scheduling"]
         self.assertTrue(sched.startswith("SCHED_FIFO") or "refused" in sched, sched)
+
+
+    def test_6_a_push_on_human_wrench_moves_the_payload_its_way(self):
+        pub = rospy.Publisher("/human/wrench", WrenchStamped, queue_size=10)
+        with self.w.lock:
+            start = self.w.truth[-1][1]
+
+        def push(fx, seconds):
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:  # 20 Hz, the way a joystick node publishes
+                w = WrenchStamped()
+                w.header.stamp, w.header.frame_id = rospy.Time.now(), "world"
+                w.wrench.force.x = fx
+                pub.publish(w)
+                rospy.rostime.wallsleep(0.05)
+        push(8.0, 0.6)
+        self.w.wait("the payload moves 2 cm along the push",
+                    lambda: self.w.truth[-1][1][0] - start[0] > 0.02, 5.0)
+        push(-8.0, 0.6)  # and the person stops it again
+        with self.w.lock:
+            end = self.w.truth[-1][1]
+        dx, dy, dz = (a - b for a, b in zip(end, start))
+        self.assertGreater(dx, 0.02)
+        self.assertLess(max(abs(dy), abs(dz)), dx / 3, (dx, dy, dz))
+        pub.unregister()
+        for r in ROBOTS:  # nobody dropped it: every arm still floats
+            self.w.wait("%s floats after the push" % r, lambda r=r: self.w.last(r).compliant, 5.0)
+
+    def test_7_a_garbled_link_is_counted_and_skipped(self):
+        fault = rospy.ServiceProxy("/sim_node/fault", SimFault)
+        fault.wait_for_service(10.0)
+        self.w.wait("omnid3's diagnostics", lambda: self.w.diag_values("omnid3/delta"), 5.0)
+        before = int(self.w.diag_values("omnid3/delta")["corrupt_frames"])
+        self.assertTrue(fault("omnid3", "delta", "garble", 10).ok)
+        self.w.wait("the corrupt replies counted on /diagnostics",
+                    lambda: int(self.w.diag_values("omnid3/delta")["corrupt_frames"])
+                    >= before + 5, 5.0)
+        # 10 replies (0.1 s) lost: shorter than the stale-brake time, so the arm held and floats on
+        self.w.wait("omnid3 floats on", lambda: self.w.last("omnid3").compliant
+                    and self.w.last("omnid3").link_state == "ok", 5.0)
+        self.assertEqual(self.w.last("omnid3").mode, "float")
+
+    def test_8_gains_are_tuned_live_within_their_ranges_and_recorded(self):
+        records = []
+        sub = rospy.Subscriber("/omnid1/delta/gains", GainsRecord, records.append)
+        client = Client("/omnid1/delta_node/gains", timeout=10.0)
+        try:
+            self.assertEqual(client.get_configuration(5.0)["wrist_damping"], 0.0)
+            got = client.update_configuration({"wrist_damping": 8.0})
+            self.assertEqual(got["wrist_damping"], 8.0)
+            # beyond the range: the server clamps to its bound (60 N s/m), never past it
+            got = client.update_configuration({"wrist_damping": 500.0})
+            self.assertEqual(got["wrist_damping"], 60.0)
+            client.update_configuration({"wrist_damping": 0.0})
+            self.w.wait("three retunes recorded", lambda: len(records) >= 3, 5.0)
+        finally:
+            sub.unregister()
+            client.close()
+        self.assertEqual([json.loads(r.changes_json) for r in records[:3]],
+                         [{"wrist_damping": 8.0}, {"wrist_damping": 60.0},
+                          {"wrist_damping": 0.0}])
+        self.assertTrue(all(r.accepted and r.controller == "arm" for r in records[:3]))
+        self.assertLess(records[0].tick, records[1].tick)
+        self.assertEqual(json.loads(records[2].gains_json)["wrist_damping"], 0.0)
+        # the base's recentering gains, likewise
+        base = Client("/omnid2/base_node/gains", timeout=10.0)
+        try:
+            kp = base.get_configuration(5.0)["kp_xy"]
+            self.assertEqual(kp, 8.0)  # team_sim.launch's
+            self.assertEqual(base.update_configuration({"kp_xy": 6.0})["kp_xy"], 6.0)
+            self.assertEqual(base.update_configuration({"kp_xy": kp})["kp_xy"], kp)
+        finally:
+            base.close()
 
 
 if __name__ == "__main__":

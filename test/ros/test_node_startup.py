@@ -58,6 +58,8 @@ def launch_robot(args, timeout=60):
     (["payload:=payloads/no_such.yaml"], "parameter ~payload:", 1),
     (["payload:=payloads/pvc_pipes.yaml", "grasp:=3"], "parameter ~grasp: expected < 3", 1),
     (["base_source:=joystick"], "parameter ~source: expected one of recenter, cmd_vel, stop", 1),
+    (["kp_xy:=20.0"], "parameter ~recenter/kp_xy: 20.0 1/s is outside its tunable range 0.1..10",
+     1),
 ])
 def test_bad_driver_parameter_stops_the_node_naming_it(tmp_path, args, key, nodes):
     link = str(tmp_path / "links")

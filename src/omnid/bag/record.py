@@ -416,6 +416,26 @@ class BagRecorder:
         of snapshot() is this record's failure, counted like any other."""
         self._controller_snapshot(t, robot, controller, lambda: obj.snapshot(), tick)
 
+    def gains_record(self, t: float, robot: str, controller: str, tick: int,
+                     changes: Dict[str, float], accepted: bool, reason: str,
+                     gains: Dict[str, float]) -> None:
+        """omnid/GainsRecord on delta/gains (controller 'arm') or base/gains ('recenter'): a
+        retune applied before control tick ``tick`` (omnid.driver's Retune), the dicts as JSON."""
+        def build(seq: int, ns: int) -> Any:
+            name = _text(controller, "controller")
+            if name not in T.SNAPSHOT_CONTROLLERS:
+                raise BagRecordError("controller: expected one of %s, got %r"
+                                     % (", ".join(T.SNAPSHOT_CONTROLLERS), name))
+            for what, d in (("changes", changes), ("gains", gains)):
+                if not (isinstance(d, dict) and all(isinstance(k, str) for k in d)):
+                    raise BagRecordError("%s: expected a dict of gain names, got %r" % (what, d))
+            return self._types["omnid/msg/GainsRecord"](
+                header=self._header(seq, ns, ""), controller=name, tick=_uint(tick, 32, "tick"),
+                changes_json=json.dumps(changes, sort_keys=True), accepted=bool(accepted),
+                reason=_text(reason, "reason"), gains_json=json.dumps(gains, sort_keys=True))
+        topic = T.DELTA_GAINS if controller == "arm" else T.BASE_GAINS
+        self._record(self._robot_topic(robot, topic), t, build)
+
     def _controller_snapshot(self, t: float, robot: str, controller: str,
                              get_state: Callable[[], Any], tick: int) -> None:
         def build(seq: int, ns: int) -> Any:

@@ -28,6 +28,8 @@ BASE_CMD_VEL = "base/cmd_vel"
 ODOM = "odom"
 MODE_REQUEST = "delta/mode_request"
 SNAPSHOT = "delta/snapshot"
+DELTA_GAINS = "delta/gains"
+BASE_GAINS = "base/gains"
 DELTA_STATE = "delta/state"
 """omnid/DeltaState, published by delta_node (not a replay input, so not in ROBOT_TOPICS)."""
 SNAPSHOT_CONTROLLERS = ("arm", "recenter")
@@ -49,6 +51,10 @@ ROBOT_TOPICS = (
     (SNAPSHOT, "omnid/ControllerSnapshot",
      "a controller's state (arm or recenter) as JSON, taken before control tick `tick`: restored "
      "into a fresh controller it replays the bag from there"),
+    (DELTA_GAINS, "omnid/GainsRecord",
+     "a retune of the arm's gains (dynamic_reconfigure): the tick it was applied before, the "
+     "changes, accepted or why not, the gains in force after it"),
+    (BASE_GAINS, "omnid/GainsRecord", "a retune of the base's recentering gains, likewise"),
 )  # type: Tuple[Tuple[str, str, str], ...]
 
 PAYLOAD_TRUTH = "/payload/truth"

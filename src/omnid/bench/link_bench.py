@@ -60,11 +60,13 @@ def node_loop_latency(timing: Timing) -> Results:
     from omnid.control.arm import ArmKinematics
     from omnid.control.arm_controller import ArmController, Mode
     from omnid.driver.arm import ArmDriver
+    from omnid.driver.gc_watch import GcWatch
     from omnid.link.poller import DELTA, DevicePoller, PollerConfig
     ticks = max(50, min(3000, timing.batches * 5))
     cfg = load_robot_config()
     records = queue.Queue()  # type: queue.Queue
-    driver = ArmDriver(cfg, ArmController(ArmKinematics(cfg.delta, cfg.masses), cfg.control))
+    driver = ArmDriver(cfg, ArmController(ArmKinematics(cfg.delta, cfg.masses), cfg.control),
+                       snapshot_every=100)  # as delta_node: a snapshot every second
     samples = []
     with tempfile.TemporaryDirectory(prefix="omnid-bench-") as tmp:
         path = os.path.join(tmp, "omnid1", "delta")
@@ -89,10 +91,14 @@ def node_loop_latency(timing: Timing) -> Results:
             poller = DevicePoller(link, DELTA, driver.command, PollerConfig(rate_hz=100.0))
             switch = sys.getswitchinterval()
             sys.setswitchinterval(0.0005)  # as the nodes set it (omnid.nodes.common)
+            gc_watch = GcWatch()
+            gc_watch.settle()  # as the nodes do before their link starts
             try:
                 _drain(driver, records, samples, ticks, poller, Mode)
             finally:
                 sys.setswitchinterval(switch)
+                gc_pause = gc_watch.max_pause
+                gc_watch.close()
             mode = driver.controller.mode.value
     s = sorted(samples[:ticks])
     if not s:
@@ -100,7 +106,7 @@ def node_loop_latency(timing: Timing) -> Results:
     return {"node_loop_latency_ms": {"p50": s[len(s) // 2] * 1e3,
                                      "p99": s[min(len(s) - 1, int(0.99 * len(s)))] * 1e3,
                                      "unit": "ms", "ticks": len(s), "max": s[-1] * 1e3,
-                                     "mode": mode}}
+                                     "mode": mode, "gc_pause_max_ms": gc_pause * 1e3}}
 
 
 def _drain(driver, records, samples, ticks, poller, Mode) -> None:

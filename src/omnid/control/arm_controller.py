@@ -19,12 +19,16 @@ can start in the middle of a recording (the simulator's bags carry one every sec
 """
 import enum
 import math
+import dataclasses
 from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
 from omnid.control.arm import ArmKinematics, ArmKinematicsError, ArmSnapshot
 from omnid.control.boundary import BoundaryConfig, boundary_force
 from omnid.control.float_share import FloatShare
+from omnid.control.gains import ARM_GAINS, GainError
+from omnid.control.gains import check as check_gains
+from omnid.control.gains import values as gain_values
 from omnid.control.impedance import ImpedanceConfig, ImpedanceController
 from omnid.control.limits import (LimitsConfig, TorqueCounter, is_finite_command, ramp_torques,
                                   shape_torques)
@@ -185,6 +189,27 @@ class ArmController:
             self._releasing = self.config.release_ticks
         self._enter(mode, "")
         return True, ""
+
+    def retune(self, changes) -> Tuple[bool, str]:
+        """Change tunable gains (omnid.control.gains.ARM_GAINS: wrist damping, boundary
+        stiffness, approximate-float c and epsilon) from the next step on; all or nothing,
+        refused with the reason (naming the key) when a name is unknown or a value is outside
+        its range.  The mode and its start-up results are kept: a gain is not a mode change."""
+        try:
+            new = check_gains(changes, ARM_GAINS, "ArmController.retune")
+        except GainError as e:
+            return False, str(e)
+        self._set_gains(new)
+        return True, ""
+
+    def gains(self) -> dict:
+        """The tunable gains in force, by name (SI units)."""
+        return gain_values(self.config, ARM_GAINS)
+
+    def _set_gains(self, new: dict) -> None:
+        self.config = dataclasses.replace(self.config, **new)
+        self.boundary = dataclasses.replace(self.boundary,
+                                            stiffness=self.config.boundary_stiffness)
 
     def _enter(self, mode: Mode, reason: str) -> None:
         if mode is not self.mode or mode in STARTUP_MODES:
@@ -408,7 +433,7 @@ class ArmController:
     _STATE_KEYS = ("mode", "reason", "warning", "running", "pending", "releasing", "last_t",
                    "last_x", "xdot", "previous_torques", "stale_since", "theta", "f_res",
                    "weight", "f_const", "f_pay_prime", "z0", "last_share", "startup",
-                   "impedance", "motion", "counter")
+                   "impedance", "motion", "counter", "gains")
     _COUNTS = ("ticks", "other_scaled", "support_scaled", "nonfinite")
 
     def snapshot(self) -> dict:
@@ -419,6 +444,7 @@ class ArmController:
         kinematic evaluation is kept as its proximal angles (``theta``) and evaluated again on
         restore; the statics share is a cache of the payload file, rebuilt when needed.
 
+        The tunable gains in force (``gains``: a retune may have changed them) come with it.
         A fresh controller of the same kinematics, config, payload and grasp that ``restore()``s
         this dict gives exactly (==) the commands this one would from here on, for the same
         requests and measurements."""
@@ -442,6 +468,7 @@ class ArmController:
             "impedance": self.impedance.snapshot(),
             "motion": self.motion.snapshot(),
             "counter": self.counter.as_dict(),
+            "gains": self.gains(),
         }
 
     def restore(self, state: dict) -> None:
@@ -472,6 +499,10 @@ class ArmController:
                 snap = self.kin.evaluate(theta)
             except ArmKinematicsError as e:
                 raise SnapshotError("%s: key 'theta': %s" % (owner, e))
+        try:
+            gains = check_gains(r.part("gains"), ARM_GAINS, owner + ": key 'gains'")
+        except GainError as e:
+            raise SnapshotError(str(e))
         counts = SnapshotReader(owner + ": key 'counter'", r.part("counter"), self._COUNTS)
         counter = [counts.integer(k) for k in self._COUNTS]
         parts = (("startup", self._startup, StartupAverager(self.config.startup)),
@@ -483,6 +514,7 @@ class ArmController:
             except OmnidError as e:
                 raise SnapshotError("%s: key %r: %s" % (owner, key, e))
         # Every value checked: from here on nothing can fail.
+        self._set_gains(gains)
         for key, part, _ in parts:
             part.restore(state[key])  # type: ignore[attr-defined]
         (self.counter.ticks, self.counter.other_scaled, self.counter.support_scaled,

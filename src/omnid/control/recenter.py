@@ -36,12 +36,16 @@ horizontal mount offset is not compensated.
 Pure and deterministic: ``step()`` uses the arguments and the attributes the object declares
 (``t_prev``, ``error_prev``, ``rate``, ``command``), plain float arithmetic, no clock, no I/O.
 """
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
 import numpy as np
 
+from omnid.control.gains import BASE_GAINS, GainError
+from omnid.control.gains import check as check_gains
+from omnid.control.gains import values as gain_values
 from omnid.control.types import Twist2D
 from omnid.errors import OmnidError
 from omnid.model.mecanum import wrap_angle
@@ -304,7 +308,8 @@ class Recenterer:
 
     State (all of it): ``t_prev`` (s, None before the first tick), ``error_prev`` (the dead-zoned
     (e_x, e_y, alpha_z) of the previous tick), ``rate`` (their filtered derivatives), ``command``
-    (the last output).  ``config`` and ``limits`` are constant.
+    (the last output), and the PD gains in ``config`` (``retune`` changes them; the filter, dead
+    zones and ``limits`` are constant).
     """
 
     def __init__(self, config: Optional[RecenterConfig] = None) -> None:
@@ -395,7 +400,21 @@ class Recenterer:
         return command
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
-    _STATE_KEYS = ("t_prev", "error_prev", "rate", "command")
+    _STATE_KEYS = ("t_prev", "error_prev", "rate", "command", "gains")
+
+    def retune(self, changes) -> Tuple[bool, str]:
+        """Change the PD gains (omnid.control.gains.BASE_GAINS) from the next step on; all or
+        nothing, refused with the reason naming the key when unknown or out of range."""
+        try:
+            new = check_gains(changes, BASE_GAINS, "Recenterer.retune")
+        except GainError as e:
+            return False, str(e)
+        self.config = dataclasses.replace(self.config, **new)
+        return True, ""
+
+    def gains(self) -> dict:
+        """The PD gains in force, by name."""
+        return gain_values(self.config, BASE_GAINS)
 
     def snapshot(self) -> dict:
         """The state (the class docstring's four attributes) as a JSON-serialisable dict;
@@ -404,7 +423,8 @@ class Recenterer:
         return {"controller": "recenter", "version": SNAPSHOT_VERSION,
                 "t_prev": snapshot_number(self.t_prev),
                 "error_prev": snapshot_vector(self.error_prev), "rate": snapshot_vector(self.rate),
-                "command": [float(c.v_x), float(c.v_y), float(c.omega_z)]}
+                "command": [float(c.v_x), float(c.v_y), float(c.omega_z)],
+                "gains": self.gains()}
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
@@ -412,6 +432,11 @@ class Recenterer:
         r = SnapshotReader("Recenterer.restore", state, self._STATE_KEYS, "recenter")
         t_prev = r.number("t_prev", optional=True)
         error_prev, rate, command = r.vector("error_prev"), r.vector("rate"), r.vector("command")
+        try:
+            gains = check_gains(r.part("gains"), BASE_GAINS, "Recenterer.restore: key 'gains'")
+        except GainError as e:
+            raise SnapshotError(str(e))
+        self.config = dataclasses.replace(self.config, **gains)
         self.t_prev = t_prev
         self.error_prev = error_prev  # type: ignore[assignment]
         self.rate = rate  # type: ignore[assignment]

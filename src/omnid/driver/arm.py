@@ -10,13 +10,15 @@ Mode requests from other threads (a ROS service) are queued with ``request(mode)
 the start of the next tick, inside the link thread, so the controller is only ever touched from
 one thread and the request is part of that tick's record (a replay applies it at the same tick).
 ``request`` returns a ``ModeRequest`` whose ``wait(timeout)`` gives (accepted, reason).
+``retune(changes)`` (dynamic_reconfigure's gains) goes the same way, in the same queue; within
+one tick the mode requests are applied first, then the retunes.
 Stale ticks (no fresh telemetry) feed the last telemetry with ``fresh`` False and the firmware
 clock advanced by the telemetry's age, so the controller's stale-brake timer runs.
 """
 import collections
 import threading
 from dataclasses import dataclass
-from typing import Callable, Deque, List, Optional, Tuple
+from typing import Callable, Deque, Dict, List, Optional, Tuple
 
 from omnid.config import RobotConfig
 from omnid.control.arm import ArmKinematics, ArmKinematicsError
@@ -31,13 +33,17 @@ _MODES = {ArmMode.TORQUE: int(DeltaMode.TORQUE), ArmMode.HOLD: int(DeltaMode.HOL
 _BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
 _RELEASE = int(CommandFlags.RELEASE_BRAKES)
 BRAKE = DeltaCommand(int(DeltaMode.BRAKE))
+Retune = Tuple[Dict[str, float], bool, str, Dict[str, float]]
+"""A retune as applied: (changes, accepted, reason, the gains in force after it)."""
 
 
 class ModeRequest:
-    """A mode request waiting for the link thread; ``wait`` returns (accepted, reason)."""
+    """A request waiting for the link thread (a mode, or with ``changes`` a retune of the gains);
+    ``wait`` returns (accepted, reason)."""
 
-    def __init__(self, mode: Mode) -> None:
+    def __init__(self, mode: Optional[Mode], changes: Optional[Dict[str, float]] = None) -> None:
         self.mode = mode
+        self.changes = changes
         self.result = None  # type: Optional[Tuple[bool, str]]
         self._done = threading.Event()
 
@@ -58,7 +64,10 @@ class ArmTick:
     tick and time (s, the link's monotonic clock at the tick's start); link state and fresh;
     telemetry (raw, or None before the first) and its SI state; the requests applied before
     the step ((mode value, accepted, reason)); the command; the wrist (gimbal centre, m,
-    delta_base) or None; the controller's mode and reason after the step.
+    delta_base) or None; the controller's mode and reason after the step; the retunes applied
+    before the step ((changes, accepted, reason, the gains in force after it), after the
+    tick's mode requests: a replay applies both at this tick, in that order); the controller's snapshot taken before this tick's requests
+    and step, on the ticks ``snapshot_every`` picks (None on the others).
     """
 
     tick: int
@@ -73,14 +82,19 @@ class ArmTick:
     mode: str
     reason: str
     warning: str
+    retunes: Tuple[Retune, ...] = ()
+    snapshot: Optional[dict] = None
 
 
 class ArmDriver:
     """cfg: the robot's validated configuration; controller: its ArmController;
-    on_tick: called with each ArmTick in the link thread (must return at once)."""
+    on_tick: called with each ArmTick in the link thread (must return at once);
+    snapshot_every: take the controller's snapshot before the first tick with telemetry and
+    then every this many ticks (0: never)."""
 
     def __init__(self, cfg: RobotConfig, controller: ArmController,
-                 on_tick: Optional[Callable[[ArmTick], None]] = None) -> None:
+                 on_tick: Optional[Callable[[ArmTick], None]] = None,
+                 snapshot_every: int = 0) -> None:
         self.cfg = cfg
         self.controller = controller
         self.on_tick = on_tick
@@ -91,6 +105,8 @@ class ArmDriver:
         self._requests = collections.deque()  # type: Deque[ModeRequest]
         self._lock = threading.Lock()
         self._shutdown = False
+        self.snapshot_every = int(snapshot_every)
+        self._next_snapshot = None  # type: Optional[int]
 
     def request(self, mode: Mode) -> ModeRequest:
         """Queue a mode request for the next tick (any thread)."""
@@ -99,19 +115,39 @@ class ArmDriver:
             self._requests.append(r)
         return r
 
+    def retune(self, changes: Dict[str, float]) -> ModeRequest:
+        """Queue a retune of the controller's gains for the next tick (any thread); its
+        ``wait`` gives (accepted, reason) from ArmController.retune."""
+        r = ModeRequest(None, dict(changes))
+        with self._lock:
+            self._requests.append(r)
+        return r
+
     def shut_down(self) -> None:
         """From now on every tick brakes (the node is stopping): the load stays on the springs."""
         self._shutdown = True
 
-    def _apply_requests(self) -> List[Tuple[str, bool, str]]:
+    def _apply_requests(self) -> Tuple[List[Tuple[str, bool, str]],
+                                       List[Retune]]:
         with self._lock:
+            if not self._requests:
+                return [], []
             pending, self._requests = list(self._requests), collections.deque()
-        out = []
+        modes, retunes = [], []
+        # the mode requests first, then the retunes (each in the order made): the order a replay
+        # applies a tick's records in, whatever the threads' interleaving was
         for r in pending:
-            accepted, reason = self.controller.request(r.mode)
-            r.resolve(accepted, reason)
-            out.append((r.mode.value, accepted, reason))
-        return out
+            if r.mode is not None:
+                accepted, reason = self.controller.request(r.mode)
+                modes.append((r.mode.value, accepted, reason))
+                r.resolve(accepted, reason)
+        for r in pending:
+            if r.mode is None:
+                accepted, reason = self.controller.retune(r.changes)
+                retunes.append((dict(r.changes), accepted, reason,  # type: ignore[arg-type]
+                                self.controller.gains()))
+                r.resolve(accepted, reason)
+        return modes, retunes
 
     def measurement(self, inp: TickInput, state: DeltaState) -> ArmMeasurement:
         t = state.firmware_time
@@ -123,8 +159,14 @@ class ArmDriver:
 
     def command(self, inp: TickInput) -> DeltaCommand:
         """The DevicePoller's command function (see the module docstring)."""
-        requests = tuple(self._apply_requests())
         telemetry = inp.telemetry
+        snapshot = None
+        if self.snapshot_every > 0 and telemetry is not None and (
+                self._next_snapshot is None or inp.tick >= self._next_snapshot):
+            snapshot = self.controller.snapshot()
+            self._next_snapshot = inp.tick + self.snapshot_every
+        modes, retunes = self._apply_requests()
+        requests = tuple(modes)
         state = None
         wrist = None
         if telemetry is None or self._shutdown:
@@ -141,7 +183,8 @@ class ArmDriver:
                 wrist = None
         c = self.controller
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
-                         wrist, c.mode.value, c.reason, getattr(c, "warning", ""))  # type: ignore
+                         wrist, c.mode.value, c.reason, getattr(c, "warning", ""),  # type: ignore
+                         tuple(retunes), snapshot)
         self.last = record
         if self.on_tick is not None:
             self.on_tick(record)

@@ -17,9 +17,10 @@ clock (s).  ``last`` holds the latest BaseTick for the node to publish.
 import math
 import threading
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from omnid.control.recenter import Recenterer
+from omnid.driver.arm import ModeRequest, Retune
 from omnid.link.messages import BaseCommand, BaseCommandKind, BaseTelemetry
 from omnid.link.poller import LinkState, TickInput
 from omnid.model import mecanum
@@ -61,6 +62,8 @@ class BaseTick:
     command: Tuple[float, float, float]  # the twist commanded (zeros for stop)
     source: str
     reason: str  # why stopped, '' when moving as asked
+    # applied before this tick: (changes, accepted, reason, the gains in force after it)
+    retunes: Tuple[Retune, ...] = ()
 
 
 class BaseDriver:
@@ -80,6 +83,28 @@ class BaseDriver:
         self._wrist = None  # type: Optional[Tuple[float, float, float, float, bool]]
         self._cmd_vel = None  # type: Optional[Tuple[float, float, float, float]]
         self._shutdown = False
+        self._retunes = []  # type: List[ModeRequest]
+
+    def retune(self, changes: Dict[str, float]) -> ModeRequest:
+        """Queue a retune of the recentering gains for the next tick (any thread); its ``wait``
+        gives (accepted, reason) from Recenterer.retune."""
+        r = ModeRequest(None, dict(changes))
+        with self._lock:
+            self._retunes.append(r)
+        return r
+
+    def _apply_retunes(self) -> Tuple[Retune, ...]:
+        with self._lock:
+            if not self._retunes:
+                return ()
+            pending, self._retunes = self._retunes, []
+        out = []
+        for r in pending:
+            accepted, reason = self.recenter.retune(r.changes)
+            r.resolve(accepted, reason)
+            out.append((dict(r.changes), accepted, reason,  # type: ignore[arg-type]
+                        self.recenter.gains()))
+        return tuple(out)
 
     def set_wrist(self, t: float, dx: float, dy: float, alpha_z: float, compliant: bool) -> None:
         """The Delta's wrist offset from home (m, delta_base = base_link axes), its gimbal yaw
@@ -122,6 +147,7 @@ class BaseDriver:
 
     def command(self, inp: TickInput) -> BaseCommand:
         """The DevicePoller's command function (see the module docstring)."""
+        retunes = self._apply_retunes()
         if inp.fresh and inp.telemetry is not None:
             self.odometry.update(inp.telemetry)
         if self._shutdown:
@@ -131,7 +157,7 @@ class BaseDriver:
         else:
             twist, reason = self._twist(inp.now)
         self.last = BaseTick(inp.tick, inp.now, inp.state, inp.fresh, self.odometry.pose,
-                             self.odometry.twist, twist, self.source, reason)
+                             self.odometry.twist, twist, self.source, reason, retunes)
         if reason:
             return STOP
         return BaseCommand.twist(*twist)

@@ -10,7 +10,10 @@ not OK stops the base.
 Parameters (private): the robot tree (validated; the recenter section gives the PD gains and the
 limits), ``~robot``, ``~port``, ``~source``, ``~rate`` (Hz, 100).
 Publishes: ``odom`` (nav_msgs/Odometry, <robot>/odom -> <robot>/base_link) and its TF (50 Hz),
-``base/cmd_vel`` (the twist commanded), ``~config`` (latched), /diagnostics (1 Hz).
+``base/cmd_vel`` (the twist commanded), ``base/gains`` (omnid/GainsRecord: each retune, with the
+tick it was applied before), ``~config`` (latched), /diagnostics (1 Hz).
+dynamic_reconfigure server ``~gains`` (cfg/BaseGains.cfg): the recentering PD gains kp_xy, kd_xy,
+kp_yaw, kd_yaw, within the bounded ranges of omnid.control.gains.
 On shutdown the base stops before the port closes.
 """
 import math
@@ -25,20 +28,24 @@ import yaml
 from geometry_msgs.msg import TransformStamped, Twist
 from nav_msgs.msg import Odometry as OdometryMsg
 
+from omnid.cfg import BaseGainsConfig
+from omnid.control.gains import BASE_GAINS
 from omnid.control.recenter import Recenterer
 from omnid.driver.base import SOURCES, BaseDriver, BaseTick
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
-from omnid.msg import DeltaState
-from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, level_for,
-                                param, publish_config, publish_diagnostics, robot_config,
+from omnid.msg import DeltaState, GainsRecord
+from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
+                                gains_server, level_for, param, publish_config,
+                                publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
 
 
 class BaseNode:
     def __init__(self) -> None:
         self.cfg = robot_config()
+        self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
                            lambda v: isinstance(v, str) and v.isidentifier(), "a robot name")
         self.port = param("port", "/dev/ttyUSB1", lambda v: isinstance(v, str) and v, "a port")
@@ -60,6 +67,7 @@ class BaseNode:
         self.odom_frame, self.base_frame = "%s/odom" % self.robot, "%s/base_link" % self.robot
         self.pub_odom = rospy.Publisher("odom", OdometryMsg, queue_size=10)
         self.pub_cmd = rospy.Publisher("base/cmd_vel", Twist, queue_size=10)
+        self.pub_gains = rospy.Publisher("base/gains", GainsRecord, queue_size=10)
         self.pub_diag = diagnostics_publisher()
         self.tf = tf2_ros.TransformBroadcaster()
         publish_config({"robot": self.robot, "port": self.port, "source": self.source,
@@ -67,6 +75,8 @@ class BaseNode:
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
         rospy.Subscriber("delta/state", DeltaState, self._delta_state, queue_size=1)
         rospy.Subscriber("cmd_vel", Twist, self._cmd_vel, queue_size=1)
+        self.gains = gains_server(BaseGainsConfig, BASE_GAINS, self.driver.recenter.gains,
+                                  self.driver.retune, "recenter")
 
     def _enqueue(self, _report) -> None:
         """After each tick (its command written): the tick's record for the publisher thread."""
@@ -98,6 +108,7 @@ class BaseNode:
         odom.twist.twist.linear.x, odom.twist.twist.linear.y = r.odom_twist[0], r.odom_twist[1]
         odom.twist.twist.angular.z = r.odom_twist[2]
         self.pub_odom.publish(odom)
+        publish_retunes(self.pub_gains, "recenter", r.tick, stamp, r.retunes)
         tw = Twist()
         tw.linear.x, tw.linear.y, tw.angular.z = r.command
         self.pub_cmd.publish(tw)
@@ -123,14 +134,16 @@ class BaseNode:
              "ticks": self.poller.tick_count, "scheduling": self.runner.realtime,
              "overruns": self.runner.overruns,
              "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
-             "frames_in": s.get("frames_in"), "disconnects": s.get("disconnects")},
+             "frames_in": s.get("frames_in"), "disconnects": s.get("disconnects"),
+             "corrupt_frames": sum(s.get("errors", {}).values()), **self.gc.values()},
             hardware_id=self.port)])
 
     def run(self) -> None:
         rospy.loginfo("%s: base on %s at %.0f Hz, twist from %s", self.robot, self.port,
                       float(self.rate), self.source)
         start_driver(self.runner, self.queue, self._publish, "%s-base-pub" % self.robot,
-                     self._diagnostics, lambda: stop_driver(self.driver, self.runner, self.rate))
+                     self._diagnostics,
+                     lambda: stop_driver(self.driver, self.runner, self.rate), self.gc)
 
 
 def main() -> None:

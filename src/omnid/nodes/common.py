@@ -1,6 +1,7 @@
 """What every omnid node does the same way: parameters read once into the validated config (a bad
 one is one fatal line naming it, exit 1), its resolved configuration on a latched topic, and the
 diagnostics helpers."""
+import json
 import queue
 import sys
 import threading
@@ -13,6 +14,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import String
 
 from omnid.config import ConfigError, RobotConfig, robot_config_from_dict
+from omnid.driver.gc_watch import GcWatch
 
 SWITCH_INTERVAL = 0.0005
 """s: how long a Python thread may keep the GIL when another wants it (sys.setswitchinterval;
@@ -84,6 +86,54 @@ def level_for(link_state: str, fault: Optional[str] = None) -> int:
     return DiagnosticStatus.OK
 
 
+def gains_server(config_type: Any, gains: Sequence[Any], current: Callable[[], Dict[str, float]],
+                 retune: Callable[[Dict[str, float]], Any], section: str) -> Any:
+    """The node's dynamic_reconfigure server ``~gains`` for its live-tunable gains
+    (omnid.control.gains: ``gains``, bounded ranges; cfg/*.cfg).
+
+    It starts from the validated configuration (``current()``), which overrides whatever a
+    previous run left on the parameter server; a configured value outside its tunable range is
+    a fatal line naming ``~<section>/<name>``.  Each change goes through ``retune(changes)`` (the
+    driver's queue: applied in the link thread before the next tick, recorded with that tick),
+    and the server reports back the gains in force, so a refused change shows as not taken."""
+    from dynamic_reconfigure.server import Server
+    start = current()
+    for g in gains:
+        v = start[g.name]
+        if not g.low <= v <= g.high:
+            fatal("%s: parameter ~%s/%s: %r %s is outside its tunable range %g..%g"
+                  % (rospy.get_name(), section, g.name, v, g.unit, g.low, g.high))
+        rospy.set_param("~gains/" + g.name, v)
+
+    def callback(config: Any, _level: int) -> Any:
+        now = current()
+        changes = {g.name: float(config[g.name]) for g in gains
+                   if float(config[g.name]) != now[g.name]}
+        if changes:
+            accepted, reason = retune(changes).wait(1.0)
+            if accepted:
+                rospy.loginfo("%s: gains retuned: %s", rospy.get_name(), changes)
+            else:
+                rospy.logwarn("%s: retune refused: %s", rospy.get_name(), reason)
+        for name, v in current().items():
+            config[name] = v
+        return config
+
+    return Server(config_type, callback, namespace="~gains")
+
+
+def publish_retunes(pub: rospy.Publisher, controller: str, tick: int, stamp: Any,
+                    retunes: Sequence[Any]) -> None:
+    """One omnid/GainsRecord per retune applied before ``tick`` (omnid.driver.arm.Retune)."""
+    from omnid.msg import GainsRecord
+    for changes, accepted, reason, after in retunes:
+        g = GainsRecord(controller=controller, tick=tick, accepted=accepted, reason=reason,
+                        changes_json=json.dumps(changes, sort_keys=True),
+                        gains_json=json.dumps(after, sort_keys=True))
+        g.header.stamp = stamp
+        pub.publish(g)
+
+
 def stop_driver(driver: Any, runner: Any, rate: float) -> None:
     """A driver's shutdown: tell it (its ticks brake the arm or stop the base), give the link two
     ticks to send that (at most three periods), then stop the link thread and close the port."""
@@ -112,9 +162,12 @@ def drain(q: "queue.Queue", publish: Callable[..., None]) -> None:
 
 
 def start_driver(runner: Any, q: "queue.Queue", publish: Callable[..., None], name: str,
-                 diagnostics: Callable[[Any], None], shutdown: Callable[[], None]) -> None:
+                 diagnostics: Callable[[Any], None], shutdown: Callable[[], None],
+                 gc_watch: Optional[GcWatch] = None) -> None:
     """Start the link thread, the publisher thread draining ``q`` into ``publish``, the 1 Hz
     diagnostics, the shutdown hook; then spin."""
+    if gc_watch is not None:
+        gc_watch.settle()
     runner.start()
     threading.Thread(target=drain, args=(q, publish), name=name, daemon=True).start()
     rospy.Timer(rospy.Duration(1.0), diagnostics)

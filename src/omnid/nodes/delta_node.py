@@ -18,10 +18,17 @@ Publishes (relative to the robot's namespace): ``joint_states`` (sensor_msgs/Joi
 (omnid/DeltaState), TF <robot>/base_link -> <robot>/delta_base (static) -> <robot>/platform ->
 <robot>/gimbal (the gimbal centre and its orientation R(alpha), 20 Hz; docs/conventions.md), the
 replay records ``delta/raw``, ``delta/command``, ``delta/link``, ``delta/mode_request``,
+``delta/snapshot`` (omnid/ControllerSnapshot: the arm controller's state before the first tick
+with telemetry and then every second), ``delta/gains`` (omnid/GainsRecord: each retune, with the
+tick it was applied before),
 ``delta/markers`` (visualization_msgs/MarkerArray, 10 Hz: the links, the gimbal, the wrist force,
 the workspace sphere), ``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode``
-(omnid/SetMode). On shutdown the arm brakes (the springs keep the load) before the port closes.
+(omnid/SetMode).  dynamic_reconfigure server ``~gains`` (cfg/DeltaGains.cfg): wrist damping,
+boundary stiffness, approximate-float c and epsilon, within the bounded ranges of
+omnid.control.gains; each change is applied in the link thread before the next tick.
+On shutdown the arm brakes (the springs keep the load) before the port closes.
 """
+import json
 import math
 import os
 import queue
@@ -39,15 +46,19 @@ from omnid.bag.topics import JOINTS
 from omnid.config import ConfigError, default_config_dir, load_payload
 from omnid.control.arm_controller import ArmController, Mode
 from omnid.control.arm import ArmKinematics
+from omnid.cfg import DeltaGainsConfig
+from omnid.control.gains import ARM_GAINS
 from omnid.driver.arm import ArmDriver, ArmTick
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.model.delta import link_segments
-from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
-from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal,
-                                level_for, param, publish_config, publish_diagnostics,
-                                robot_config, start_driver, stop_driver)
+from omnid.msg import (ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry, DeltaState,
+                       GainsRecord, LinkRecord)
+from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
+                                fatal, gains_server, level_for, param, publish_config,
+                                publish_diagnostics, publish_retunes, robot_config,
+                                start_driver, stop_driver)
 from omnid.srv import SetMode, SetModeResponse
 
 COMPLIANT = ("gravity_comp", "float", "approx_float")
@@ -58,6 +69,7 @@ QUEUE_SIZE = 200  # 2 s of ticks
 class DeltaNode:
     def __init__(self) -> None:
         self.cfg = robot_config()
+        self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
                            lambda v: isinstance(v, str) and v.isidentifier(), "a robot name")
         self.port = param("port", "/dev/ttyUSB0", lambda v: isinstance(v, str) and v, "a port")
@@ -84,7 +96,9 @@ class DeltaNode:
                                         self.cfg.control, payload, self.grasp)
         self.queue = queue.Queue(QUEUE_SIZE)  # type: queue.Queue
         self.dropped = 0
-        self.driver = ArmDriver(self.cfg, self.controller)
+        # a snapshot every second of ticks: a replay can start at any of them
+        self.driver = ArmDriver(self.cfg, self.controller,
+                                snapshot_every=max(1, int(round(float(self.rate)))))
         self.home = tuple(float(v) for v in self.cfg.delta.home_position)
         link = SerialLink(LinkConfig(port=self.port, address=0x10, kind=DeviceKind.DELTA))
         self.poller = DevicePoller(link, DELTA, self.driver.command,
@@ -106,6 +120,8 @@ class DeltaNode:
         self.pub_cmd = rospy.Publisher("delta/command", DeltaCommandRecord, queue_size=50)
         self.pub_link = rospy.Publisher("delta/link", LinkRecord, queue_size=50)
         self.pub_request = rospy.Publisher("delta/mode_request", String, queue_size=10)
+        self.pub_snapshot = rospy.Publisher("delta/snapshot", ControllerSnapshot, queue_size=10)
+        self.pub_gains = rospy.Publisher("delta/gains", GainsRecord, queue_size=10)
         self.pub_markers = rospy.Publisher("delta/markers", MarkerArray, queue_size=2)
         self.pub_diag = diagnostics_publisher()
         self.frame_platform, self.frame_wrist = frame("platform"), frame("gimbal")
@@ -120,6 +136,8 @@ class DeltaNode:
                         "grasp": self.grasp, "mode": self.mode, "rate": self.rate,
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
         rospy.Service("set_mode", SetMode, self._set_mode)
+        self.gains = gains_server(DeltaGainsConfig, ARM_GAINS, self.controller.gains,
+                                  self.driver.retune, "control")
 
     # -- the link thread side -------------------------------------------------------------------
     def _enqueue(self, report) -> None:
@@ -142,9 +160,15 @@ class DeltaNode:
 
     def _publish(self, r: ArmTick, report) -> None:
         stamp = rospy.Time.now()
+        if r.snapshot is not None:
+            snap = ControllerSnapshot(controller="arm", tick=r.tick,
+                                      state_json=json.dumps(r.snapshot, sort_keys=True))
+            snap.header.stamp = stamp
+            self.pub_snapshot.publish(snap)
         if r.requests:
             for mode, accepted, reason in r.requests:
                 self.pub_request.publish(String(data=mode))
+        publish_retunes(self.pub_gains, "arm", r.tick, stamp, r.retunes)
         if r.telemetry is not None and r.fresh:
             t = r.telemetry
             raw = DeltaRawTelemetry(proximal_ticks=list(t.proximal_ticks),
@@ -268,16 +292,19 @@ class DeltaNode:
              "missed_ticks": self.poller.missed_ticks, "overruns": self.runner.overruns,
              "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
              "frames_in": s.get("frames_in"), "timeouts": s.get("timeouts"),
+             "corrupt_frames": sum(s.get("errors", {}).values()),
              "disconnects": s.get("disconnects"), "reconnects": s.get("reconnects"),
              "roundtrip_p99_s": s.get("roundtrip_p99_s"),
-             "last_tick": r.tick if r is not None else None}, hardware_id=self.port)])
+             "last_tick": r.tick if r is not None else None, **self.gc.values()},
+            hardware_id=self.port)])
 
     def run(self) -> None:
         rospy.loginfo("%s: Delta on %s at %.0f Hz, asking for %s", self.robot, self.port,
                       float(self.rate), self.mode)
         # on shutdown: brake (the springs keep the load), then stop the link
         start_driver(self.runner, self.queue, self._handle, "%s-delta-pub" % self.robot,
-                     self._diagnostics, lambda: stop_driver(self.driver, self.runner, self.rate))
+                     self._diagnostics,
+                     lambda: stop_driver(self.driver, self.runner, self.rate), self.gc)
 
 
 def main() -> None:

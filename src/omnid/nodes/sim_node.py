@@ -27,6 +27,7 @@ from std_msgs.msg import Float64MultiArray
 
 from omnid.bag.topics import robot_names
 from omnid.config import load_robot_config
+from omnid.driver.gc_watch import GcWatch
 from omnid.nodes.common import SWITCH_INTERVAL, fatal, param
 from omnid.sim import scenarios
 from omnid.sim.humans import PathTracker
@@ -132,6 +133,7 @@ class SimNode:
 
     def run(self) -> None:
         self.t0, self.sim_t0 = rospy.Time.now(), self.team.t
+        GcWatch().settle()  # the emulators' loop must not stop for a full collection either
         self.team.start()
         transforms = []
         for name, (x, y, yaw) in zip(self.names, self.team.truth()["bases"]):
