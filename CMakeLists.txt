@@ -14,6 +14,7 @@ add_message_files(
   DeltaState.msg
   GainsRecord.msg
   LinkRecord.msg
+  ModeRequestRecord.msg
   TeamState.msg
 )
 add_service_files(

@@ -8,3 +8,12 @@ bool release_brakes          # the command asks the firmware to release its brak
 float64[3] f_com             # N, the wrist force the torques realise: on the payload, delta_base axes
 string reason                # why this command (a refusal, a safety trigger); '' in normal running
 uint32 sequence              # the link's sequence number of the frame that carried this command
+uint32 tick                  # the control tick that decided it
+# The terms of the wrist force asked for (omnid.control.arm_controller.TERMS; N, delta_base),
+# before the torque limits shaped their sum into f_com; zeros unless mode is torque.
+float64[3] f_manip           # the arm's own weight, -Lambda g
+float64[3] f_support         # gravity_comp's f_res, float's f_pay + f_const, approx float's f_pay'
+float64[3] f_spring          # approximate float's c (z0 - z)
+float64[3] f_boundary        # f_rest inside the workspace sphere's band
+float64[3] f_damping         # the wrist damping, -b xdot
+float64[3] f_task            # the impedance or motion law's force

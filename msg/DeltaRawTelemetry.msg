@@ -10,3 +10,4 @@ uint16 status                # status bits, see docs/protocol.md
 uint32 applied_sequence      # sequence number of the last command the firmware applied
 uint32 firmware_time_us      # the controller's own clock, microseconds, wraps at 2^32
 uint32 poll_sequence         # sequence number of the poll this reply answers
+uint32 tick                  # the control tick that consumed it (DeltaState.tick, LinkRecord.tick)

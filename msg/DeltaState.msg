@@ -11,6 +11,13 @@ string warning               # a running condition worth knowing (ill-conditione
 string command_mode          # what the firmware was told: brake, hold or torque
 float64[3] torques           # Nm, the joint torque set-points (zeros unless torque)
 float64[3] f_com             # N, the wrist force those torques realise
+float64[3] f_manip           # N, the terms of f_com before the limits (DeltaCommandRecord's):
+float64[3] f_support         #   the arm's weight, the payload or residual support,
+float64[3] f_spring          #   approximate float's spring, the workspace boundary,
+float64[3] f_boundary        #   the wrist damping, the impedance or motion force
+float64[3] f_damping
+float64[3] f_task
+float64 share_condition      # float mode: the statics share's conditioning (0 singular .. 1); NaN otherwise
 float64[3] wrist             # m, the gimbal centre (NaN when the kinematics failed)
 float64[3] wrist_offset      # m, the gimbal centre minus home
 float64 gimbal_yaw           # rad, alpha_z: the payload's yaw relative to the base (recentering)

@@ -31,8 +31,7 @@ PER_KIND = 150  # records of each kind per robot (and of each session-wide kind)
 CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
 CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
-          "GainsRecord",
-          "LinkRecord", "TeamState")
+          "GainsRecord", "LinkRecord", "ModeRequestRecord", "TeamState")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 
@@ -105,8 +104,11 @@ def _session() -> List[Record]:
                  "linear": [vel[0], vel[1], 0.0], "angular": [0.0, 0.0, vel[2]]})
 
             text = rng.choice(["float", "gravity_comp", "impedance", "brake"])
+            req = (text, rng.randrange(1 << 32), rng.random() < 0.5,
+                   rng.choice(["", "refused float: no payload file"]))
             add(T.robot_topic(robot, T.MODE_REQUEST),
-                lambda r, t, robot=robot, text=text: r.mode_request(t, robot, text), {"data": text})
+                lambda r, t, robot=robot, req=req: r.mode_request(t, robot, *req),
+                {"mode": req[0], "tick": req[1], "accepted": req[2], "reason": req[3]})
 
             which = rng.choice(T.SNAPSHOT_CONTROLLERS)
             state = {"controller": which, "version": 1, "t_prev": rng.uniform(0, 600),
@@ -189,7 +191,10 @@ def _fields(topic: str, msg: Any) -> Dict[str, Any]:
         q = msg.pose.orientation
         return {"frame_id": msg.header.frame_id, "position": _xyz(msg.pose.position),
                 "orientation": [q.x, q.y, q.z, q.w]}
-    assert topic.endswith("/delta/mode_request") or topic == T.CONFIG, topic
+    if topic.endswith("/delta/mode_request"):
+        return {"mode": msg.mode, "tick": msg.tick, "accepted": msg.accepted,
+                "reason": msg.reason}
+    assert topic == T.CONFIG, topic
     return {"data": msg.data}
 
 
@@ -292,8 +297,8 @@ def test_read_bag_gives_every_record_in_time_order_with_its_values(session):
             assert (header.stamp.sec, header.stamp.nanosec) == divmod(ns, 10 ** 9)
             seqs.setdefault(topic, []).append(header.seq)
     # header.seq counts each topic's records from 1.
-    # Twist and String have no header: cmd_vel, mode_request (2 robots), config.
-    assert len(seqs) == len(T.session_topics(ROBOTS)) - 5
+    # Twist and String have no header: cmd_vel (2 robots), config.
+    assert len(seqs) == len(T.session_topics(ROBOTS)) - 3
     for topic, got in seqs.items():
         assert got == list(range(1, len(got) + 1)), topic
     with Reader(path) as reader:
@@ -435,7 +440,7 @@ def test_leaving_on_an_exception_keeps_what_was_recorded(tmp_path):
         with BagRecorder(path, ["omnid1"]) as rec:
             rec.mode_request(1.0, "omnid1", "float")
             raise RuntimeError("the node died")
-    assert [(m.topic, m.message.data) for m in read_bag(path)] == [
+    assert [(m.topic, m.message.mode) for m in read_bag(path)] == [
         ("/omnid1/delta/mode_request", "float")]
 
 
@@ -577,3 +582,9 @@ def test_ros_rosbag_reads_the_session(session):
         rows[m.group(1)] = (int(m.group(2)), m.group(3))
     assert rows == {topic.name: (rec.counts[topic.name], topic.msgtype)
                     for topic in T.session_topics(ROBOTS)}, out.stdout
+
+
+def test_the_command_record_names_the_controllers_terms():
+    from omnid.bag.record import TERM_FIELDS
+    from omnid.control.arm_controller import TERMS
+    assert TERM_FIELDS == TERMS

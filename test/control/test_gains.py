@@ -154,3 +154,19 @@ def test_the_reconfigure_defaults_are_the_shipped_configuration():
     cfg = load_robot_config()
     assert SHIPPED == dict({g.name: getattr(cfg.control, g.name) for g in ARM_GAINS},
                            **{g.name: getattr(cfg.recenter, g.name) for g in BASE_GAINS})
+
+
+def test_the_terms_of_f_com_add_up_to_it_and_name_each_contribution():
+    from omnid.control.arm_controller import TERMS
+    ctl, _, t = started(Mode.APPROX_FLOAT, f_load=LOAD)
+    theta = inverse_kinematics(CFG.delta, CFG.delta.home_position + [0.0, 0.0, 0.008])
+    cmd, t = settle(ctl, theta, t)
+    terms = dict(zip(TERMS, ctl.terms))
+    np.testing.assert_allclose(terms["f_spring"], (0.0, 0.0, -200.0 * 0.008), atol=1e-9)
+    np.testing.assert_allclose(terms["f_support"], LOAD, atol=1e-9)  # f_pay' from the start-up
+    assert terms["f_task"] == terms["f_damping"] == (0.0, 0.0, 0.0)
+    np.testing.assert_allclose(np.sum(ctl.terms, axis=0), cmd.f_com, atol=1e-6)
+    assert math.isnan(ctl.share_condition)  # no statics share outside float
+    ctl.request(Mode.HOLD)
+    ctl.step(measure(theta, LOAD, t=t))
+    assert ctl.terms == ((0.0, 0.0, 0.0),) * 6  # no torque, no terms

@@ -44,7 +44,8 @@ def test_a_recorded_scenario_holds_every_tick_of_every_robot(tmp_path):
         if msg.topic == "/omnid4/delta/snapshot":
             snapshots.append((msg.t, msg.message.controller, msg.message.tick))
         if msg.topic.endswith("/delta/mode_request"):
-            requests.append((msg.topic, msg.t, msg.message.data))
+            requests.append((msg.topic, msg.t, msg.message.mode, msg.message.tick,
+                             msg.message.accepted))
     ticks = counts["/omnid1/delta/raw"]
     assert ticks == int(round(m["virtual_time_s"] * 100)) == 103  # one record per 100 Hz tick
     for robot in ("omnid1", "omnid2", "omnid3", "omnid4"):
@@ -58,7 +59,8 @@ def test_a_recorded_scenario_holds_every_tick_of_every_robot(tmp_path):
     assert snapshots == [(0.0, "arm", 1), (0.0, "recenter", 1), (1.0, "arm", 101),
                          (1.0, "recenter", 101)]
     # The float request, made after tick 0, at tick 1's time (before its step).
-    assert requests == [("/omnid%d/delta/mode_request" % i, 0.01, "float") for i in range(1, 5)]
+    assert requests == [("/omnid%d/delta/mode_request" % i, 0.01, "float", 1, True)
+                        for i in range(1, 5)]
     # The batch link never misses: every tick's report is one fresh poll.
     assert {(l.state, l.missed_ticks, l.attempts, l.error) for l in links} == {("ok", 0, 1, "")}
     # The raw telemetry is what the firmware sent: 23-bit ticks, the firmware's clock advancing
@@ -99,7 +101,8 @@ def read_session(path, robots):
         elif rel == "base/cmd_vel":
             r.twist[tick] = msg.message
         elif rel == "delta/mode_request":
-            r.requests.setdefault(tick, []).append(msg.message.data)
+            assert msg.message.tick == tick
+            r.requests.setdefault(tick, []).append(msg.message.mode)
         elif rel == "delta/snapshot":
             assert msg.message.tick == tick + 1  # recorded after tick n-1, taken before tick n
             r.snapshots.setdefault(msg.message.tick, {})[msg.message.controller] = \
@@ -269,8 +272,9 @@ def test_a_tap_wraps_the_controllers_request_and_unwraps_it_on_close(tmp_path):
     sim.control_step()
     tap.close()
     assert "request" not in vars(sim.links[0].controller)
-    requests = [(msg.t, msg.message.data) for msg in read_bag(path, ["/omnid1/delta/mode_request"])]
-    assert requests == [(0.01, "gravity_comp"), (0.06, "hold")]
+    requests = [(msg.t, msg.message.mode, msg.message.tick)
+                for msg in read_bag(path, ["/omnid1/delta/mode_request"])]
+    assert requests == [(0.01, "gravity_comp", 1), (0.06, "hold", 6)]
 
 
 @pytest.mark.parametrize("period", [0.0, -1.0, float("nan"), float("inf"), True, "1"])

@@ -41,6 +41,10 @@ _NS_PER_S = 10 ** 9
 _MAX_SECONDS = 2 ** 32  # ROS 1 time: uint32 seconds
 
 
+TERM_FIELDS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
+"""DeltaCommandRecord's f_com terms (omnid.control.arm_controller.TERMS, the same order)."""
+
+
 class BagRecordError(OmnidError):
     """A record that could not be written (it has been counted in ``BagRecorder.failures``)."""
 
@@ -274,9 +278,10 @@ class BagRecorder:
     def raw_telemetry(self, t: float, robot: str, proximal_ticks: Sequence[int],
                       actuator_ticks: Sequence[int], gimbal_ticks: Sequence[int],
                       joint_torques: Sequence[float], status: int, applied_sequence: int,
-                      firmware_time_us: int, poll_sequence: int = 0) -> None:
+                      firmware_time_us: int, poll_sequence: int = 0, tick: int = 0) -> None:
         """omnid/DeltaRawTelemetry: one telemetry reply as received (omnid.link.messages
-        .DeltaTelemetry's fields, in its order, the message's too)."""
+        .DeltaTelemetry's fields, in its order, the message's too), and the control tick that
+        consumed it."""
         def build(seq: int, ns: int) -> Any:
             return self._types["omnid/msg/DeltaRawTelemetry"](
                 header=self._header(seq, ns, ""),
@@ -287,44 +292,60 @@ class BagRecorder:
                 status=_uint(status, 16, "status"),
                 applied_sequence=_uint(applied_sequence, 32, "applied_sequence"),
                 firmware_time_us=_uint(firmware_time_us, 32, "firmware_time_us"),
-                poll_sequence=_uint(poll_sequence, 32, "poll_sequence"))
+                poll_sequence=_uint(poll_sequence, 32, "poll_sequence"),
+                tick=_uint(tick, 32, "tick"))
         self._record(self._robot_topic(robot, T.DELTA_RAW), t, build)
 
-    def raw_telemetry_of(self, t: float, robot: str, telemetry: Any) -> None:
+    def raw_telemetry_of(self, t: float, robot: str, telemetry: Any, tick: int = 0) -> None:
         """raw_telemetry from an omnid.link.messages.DeltaTelemetry (or anything with its fields;
         one without poll_sequence records 0)."""
         self.raw_telemetry(t, robot, telemetry.proximal_ticks, telemetry.actuator_ticks,
                            telemetry.gimbal_ticks, telemetry.joint_torques, telemetry.status,
                            telemetry.applied_sequence, telemetry.firmware_time_us,
-                           getattr(telemetry, "poll_sequence", 0))
+                           getattr(telemetry, "poll_sequence", 0), tick)
 
     def command(self, t: float, robot: str, mode: Any, torques: Sequence[float],
-                release_brakes: bool, f_com: Sequence[float], reason: str, sequence: int) -> None:
+                release_brakes: bool, f_com: Sequence[float], reason: str, sequence: int,
+                tick: int = 0, terms: Optional[Sequence[Sequence[float]]] = None) -> None:
         """omnid/DeltaCommandRecord: mode ('brake', 'hold', 'torque' or an ArmMode), joint torques
-        (3,) Nm, release_brakes, f_com (3,) N, reason, the link sequence number it was sent under."""
+        (3,) Nm, release_brakes, f_com (3,) N, reason, the link sequence number it was sent under,
+        the control tick, the terms of f_com (six 3-vectors in arm_controller.TERMS order; None:
+        zeros)."""
+        rows = [[0.0, 0.0, 0.0]] * len(TERM_FIELDS) if terms is None else list(terms)
+        if len(rows) != len(TERM_FIELDS):
+            raise BagRecordError("terms: expected %d vectors (%s), got %r"
+                                 % (len(TERM_FIELDS), ", ".join(TERM_FIELDS), terms))
+
         def build(seq: int, ns: int) -> Any:
             return self._types["omnid/msg/DeltaCommandRecord"](
                 header=self._header(seq, ns, ""), mode=_text(mode, "mode"),
                 torques=_reals(torques, 3, "torques"),
                 release_brakes=_flag(release_brakes, "release_brakes"),
                 f_com=_reals(f_com, 3, "f_com"), reason=_text(reason, "reason"),
-                sequence=_uint(sequence, 32, "sequence"))
+                sequence=_uint(sequence, 32, "sequence"), tick=_uint(tick, 32, "tick"),
+                **{name: _reals(v, 3, name) for name, v in zip(TERM_FIELDS, rows)})
         self._record(self._robot_topic(robot, T.DELTA_COMMAND), t, build)
 
-    def command_of(self, t: float, robot: str, command: Any, sequence: int) -> None:
+    def command_of(self, t: float, robot: str, command: Any, sequence: int, tick: int = 0,
+                   terms: Optional[Sequence[Sequence[float]]] = None) -> None:
         """command from an omnid.control.types.ArmCommand and its link sequence number."""
         self.command(t, robot, command.mode, command.torques, command.release_brakes,
-                     command.f_com, command.reason, sequence)
+                     command.f_com, command.reason, sequence, tick, terms)
 
     def link(self, t: float, robot: str, state: Any, missed: int, attempts: int,
-             error: str = "") -> None:
+             error: str = "", tick: int = 0, tick_time: float = 0.0, fresh: bool = True,
+             telemetry_age: Optional[float] = 0.0) -> None:
         """omnid/LinkRecord: state ('ok', ... or a LinkState), consecutive missed ticks, polls sent
-        this tick, the link's last error."""
+        this tick, the link's last error; the tick's input: its number, its clock (s), whether
+        its telemetry was fresh, that telemetry's age (s; None: no telemetry yet, NaN)."""
         def build(seq: int, ns: int) -> Any:
+            age = math.nan if telemetry_age is None else _real(telemetry_age, "telemetry_age")
             return self._types["omnid/msg/LinkRecord"](
                 header=self._header(seq, ns, ""), state=_text(state, "state"),
                 missed_ticks=_uint(missed, 32, "missed"), attempts=_uint(attempts, 16, "attempts"),
-                error=_text(error, "error"))
+                error=_text(error, "error"), tick=_uint(tick, 32, "tick"),
+                tick_time=_real(tick_time, "tick_time"), fresh=_flag(fresh, "fresh"),
+                telemetry_age=age)
         self._record(self._robot_topic(robot, T.DELTA_LINK), t, build)
 
     def joint_states(self, t: float, robot: str, theta: Sequence[float], phi: Sequence[float],
@@ -397,10 +418,16 @@ class BagRecorder:
     def _string(self, text: str, what: str) -> Any:
         return self._types["std_msgs/msg/String"](data=_text(text, what))
 
-    def mode_request(self, t: float, robot: str, text: str) -> None:
-        """std_msgs/String: the arm mode asked for, as text."""
-        self._record(self._robot_topic(robot, T.MODE_REQUEST), t,
-                     lambda seq, ns: self._string(text, "text"))
+    def mode_request(self, t: float, robot: str, mode: str, tick: int = 0,
+                     accepted: bool = True, reason: str = "") -> None:
+        """omnid/ModeRequestRecord: the arm mode asked for (its value), the control tick it was
+        applied before, the controller's answer."""
+        def build(seq: int, ns: int) -> Any:
+            return self._types["omnid/msg/ModeRequestRecord"](
+                header=self._header(seq, ns, ""), tick=_uint(tick, 32, "tick"),
+                mode=_text(mode, "mode"), accepted=_flag(accepted, "accepted"),
+                reason=_text(reason, "reason"))
+        self._record(self._robot_topic(robot, T.MODE_REQUEST), t, build)
 
     def controller_snapshot(self, t: float, robot: str, controller: str, state: Any,
                             tick: int) -> None:

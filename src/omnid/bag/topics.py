@@ -47,7 +47,8 @@ ROBOT_TOPICS = (
      "the wrist force estimate: on the payload, in delta_base axes"),
     (BASE_CMD_VEL, "geometry_msgs/Twist", "the base's commanded twist in base_link"),
     (ODOM, "nav_msgs/Odometry", "the base's odometry: odom -> base_link, twist in base_link"),
-    (MODE_REQUEST, "std_msgs/String", "the arm mode asked for"),
+    (MODE_REQUEST, "omnid/ModeRequestRecord",
+     "an arm mode request, the tick it was applied before, the controller's answer"),
     (SNAPSHOT, "omnid/ControllerSnapshot",
      "a controller's state (arm or recenter) as JSON, taken before control tick `tick`: restored "
      "into a fresh controller it replays the bag from there"),

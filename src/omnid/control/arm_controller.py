@@ -57,6 +57,15 @@ class Mode(enum.Enum):
 STARTUP_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
 TORQUE_MODES = STARTUP_MODES + (Mode.IMPEDANCE, Mode.MOTION)
 
+TERMS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
+"""The terms of the wrist force the controller asks for (N, delta_base; ``ArmController.terms``),
+before the torque limits shape their sum into f_com: f_manip (the arm's own weight, -Lambda g),
+f_support (gravity_comp's residual f_res, float's share f_pay + f_const, approximate float's
+f_pay'), f_spring (approximate float's c (z0 - z)), f_boundary (f_rest inside the workspace
+band), f_damping (-b xdot), f_task (the impedance or motion law's force).  All zero on a tick
+that commands no torque."""
+ZERO_TERMS = (ZERO,) * len(TERMS)
+
 
 class ControlError(OmnidError):
     """A controller configuration that cannot work."""
@@ -156,6 +165,8 @@ class ArmController:
         self.z0 = 0.0                  # approx float: the set height
         self._last_share = None  # type: Optional[Vec3]
         self._share = None  # type: Optional[FloatShare]
+        self.terms = ZERO_TERMS  # the last step's, in TERMS order (not state: recomputed each step)
+        self.share_condition = math.nan  # float: the statics share's conditioning, last step
 
     # -- requests -------------------------------------------------------------------------------
     def request(self, mode: Mode, trajectory: Optional[CartesianTrajectory] = None,
@@ -233,6 +244,13 @@ class ArmController:
 
     # -- the tick -------------------------------------------------------------------------------
     def step(self, m: ArmMeasurement) -> ArmCommand:
+        """One control tick; ``terms`` (and, in float, ``share_condition``) say what went in."""
+        self.terms = ZERO_TERMS
+        if self.mode is not Mode.FLOAT:
+            self.share_condition = math.nan
+        return self._step(m)
+
+    def _step(self, m: ArmMeasurement) -> ArmCommand:
         cfg = self.config
         th, al, tq = _floats(m.proximal_angles), _floats(m.gimbal_angles), _floats(m.spring_torques)
         if not (len(th) == len(al) == len(tq) == 3
@@ -271,13 +289,17 @@ class ArmController:
         if not self._running:
             return self._startup_tick(m, snap, f_meas)
 
+        # the sums below in the order they always had: the terms are recorded beside them
         support, other = f_manip, ZERO
+        extra = spring = boundary = damping = task = ZERO
         if self.mode is Mode.GRAVITY_COMP:
-            support = _add(f_manip, self.f_res)
+            extra = self.f_res
+            support = _add(f_manip, extra)
         elif self.mode is Mode.FLOAT:
             f_pay = self._float_share(m)
             if f_pay is None:
                 return self._hold_or_brake()
+            extra = f_pay
             support = _add(f_manip, f_pay)
         elif self.mode is Mode.APPROX_FLOAT:
             z = snap.x[2]
@@ -286,8 +308,9 @@ class ArmController:
                 self.z0 = z + eps
             elif z - self.z0 > eps:
                 self.z0 = z - eps
-            support = _add(f_manip, self.f_pay_prime)
-            other = (0.0, 0.0, cfg.approx_spring * (self.z0 - z))
+            extra = self.f_pay_prime
+            support = _add(f_manip, extra)
+            other = spring = (0.0, 0.0, cfg.approx_spring * (self.z0 - z))
         elif self.mode in (Mode.IMPEDANCE, Mode.MOTION):
             try:
                 if self.mode is Mode.IMPEDANCE:
@@ -296,12 +319,17 @@ class ArmController:
                     f = self.motion.step(m.t, snap.x, self._xdot, self._task_inertia(snap))
             except OmnidError as e:  # e.g. time going backwards: stop, keep the load
                 return self._safe(Mode.HOLD, "%s: %s" % (self.mode.value, e))
-            other = (float(f[0]), float(f[1]), float(f[2]))
+            other = task = (float(f[0]), float(f[1]), float(f[2]))
         if self.mode in STARTUP_MODES:
-            other = _add(other, boundary_force(self.boundary, snap.x))
+            boundary = boundary_force(self.boundary, snap.x)
+            other = _add(other, boundary)
         if cfg.wrist_damping:
-            other = _add(other, _scale(self._xdot, -cfg.wrist_damping))
-        return self._torque_command(snap, support, other, tq)
+            damping = _scale(self._xdot, -cfg.wrist_damping)
+            other = _add(other, damping)
+        command = self._torque_command(snap, support, other, tq)
+        if command.mode is ArmMode.TORQUE:
+            self.terms = (f_manip, extra, spring, boundary, damping, task)
+        return command
 
     def _torque_command(self, snap: ArmSnapshot, support: Vec3, other: Vec3,
                         spring_torques: Sequence[float]) -> ArmCommand:
@@ -346,7 +374,8 @@ class ArmController:
         if self._share is None:
             self._share = FloatShare(self.payload, self.grasp_index,  # type: ignore[arg-type]
                                      self.config.share_warn_below, self.config.share_hold_below)
-        force, status, _, message = self._share.share(m.gimbal_angles)
+        force, status, condition, message = self._share.share(m.gimbal_angles)
+        self.share_condition = condition
         return force, status, message
 
     def _float_share(self, m: ArmMeasurement) -> Optional[Vec3]:

@@ -66,8 +66,10 @@ class ArmTick:
     the step ((mode value, accepted, reason)); the command; the wrist (gimbal centre, m,
     delta_base) or None; the controller's mode and reason after the step; the retunes applied
     before the step ((changes, accepted, reason, the gains in force after it), after the
-    tick's mode requests: a replay applies both at this tick, in that order); the controller's snapshot taken before this tick's requests
-    and step, on the ticks ``snapshot_every`` picks (None on the others).
+    tick's mode requests: a replay applies both at this tick, in that order); the controller's
+    snapshot taken before this tick's requests and step, on the ticks ``snapshot_every`` picks
+    (None on the others); the step's f_com terms and statics-share conditioning; the age of
+    the telemetry the tick used (s, None before any).
     """
 
     tick: int
@@ -84,6 +86,9 @@ class ArmTick:
     warning: str
     retunes: Tuple[Retune, ...] = ()
     snapshot: Optional[dict] = None
+    terms: Tuple[Tuple[float, float, float], ...] = ()  # the step's f_com terms (TERMS order)
+    share_condition: float = float("nan")
+    telemetry_age: Optional[float] = None  # s, the age of the telemetry the tick used
 
 
 class ArmDriver:
@@ -184,7 +189,8 @@ class ArmDriver:
         c = self.controller
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
                          wrist, c.mode.value, c.reason, getattr(c, "warning", ""),  # type: ignore
-                         tuple(retunes), snapshot)
+                         tuple(retunes), snapshot, c.terms, c.share_condition,
+                         inp.telemetry_age)
         self.last = record
         if self.on_tick is not None:
             self.on_tick(record)

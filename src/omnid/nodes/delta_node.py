@@ -39,12 +39,11 @@ import tf2_ros
 import yaml
 from geometry_msgs.msg import Point, TransformStamped, WrenchStamped
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
 from omnid.config import ConfigError, default_config_dir, load_payload
-from omnid.control.arm_controller import ArmController, Mode
+from omnid.control.arm_controller import TERMS, ArmController, Mode
 from omnid.control.arm import ArmKinematics
 from omnid.cfg import DeltaGainsConfig
 from omnid.control.gains import ARM_GAINS
@@ -54,7 +53,7 @@ from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.model.delta import link_segments
 from omnid.msg import (ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry, DeltaState,
-                       GainsRecord, LinkRecord)
+                       GainsRecord, LinkRecord, ModeRequestRecord)
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 fatal, gains_server, level_for, param, publish_config,
                                 publish_diagnostics, publish_retunes, robot_config,
@@ -119,7 +118,8 @@ class DeltaNode:
         self.pub_raw = rospy.Publisher("delta/raw", DeltaRawTelemetry, queue_size=50)
         self.pub_cmd = rospy.Publisher("delta/command", DeltaCommandRecord, queue_size=50)
         self.pub_link = rospy.Publisher("delta/link", LinkRecord, queue_size=50)
-        self.pub_request = rospy.Publisher("delta/mode_request", String, queue_size=10)
+        self.pub_request = rospy.Publisher("delta/mode_request", ModeRequestRecord,
+                                           queue_size=10)
         self.pub_snapshot = rospy.Publisher("delta/snapshot", ControllerSnapshot, queue_size=10)
         self.pub_gains = rospy.Publisher("delta/gains", GainsRecord, queue_size=10)
         self.pub_markers = rospy.Publisher("delta/markers", MarkerArray, queue_size=2)
@@ -165,9 +165,10 @@ class DeltaNode:
                                       state_json=json.dumps(r.snapshot, sort_keys=True))
             snap.header.stamp = stamp
             self.pub_snapshot.publish(snap)
-        if r.requests:
-            for mode, accepted, reason in r.requests:
-                self.pub_request.publish(String(data=mode))
+        for mode, accepted, reason in r.requests:
+            req = ModeRequestRecord(tick=r.tick, mode=mode, accepted=accepted, reason=reason)
+            req.header.stamp = stamp
+            self.pub_request.publish(req)
         publish_retunes(self.pub_gains, "arm", r.tick, stamp, r.retunes)
         if r.telemetry is not None and r.fresh:
             t = r.telemetry
@@ -177,18 +178,22 @@ class DeltaNode:
                                     joint_torques=list(t.joint_torques), status=int(t.status),
                                     applied_sequence=t.applied_sequence,
                                     firmware_time_us=t.firmware_time_us,
-                                    poll_sequence=getattr(t, "poll_sequence", 0))
+                                    poll_sequence=getattr(t, "poll_sequence", 0), tick=r.tick)
             raw.header.stamp = stamp
             self.pub_raw.publish(raw)
         c = r.command
+        terms = r.terms or ((0.0, 0.0, 0.0),) * 6
         rec = DeltaCommandRecord(mode=c.mode.value, torques=list(c.torques),
                                  release_brakes=c.release_brakes, f_com=list(c.f_com),
-                                 reason=c.reason, sequence=report.command_sequence or 0)
+                                 reason=c.reason, sequence=report.command_sequence or 0,
+                                 tick=r.tick, **{k: list(v) for k, v in zip(TERMS, terms)})
         rec.header.stamp = stamp
         self.pub_cmd.publish(rec)
         link = LinkRecord(state=r.link_state.value, missed_ticks=self.poller.missed_ticks,
                           attempts=report.attempts, error=report.error
-                          if r.link_state.value != "ok" else "")
+                          if r.link_state.value != "ok" else "", tick=r.tick, tick_time=r.time,
+                          fresh=r.fresh, telemetry_age=math.nan if r.telemetry_age is None
+                          else r.telemetry_age)
         link.header.stamp = stamp
         self.pub_link.publish(link)
         if r.state is not None:
@@ -214,7 +219,8 @@ class DeltaNode:
                         gimbal_yaw=float(r.state.gimbal_angles[2]) if r.state is not None
                         else 0.0, workspace_margin=margin, link_state=r.link_state.value,
                         fresh=r.fresh, missed_ticks=self.poller.missed_ticks,
-                        dropped_records=self.dropped)
+                        dropped_records=self.dropped, share_condition=r.share_condition,
+                        **{k: list(v) for k, v in zip(TERMS, terms)})
         st.header.stamp, st.header.frame_id = stamp, self.frame_delta
         self.pub_state.publish(st)
         if r.state is not None and r.wrist is not None and r.tick % 10 == 0:  # markers at 10 Hz

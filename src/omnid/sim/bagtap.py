@@ -39,7 +39,7 @@ class _RequestWatch:
         requests = getattr(link, "requests", None)
         self._list = requests if isinstance(requests, list) else None  # type: Optional[list]
         self._read = 0
-        self._noted = []  # type: List[Tuple[float, str]]
+        self._noted = []  # type: List[Tuple[float, str, Tuple[bool, str]]]
         self._controller = None  # type: Any
         self._wrapper = None  # type: Any
         if self._list is None:
@@ -48,17 +48,20 @@ class _RequestWatch:
             noted = self._noted
 
             def request(mode: Any, *args: Any, **kwargs: Any) -> Any:
-                noted.append((float(sim.t), getattr(mode, "value", mode)))
-                return original(mode, *args, **kwargs)
+                answer = original(mode, *args, **kwargs)
+                noted.append((float(sim.t), getattr(mode, "value", mode), answer))
+                return answer
 
             request.__wrapped__ = original  # type: ignore[attr-defined]
             controller.request = request
             self._controller, self._wrapper = controller, request
 
-    def take(self) -> List[Tuple[float, str]]:
-        """The requests (t, mode value) not taken yet, in the order they were made."""
+    def take(self) -> List[Tuple[float, str, Tuple[bool, str]]]:
+        """The requests (t, mode value, (accepted, reason)) not taken yet, in the order they were
+        made (a link's own list has no answers: (True, ''))."""
         if self._list is not None:
-            new = [(float(t), getattr(mode, "value", mode)) for t, mode in self._list[self._read:]]
+            new = [(float(t), getattr(mode, "value", mode), (True, ""))
+                   for t, mode in self._list[self._read:]]
             self._read += len(new)
             return new
         new, self._noted[:] = list(self._noted), []
@@ -93,6 +96,7 @@ class BagTap:
         self._first_t = None  # type: Optional[float]
         self._periods = 0  # the snapshots are due at _first_t + _periods * snapshot_period
         self._watches = None  # type: Optional[List[_RequestWatch]]
+        self._last_tick = -1
 
     def _snapshot_due(self, t: float) -> bool:
         """Whether the snapshots are taken at this tap (sim time t): at the first, then at the
@@ -104,10 +108,11 @@ class BagTap:
             self._periods += 1
         return due
 
-    def _record_requests(self) -> None:
+    def _record_requests(self, tick: int) -> None:
+        """The requests made since the last tap, which act before control tick ``tick``."""
         for name, watch in zip(self.names, self._watches or ()):
-            for t, mode in watch.take():
-                self.bag.mode_request(t, name, str(mode))
+            for t, mode, (accepted, reason) in watch.take():
+                self.bag.mode_request(t, name, str(mode), tick, accepted, reason)
 
     def __call__(self, sim) -> None:
         t = float(sim.t)
@@ -116,25 +121,29 @@ class BagTap:
         if self._config is not None:
             self.bag.config(t, self._config)
             self._config = None
-        self._record_requests()
         tick = sim.tick // TICKS_PER_CONTROL  # this control tick's number (it has just run)
+        self._record_requests(tick)
+        self._last_tick = tick
         snapshot = self._snapshot_due(t)
         bases = getattr(sim, "bases", None) or [None] * len(sim.links)
         for name, link, robot, base in zip(self.names, sim.links, sim.physics.robots, bases):
             raw = getattr(link, "last_telemetry", None)
             if raw is not None:
-                self.bag.raw_telemetry_of(t, name, raw)
+                self.bag.raw_telemetry_of(t, name, raw, tick)
             state = link.last_state
             if state is not None:
                 self.bag.joint_states(t, name, state.proximal_angles, state.actuator_angles,
                                       state.gimbal_angles, state.spring_torques)
             cmd = link.last_command
             if cmd is not None:
-                self.bag.command_of(t, name, cmd, getattr(link, "last_command_sequence", 0))
+                record = getattr(getattr(link, "driver", None), "last", None)
+                self.bag.command_of(t, name, cmd, getattr(link, "last_command_sequence", 0), tick,
+                                    record.terms if record is not None and record.terms
+                                    else None)
                 self.bag.wrench(t, name, cmd.f_com)
             # The batch sim's link is a byte exchange with the firmware core that never misses
             # (RobotLink.control raises when a reply has no telemetry): one poll, fresh, no error.
-            self.bag.link(t, name, "ok", 0, 1, "")  # omnid.link.poller.LinkState.OK
+            self.bag.link(t, name, "ok", 0, 1, "", tick, t, True, 0.0)  # LinkState.OK
             vx, vy, wz = robot.twist_cmd  # RobotLink.base_twist's result, this tick's command
             self.bag.twist(t, name, vx, vy, wz)
             if base is not None:  # the wheel odometry the base's host side integrated
@@ -154,7 +163,7 @@ class BagTap:
         wrappers, write the bag's index."""
         try:
             if self._watches is not None:
-                self._record_requests()
+                self._record_requests(self._last_tick + 1)
         finally:
             for watch in self._watches or ():
                 watch.unwrap()
