@@ -8,6 +8,7 @@ catkin_python_setup()
 
 add_message_files(
   FILES
+  ArmInputRecord.msg
   ControllerSnapshot.msg
   DeltaCommandRecord.msg
   DeltaRawTelemetry.msg

@@ -74,6 +74,8 @@ control:
   share_hold_below: 0.001    # conditioning below which float goes to hold
   stale_brake_after: 0.5     # s of stale telemetry before hold gives way to brake
   release_ticks: 20          # ticks for the brakes to report released after a request
+  task_max_load: 15.0        # N: impedance and motion refused with more than this on the wrist
+                             # (they support the arm's own weight, not a payload's)
   impedance:
     stiffness: [300.0, 300.0, 300.0]   # N/m
     damping: [30.0, 30.0, 30.0]        # N s/m

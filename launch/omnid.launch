@@ -13,7 +13,7 @@
   <arg name="payload" default=""/>         <!-- a payload file (config-relative or absolute); '' for none -->
   <arg name="grasp" default="0"/>          <!-- this robot's grasp in the payload file -->
   <arg name="mode" default="hold"/>        <!-- asked for once the link is up -->
-  <arg name="base_source" default="recenter"/>  <!-- recenter, cmd_vel or stop -->
+  <arg name="base_source" default="recenter"/>  <!-- recenter, cmd_vel, trajectory or stop -->
   <arg name="kp_xy" default="1.5"/>        <!-- 1/s, recentering gain (config/omnid.yaml's default) -->
   <arg name="kd_xy" default="0.1"/>        <!-- s -->
   <arg name="rate" default="100"/>         <!-- Hz, both links -->

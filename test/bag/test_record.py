@@ -31,7 +31,7 @@ PER_KIND = 150  # records of each kind per robot (and of each session-wide kind)
 CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
 CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
-          "GainsRecord", "LinkRecord", "ModeRequestRecord", "TeamState")
+          "GainsRecord", "LinkRecord", "ModeRequestRecord", "TeamState", "ArmInputRecord")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 
@@ -121,6 +121,12 @@ def _session() -> List[Record]:
                     r.controller_snapshot(t, robot, *a),
                 {"controller": which, "state": state, "tick": tick})
 
+            data = {"point": f3()}
+            inp = (rng.randrange(1 << 32), "set_point", data, rng.random() < 0.5, "")
+            add(T.robot_topic(robot, T.DELTA_INPUT),
+                lambda r, t, robot=robot, inp=inp: r.arm_input(t, robot, *inp),
+                {"tick": inp[0], "kind": "set_point", "data": data, "accepted": inp[3],
+                 "reason": ""})
             for which, topic in (("arm", T.DELTA_GAINS), ("recenter", T.BASE_GAINS)):
                 changes, after = {"kp_xy": rng.uniform(0, 5)}, {"kp_xy": 1.5, "kd_xy": 0.1}
                 accepted, reason = rng.random() < 0.5, rng.choice(["", "gain kp_xy: outside"])
@@ -160,6 +166,9 @@ def _fields(topic: str, msg: Any) -> Dict[str, Any]:
         return {k: np.asarray(getattr(msg, k)).tolist() for k in (
             "proximal_ticks", "actuator_ticks", "gimbal_ticks", "joint_torques", "status",
             "applied_sequence", "firmware_time_us", "poll_sequence")}
+    if topic.endswith("/delta/input"):
+        return {"tick": msg.tick, "kind": msg.kind, "data": json.loads(msg.data_json),
+                "accepted": msg.accepted, "reason": msg.reason}
     if topic.endswith("/gains"):
         return {"controller": msg.controller, "tick": msg.tick,
                 "changes": json.loads(msg.changes_json), "accepted": msg.accepted,
@@ -217,12 +226,12 @@ def session(tmp_path_factory: Any) -> Tuple[Path, List[Record], BagRecorder]:
 def test_session_topics_name_every_stream_per_robot():
     topics = T.session_topics(2)
     names = [t.name for t in topics]
-    assert names[:11] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
+    assert names[:12] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
                           "/omnid1/joint_states", "/omnid1/delta/wrench", "/omnid1/base/cmd_vel",
                           "/omnid1/odom", "/omnid1/delta/mode_request", "/omnid1/delta/snapshot",
-                          "/omnid1/delta/gains", "/omnid1/base/gains"]
-    assert names[11:22] == [n.replace("omnid1", "omnid2") for n in names[:11]]
-    assert names[22:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
+                          "/omnid1/delta/input", "/omnid1/delta/gains", "/omnid1/base/gains"]
+    assert names[12:24] == [n.replace("omnid1", "omnid2") for n in names[:12]]
+    assert names[24:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
     types = {t.name: t.msgtype for t in topics}
     assert types["/omnid2/delta/raw"] == "omnid/DeltaRawTelemetry"
     assert types["/omnid2/delta/gains"] == types["/omnid2/base/gains"] == "omnid/GainsRecord"

@@ -405,3 +405,19 @@ def test_float_refuses_a_payload_beyond_one_arms_capacity():
     f_manip = KIN.f_manip(KIN.evaluate(HOME))[2]
     assert capacity == pytest.approx(90.4 - f_manip, abs=0.5)     # (90 N - |f_manip|)
     assert 7.0 < capacity / G < 9.0
+
+
+def test_impedance_and_motion_are_refused_with_a_payload_on_the_wrist():
+    from omnid.control.motion import CartesianTrajectory
+    home = CFG.delta.home_position
+    traj = CartesianTrajectory([(0.0, home), (1.0, home + [0.0, 0.0, 0.03])])
+    for load, ok in (((0.0, 0.0, 50.0), False), ((0.0, 0.0, 10.0), True)):
+        ctl = ArmController(KIN)
+        ctl.step(measure(HOME, load))
+        for mode, kw in ((Mode.IMPEDANCE, {}), (Mode.MOTION, {"trajectory": traj})):
+            accepted, reason = ctl.request(mode, **kw)
+            assert accepted is ok, reason
+            if not ok:  # 50 N beyond the arm's own weight: it would sink 17 cm on 300 N/m
+                assert "carries 50.0 N beyond the arm's own weight" in reason
+                assert ctl.mode is Mode.BRAKE
+            ctl.request(Mode.BRAKE)

@@ -3,6 +3,7 @@ real-time team simulator they drive, without ROS."""
 import math
 import os
 
+import numpy as np
 import pytest
 
 from omnid.config import default_config_dir, load_payload, load_robot_config
@@ -50,8 +51,8 @@ def test_arm_driver_applies_requests_inside_the_tick_and_brakes_without_telemetr
     assert drv.last.requests == (("gravity_comp", True, ""),)
     refused = drv.request(Mode.MOTION)
     drv.command(tick(4, t))
-    accepted, reason = refused.wait(0.0)
-    assert not accepted and "no trajectory" in reason
+    accepted, reason = refused.wait(0.0)  # a third of the PVC assembly is on this wrist
+    assert not accepted and "carries 56.7 N beyond the arm's own weight" in reason
     # the wrist is where the kinematics put the gimbal centre: at home, 0.42 m up
     assert drv.last.wrist[2] == pytest.approx(0.42, abs=2e-3)
     drv.shut_down()
@@ -101,6 +102,42 @@ def test_base_driver_retunes_its_recentering_gains_inside_the_tick():
     assert not accepted and "unknown gain 'v_max'" in reason
 
 
+def test_arm_driver_takes_set_points_and_trajectories_inside_the_workspace():
+    ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control)
+    drv = ArmDriver(CFG, ctrl)
+    bare = build_team(CFG, None, PAPER)  # one Omnid, nothing on its wrist
+    bare.control_step()
+    t = bare.links[0].last_telemetry
+    early = drv.follow([(0.0, CFG.delta.home_position), (1.0, CFG.delta.home_position)])
+    drv.command(tick(1, t))
+    accepted, reason = early.wait(0.0)
+    assert not accepted and "no measurement yet" in reason  # nothing to start it from
+    home = [float(v) for v in CFG.delta.home_position]
+    far = drv.set_point([home[0] + 0.2, home[1], home[2]])  # 20 cm out: past the 15 cm sphere
+    near = drv.set_point([home[0] + 0.05, home[1], home[2]])
+    drv.command(tick(2, t))
+    accepted, reason = far.wait(0.0)
+    assert not accepted and "outside the 0.15 m workspace sphere" in reason
+    assert near.wait(0.0) == (True, "")
+    assert [k for k, _, _, _ in drv.last.inputs] == ["set_point", "set_point"]
+    r = drv.request(Mode.IMPEDANCE)  # takes the set point given before it
+    drv.command(tick(3, t))
+    assert r.wait(0.0) == (True, "")
+    np.testing.assert_allclose(ctrl.impedance.x_d, [home[0] + 0.05, home[1], home[2]])
+    up = [home[0], home[1], home[2] + 0.05]
+    go = drv.follow([(0.0, home), (2.0, up)])
+    motion = drv.request(Mode.MOTION)  # the same tick: the input is applied before the mode
+    drv.command(tick(4, t))
+    assert go.wait(0.0) == (True, "") and motion.wait(0.0) == (True, "")
+    t0 = drv.last.state.firmware_time  # the measurement the trajectory starts from
+    traj = ctrl.motion.trajectory
+    np.testing.assert_allclose(traj.evaluate(t0 + 2.0)[0], up, atol=1e-12)
+    out = drv.follow([(0.0, home), (1.0, [home[0], home[1], home[2] + 0.3])])
+    drv.command(tick(5, t))
+    accepted, reason = out.wait(0.0)
+    assert not accepted and "outside" in reason and ctrl.motion.trajectory is traj
+
+
 def test_arm_driver_times_stale_ticks_by_the_telemetry_age():
     ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
     drv = ArmDriver(CFG, ctrl)
@@ -144,6 +181,44 @@ def test_base_driver_limits_cmd_vel_and_stops_when_it_goes_stale():
     assert vx / vy == pytest.approx(0.75, rel=1e-6)  # the direction kept
     assert wz == pytest.approx(CFG.recenter.omega_max, rel=1e-6)
     assert drv.command(tick(2, tel, now=0.61)) == STOP and drv.last.reason == "no recent cmd_vel"
+
+
+def test_base_driver_follows_a_trajectory_from_when_it_takes_it():
+    from omnid.control.base_trajectory import BaseTrajectoryTracker, TrajectoryPoint
+    drv = BaseDriver(CFG.base, Recenterer(CFG.recenter), source="trajectory",
+                     tracker=BaseTrajectoryTracker(CFG.base_trajectory))
+    tel = base_telemetry()
+    assert drv.command(tick(1, tel, now=5.0)) == STOP and drv.last.reason == "no trajectory"
+    r = drv.follow([TrajectoryPoint(0.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0),
+                    TrajectoryPoint(2.0, 0.2, 0.0, 0.0, 0.1, 0.0, 0.0)])
+    drv.command(tick(2, tel, now=5.01))
+    assert r.wait(0.0) == (True, "")
+    assert drv.tracker.times == [5.01, 7.01]  # from the tick that took it
+    for k in range(3, 40):
+        cmd = drv.command(tick(k, tel, now=5.0 + 0.01 * (k - 1)))
+    assert drv.last.reason == "" and cmd.kind == int(BaseCommandKind.TWIST)
+    assert 0.1 < cmd.values[0] <= CFG.base_trajectory.v_max  # feed-forward plus the lag
+    bad = drv.follow([TrajectoryPoint(1.0, 0.0, 0.0, 0.0), TrajectoryPoint(0.5, 0.1, 0.0, 0.0)])
+    drv.command(tick(40, tel, now=5.4))
+    accepted, reason = bad.wait(0.0)
+    assert not accepted and reason.startswith("trajectory:")
+    assert drv.tracker.times == [5.01, 7.01]  # the old one kept
+
+
+def test_a_path_becomes_points_timed_from_its_stamp_with_central_differences():
+    from omnid.driver.base import path_points
+
+    def q(yaw):
+        return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+    pts = path_points([(0.0, 0.0, 0.0) + q(0.0), (1.0, 0.1, 0.0) + q(0.2),
+                       (2.0, 0.3, 0.1) + q(0.4)])
+    assert [p.t for p in pts] == [0.0, 1.0, 2.0]
+    assert pts[1].yaw == pytest.approx(0.2, abs=1e-12)
+    assert (pts[1].vx, pts[1].vy, pts[1].omega) == pytest.approx((0.15, 0.05, 0.2), abs=1e-12)
+    assert (pts[0].vx, pts[2].vx) == (0.0, 0.0)  # at rest at both ends
+    for bad in ([], [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]):
+        with pytest.raises(ValueError):
+            path_points(bad)
 
 
 def test_base_driver_odometry_from_the_counters():

@@ -17,10 +17,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import json
 
 from dynamic_reconfigure.client import Client
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, PointStamped, WrenchStamped
+from nav_msgs.msg import Path
 
 from omnid.config import default_config_dir, load_payload
-from omnid.msg import ControllerSnapshot, DeltaState, GainsRecord, TeamState
+from omnid.msg import ArmInputRecord, ControllerSnapshot, DeltaState, GainsRecord, TeamState
 from omnid.srv import SetMode, SimFault
 
 ROBOTS = ("omnid1", "omnid2", "omnid3")
@@ -184,7 +185,7 @@ class TeamSimTest(unittest.TestCase):
         self.assertEqual(r.mode, "float")
         r = set_mode("motion")
         self.assertFalse(r.accepted)
-        self.assertIn("no trajectory", r.reason)
+        self.assertIn("carries", r.reason)  # a third of the payload on the wrist
         self.assertEqual(r.mode, "float")
         r = set_mode("float")  # already floating: accepted, float start-up again from hold
         self.assertTrue(r.accepted, r.reason)
@@ -291,6 +292,51 @@ class TeamSimTest(unittest.TestCase):
         finally:
             base.close()
 
+
+    def test_9_set_points_and_trajectories_come_on_topics_and_a_loaded_arm_refuses_them(self):
+        inputs = []
+        sub = rospy.Subscriber("/omnid1/delta/input", ArmInputRecord, inputs.append)
+        pub_point = rospy.Publisher("/omnid1/delta/set_point", PointStamped, queue_size=10,
+                                    latch=True)
+        pub_path = rospy.Publisher("/omnid1/delta/trajectory", Path, queue_size=2, latch=True)
+        set_mode = rospy.ServiceProxy("/omnid1/set_mode", SetMode)
+        try:
+            x0 = list(self.w.last("omnid1").wrist)
+            far = PointStamped()
+            far.header.frame_id = "omnid1/delta_base"
+            far.point.x, far.point.y, far.point.z = x0[0] + 0.3, x0[1], x0[2]
+            pub_point.publish(far)
+            self.w.wait("the far set point answered", lambda: len(inputs) >= 1, 5.0)
+            self.assertFalse(inputs[0].accepted)
+            self.assertIn("outside the 0.15 m workspace sphere", inputs[0].reason)
+            near = PointStamped()
+            near.header.frame_id = "omnid1/delta_base"
+            near.point.x, near.point.y, near.point.z = x0[0], x0[1], x0[2] + 0.02
+            pub_point.publish(near)
+            path = Path()
+            path.header.frame_id = "omnid1/delta_base"
+            path.header.stamp = rospy.Time(100.0)
+            for dt, dx in ((0.0, 0.0), (1.5, 0.02)):
+                p = PoseStamped()
+                p.header.stamp = rospy.Time(100.0 + dt)
+                p.pose.position.x, p.pose.position.y, p.pose.position.z = x0[0] + dx, x0[1], x0[2]
+                path.poses.append(p)
+            pub_path.publish(path)
+            self.w.wait("the set point and the trajectory taken", lambda: len(inputs) >= 3, 5.0)
+        finally:
+            sub.unregister()
+            pub_point.unregister()
+            pub_path.unregister()
+        # two subscriptions: the two may reach the link thread in either order
+        got = {r.kind: r for r in inputs[1:3]}
+        self.assertTrue(got["set_point"].accepted and got["trajectory"].accepted)
+        self.assertEqual(json.loads(got["trajectory"].data_json)["waypoints"][1][0], 1.5)
+        # but this wrist carries a third of the payload: impedance and motion would let it sink
+        for mode in ("impedance", "motion"):
+            r = set_mode(mode)
+            self.assertFalse(r.accepted)
+            self.assertIn("beyond the arm's own weight", r.reason)
+            self.assertEqual(r.mode, "float")
 
 if __name__ == "__main__":
     rospy.init_node("test_team_sim", anonymous=True)

@@ -57,7 +57,8 @@ def launch_robot(args, timeout=60):
     (["mode:=fly"], "parameter ~mode: expected one of brake, hold, gravity_comp", 1),
     (["payload:=payloads/no_such.yaml"], "parameter ~payload:", 1),
     (["payload:=payloads/pvc_pipes.yaml", "grasp:=3"], "parameter ~grasp: expected < 3", 1),
-    (["base_source:=joystick"], "parameter ~source: expected one of recenter, cmd_vel, stop", 1),
+    (["base_source:=joystick"],
+     "parameter ~source: expected one of recenter, cmd_vel, trajectory, stop", 1),
     (["kp_xy:=20.0"], "parameter ~recenter/kp_xy: 20.0 1/s is outside its tunable range 0.1..10",
      1),
 ])

@@ -443,6 +443,19 @@ class BagRecorder:
         of snapshot() is this record's failure, counted like any other."""
         self._controller_snapshot(t, robot, controller, lambda: obj.snapshot(), tick)
 
+    def arm_input(self, t: float, robot: str, tick: int, kind: str, data: Dict[str, Any],
+                  accepted: bool, reason: str) -> None:
+        """omnid/ArmInputRecord on delta/input: a set point or trajectory (omnid.driver.arm.Input)
+        applied before control tick ``tick``, its data as JSON."""
+        def build(seq: int, ns: int) -> Any:
+            if kind not in ("set_point", "trajectory"):
+                raise BagRecordError("kind: expected set_point or trajectory, got %r" % (kind,))
+            return self._types["omnid/msg/ArmInputRecord"](
+                header=self._header(seq, ns, ""), tick=_uint(tick, 32, "tick"), kind=kind,
+                data_json=json.dumps(data, sort_keys=True), accepted=_flag(accepted, "accepted"),
+                reason=_text(reason, "reason"))
+        self._record(self._robot_topic(robot, T.DELTA_INPUT), t, build)
+
     def gains_record(self, t: float, robot: str, controller: str, tick: int,
                      changes: Dict[str, float], accepted: bool, reason: str,
                      gains: Dict[str, float]) -> None:

@@ -28,6 +28,7 @@ BASE_CMD_VEL = "base/cmd_vel"
 ODOM = "odom"
 MODE_REQUEST = "delta/mode_request"
 SNAPSHOT = "delta/snapshot"
+DELTA_INPUT = "delta/input"
 DELTA_GAINS = "delta/gains"
 BASE_GAINS = "base/gains"
 DELTA_STATE = "delta/state"
@@ -52,6 +53,9 @@ ROBOT_TOPICS = (
     (SNAPSHOT, "omnid/ControllerSnapshot",
      "a controller's state (arm or recenter) as JSON, taken before control tick `tick`: restored "
      "into a fresh controller it replays the bag from there"),
+    (DELTA_INPUT, "omnid/ArmInputRecord",
+     "an impedance set point or motion trajectory, the tick it was applied before, accepted or "
+     "why not"),
     (DELTA_GAINS, "omnid/GainsRecord",
      "a retune of the arm's gains (dynamic_reconfigure): the tick it was applied before, the "
      "changes, accepted or why not, the gains in force after it"),

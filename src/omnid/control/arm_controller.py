@@ -95,6 +95,7 @@ class ArmControlConfig:
     share_hold_below: float = 1e-3
     stale_brake_after: float = 0.5
     release_ticks: int = 20
+    task_max_load: float = 15.0
     impedance: ImpedanceConfig = ImpedanceConfig()
     motion: MotionConfig = MotionConfig()
 
@@ -104,7 +105,7 @@ class ArmControlConfig:
             if not (math.isfinite(v) and v >= 0):
                 raise ControlError("control.%s: expected a non-negative number, got %r" % (name, v))
         for name in ("mass_tolerance", "velocity_filter", "approx_spring", "approx_epsilon",
-                     "stale_brake_after"):
+                     "stale_brake_after", "task_max_load"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ControlError("control.%s: expected a positive number, got %r" % (name, v))
@@ -157,6 +158,7 @@ class ArmController:
         self._previous_torques = None  # type: Optional[Vec3]
         self._stale_since = None  # type: Optional[float]
         self._snapshot = None  # type: Optional[ArmSnapshot]
+        self._spring_torques = None  # type: Optional[list]  # the last fresh measurement's (Nm)
         # start-up results
         self.f_res = ZERO              # gravity_comp residual
         self.weight = 0.0              # float: the payload weight from the start-up (N)
@@ -187,6 +189,17 @@ class ArmController:
             return False, "refused float: no payload file"
         if mode is Mode.FLOAT and not 0 <= self.grasp_index < len(self.payload.grasps):
             return False, "refused float: grasp %d not in the payload file" % self.grasp_index
+        if mode in (Mode.IMPEDANCE, Mode.MOTION) and self._spring_torques is not None:
+            # impedance and motion support the arm's own weight, not a payload's: entered with
+            # one on the wrist they would let it sink by its weight over the spring
+            load = _add(snap.wrist_force(self._spring_torques),
+                        _scale(self.kin.f_manip(snap), -1.0))
+            size = math.sqrt(sum(v * v for v in load))
+            if size > self.config.task_max_load:
+                return False, ("refused %s: the wrist carries %.1f N beyond the arm's own weight "
+                               "(at most %.0f N: control.task_max_load); %s does not support a "
+                               "payload: use float or approx_float" % (
+                                   mode.value, size, self.config.task_max_load, mode.value))
         if mode is Mode.MOTION:
             if trajectory is None:
                 return False, "refused motion: no trajectory"
@@ -271,6 +284,7 @@ class ArmController:
             self._snapshot = None
             return self._safe(Mode.BRAKE, "kinematics: %s" % e)
         self._snapshot = snap
+        self._spring_torques = tq
         self._update_velocity(m.t, snap.x)
         if self._releasing:
             if not m.firmware_braked:
@@ -462,7 +476,7 @@ class ArmController:
     _STATE_KEYS = ("mode", "reason", "warning", "running", "pending", "releasing", "last_t",
                    "last_x", "xdot", "previous_torques", "stale_since", "theta", "f_res",
                    "weight", "f_const", "f_pay_prime", "z0", "last_share", "startup",
-                   "impedance", "motion", "counter", "gains")
+                   "impedance", "motion", "counter", "gains", "spring_torques")
     _COUNTS = ("ticks", "other_scaled", "support_scaled", "nonfinite")
 
     def snapshot(self) -> dict:
@@ -498,6 +512,7 @@ class ArmController:
             "motion": self.motion.snapshot(),
             "counter": self.counter.as_dict(),
             "gains": self.gains(),
+            "spring_torques": snapshot_vector(self._spring_torques),
         }
 
     def restore(self, state: dict) -> None:
@@ -522,6 +537,7 @@ class ArmController:
         f_pay_prime = r.vector("f_pay_prime")
         weight, z0 = r.number("weight"), r.number("z0")
         last_share = r.vector("last_share", optional=True)
+        spring_torques = r.vector("spring_torques", optional=True)
         snap = None
         if theta is not None:
             try:
@@ -558,3 +574,4 @@ class ArmController:
         self.f_res, self.f_const, self.f_pay_prime = f_res, f_const, f_pay_prime  # type: ignore
         self.weight, self.z0 = weight, z0  # type: ignore[assignment]
         self._last_share = last_share  # type: ignore[assignment]
+        self._spring_torques = None if spring_torques is None else list(spring_torques)

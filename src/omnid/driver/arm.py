@@ -16,16 +16,19 @@ Stale ticks (no fresh telemetry) feed the last telemetry with ``fresh`` False an
 clock advanced by the telemetry's age, so the controller's stale-brake timer runs.
 """
 import collections
+import math
 import threading
 from dataclasses import dataclass
-from typing import Callable, Deque, Dict, List, Optional, Tuple
+from typing import Callable, Deque, Dict, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig
 from omnid.control.arm import ArmKinematics, ArmKinematicsError
 from omnid.control.arm_controller import ArmController, Mode
+from omnid.control.motion import CartesianTrajectory
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
 from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
                                  DeltaState, DeltaStatus, DeltaTelemetry)
+from omnid.errors import OmnidError
 from omnid.link.poller import LinkState, TickInput
 
 _MODES = {ArmMode.TORQUE: int(DeltaMode.TORQUE), ArmMode.HOLD: int(DeltaMode.HOLD),
@@ -35,15 +38,21 @@ _RELEASE = int(CommandFlags.RELEASE_BRAKES)
 BRAKE = DeltaCommand(int(DeltaMode.BRAKE))
 Retune = Tuple[Dict[str, float], bool, str, Dict[str, float]]
 """A retune as applied: (changes, accepted, reason, the gains in force after it)."""
+Input = Tuple[str, dict, bool, str]
+"""A set point or trajectory as applied: (kind, data, accepted, reason)."""
 
 
 class ModeRequest:
-    """A request waiting for the link thread (a mode, or with ``changes`` a retune of the gains);
-    ``wait`` returns (accepted, reason)."""
+    """A request waiting for the link thread: a mode; with ``changes`` a retune of the gains;
+    with ``kind`` an input ('set_point' or 'trajectory', its ``data``).  ``wait`` returns
+    (accepted, reason)."""
 
-    def __init__(self, mode: Optional[Mode], changes: Optional[Dict[str, float]] = None) -> None:
+    def __init__(self, mode: Optional[Mode], changes: Optional[Dict[str, float]] = None,
+                 kind: str = "", data: Optional[dict] = None) -> None:
         self.mode = mode
         self.changes = changes
+        self.kind = kind
+        self.data = data
         self.result = None  # type: Optional[Tuple[bool, str]]
         self._done = threading.Event()
 
@@ -89,6 +98,7 @@ class ArmTick:
     terms: Tuple[Tuple[float, float, float], ...] = ()  # the step's f_com terms (TERMS order)
     share_condition: float = float("nan")
     telemetry_age: Optional[float] = None  # s, the age of the telemetry the tick used
+    inputs: Tuple[Input, ...] = ()  # set points and trajectories applied before the modes
 
 
 class ArmDriver:
@@ -112,6 +122,9 @@ class ArmDriver:
         self._shutdown = False
         self.snapshot_every = int(snapshot_every)
         self._next_snapshot = None  # type: Optional[int]
+        self._set_point = None  # type: Optional[Tuple[float, float, float]]
+        self._trajectory = None  # type: Optional[CartesianTrajectory]
+        self._last_t = None  # type: Optional[float]  # the last measurement's time (s)
 
     def request(self, mode: Mode) -> ModeRequest:
         """Queue a mode request for the next tick (any thread)."""
@@ -128,31 +141,99 @@ class ArmDriver:
             self._requests.append(r)
         return r
 
+    def set_point(self, point: Sequence[float]) -> ModeRequest:
+        """Queue an impedance set point (m, delta_base) for the next tick (any thread): taken at
+        once in impedance mode, and by the next request for it."""
+        r = ModeRequest(None, kind="set_point", data={"point": [float(v) for v in point]})
+        with self._lock:
+            self._requests.append(r)
+        return r
+
+    def follow(self, waypoints: Sequence[Tuple[float, Sequence[float]]],
+               shape: str = "minimum_jerk") -> ModeRequest:
+        """Queue a trajectory for motion mode: waypoints (s from now, m in delta_base), started
+        at the time of the last measurement when the next tick applies it; taken at once in
+        motion mode, and by the next request for it."""
+        data = {"waypoints": [[float(t), [float(v) for v in x]] for t, x in waypoints],
+                "shape": str(shape)}
+        r = ModeRequest(None, kind="trajectory", data=data)
+        with self._lock:
+            self._requests.append(r)
+        return r
+
+    def _within(self, x: Sequence[float]) -> bool:
+        radius = self.cfg.delta.workspace_radius
+        return sum((a - b) ** 2 for a, b in zip(x, self.home)) <= radius * radius
+
+    def _apply_input(self, kind: str, data: dict) -> Tuple[bool, str]:
+        """A set point or trajectory: checked (inside the workspace sphere, a trajectory
+        CartesianTrajectory accepts), kept for the next request, taken now in its mode."""
+        c = self.controller
+        radius = self.cfg.delta.workspace_radius
+        if kind == "set_point":
+            p = tuple(data["point"])
+            if len(p) != 3 or not all(map(math.isfinite, p)):
+                return False, "set point: expected 3 finite numbers (m), got %r" % (p,)
+            if not self._within(p):
+                return False, ("set point %s is outside the %.2f m workspace sphere"
+                               % (_mm(p), radius))
+            self._set_point = p  # type: ignore[assignment]
+            if c.mode is Mode.IMPEDANCE:
+                c.impedance.set_point(p)
+            return True, ""
+        if self._last_t is None:
+            return False, "trajectory: no measurement yet to start it from"
+        try:
+            waypoints = [(self._last_t + t, x) for t, x in data["waypoints"]]
+            if any(t < self._last_t for t, _ in waypoints):
+                return False, "trajectory: a waypoint's time is before now"
+            outside = [x for _, x in waypoints if not self._within(x)]
+            if outside:
+                return False, ("trajectory: waypoint %s is outside the %.2f m workspace sphere"
+                               % (_mm(outside[0]), radius))
+            trajectory = CartesianTrajectory(waypoints, data["shape"])
+        except (OmnidError, TypeError, ValueError) as e:
+            return False, "trajectory: %s" % e
+        self._trajectory = trajectory
+        if c.mode is Mode.MOTION:
+            c.motion.set_trajectory(trajectory)
+        return True, ""
+
     def shut_down(self) -> None:
         """From now on every tick brakes (the node is stopping): the load stays on the springs."""
         self._shutdown = True
 
-    def _apply_requests(self) -> Tuple[List[Tuple[str, bool, str]],
+    def _apply_requests(self) -> Tuple[List[Input], List[Tuple[str, bool, str]],
                                        List[Retune]]:
         with self._lock:
             if not self._requests:
-                return [], []
+                return [], [], []
             pending, self._requests = list(self._requests), collections.deque()
-        modes, retunes = [], []
-        # the mode requests first, then the retunes (each in the order made): the order a replay
-        # applies a tick's records in, whatever the threads' interleaving was
+        inputs, modes, retunes = [], [], []
+        # the inputs first, then the mode requests, then the retunes (each in the order made):
+        # the order a replay applies a tick's records in, whatever the threads' interleaving was
+        for r in pending:
+            if r.kind:
+                accepted, reason = self._apply_input(r.kind, r.data)  # type: ignore[arg-type]
+                inputs.append((r.kind, r.data, accepted, reason))
+                r.resolve(accepted, reason)
         for r in pending:
             if r.mode is not None:
-                accepted, reason = self.controller.request(r.mode)
+                if r.mode is Mode.MOTION:
+                    accepted, reason = self.controller.request(r.mode, trajectory=self._trajectory)
+                elif r.mode is Mode.IMPEDANCE:
+                    accepted, reason = self.controller.request(r.mode, set_point=self._set_point)
+                else:
+                    accepted, reason = self.controller.request(r.mode)
                 modes.append((r.mode.value, accepted, reason))
                 r.resolve(accepted, reason)
         for r in pending:
-            if r.mode is None:
+            if r.mode is None and not r.kind:
                 accepted, reason = self.controller.retune(r.changes)
                 retunes.append((dict(r.changes), accepted, reason,  # type: ignore[arg-type]
                                 self.controller.gains()))
                 r.resolve(accepted, reason)
-        return modes, retunes
+        return inputs, modes, retunes
 
     def measurement(self, inp: TickInput, state: DeltaState) -> ArmMeasurement:
         t = state.firmware_time
@@ -170,7 +251,7 @@ class ArmDriver:
                 self._next_snapshot is None or inp.tick >= self._next_snapshot):
             snapshot = self.controller.snapshot()
             self._next_snapshot = inp.tick + self.snapshot_every
-        modes, retunes = self._apply_requests()
+        inputs, modes, retunes = self._apply_requests()
         requests = tuple(modes)
         state = None
         wrist = None
@@ -181,7 +262,9 @@ class ArmDriver:
                 self.controller.request(Mode.BRAKE)
         else:
             state = telemetry.to_state(self.calibration)
-            cmd = self.controller.step(self.measurement(inp, state))
+            m = self.measurement(inp, state)
+            self._last_t = m.t
+            cmd = self.controller.step(m)
             try:
                 wrist = tuple(self.kin.evaluate(state.proximal_angles.tolist()).x)
             except ArmKinematicsError:
@@ -190,11 +273,15 @@ class ArmDriver:
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
                          wrist, c.mode.value, c.reason, getattr(c, "warning", ""),  # type: ignore
                          tuple(retunes), snapshot, c.terms, c.share_condition,
-                         inp.telemetry_age)
+                         inp.telemetry_age, tuple(inputs))
         self.last = record
         if self.on_tick is not None:
             self.on_tick(record)
         return to_delta_command(cmd)
+
+
+def _mm(x: Sequence[float]) -> str:
+    return "(%s) mm" % ", ".join("%.0f" % (1e3 * v) for v in x)
 
 
 def to_delta_command(cmd: ArmCommand) -> DeltaCommand:

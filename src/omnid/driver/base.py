@@ -10,24 +10,30 @@ one source at a time (``source``):
   younger than ``max_age`` s; otherwise stop (and the recenterer resets);
 - ``cmd_vel``: the last ``set_cmd_vel`` twist while younger than ``max_age`` s, limited to the
   recenter config's v_max / omega_max (a stale or missing cmd_vel stops the base);
+- ``trajectory``: the BaseTrajectoryTracker on the odometry pose, following the last trajectory
+  given with ``follow(points)`` (odom; times from when the next tick takes it), with its own
+  speed and acceleration limits; none yet: stop;
 - ``stop``.
 A link that is not OK, or a driver shutting down, commands stop.  Times are the link's monotonic
 clock (s).  ``last`` holds the latest BaseTick for the node to publish.
 """
+import dataclasses
 import math
 import threading
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from omnid.control.base_trajectory import BaseTrajectoryTracker, TrajectoryPoint
 from omnid.control.recenter import Recenterer
 from omnid.driver.arm import ModeRequest, Retune
+from omnid.errors import OmnidError
 from omnid.link.messages import BaseCommand, BaseCommandKind, BaseTelemetry
 from omnid.link.poller import LinkState, TickInput
 from omnid.model import mecanum
-from omnid.model.mecanum import MecanumGeometry, Pose2D
+from omnid.model.mecanum import MecanumGeometry, Pose2D, wrap_angle
 
 STOP = BaseCommand(int(BaseCommandKind.STOP))
-SOURCES = ("recenter", "cmd_vel", "stop")
+SOURCES = ("recenter", "cmd_vel", "trajectory", "stop")
 
 
 class Odometry:
@@ -71,7 +77,8 @@ class BaseDriver:
     omega_max also bound cmd_vel); source: one of SOURCES; max_age (s)."""
 
     def __init__(self, geometry: MecanumGeometry, recenter: Recenterer, source: str = "recenter",
-                 max_age: float = 0.1, cmd_vel_max_age: float = 0.5) -> None:
+                 max_age: float = 0.1, cmd_vel_max_age: float = 0.5,
+                 tracker: Optional[BaseTrajectoryTracker] = None) -> None:
         if source not in SOURCES:
             raise ValueError("source: expected one of %s, got %r" % (", ".join(SOURCES), source))
         self.odometry = Odometry(geometry)
@@ -84,6 +91,29 @@ class BaseDriver:
         self._cmd_vel = None  # type: Optional[Tuple[float, float, float, float]]
         self._shutdown = False
         self._retunes = []  # type: List[ModeRequest]
+        self.tracker = tracker if tracker is not None else BaseTrajectoryTracker()
+        self._trajectories = []  # type: List[ModeRequest]
+
+    def follow(self, points: Sequence[TrajectoryPoint]) -> ModeRequest:
+        """Queue a trajectory (odom; each point's t in s from when the next tick takes it) for
+        the ``trajectory`` source; its ``wait`` gives (accepted, reason)."""
+        r = ModeRequest(None, kind="trajectory", data={"points": list(points)})
+        with self._lock:
+            self._trajectories.append(r)
+        return r
+
+    def _apply_trajectories(self, now: float) -> None:
+        with self._lock:
+            if not self._trajectories:
+                return
+            pending, self._trajectories = self._trajectories, []
+        for r in pending:
+            try:
+                self.tracker.set_trajectory([dataclasses.replace(p, t=now + p.t)
+                                             for p in r.data["points"]])  # type: ignore[index]
+                r.resolve(True, "")
+            except OmnidError as e:
+                r.resolve(False, "trajectory: %s" % e)
 
     def retune(self, changes: Dict[str, float]) -> ModeRequest:
         """Queue a retune of the recentering gains for the next tick (any thread); its ``wait``
@@ -143,11 +173,18 @@ class BaseDriver:
             if not all(map(math.isfinite, (vx, vy, wz))):
                 return (0.0, 0.0, 0.0), "non-finite cmd_vel"
             return (vx, vy, wz), ""
+        if self.source == "trajectory":
+            if not self.tracker.trajectory:
+                self.tracker.reset()
+                return (0.0, 0.0, 0.0), "no trajectory"
+            tw = self.tracker.step(now, self.odometry.pose)
+            return (tw.v_x, tw.v_y, tw.omega_z), ""
         return (0.0, 0.0, 0.0), "source is stop"
 
     def command(self, inp: TickInput) -> BaseCommand:
         """The DevicePoller's command function (see the module docstring)."""
         retunes = self._apply_retunes()
+        self._apply_trajectories(inp.now)
         if inp.fresh and inp.telemetry is not None:
             self.odometry.update(inp.telemetry)
         if self._shutdown:
@@ -161,6 +198,30 @@ class BaseDriver:
         if reason:
             return STOP
         return BaseCommand.twist(*twist)
+
+
+def path_points(samples: Sequence[Tuple[float, float, float, float, float, float, float]]
+                ) -> List[TrajectoryPoint]:
+    """A path's poses (t s from its stamp, x, y m, orientation quaternion x, y, z, w; odom) as
+    trajectory points: yaw from the quaternion, feed-forward velocities the central differences
+    (zero at both ends, at rest there).  ValueError on an empty path or a zero quaternion."""
+    raw = []
+    for t, x, y, qx, qy, qz, qw in samples:
+        if qx * qx + qy * qy + qz * qz + qw * qw < 1e-12:
+            raise ValueError("pose at t = %g s: a zero quaternion" % t)
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        raw.append((float(t), float(x), float(y), yaw))
+    if not raw:
+        raise ValueError("an empty path")
+    out = []
+    for k, (t, x, y, yaw) in enumerate(raw):
+        v = (0.0, 0.0, 0.0)
+        if 0 < k < len(raw) - 1 and raw[k + 1][0] > raw[k - 1][0]:
+            a, b = raw[k - 1], raw[k + 1]
+            dt = b[0] - a[0]
+            v = ((b[1] - a[1]) / dt, (b[2] - a[2]) / dt, wrap_angle(b[3] - a[3]) / dt)
+        out.append(TrajectoryPoint(t, x, y, yaw, *v))
+    return out
 
 
 def wrist_offset(wrist: Sequence[float], home: Sequence[float]) -> Tuple[float, float]:

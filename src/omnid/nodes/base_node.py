@@ -3,9 +3,12 @@
 The link thread polls the base at ``~rate`` Hz and runs omnid.driver.base.BaseDriver inside the
 tick: wheel odometry from the encoder counters, then the twist: recentering under the wrist
 (from the Delta node's ``delta/state``: the wrist offset, the gimbal yaw, whether the arm is
-compliant), or ``cmd_vel`` (geometry_msgs/Twist, limited to the recentering limits), or stop
-(``~source``: recenter, cmd_vel, stop).  A stale Delta state, a stale cmd_vel or a link that is
-not OK stops the base.
+compliant), or ``cmd_vel`` (geometry_msgs/Twist, limited to the recentering limits), or a
+trajectory (``base/trajectory``, nav_msgs/Path in <robot>/odom: each pose's stamp minus the
+path's is its time from when the next tick takes it; the feed-forward velocities are the
+poses' central differences; tracked on the odometry with config/omnid.yaml's base_trajectory
+gains and limits), or stop (``~source``: recenter, cmd_vel, trajectory, stop).  A stale Delta
+state, a stale cmd_vel or a link that is not OK stops the base.
 
 Parameters (private): the robot tree (validated; the recenter section gives the PD gains and the
 limits), ``~robot``, ``~port``, ``~source``, ``~rate`` (Hz, 100).
@@ -27,11 +30,14 @@ import tf2_ros
 import yaml
 from geometry_msgs.msg import TransformStamped, Twist
 from nav_msgs.msg import Odometry as OdometryMsg
+from nav_msgs.msg import Path
 
 from omnid.cfg import BaseGainsConfig
+from omnid.control.base_trajectory import BaseTrajectoryTracker
 from omnid.control.gains import BASE_GAINS
 from omnid.control.recenter import Recenterer
-from omnid.driver.base import SOURCES, BaseDriver, BaseTick
+from omnid.driver.base import SOURCES, BaseDriver, BaseTick, path_points
+from omnid.errors import OmnidError
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
@@ -55,7 +61,8 @@ class BaseNode:
                           "a rate in Hz within 10..1000")
         self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
                                  "a SCHED_FIFO priority 1..99, or 0 for none")
-        self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source)
+        self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source,
+                                 tracker=BaseTrajectoryTracker(self.cfg.base_trajectory))
         link = SerialLink(LinkConfig(port=self.port, address=0x20, kind=DeviceKind.BASE))
         self.poller = DevicePoller(link, BASE, self.driver.command,
                                    PollerConfig(rate_hz=float(self.rate)))
@@ -75,6 +82,7 @@ class BaseNode:
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
         rospy.Subscriber("delta/state", DeltaState, self._delta_state, queue_size=1)
         rospy.Subscriber("cmd_vel", Twist, self._cmd_vel, queue_size=1)
+        rospy.Subscriber("base/trajectory", Path, self._trajectory, queue_size=2)
         self.gains = gains_server(BaseGainsConfig, BASE_GAINS, self.driver.recenter.gains,
                                   self.driver.retune, "recenter")
 
@@ -96,6 +104,22 @@ class BaseNode:
 
     def _cmd_vel(self, msg: Twist) -> None:
         self.driver.set_cmd_vel(time.monotonic(), msg.linear.x, msg.linear.y, msg.angular.z)
+
+    def _trajectory(self, msg: Path) -> None:
+        if msg.header.frame_id not in ("", self.odom_frame):
+            rospy.logwarn("%s: base trajectory in frame %r ignored: expected %s", self.robot,
+                          msg.header.frame_id, self.odom_frame)
+            return
+        t0 = msg.header.stamp
+        try:
+            points = path_points([((p.header.stamp - t0).to_sec(), p.pose.position.x,
+                                   p.pose.position.y, p.pose.orientation.x, p.pose.orientation.y,
+                                   p.pose.orientation.z, p.pose.orientation.w)
+                                  for p in msg.poses])
+        except (OmnidError, ValueError) as e:
+            rospy.logwarn("%s: base trajectory refused: %s", self.robot, e)
+            return
+        self.driver.follow(points)
 
     def _publish(self, r: BaseTick) -> None:
         stamp = rospy.Time.now()

@@ -23,7 +23,12 @@ with telemetry and then every second), ``delta/gains`` (omnid/GainsRecord: each 
 tick it was applied before),
 ``delta/markers`` (visualization_msgs/MarkerArray, 10 Hz: the links, the gimbal, the wrist force,
 the workspace sphere), ``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode``
-(omnid/SetMode).  dynamic_reconfigure server ``~gains`` (cfg/DeltaGains.cfg): wrist damping,
+(omnid/SetMode).  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
+the impedance mode's set point) and ``delta/trajectory`` (nav_msgs/Path, <robot>/delta_base: the
+motion mode's waypoints, each pose's stamp minus the path's the waypoint's time from when the
+next tick takes it; orientations ignored); each is checked against the workspace sphere, taken
+at once in its mode and by the next set_mode for it, and recorded on ``delta/input``
+(omnid/ArmInputRecord).  dynamic_reconfigure server ``~gains`` (cfg/DeltaGains.cfg): wrist damping,
 boundary stiffness, approximate-float c and epsilon, within the bounded ranges of
 omnid.control.gains; each change is applied in the link thread before the next tick.
 On shutdown the arm brakes (the springs keep the load) before the port closes.
@@ -37,7 +42,8 @@ import sys
 import rospy
 import tf2_ros
 import yaml
-from geometry_msgs.msg import Point, TransformStamped, WrenchStamped
+from geometry_msgs.msg import Point, PointStamped, TransformStamped, WrenchStamped
+from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -52,8 +58,8 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.model.delta import link_segments
-from omnid.msg import (ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry, DeltaState,
-                       GainsRecord, LinkRecord, ModeRequestRecord)
+from omnid.msg import (ArmInputRecord, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
+                       DeltaState, GainsRecord, LinkRecord, ModeRequestRecord)
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 fatal, gains_server, level_for, param, publish_config,
                                 publish_diagnostics, publish_retunes, robot_config,
@@ -122,6 +128,7 @@ class DeltaNode:
                                            queue_size=10)
         self.pub_snapshot = rospy.Publisher("delta/snapshot", ControllerSnapshot, queue_size=10)
         self.pub_gains = rospy.Publisher("delta/gains", GainsRecord, queue_size=10)
+        self.pub_input = rospy.Publisher("delta/input", ArmInputRecord, queue_size=10)
         self.pub_markers = rospy.Publisher("delta/markers", MarkerArray, queue_size=2)
         self.pub_diag = diagnostics_publisher()
         self.frame_platform, self.frame_wrist = frame("platform"), frame("gimbal")
@@ -136,6 +143,8 @@ class DeltaNode:
                         "grasp": self.grasp, "mode": self.mode, "rate": self.rate,
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
         rospy.Service("set_mode", SetMode, self._set_mode)
+        rospy.Subscriber("delta/set_point", PointStamped, self._set_point, queue_size=10)
+        rospy.Subscriber("delta/trajectory", Path, self._trajectory, queue_size=2)
         self.gains = gains_server(DeltaGainsConfig, ARM_GAINS, self.controller.gains,
                                   self.driver.retune, "control")
 
@@ -158,8 +167,34 @@ class DeltaNode:
         accepted, reason = self.driver.request(mode).wait(1.0)
         return SetModeResponse(accepted, reason, self.controller.mode.value)
 
+    def _frame_ok(self, frame: str, what: str) -> bool:
+        if frame in ("", self.frame_delta):
+            return True
+        rospy.logwarn("%s: %s in frame %r ignored: expected %s", self.robot, what, frame,
+                      self.frame_delta)
+        return False
+
+    def _set_point(self, msg: PointStamped) -> None:
+        if self._frame_ok(msg.header.frame_id, "set point"):
+            self.driver.set_point((msg.point.x, msg.point.y, msg.point.z))
+
+    def _trajectory(self, msg: Path) -> None:
+        if not self._frame_ok(msg.header.frame_id, "trajectory"):
+            return
+        t0 = msg.header.stamp
+        self.driver.follow([((p.header.stamp - t0).to_sec(),
+                             (p.pose.position.x, p.pose.position.y, p.pose.position.z))
+                            for p in msg.poses])
+
     def _publish(self, r: ArmTick, report) -> None:
         stamp = rospy.Time.now()
+        for kind, data, accepted, reason in r.inputs:
+            rec = ArmInputRecord(tick=r.tick, kind=kind, accepted=accepted, reason=reason,
+                                 data_json=json.dumps(data, sort_keys=True))
+            rec.header.stamp = stamp
+            self.pub_input.publish(rec)
+            if not accepted:
+                rospy.logwarn("%s: %s refused: %s", self.robot, kind, reason)
         if r.snapshot is not None:
             snap = ControllerSnapshot(controller="arm", tick=r.tick,
                                       state_json=json.dumps(r.snapshot, sort_keys=True))
