@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import json
 
 from dynamic_reconfigure.client import Client
-from geometry_msgs.msg import PoseStamped, PointStamped, WrenchStamped
+from geometry_msgs.msg import PoseArray, PoseStamped, PointStamped, WrenchStamped
 from nav_msgs.msg import Path
 
 from omnid.config import default_config_dir, load_payload
@@ -166,6 +166,15 @@ class TeamSimTest(unittest.TestCase):
         self.assertEqual((snaps[1].controller, state["controller"], state["mode"]),
                          ("arm", "arm", "float"))
         self.assertAlmostEqual(state["gains"]["boundary_stiffness"], 1000.0)
+
+    def test_2d_the_simulator_publishes_the_bases_true_poses(self):
+        truth = self.w.collect("/sim/robots", PoseArray, lambda got: len(got) >= 1, 5.0)[0]
+        self.assertEqual(len(truth.poses), 3)
+        for r, pose in zip(ROBOTS, truth.poses):
+            # the odometry under world -> odom agrees with the truth up to the wheels' slip
+            t = self.tf.lookup_transform("world", "%s/base_link" % r, rospy.Time(0),
+                                         rospy.Duration(5.0)).transform.translation
+            self.assertLess(math.dist((t.x, t.y), (pose.position.x, pose.position.y)), 0.02, r)
 
     def test_3_float_holds_the_payload_still(self):
         start = time.monotonic()

@@ -8,7 +8,8 @@ waits for its port).  The controllers run in the drivers, never here.
 
 Publishes ground truth: ``/payload/truth`` (geometry_msgs/PoseStamped, ``world``, 50 Hz, stamped
 with the simulated instant of the pose: the node's start time plus the simulated time),
-``/sim/support`` (std_msgs/Float64MultiArray: each robot's vertical force on the payload, N),
+``/sim/robots`` (geometry_msgs/PoseArray, world, stamped as the payload's: each robot's true
+base_link pose, in the robots' order), ``/sim/support`` (std_msgs/Float64MultiArray: each robot's vertical force on the payload, N),
 ``/human/applied`` (geometry_msgs/WrenchStamped, what the humans apply, world), and the TF
 ``world -> <robot>/odom`` (each robot's odom where it started, latched static).  Takes
 ``/human/wrench`` (geometry_msgs/WrenchStamped, world, at the payload's COM, held for
@@ -22,7 +23,7 @@ import sys
 
 import rospy
 import tf2_ros
-from geometry_msgs.msg import PoseStamped, TransformStamped, WrenchStamped
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped, WrenchStamped
 from std_msgs.msg import Float64MultiArray
 
 from omnid.bag.topics import robot_names
@@ -61,6 +62,7 @@ class SimNode:
         self.team = RealTimeTeam(sim, self.link_dir, self.names)
         self.pushed = False
         self.pub_truth = rospy.Publisher("/payload/truth", PoseStamped, queue_size=10)
+        self.pub_bases = rospy.Publisher("/sim/robots", PoseArray, queue_size=10)
         self.pub_support = rospy.Publisher("/sim/support", Float64MultiArray, queue_size=10)
         self.pub_human = rospy.Publisher("/human/applied", WrenchStamped, queue_size=10)
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
@@ -122,6 +124,14 @@ class SimNode:
         (p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
          p.pose.orientation.w) = _quaternion(truth["R"])
         self.pub_truth.publish(p)
+        bases = PoseArray()  # each robot's base_link, true, in world (the names' order)
+        bases.header = p.header
+        for x, y, yaw in truth["bases"]:
+            b = Pose()
+            b.position.x, b.position.y = x, y
+            b.orientation.z, b.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+            bases.poses.append(b)
+        self.pub_bases.publish(bases)
         self.pub_support.publish(Float64MultiArray(data=list(truth["support"])))
         w = WrenchStamped()
         w.header.stamp, w.header.frame_id = stamp, "world"
