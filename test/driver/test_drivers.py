@@ -221,6 +221,21 @@ def test_a_path_becomes_points_timed_from_its_stamp_with_central_differences():
             path_points(bad)
 
 
+def test_a_tripped_base_watchdog_is_cleared_by_the_next_twist_and_counted():
+    from omnid.link.messages import BaseStatus, CommandFlags
+    drv = BaseDriver(CFG.base, Recenterer(CFG.recenter), source="cmd_vel")
+    drv.set_cmd_vel(1.0, 0.1, 0.0, 0.0)
+    assert drv.command(tick(1, base_telemetry(), now=1.0)).flags == 0
+    tripped = BaseTelemetry((0, 0, 0, 0), (0.0,) * 4,
+                            int(BaseStatus.WATCHDOG | BaseStatus.STOPPED), 0, 0)
+    cmd = drv.command(tick(2, tripped, now=1.01))
+    assert cmd.kind == int(BaseCommandKind.TWIST)
+    assert cmd.flags == int(CommandFlags.RELEASE_BRAKES) and drv.watchdog_trips == 1
+    drv.command(tick(3, tripped, now=1.02))  # still latched (the clearing command in flight)
+    assert drv.watchdog_trips == 1  # one trip, counted once
+    assert drv.command(tick(4, base_telemetry(), now=1.03)).flags == 0  # cleared
+
+
 def test_base_driver_odometry_from_the_counters():
     drv = BaseDriver(CFG.base, Recenterer(CFG.recenter), source="stop")
     drv.command(tick(1, base_telemetry((0, 0, 0, 0))))

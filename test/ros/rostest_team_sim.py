@@ -229,6 +229,22 @@ class TeamSimTest(unittest.TestCase):
         self.assertTrue(sched.startswith("SCHED_FIFO") or "refused" in sched, sched)
 
 
+    def test_5b_a_base_back_from_a_watchdog_trip_is_cleared_and_recenters_again(self):
+        fault = rospy.ServiceProxy("/sim_node/fault", SimFault)
+        fault.wait_for_service(10.0)
+        self.w.wait("omnid2's base diagnostics", lambda: self.w.diag_values("omnid2/base"), 5.0)
+        before = int(self.w.diag_values("omnid2/base")["watchdog_trips"])
+        self.assertTrue(fault("omnid2", "base", "stop", 0).ok)
+        self.w.wait("omnid2's base link lost",
+                    lambda: self.w.diag_values("omnid2/base")["link_state"] != "ok", 5.0)
+        self.assertTrue(fault("omnid2", "base", "start", 0).ok)
+        # its firmware's watchdog tripped while nobody commanded it: the driver clears it
+        self.w.wait("the trip counted and the link back",
+                    lambda: int(self.w.diag_values("omnid2/base")["watchdog_trips"]) > before
+                    and self.w.diag_values("omnid2/base")["link_state"] == "ok", 10.0)
+        self.w.wait("the latch cleared",
+                    lambda: self.w.diag_values("omnid2/base")["watchdog_latched"] == "False", 5.0)
+
     def test_6_a_push_on_human_wrench_moves_the_payload_its_way(self):
         pub = rospy.Publisher("/human/wrench", WrenchStamped, queue_size=10)
         with self.w.lock:

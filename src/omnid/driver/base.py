@@ -14,7 +14,11 @@ one source at a time (``source``):
   given with ``follow(points)`` (odom; times from when the next tick takes it), with its own
   speed and acceleration limits; none yet: stop;
 - ``stop``.
-A link that is not OK, or a driver shutting down, commands stop.  Times are the link's monotonic
+A link that is not OK, or a driver shutting down, commands stop.  A base firmware whose watchdog
+has tripped (a gap of commands longer than its timeout) latches stop; the next tick that has a
+twist to command sends it with RELEASE_BRAKES, which clears the latch, and counts the trip
+(``watchdog_trips``): the base resumes with its source (a base that stayed stopped under a
+recentering arm would let the wrist run into its workspace edge while people walk the payload).  Times are the link's monotonic
 clock (s).  ``last`` holds the latest BaseTick for the node to publish.
 """
 import dataclasses
@@ -27,12 +31,15 @@ from omnid.control.base_trajectory import BaseTrajectoryTracker, TrajectoryPoint
 from omnid.control.recenter import Recenterer
 from omnid.driver.arm import ModeRequest, Retune
 from omnid.errors import OmnidError
-from omnid.link.messages import BaseCommand, BaseCommandKind, BaseTelemetry
+from omnid.link.messages import (BaseCommand, BaseCommandKind, BaseStatus, BaseTelemetry,
+                                 CommandFlags)
 from omnid.link.poller import LinkState, TickInput
 from omnid.model import mecanum
 from omnid.model.mecanum import MecanumGeometry, Pose2D, wrap_angle
 
 STOP = BaseCommand(int(BaseCommandKind.STOP))
+_WATCHDOG = int(BaseStatus.WATCHDOG)
+_RELEASE = int(CommandFlags.RELEASE_BRAKES)
 SOURCES = ("recenter", "cmd_vel", "trajectory", "stop")
 
 
@@ -93,6 +100,8 @@ class BaseDriver:
         self._retunes = []  # type: List[ModeRequest]
         self.tracker = tracker if tracker is not None else BaseTrajectoryTracker()
         self._trajectories = []  # type: List[ModeRequest]
+        self.watchdog_trips = 0
+        self.latched = False
 
     def follow(self, points: Sequence[TrajectoryPoint]) -> ModeRequest:
         """Queue a trajectory (odom; each point's t in s from when the next tick takes it) for
@@ -187,6 +196,10 @@ class BaseDriver:
         self._apply_trajectories(inp.now)
         if inp.fresh and inp.telemetry is not None:
             self.odometry.update(inp.telemetry)
+            latched = bool(int(inp.telemetry.status) & _WATCHDOG)
+            if latched and not self.latched:
+                self.watchdog_trips += 1
+            self.latched = latched
         if self._shutdown:
             twist, reason = (0.0, 0.0, 0.0), "shutting down"
         elif inp.state is not LinkState.OK:
@@ -197,7 +210,7 @@ class BaseDriver:
                              self.odometry.twist, twist, self.source, reason, retunes)
         if reason:
             return STOP
-        return BaseCommand.twist(*twist)
+        return BaseCommand.twist(*twist, flags=_RELEASE if self.latched else 0)
 
 
 def path_points(samples: Sequence[Tuple[float, float, float, float, float, float, float]]

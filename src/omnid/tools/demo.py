@@ -173,9 +173,18 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
     healthy = True
     for name in sorted(diags):
         d = diags[name]
-        out.write("  %-14s link %-5s frames out %s in %s, timeouts %s, disconnects %s\n"
+        if "link_state" not in d:  # the team monitor's status: an observer, not a link
+            out.write("  %-14s rank %s of %s, force rank %s, payload stiffness %s N/m, %s Nm/rad\n"
+                      % (name, d.get("rank"), d.get("n_p"), d.get("force_rank"),
+                         d.get("payload_translational_stiffness"),
+                         d.get("payload_rotational_stiffness")))
+            continue
+        extra = ", watchdog trips %s" % d["watchdog_trips"] if "watchdog_trips" in d else ""
+        out.write("  %-14s link %-5s frames out %s in %s, timeouts %s, corrupt %s, collector "
+                  "pause max %s ms%s\n"
                   % (name, d.get("link_state"), d.get("frames_out"), d.get("frames_in"),
-                     d.get("timeouts", "-"), d.get("disconnects")))
+                     d.get("timeouts", "-"), d.get("corrupt_frames"), d.get("gc_pause_max_ms"),
+                     extra))
         healthy = healthy and d.get("link_state") == "ok"
     ok = drift < 0.005 and healthy and (not pushed or human_peak <= 1.2 * inertial_peak + 3.0)
     out.write("%s\n" % ("every claim holds" if ok else "A CLAIM FAILED"))
