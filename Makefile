@@ -20,7 +20,7 @@ ROSENV  := if [ -f $(NOETIC)/setup.bash ]; then set +u; . $(NOETIC)/setup.bash; 
            export ROS_PYTHON_VERSION=3 PATH=/usr/bin:$$PATH;
 DEVEL   := $(ROSENV) set +u; . $(WS)/devel/setup.bash; set -u;
 
-.PHONY: help deps build demo test test-fast lint bench clean rviz-shot
+.PHONY: help deps build demo test test-fast lint bench clean rviz-shot fixtures
 help:
 	@echo "make demo   install what is missing, build, run the simulated team through ROS, summarise"
 	@echo "make test   install what is missing, build, run the whole suite"
@@ -67,6 +67,9 @@ build: deps $(WS)/src/omnid
 	@echo "built $(WS) (log: .ws/build.log)"
 
 # --- run --------------------------------------------------------------------------------------
+fixtures: build  ## re-record the replay fixtures (test/data/*.bag) with rosbag record
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid.tools.fixtures test/data
+
 demo: build
 	@$(DEVEL) $(ROS_PY) -m omnid params
 	@echo

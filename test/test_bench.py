@@ -10,7 +10,8 @@ from omnid.bench.runner import BenchmarkUnavailable, Registry, Timing
 
 FIGURES = ["frame_encode_us", "frame_decode_us", "message_decode_us", "codec_vs_dynamixel_ratio",
            "codec_vs_dynamixel_encode_ratio", "control_tick_us", "pty_roundtrip_ms",
-           "node_loop_latency_ms", "sim_real_time_factor", "sim_real_time_factor_3",
+           "node_loop_latency_ms", "replay_real_time_factor", "sim_real_time_factor",
+           "sim_real_time_factor_3",
            "sim_real_time_factor_6",
            "sim_real_time_factor_12"]
 
@@ -173,7 +174,7 @@ def test_main_lists_and_refuses_unknown_names(capsys):
         "frame_encode_us", "(us)", "frame_decode_us", "(us)", "message_decode_us", "(us)",
         "codec_vs_dynamixel_ratio", "(x)", "codec_vs_dynamixel_encode_ratio", "(x)",
         "control_tick_us", "(us)", "pty_roundtrip_ms", "(ms)", "node_loop_latency_ms", "(ms)",
-        "sim_real_time_factor", "(x)",
+        "replay_real_time_factor", "(x)", "sim_real_time_factor", "(x)",
         "sim_real_time_factor_3", "(x)", "sim_real_time_factor_6", "(x)", "sim_real_time_factor_12",
         "(x)"]
     assert runner.main(["no_such_figure", "--quick"]) == 2

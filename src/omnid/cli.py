@@ -197,6 +197,28 @@ def cmd_sim(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a bag through the controllers: 0 within the tolerance, 1 beyond it, 2 unusable."""
+    from omnid.bag.replay import ReplayError, format_result, replay
+    try:
+        gains = {}
+        for item in args.gain or ():
+            name, _, value = item.partition("=")
+            try:
+                gains[name] = float(value)
+            except ValueError:
+                raise ReplayError("--gain: expected NAME=VALUE (a number), got %r" % item)
+        result = replay(args.bag, robot=args.robot, tolerance=args.tolerance, gains=gains)
+    except ReplayError as e:
+        sys.stderr.write("omnid replay: %s\n" % e)
+        return 2
+    if args.json:
+        print(json.dumps(result, indent=2, sort_keys=True))
+    else:
+        print(format_result(result))
+    return 0 if result["ok"] else 1
+
+
 def _short(value: object) -> str:
     if isinstance(value, float):
         return "%.6g" % value
@@ -263,6 +285,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rviz-shot", metavar="PNG", help="instead: render the team in rviz under "
                    "Xvfb to PNG")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("replay", help="replay a recorded bag through the controllers and compare "
+                       "the commands: exit 0 within the tolerance, 1 beyond it, 2 unusable bag")
+    p.add_argument("bag", help="a ROS 1 bag (rosbag record of the nodes, or omnid sim --bag)")
+    p.add_argument("--robot", help="only this robot (omnid1, ...)")
+    p.add_argument("--tolerance", type=float, default=1e-9,
+                   help="Nm, N and m/s: the largest difference that counts as the same "
+                   "(default 1e-9: a bag of this version replays exactly)")
+    p.add_argument("--gain", action="append", metavar="NAME=VALUE",
+                   help="replay with this arm gain instead (omnid.control.gains: wrist_damping, "
+                   "boundary_stiffness, approx_spring, approx_epsilon); repeatable")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_replay)
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
                    "[--json] [--quick] [--list]")

@@ -47,6 +47,11 @@ def default_config_dir() -> str:
                           "neither" % here)
 
 
+SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
+               "recenter", "base_trajectory")
+"""The top-level sections of a robot tree (config/omnid.yaml, a node's private parameters)."""
+
+
 def default_robot_file() -> str:
     return os.path.join(default_config_dir(), "omnid.yaml")
 

@@ -562,16 +562,18 @@ def _msgdef_text(connection: Any) -> str:
 
 
 def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None,
-             msg_dir: Optional[PathLike] = None) -> Iterator[BagMessage]:
+             msg_dir: Optional[PathLike] = None,
+             missing_ok: bool = False) -> Iterator[BagMessage]:
     """Every record of the bag (or of ``topics``) in time order (records of equal time: in
     connection order), deserialised with the package's types. A type this package does not
     define is read with the definition the bag carries. A type whose definition in the bag differs
-    from the package's (its md5sum differs) raises BagReadError rather than being misread."""
+    from the package's (its md5sum differs) raises BagReadError rather than being misread.  A
+    topic of ``topics`` the bag does not have raises BagReadError, unless ``missing_ok``."""
     store = make_typestore(msg_dir)
     wanted = None if topics is None else set(topics)
     with Reader(Path(path)) as reader:
         connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
-        if wanted is not None:
+        if wanted is not None and not missing_ok:
             missing = wanted - {c.topic for c in connections}
             if missing:
                 raise BagReadError("%s has no topic %s" % (path, ", ".join(sorted(missing))))

@@ -265,10 +265,15 @@ class ArmDriver:
             m = self.measurement(inp, state)
             self._last_t = m.t
             cmd = self.controller.step(m)
-            try:
-                wrist = tuple(self.kin.evaluate(state.proximal_angles.tolist()).x)
-            except ArmKinematicsError:
-                wrist = None
+            theta = state.proximal_angles.tolist()
+            snap = self.controller._snapshot  # its evaluation of these angles, when it made one
+            if snap is not None and list(snap.theta) == theta:
+                wrist = tuple(snap.x)
+            else:
+                try:
+                    wrist = tuple(self.kin.evaluate(theta).x)
+                except ArmKinematicsError:
+                    wrist = None
         c = self.controller
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
                          wrist, c.mode.value, c.reason, getattr(c, "warning", ""),  # type: ignore

@@ -13,7 +13,7 @@ import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import String
 
-from omnid.config import ConfigError, RobotConfig, robot_config_from_dict
+from omnid.config import SCHEMA_KEYS, ConfigError, RobotConfig, robot_config_from_dict
 from omnid.driver.gc_watch import GcWatch
 
 SWITCH_INTERVAL = 0.0005
@@ -21,8 +21,6 @@ SWITCH_INTERVAL = 0.0005
 CPython's default is 5 ms).  The nodes' link threads must not wait behind the rospy publisher
 thread for a whole default interval, or a 10 ms tick would be late by half its period."""
 
-SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
-               "recenter", "base_trajectory")
 
 
 def fatal(message: str) -> None:

@@ -592,7 +592,11 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
         from omnid.sim.bagtap import BagTap
         n = robots or (len(_payload(spec, payload).grasps)
                        if "payload" in spec or payload is not None else 1)
-        tap = BagTap(bag, n, yaml.safe_dump({"scenario": name, "spec": spec}))
+        from omnid.config import default_robot_file
+        with open(default_robot_file()) as f:  # the robot tree the team is built from
+            robot_tree = yaml.safe_load(f)
+        tap = BagTap(bag, n, yaml.safe_dump({"scenario": name, "spec": spec,
+                                              "robot": robot_tree}))
         _TAPS.append(tap)
     try:
         m = SCENARIOS[name](spec, duration, robots, payload)

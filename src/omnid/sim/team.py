@@ -15,13 +15,13 @@ profile's base lag) whose kinematic chassis twist, reduced by the robot's wheel 
 base in the physics, so odometry over-reports the travel by the slip, as on a real floor.
 """
 import math
-from typing import Callable, List, Optional, Sequence
+from typing import Any, Callable, List, Optional, Sequence
 
 from omnid.config import RobotConfig
 from omnid.control.arm import ArmKinematics
 from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
 from omnid.control.recenter import RecenterConfig, Recenterer
-from omnid.control.types import ArmMode
+from omnid.control.types import ArmCommand, ArmMode
 from omnid.link.codec import CobsCrcCodec
 from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
@@ -168,6 +168,23 @@ class BaseLink:
         self._send(command, tick)
 
 
+def recenter_twist(recenter: Recenterer, controller: ArmController, command: Optional[ArmCommand],
+                   wrist: Optional[Sequence[float]], home: Sequence[float], state: Any,
+                   t: float) -> Optional[List[float]]:
+    """The simulated base's twist (v_x, v_y, omega_z) for this tick: the recentering step on the
+    wrist's offset from home and the gimbal yaw while the arm is compliant (gravity compensation
+    or a float mode, torque commands flowing), else None (stop; the recenterer resets).  The
+    batch simulator's RobotLink and the replay of its bags (omnid.bag.replay) both call it."""
+    floating = controller.mode in _RECENTER_MODES and command is not None \
+        and command.mode is ArmMode.TORQUE
+    if not floating or wrist is None:
+        recenter.reset()
+        return None
+    tw = recenter.step(t, wrist[0] - home[0], wrist[1] - home[1],
+                       float(state.gimbal_angles[2]))
+    return [tw.v_x, tw.v_y, tw.omega_z]
+
+
 class RobotLink:
     """One robot's host side: codec, calibration, controller, recenterer, counters."""
 
@@ -224,16 +241,8 @@ class RobotLink:
     def base_twist(self, t: float) -> Optional[List[float]]:
         """The recentering twist (v_x, v_y, omega_z) while the arm is compliant (gravity
         compensation or a float mode, torque commands flowing), else None: stop."""
-        c = self.controller
-        floating = c.mode in _RECENTER_MODES and self.last_command is not None \
-            and self.last_command.mode is ArmMode.TORQUE
-        if not floating or self.wrist is None:
-            self.recenter.reset()
-            return None
-        alpha_z = float(self.last_state.gimbal_angles[2])
-        tw = self.recenter.step(t, self.wrist[0] - self.home[0], self.wrist[1] - self.home[1],
-                                alpha_z)
-        return [tw.v_x, tw.v_y, tw.omega_z]
+        return recenter_twist(self.recenter, self.controller, self.last_command, self.wrist,
+                              self.home, self.last_state, t)
 
 
 class TeamSim:

@@ -19,10 +19,12 @@ from typing import Dict, List, Optional, Sequence
 RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics",
             "/tf_static"] + ["/omnid%d/%s" % (i, t) for i in (1, 2, 3)
                              for t in ("delta/raw", "delta/command", "delta/link",
-                                       "delta/mode_request", "odom", "base/cmd_vel",
+                                       "delta/mode_request", "delta/snapshot", "delta/input",
+                                       "delta/gains", "base/gains", "odom", "base/cmd_vel",
                                        "delta_node/config", "base_node/config")]
 """What the demo records: the ground truth, the diagnostics, and per robot what a replay of its
-controllers needs (raw telemetry, commands, link records, mode requests, its configuration) with
+controllers needs (raw telemetry, commands, link records, mode requests, set points, retunes,
+snapshots, its configuration; ``omnid replay`` replays it) with
 the base's odometry and commands.  The derived streams (delta/state, joint_states, wrench, TF) are
 left out: on this 2-core machine recording them too slows the simulated robots' links."""
 

@@ -1,0 +1,334 @@
+"""Replay a recorded session through the controllers (``python3 -m omnid replay BAG``).
+
+For each robot the bag holds what its Delta node's tick consumed and decided (omnid.bag.topics):
+the raw telemetry, the link's view of the tick (state, fresh, the telemetry's age, the tick's
+clock), the mode requests, set points, trajectories and retunes applied before the tick, the
+command with its f_com terms, and the controllers' snapshots; and its configuration (a node's
+latched ``~config``, or the simulator's ``/omnid/config``).  Every record names its tick, so a
+bag from ``rosbag record`` (stamped when received) replays the same as one the batch simulator
+wrote.
+
+A robot's replay starts from the first arm snapshot in the bag: a fresh ArmController of the
+recorded configuration ``restore()``s it, and then for each tick from there the tick's recorded
+inputs go through the Delta node's own driver (omnid.driver.arm.ArmDriver: the inputs, then the
+mode requests, then the retunes, then the step), and its command is compared with the recorded
+one.  Missed ticks and link faults are inputs like any other (a stale tick replays with the last
+fresh telemetry and the recorded age); only a gap in the record itself (a tick with no link
+record, a fresh tick with no telemetry) ends that robot's replay, with the reason.  A bag of the
+batch simulator also replays each base's recentering twist (omnid.sim.team.recenter_twist from
+the recenter snapshot); a node bag does not record the base's inputs yet, so its twists are not
+replayed (``max_twist_diff`` None).
+
+Result per robot: ticks replayed, the largest torque (Nm) and twist differences, the first tick
+that differs beyond the tolerance and which term of f_com differs most there (or ``mode``, or
+``limits`` when every term agrees and the shaped torques do not).  ``ReplayError`` is an
+unusable bag: missing topics or configuration, an unreadable or truncated file.
+"""
+import dataclasses
+import json
+import math
+import os
+from typing import Any, Dict, List, Optional, Tuple
+
+import yaml
+
+from omnid.bag import topics as T
+from omnid.errors import OmnidError
+
+__all__ = ["ReplayError", "replay", "format_result"]
+
+DEFAULT_TOLERANCE = 1e-9
+TERMS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
+
+
+class ReplayError(OmnidError):
+    """A bag that cannot be replayed; the message says why (one line)."""
+
+
+class _Robot:
+    """One robot's records, by tick."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.link = {}  # type: Dict[int, Any]
+        self.raw = {}  # type: Dict[int, Any]
+        self.command = {}  # type: Dict[int, Any]
+        self.requests = {}  # type: Dict[int, List[str]]
+        self.inputs = {}  # type: Dict[int, List[Tuple[str, dict]]]
+        self.retunes = {}  # type: Dict[int, List[dict]]
+        self.snapshots = {}  # type: Dict[int, Dict[str, dict]]
+        self.twist = {}  # type: Dict[int, Tuple[float, float, float]]
+        self.config = None  # type: Optional[dict]
+
+
+def _read(path: str) -> Tuple[Dict[str, _Robot], Optional[dict]]:
+    from omnid.bag.record import read_bag, snapshot_state
+    if not os.path.isfile(path):
+        raise ReplayError("%s: no such file" % path)
+    robots = {}  # type: Dict[str, _Robot]
+    session = None
+    try:
+        names = _robot_names(path)
+        wanted = [T.CONFIG] + ["/%s/%s" % (r, t) for r in names for t in _REPLAYED]
+        for msg in read_bag(path, wanted, missing_ok=True):
+            parts = msg.topic.split("/")
+            if msg.topic == T.CONFIG:
+                session = _yaml(msg.message.data, msg.topic)
+                continue
+            if len(parts) < 3 or not parts[1].startswith(T.ROBOT_PREFIX) or parts[1] == "omnid":
+                continue
+            r = robots.setdefault(parts[1], _Robot(parts[1]))
+            rel, m = "/".join(parts[2:]), msg.message
+            if rel == "delta_node/config":
+                r.config = _yaml(m.data, msg.topic)
+            elif rel == T.DELTA_LINK:
+                r.link[m.tick] = m
+            elif rel == T.DELTA_RAW:
+                r.raw[m.tick] = m
+            elif rel == T.DELTA_COMMAND:
+                r.command[m.tick] = m
+            elif rel == T.MODE_REQUEST:
+                r.requests.setdefault(m.tick, []).append(m.mode)
+            elif rel == T.DELTA_INPUT:
+                r.inputs.setdefault(m.tick, []).append((m.kind, json.loads(m.data_json)))
+            elif rel == T.DELTA_GAINS:
+                r.retunes.setdefault(m.tick, []).append(json.loads(m.changes_json))
+            elif rel == T.SNAPSHOT:
+                r.snapshots.setdefault(m.tick, {})[m.controller] = snapshot_state(m)
+            elif rel == T.BASE_CMD_VEL:
+                # the batch simulator's records are at t = tick / 100 s exactly
+                r.twist[int(round(msg.t * 100))] = (m.linear.x, m.linear.y, m.angular.z)
+    except ReplayError:
+        raise
+    except Exception as e:  # rosbags' reader errors, a truncated chunk, a bad definition
+        raise ReplayError("%s: cannot read the bag: %s" % (path, _one_line(e)))
+    return robots, session
+
+
+_REPLAYED = ("delta_node/config", T.DELTA_LINK, T.DELTA_RAW, T.DELTA_COMMAND, T.MODE_REQUEST,
+             T.DELTA_INPUT, T.DELTA_GAINS, T.SNAPSHOT, T.BASE_CMD_VEL)
+"""The per-robot topics a replay reads (the rest of a bag is not deserialised)."""
+
+
+def _robot_names(path: str) -> List[str]:
+    from rosbags.rosbag1 import Reader
+    with Reader(path) as reader:
+        return sorted({c.topic.split("/")[1] for c in reader.connections
+                       if c.topic.count("/") >= 2 and c.topic.split("/")[1].startswith(
+                           T.ROBOT_PREFIX) and c.topic.split("/")[1] != "omnid"})
+
+
+def _one_line(e: BaseException) -> str:
+    text = str(e).strip().splitlines()
+    return (text[0] if text else type(e).__name__)[:300]
+
+
+def _yaml(text: str, topic: str) -> dict:
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ReplayError("%s: not YAML: %s" % (topic, _one_line(e)))
+    if not isinstance(data, dict):
+        raise ReplayError("%s: expected a mapping, got %r" % (topic, data))
+    return data
+
+
+class _Setup:
+    """What a robot's controllers are built from."""
+
+    def __init__(self, cfg: Any, payload: Any, grasp: int, recenter: Any, batch: bool) -> None:
+        self.cfg, self.payload, self.grasp, self.recenter, self.batch = (cfg, payload, grasp,
+                                                                         recenter, batch)
+
+
+def _setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
+    from omnid.config import (SCHEMA_KEYS, ConfigError, default_config_dir, load_payload,
+                              load_robot_config, payload_from_dict, robot_config_from_dict)
+    try:
+        if robot.config is not None:  # a Delta node's ~config
+            tree = robot.config.get("config") or {}
+            cfg = robot_config_from_dict({k: tree[k] for k in SCHEMA_KEYS if k in tree},
+                                         source="%s's recorded configuration" % robot.name)
+            path = robot.config.get("payload") or ""
+            payload = None
+            if path:
+                payload = load_payload(path if os.path.isabs(path)
+                                       else os.path.join(default_config_dir(), path))
+            return _Setup(cfg, payload, int(robot.config.get("grasp", 0)), cfg.recenter, False)
+        if session is None or "spec" not in session:
+            raise ReplayError("%s: no configuration in the bag (neither /%s/delta_node/config nor "
+                              "%s)" % (robot.name, robot.name, T.CONFIG))
+        spec = session["spec"]
+        cfg = (robot_config_from_dict(session["robot"], source="the bag's robot tree")
+               if "robot" in session else load_robot_config())
+        p = spec.get("payload")
+        payload = None
+        if isinstance(p, dict):
+            payload = payload_from_dict(p, source="the bag's scenario")
+        elif p:
+            payload = load_payload(os.path.join(default_config_dir(), p))
+        recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
+        return _Setup(cfg, payload, index, recenter, True)
+    except (ConfigError, OSError, TypeError, ValueError) as e:
+        raise ReplayError("%s: its configuration does not load: %s" % (robot.name, _one_line(e)))
+
+
+def _telemetry(raw: Any) -> Any:
+    from omnid.link.messages import DeltaTelemetry
+    return DeltaTelemetry(tuple(int(v) for v in raw.proximal_ticks),
+                          tuple(int(v) for v in raw.actuator_ticks),
+                          tuple(int(v) for v in raw.gimbal_ticks),
+                          tuple(float(v) for v in raw.joint_torques), int(raw.status),
+                          int(raw.applied_sequence), int(raw.firmware_time_us),
+                          int(raw.poll_sequence))
+
+
+def _diff(a: Any, b: Any) -> float:
+    return max(abs(float(x) - float(y)) for x, y in zip(a, b))
+
+
+def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
+                 gains: Optional[Dict[str, float]] = None) -> Dict[str, Any]:
+    """One robot's replay (module docstring); its result dict.  ``gains``: retune the arm's
+    controller right after the restore (what would it have done with these gains?)."""
+    from omnid.control.arm import ArmKinematics
+    from omnid.control.arm_controller import ArmController, Mode
+    from omnid.control.recenter import Recenterer, SnapshotError
+    from omnid.driver.arm import ArmDriver
+    from omnid.link.poller import LinkState, TickInput
+    from omnid.sim.team import recenter_twist
+
+    out = {"ticks": 0, "max_torque_diff_Nm": 0.0, "max_twist_diff": None,
+           "first_divergence_tick": None, "term": None, "start_tick": None, "ended": ""}
+    starts = sorted(t for t, s in robot.snapshots.items() if "arm" in s)
+    if not starts:
+        raise ReplayError("%s: no controller snapshot (delta/snapshot) to start from" % robot.name)
+    if not robot.command:
+        raise ReplayError("%s: no commands (delta/command) to compare with" % robot.name)
+    start = starts[0]
+    last = max(robot.command)
+    out["start_tick"] = start
+    kin = ArmKinematics(setup.cfg.delta, setup.cfg.masses)
+    controller = ArmController(kin, setup.cfg.control, setup.payload, setup.grasp)
+    try:
+        controller.restore(robot.snapshots[start]["arm"])
+    except SnapshotError as e:
+        raise ReplayError("%s: the snapshot before tick %d does not restore: %s"
+                          % (robot.name, start, e))
+    if gains:
+        accepted, reason = controller.retune(gains)
+        if not accepted:
+            raise ReplayError("--gain: %s" % reason)
+    driver = ArmDriver(setup.cfg, controller)
+    driver._last_t = controller._last_t  # what a trajectory given at the first tick starts from
+    recenter = None
+    if setup.batch and "recenter" in robot.snapshots[start] and robot.twist:
+        recenter = Recenterer(setup.recenter)
+        recenter.restore(robot.snapshots[start]["recenter"])
+        out["max_twist_diff"] = 0.0
+    home = [float(v) for v in setup.cfg.delta.home_position]
+    telemetry = None
+    for n in range(start, last + 1):
+        link = robot.link.get(n)
+        if link is None:
+            out["ended"] = "the record has no tick %d (a gap in the bag)" % n
+            break
+        if link.fresh:
+            raw = robot.raw.get(n)
+            if raw is None:
+                out["ended"] = "tick %d was fresh but its telemetry is not in the bag" % n
+                break
+            telemetry = _telemetry(raw)
+        elif telemetry is None and n in robot.raw:
+            telemetry = _telemetry(robot.raw[n])
+        want = robot.command.get(n)
+        if want is None:
+            out["ended"] = "the record has no command for tick %d (a gap in the bag)" % n
+            break
+        for kind, data in robot.inputs.get(n, ()):
+            if kind == "set_point":
+                driver.set_point(data["point"])
+            else:
+                driver.follow(data["waypoints"], data.get("shape", "minimum_jerk"))
+        for mode in robot.requests.get(n, ()):
+            driver.request(Mode(mode))
+        for changes in robot.retunes.get(n, ()):
+            driver.retune(changes)
+        age = None if math.isnan(link.telemetry_age) else float(link.telemetry_age)
+        driver.command(TickInput(n, float(link.tick_time), LinkState(link.state), telemetry,
+                                 bool(link.fresh), age))
+        got = driver.last
+        cmd = got.command
+        out["ticks"] += 1
+        dt = _diff(cmd.torques, want.torques)
+        out["max_torque_diff_Nm"] = max(out["max_torque_diff_Nm"], dt)
+        diverged = cmd.mode.value != want.mode or dt > tolerance \
+            or _diff(cmd.f_com, want.f_com) > tolerance
+        if recenter is not None and n in robot.twist:
+            tw = recenter_twist(recenter, controller, cmd, got.wrist, home, got.state,
+                                n / 100.0) if got.state is not None else None
+            tw = tw if tw is not None else [0.0, 0.0, 0.0]
+            d = _diff(tw, robot.twist[n])
+            out["max_twist_diff"] = max(out["max_twist_diff"], d)
+            diverged = diverged or d > tolerance
+        if diverged and out["first_divergence_tick"] is None:
+            out["first_divergence_tick"] = n
+            out["term"] = _term(cmd, got.terms, want, tolerance)
+    return out
+
+
+def _term(cmd: Any, terms: Any, want: Any, tolerance: float) -> str:
+    """Which part of the command differs at the first divergent tick."""
+    if cmd.mode.value != want.mode:
+        return "mode (%s, recorded %s)" % (cmd.mode.value, want.mode)
+    rows = terms or ((0.0, 0.0, 0.0),) * len(TERMS)
+    diffs = [(_diff(row, getattr(want, name)), name) for name, row in zip(TERMS, rows)]
+    size, name = max(diffs)
+    if size > tolerance:
+        return "%s (by %.3g N)" % (name, size)
+    if _diff(cmd.torques, want.torques) > tolerance:
+        return "limits (every term agrees; the shaped torques do not)"
+    return "twist"
+
+
+def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TOLERANCE,
+           gains: Optional[Dict[str, float]] = None) -> Dict[str, Any]:
+    """The replay of every robot in the bag (or of ``robot``): {"robots": {name: result},
+    "ok": every robot within the tolerance and replayed to its last command}."""
+    if not (isinstance(tolerance, (int, float)) and tolerance >= 0):
+        raise ReplayError("tolerance: expected a number >= 0, got %r" % (tolerance,))
+    robots, session = _read(path)
+    names = sorted(n for n, r in robots.items() if r.command)
+    if robot is not None:
+        if robot not in robots:
+            raise ReplayError("%s: no robot %r (the bag has: %s)"
+                              % (path, robot, ", ".join(names) or "none"))
+        names = [robot]
+    if not names:
+        raise ReplayError("%s: no robot's commands (/<robot>/%s) in the bag" % (path,
+                                                                               T.DELTA_COMMAND))
+    results = {}
+    for name in names:
+        index = int(name[len(T.ROBOT_PREFIX):]) - 1 if name[len(T.ROBOT_PREFIX):].isdigit() else 0
+        results[name] = replay_robot(robots[name], _setup(robots[name], index, session),
+                                     float(tolerance), gains)
+    ok = all(r["first_divergence_tick"] is None and not r["ended"] for r in results.values())
+    return {"robots": results, "ok": ok, "tolerance": float(tolerance)}
+
+
+def format_result(result: Dict[str, Any]) -> str:
+    lines = []
+    for name, r in sorted(result["robots"].items()):
+        twist = ("%.3g" % r["max_twist_diff"]) if r["max_twist_diff"] is not None \
+            else "not replayed (no base inputs in the bag)"
+        lines.append("%s: %d ticks from the snapshot before tick %d; largest torque difference "
+                     "%.3g Nm, twist %s" % (name, r["ticks"], r["start_tick"],
+                                             r["max_torque_diff_Nm"], twist))
+        if r["first_divergence_tick"] is not None:
+            lines.append("  first differs at tick %d: %s" % (r["first_divergence_tick"],
+                                                           r["term"]))
+        if r["ended"]:
+            lines.append("  ended early: %s" % r["ended"])
+    lines.append("replay %s (tolerance %g)" % ("matches" if result["ok"] else "DIFFERS",
+                                               result["tolerance"]))
+    return "\n".join(lines)

@@ -1,0 +1,140 @@
+"""omnid replay: the fixture bags (recorded with real rosbag record from the simulated team, see
+omnid.tools.fixtures) replay exactly through today's controllers; an altered gain fails and
+names the term; unusable bags exit 2 with one line; the batch simulator's bags replay too."""
+import json
+import os
+
+import pytest
+
+from omnid.bag.replay import ReplayError, _read, _setup, replay, replay_robot
+from omnid.cli import main
+
+DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+FIXTURES = ("float", "approx_float", "mode_change", "link_fault")
+
+
+def fixture(name):
+    return os.path.join(DATA, name + ".bag")
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_every_fixture_replays_exactly_from_its_first_snapshot(name, capsys):
+    assert main(["replay", fixture(name), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["ok"] and sorted(result["robots"]) == ["omnid1", "omnid2", "omnid3"]
+    for robot, r in result["robots"].items():
+        assert r["ticks"] >= 300, (robot, r)  # 3 s or more of 100 Hz ticks
+        # bit-exact on the Python that recorded them; on Noetic's Python 3.8 and numpy 1.17 a
+        # different libm rounding leaves up to ~2e-14 Nm, well inside the 1e-9 tolerance
+        assert r["max_torque_diff_Nm"] <= 1e-12 and r["first_divergence_tick"] is None
+        # recorded after the team came up: the replay starts mid-session, at a snapshot
+        assert r["start_tick"] > 100 and r["ended"] == ""
+        assert r["max_twist_diff"] is None  # node bags carry no base inputs yet
+    assert set(result["robots"]["omnid1"]) >= {"ticks", "max_torque_diff_Nm", "max_twist_diff",
+                                               "first_divergence_tick"}
+
+
+def test_the_text_says_where_each_replay_started(capsys):
+    assert main(["replay", fixture("float"), "--robot", "omnid2"]) == 0
+    out = capsys.readouterr().out
+    assert "omnid2: " in out and "ticks from the snapshot before tick " in out
+    assert out.strip().endswith("replay matches (tolerance 1e-09)")
+
+
+def test_the_fault_and_mode_fixtures_hold_what_they_claim():
+    robots, _ = _read(fixture("link_fault"))
+    o1 = robots["omnid1"]
+    start = min(t for t, s in o1.snapshots.items() if "arm" in s)
+    replayed = {t: l for t, l in o1.link.items() if t >= start}
+    states = {l.state for l in replayed.values()}
+    assert {"stale", "lost", "ok"} <= states  # a stopped emulator: stale, then lost, then back
+    assert sum(not l.fresh for l in replayed.values()) > 40
+    assert any(c.mode == "brake" for t, c in o1.command.items() if t >= start)
+    assert any(m == "float" for t, ms in o1.requests.items() if t >= start for m in ms)
+    assert sum(not l.fresh for l in robots["omnid3"].link.values()) >= 5  # garbled replies
+    m = _read(fixture("mode_change"))[0]["omnid2"]
+    assert [x for t in sorted(m.requests) for x in m.requests[t]] == ["hold", "float"]
+
+
+@pytest.mark.parametrize("name, gain, term", [
+    ("approx_float", "approx_spring=300", "f_spring"),
+    ("float", "wrist_damping=5", "f_damping"),
+])
+def test_an_altered_gain_fails_the_replay_and_names_the_term(name, gain, term, capsys):
+    assert main(["replay", fixture(name), "--gain", gain, "--json"]) == 1
+    result = json.loads(capsys.readouterr().out)
+    assert not result["ok"]
+    for r in result["robots"].values():
+        assert r["first_divergence_tick"] is not None and r["term"].startswith(term), r
+        assert r["max_torque_diff_Nm"] > 1e-4
+
+
+def test_an_out_of_range_gain_is_refused():
+    with pytest.raises(ReplayError, match="wrist_damping"):
+        replay(fixture("float"), gains={"wrist_damping": 500.0})
+
+
+def _one_line_exit_2(args, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("omnid replay: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err
+    return err
+
+
+def test_a_truncated_bag_is_one_line_and_exit_2(tmp_path, capsys):
+    data = open(fixture("float"), "rb").read()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: len(data) // 2])
+    _one_line_exit_2(["replay", str(cut)], capsys)
+
+
+def test_a_corrupt_bag_is_one_line_and_exit_2(tmp_path, capsys):
+    data = bytearray(open(fixture("float"), "rb").read())
+    for k in range(len(data) // 3, len(data) // 3 + 4000, 7):
+        data[k] ^= 0xA5
+    bad = tmp_path / "bad.bag"
+    bad.write_bytes(bytes(data))
+    _one_line_exit_2(["replay", str(bad)], capsys)
+
+
+def test_not_a_bag_missing_topics_and_an_unknown_robot_exit_2(tmp_path, capsys):
+    err = _one_line_exit_2(["replay", str(tmp_path / "nothing.bag")], capsys)
+    assert "no such file" in err
+    text = tmp_path / "text.bag"
+    text.write_text("not a bag\n")
+    _one_line_exit_2(["replay", str(text)], capsys)
+    from omnid.bag.record import BagRecorder
+    empty = tmp_path / "config_only.bag"
+    with BagRecorder(empty, ["omnid1"]) as rec:
+        rec.config(0.0, "scenario: none\n")
+    assert "no robot's commands" in _one_line_exit_2(["replay", str(empty)], capsys)
+    assert "no robot 'omnid7'" in _one_line_exit_2(
+        ["replay", fixture("float"), "--robot", "omnid7"], capsys)
+
+
+def test_a_gap_in_the_record_ends_that_robots_replay_with_the_reason():
+    robots, session = _read(fixture("mode_change"))
+    r = robots["omnid2"]
+    start = min(t for t, s in r.snapshots.items() if "arm" in s)
+    del r.link[start + 50]
+    out = replay_robot(r, _setup(r, 1, session), 1e-9)
+    assert out["ticks"] == 50 and out["ended"] == "the record has no tick %d (a gap in the bag)" \
+        % (start + 50)
+    assert out["first_divergence_tick"] is None  # what was replayed matched
+
+
+def test_a_bag_of_the_batch_simulator_replays_arms_and_twists(tmp_path):
+    from omnid.sim.scenarios import run_scenario
+    bag = str(tmp_path / "pvc.bag")
+    run_scenario("pvc_float", duration=0.5, bag=bag)
+    result = replay(bag)
+    assert result["ok"], result
+    for r in result["robots"].values():
+        assert r["ticks"] > 50 and r["start_tick"] == 1
+        assert r["max_twist_diff"] == 0.0  # the recentering twists too, exactly
+
+
+def test_the_fixtures_are_small():
+    for name in FIXTURES:
+        assert os.path.getsize(fixture(name)) < 500000, name
