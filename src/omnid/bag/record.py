@@ -561,6 +561,32 @@ def _msgdef_text(connection: Any) -> str:
     return getattr(msgdef, "data", msgdef)
 
 
+def checked_connections(reader: Any, store: Any, path: PathLike, wanted: Optional[set],
+                        missing_ok: bool = False) -> List[Any]:
+    """The open bag's connections of the ``wanted`` topics (None: all), their types registered
+    in ``store`` (a type this package does not define: with the bag's own definition), and every
+    one checked: a definition that differs from the package's (its md5sum) raises BagReadError,
+    as does a wanted topic that is missing (unless ``missing_ok``)."""
+    connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
+    if wanted is not None and not missing_ok:
+        missing = wanted - {c.topic for c in connections}
+        if missing:
+            raise BagReadError("%s has no topic %s" % (path, ", ".join(sorted(missing))))
+    unknown = {}  # type: Dict[str, Any]
+    for c in connections:
+        if c.msgtype not in store.types and c.msgtype not in unknown:
+            unknown.update(get_types_from_msg(_msgdef_text(c), c.msgtype))
+    if unknown:
+        store.register(unknown)
+    for c in connections:
+        md5 = store.generate_msgdef(c.msgtype)[1]
+        if md5 != c.digest:
+            raise BagReadError("%s: %s in %s has md5sum %s, this package's %s has %s: the bag "
+                               "was recorded with another definition"
+                               % (c.topic, c.msgtype, path, c.digest, c.msgtype, md5))
+    return connections
+
+
 def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None,
              msg_dir: Optional[PathLike] = None,
              missing_ok: bool = False) -> Iterator[BagMessage]:
@@ -572,23 +598,7 @@ def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None,
     store = make_typestore(msg_dir)
     wanted = None if topics is None else set(topics)
     with Reader(Path(path)) as reader:
-        connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
-        if wanted is not None and not missing_ok:
-            missing = wanted - {c.topic for c in connections}
-            if missing:
-                raise BagReadError("%s has no topic %s" % (path, ", ".join(sorted(missing))))
-        unknown = {}  # type: Dict[str, Any]
-        for c in connections:
-            if c.msgtype not in store.types and c.msgtype not in unknown:
-                unknown.update(get_types_from_msg(_msgdef_text(c), c.msgtype))
-        if unknown:
-            store.register(unknown)
-        for c in connections:
-            md5 = store.generate_msgdef(c.msgtype)[1]
-            if md5 != c.digest:
-                raise BagReadError("%s: %s in %s has md5sum %s, this package's %s has %s: the bag "
-                                   "was recorded with another definition"
-                                   % (c.topic, c.msgtype, path, c.digest, c.msgtype, md5))
+        connections = checked_connections(reader, store, path, wanted, missing_ok)
         if not connections:
             return
         for connection, ns, raw in reader.messages(connections=connections):

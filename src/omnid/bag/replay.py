@@ -28,7 +28,7 @@ import dataclasses
 import json
 import math
 import os
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import yaml
 
@@ -61,26 +61,24 @@ class _Robot:
         self.config = None  # type: Optional[dict]
 
 
-def _read(path: str) -> Tuple[Dict[str, _Robot], Optional[dict]]:
-    from omnid.bag.record import read_bag, snapshot_state
+def _read(path: str, only: Optional[str] = None) -> Tuple[Dict[str, _Robot], Optional[dict]]:
+    from omnid.bag.record import snapshot_state
     if not os.path.isfile(path):
         raise ReplayError("%s: no such file" % path)
     robots = {}  # type: Dict[str, _Robot]
     session = None
     try:
-        names = _robot_names(path)
-        wanted = [T.CONFIG] + ["/%s/%s" % (r, t) for r in names for t in _REPLAYED]
-        for msg in read_bag(path, wanted, missing_ok=True):
-            parts = msg.topic.split("/")
-            if msg.topic == T.CONFIG:
-                session = _yaml(msg.message.data, msg.topic)
+        for topic, ns, m in _messages(path, only):
+            parts = topic.split("/")
+            if topic == T.CONFIG:
+                session = _yaml(m.data, topic)
                 continue
             if len(parts) < 3 or not parts[1].startswith(T.ROBOT_PREFIX) or parts[1] == "omnid":
                 continue
             r = robots.setdefault(parts[1], _Robot(parts[1]))
-            rel, m = "/".join(parts[2:]), msg.message
+            rel = "/".join(parts[2:])
             if rel == "delta_node/config":
-                r.config = _yaml(m.data, msg.topic)
+                r.config = _yaml(m.data, topic)
             elif rel == T.DELTA_LINK:
                 r.link[m.tick] = m
             elif rel == T.DELTA_RAW:
@@ -97,7 +95,7 @@ def _read(path: str) -> Tuple[Dict[str, _Robot], Optional[dict]]:
                 r.snapshots.setdefault(m.tick, {})[m.controller] = snapshot_state(m)
             elif rel == T.BASE_CMD_VEL:
                 # the batch simulator's records are at t = tick / 100 s exactly
-                r.twist[int(round(msg.t * 100))] = (m.linear.x, m.linear.y, m.angular.z)
+                r.twist[int(round(ns * 1e-7))] = (m.linear.x, m.linear.y, m.angular.z)
     except ReplayError:
         raise
     except Exception as e:  # rosbags' reader errors, a truncated chunk, a bad definition
@@ -110,12 +108,29 @@ _REPLAYED = ("delta_node/config", T.DELTA_LINK, T.DELTA_RAW, T.DELTA_COMMAND, T.
 """The per-robot topics a replay reads (the rest of a bag is not deserialised)."""
 
 
-def _robot_names(path: str) -> List[str]:
+def _replayed(topic: str, only: Optional[str] = None) -> bool:
+    parts = topic.split("/", 2)
+    return topic == T.CONFIG or (len(parts) == 3 and parts[1].startswith(T.ROBOT_PREFIX)
+                                 and parts[1] != "omnid" and parts[2] in _REPLAYED
+                                 and (only is None or parts[1] == only))
+
+
+def _messages(path: str, only: Optional[str] = None) -> Iterator[Tuple[str, int, Any]]:
+    """(topic, ns, message) of the replayed topics, one connection after another (every record
+    names its tick, so no merge into time order is needed); the hot per-tick types through
+    omnid.bag.fast, the others through rosbags."""
     from rosbags.rosbag1 import Reader
+
+    from omnid.bag.fast import READERS
+    from omnid.bag.record import checked_connections, make_typestore
+    store = make_typestore()
     with Reader(path) as reader:
-        return sorted({c.topic.split("/")[1] for c in reader.connections
-                       if c.topic.count("/") >= 2 and c.topic.split("/")[1].startswith(
-                           T.ROBOT_PREFIX) and c.topic.split("/")[1] != "omnid"})
+        wanted = {c.topic for c in reader.connections if _replayed(c.topic, only)}
+        for c in checked_connections(reader, store, path, wanted, missing_ok=True):
+            fast = READERS.get(c.msgtype)
+            for _, ns, raw in reader.messages(connections=[c]):
+                yield c.topic, ns, (fast(raw) if fast is not None
+                                    else store.deserialize_ros1(raw, c.msgtype))
 
 
 def _one_line(e: BaseException) -> str:
@@ -291,27 +306,61 @@ def _term(cmd: Any, terms: Any, want: Any, tolerance: float) -> str:
     return "twist"
 
 
+def _index(name: str) -> int:
+    digits = name[len(T.ROBOT_PREFIX):]
+    return int(digits) - 1 if digits.isdigit() else 0
+
+
+def _replay_one(path: str, name: str, tolerance: float,
+                gains: Optional[Dict[str, float]]) -> Dict[str, Any]:
+    """One robot, reading only its own topics (and the session's configuration)."""
+    robots, session = _read(path, name)
+    return replay_robot(robots[name], _setup(robots[name], _index(name), session), tolerance,
+                        gains)
+
+
+def _robot_names(path: str) -> List[str]:
+    """The robots with commands in the bag."""
+    from rosbags.rosbag1 import Reader
+    try:
+        with Reader(path) as reader:
+            return sorted({c.topic.split("/")[1] for c in reader.connections
+                           if _replayed(c.topic) and c.topic.endswith("/" + T.DELTA_COMMAND)})
+    except Exception as e:  # rosbags' reader errors: not a bag, a truncated index
+        raise ReplayError("%s: cannot read the bag: %s" % (path, _one_line(e)))
+
+
 def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TOLERANCE,
-           gains: Optional[Dict[str, float]] = None) -> Dict[str, Any]:
+           gains: Optional[Dict[str, float]] = None, jobs: Optional[int] = None
+           ) -> Dict[str, Any]:
     """The replay of every robot in the bag (or of ``robot``): {"robots": {name: result},
-    "ok": every robot within the tolerance and replayed to its last command}."""
+    "ok": every robot within the tolerance and replayed to its last command}.  The robots are
+    independent (each reads its own records): with ``jobs`` > 1 (default: the CPUs, at most the
+    robots) they replay in that many processes."""
     if not (isinstance(tolerance, (int, float)) and tolerance >= 0):
         raise ReplayError("tolerance: expected a number >= 0, got %r" % (tolerance,))
-    robots, session = _read(path)
-    names = sorted(n for n, r in robots.items() if r.command)
+    if not os.path.isfile(path):
+        raise ReplayError("%s: no such file" % path)
+    names = _robot_names(path)
     if robot is not None:
-        if robot not in robots:
+        if robot not in names:
             raise ReplayError("%s: no robot %r (the bag has: %s)"
                               % (path, robot, ", ".join(names) or "none"))
         names = [robot]
     if not names:
         raise ReplayError("%s: no robot's commands (/<robot>/%s) in the bag" % (path,
                                                                                T.DELTA_COMMAND))
-    results = {}
-    for name in names:
-        index = int(name[len(T.ROBOT_PREFIX):]) - 1 if name[len(T.ROBOT_PREFIX):].isdigit() else 0
-        results[name] = replay_robot(robots[name], _setup(robots[name], index, session),
-                                     float(tolerance), gains)
+    jobs = min(len(names), os.cpu_count() or 1) if jobs is None else max(1, int(jobs))
+    if jobs > 1:
+        import concurrent.futures
+        import multiprocessing
+        with concurrent.futures.ProcessPoolExecutor(
+                jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+            futures = [pool.submit(_replay_one, path, n, float(tolerance), gains) for n in names]
+            done = [f.result() for f in futures]  # a ReplayError in a worker is raised here
+    else:
+        done = [_replay_one(path, n, float(tolerance), gains) for n in names]
+    results = dict(zip(names, done))
     ok = all(r["first_divergence_tick"] is None and not r["ended"] for r in results.values())
     return {"robots": results, "ok": ok, "tolerance": float(tolerance)}
 
