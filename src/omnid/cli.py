@@ -219,6 +219,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0 if result["ok"] else 1
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """calibrate payload BAG --payload FILE [--out FILE]: exit 2 with the reason when refused."""
+    from omnid.bag.calibrate import main_payload
+    return main_payload(args.bag, args.payload, args.out, args.json)
+
+
 def _short(value: object) -> str:
     if isinstance(value, float):
         return "%.6g" % value
@@ -298,6 +304,17 @@ def build_parser() -> argparse.ArgumentParser:
                    "boundary_stiffness, approx_spring, approx_epsilon); repeatable")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("calibrate", help="calibrations from a recorded session: calibrate "
+                       "payload BAG --payload FILE --out FILE")
+    csub = p.add_subparsers(dest="what", required=True)
+    q = csub.add_parser("payload", help="the payload's mass and COM from hold segments in a few "
+                        "orientations (the grasp geometry from --payload)")
+    q.add_argument("bag", help="a ROS 1 bag (rosbag record of the nodes, or omnid sim --bag)")
+    q.add_argument("--payload", required=True, help="the payload file (its grasps, its drawing)")
+    q.add_argument("--out", help="write the updated payload file here")
+    q.add_argument("--json", action="store_true", help="print JSON")
+    q.set_defaults(func=cmd_calibrate)
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
                    "[--json] [--quick] [--list]")

@@ -565,6 +565,66 @@ def _collinear(sim: TeamSim, payload_manipulability) -> Dict[str, object]:
             "rank_nominal": payload_manipulability([g.position for g in pay.grasps], **kw).rank}
 
 
+def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[int],
+                      payload: Optional[str]) -> Dict[str, object]:
+    """Float; then for each of ``tilts_deg``: people turn the payload by that rotation vector
+    (from where it is), let go, the robots hold for ``hold`` s (nobody touching), then float
+    again.  The recording is what ``omnid calibrate payload`` reads.  Metrics: the orientations
+    reached, and the plant's true mass and COM (the file's plus com_error) to compare with."""
+    sim = _setup(spec, payload, robots)
+    rec = Recorder(sim)
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
+    hand = spec.get("hand", {})
+    reached = []
+    for tilt in spec.get("tilts_deg", ()):
+        if reason:
+            break
+        _run(sim, rec, spec.get("settle", 0.5))
+        if any(tilt):
+            t0 = sim.t + 0.01
+            human = PathTracker(t0, hand.get("duration", 2.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                                hand.get("kp", 200.0), hand.get("kd", 90.0),
+                                hand.get("max_force", 40.0),
+                                release=t0 + hand.get("duration", 2.0) + 0.3,
+                                kr=hand.get("kr", 100.0), dr=hand.get("dr", 40.0),
+                                ff_mass=hand.get("ff_mass", 0.0),
+                                turn=[math.radians(a) for a in tilt])
+            sim.physics.humans[:] = [human]
+            _run(sim, rec, human.release - sim.t)
+            sim.physics.humans[:] = []
+        _run(sim, rec, spec.get("rest", 0.8))
+        refusals = [r for r in sim.request(Mode.HOLD) if r]
+        if refusals:
+            reason = refusals[0]
+            break
+        touch = spec.get("touch")  # a variant: a hand pushes during one of the holds
+        if touch and touch.get("hold") == len(reached):
+            sim.physics.humans[:] = [RampPush(sim.t + touch.get("after", 0.6),
+                                              touch.get("direction", (1.0, 0.0, 0.0)),
+                                              rate=touch.get("rate", 20.0), threshold=1.0,
+                                              max_force=touch.get("force_N", 10.0),
+                                              handle=touch.get("handle", (0.0, 0.0, 0.0)))]
+        _run(sim, rec, spec.get("hold", 1.5))
+        sim.physics.humans[:] = []
+        R = sim.physics.body.R
+        reached.append([math.degrees(math.atan2(R[2][1], R[2][2])),
+                        math.degrees(-math.asin(max(-1.0, min(1.0, R[2][0]))))])
+        # _start_float's timeout is a time on the sim's clock
+        reason = _start_float(sim, rec, sim.t + spec.get("startup_timeout", 4.0))
+    m = rec.metrics()
+    p = _payload(spec, payload)
+    errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
+        "plant", "sim/paper_plant.yaml")))
+    com = p.bodies[0].com
+    m.update({"refused": bool(reason), "reason": reason, "orientations_deg": reached,
+              "true_mass_kg": sum(b.mass for b in p.bodies),
+              "true_com_m": [c + e for c, e in zip(com, errors.com_error)],
+              "file_com_m": list(com)})
+    m["claims"] = {"held_every_orientation": not reason
+                   and len(reached) == len(spec.get("tilts_deg", ()))}
+    return m
+
+
 SCENARIOS = {
     "articulated": articulated,
     "walk_the_dog": walk_the_dog,
@@ -572,12 +632,15 @@ SCENARIOS = {
     "four_robot_float": quiet_float,
     "single_overload": overload,
     "deadband": deadband,
+    "payload_calibration": calibration_holds,
 }  # type: Dict[str, Callable[..., Dict[str, object]]]
 
 
 def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[int] = None,
-                 payload: Optional[str] = None, bag: Optional[str] = None) -> Dict[str, object]:
-    """Run scenario ``name`` (see the module docstring) and return its metrics.
+                 payload: Optional[str] = None, bag: Optional[str] = None,
+                 overrides: Optional[Dict[str, object]] = None) -> Dict[str, object]:
+    """Run scenario ``name`` (see the module docstring) and return its metrics.  ``overrides``:
+    top-level keys of its spec replaced (a test's variant; recorded in the bag's spec).
 
     bag: a path to record the session to (omnid.sim.bagtap): every control tick's raw telemetry,
     commands, joint states, wrist forces and the payload's ground truth, and the resolved
@@ -586,6 +649,7 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
     if name not in SCENARIOS:
         raise KeyError("unknown scenario %r; known: %s" % (name, ", ".join(sorted(SCENARIOS))))
     spec = load_spec(name)
+    spec.update(overrides or {})
     tap = None
     if bag is not None:
         import yaml

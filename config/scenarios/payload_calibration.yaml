@@ -1,0 +1,28 @@
+# Three Omnids float the PVC assembly while people hold it still in a few orientations, each
+# robot switching to hold for `hold` s at each (omnid.sim.scenarios.calibration_holds): the
+# recording `omnid calibrate payload` estimates the mass and COM from.  The plant's COM is the
+# payload file's plus the profile's com_error (about 1 cm), which the estimate should find.
+# SI units; tilts are rotation vectors in degrees about the world axes, each from the last.
+name: payload_calibration
+payload: payloads/pvc_pipes.yaml
+plant: sim/paper_plant.yaml
+startup_timeout: 4.0      # s
+settle: 0.5               # s after each float start-up
+hold: 1.5                 # s in hold at each orientation (the last 1 s is the segment)
+rest: 0.8                 # s after the people let go, before the robots hold
+tilts_deg:
+  - [0.0, 0.0, 0.0]       # level first
+  - [7.0, 0.0, 0.0]       # rolled 7 deg
+  - [-7.0, 7.0, 0.0]      # then pitched 7 deg (roll back)
+  - [0.0, -14.0, 0.0]     # pitched the other way
+hand:
+  duration: 2.0           # s per tilt (minimum jerk)
+  kp: 200.0               # N/m: the hands keep the payload where it is while they turn it
+  kd: 90.0                # N s/m
+  max_force: 40.0         # N
+  kr: 100.0               # Nm/rad
+  dr: 40.0                # Nm s/rad
+  ff_mass: 15.6           # kg
+recenter:
+  kp_xy: 8.0
+  kd_xy: 0.2
