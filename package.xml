@@ -34,6 +34,7 @@
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-rospkg</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>roslaunch</test_depend>

@@ -219,6 +219,36 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0 if result["ok"] else 1
 
 
+def cmd_plot(args: argparse.Namespace) -> int:
+    """plot BAG --out DIR, or plot --sea --out DIR: the figures as PNGs."""
+    from omnid.bag.replay import ReplayError
+    from omnid.tools import plots
+    if not args.sea and not args.bag:
+        raise OmnidError("plot: give a BAG, or --sea")
+    try:
+        figs = plots.plot_sea(args.out) if args.sea else plots.plot_bag(args.bag, args.out,
+                                                                         args.mass)
+    except ReplayError as e:
+        sys.stderr.write("omnid plot: %s\n" % e)
+        return 2
+    for name, fig in sorted(figs.items()):
+        print(fig["path"])
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """report BAG [--json]: the session's metrics."""
+    from omnid.bag.replay import ReplayError
+    from omnid.tools import plots
+    try:
+        r = plots.report(args.bag)
+    except ReplayError as e:
+        sys.stderr.write("omnid report: %s\n" % e)
+        return 2
+    print(json.dumps(r, indent=2, sort_keys=True) if args.json else plots.format_report(r))
+    return 0
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """calibrate payload BAG --payload FILE [--out FILE]: exit 2 with the reason when refused."""
     from omnid.bag.calibrate import main_payload
@@ -304,6 +334,20 @@ def build_parser() -> argparse.ArgumentParser:
                    "boundary_stiffness, approx_spring, approx_epsilon); repeatable")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("plot", help="the session's figures as PNGs (support, workspace "
+                       "margin, link health, payload trajectory, human vs inertial force), or "
+                       "--sea: the SEA's step and frequency response")
+    p.add_argument("bag", nargs="?", help="a ROS 1 bag")
+    p.add_argument("--out", required=True, help="directory for the PNGs")
+    p.add_argument("--sea", action="store_true", help="the SEA figures instead of a bag's")
+    p.add_argument("--mass", type=float, help="kg: the payload's mass, for its inertial force")
+    p.set_defaults(func=cmd_plot)
+
+    p = sub.add_parser("report", help="a recorded session's metrics, as text or JSON")
+    p.add_argument("bag", help="a ROS 1 bag")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("calibrate", help="calibrations from a recorded session: calibrate "
                        "payload BAG --payload FILE --out FILE")

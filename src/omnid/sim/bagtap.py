@@ -4,7 +4,8 @@ A BagTap is called by the team simulator after every control tick.  Per robot it
 replay needs and what the real nodes publish: the raw telemetry the controller consumed, the
 command it sent (with the frame's sequence number), the link's report, the base's commanded
 twist, the joint states and the wrist force, every mode request, and the controllers' state; for
-the session, the payload's ground truth and the resolved configuration once.
+the session, the payload's ground truth and the humans' wrench on it (world, about its COM), and the resolved
+configuration once.
 
 Replay (``omnid replay``): control tick n runs at t_n = n / 100 s of sim time, and every record of
 that tick has t_n as its time.  A mode request made between two ticks (``TeamSim.request``) is
@@ -156,6 +157,7 @@ class BagTap:
             self.snapshot_ticks.append(tick + 1)
         body = sim.physics.body
         self.bag.payload_truth(t, list(body.p), _quaternion_xyzw(body.R))
+        self.bag.human_wrench(t, list(sim.physics.human_force), list(sim.physics.human_torque))
         self.ticks += 1
 
     def close(self) -> None:

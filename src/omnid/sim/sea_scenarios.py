@@ -58,7 +58,8 @@ def sea_step(step: float = 5.0, duration: float = 0.3) -> Dict[str, object]:
             settled_at = i + 1
     overshoot = max(trace) - step
     return {"settling_time_s": settled_at / float(LOOP_HZ), "overshoot_Nm": overshoot,
-            "final_torque_Nm": trace[-1], "step_Nm": step}
+            "final_torque_Nm": trace[-1], "step_Nm": step, "band_Nm": band,
+            "dt_s": 1.0 / float(LOOP_HZ), "trace_Nm": trace}
 
 
 def sea_freq(frequencies: Sequence[float] = (1, 2, 5, 10, 15, 20, 25, 30, 40, 60),

@@ -1,0 +1,251 @@
+"""The paper's figures of your own runs (``python3 -m omnid plot BAG --out DIR``,
+``python3 -m omnid plot --sea --out DIR``) and a session's metrics (``python3 -m omnid report
+BAG [--json]``).  PNGs through matplotlib's Agg backend: no display needed.
+
+From a bag (a ``rosbag record`` of the nodes or ``omnid sim --bag``; read with rosbags):
+
+- ``support.png`` — each robot's vertical force on the payload over time (N): what its springs
+  carry beyond the arm's own weight, from the raw telemetry (so in hold and brake too);
+- ``workspace_margin.png`` — each wrist's distance inside the workspace sphere (m), from the
+  raw telemetry through the kinematics;
+- ``link_health.png`` — each robot's link state (ok / stale / lost) and consecutive missed ticks;
+- ``payload_trajectory.png`` — the payload's position (the simulator's ground truth), when the
+  bag has it;
+- ``human_vs_inertial.png`` — the human's force against the payload's inertial force m |a|, when
+  the bag has both.
+
+``--sea``: the SEA's torque step response and frequency response (omnid.sim.sea_scenarios, the
+paper's Figs. of the actuator), ``sea_step.png`` and ``sea_freq.png``.  The stiffness fit of the
+paper's figure needs the robot calibration routine's static loads, which are not recorded yet.
+
+Every figure's data are returned with it (``plot_bag``'s and ``plot_sea``'s dicts), so a test
+can check that what is drawn is what the bag holds.
+"""
+import math
+import os
+from typing import Any, Dict, List, Optional
+
+LINK_LEVEL = {"ok": 0, "connecting": 1, "stale": 1, "lost": 2}
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def session_series(bag: str) -> Dict[str, Any]:
+    """Per robot (ticks, support N, margin m, link level, missed ticks, time s) and the
+    session's truth and human force, read from the bag."""
+    import numpy as np
+
+    from omnid.bag.record import read_bag
+    from omnid.bag.replay import _read, _setup, _telemetry
+    from omnid.control.arm import ArmKinematics
+    from omnid.link.messages import DeltaCalibration
+    robots, session = _read(bag)
+    out = {"robots": {}, "truth": [], "human": []}  # type: Dict[str, Any]
+    for i, name in enumerate(sorted(n for n, r in robots.items() if r.command)):
+        r = robots[name]
+        setup = _setup(r, i, session)
+        cfg = setup.cfg
+        kin = ArmKinematics(cfg.delta, cfg.masses)
+        cal = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+        home = np.asarray(cfg.delta.home_position, dtype=float)
+        ticks = sorted(r.command)
+        t0 = ticks[0]
+        margin, support = [], []
+        for t in ticks:
+            raw = r.raw.get(t)
+            if raw is None:
+                margin.append(math.nan)
+                support.append(math.nan)
+                continue
+            state = _telemetry(raw).to_state(cal)
+            snap = kin.evaluate(state.proximal_angles.tolist())
+            margin.append(cfg.delta.workspace_radius
+                          - float(np.linalg.norm(np.subtract(snap.x, home))))
+            # what the springs carry beyond the arm's own weight: the support in every mode
+            support.append(float(snap.wrist_force(state.spring_torques.tolist())[2]
+                                 - kin.f_manip(snap)[2]))
+        out["robots"][name] = {
+            "tick": ticks, "t_s": [(t - t0) / 100.0 for t in ticks],
+            "support_N": support,
+            "margin_m": margin,
+            # NaN: no link record of that tick in the bag (the recorder joined later)
+            "link_level": [LINK_LEVEL.get(r.link[t].state, 2) if t in r.link else math.nan
+                           for t in ticks],
+            "missed_ticks": [int(r.link[t].missed_ticks) if t in r.link else 0 for t in ticks]}
+    from rosbags.rosbag1 import Reader
+    with Reader(bag) as reader:
+        have = {c.topic for c in reader.connections}
+    wanted = [t for t in ("/payload/truth", "/human/applied", "/human/wrench") if t in have]
+    if wanted:
+        for m in read_bag(bag, wanted):
+            if m.topic == "/payload/truth":
+                p = m.message.pose.position
+                out["truth"].append((m.t, (p.x, p.y, p.z)))
+            else:
+                f = m.message.wrench.force
+                out["human"].append((m.t, (f.x, f.y, f.z)))
+    return out
+
+
+def _save(fig: Any, path: str) -> str:
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    _pyplot().close(fig)
+    return path
+
+
+def plot_bag(bag: str, out_dir: str, mass: Optional[float] = None) -> Dict[str, Dict[str, Any]]:
+    """The figures of one session (module docstring): {png name: {"path", and its data}}."""
+    plt = _pyplot()
+    os.makedirs(out_dir, exist_ok=True)
+    s = session_series(bag)
+    figs = {}  # type: Dict[str, Dict[str, Any]]
+    for key, ylabel, title in (("support_N", "vertical force on the payload (N)", "support"),
+                               ("margin_m", "workspace margin (m)", "workspace_margin")):
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for name, r in sorted(s["robots"].items()):
+            ax.plot(r["t_s"], r[key], label=name)
+        ax.set_xlabel("time from the first command (s)")
+        ax.set_ylabel(ylabel)
+        ax.legend()
+        ax.grid(True)
+        figs[title + ".png"] = {"path": _save(fig, os.path.join(out_dir, title + ".png")),
+                                "series": {n: r[key] for n, r in s["robots"].items()}}
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for name, r in sorted(s["robots"].items()):
+        a1.step(r["t_s"], r["link_level"], where="post", label=name)
+        a2.plot(r["t_s"], r["missed_ticks"], label=name)
+    a1.set_yticks([0, 1, 2])
+    a1.set_yticklabels(["ok", "stale", "lost"])
+    a1.legend()
+    a2.set_ylabel("missed ticks")
+    a2.set_xlabel("time from the first command (s)")
+    figs["link_health.png"] = {
+        "path": _save(fig, os.path.join(out_dir, "link_health.png")),
+        "not_ok_ticks": {n: sum(1 for v in r["link_level"] if v in (1, 2))
+                         for n, r in s["robots"].items()}}
+    if s["truth"]:
+        t0 = s["truth"][0][0]
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for k, axis in enumerate("xyz"):
+            ax.plot([t - t0 for t, _ in s["truth"]], [p[k] for _, p in s["truth"]], label=axis)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("payload position, world (m)")
+        ax.legend()
+        ax.grid(True)
+        figs["payload_trajectory.png"] = {
+            "path": _save(fig, os.path.join(out_dir, "payload_trajectory.png")),
+            "samples": len(s["truth"])}
+    if s["truth"] and s["human"] and mass:
+        inertial = _inertial(s["truth"], mass)
+        fig, ax = plt.subplots(figsize=(8, 4))
+        ax.plot([t for t, _ in s["human"]], [math.sqrt(sum(v * v for v in f))
+                                             for _, f in s["human"]], label="human |f|")
+        ax.plot([t for t, _ in inertial], [v for _, v in inertial], label="m |a|")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("force (N)")
+        ax.legend()
+        ax.grid(True)
+        figs["human_vs_inertial.png"] = {
+            "path": _save(fig, os.path.join(out_dir, "human_vs_inertial.png")),
+            "human_peak_N": max(math.sqrt(sum(v * v for v in f)) for _, f in s["human"])}
+    return figs
+
+
+def _inertial(truth: List[Any], mass: float, k: int = 5) -> List[Any]:
+    out = []
+    for i in range(2 * k, len(truth) - 2 * k):
+        (ta, pa), (tb, pb), (tc, pc) = truth[i - 2 * k], truth[i], truth[i + 2 * k]
+        if tb > ta and tc > tb:
+            a = [((z - y) / (tc - tb) - (y - x) / (tb - ta)) / (0.5 * (tc - ta))
+                 for x, y, z in zip(pa, pb, pc)]
+            out.append((tb, mass * math.sqrt(sum(v * v for v in a))))
+    return out
+
+
+def settling_time(trace: List[float], step: float, band: float, dt: float) -> float:
+    """The time after which the trace stays within ``band`` of ``step`` (as sea_step counts)."""
+    settled = 0
+    for i, tau in enumerate(trace):
+        if abs(tau - step) > band:
+            settled = i + 1
+    return settled * dt
+
+
+def plot_sea(out_dir: str) -> Dict[str, Dict[str, Any]]:
+    """sea_step.png and sea_freq.png from the SEA bench of the firmware emulator."""
+    from omnid.sim.sea_scenarios import sea_freq, sea_step
+    plt = _pyplot()
+    os.makedirs(out_dir, exist_ok=True)
+    step = sea_step()
+    trace, dt = step["trace_Nm"], step["dt_s"]
+    settle = settling_time(trace, step["step_Nm"], step["band_Nm"], dt)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot([1e3 * dt * (i + 1) for i in range(len(trace))], trace, label="spring torque")
+    ax.axhline(step["step_Nm"], color="k", lw=0.8, ls="--", label="command")
+    ax.axvline(1e3 * settle, color="r", lw=0.8, label="settled (2 %%): %.0f ms" % (1e3 * settle))
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("torque (Nm)")
+    ax.legend()
+    ax.grid(True)
+    figs = {"sea_step.png": {"path": _save(fig, os.path.join(out_dir, "sea_step.png")),
+                             "settling_time_s": settle, "metric_settling_time_s":
+                                 step["settling_time_s"]}}
+    freq = sea_freq()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    a1.semilogx(freq["frequencies_hz"], [20 * math.log10(g) for g in freq["gain"]], "o-")
+    a1.axhline(-3.0, color="k", lw=0.8, ls="--")
+    a1.set_ylabel("gain (dB)")
+    a2.semilogx(freq["frequencies_hz"], freq["phase_deg"], "o-")
+    a2.set_ylabel("phase (deg)")
+    a2.set_xlabel("frequency (Hz)")
+    for a in (a1, a2):
+        a.grid(True, which="both")
+    figs["sea_freq.png"] = {"path": _save(fig, os.path.join(out_dir, "sea_freq.png")),
+                            "bandwidth_hz": freq["bandwidth_hz"]}
+    return figs
+
+
+def report(bag: str) -> Dict[str, Any]:
+    """A session's metrics per robot (ticks, support, margin, link) and of the payload."""
+    s = session_series(bag)
+    out = {"robots": {}}  # type: Dict[str, Any]
+    for name, r in sorted(s["robots"].items()):
+        sup = [v for v in r["support_N"] if not math.isnan(v)]
+        margins = [v for v in r["margin_m"] if not math.isnan(v)]
+        out["robots"][name] = {
+            "ticks": len(r["tick"]), "duration_s": r["t_s"][-1] if r["t_s"] else 0.0,
+            "support_mean_N": sum(sup) / len(sup) if sup else None,
+            "support_max_N": max(sup) if sup else None,
+            "workspace_margin_min_m": min(margins) if margins else None,
+            "stale_ticks": sum(1 for v in r["link_level"] if v == 1),
+            "lost_ticks": sum(1 for v in r["link_level"] if v == 2),
+            "missed_ticks_max": max(r["missed_ticks"]) if r["missed_ticks"] else 0}
+    if s["truth"]:
+        pts = [p for _, p in s["truth"]]
+        out["payload_path_m"] = sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
+        out["payload_net_move_m"] = math.dist(pts[0], pts[-1])
+    if s["human"]:
+        out["human_peak_N"] = max(math.sqrt(sum(v * v for v in f)) for _, f in s["human"])
+    return out
+
+
+def format_report(r: Dict[str, Any]) -> str:
+    lines = []
+    for name, v in sorted(r["robots"].items()):
+        lines.append("%s: %d ticks (%.1f s); support mean %.1f N, max %.1f N; workspace margin "
+                     ">= %.3f m; link stale %d, lost %d ticks (at most %d missed in a row)"
+                     % (name, v["ticks"], v["duration_s"], v["support_mean_N"] or 0.0,
+                        v["support_max_N"] or 0.0, v["workspace_margin_min_m"] or 0.0,
+                        v["stale_ticks"], v["lost_ticks"], v["missed_ticks_max"]))
+    if "payload_path_m" in r:
+        lines.append("payload: path %.3f m, net %.3f m" % (r["payload_path_m"],
+                                                          r["payload_net_move_m"]))
+    if "human_peak_N" in r:
+        lines.append("human: peak %.1f N" % r["human_peak_N"])
+    return "\n".join(lines)
