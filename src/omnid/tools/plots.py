@@ -92,6 +92,13 @@ def session_series(bag: str) -> Dict[str, Any]:
     return out
 
 
+def _labels(ax: Any, xlabel: str, ylabel: str) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend()
+    ax.grid(True)
+
+
 def _save(fig: Any, path: str) -> str:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
@@ -110,10 +117,7 @@ def plot_bag(bag: str, out_dir: str, mass: Optional[float] = None) -> Dict[str, 
         fig, ax = plt.subplots(figsize=(8, 4))
         for name, r in sorted(s["robots"].items()):
             ax.plot(r["t_s"], r[key], label=name)
-        ax.set_xlabel("time from the first command (s)")
-        ax.set_ylabel(ylabel)
-        ax.legend()
-        ax.grid(True)
+        _labels(ax, "time from the first command (s)", ylabel)
         figs[title + ".png"] = {"path": _save(fig, os.path.join(out_dir, title + ".png")),
                                 "series": {n: r[key] for n, r in s["robots"].items()}}
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
@@ -134,10 +138,7 @@ def plot_bag(bag: str, out_dir: str, mass: Optional[float] = None) -> Dict[str, 
         fig, ax = plt.subplots(figsize=(8, 4))
         for k, axis in enumerate("xyz"):
             ax.plot([t - t0 for t, _ in s["truth"]], [p[k] for _, p in s["truth"]], label=axis)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("payload position, world (m)")
-        ax.legend()
-        ax.grid(True)
+        _labels(ax, "time (s)", "payload position, world (m)")
         figs["payload_trajectory.png"] = {
             "path": _save(fig, os.path.join(out_dir, "payload_trajectory.png")),
             "samples": len(s["truth"])}
@@ -147,10 +148,7 @@ def plot_bag(bag: str, out_dir: str, mass: Optional[float] = None) -> Dict[str, 
         ax.plot([t for t, _ in s["human"]], [math.sqrt(sum(v * v for v in f))
                                              for _, f in s["human"]], label="human |f|")
         ax.plot([t for t, _ in inertial], [v for _, v in inertial], label="m |a|")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("force (N)")
-        ax.legend()
-        ax.grid(True)
+        _labels(ax, "time (s)", "force (N)")
         figs["human_vs_inertial.png"] = {
             "path": _save(fig, os.path.join(out_dir, "human_vs_inertial.png")),
             "human_peak_N": max(math.sqrt(sum(v * v for v in f)) for _, f in s["human"])}
@@ -189,10 +187,7 @@ def plot_sea(out_dir: str) -> Dict[str, Dict[str, Any]]:
     ax.plot([1e3 * dt * (i + 1) for i in range(len(trace))], trace, label="spring torque")
     ax.axhline(step["step_Nm"], color="k", lw=0.8, ls="--", label="command")
     ax.axvline(1e3 * settle, color="r", lw=0.8, label="settled (2 %%): %.0f ms" % (1e3 * settle))
-    ax.set_xlabel("time (ms)")
-    ax.set_ylabel("torque (Nm)")
-    ax.legend()
-    ax.grid(True)
+    _labels(ax, "time (ms)", "torque (Nm)")
     figs = {"sea_step.png": {"path": _save(fig, os.path.join(out_dir, "sea_step.png")),
                              "settling_time_s": settle, "metric_settling_time_s":
                                  step["settling_time_s"]}}
