@@ -68,7 +68,7 @@ build: deps $(WS)/src/omnid
 
 # --- run --------------------------------------------------------------------------------------
 fixtures: build  ## re-record the replay fixtures (test/data/*.bag) with rosbag record
-	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid.tools.fixtures test/data
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid.nodes.fixtures test/data
 
 demo: build
 	@$(DEVEL) $(ROS_PY) -m omnid params

@@ -1,5 +1,5 @@
 """omnid replay: the fixture bags (recorded with real rosbag record from the simulated team, see
-omnid.tools.fixtures) replay exactly through today's controllers; an altered gain fails and
+omnid.nodes.fixtures) replay exactly through today's controllers; an altered gain fails and
 names the term; unusable bags exit 2 with one line; the batch simulator's bags replay too."""
 import json
 import os

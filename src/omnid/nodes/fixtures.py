@@ -1,5 +1,5 @@
 """Re-record the replay fixtures (test/data/*.bag) with real ``rosbag record`` from the simulated
-team: ``make fixtures`` (or ``python3 -m omnid.tools.fixtures OUTDIR`` in the built workspace).
+team: ``make fixtures`` (or ``python3 -m omnid.nodes.fixtures OUTDIR`` in the built workspace).
 
 Each fixture is a few seconds of the three-Omnid PVC team through ROS, recorded with
 ``rosbag record --bz2`` on exactly the topics a replay reads (omnid.bag.replay), so it is small:
