@@ -62,6 +62,8 @@ $(WS)/src/omnid:
 	@ln -sfn $(ROOT) $@
 
 build: deps $(WS)/src/omnid
+	@# cfg/*.cfg build the reconfigure servers from the gains table: a changed table rebuilds them
+	@for c in cfg/*.cfg; do [ $$c -nt src/omnid/control/gains.py ] || touch $$c; done
 	@$(ROSENV) catkin_make -C $(WS) -DPYTHON_EXECUTABLE=$(ROS_PY) -DCATKIN_ENABLE_TESTING=ON \
 	  --cmake-args -Wno-dev > $(WS)/build.log 2>&1 || { tail -n 40 $(WS)/build.log; exit 1; }
 	@echo "built $(WS) (log: .ws/build.log)"

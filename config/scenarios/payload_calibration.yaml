@@ -10,6 +10,7 @@ startup_timeout: 4.0      # s
 settle: 0.5               # s after each float start-up
 hold: 1.5                 # s in hold at each orientation (the last 1 s is the segment)
 rest: 0.8                 # s after the people let go, before the robots hold
+extra_mass_kg: 0.4        # kg: the real payload is heavier than its file (2.6 %), at its COM
 tilts_deg:
   - [0.0, 0.0, 0.0]       # level first
   - [7.0, 0.0, 0.0]       # rolled 7 deg

@@ -228,7 +228,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     try:
         figs = plots.plot_sea(args.out) if args.sea else plots.plot_bag(args.bag, args.out,
                                                                          args.mass)
-    except ReplayError as e:
+    except (ReplayError, OSError) as e:
         sys.stderr.write("omnid plot: %s\n" % e)
         return 2
     for name, fig in sorted(figs.items()):
@@ -242,7 +242,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from omnid.tools import plots
     try:
         r = plots.report(args.bag)
-    except ReplayError as e:
+    except (ReplayError, OSError) as e:
         sys.stderr.write("omnid report: %s\n" % e)
         return 2
     print(json.dumps(r, indent=2, sort_keys=True) if args.json else plots.format_report(r))

@@ -73,9 +73,16 @@ def test_a_simulated_recording_gives_the_plants_mass_and_com(recording, tmp_path
                  "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert r["segments"] == 4 and r["tilt_spread_deg"] > 10.0
-    assert abs(r["mass_kg"] - m["true_mass_kg"]) < 0.02 * m["true_mass_kg"]
-    error = math.dist(r["com_m"], m["true_com_m"])
-    assert error < 0.01, (r["com_m"], m["true_com_m"])
+    # the real payload is 0.4 kg heavier than its file: the estimate finds most of that
+    true_mass, file_mass = m["true_mass_kg"], r["file_mass_kg"]
+    assert true_mass == 16.0 and file_mass == 15.6
+    assert abs(r["mass_kg"] - true_mass) < 0.01 * true_mass  # measured: 15.887 kg, 0.7 %
+    assert abs(r["mass_kg"] - true_mass) < 0.3 * abs(file_mass - true_mass)
+    # the COM: its height and y (what stiction does not hold) within 5 mm of the plant's; its
+    # x within what the joints' stiction can hold (n F_s L / (m g), module docstring): 14 mm
+    err = [a - b for a, b in zip(r["com_m"], m["true_com_m"])]
+    assert abs(err[1]) < 0.005 and abs(err[2]) < 0.005, err
+    assert math.dist(r["com_m"], m["true_com_m"]) < 3 * 0.8 * 0.9 / (16.0 * 9.81), err
     written = load_payload(str(out))  # the controllers load the updated file
     assert written.bodies[0].mass == pytest.approx(r["mass_kg"], abs=1e-4)
     np.testing.assert_allclose(written.bodies[0].com, r["com_m"], atol=1e-5)

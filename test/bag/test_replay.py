@@ -138,3 +138,14 @@ def test_a_bag_of_the_batch_simulator_replays_arms_and_twists(tmp_path):
 def test_the_fixtures_are_small():
     for name in FIXTURES:
         assert os.path.getsize(fixture(name)) < 500000, name
+
+
+def test_a_replay_can_start_at_a_snapshot_taken_on_a_stale_tick():
+    robots, session = _read(fixture("link_fault"))
+    r = robots["omnid1"]
+    stale = sorted(t for t in r.snapshots if t in r.link and not r.link[t].fresh)
+    assert stale, "the fixture has a snapshot on a stale tick (recorded before they were fresh)"
+    r.snapshots = {t: s for t, s in r.snapshots.items() if t >= stale[0]}
+    out = replay_robot(r, _setup(r, 0, session), 1e-9)
+    assert out["start_tick"] == stale[0] and out["ticks"] > 100
+    assert out["first_divergence_tick"] is None and out["ended"] == ""

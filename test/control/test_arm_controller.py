@@ -421,3 +421,16 @@ def test_impedance_and_motion_are_refused_with_a_payload_on_the_wrist():
                 assert "carries 50.0 N beyond the arm's own weight" in reason
                 assert ctl.mode is Mode.BRAKE
             ctl.request(Mode.BRAKE)
+
+
+def test_a_payload_put_on_the_wrist_in_impedance_is_held_not_let_sink():
+    ctl = ArmController(KIN)
+    ctl.step(measure(HOME, (0.0, 0.0, 0.0)))
+    assert ctl.request(Mode.IMPEDANCE, set_point=CFG.delta.home_position) == (True, "")
+    t = 0.01
+    for _ in range(20):
+        assert ctl.step(measure(HOME, (0.0, 0.0, 2.0), t=t)).mode is ArmMode.TORQUE  # 2 N: a touch
+        t += DT
+    cmd = ctl.step(measure(HOME, (0.0, 0.0, 40.0), t=t))  # 40 N laid on it
+    assert cmd.mode is ArmMode.HOLD and ctl.mode is Mode.HOLD
+    assert "carries 40.0 N beyond the arm's own weight" in ctl.reason

@@ -52,7 +52,7 @@ def test_a_retuned_epsilon_moves_the_band_the_set_height_follows():
 def test_wrist_damping_opposes_the_wrist_velocity_by_b_v():
     v = 0.05  # m/s along x
     twins = [started(Mode.GRAVITY_COMP)[0] for _ in range(2)]
-    assert twins[1].retune({"wrist_damping": 40.0}) == (True, "")
+    assert twins[1].retune({"wrist_damping": 25.0}) == (True, "")
     t0 = 1.02
     last = []
     for ctl in twins:
@@ -64,13 +64,13 @@ def test_wrist_damping_opposes_the_wrist_velocity_by_b_v():
             t += DT
         last.append(cmd)
     df = np.subtract(last[1].f_com, last[0].f_com)
-    assert df[0] == pytest.approx(-40.0 * v, rel=1e-3)  # -b v = -2 N
+    assert df[0] == pytest.approx(-25.0 * v, rel=1e-3)  # -b v = -1.25 N
     assert abs(df[1]) < 1e-6 and abs(df[2]) < 1e-3
 
 
 @pytest.mark.parametrize("changes, key", [
-    ({"wrist_damping": 61.0}, "wrist_damping"),
-    ({"approx_spring": 5000.0}, "approx_spring"),
+    ({"wrist_damping": 31.0}, "wrist_damping"),
+    ({"approx_spring": 1300.0}, "approx_spring"),
     ({"approx_epsilon": 0.0}, "approx_epsilon"),
     ({"boundary_stiffness": -1.0}, "boundary_stiffness"),
     ({"wrist_damping": float("nan")}, "wrist_damping"),
@@ -90,9 +90,23 @@ def test_a_bad_retune_is_refused_naming_the_key_and_changes_nothing(changes, key
 
 
 def test_the_boundary_pushes_with_its_retuned_stiffness():
+    from omnid.control.boundary import boundary_force
     ctl = ArmController(KIN, ArmControlConfig())
-    assert ctl.retune({"boundary_stiffness": 2000.0}) == (True, "")
-    assert ctl.boundary.stiffness == 2000.0 and ctl.config.boundary_stiffness == 2000.0
+    assert ctl.retune({"boundary_stiffness": 1200.0}) == (True, "")
+    assert ctl.config.boundary_stiffness == 1200.0
+    b = ctl.boundary
+    x = list(b.centre)
+    x[0] += b.radius - b.band + 0.01  # 1 cm into the band along x
+    f = boundary_force(b, x)
+    assert f[0] == pytest.approx(-1200.0 * 0.01, rel=1e-12) and f[1] == f[2] == 0.0  # 12 N in
+
+
+def test_a_robot_with_a_lower_stiffness_bound_gets_lower_ranges():
+    from omnid.control.gains import arm_gains
+    ctl = ArmController(KIN, ArmControlConfig(), gain_table=arm_gains(1000.0))
+    accepted, reason = ctl.retune({"approx_spring": 600.0})  # over its 500 N/m share of 1000
+    assert not accepted and "1..500 N/m" in reason
+    assert ctl.retune({"approx_spring": 450.0}) == (True, "")
 
 
 def test_a_snapshot_carries_the_retuned_gains_into_a_fresh_controller():
@@ -144,9 +158,11 @@ def test_check_reports_the_range_with_its_unit():
     with pytest.raises(GainError) as err:
         check({"wrist_damping": 100.0}, ARM_GAINS, "here")
     assert str(err.value) == ("here: gain wrist_damping: 100.0 N s/m is outside its range "
-                              "0..60 N s/m")
+                              "0..30 N s/m")
     assert check({"wrist_damping": 5}, ARM_GAINS, "here") == {"wrist_damping": 5.0}
-    assert math.isfinite(check({}, ARM_GAINS, "here").get("x", 0.0))
+    with pytest.raises(GainError, match="gain approx_epsilon missing"):
+        check({"wrist_damping": 5.0, "boundary_stiffness": 1.0, "approx_spring": 2.0}, ARM_GAINS,
+              "a snapshot", complete=True)
 
 
 def test_the_reconfigure_defaults_are_the_shipped_configuration():

@@ -75,7 +75,7 @@ def test_arm_driver_retunes_in_order_with_mode_requests_and_snapshots_on_schedul
     drv.command(tick(3, t))
     assert first.wait(0.0) == (True, "") and tune.wait(0.0) == (True, "")
     accepted, reason = bad.wait(0.0)
-    assert not accepted and "wrist_damping" in reason and "0..60" in reason
+    assert not accepted and "wrist_damping" in reason and "0..30" in reason
     assert ctrl.gains()["wrist_damping"] == 12.5
     assert drv.last.requests == (("gravity_comp", True, ""),)
     after = dict(ctrl.gains(), wrist_damping=12.5)
@@ -102,40 +102,98 @@ def test_base_driver_retunes_its_recentering_gains_inside_the_tick():
     assert not accepted and "unknown gain 'v_max'" in reason
 
 
-def test_arm_driver_takes_set_points_and_trajectories_inside_the_workspace():
+def test_arm_driver_takes_set_points_and_trajectories_near_the_wrist_when_used():
+    import dataclasses
     ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control)
     drv = ArmDriver(CFG, ctrl)
     bare = build_team(CFG, None, PAPER)  # one Omnid, nothing on its wrist
     bare.control_step()
     t = bare.links[0].last_telemetry
-    early = drv.follow([(0.0, CFG.delta.home_position), (1.0, CFG.delta.home_position)])
-    drv.command(tick(1, t))
-    accepted, reason = early.wait(0.0)
-    assert not accepted and "no measurement yet" in reason  # nothing to start it from
+
+    def at(us):  # the same reply, its firmware clock at ``us``
+        return dataclasses.replace(t, firmware_time_us=us)
+    drv.command(tick(1, at(1000000)))
+    wrist = list(drv.last.wrist)
     home = [float(v) for v in CFG.delta.home_position]
     far = drv.set_point([home[0] + 0.2, home[1], home[2]])  # 20 cm out: past the 15 cm sphere
-    near = drv.set_point([home[0] + 0.05, home[1], home[2]])
-    drv.command(tick(2, t))
+    step = drv.set_point([wrist[0] + 0.05, wrist[1], wrist[2]])  # inside, but 5 cm away
+    drv.command(tick(2, at(1010000)))
     accepted, reason = far.wait(0.0)
     assert not accepted and "outside the 0.15 m workspace sphere" in reason
-    assert near.wait(0.0) == (True, "")
-    assert [k for k, _, _, _ in drv.last.inputs] == ["set_point", "set_point"]
-    r = drv.request(Mode.IMPEDANCE)  # takes the set point given before it
-    drv.command(tick(3, t))
+    assert step.wait(0.0) == (True, "")  # kept for the next impedance request
+    r = drv.request(Mode.IMPEDANCE)
+    drv.command(tick(3, at(1020000)))
+    accepted, reason = r.wait(0.0)  # a 5 cm step of the spring: refused when it would be used
+    assert not accepted and "50 mm from the wrist (at most 20 mm" in reason
+    near = [wrist[0] + 0.01, wrist[1], wrist[2]]
+    drv.set_point(near)
+    r = drv.request(Mode.IMPEDANCE)
+    drv.command(tick(4, at(1030000)))
     assert r.wait(0.0) == (True, "")
-    np.testing.assert_allclose(ctrl.impedance.x_d, [home[0] + 0.05, home[1], home[2]])
-    up = [home[0], home[1], home[2] + 0.05]
-    go = drv.follow([(0.0, home), (2.0, up)])
-    motion = drv.request(Mode.MOTION)  # the same tick: the input is applied before the mode
-    drv.command(tick(4, t))
-    assert go.wait(0.0) == (True, "") and motion.wait(0.0) == (True, "")
-    t0 = drv.last.state.firmware_time  # the measurement the trajectory starts from
+    np.testing.assert_allclose(ctrl.impedance.x_d, near)
+    # a trajectory given long before it is used starts when the request takes it
+    up = [wrist[0], wrist[1], wrist[2] + 0.03]
+    go = drv.follow([(0.0, wrist), (2.0, up)])
+    drv.request(Mode.HOLD)
+    drv.command(tick(5, at(1040000)))
+    assert go.wait(0.0) == (True, "")
+    for k in range(6, 50):  # 0.44 s later
+        drv.command(tick(k, at(1000000 + 10000 * (k - 1))))
+    motion = drv.request(Mode.MOTION)
+    drv.command(tick(50, at(1490000)))
+    assert motion.wait(0.0) == (True, "")
     traj = ctrl.motion.trajectory
-    np.testing.assert_allclose(traj.evaluate(t0 + 2.0)[0], up, atol=1e-12)
-    out = drv.follow([(0.0, home), (1.0, [home[0], home[1], home[2] + 0.3])])
-    drv.command(tick(5, t))
-    accepted, reason = out.wait(0.0)
-    assert not accepted and "outside" in reason and ctrl.motion.trajectory is traj
+    np.testing.assert_allclose(traj.evaluate(1.49)[0], wrist, atol=1e-9)  # from this tick
+    np.testing.assert_allclose(traj.evaluate(3.49)[0], up, atol=1e-12)
+    assert drv.request(Mode.MOTION) is not None  # used once: nothing kept for another
+    drv.command(tick(51, at(1500000)))
+    assert not drv.last.requests[0][1] and "no trajectory" in drv.last.requests[0][2]
+    wrong = drv.follow([(0.0, up), (1.0, wrist)])  # in motion: taken now, must start here
+    drv.command(tick(52, at(1510000)))
+    accepted, reason = wrong.wait(0.0)
+    assert not accepted and "first waypoint" in reason and ctrl.motion.trajectory is traj
+
+
+def test_the_inputs_a_driver_keeps_go_with_its_snapshot():
+    import dataclasses
+    bare = build_team(CFG, None, PAPER)
+    bare.control_step()
+    t = bare.links[0].last_telemetry
+    twins = []
+    for _ in range(2):
+        ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control)
+        twins.append(ArmDriver(CFG, ctrl, snapshot_every=100))
+    a, b = twins
+    a.command(tick(1, t))
+    wrist = list(a.last.wrist)
+    a.follow([(0.0, wrist), (1.0, [wrist[0], wrist[1], wrist[2] + 0.02])])
+    a.command(tick(2, t))  # kept for a later motion request
+    snap = a.controller.snapshot()
+    snap["driver"] = a.driver_snapshot()
+    driver_state = snap.pop("driver")
+    b.controller.restore(snap)
+    b.restore_driver(driver_state)
+    for d in twins:
+        d.request(Mode.MOTION)
+    for k in range(3, 30):
+        tk = dataclasses.replace(t, firmware_time_us=t.firmware_time_us + 10000 * k)
+        assert a.command(tick(k, tk)) == b.command(tick(k, tk)), k
+        if k == 3:  # the restored one took the kept trajectory too
+            assert a.last.requests == b.last.requests == (("motion", True, ""),)
+            assert list(a.controller.motion.trajectory.evaluate(1.0)[0]) == \
+                list(b.controller.motion.trajectory.evaluate(1.0)[0])
+
+
+def test_a_request_its_asker_gave_up_on_never_happens():
+    ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
+    drv = ArmDriver(CFG, ctrl)
+    t = braked_telemetry()
+    drv.command(tick(1, t))
+    late = drv.request(Mode.GRAVITY_COMP)
+    accepted, reason = late.wait(0.0)  # nobody ticked: the asker is told no, and it is withdrawn
+    assert not accepted and "withdrawn" in reason
+    drv.command(tick(2, t))
+    assert ctrl.mode is Mode.BRAKE and drv.last.requests == ()
 
 
 def test_arm_driver_times_stale_ticks_by_the_telemetry_age():

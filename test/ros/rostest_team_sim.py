@@ -293,16 +293,16 @@ class TeamSimTest(unittest.TestCase):
             self.assertEqual(client.get_configuration(5.0)["wrist_damping"], 0.0)
             got = client.update_configuration({"wrist_damping": 8.0})
             self.assertEqual(got["wrist_damping"], 8.0)
-            # beyond the range: the server clamps to its bound (60 N s/m), never past it
+            # beyond the range: the server clamps to its bound (30 N s/m), never past it
             got = client.update_configuration({"wrist_damping": 500.0})
-            self.assertEqual(got["wrist_damping"], 60.0)
+            self.assertEqual(got["wrist_damping"], 30.0)
             client.update_configuration({"wrist_damping": 0.0})
             self.w.wait("three retunes recorded", lambda: len(records) >= 3, 5.0)
         finally:
             sub.unregister()
             client.close()
         self.assertEqual([json.loads(r.changes_json) for r in records[:3]],
-                         [{"wrist_damping": 8.0}, {"wrist_damping": 60.0},
+                         [{"wrist_damping": 8.0}, {"wrist_damping": 30.0},
                           {"wrist_damping": 0.0}])
         self.assertTrue(all(r.accepted and r.controller == "arm" for r in records[:3]))
         self.assertLess(records[0].tick, records[1].tick)
@@ -336,7 +336,7 @@ class TeamSimTest(unittest.TestCase):
             self.assertIn("outside the 0.15 m workspace sphere", inputs[0].reason)
             near = PointStamped()
             near.header.frame_id = "omnid1/delta_base"
-            near.point.x, near.point.y, near.point.z = x0[0], x0[1], x0[2] + 0.02
+            near.point.x, near.point.y, near.point.z = x0[0], x0[1], x0[2] + 0.01
             pub_point.publish(near)
             path = Path()
             path.header.frame_id = "omnid1/delta_base"

@@ -25,8 +25,9 @@ What friction does to it: the forces measured in hold are what the springs carry
 carries the rest without deflecting them.  Before each hold the robots floated the payload with
 the file's COM, and stiction holds the moment that the true COM's offset adds: on the simulated
 recording (scenario ``payload_calibration``, the paper-plant profile: the plant's COM 9.6 mm off
-the file's, stiction 0.5-0.8 N at each wrist) the mass comes out within 0.1 % but the COM's x
-lands near the file's value, 9.4 mm from the plant's.  A lateral COM error smaller than about
+the file's, stiction 0.5-0.8 N at each wrist, the payload 0.4 kg heavier than its file) the
+mass comes out 0.7 % low (the file's is 2.5 % low), the COM's y and z within 3.4 mm, but its x
+lands near the file's value, 9.2 mm from the plant's: 10.0 mm in all.  A lateral COM error smaller than about
 n F_s L / (m g) (3 x 0.8 N x 0.9 m / 153 N = 14 mm here) is below what hold segments can see;
 the reported uncertainties are statistical and do not include that bias.
 
@@ -69,7 +70,7 @@ def _samples(robot: Any, setup: Any, payload: Any, grasp: int) -> Dict[int, Tupl
             continue
         state = _telemetry(raw).to_state(cal)
         snap = kin.evaluate(state.proximal_angles.tolist())
-        f = np.subtract(snap.wrist_force(state.spring_torques.tolist()), kin.f_manip(snap))
+        f = np.asarray(kin.carried(snap, state.spring_torques.tolist()), dtype=float)
         R = np.asarray(_wrist_rotation(state.gimbal_angles.tolist()), dtype=float) @ Rg.T
         out[tick] = (f, R, np.asarray(snap.x, dtype=float))
     return out
@@ -106,6 +107,9 @@ def estimate(forces: Sequence[Sequence[Any]], rotations: Sequence[Sequence[Any]]
         gP = np.mean([np.asarray(R).T @ down for R in rotations[k]], axis=0)
         total = fP.sum(axis=0)
         m = -float(total @ gP) / float(gP @ gP)
+        if not m > 0.1:
+            raise CalibrationError("segment %d: the arms carry %.3f kg: no payload on them"
+                                   % (k + 1, m))
         masses.append(m)
         gs.append(gP)
         force_res.append(float(np.linalg.norm(total + m * gP)))
@@ -142,7 +146,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
                       max_motion: float = 0.001, max_spread: float = 3.0,
                       min_tilt_deg: float = 3.0) -> Dict[str, Any]:
     """The estimate (``estimate``'s dict) from the bag's hold segments, robots by grasp."""
-    from omnid.bag.replay import ReplayError, _read, _setup
+    from omnid.bag.replay import ReplayError, _read, _setup, tick_rate
     from omnid.config import ConfigError, load_payload
     try:
         payload = load_payload(payload_path)
@@ -166,8 +170,12 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
         except ReplayError as e:
             raise CalibrationError(str(e))
         grasp = setup.grasp if setup.payload is not None else i
+        if not 0 <= grasp < len(payload.grasps):
+            raise CalibrationError("%s held grasp %d; %s has %d grasps"
+                                   % (name, grasp, payload.name, len(payload.grasps)))
         per_robot.append(_samples(robots[name], setup, payload, grasp))
-    segs = segments(per_robot, int(round(window * 100)))
+    rate = min(tick_rate(robots[n]) for n in names)  # the node's ~rate, whatever it was
+    segs = segments(per_robot, int(round(window * rate)))
     forces, rotations = [], []
     for k, seg in enumerate(segs):
         fs, Rs = [], []
@@ -236,7 +244,7 @@ def main_payload(bag: str, payload: str, out: Optional[str], as_json: bool) -> i
         result = calibrate_payload(bag, payload)
         if out:
             write_payload(payload, result, out, bag)
-    except CalibrationError as e:
+    except (CalibrationError, OSError) as e:
         import sys
         sys.stderr.write("omnid calibrate payload: %s\n" % e)
         return 2

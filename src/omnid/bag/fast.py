@@ -12,6 +12,8 @@ changed here fails there (and the md5sum check of omnid.bag.replay refuses an ol
 import struct
 from typing import Any, Callable, Dict, Tuple
 
+from omnid.control.arm_controller import TERMS
+
 _U32 = struct.Struct("<I")
 _HEADER = struct.Struct("<III")  # seq, stamp.sec, stamp.nsec; frame_id follows
 
@@ -46,7 +48,6 @@ def raw_telemetry(buf: bytes) -> Record:
 
 _CMD_A = struct.Struct("<3d?3d")
 _CMD_B = struct.Struct("<II18d")
-_TERMS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
 
 
 def command_record(buf: bytes) -> Record:
@@ -56,7 +57,7 @@ def command_record(buf: bytes) -> Record:
     b = _CMD_B.unpack_from(buf, pos)
     fields = {"mode": mode, "torques": a[0:3], "release_brakes": a[3], "f_com": a[4:7],
               "reason": reason, "sequence": b[0], "tick": b[1]}
-    for k, name in enumerate(_TERMS):
+    for k, name in enumerate(TERMS):
         fields[name] = b[2 + 3 * k:5 + 3 * k]
     return Record(**fields)
 

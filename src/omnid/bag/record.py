@@ -32,6 +32,7 @@ from rosbags.rosbag1 import Reader, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from omnid.bag import topics as T
+from omnid.control.arm_controller import TERMS
 from omnid.errors import OmnidError
 
 PathLike = Union[str, Path]
@@ -41,8 +42,8 @@ _NS_PER_S = 10 ** 9
 _MAX_SECONDS = 2 ** 32  # ROS 1 time: uint32 seconds
 
 
-TERM_FIELDS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
-"""DeltaCommandRecord's f_com terms (omnid.control.arm_controller.TERMS, the same order)."""
+TERM_FIELDS = TERMS
+"""DeltaCommandRecord's f_com terms: omnid.control.arm_controller.TERMS, in that order."""
 
 
 class BagRecordError(OmnidError):

@@ -33,12 +33,12 @@ from typing import Any, Dict, Iterator, List, Optional, Tuple
 import yaml
 
 from omnid.bag import topics as T
+from omnid.control.arm_controller import TERMS, ZERO_TERMS
 from omnid.errors import OmnidError
 
 __all__ = ["ReplayError", "replay", "format_result"]
 
 DEFAULT_TOLERANCE = 1e-9
-TERMS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
 
 
 class ReplayError(OmnidError):
@@ -166,7 +166,10 @@ def _setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
                                          source="%s's recorded configuration" % robot.name)
             path = robot.config.get("payload") or ""
             payload = None
-            if path:
+            if isinstance(robot.config.get("payload_data"), dict):  # the file as it was then
+                payload = payload_from_dict(robot.config["payload_data"],
+                                            source="%s's recorded payload" % robot.name)
+            elif path:
                 payload = load_payload(path if os.path.isabs(path)
                                        else os.path.join(default_config_dir(), path))
             return _Setup(cfg, payload, int(robot.config.get("grasp", 0)), cfg.recenter, False)
@@ -174,6 +177,8 @@ def _setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
             raise ReplayError("%s: no configuration in the bag (neither /%s/delta_node/config nor "
                               "%s)" % (robot.name, robot.name, T.CONFIG))
         spec = session["spec"]
+        if not isinstance(spec, dict):
+            raise ReplayError("%s: the session's scenario spec is not a mapping" % T.CONFIG)
         cfg = (robot_config_from_dict(session["robot"], source="the bag's robot tree")
                if "robot" in session else load_robot_config())
         p = spec.get("payload")
@@ -186,6 +191,16 @@ def _setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
         return _Setup(cfg, payload, index, recenter, True)
     except (ConfigError, OSError, TypeError, ValueError) as e:
         raise ReplayError("%s: its configuration does not load: %s" % (robot.name, _one_line(e)))
+
+
+def tick_rate(robot: _Robot, default: float = 100.0) -> float:
+    """Hz: the robot's control rate, from its link records' own clock (the median over
+    consecutive ticks), or ``default`` without them."""
+    ticks = sorted(robot.link)
+    rates = sorted((b - a) / (robot.link[b].tick_time - robot.link[a].tick_time)
+                   for a, b in zip(ticks, ticks[1:])
+                   if robot.link[b].tick_time > robot.link[a].tick_time)
+    return rates[len(rates) // 2] if rates else default
 
 
 def _telemetry(raw: Any) -> Any:
@@ -206,12 +221,8 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
                  gains: Optional[Dict[str, float]] = None) -> Dict[str, Any]:
     """One robot's replay (module docstring); its result dict.  ``gains``: retune the arm's
     controller right after the restore (what would it have done with these gains?)."""
-    from omnid.control.arm import ArmKinematics
-    from omnid.control.arm_controller import ArmController, Mode
     from omnid.control.recenter import Recenterer, SnapshotError
-    from omnid.driver.arm import ArmDriver
-    from omnid.link.poller import LinkState, TickInput
-    from omnid.sim.team import recenter_twist
+    from omnid.driver.arm import ArmDriver, robot_arm_controller
 
     out = {"ticks": 0, "max_torque_diff_Nm": 0.0, "max_twist_diff": None,
            "first_divergence_tick": None, "term": None, "start_tick": None, "ended": ""}
@@ -223,10 +234,11 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     start = starts[0]
     last = max(robot.command)
     out["start_tick"] = start
-    kin = ArmKinematics(setup.cfg.delta, setup.cfg.masses)
-    controller = ArmController(kin, setup.cfg.control, setup.payload, setup.grasp)
+    controller = robot_arm_controller(setup.cfg, setup.payload, setup.grasp)
+    state = dict(robot.snapshots[start]["arm"])
+    driver_state = state.pop("driver", None)  # the inputs the driver kept (newer bags)
     try:
-        controller.restore(robot.snapshots[start]["arm"])
+        controller.restore(state)
     except SnapshotError as e:
         raise ReplayError("%s: the snapshot before tick %d does not restore: %s"
                           % (robot.name, start, e))
@@ -235,14 +247,34 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
         if not accepted:
             raise ReplayError("--gain: %s" % reason)
     driver = ArmDriver(setup.cfg, controller)
-    driver._last_t = controller._last_t  # what a trajectory given at the first tick starts from
+    if isinstance(driver_state, dict):
+        driver.restore_driver(driver_state)
     recenter = None
     if setup.batch and "recenter" in robot.snapshots[start] and robot.twist:
         recenter = Recenterer(setup.recenter)
         recenter.restore(robot.snapshots[start]["recenter"])
         out["max_twist_diff"] = 0.0
     home = [float(v) for v in setup.cfg.delta.home_position]
-    telemetry = None
+    # the telemetry a stale first tick would use: the last fresh reply before it
+    before = [t for t in robot.raw if t <= start]
+    telemetry = _telemetry(robot.raw[max(before)]) if before else None
+    try:
+        _replay_ticks(robot, driver, controller, recenter, home, telemetry, start, last,
+                      tolerance, out)
+    except ReplayError:
+        raise
+    except (KeyError, TypeError, ValueError, OmnidError) as e:
+        raise ReplayError("%s: a record the replay cannot use, after tick %d: %s"
+                          % (robot.name, start + out["ticks"], _one_line(e)))
+    return out
+
+
+def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, home: List[float],
+                  telemetry: Any, start: int, last: int, tolerance: float,
+                  out: Dict[str, Any]) -> None:
+    from omnid.control.arm_controller import Mode
+    from omnid.link.poller import LinkState, TickInput
+    from omnid.sim.team import recenter_twist
     for n in range(start, last + 1):
         link = robot.link.get(n)
         if link is None:
@@ -254,8 +286,6 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
                 out["ended"] = "tick %d was fresh but its telemetry is not in the bag" % n
                 break
             telemetry = _telemetry(raw)
-        elif telemetry is None and n in robot.raw:
-            telemetry = _telemetry(robot.raw[n])
         want = robot.command.get(n)
         if want is None:
             out["ended"] = "the record has no command for tick %d (a gap in the bag)" % n
@@ -289,14 +319,13 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
         if diverged and out["first_divergence_tick"] is None:
             out["first_divergence_tick"] = n
             out["term"] = _term(cmd, got.terms, want, tolerance)
-    return out
 
 
 def _term(cmd: Any, terms: Any, want: Any, tolerance: float) -> str:
     """Which part of the command differs at the first divergent tick."""
     if cmd.mode.value != want.mode:
         return "mode (%s, recorded %s)" % (cmd.mode.value, want.mode)
-    rows = terms or ((0.0, 0.0, 0.0),) * len(TERMS)
+    rows = terms or ZERO_TERMS
     diffs = [(_diff(row, getattr(want, name)), name) for name, row in zip(TERMS, rows)]
     size, name = max(diffs)
     if size > tolerance:

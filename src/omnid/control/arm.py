@@ -175,3 +175,9 @@ class ArmKinematics:
     def f_manip(self, snap: ArmSnapshot) -> Vec3:
         """The wrist force (N) that holds the arm against gravity: J^-T dV/dtheta."""
         return snap.wrist_force(self.gravity_torques(snap))
+
+    def carried(self, snap: ArmSnapshot, spring_torques: Sequence[float]) -> Vec3:
+        """What the springs carry beyond the arm's own weight (N, on the payload): the wrist
+        force of the spring torques less f_manip."""
+        f, m = snap.wrist_force(spring_torques), self.f_manip(snap)
+        return (f[0] - m[0], f[1] - m[1], f[2] - m[2])

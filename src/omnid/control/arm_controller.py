@@ -134,8 +134,10 @@ class ArmController:
     """One robot's manipulator controller (see the module docstring)."""
 
     def __init__(self, kinematics: ArmKinematics, config: ArmControlConfig = ArmControlConfig(),
-                 payload: Optional[Payload] = None, grasp_index: int = 0) -> None:
+                 payload: Optional[Payload] = None, grasp_index: int = 0,
+                 gain_table: Tuple = ARM_GAINS) -> None:
         self.kin = kinematics
+        self.gain_table = gain_table  # the tunable gains' ranges (gains.arm_gains(the bound))
         self.config = config
         self.payload = payload
         self.grasp_index = grasp_index
@@ -192,8 +194,7 @@ class ArmController:
         if mode in (Mode.IMPEDANCE, Mode.MOTION) and self._spring_torques is not None:
             # impedance and motion support the arm's own weight, not a payload's: entered with
             # one on the wrist they would let it sink by its weight over the spring
-            load = _add(snap.wrist_force(self._spring_torques),
-                        _scale(self.kin.f_manip(snap), -1.0))
+            load = self.kin.carried(snap, self._spring_torques)
             size = math.sqrt(sum(v * v for v in load))
             if size > self.config.task_max_load:
                 return False, ("refused %s: the wrist carries %.1f N beyond the arm's own weight "
@@ -220,7 +221,7 @@ class ArmController:
         refused with the reason (naming the key) when a name is unknown or a value is outside
         its range.  The mode and its start-up results are kept: a gain is not a mode change."""
         try:
-            new = check_gains(changes, ARM_GAINS, "ArmController.retune")
+            new = check_gains(changes, self.gain_table, "ArmController.retune")
         except GainError as e:
             return False, str(e)
         self._set_gains(new)
@@ -228,7 +229,7 @@ class ArmController:
 
     def gains(self) -> dict:
         """The tunable gains in force, by name (SI units)."""
-        return gain_values(self.config, ARM_GAINS)
+        return gain_values(self.config, self.gain_table)
 
     def _set_gains(self, new: dict) -> None:
         self.config = dataclasses.replace(self.config, **new)
@@ -302,6 +303,17 @@ class ArmController:
         f_meas = _add(snap.wrist_force(tq), _scale(f_manip, -1.0))
         if not self._running:
             return self._startup_tick(m, snap, f_meas)
+        if self.mode in (Mode.IMPEDANCE, Mode.MOTION):
+            # what the springs carry beyond the arm's weight and the law's own last force: a
+            # payload (or a hand pressing down) that these modes would let sink; hold it
+            task = self.impedance.force if self.mode is Mode.IMPEDANCE else self.motion.force
+            carried = f_meas[2] - float(task[2])
+            if carried > cfg.task_max_load:
+                return self._safe(Mode.HOLD, "%s: the wrist carries %.1f N beyond the arm's own "
+                                  "weight and the %s force (at most %.0f N: "
+                                  "control.task_max_load); holding" % (
+                                      self.mode.value, carried, self.mode.value,
+                                      cfg.task_max_load))
 
         # the sums below in the order they always had: the terms are recorded beside them
         support, other = f_manip, ZERO
@@ -545,7 +557,8 @@ class ArmController:
             except ArmKinematicsError as e:
                 raise SnapshotError("%s: key 'theta': %s" % (owner, e))
         try:
-            gains = check_gains(r.part("gains"), ARM_GAINS, owner + ": key 'gains'")
+            gains = check_gains(r.part("gains"), self.gain_table, owner + ": key 'gains'",
+                                complete=True)
         except GainError as e:
             raise SnapshotError(str(e))
         counts = SnapshotReader(owner + ": key 'counter'", r.part("counter"), self._COUNTS)

@@ -5,15 +5,16 @@ and by the replay of a recorded retune.
 Each range is what the robot stays safe and stable with, not merely what the validation of the
 configuration file accepts:
 
-- ``wrist_damping`` (N s/m, 0..60): viscous damping -b v of the wrist in the compliant modes.
+- ``wrist_damping`` (N s/m, 0..30): viscous damping -b v of the wrist in the compliant modes.
   The velocity estimate lags by its 20 ms filter plus the 10 ms tick; a damping gain b on a
   lagged velocity stays well damped while b (dt + tau) / m is under 1, m the lightest mass at
-  the wrist: the bare arm's platform and gimbal, 1.0 kg (config/omnid.yaml: masses), which
-  60 N s/m keeps at 0.6 when the wrist is not loaded with its share of a payload.
-- ``boundary_stiffness`` (N/m, 0..2500) and ``approx_spring`` (c, N/m, 1..2500): both add to the
-  end-effector stiffness K_i whose largest eigenvalue the paper's safety conditions bound; the
-  upper end is the shipped bound ``safety.max_wrist_stiffness`` (2500 N/m), so no tuning can
-  step past it.
+  the wrist: the bare arm's platform and gimbal, 1.0 kg (config/omnid.yaml: masses), so
+  b < 1.0 kg / 0.03 s = 33 N s/m; 30 N s/m keeps it at 0.9 with no payload on the wrist.
+- ``boundary_stiffness`` (N/m, 0..1250) and ``approx_spring`` (c, N/m, 1..1250): both add to the
+  end-effector stiffness K_i whose largest eigenvalue the paper's safety conditions bound, and
+  in approximate float both act at once inside the band; their upper ends sum to the shipped
+  bound ``safety.max_wrist_stiffness`` (2500 N/m), so no tuning can step past it (and a robot
+  configured with a lower bound gets ranges scaled to it: ``ranges(max_wrist_stiffness)``).
 - ``approx_epsilon`` (epsilon, m, 0.001..0.05): the band of approximate float; under 1 mm the set
   height would chase the sensor noise, over 5 cm the spring pulls on a 2.5 cm workspace margin.
 - ``kp_xy`` (1/s, 0.1..10), ``kd_xy`` (s, 0..0.5), ``kp_yaw`` (1/s, 0.1..10), ``kd_yaw``
@@ -47,11 +48,11 @@ class Gain:
 
 
 ARM_GAINS = (
-    Gain("wrist_damping", "N s/m", 0.0, 60.0,
+    Gain("wrist_damping", "N s/m", 0.0, 30.0,
          "viscous damping of the wrist in the compliant modes"),
-    Gain("boundary_stiffness", "N/m", 0.0, 2500.0,
+    Gain("boundary_stiffness", "N/m", 0.0, 1250.0,
          "f_rest inside the 2 cm band of the workspace sphere"),
-    Gain("approx_spring", "N/m", 1.0, 2500.0,
+    Gain("approx_spring", "N/m", 1.0, 1250.0,
          "c of f_spring = c (z0 - z), approximate payload float"),
     Gain("approx_epsilon", "m", 0.001, 0.05,
          "epsilon: the set height follows the wrist beyond this band"),
@@ -71,13 +72,27 @@ SHIPPED = {"wrist_damping": 0.0, "boundary_stiffness": 1000.0, "approx_spring": 
 to the file)."""
 
 
+SHIPPED_MAX_WRIST_STIFFNESS = 2500.0
+"""N/m: config/omnid.yaml's safety.max_wrist_stiffness, which ARM_GAINS' stiffness ranges sum to."""
+
+
+def arm_gains(max_wrist_stiffness: float) -> Tuple[Gain, ...]:
+    """ARM_GAINS with the two stiffness ranges scaled to a robot's own bound on K_i (never above
+    the shipped ranges): their upper ends sum to ``max_wrist_stiffness``."""
+    scale = min(1.0, float(max_wrist_stiffness) / SHIPPED_MAX_WRIST_STIFFNESS)
+    return tuple(Gain(g.name, g.unit, g.low, max(g.low, g.high * scale), g.description)
+                 if g.name in ("boundary_stiffness", "approx_spring") else g for g in ARM_GAINS)
+
+
 def values(config, gains: Tuple[Gain, ...]) -> Dict[str, float]:
     """The gains in force in ``config`` (an ArmControlConfig or RecenterConfig), by name."""
     return {g.name: float(getattr(config, g.name)) for g in gains}
 
 
-def check(changes: Mapping[str, float], gains: Tuple[Gain, ...], owner: str) -> Dict[str, float]:
-    """The changes as floats, or GainError naming the first unknown key or value out of range."""
+def check(changes: Mapping[str, float], gains: Tuple[Gain, ...], owner: str,
+          complete: bool = False) -> Dict[str, float]:
+    """The changes as floats, or GainError naming the first unknown key or value out of range
+    (``complete``: every gain of the table must be there, as in a snapshot)."""
     if not isinstance(changes, Mapping):
         raise GainError("%s: expected a mapping of gain names to numbers, got %r"
                         % (owner, changes))
@@ -95,4 +110,8 @@ def check(changes: Mapping[str, float], gains: Tuple[Gain, ...], owner: str) -> 
             raise GainError("%s: gain %s: %r %s is outside its range %g..%g %s"
                             % (owner, name, v, g.unit, g.low, g.high, g.unit))
         out[name] = float(v)
+    if complete:
+        missing = sorted(set(by_name) - set(out))
+        if missing:
+            raise GainError("%s: gain %s missing" % (owner, missing[0]))
     return out

@@ -433,7 +433,8 @@ class Recenterer:
         t_prev = r.number("t_prev", optional=True)
         error_prev, rate, command = r.vector("error_prev"), r.vector("rate"), r.vector("command")
         try:
-            gains = check_gains(r.part("gains"), BASE_GAINS, "Recenterer.restore: key 'gains'")
+            gains = check_gains(r.part("gains"), BASE_GAINS, "Recenterer.restore: key 'gains'",
+                                complete=True)
         except GainError as e:
             raise SnapshotError(str(e))
         self.config = dataclasses.replace(self.config, **gains)

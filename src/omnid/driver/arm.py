@@ -19,11 +19,12 @@ import collections
 import math
 import threading
 from dataclasses import dataclass
-from typing import Callable, Deque, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig
 from omnid.control.arm import ArmKinematics, ArmKinematicsError
 from omnid.control.arm_controller import ArmController, Mode
+from omnid.control.gains import arm_gains
 from omnid.control.motion import CartesianTrajectory
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
 from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
@@ -54,15 +55,27 @@ class ModeRequest:
         self.kind = kind
         self.data = data
         self.result = None  # type: Optional[Tuple[bool, str]]
+        self.cancelled = False
         self._done = threading.Event()
+        self._lock = threading.Lock()
 
     def resolve(self, accepted: bool, reason: str) -> None:
         self.result = (accepted, reason)
         self._done.set()
 
+    def take(self) -> bool:
+        """The link thread's claim on the request: False when its asker gave up waiting (it was
+        told it was not done, so it must not happen later)."""
+        with self._lock:
+            return not self.cancelled
+
     def wait(self, timeout: float) -> Tuple[bool, str]:
         if not self._done.wait(timeout):
-            return False, "no control tick within %.2f s (link not running?)" % timeout
+            with self._lock:
+                if not self._done.is_set():
+                    self.cancelled = True
+                    return False, ("no control tick within %.2f s (link not running?): "
+                                   "withdrawn" % timeout)
         return self.result  # type: ignore[return-value]
 
 
@@ -99,6 +112,7 @@ class ArmTick:
     share_condition: float = float("nan")
     telemetry_age: Optional[float] = None  # s, the age of the telemetry the tick used
     inputs: Tuple[Input, ...] = ()  # set points and trajectories applied before the modes
+    missed_ticks: int = 0  # the link's consecutive ticks without fresh telemetry, at this tick
 
 
 class ArmDriver:
@@ -122,9 +136,10 @@ class ArmDriver:
         self._shutdown = False
         self.snapshot_every = int(snapshot_every)
         self._next_snapshot = None  # type: Optional[int]
+        # an input kept for the next request of its mode (used once): the set point (m) and the
+        # trajectory's data (waypoints in s from when it is taken, m); state a replay restores
         self._set_point = None  # type: Optional[Tuple[float, float, float]]
-        self._trajectory = None  # type: Optional[CartesianTrajectory]
-        self._last_t = None  # type: Optional[float]  # the last measurement's time (s)
+        self._trajectory = None  # type: Optional[dict]
 
     def request(self, mode: Mode) -> ModeRequest:
         """Queue a mode request for the next tick (any thread)."""
@@ -151,9 +166,9 @@ class ArmDriver:
 
     def follow(self, waypoints: Sequence[Tuple[float, Sequence[float]]],
                shape: str = "minimum_jerk") -> ModeRequest:
-        """Queue a trajectory for motion mode: waypoints (s from now, m in delta_base), started
-        at the time of the last measurement when the next tick applies it; taken at once in
-        motion mode, and by the next request for it."""
+        """Queue a trajectory for motion mode: waypoints (s from when it is taken, m in
+        delta_base); taken at once in motion mode, else kept for the next request for it, and
+        timed from the measurement of the tick that takes it."""
         data = {"waypoints": [[float(t), [float(v) for v in x]] for t, x in waypoints],
                 "shape": str(shape)}
         r = ModeRequest(None, kind="trajectory", data=data)
@@ -165,66 +180,97 @@ class ArmDriver:
         radius = self.cfg.delta.workspace_radius
         return sum((a - b) ** 2 for a, b in zip(x, self.home)) <= radius * radius
 
-    def _apply_input(self, kind: str, data: dict) -> Tuple[bool, str]:
-        """A set point or trajectory: checked (inside the workspace sphere, a trajectory
-        CartesianTrajectory accepts), kept for the next request, taken now in its mode."""
+    def _near(self, x: Sequence[float], wrist: Optional[Sequence[float]]) -> str:
+        """'' when x is within MAX_INPUT_STEP of the wrist, else why not."""
+        if wrist is None:
+            return "no measured wrist position to start from"
+        d = math.sqrt(sum((a - b) ** 2 for a, b in zip(x, wrist)))
+        if d > MAX_INPUT_STEP:
+            return ("%s is %.0f mm from the wrist (at most %.0f mm: move it there in steps or "
+                    "along a trajectory)" % (_mm(x), 1e3 * d, 1e3 * MAX_INPUT_STEP))
+        return ""
+
+    def _set_point_now(self, p: Tuple[float, float, float],
+                       wrist: Optional[Sequence[float]]) -> Tuple[bool, str]:
+        far = self._near(p, wrist)
+        if far:
+            return False, "set point " + far
+        self.controller.impedance.set_point(p)
+        return True, ""
+
+    def _trajectory_now(self, data: dict, t: Optional[float],
+                        wrist: Optional[Sequence[float]]) -> Tuple[bool, str]:
+        """The trajectory timed from t (this tick's measurement), its first waypoint at the
+        wrist: a trajectory that starts elsewhere would be a step of the motion law."""
+        if t is None or wrist is None:
+            return False, "trajectory: no measurement to start it from"
+        try:
+            waypoints = [(t + float(dt), x) for dt, x in data["waypoints"]]
+            trajectory = CartesianTrajectory(waypoints, data.get("shape", "minimum_jerk"))
+        except (OmnidError, TypeError, ValueError, KeyError) as e:
+            return False, "trajectory: %s" % e
+        far = self._near(waypoints[0][1], wrist)
+        if far:
+            return False, "trajectory: its first waypoint " + far
+        self.controller.motion.set_trajectory(trajectory)
+        return True, ""
+
+    def _apply_input(self, kind: str, data: dict, t: Optional[float],
+                     wrist: Optional[Sequence[float]]) -> Tuple[bool, str]:
+        """A set point or trajectory: inside the workspace sphere; taken now in its mode (then
+        near the wrist), else kept for the next request for its mode."""
         c = self.controller
         radius = self.cfg.delta.workspace_radius
         if kind == "set_point":
-            p = tuple(data["point"])
-            if len(p) != 3 or not all(map(math.isfinite, p)):
+            p = tuple(data.get("point", ()))
+            if len(p) != 3 or not all(isinstance(v, float) and math.isfinite(v) for v in p):
                 return False, "set point: expected 3 finite numbers (m), got %r" % (p,)
             if not self._within(p):
                 return False, ("set point %s is outside the %.2f m workspace sphere"
                                % (_mm(p), radius))
-            self._set_point = p  # type: ignore[assignment]
             if c.mode is Mode.IMPEDANCE:
-                c.impedance.set_point(p)
+                return self._set_point_now(p, wrist)  # type: ignore[arg-type]
+            self._set_point = p  # type: ignore[assignment]
             return True, ""
-        if self._last_t is None:
-            return False, "trajectory: no measurement yet to start it from"
         try:
-            waypoints = [(self._last_t + t, x) for t, x in data["waypoints"]]
-            if any(t < self._last_t for t, _ in waypoints):
-                return False, "trajectory: a waypoint's time is before now"
-            outside = [x for _, x in waypoints if not self._within(x)]
-            if outside:
-                return False, ("trajectory: waypoint %s is outside the %.2f m workspace sphere"
-                               % (_mm(outside[0]), radius))
-            trajectory = CartesianTrajectory(waypoints, data["shape"])
-        except (OmnidError, TypeError, ValueError) as e:
-            return False, "trajectory: %s" % e
-        self._trajectory = trajectory
+            points = [(float(dt), [float(v) for v in x]) for dt, x in data["waypoints"]]
+        except (KeyError, TypeError, ValueError) as e:
+            return False, "trajectory: expected waypoints [[t, [x, y, z]], ...]: %s" % e
+        if any(dt < 0.0 for dt, _ in points):
+            return False, "trajectory: a waypoint's time is before the start"
+        outside = [x for _, x in points if not self._within(x)]
+        if outside:
+            return False, ("trajectory: waypoint %s is outside the %.2f m workspace sphere"
+                           % (_mm(outside[0]), radius))
         if c.mode is Mode.MOTION:
-            c.motion.set_trajectory(trajectory)
+            return self._trajectory_now(data, t, wrist)
+        self._trajectory = dict(data)
         return True, ""
 
     def shut_down(self) -> None:
         """From now on every tick brakes (the node is stopping): the load stays on the springs."""
         self._shutdown = True
 
-    def _apply_requests(self) -> Tuple[List[Input], List[Tuple[str, bool, str]],
-                                       List[Retune]]:
+    def _apply_requests(self, t: Optional[float], wrist: Optional[Sequence[float]]
+                        ) -> Tuple[List[Input], List[Tuple[str, bool, str]], List[Retune]]:
+        """This tick's queued requests, with its measurement time and wrist position (None
+        without telemetry)."""
         with self._lock:
             if not self._requests:
                 return [], [], []
             pending, self._requests = list(self._requests), collections.deque()
+        pending = [r for r in pending if r.take()]
         inputs, modes, retunes = [], [], []
         # the inputs first, then the mode requests, then the retunes (each in the order made):
         # the order a replay applies a tick's records in, whatever the threads' interleaving was
         for r in pending:
             if r.kind:
-                accepted, reason = self._apply_input(r.kind, r.data)  # type: ignore[arg-type]
+                accepted, reason = self._apply_input(r.kind, r.data, t, wrist)  # type: ignore
                 inputs.append((r.kind, r.data, accepted, reason))
                 r.resolve(accepted, reason)
         for r in pending:
             if r.mode is not None:
-                if r.mode is Mode.MOTION:
-                    accepted, reason = self.controller.request(r.mode, trajectory=self._trajectory)
-                elif r.mode is Mode.IMPEDANCE:
-                    accepted, reason = self.controller.request(r.mode, set_point=self._set_point)
-                else:
-                    accepted, reason = self.controller.request(r.mode)
+                accepted, reason = self._request(r.mode, t, wrist)
                 modes.append((r.mode.value, accepted, reason))
                 r.resolve(accepted, reason)
         for r in pending:
@@ -234,6 +280,47 @@ class ArmDriver:
                                 self.controller.gains()))
                 r.resolve(accepted, reason)
         return inputs, modes, retunes
+
+    def _request(self, mode: Mode, t: Optional[float],
+                 wrist: Optional[Sequence[float]]) -> Tuple[bool, str]:
+        """A mode request; impedance and motion take (and use up) the input kept for them."""
+        c = self.controller
+        if mode is Mode.MOTION:
+            if self._trajectory is None:
+                return c.request(mode)  # refused: no trajectory
+            data, self._trajectory = self._trajectory, None
+            accepted, reason = c.request(mode, trajectory=_HOLD_TRAJECTORY(wrist, t))
+            if accepted:
+                ok, why = self._trajectory_now(data, t, wrist)
+                if not ok:
+                    c.request(Mode.HOLD)
+                    return False, "refused motion: " + why
+            return accepted, reason
+        if mode is Mode.IMPEDANCE:
+            p, self._set_point = self._set_point, None
+            if p is not None:
+                far = self._near(p, wrist)
+                if far:
+                    return False, "refused impedance: its set point " + far
+            return c.request(mode, set_point=p)
+        return c.request(mode)
+
+    def _wrist(self, state: DeltaState) -> Optional[Tuple[float, float, float]]:
+        try:
+            return tuple(self.kin.evaluate(state.proximal_angles.tolist()).x)  # type: ignore
+        except ArmKinematicsError:
+            return None
+
+    def driver_snapshot(self) -> dict:
+        """The inputs kept for a later request (a replay restores them with the controller's
+        snapshot)."""
+        return {"controller": "driver", "set_point": None if self._set_point is None
+                else list(self._set_point), "trajectory": self._trajectory}
+
+    def restore_driver(self, state: dict) -> None:
+        p = state.get("set_point")
+        self._set_point = None if p is None else tuple(float(v) for v in p)  # type: ignore
+        self._trajectory = state.get("trajectory")
 
     def measurement(self, inp: TickInput, state: DeltaState) -> ArmMeasurement:
         t = state.firmware_time
@@ -247,42 +334,62 @@ class ArmDriver:
         """The DevicePoller's command function (see the module docstring)."""
         telemetry = inp.telemetry
         snapshot = None
-        if self.snapshot_every > 0 and telemetry is not None and (
+        if self.snapshot_every > 0 and telemetry is not None and inp.fresh and (
                 self._next_snapshot is None or inp.tick >= self._next_snapshot):
+            # on fresh ticks only: a replay has this tick's telemetry to start from
             snapshot = self.controller.snapshot()
+            snapshot["driver"] = self.driver_snapshot()
             self._next_snapshot = inp.tick + self.snapshot_every
-        inputs, modes, retunes = self._apply_requests()
+        state = m = wrist = None
+        if telemetry is not None and not self._shutdown:
+            state = telemetry.to_state(self.calibration)
+            m = self.measurement(inp, state)
+        with self._lock:
+            pending = bool(self._requests)
+        inputs, modes, retunes = [], [], []  # type: ignore[var-annotated]
+        if pending:  # (the wrist before the step only when a request may need it)
+            before = self._wrist(state) if state is not None else None
+            inputs, modes, retunes = self._apply_requests(None if m is None else m.t, before)
         requests = tuple(modes)
-        state = None
-        wrist = None
-        if telemetry is None or self._shutdown:
+        if m is None:
             cmd = ArmCommand(ArmMode.BRAKE, reason="shutting down" if self._shutdown
                              else "no telemetry yet")
             if self._shutdown:
                 self.controller.request(Mode.BRAKE)
         else:
-            state = telemetry.to_state(self.calibration)
-            m = self.measurement(inp, state)
-            self._last_t = m.t
             cmd = self.controller.step(m)
-            theta = state.proximal_angles.tolist()
             snap = self.controller._snapshot  # its evaluation of these angles, when it made one
-            if snap is not None and list(snap.theta) == theta:
-                wrist = tuple(snap.x)
-            else:
-                try:
-                    wrist = tuple(self.kin.evaluate(theta).x)
-                except ArmKinematicsError:
-                    wrist = None
+            theta = state.proximal_angles.tolist()  # type: ignore[union-attr]
+            wrist = tuple(snap.x) if snap is not None and list(snap.theta) == theta \
+                else self._wrist(state)
         c = self.controller
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
                          wrist, c.mode.value, c.reason, getattr(c, "warning", ""),  # type: ignore
                          tuple(retunes), snapshot, c.terms, c.share_condition,
-                         inp.telemetry_age, tuple(inputs))
+                         inp.telemetry_age, tuple(inputs), inp.missed_ticks)
         self.last = record
         if self.on_tick is not None:
             self.on_tick(record)
         return to_delta_command(cmd)
+
+
+def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,
+                         control=None) -> ArmController:
+    """The ArmController of a robot: its kinematics, its control config (or ``control``), the
+    payload and grasp, and the tunable gains' ranges scaled to its safety bound on K_i."""
+    return ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control, payload,
+                         grasp, arm_gains(cfg.safety.max_wrist_stiffness))
+
+
+MAX_INPUT_STEP = 0.02
+"""m: how far from the wrist a set point or a trajectory's first waypoint may be when it is
+taken (the impedance spring pulls 6 N at 2 cm; the motion law starts from where the arm is)."""
+
+
+def _HOLD_TRAJECTORY(wrist: Optional[Sequence[float]], t: Optional[float]) -> Any:
+    """A one-point trajectory at the wrist: what motion mode is entered with before the
+    requested trajectory is set (so a refused one leaves nothing to follow)."""
+    return CartesianTrajectory([(t or 0.0, list(wrist) if wrist is not None else [0.0] * 3)])
 
 
 def _mm(x: Sequence[float]) -> str:

@@ -92,6 +92,7 @@ class TickInput:
     telemetry: Optional[object]
     fresh: bool
     telemetry_age: Optional[float]
+    missed_ticks: int = 0  # consecutive ticks without fresh telemetry, this one included
 
 
 @dataclass(frozen=True)
@@ -238,7 +239,7 @@ class DevicePoller:
         age = None if self._telemetry_time is None else now - self._telemetry_time
         try:
             return self.command_fn(TickInput(self.tick_count, now, self.state, self._telemetry,
-                                             fresh, age))
+                                             fresh, age, self.missed_ticks))
         except Exception as e:  # noqa: BLE001 - a controller bug must not kill the link
             _log.exception("command function failed; sending the brake command")
             self.last_error = "command function failed: %r" % (e,)

@@ -49,11 +49,10 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
 from omnid.config import ConfigError, default_config_dir, load_payload
-from omnid.control.arm_controller import TERMS, ArmController, Mode
-from omnid.control.arm import ArmKinematics
+from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
 from omnid.cfg import DeltaGainsConfig
 from omnid.control.gains import ARM_GAINS
-from omnid.driver.arm import ArmDriver, ArmTick
+from omnid.driver.arm import ArmDriver, ArmTick, robot_arm_controller
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
@@ -97,8 +96,7 @@ class DeltaNode:
             if self.grasp >= len(payload.grasps):
                 fatal("%s: parameter ~grasp: expected < %d (the grasps of %s), got %d"
                       % (rospy.get_name(), len(payload.grasps), payload.name, self.grasp))
-        self.controller = ArmController(ArmKinematics(self.cfg.delta, self.cfg.masses),
-                                        self.cfg.control, payload, self.grasp)
+        self.controller = robot_arm_controller(self.cfg, payload, self.grasp)
         self.queue = queue.Queue(QUEUE_SIZE)  # type: queue.Queue
         self.dropped = 0
         # a snapshot every second of ticks: a replay can start at any of them
@@ -139,7 +137,12 @@ class DeltaNode:
         mount.child_frame_id = self.frame_delta
         mount.transform.rotation.w = 1.0
         self.static_tf.sendTransform(mount)
+        payload_data = None
+        if payload is not None:  # the file's contents: a replay must not read today's file
+            with open(path) as f:
+                payload_data = yaml.safe_load(f)
         publish_config({"robot": self.robot, "port": self.port, "payload": payload_path,
+                        "payload_data": payload_data,
                         "grasp": self.grasp, "mode": self.mode, "rate": self.rate,
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
         rospy.Service("set_mode", SetMode, self._set_mode)
@@ -217,14 +220,14 @@ class DeltaNode:
             raw.header.stamp = stamp
             self.pub_raw.publish(raw)
         c = r.command
-        terms = r.terms or ((0.0, 0.0, 0.0),) * 6
+        terms = r.terms or ZERO_TERMS
         rec = DeltaCommandRecord(mode=c.mode.value, torques=list(c.torques),
                                  release_brakes=c.release_brakes, f_com=list(c.f_com),
                                  reason=c.reason, sequence=report.command_sequence or 0,
                                  tick=r.tick, **{k: list(v) for k, v in zip(TERMS, terms)})
         rec.header.stamp = stamp
         self.pub_cmd.publish(rec)
-        link = LinkRecord(state=r.link_state.value, missed_ticks=self.poller.missed_ticks,
+        link = LinkRecord(state=r.link_state.value, missed_ticks=r.missed_ticks,
                           attempts=report.attempts, error=report.error
                           if r.link_state.value != "ok" else "", tick=r.tick, tick_time=r.time,
                           fresh=r.fresh, telemetry_age=math.nan if r.telemetry_age is None
@@ -253,7 +256,7 @@ class DeltaNode:
                         wrist_offset=list(offset),
                         gimbal_yaw=float(r.state.gimbal_angles[2]) if r.state is not None
                         else 0.0, workspace_margin=margin, link_state=r.link_state.value,
-                        fresh=r.fresh, missed_ticks=self.poller.missed_ticks,
+                        fresh=r.fresh, missed_ticks=r.missed_ticks,
                         dropped_records=self.dropped, share_condition=r.share_condition,
                         **{k: list(v) for k, v in zip(TERMS, terms)})
         st.header.stamp, st.header.frame_id = stamp, self.frame_delta

@@ -572,6 +572,13 @@ def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[in
     again.  The recording is what ``omnid calibrate payload`` reads.  Metrics: the orientations
     reached, and the plant's true mass and COM (the file's plus com_error) to compare with."""
     sim = _setup(spec, payload, robots)
+    extra = float(spec.get("extra_mass_kg", 0.0))  # the payload heavier than its file says
+    if extra:  # at its COM (a tool left on it): the weight gravity pulls and the body's mass
+        ph = sim.physics
+        m0, com0 = ph.loads[0]
+        ph.loads[0] = (m0 + extra, com0)
+        ph.payload_mass += extra
+        ph.body.mass += extra
     rec = Recorder(sim)
     reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
     hand = spec.get("hand", {})
@@ -617,7 +624,7 @@ def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[in
         "plant", "sim/paper_plant.yaml")))
     com = p.bodies[0].com
     m.update({"refused": bool(reason), "reason": reason, "orientations_deg": reached,
-              "true_mass_kg": sum(b.mass for b in p.bodies),
+              "true_mass_kg": sum(b.mass for b in p.bodies) + extra,
               "true_com_m": [c + e for c, e in zip(com, errors.com_error)],
               "file_com_m": list(com)})
     m["claims"] = {"held_every_orientation": not reason

@@ -18,14 +18,13 @@ import math
 from typing import Any, Callable, List, Optional, Sequence
 
 from omnid.config import RobotConfig
-from omnid.control.arm import ArmKinematics
 from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
 from omnid.control.recenter import RecenterConfig, Recenterer
 from omnid.control.types import ArmCommand, ArmMode
 from omnid.link.codec import CobsCrcCodec
 from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
-from omnid.driver.arm import ArmDriver
+from omnid.driver.arm import ArmDriver, robot_arm_controller
 from omnid.link.poller import LinkState, TickInput
 from omnid.driver.base import STOP, Odometry
 from omnid.model.mecanum import MecanumGeometry, Pose2D
@@ -271,8 +270,7 @@ class TeamSim:
             phi = initial_phi[i] if initial_phi is not None else None
             fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
                                params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
-            ctrl = ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control,
-                                 payload, i)
+            ctrl = robot_arm_controller(cfg, payload, i, control)
             self.links.append(RobotLink(cfg, fw, ctrl, Recenterer(recenter or cfg.recenter)))
         lag = physics.base_lag if base_lag is None else base_lag
         self.bases = []  # type: List[BaseLink]

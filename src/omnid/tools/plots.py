@@ -41,7 +41,7 @@ def session_series(bag: str) -> Dict[str, Any]:
     import numpy as np
 
     from omnid.bag.record import read_bag
-    from omnid.bag.replay import _read, _setup, _telemetry
+    from omnid.bag.replay import _read, _setup, _telemetry, tick_rate
     from omnid.control.arm import ArmKinematics
     from omnid.link.messages import DeltaCalibration
     robots, session = _read(bag)
@@ -55,6 +55,7 @@ def session_series(bag: str) -> Dict[str, Any]:
         home = np.asarray(cfg.delta.home_position, dtype=float)
         ticks = sorted(r.command)
         t0 = ticks[0]
+        rate = tick_rate(r)  # Hz, from the link's own clock (the node's ~rate)
         margin, support = [], []
         for t in ticks:
             raw = r.raw.get(t)
@@ -67,10 +68,9 @@ def session_series(bag: str) -> Dict[str, Any]:
             margin.append(cfg.delta.workspace_radius
                           - float(np.linalg.norm(np.subtract(snap.x, home))))
             # what the springs carry beyond the arm's own weight: the support in every mode
-            support.append(float(snap.wrist_force(state.spring_torques.tolist())[2]
-                                 - kin.f_manip(snap)[2]))
+            support.append(float(kin.carried(snap, state.spring_torques.tolist())[2]))
         out["robots"][name] = {
-            "tick": ticks, "t_s": [(t - t0) / 100.0 for t in ticks],
+            "tick": ticks, "t_s": [(t - t0) / rate for t in ticks],
             "support_N": support,
             "margin_m": margin,
             # NaN: no link record of that tick in the bag (the recorder joined later)
