@@ -9,6 +9,7 @@ catkin_python_setup()
 add_message_files(
   FILES
   ArmInputRecord.msg
+  BaseTickRecord.msg
   ControllerSnapshot.msg
   DeltaCommandRecord.msg
   DeltaRawTelemetry.msg

@@ -31,7 +31,8 @@ PER_KIND = 150  # records of each kind per robot (and of each session-wide kind)
 CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
 CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
-          "GainsRecord", "LinkRecord", "ModeRequestRecord", "TeamState", "ArmInputRecord")
+          "GainsRecord", "LinkRecord", "ModeRequestRecord", "TeamState", "ArmInputRecord",
+          "BaseTickRecord")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 
@@ -121,6 +122,17 @@ def _session() -> List[Record]:
                     r.controller_snapshot(t, robot, *a),
                 {"controller": which, "state": state, "tick": tick})
 
+            bt = (rng.randrange(1 << 32), rng.uniform(0, 600), "ok", True, "recenter",
+                  [rng.uniform(0, 600)] + f3() + [True], None, f3(), f3(), "")
+            add(T.robot_topic(robot, T.BASE_TICK),
+                lambda r, t, robot=robot, bt=bt: r.base_tick(t, robot, *bt),
+                {"tick": bt[0], "tick_time": bt[1], "wrist": bt[5][1:4], "compliant": True,
+                 "has_cmd_vel": False, "pose": bt[7], "twist": bt[8]})
+            bs = {"controller": "recenter", "version": 1, "t_prev": 1.5, "rate": f3(),
+                  "error_prev": f3(), "command": f3(), "gains": {"kp_xy": 1.5}}
+            add(T.robot_topic(robot, T.BASE_SNAPSHOT),
+                lambda r, t, robot=robot, bs=bs: r.base_snapshot(t, robot, bs, 7),
+                {"controller": "recenter", "state": bs, "tick": 7})
             data = {"point": f3()}
             inp = (rng.randrange(1 << 32), "set_point", data, rng.random() < 0.5, "")
             add(T.robot_topic(robot, T.DELTA_INPUT),
@@ -173,7 +185,11 @@ def _fields(topic: str, msg: Any) -> Dict[str, Any]:
         return {"controller": msg.controller, "tick": msg.tick,
                 "changes": json.loads(msg.changes_json), "accepted": msg.accepted,
                 "reason": msg.reason, "gains": json.loads(msg.gains_json)}
-    if topic.endswith("/delta/snapshot"):
+    if topic.endswith("/base/tick"):
+        return {"tick": msg.tick, "tick_time": msg.tick_time, "wrist": msg.wrist.tolist(),
+                "compliant": msg.compliant, "has_cmd_vel": msg.has_cmd_vel,
+                "pose": msg.pose.tolist(), "twist": msg.twist.tolist()}
+    if topic.endswith("/delta/snapshot") or topic.endswith("/base/snapshot"):
         return {"controller": msg.controller, "state": snapshot_state(msg), "tick": msg.tick}
     if topic.endswith("/delta/command"):
         return {"mode": msg.mode, "torques": msg.torques.tolist(), "release_brakes": msg.release_brakes,
@@ -226,12 +242,13 @@ def session(tmp_path_factory: Any) -> Tuple[Path, List[Record], BagRecorder]:
 def test_session_topics_name_every_stream_per_robot():
     topics = T.session_topics(2)
     names = [t.name for t in topics]
-    assert names[:12] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
+    assert names[:14] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
                           "/omnid1/joint_states", "/omnid1/delta/wrench", "/omnid1/base/cmd_vel",
                           "/omnid1/odom", "/omnid1/delta/mode_request", "/omnid1/delta/snapshot",
-                          "/omnid1/delta/input", "/omnid1/delta/gains", "/omnid1/base/gains"]
-    assert names[12:24] == [n.replace("omnid1", "omnid2") for n in names[:12]]
-    assert names[24:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
+                          "/omnid1/delta/input", "/omnid1/delta/gains", "/omnid1/base/gains",
+                          "/omnid1/base/tick", "/omnid1/base/snapshot"]
+    assert names[14:28] == [n.replace("omnid1", "omnid2") for n in names[:14]]
+    assert names[28:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
     types = {t.name: t.msgtype for t in topics}
     assert types["/omnid2/delta/raw"] == "omnid/DeltaRawTelemetry"
     assert types["/omnid2/delta/gains"] == types["/omnid2/base/gains"] == "omnid/GainsRecord"

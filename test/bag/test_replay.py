@@ -29,7 +29,11 @@ def test_every_fixture_replays_exactly_from_its_first_snapshot(name, capsys):
         assert r["max_torque_diff_Nm"] <= 1e-12 and r["first_divergence_tick"] is None
         # recorded after the team came up: the replay starts mid-session, at a snapshot
         assert r["start_tick"] > 100 and r["ended"] == ""
-        assert r["max_twist_diff"] is None  # node bags carry no base inputs yet
+        if name == "link_fault":  # recorded before the base's inputs were (and kept so: it has
+            assert r["max_twist_diff"] is None  # a snapshot on a stale tick, see below)
+        else:  # the base's recentering twists from its recorded inputs, exactly
+            # (exact here; on Python 3.8 / numpy 1.17 within 1e-16 m/s)
+            assert r["max_twist_diff"] <= 1e-12 and r["base_ticks"] >= 300
     assert set(result["robots"]["omnid1"]) >= {"ticks", "max_torque_diff_Nm", "max_twist_diff",
                                                "first_divergence_tick"}
 
@@ -137,7 +141,7 @@ def test_a_bag_of_the_batch_simulator_replays_arms_and_twists(tmp_path):
 
 def test_the_fixtures_are_small():
     for name in FIXTURES:
-        assert os.path.getsize(fixture(name)) < 500000, name
+        assert os.path.getsize(fixture(name)) < 800000, name
 
 
 def test_a_replay_can_start_at_a_snapshot_taken_on_a_stale_tick():
@@ -149,3 +153,14 @@ def test_a_replay_can_start_at_a_snapshot_taken_on_a_stale_tick():
     out = replay_robot(r, _setup(r, 0, session), 1e-9)
     assert out["start_tick"] == stale[0] and out["ticks"] > 100
     assert out["first_divergence_tick"] is None and out["ended"] == ""
+
+
+def test_a_different_recentering_gain_makes_the_base_replay_differ():
+    robots, session = _read(fixture("float"))
+    r = robots["omnid1"]
+    assert replay_robot(r, _setup(r, 0, session), 1e-9).get("first_base_divergence_tick") is None
+    r.base_config["config"]["recenter"]["kp_xy"] = 6.0  # recorded with team_sim.launch's 8/s
+    for state in r.base_snapshots.values():
+        state["gains"]["kp_xy"] = 6.0
+    out = replay_robot(r, _setup(r, 0, session), 1e-9)
+    assert out["first_base_divergence_tick"] is not None and out["max_twist_diff"] > 1e-4

@@ -477,8 +477,35 @@ class BagRecorder:
         topic = T.DELTA_GAINS if controller == "arm" else T.BASE_GAINS
         self._record(self._robot_topic(robot, topic), t, build)
 
+    def base_tick(self, t: float, robot: str, tick: int, tick_time: float, link_state: Any,
+                  fresh: bool, source: str, wrist: Optional[Sequence[Any]],
+                  cmd_vel: Optional[Sequence[float]], pose: Sequence[float],
+                  twist: Sequence[float], reason: str) -> None:
+        """omnid/BaseTickRecord on base/tick: one base tick (omnid.driver.base.BaseTick) with its
+        inputs: wrist (t, dx, dy, alpha_z, compliant) or None, cmd_vel (t, vx, vy, wz) or None."""
+        def build(seq: int, ns: int) -> Any:
+            w = list(wrist) if wrist is not None else None
+            c = list(cmd_vel) if cmd_vel is not None else None
+            return self._types["omnid/msg/BaseTickRecord"](
+                header=self._header(seq, ns, ""), tick=_uint(tick, 32, "tick"),
+                tick_time=_real(tick_time, "tick_time"), link_state=_text(link_state, "state"),
+                fresh=_flag(fresh, "fresh"), source=_text(source, "source"),
+                has_wrist=w is not None, wrist_time=_real(w[0], "wrist") if w else 0.0,
+                wrist=_reals(w[1:4] if w else (0.0, 0.0, 0.0), 3, "wrist"),
+                compliant=_flag(bool(w[4]), "compliant") if w else False,
+                has_cmd_vel=c is not None, cmd_vel_time=_real(c[0], "cmd_vel") if c else 0.0,
+                cmd_vel=_reals(c[1:4] if c else (0.0, 0.0, 0.0), 3, "cmd_vel"),
+                pose=_reals(pose, 3, "pose"), twist=_reals(twist, 3, "twist"),
+                reason=_text(reason, "reason"))
+        self._record(self._robot_topic(robot, T.BASE_TICK), t, build)
+
+    def base_snapshot(self, t: float, robot: str, state: Any, tick: int) -> None:
+        """omnid/ControllerSnapshot on base/snapshot: the base node's Recenterer state."""
+        self._controller_snapshot(t, robot, "recenter", lambda: state, tick, T.BASE_SNAPSHOT)
+
     def _controller_snapshot(self, t: float, robot: str, controller: str,
-                             get_state: Callable[[], Any], tick: int) -> None:
+                             get_state: Callable[[], Any], tick: int,
+                             topic: str = T.SNAPSHOT) -> None:
         def build(seq: int, ns: int) -> Any:
             name = _text(controller, "controller")
             if name not in T.SNAPSHOT_CONTROLLERS:
@@ -498,7 +525,7 @@ class BagRecorder:
             return self._types["omnid/msg/ControllerSnapshot"](
                 header=self._header(seq, ns, ""), controller=name, state_json=text,
                 tick=_uint(tick, 32, "tick"))
-        self._record(self._robot_topic(robot, T.SNAPSHOT), t, build)
+        self._record(self._robot_topic(robot, topic), t, build)
 
     def payload_truth(self, t: float, position: Sequence[float],
                       quaternion_xyzw: Sequence[float], frame_id: str = T.WORLD_FRAME) -> None:

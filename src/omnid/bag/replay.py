@@ -59,6 +59,10 @@ class _Robot:
         self.snapshots = {}  # type: Dict[int, Dict[str, dict]]
         self.twist = {}  # type: Dict[int, Tuple[float, float, float]]
         self.config = None  # type: Optional[dict]
+        self.base_config = None  # type: Optional[dict]
+        self.base_tick = {}  # type: Dict[int, Any]  # base_node's ticks (its own numbering)
+        self.base_snapshots = {}  # type: Dict[int, dict]
+        self.base_retunes = {}  # type: Dict[int, List[dict]]
 
 
 def _read(path: str, only: Optional[str] = None) -> Tuple[Dict[str, _Robot], Optional[dict]]:
@@ -79,6 +83,14 @@ def _read(path: str, only: Optional[str] = None) -> Tuple[Dict[str, _Robot], Opt
             rel = "/".join(parts[2:])
             if rel == "delta_node/config":
                 r.config = _yaml(m.data, topic)
+            elif rel == "base_node/config":
+                r.base_config = _yaml(m.data, topic)
+            elif rel == T.BASE_TICK:
+                r.base_tick[m.tick] = m
+            elif rel == T.BASE_SNAPSHOT:
+                r.base_snapshots[m.tick] = snapshot_state(m)
+            elif rel == T.BASE_GAINS:
+                r.base_retunes.setdefault(m.tick, []).append(json.loads(m.changes_json))
             elif rel == T.DELTA_LINK:
                 r.link[m.tick] = m
             elif rel == T.DELTA_RAW:
@@ -104,7 +116,8 @@ def _read(path: str, only: Optional[str] = None) -> Tuple[Dict[str, _Robot], Opt
 
 
 _REPLAYED = ("delta_node/config", T.DELTA_LINK, T.DELTA_RAW, T.DELTA_COMMAND, T.MODE_REQUEST,
-             T.DELTA_INPUT, T.DELTA_GAINS, T.SNAPSHOT, T.BASE_CMD_VEL)
+             T.DELTA_INPUT, T.DELTA_GAINS, T.SNAPSHOT, T.BASE_CMD_VEL, "base_node/config",
+             T.BASE_TICK, T.BASE_SNAPSHOT, T.BASE_GAINS)
 """The per-robot topics a replay reads (the rest of a bag is not deserialised)."""
 
 
@@ -261,12 +274,54 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     try:
         _replay_ticks(robot, driver, controller, recenter, home, telemetry, start, last,
                       tolerance, out)
+        if not setup.batch and robot.base_tick and robot.base_snapshots:
+            _replay_base(robot, tolerance, out)
     except ReplayError:
         raise
     except (KeyError, TypeError, ValueError, OmnidError) as e:
         raise ReplayError("%s: a record the replay cannot use, after tick %d: %s"
                           % (robot.name, start + out["ticks"], _one_line(e)))
     return out
+
+
+def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any]) -> None:
+    """The base node's ticks from its first Recenterer snapshot: each tick's recorded inputs
+    (the Delta's wrist state and cmd_vel as the driver held them, the odometry pose, the link
+    state) through omnid.driver.base.BaseDriver; the twists compared with the recorded ones."""
+    from omnid.config import SCHEMA_KEYS, robot_config_from_dict
+    from omnid.control.base_trajectory import BaseTrajectoryTracker
+    from omnid.control.recenter import Recenterer
+    from omnid.driver.base import BaseDriver
+    from omnid.link.poller import LinkState, TickInput
+    from omnid.model.mecanum import Pose2D
+    conf = robot.base_config or {}
+    tree = conf.get("config") or {}
+    cfg = robot_config_from_dict({k: tree[k] for k in SCHEMA_KEYS if k in tree},
+                                 source="%s's recorded base configuration" % robot.name)
+    start = min(robot.base_snapshots)
+    recenter = Recenterer(cfg.recenter)
+    recenter.restore(robot.base_snapshots[start])
+    driver = BaseDriver(cfg.base, recenter, conf.get("source", "recenter"),
+                        tracker=BaseTrajectoryTracker(cfg.base_trajectory))
+    out["max_twist_diff"], out["base_ticks"], out["base_start_tick"] = 0.0, 0, start
+    for n in range(start, max(robot.base_tick) + 1):
+        rec = robot.base_tick.get(n)
+        if rec is None:
+            out["ended"] = out["ended"] or "the record has no base tick %d (a gap)" % n
+            return
+        for changes in robot.base_retunes.get(n, ()):
+            driver.retune(changes)
+        driver.set_inputs((rec.wrist_time,) + tuple(rec.wrist) + (rec.compliant,)
+                          if rec.has_wrist else None,
+                          (rec.cmd_vel_time,) + tuple(rec.cmd_vel) if rec.has_cmd_vel else None)
+        driver.odometry.pose = Pose2D(*rec.pose)  # the pose this tick's twist used
+        driver.command(TickInput(n, float(rec.tick_time), LinkState(rec.link_state), None,
+                                 False, None))
+        d = _diff(driver.last.command, rec.twist)
+        out["max_twist_diff"] = max(out["max_twist_diff"], d)
+        out["base_ticks"] += 1
+        if d > tolerance and out.get("first_base_divergence_tick") is None:
+            out["first_base_divergence_tick"] = n
 
 
 def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, home: List[float],
@@ -390,7 +445,8 @@ def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TO
     else:
         done = [_replay_one(path, n, float(tolerance), gains) for n in names]
     results = dict(zip(names, done))
-    ok = all(r["first_divergence_tick"] is None and not r["ended"] for r in results.values())
+    ok = all(r["first_divergence_tick"] is None and not r["ended"]
+             and r.get("first_base_divergence_tick") is None for r in results.values())
     return {"robots": results, "ok": ok, "tolerance": float(tolerance)}
 
 

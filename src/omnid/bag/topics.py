@@ -31,6 +31,8 @@ SNAPSHOT = "delta/snapshot"
 DELTA_INPUT = "delta/input"
 DELTA_GAINS = "delta/gains"
 BASE_GAINS = "base/gains"
+BASE_TICK = "base/tick"
+BASE_SNAPSHOT = "base/snapshot"
 DELTA_STATE = "delta/state"
 """omnid/DeltaState, published by delta_node (not a replay input, so not in ROBOT_TOPICS)."""
 SNAPSHOT_CONTROLLERS = ("arm", "recenter")
@@ -60,6 +62,10 @@ ROBOT_TOPICS = (
      "a retune of the arm's gains (dynamic_reconfigure): the tick it was applied before, the "
      "changes, accepted or why not, the gains in force after it"),
     (BASE_GAINS, "omnid/GainsRecord", "a retune of the base's recentering gains, likewise"),
+    (BASE_TICK, "omnid/BaseTickRecord",
+     "a base tick: the wrist state and cmd_vel its twist came from, the odometry, the twist"),
+    (BASE_SNAPSHOT, "omnid/ControllerSnapshot",
+     "the base node's Recenterer state (controller 'recenter'), every second"),
 )  # type: Tuple[Tuple[str, str, str], ...]
 
 PAYLOAD_TRUTH = "/payload/truth"

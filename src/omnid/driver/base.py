@@ -77,6 +77,11 @@ class BaseTick:
     reason: str  # why stopped, '' when moving as asked
     # applied before this tick: (changes, accepted, reason, the gains in force after it)
     retunes: Tuple[Retune, ...] = ()
+    # the inputs this tick's twist came from, as the driver held them (a replay sets them back):
+    # (t, dx, dy, alpha_z, compliant) from the Delta, (t, vx, vy, wz) from cmd_vel, or None
+    wrist_input: Optional[Tuple[float, float, float, float, bool]] = None
+    cmd_vel_input: Optional[Tuple[float, float, float, float]] = None
+    snapshot: Optional[dict] = None  # the Recenterer's, before this tick, every snapshot_every
 
 
 class BaseDriver:
@@ -85,7 +90,8 @@ class BaseDriver:
 
     def __init__(self, geometry: MecanumGeometry, recenter: Recenterer, source: str = "recenter",
                  max_age: float = 0.1, cmd_vel_max_age: float = 0.5,
-                 tracker: Optional[BaseTrajectoryTracker] = None) -> None:
+                 tracker: Optional[BaseTrajectoryTracker] = None,
+                 snapshot_every: int = 0) -> None:
         if source not in SOURCES:
             raise ValueError("source: expected one of %s, got %r" % (", ".join(SOURCES), source))
         self.odometry = Odometry(geometry)
@@ -102,6 +108,14 @@ class BaseDriver:
         self._trajectories = []  # type: List[ModeRequest]
         self.watchdog_trips = 0
         self.latched = False
+        self.snapshot_every = int(snapshot_every)
+        self._next_snapshot = None  # type: Optional[int]
+
+    def set_inputs(self, wrist: Optional[Tuple[float, float, float, float, bool]],
+                   cmd_vel: Optional[Tuple[float, float, float, float]]) -> None:
+        """Both inputs at once, None included (a replay puts a tick's recorded inputs back)."""
+        with self._lock:
+            self._wrist, self._cmd_vel = wrist, cmd_vel
 
     def follow(self, points: Sequence[TrajectoryPoint]) -> ModeRequest:
         """Queue a trajectory (odom; each point's t in s from when the next tick takes it) for
@@ -158,9 +172,9 @@ class BaseDriver:
     def shut_down(self) -> None:
         self._shutdown = True
 
-    def _twist(self, now: float) -> Tuple[Tuple[float, float, float], str]:
-        with self._lock:
-            wrist, cmd_vel = self._wrist, self._cmd_vel
+    def _twist(self, now: float, wrist: Optional[Tuple[float, float, float, float, bool]],
+               cmd_vel: Optional[Tuple[float, float, float, float]]
+               ) -> Tuple[Tuple[float, float, float], str]:
         if self.source == "recenter":
             if wrist is None or now - wrist[0] > self.max_age:
                 self.recenter.reset()
@@ -192,8 +206,15 @@ class BaseDriver:
 
     def command(self, inp: TickInput) -> BaseCommand:
         """The DevicePoller's command function (see the module docstring)."""
+        snapshot = None
+        if self.snapshot_every > 0 and inp.fresh and (
+                self._next_snapshot is None or inp.tick >= self._next_snapshot):
+            snapshot = self.recenter.snapshot()
+            self._next_snapshot = inp.tick + self.snapshot_every
         retunes = self._apply_retunes()
         self._apply_trajectories(inp.now)
+        with self._lock:
+            wrist, cmd_vel = self._wrist, self._cmd_vel
         if inp.fresh and inp.telemetry is not None:
             self.odometry.update(inp.telemetry)
             latched = bool(int(inp.telemetry.status) & _WATCHDOG)
@@ -205,9 +226,10 @@ class BaseDriver:
         elif inp.state is not LinkState.OK:
             twist, reason = (0.0, 0.0, 0.0), "link %s" % inp.state.value
         else:
-            twist, reason = self._twist(inp.now)
+            twist, reason = self._twist(inp.now, wrist, cmd_vel)
         self.last = BaseTick(inp.tick, inp.now, inp.state, inp.fresh, self.odometry.pose,
-                             self.odometry.twist, twist, self.source, reason, retunes)
+                             self.odometry.twist, twist, self.source, reason, retunes, wrist,
+                             cmd_vel, snapshot)
         if reason:
             return STOP
         return BaseCommand.twist(*twist, flags=_RELEASE if self.latched else 0)

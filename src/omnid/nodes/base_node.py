@@ -14,11 +14,14 @@ Parameters (private): the robot tree (validated; the recenter section gives the 
 limits), ``~robot``, ``~port``, ``~source``, ``~rate`` (Hz, 100).
 Publishes: ``odom`` (nav_msgs/Odometry, <robot>/odom -> <robot>/base_link) and its TF (50 Hz),
 ``base/cmd_vel`` (the twist commanded), ``base/gains`` (omnid/GainsRecord: each retune, with the
-tick it was applied before), ``~config`` (latched), /diagnostics (1 Hz).
+tick it was applied before), ``base/tick`` (omnid/BaseTickRecord: each tick's inputs, odometry
+and twist, for replay), ``base/snapshot`` (the Recenterer's state every second), ``~config``
+(latched), /diagnostics (1 Hz).
 dynamic_reconfigure server ``~gains`` (cfg/BaseGains.cfg): the recentering PD gains kp_xy, kd_xy,
 kp_yaw, kd_yaw, within the bounded ranges of omnid.control.gains.
 On shutdown the base stops before the port closes.
 """
+import json
 import math
 import os
 import queue
@@ -41,7 +44,7 @@ from omnid.errors import OmnidError
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
-from omnid.msg import DeltaState, GainsRecord
+from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecord
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 gains_server, level_for, param, publish_config,
                                 publish_diagnostics, publish_retunes, robot_config,
@@ -62,7 +65,8 @@ class BaseNode:
         self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
                                  "a SCHED_FIFO priority 1..99, or 0 for none")
         self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source,
-                                 tracker=BaseTrajectoryTracker(self.cfg.base_trajectory))
+                                 tracker=BaseTrajectoryTracker(self.cfg.base_trajectory),
+                                 snapshot_every=max(1, int(round(float(self.rate)))))
         link = SerialLink(LinkConfig(port=self.port, address=0x20, kind=DeviceKind.BASE))
         self.poller = DevicePoller(link, BASE, self.driver.command,
                                    PollerConfig(rate_hz=float(self.rate)))
@@ -75,6 +79,8 @@ class BaseNode:
         self.pub_odom = rospy.Publisher("odom", OdometryMsg, queue_size=10)
         self.pub_cmd = rospy.Publisher("base/cmd_vel", Twist, queue_size=10)
         self.pub_gains = rospy.Publisher("base/gains", GainsRecord, queue_size=10)
+        self.pub_tick = rospy.Publisher("base/tick", BaseTickRecord, queue_size=50)
+        self.pub_snapshot = rospy.Publisher("base/snapshot", ControllerSnapshot, queue_size=10)
         self.pub_diag = diagnostics_publisher()
         self.tf = tf2_ros.TransformBroadcaster()
         publish_config({"robot": self.robot, "port": self.port, "source": self.source,
@@ -133,6 +139,22 @@ class BaseNode:
         odom.twist.twist.angular.z = r.odom_twist[2]
         self.pub_odom.publish(odom)
         publish_retunes(self.pub_gains, "recenter", r.tick, stamp, r.retunes)
+        if r.snapshot is not None:
+            snap = ControllerSnapshot(controller="recenter", tick=r.tick,
+                                      state_json=json.dumps(r.snapshot, sort_keys=True))
+            snap.header.stamp = stamp
+            self.pub_snapshot.publish(snap)
+        w, c = r.wrist_input, r.cmd_vel_input
+        rec = BaseTickRecord(tick=r.tick, tick_time=r.time, link_state=r.link_state.value,
+                             fresh=r.fresh, source=r.source, has_wrist=w is not None,
+                             wrist_time=w[0] if w else 0.0, wrist=list(w[1:4]) if w else [0.0] * 3,
+                             compliant=bool(w[4]) if w else False, has_cmd_vel=c is not None,
+                             cmd_vel_time=c[0] if c else 0.0,
+                             cmd_vel=list(c[1:4]) if c else [0.0] * 3,
+                             pose=[r.pose.x, r.pose.y, r.pose.yaw], twist=list(r.command),
+                             reason=r.reason)
+        rec.header.stamp = stamp
+        self.pub_tick.publish(rec)
         tw = Twist()
         tw.linear.x, tw.linear.y, tw.angular.z = r.command
         self.pub_cmd.publish(tw)

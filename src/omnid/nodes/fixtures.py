@@ -2,7 +2,7 @@
 team: ``make fixtures`` (or ``python3 -m omnid.nodes.fixtures OUTDIR`` in the built workspace).
 
 Each fixture is a few seconds of the three-Omnid PVC team through ROS, recorded with
-``rosbag record --bz2`` on exactly the topics a replay reads (omnid.bag.replay), so it is small:
+``rosbag record`` (then ``rosbag compress --bz2``) on exactly the topics a replay reads (omnid.bag.replay), so it is small:
 
 - ``float.bag`` — the team in float, a person pushing the payload on /human/wrench;
 - ``approx_float.bag`` — the team in approximate float, a person lifting it;
@@ -27,7 +27,8 @@ from omnid.tools.demo import _free_port, _stop, _wait_master
 ROBOTS = ("omnid1", "omnid2", "omnid3")
 TOPICS = ["/omnid/config"] + ["/%s/%s" % (r, t) for r in ROBOTS for t in (
     "delta_node/config", "delta/raw", "delta/command", "delta/link", "delta/mode_request",
-    "delta/snapshot", "delta/input", "delta/gains", "base/cmd_vel")]
+    "delta/snapshot", "delta/input", "delta/gains", "base/cmd_vel", "base_node/config",
+    "base/tick", "base/snapshot", "base/gains")]
 
 
 def _ros(env: Dict[str, str]) -> None:
@@ -102,18 +103,25 @@ def _session(out_dir: str, mode: str, fixtures: List[str], work: str, env: Dict[
             bag = os.path.join(out_dir, name + ".bag")
             if os.path.exists(bag):
                 os.remove(bag)
-            rec = subprocess.Popen(["rosbag", "record", "--bz2", "-O", bag] + TOPICS, env=env,
+            # recorded plain and compressed afterwards: bz2 while recording takes the CPU the
+            # simulated robots need (on 2 cores their links starved and a watchdog braked an arm)
+            rec = subprocess.Popen(["rosbag", "record", "-O", bag] + TOPICS, env=env,
                                    stdout=logf, stderr=subprocess.STDOUT)
             try:
                 _wait("rosbag record's bag", lambda: os.path.exists(bag + ".active"), 10.0)
                 time.sleep(1.5)  # its subscriptions connect; a snapshot comes every second
                 ACTIONS[name](states)
-                time.sleep(1.0)
+                time.sleep(2.0)  # and on: at least 3 s of ticks after the first snapshot
             finally:
                 _stop(rec)
             # rosbag's recorder child renames the .active file when it has written the index
             _wait("%s closed" % bag, lambda: os.path.exists(bag)
                   and not os.path.exists(bag + ".active"), 15.0)
+            subprocess.run(["rosbag", "compress", "--bz2", "-q", bag], env=env, stdout=logf,
+                           stderr=subprocess.STDOUT, check=True, timeout=120)
+            orig = bag[:-len(".bag")] + ".orig.bag"
+            if os.path.exists(orig):
+                os.remove(orig)
             sys.stdout.write("recorded %s (%d bytes)\n" % (bag, os.path.getsize(bag)))
     finally:
         for s in subs:
@@ -158,7 +166,9 @@ ACTIONS = {"float": _float, "approx_float": _approx, "mode_change": _mode_change
 
 
 def main(argv: List[str]) -> int:
+    """OUTDIR [NAME ...]: re-record all four fixtures, or the ones named."""
     out_dir = os.path.abspath(argv[0] if argv else os.path.join("test", "data"))
+    names = set(argv[1:]) or set(ACTIONS)
     os.makedirs(out_dir, exist_ok=True)
     work = tempfile.mkdtemp(prefix="omnid-fixtures-")
     env = dict(os.environ)
@@ -171,8 +181,11 @@ def main(argv: List[str]) -> int:
     try:
         _wait_master(env, 20.0)
         _ros(env)
-        _session(out_dir, "float", ["float", "mode_change", "link_fault"], work, env, logf)
-        _session(out_dir, "approx_float", ["approx_float"], work, env, logf)
+        for mode, fixtures in (("float", ["float", "mode_change", "link_fault"]),
+                               ("approx_float", ["approx_float"])):
+            chosen = [f for f in fixtures if f in names]
+            if chosen:
+                _session(out_dir, mode, chosen, work, env, logf)
     finally:
         _stop(core)
         logf.close()

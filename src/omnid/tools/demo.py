@@ -20,7 +20,8 @@ RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics",
             "/tf_static"] + ["/omnid%d/%s" % (i, t) for i in (1, 2, 3)
                              for t in ("delta/raw", "delta/command", "delta/link",
                                        "delta/mode_request", "delta/snapshot", "delta/input",
-                                       "delta/gains", "base/gains", "odom", "base/cmd_vel",
+                                       "delta/gains", "base/gains", "base/tick",
+                                       "base/snapshot", "odom", "base/cmd_vel",
                                        "delta_node/config", "base_node/config")]
 """What the demo records: the ground truth, the diagnostics, and per robot what a replay of its
 controllers needs (raw telemetry, commands, link records, mode requests, set points, retunes,
