@@ -102,3 +102,11 @@ def test_a_hand_on_the_payload_during_a_hold_is_refused(tmp_path, capsys):
         calibrate_payload(bag, PVC, max_motion=0.01)
     assert main(["calibrate", "payload", bag, "--payload", PVC + ".missing"]) == 2
     assert "--payload" in capsys.readouterr().err
+
+
+def test_a_recording_of_the_nodes_is_refused_with_the_reason(capsys):
+    import os
+    node_bag = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data",
+                            "float.bag")
+    assert main(["calibrate", "payload", node_bag, "--payload", PVC]) == 2
+    assert "each robot counts its own ticks" in capsys.readouterr().err

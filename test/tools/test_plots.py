@@ -5,7 +5,6 @@ import os
 
 import pytest
 
-from omnid.bag.replay import _read
 from omnid.cli import main
 from omnid.tools import plots
 
@@ -19,9 +18,17 @@ def is_png(path):
 
 
 def bad_link_ticks(bag):
-    robots, _ = _read(bag)
-    return {n: sum(1 for t in r.command if t in r.link and r.link[t].state != "ok")
-            for n, r in robots.items() if r.command}
+    """Counted through rosbags' own deserialisation (not the replay's fast readers)."""
+    from omnid.bag.record import read_bag
+    commanded, bad = {}, {}
+    topics = ["/omnid%d/delta/%s" % (i, t) for i in (1, 2, 3) for t in ("command", "link")]
+    for m in read_bag(bag, topics):
+        robot = m.topic.split("/")[1]
+        if m.topic.endswith("command"):
+            commanded.setdefault(robot, set()).add(m.message.tick)
+        elif m.message.state != "ok":
+            bad.setdefault(robot, set()).add(m.message.tick)
+    return {r: len(bad.get(r, set()) & ticks) for r, ticks in commanded.items()}
 
 
 def test_a_node_bag_plots_support_margin_and_link_health(tmp_path, capsys):

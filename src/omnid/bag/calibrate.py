@@ -146,7 +146,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
                       max_motion: float = 0.001, max_spread: float = 3.0,
                       min_tilt_deg: float = 3.0) -> Dict[str, Any]:
     """The estimate (``estimate``'s dict) from the bag's hold segments, robots by grasp."""
-    from omnid.bag.replay import ReplayError, _read, _setup, tick_rate
+    from omnid.bag.replay import ReplayError, _index, _read, _setup, tick_rate
     from omnid.config import ConfigError, load_payload
     try:
         payload = load_payload(payload_path)
@@ -163,17 +163,23 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
     if len(names) != len(payload.grasps):
         raise CalibrationError("%s holds %d robots' records; %s has %d grasps"
                                % (bag, len(names), payload.name, len(payload.grasps)))
-    per_robot = []
-    for i, name in enumerate(names):
+    per_robot, grasps = [], []
+    for name in names:
         try:
-            setup = _setup(robots[name], i, session)
+            setup = _setup(robots[name], _index(name), session)
         except ReplayError as e:
             raise CalibrationError(str(e))
-        grasp = setup.grasp if setup.payload is not None else i
+        if not setup.batch:
+            raise CalibrationError(
+                "%s is a recording of the nodes: each robot counts its own ticks, and matching "
+                "their hold segments in time across robots is not built yet; record the "
+                "routine with `omnid sim --bag` (one tick count for the team)" % bag)
+        grasp = setup.grasp if setup.payload is not None else _index(name)
         if not 0 <= grasp < len(payload.grasps):
             raise CalibrationError("%s held grasp %d; %s has %d grasps"
                                    % (name, grasp, payload.name, len(payload.grasps)))
         per_robot.append(_samples(robots[name], setup, payload, grasp))
+        grasps.append(payload.grasps[grasp].position)  # each robot's own grasp, in its order
     rate = min(tick_rate(robots[n]) for n in names)  # the node's ~rate, whatever it was
     segs = segments(per_robot, int(round(window * rate)))
     forces, rotations = [], []
@@ -197,7 +203,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
             Rs.append(np.mean([samples[t][1] for t in seg], axis=0))
         forces.append(fs)
         rotations.append(Rs)
-    result = estimate(forces, rotations, [g.position for g in payload.grasps], min_tilt_deg)
+    result = estimate(forces, rotations, grasps, min_tilt_deg)
     result["segment_ticks"] = [[s[0], s[-1]] for s in segs]
     result["file_mass_kg"] = sum(b.mass for b in payload.bodies)
     result["file_com_m"] = list(payload.bodies[0].com)

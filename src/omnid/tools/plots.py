@@ -41,14 +41,14 @@ def session_series(bag: str) -> Dict[str, Any]:
     import numpy as np
 
     from omnid.bag.record import read_bag
-    from omnid.bag.replay import _read, _setup, _telemetry, tick_rate
+    from omnid.bag.replay import _index, _read, _setup, _telemetry, tick_rate
     from omnid.control.arm import ArmKinematics
     from omnid.link.messages import DeltaCalibration
     robots, session = _read(bag)
     out = {"robots": {}, "truth": [], "human": []}  # type: Dict[str, Any]
-    for i, name in enumerate(sorted(n for n, r in robots.items() if r.command)):
+    for name in sorted(n for n, r in robots.items() if r.command):
         r = robots[name]
-        setup = _setup(r, i, session)
+        setup = _setup(r, _index(name), session)
         cfg = setup.cfg
         kin = ArmKinematics(cfg.delta, cfg.masses)
         cal = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
