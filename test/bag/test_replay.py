@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from omnid.bag.replay import ReplayError, _read, _setup, replay, replay_robot
+from omnid.bag.replay import ReplayError, read_records, robot_setup, replay, replay_robot
 from omnid.cli import main
 
 DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
@@ -46,7 +46,7 @@ def test_the_text_says_where_each_replay_started(capsys):
 
 
 def test_the_fault_and_mode_fixtures_hold_what_they_claim():
-    robots, _ = _read(fixture("link_fault"))
+    robots, _ = read_records(fixture("link_fault"))
     o1 = robots["omnid1"]
     start = min(t for t, s in o1.snapshots.items() if "arm" in s)
     replayed = {t: l for t, l in o1.link.items() if t >= start}
@@ -56,7 +56,7 @@ def test_the_fault_and_mode_fixtures_hold_what_they_claim():
     assert any(c.mode == "brake" for t, c in o1.command.items() if t >= start)
     assert any(m == "float" for t, ms in o1.requests.items() if t >= start for m in ms)
     assert sum(not l.fresh for l in robots["omnid3"].link.values()) >= 5  # garbled replies
-    m = _read(fixture("mode_change"))[0]["omnid2"]
+    m = read_records(fixture("mode_change"))[0]["omnid2"]
     assert [x for t in sorted(m.requests) for x in m.requests[t]] == ["hold", "float"]
 
 
@@ -118,11 +118,11 @@ def test_not_a_bag_missing_topics_and_an_unknown_robot_exit_2(tmp_path, capsys):
 
 
 def test_a_gap_in_the_record_ends_that_robots_replay_with_the_reason():
-    robots, session = _read(fixture("mode_change"))
+    robots, session = read_records(fixture("mode_change"))
     r = robots["omnid2"]
     start = min(t for t, s in r.snapshots.items() if "arm" in s)
     del r.link[start + 50]
-    out = replay_robot(r, _setup(r, 1, session), 1e-9)
+    out = replay_robot(r, robot_setup(r, 1, session), 1e-9)
     assert out["ticks"] == 50 and out["ended"] == "the record has no tick %d (a gap in the bag)" \
         % (start + 50)
     assert out["first_divergence_tick"] is None  # what was replayed matched
@@ -145,22 +145,23 @@ def test_the_fixtures_are_small():
 
 
 def test_a_replay_can_start_at_a_snapshot_taken_on_a_stale_tick():
-    robots, session = _read(fixture("link_fault"))
+    robots, session = read_records(fixture("link_fault"))
     r = robots["omnid1"]
     stale = sorted(t for t in r.snapshots if t in r.link and not r.link[t].fresh)
     assert stale, "the fixture has a snapshot on a stale tick (recorded before they were fresh)"
     r.snapshots = {t: s for t, s in r.snapshots.items() if t >= stale[0]}
-    out = replay_robot(r, _setup(r, 0, session), 1e-9)
+    out = replay_robot(r, robot_setup(r, 0, session), 1e-9)
     assert out["start_tick"] == stale[0] and out["ticks"] > 100
     assert out["first_divergence_tick"] is None and out["ended"] == ""
 
 
 def test_a_different_recentering_gain_makes_the_base_replay_differ():
-    robots, session = _read(fixture("float"))
+    robots, session = read_records(fixture("float"))
     r = robots["omnid1"]
-    assert replay_robot(r, _setup(r, 0, session), 1e-9).get("first_base_divergence_tick") is None
+    first = replay_robot(r, robot_setup(r, 0, session), 1e-9)
+    assert first.get("first_base_divergence_tick") is None
     r.base_config["config"]["recenter"]["kp_xy"] = 6.0  # recorded with team_sim.launch's 8/s
     for state in r.base_snapshots.values():
         state["gains"]["kp_xy"] = 6.0
-    out = replay_robot(r, _setup(r, 0, session), 1e-9)
+    out = replay_robot(r, robot_setup(r, 0, session), 1e-9)
     assert out["first_base_divergence_tick"] is not None and out["max_twist_diff"] > 1e-4

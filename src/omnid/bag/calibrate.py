@@ -27,8 +27,9 @@ the file's COM, and stiction holds the moment that the true COM's offset adds: o
 recording (scenario ``payload_calibration``, the paper-plant profile: the plant's COM 9.6 mm off
 the file's, stiction 0.5-0.8 N at each wrist, the payload 0.4 kg heavier than its file) the
 mass comes out 0.7 % low (the file's is 2.5 % low), the COM's y and z within 3.4 mm, but its x
-lands near the file's value, 9.2 mm from the plant's: 10.0 mm in all.  A lateral COM error smaller than about
-n F_s L / (m g) (3 x 0.8 N x 0.9 m / 153 N = 14 mm here) is below what hold segments can see;
+lands near the file's value, 9.2 mm from the plant's: 10.0 mm in all.  A lateral COM error
+smaller than about n F_s L / (m g) (3 x 0.8 N x 0.9 m / 153 N = 14 mm here) is below what hold
+segments can see;
 the reported uncertainties are statistical and do not include that bias.
 
 Refused, with the reason (CalibrationError): fewer than two segments, orientations too similar,
@@ -54,7 +55,7 @@ class CalibrationError(OmnidError):
 def _samples(robot: Any, setup: Any, payload: Any, grasp: int) -> Dict[int, Tuple[Any, ...]]:
     """tick -> (f (3,) N in delta_base, R (3, 3) payload in delta_base, wrist (3,) m) for every
     tick this robot held with fresh telemetry."""
-    from omnid.bag.replay import _telemetry
+    from omnid.bag.replay import telemetry_of
     from omnid.control.arm import ArmKinematics
     from omnid.control.float_share import _wrist_rotation
     from omnid.link.messages import DeltaCalibration
@@ -68,7 +69,7 @@ def _samples(robot: Any, setup: Any, payload: Any, grasp: int) -> Dict[int, Tupl
         link, raw = robot.link.get(tick), robot.raw.get(tick)
         if cmd.mode != "hold" or link is None or not link.fresh or raw is None:
             continue
-        state = _telemetry(raw).to_state(cal)
+        state = telemetry_of(raw).to_state(cal)
         snap = kin.evaluate(state.proximal_angles.tolist())
         f = np.asarray(kin.carried(snap, state.spring_torques.tolist()), dtype=float)
         R = np.asarray(_wrist_rotation(state.gimbal_angles.tolist()), dtype=float) @ Rg.T
@@ -146,7 +147,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
                       max_motion: float = 0.001, max_spread: float = 3.0,
                       min_tilt_deg: float = 3.0) -> Dict[str, Any]:
     """The estimate (``estimate``'s dict) from the bag's hold segments, robots by grasp."""
-    from omnid.bag.replay import ReplayError, _index, _read, _setup, tick_rate
+    from omnid.bag.replay import ReplayError, robot_index, read_records, robot_setup, tick_rate
     from omnid.config import ConfigError, load_payload
     try:
         payload = load_payload(payload_path)
@@ -156,7 +157,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
         raise CalibrationError("%s has %d bodies: only a rigid payload (one body) is calibrated"
                                % (payload.name, len(payload.bodies)))
     try:
-        robots, session = _read(bag)
+        robots, session = read_records(bag)
     except ReplayError as e:
         raise CalibrationError(str(e))
     names = sorted(n for n, r in robots.items() if r.command)
@@ -166,7 +167,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
     per_robot, grasps = [], []
     for name in names:
         try:
-            setup = _setup(robots[name], _index(name), session)
+            setup = robot_setup(robots[name], robot_index(name), session)
         except ReplayError as e:
             raise CalibrationError(str(e))
         if not setup.batch:
@@ -174,7 +175,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
                 "%s is a recording of the nodes: each robot counts its own ticks, and matching "
                 "their hold segments in time across robots is not built yet; record the "
                 "routine with `omnid sim --bag` (one tick count for the team)" % bag)
-        grasp = setup.grasp if setup.payload is not None else _index(name)
+        grasp = setup.grasp if setup.payload is not None else robot_index(name)
         if not 0 <= grasp < len(payload.grasps):
             raise CalibrationError("%s held grasp %d; %s has %d grasps"
                                    % (name, grasp, payload.name, len(payload.grasps)))

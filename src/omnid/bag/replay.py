@@ -36,7 +36,8 @@ from omnid.bag import topics as T
 from omnid.control.arm_controller import TERMS, ZERO_TERMS
 from omnid.errors import OmnidError
 
-__all__ = ["ReplayError", "replay", "format_result"]
+__all__ = ["ReplayError", "replay", "replay_robot", "format_result", "read_records",
+           "robot_setup", "robot_index", "telemetry_of", "tick_rate"]
 
 DEFAULT_TOLERANCE = 1e-9
 
@@ -65,7 +66,10 @@ class _Robot:
         self.base_retunes = {}  # type: Dict[int, List[dict]]
 
 
-def _read(path: str, only: Optional[str] = None) -> Tuple[Dict[str, _Robot], Optional[dict]]:
+def read_records(path: str, only: Optional[str] = None
+                 ) -> Tuple[Dict[str, _Robot], Optional[dict]]:
+    """Every robot's records by tick (or only robot ``only``'s) and the session's configuration,
+    from a bag (calibrate and plot read bags through this too)."""
     from omnid.bag.record import snapshot_state
     if not os.path.isfile(path):
         raise ReplayError("%s: no such file" % path)
@@ -169,7 +173,7 @@ class _Setup:
                                                                          recenter, batch)
 
 
-def _setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
+def robot_setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
     from omnid.config import (SCHEMA_KEYS, ConfigError, default_config_dir, load_payload,
                               load_robot_config, payload_from_dict, robot_config_from_dict)
     try:
@@ -216,7 +220,7 @@ def tick_rate(robot: _Robot, default: float = 100.0) -> float:
     return rates[len(rates) // 2] if rates else default
 
 
-def _telemetry(raw: Any) -> Any:
+def telemetry_of(raw: Any) -> Any:
     from omnid.link.messages import DeltaTelemetry
     return DeltaTelemetry(tuple(int(v) for v in raw.proximal_ticks),
                           tuple(int(v) for v in raw.actuator_ticks),
@@ -270,7 +274,7 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     home = [float(v) for v in setup.cfg.delta.home_position]
     # the telemetry a stale first tick would use: the last fresh reply before it
     before = [t for t in robot.raw if t <= start]
-    telemetry = _telemetry(robot.raw[max(before)]) if before else None
+    telemetry = telemetry_of(robot.raw[max(before)]) if before else None
     try:
         _replay_ticks(robot, driver, controller, recenter, home, telemetry, start, last,
                       tolerance, out)
@@ -340,7 +344,7 @@ def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, ho
             if raw is None:
                 out["ended"] = "tick %d was fresh but its telemetry is not in the bag" % n
                 break
-            telemetry = _telemetry(raw)
+            telemetry = telemetry_of(raw)
         want = robot.command.get(n)
         if want is None:
             out["ended"] = "the record has no command for tick %d (a gap in the bag)" % n
@@ -390,7 +394,7 @@ def _term(cmd: Any, terms: Any, want: Any, tolerance: float) -> str:
     return "twist"
 
 
-def _index(name: str) -> int:
+def robot_index(name: str) -> int:
     digits = name[len(T.ROBOT_PREFIX):]
     return int(digits) - 1 if digits.isdigit() else 0
 
@@ -398,9 +402,9 @@ def _index(name: str) -> int:
 def _replay_one(path: str, name: str, tolerance: float,
                 gains: Optional[Dict[str, float]]) -> Dict[str, Any]:
     """One robot, reading only its own topics (and the session's configuration)."""
-    robots, session = _read(path, name)
-    return replay_robot(robots[name], _setup(robots[name], _index(name), session), tolerance,
-                        gains)
+    robots, session = read_records(path, name)
+    return replay_robot(robots[name], robot_setup(robots[name], robot_index(name), session),
+                        tolerance, gains)
 
 
 def _robot_names(path: str) -> List[str]:

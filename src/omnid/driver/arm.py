@@ -177,8 +177,9 @@ class ArmDriver:
         return r
 
     def _within(self, x: Sequence[float]) -> bool:
-        radius = self.cfg.delta.workspace_radius
-        return sum((a - b) ** 2 for a, b in zip(x, self.home)) <= radius * radius
+        """Inside the workspace sphere the controller's own checks use (its boundary)."""
+        b = self.controller.boundary
+        return sum((p - c) ** 2 for p, c in zip(x, b.centre)) <= b.radius * b.radius
 
     def _near(self, x: Sequence[float], wrist: Optional[Sequence[float]]) -> str:
         """'' when x is within MAX_INPUT_STEP of the wrist, else why not."""
@@ -220,7 +221,7 @@ class ArmDriver:
         """A set point or trajectory: inside the workspace sphere; taken now in its mode (then
         near the wrist), else kept for the next request for its mode."""
         c = self.controller
-        radius = self.cfg.delta.workspace_radius
+        radius = c.boundary.radius
         if kind == "set_point":
             p = tuple(data.get("point", ()))
             if len(p) != 3 or not all(isinstance(v, float) and math.isfinite(v) for v in p):

@@ -46,7 +46,7 @@ from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecord
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
-                                gains_server, level_for, param, publish_config,
+                                gains_server, level_for, link_values, param, publish_config,
                                 publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
 
@@ -168,7 +168,6 @@ class BaseNode:
         self.tf.sendTransform(t)
 
     def _diagnostics(self, _event) -> None:
-        s = self.poller.link.stats.snapshot()
         r = self.driver.last
         state = self.poller.state.value
         msg = "link %s, source %s" % (state, self.source)
@@ -176,13 +175,9 @@ class BaseNode:
             msg += ", stopped: " + r.reason
         publish_diagnostics(self.pub_diag, [diagnostic(
             "%s/base" % self.robot, level_for(state), msg,
-            {"port": self.port, "link_state": state, "source": self.source,
-             "ticks": self.poller.tick_count, "scheduling": self.runner.realtime,
-             "overruns": self.runner.overruns, "watchdog_trips": self.driver.watchdog_trips,
-             "watchdog_latched": self.driver.latched,
-             "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
-             "frames_in": s.get("frames_in"), "disconnects": s.get("disconnects"),
-             "corrupt_frames": sum(s.get("errors", {}).values()), **self.gc.values()},
+            dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
+                 source=self.source, watchdog_trips=self.driver.watchdog_trips,
+                 watchdog_latched=self.driver.latched),
             hardware_id=self.port)])
 
     def run(self) -> None:

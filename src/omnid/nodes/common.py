@@ -76,6 +76,23 @@ def publish_diagnostics(pub: rospy.Publisher, statuses: Sequence[DiagnosticStatu
     pub.publish(msg)
 
 
+def link_values(port: str, poller: Any, runner: Any, dropped: int,
+                gc_watch: Any) -> Dict[str, Any]:
+    """The /diagnostics values every driver reports about its link, its loop and the node: port,
+    link state, ticks, scheduling, overruns, dropped records, the link's frame counters and
+    round trip, the collector's pauses."""
+    s = poller.link.stats.snapshot()
+    values = {"port": port, "link_state": poller.state.value, "ticks": poller.tick_count,
+              "missed_ticks": poller.missed_ticks, "scheduling": runner.realtime,
+              "overruns": runner.overruns, "dropped_records": dropped,
+              "frames_out": s.get("frames_out"), "frames_in": s.get("frames_in"),
+              "timeouts": s.get("timeouts"), "corrupt_frames": sum(s.get("errors", {}).values()),
+              "disconnects": s.get("disconnects"), "reconnects": s.get("reconnects"),
+              "roundtrip_p99_s": s.get("roundtrip_p99_s")}
+    values.update(gc_watch.values())
+    return values
+
+
 def level_for(link_state: str, fault: Optional[str] = None) -> int:
     if fault or link_state == "lost":
         return DiagnosticStatus.ERROR

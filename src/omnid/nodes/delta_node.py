@@ -60,8 +60,8 @@ from omnid.model.delta import link_segments
 from omnid.msg import (ArmInputRecord, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
                        DeltaState, GainsRecord, LinkRecord, ModeRequestRecord)
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
-                                fatal, gains_server, level_for, param, publish_config,
-                                publish_diagnostics, publish_retunes, robot_config,
+                                fatal, gains_server, level_for, link_values, param,
+                                publish_config, publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
 from omnid.srv import SetMode, SetModeResponse
 
@@ -322,7 +322,6 @@ class DeltaNode:
         self._publish(r, report)
 
     def _diagnostics(self, _event) -> None:
-        s = self.poller.link.stats.snapshot()
         r = self.driver.last
         state = self.poller.state.value
         msg = "mode %s, link %s" % (self.controller.mode.value, state)
@@ -330,16 +329,9 @@ class DeltaNode:
             msg += ": " + self.controller.reason
         publish_diagnostics(self.pub_diag, [diagnostic(
             "%s/delta" % self.robot, level_for(state), msg,
-            {"port": self.port, "link_state": state, "mode": self.controller.mode.value,
-             "reason": self.controller.reason, "ticks": self.poller.tick_count,
-             "scheduling": self.runner.realtime,
-             "missed_ticks": self.poller.missed_ticks, "overruns": self.runner.overruns,
-             "dropped_records": self.dropped, "frames_out": s.get("frames_out"),
-             "frames_in": s.get("frames_in"), "timeouts": s.get("timeouts"),
-             "corrupt_frames": sum(s.get("errors", {}).values()),
-             "disconnects": s.get("disconnects"), "reconnects": s.get("reconnects"),
-             "roundtrip_p99_s": s.get("roundtrip_p99_s"),
-             "last_tick": r.tick if r is not None else None, **self.gc.values()},
+            dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
+                 mode=self.controller.mode.value, reason=self.controller.reason,
+                 last_tick=r.tick if r is not None else None),
             hardware_id=self.port)])
 
     def run(self) -> None:

@@ -41,14 +41,14 @@ def session_series(bag: str) -> Dict[str, Any]:
     import numpy as np
 
     from omnid.bag.record import read_bag
-    from omnid.bag.replay import _index, _read, _setup, _telemetry, tick_rate
+    from omnid.bag.replay import robot_index, read_records, robot_setup, telemetry_of, tick_rate
     from omnid.control.arm import ArmKinematics
     from omnid.link.messages import DeltaCalibration
-    robots, session = _read(bag)
+    robots, session = read_records(bag)
     out = {"robots": {}, "truth": [], "human": []}  # type: Dict[str, Any]
     for name in sorted(n for n, r in robots.items() if r.command):
         r = robots[name]
-        setup = _setup(r, _index(name), session)
+        setup = robot_setup(r, robot_index(name), session)
         cfg = setup.cfg
         kin = ArmKinematics(cfg.delta, cfg.masses)
         cal = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
@@ -63,7 +63,7 @@ def session_series(bag: str) -> Dict[str, Any]:
                 margin.append(math.nan)
                 support.append(math.nan)
                 continue
-            state = _telemetry(raw).to_state(cal)
+            state = telemetry_of(raw).to_state(cal)
             snap = kin.evaluate(state.proximal_angles.tolist())
             margin.append(cfg.delta.workspace_radius
                           - float(np.linalg.norm(np.subtract(snap.x, home))))
