@@ -112,6 +112,7 @@ class DeltaNode:
                                  name="%s-delta-link" % self.robot,
                                  realtime_priority=self.rt_priority)
         self._asked = False
+        self._logged = ("", "")  # the (mode, reason) last logged
 
         frame = lambda name: "%s/%s" % (self.robot, name)  # noqa: E731
         self.frame_delta = frame("delta_base")
@@ -207,6 +208,10 @@ class DeltaNode:
             req = ModeRequestRecord(tick=r.tick, mode=mode, accepted=accepted, reason=reason)
             req.header.stamp = stamp
             self.pub_request.publish(req)
+            if accepted:
+                rospy.loginfo("%s: mode %s (tick %d)", self.robot, mode, r.tick)
+            else:
+                rospy.logwarn("%s: mode %s refused: %s", self.robot, mode, reason)
         publish_retunes(self.pub_gains, "arm", r.tick, stamp, r.retunes)
         if r.telemetry is not None and r.fresh:
             t = r.telemetry
@@ -319,6 +324,10 @@ class DeltaNode:
         if not self._asked and r.telemetry is not None and r.fresh and self.mode != "brake":
             self._asked = True
             self.driver.request(MODES[self.mode])
+        if (r.mode, r.reason) != self._logged:  # every change of mode or reason, once
+            self._logged = (r.mode, r.reason)
+            log = rospy.logwarn if r.reason and r.mode in ("hold", "brake") else rospy.loginfo
+            log("%s: %s%s", self.robot, r.mode, ": " + r.reason if r.reason else "")
         self._publish(r, report)
 
     def _diagnostics(self, _event) -> None:
