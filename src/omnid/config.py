@@ -20,6 +20,7 @@ from omnid.control.arm_controller import ArmControlConfig
 from omnid.control.base_trajectory import BaseTrajectoryConfig
 from omnid.control.recenter import RecenterConfig
 from omnid.errors import OmnidError
+from omnid.link.messages import DeltaCalibration
 from omnid.model.delta import DeltaGeometry, KinematicsError, gimbal_offset_from_home
 from omnid.model.dynamics import ArmMasses
 from omnid.model.mecanum import MecanumGeometry
@@ -48,7 +49,7 @@ def default_config_dir() -> str:
 
 
 SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
-               "recenter", "base_trajectory")
+               "recenter", "base_trajectory", "calibration")
 """The top-level sections of a robot tree (config/omnid.yaml, a node's private parameters)."""
 
 
@@ -208,6 +209,53 @@ class RobotConfig:
     control: ArmControlConfig = ArmControlConfig()
     recenter: RecenterConfig = RecenterConfig()
     base_trajectory: BaseTrajectoryConfig = BaseTrajectoryConfig()
+    calibration: Optional[DeltaCalibration] = None
+
+    def delta_calibration(self) -> DeltaCalibration:
+        """The arm's encoder zeros and spring constants: its calibration file's (the
+        ``calibration`` section), else the nominal ones (zeros 0, every k sea.stiffness)."""
+        if self.calibration is not None:
+            return self.calibration
+        return DeltaCalibration(spring=self.sea, gimbal_bits=self.gimbal_encoder_bits)
+
+
+CALIBRATION_KEYS = ("robot", "proximal_zero", "spring_zero", "gimbal_zero", "stiffness", "fit")
+STIFFNESS_TOLERANCE = 0.25
+"""A calibrated k more than this fraction from sea.stiffness is refused: a broken spring or a
+failed fit, not a calibration."""
+
+
+def _calibration(sec: "_Section", sea: SeaParameters, gimbal_bits: int) -> DeltaCalibration:
+    """The ``calibration`` section (a file omnid calibrate robot wrote): raw encoder readings
+    (ticks) and each joint's k (Nm/rad)."""
+    sec.unknown_keys(CALIBRATION_KEYS)
+    modulus = 1 << sea.encoder_bits
+
+    def ticks(name: str, bits: int, signed: bool = False) -> Tuple[int, int, int]:
+        v = sec.data.get(name, [0, 0, 0])
+        m = 1 << bits
+        low, high = (-(m >> 1), (m >> 1) - 1) if signed else (0, m - 1)
+        if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(
+                isinstance(x, int) and not isinstance(x, bool) and low <= x <= high for x in v):
+            raise sec.error(name, "expected 3 integers (encoder counts) within [%d, %d], got %r"
+                            % (low, high, v))
+        return tuple(int(x) for x in v)  # type: ignore[return-value]
+
+    pz = ticks("proximal_zero", sea.encoder_bits)
+    sz = ticks("spring_zero", sea.encoder_bits, signed=True)
+    gz = ticks("gimbal_zero", gimbal_bits)
+    k = sec.vector("stiffness", default=(sea.stiffness,) * 3)
+    for v in k:
+        if not abs(v / sea.stiffness - 1.0) <= STIFFNESS_TOLERANCE:
+            raise sec.error("stiffness", "expected each within %.0f %% of sea.stiffness (%r "
+                            "Nm/rad), got %r" % (100 * STIFFNESS_TOLERANCE, sea.stiffness,
+                                                 list(k)))
+    if "fit" in sec.data and not isinstance(sec.data["fit"], Mapping):
+        raise sec.error("fit", "expected a mapping (the fit's record), got %r"
+                        % (sec.data["fit"],))
+    az = tuple((p + z) % modulus for p, z in zip(pz, sz))
+    return DeltaCalibration(pz, az, gz, sea, gimbal_bits,  # type: ignore[arg-type]
+                            None if all(v == sea.stiffness for v in k) else k)  # type: ignore
 
 
 def _read_yaml(path: str) -> Any:
@@ -225,8 +273,7 @@ def _read_yaml(path: str) -> Any:
 def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConfig:
     """Validate a robot parameter tree (the content of config/omnid.yaml, or rosparam's)."""
     top = _Section(data, "", source)
-    top.unknown_keys(("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
-                      "recenter", "base_trajectory"))
+    top.unknown_keys(SCHEMA_KEYS)
     name = str(top.data.get("name", "omnid"))
 
     d = top.section("delta")
@@ -305,16 +352,29 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
     recenter = dataclass_from_section(RecenterConfig, top.section("recenter", required=False))
     trajectory = dataclass_from_section(BaseTrajectoryConfig,
                                         top.section("base_trajectory", required=False))
+    calibration = None
+    if "calibration" in top.data:
+        calibration = _calibration(top.section("calibration"), sea, gimbal_bits)
     return RobotConfig(name=name, delta=delta, sea=sea, masses=masses, base=base,
                        gimbal_encoder_bits=gimbal_bits, safety=safety, home_height=home_height,
                        source=source, control=control, recenter=recenter,
-                       base_trajectory=trajectory)
+                       base_trajectory=trajectory, calibration=calibration)
 
 
-def load_robot_config(path: Optional[str] = None) -> RobotConfig:
-    """Read and validate a robot file (default: config/omnid.yaml)."""
+def load_robot_config(path: Optional[str] = None,
+                      calibration: Optional[str] = None) -> RobotConfig:
+    """Read and validate a robot file (default: config/omnid.yaml), with the calibration file
+    ``calibration`` (what omnid calibrate robot wrote) as its ``calibration`` section."""
     path = path or default_robot_file()
-    return robot_config_from_dict(_read_yaml(path), source=path)
+    data = _read_yaml(path)
+    source = path
+    if calibration is not None:
+        if not isinstance(data, Mapping):
+            raise ConfigError("%s: <top>: expected a mapping" % path)
+        data = dict(data)
+        data["calibration"] = _read_yaml(calibration)
+        source = "%s (calibration %s)" % (path, calibration)
+    return robot_config_from_dict(data, source=source)
 
 
 def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:

@@ -63,11 +63,12 @@ def test_type_bytes_and_payload_sizes_match_the_contract():
 def test_enumerations_match_the_contract():
     assert {m.name: int(m) for m in DeltaStatus} == {
         "BRAKES_ENGAGED": 0x01, "ENCODER_FAULT": 0x02, "TORQUE_LIMIT": 0x04, "WATCHDOG": 0x08,
-        "HOLDING": 0x10, "TORQUE_ACTIVE": 0x20, "COMMAND_REJECTED": 0x40}
+        "HOLDING": 0x10, "TORQUE_ACTIVE": 0x20, "COMMAND_REJECTED": 0x40,
+        "RELAXED": 0x80}
     assert {m.name: int(m) for m in BaseStatus} == {
         "STOPPED": 0x01, "WATCHDOG": 0x02, "MOTOR_FAULT": 0x04, "ENCODER_FAULT": 0x08,
         "SPEED_LIMIT": 0x10, "COMMAND_REJECTED": 0x40}
-    assert [int(m) for m in DeltaMode] == [0, 1, 2]
+    assert [int(m) for m in DeltaMode] == [0, 1, 2, 3]
     assert [int(m) for m in BaseCommandKind] == [0, 1, 2]
     assert int(CommandFlags.RELEASE_BRAKES) == 1
     assert (int(DeviceKind.DELTA), int(DeviceKind.BASE)) == (1, 2)
@@ -176,7 +177,7 @@ def test_base_status_bits_round_trip(bit):
 
 
 def test_all_status_bits_together():
-    assert int(ALL_DELTA_STATUS) == 0x7F and int(ALL_BASE_STATUS) == 0x5F
+    assert int(ALL_DELTA_STATUS) == 0xFF and int(ALL_BASE_STATUS) == 0x5F
 
 
 def test_status_bits_outside_the_table_do_not_break_to_state():

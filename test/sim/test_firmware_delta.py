@@ -159,7 +159,7 @@ def test_torque_setpoints_are_clamped_and_reported_once():
     np.testing.assert_allclose(tel.joint_torques, [9.0, -9.0, 3.0], atol=2e-4)
 
 
-@pytest.mark.parametrize("mode, torques", [(3, (1.0, 1.0, 1.0)), (255, (0.0, 0.0, 0.0)),
+@pytest.mark.parametrize("mode, torques", [(4, (1.0, 1.0, 1.0)), (255, (0.0, 0.0, 0.0)),
                                            (1, (1.0, float("nan"), 1.0)),
                                            (1, (float("inf"), 0.0, 0.0))])
 def test_invalid_commands_are_rejected_and_do_not_feed_the_watchdog(mode, torques):

@@ -58,11 +58,10 @@ def _samples(robot: Any, setup: Any, payload: Any, grasp: int) -> Dict[int, Tupl
     from omnid.bag.replay import telemetry_of
     from omnid.control.arm import ArmKinematics
     from omnid.control.float_share import _wrist_rotation
-    from omnid.link.messages import DeltaCalibration
     from omnid.model.gimbal import rotation_from_rpy
     cfg = setup.cfg
     kin = ArmKinematics(cfg.delta, cfg.masses)
-    cal = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+    cal = cfg.delta_calibration()
     Rg = np.asarray(rotation_from_rpy(*payload.grasps[grasp].rpy), dtype=float)
     out = {}
     for tick, cmd in robot.command.items():

@@ -127,7 +127,7 @@ class ArmDriver:
         self.cfg = cfg
         self.controller = controller
         self.on_tick = on_tick
-        self.calibration = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+        self.calibration = cfg.delta_calibration()
         self.kin = ArmKinematics(cfg.delta, cfg.masses)
         self.home = tuple(float(v) for v in cfg.delta.home_position)
         self.last = None  # type: Optional[ArmTick]
@@ -371,7 +371,7 @@ class ArmDriver:
         self.last = record
         if self.on_tick is not None:
             self.on_tick(record)
-        return to_delta_command(cmd)
+        return to_delta_command(cmd, self.calibration)
 
 
 def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,
@@ -397,7 +397,11 @@ def _mm(x: Sequence[float]) -> str:
     return "(%s) mm" % ", ".join("%.0f" % (1e3 * v) for v in x)
 
 
-def to_delta_command(cmd: ArmCommand) -> DeltaCommand:
-    """The firmware's command for an ArmCommand (torques only in TORQUE mode)."""
+def to_delta_command(cmd: ArmCommand,
+                     calibration: Optional[DeltaCalibration] = None) -> DeltaCommand:
+    """The firmware's command for an ArmCommand (torques only in TORQUE mode), its torques
+    turned into the firmware's set-points by the arm's calibration (unchanged when nominal)."""
     torques = tuple(cmd.torques) if cmd.mode is ArmMode.TORQUE else (0.0, 0.0, 0.0)
+    if cmd.mode is ArmMode.TORQUE and calibration is not None and not calibration.nominal:
+        torques = calibration.firmware_torques(torques)
     return DeltaCommand(_MODES[cmd.mode], torques, _RELEASE if cmd.release_brakes else 0)

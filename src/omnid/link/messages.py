@@ -9,7 +9,7 @@ import enum
 import math
 import struct
 from dataclasses import dataclass
-from typing import Dict, Sequence, Tuple, Type
+from typing import Dict, Optional, Sequence, Tuple, Type
 
 import numpy as np
 
@@ -43,11 +43,15 @@ class MsgType(enum.IntEnum):
 
 class DeltaMode(enum.IntEnum):
     """brake: motor brakes on (holds the payload with power off); torque: track the set-points;
-    hold: servo each actuator at the angle it had when hold began (springs keep compliance)."""
+    hold: servo each actuator at the angle it had when hold began (springs keep compliance);
+    relax: brakes off and motors unpowered, so each actuator coasts until its spring is relaxed
+    (the calibration routine's spring-zero step, only with the proximal links pinned in the home
+    jig: without it the arm would fall)."""
 
     BRAKE = 0
     TORQUE = 1
     HOLD = 2
+    RELAX = 3
 
 
 class DeltaStatus(enum.IntFlag):
@@ -58,6 +62,7 @@ class DeltaStatus(enum.IntFlag):
     HOLDING = 0x10
     TORQUE_ACTIVE = 0x20
     COMMAND_REJECTED = 0x40  # the last command was invalid (non-finite or unknown mode)
+    RELAXED = 0x80           # relax mode active: motors unpowered, the springs unwinding
 
 
 class CommandFlags(enum.IntFlag):
@@ -210,13 +215,72 @@ class DeltaState:
 
 @dataclass(frozen=True)
 class DeltaCalibration:
-    """Encoder zeros (the raw reading at angle 0) and the SEA parameters (stiffness, bits)."""
+    """Encoder zeros (the raw reading at angle 0) and the SEA parameters (stiffness, bits).
+
+    actuator_zero - proximal_zero is each spring's zero: the raw (actuator - proximal) reading
+    with the spring relaxed.  joint_stiffness: each SEA's own k (Nm/rad), None for
+    spring.stiffness on every joint (the robot calibration's fit, omnid.bag.robot_calibration).
+
+    The firmware's torque loop knows only its own constants: it regulates spring.stiffness x
+    (raw actuator - raw proximal) (docs/protocol.md).  ``firmware_torques`` turns the torques the
+    controllers want into that loop's set-points; ``nominal`` says the two agree (no conversion).
+    """
 
     proximal_zero: Tuple[int, int, int] = (0, 0, 0)
     actuator_zero: Tuple[int, int, int] = (0, 0, 0)
     gimbal_zero: Tuple[int, int, int] = (0, 0, 0)
     spring: sea.SeaParameters = sea.SeaParameters()
     gimbal_bits: int = sea.GIMBAL_ENCODER_BITS
+    joint_stiffness: Optional[Tuple[float, float, float]] = None
+
+    def __post_init__(self) -> None:
+        ks = self.joint_stiffness
+        if ks is not None and not (len(ks) == 3 and all(
+                isinstance(k, (int, float)) and math.isfinite(k) and k > 0 for k in ks)):
+            raise sea.EncoderError("DeltaCalibration.joint_stiffness: expected 3 positive "
+                                   "numbers (Nm/rad) or None, got %r" % (ks,))
+        try:
+            nominal = (ks is None or all(float(k) == self.spring.stiffness for k in ks)) and all(
+                int(a) == int(p) for a, p in zip(self.actuator_zero, self.proximal_zero))
+        except (TypeError, ValueError, AttributeError):
+            nominal = False  # unusual zeros: to_state's general path will say what is wrong
+        object.__setattr__(self, "_nominal", nominal)
+
+    def stiffnesses(self) -> Tuple[float, float, float]:
+        """k of each joint (Nm/rad)."""
+        if self.joint_stiffness is None:
+            k = self.spring.stiffness
+            return (k, k, k)
+        return tuple(float(v) for v in self.joint_stiffness)  # type: ignore[return-value]
+
+    def spring_zero_radians(self) -> Tuple[float, float, float]:
+        """Each spring's zero as a deflection (rad) of the raw readings: the firmware's zero
+        deflection is 0 ticks, so this is how far the true zero is from it."""
+        bits = self.spring.encoder_bits
+        return tuple(sea.counts_to_radians(sea.wrap_counts(int(a) - int(p), bits), bits)
+                     for a, p in zip(self.actuator_zero, self.proximal_zero))  # type: ignore
+
+    @property
+    def nominal(self) -> bool:
+        """The firmware's constants are the true ones: torques go to it unconverted."""
+        return self._nominal  # type: ignore[attr-defined]
+
+    def firmware_torques(self, torques: Sequence[float]) -> Tuple[float, float, float]:
+        """The firmware set-points (Nm in its units) that give ``torques`` (Nm) in the springs:
+        the deflection tau / k_j + zero_j, times the firmware's k."""
+        if self.nominal:
+            return tuple(float(t) for t in torques)  # type: ignore[return-value]
+        k_fw = self.spring.stiffness
+        return tuple(k_fw * (float(t) / k + z) for t, k, z in zip(  # type: ignore[return-value]
+            torques, self.stiffnesses(), self.spring_zero_radians()))
+
+    def true_torques(self, firmware_torques: Sequence[float]) -> Tuple[float, float, float]:
+        """firmware_torques' inverse: the spring torques (Nm) the firmware's set-points give."""
+        if self.nominal:
+            return tuple(float(t) for t in firmware_torques)  # type: ignore[return-value]
+        k_fw = self.spring.stiffness
+        return tuple(k * (float(t) / k_fw - z) for t, k, z in zip(  # type: ignore[return-value]
+            firmware_torques, self.stiffnesses(), self.spring_zero_radians()))
 
 
 @dataclass(frozen=True)
@@ -293,7 +357,7 @@ class DeltaTelemetry:
         fast = _calibration_constants(calibration)
         if fast is not None:
             (modulus, half, scale, pz0, pz1, pz2, az0, az1, az2, dz0, dz1, dz2,
-             gmodulus, ghalf, gscale, gz0, gz1, gz2, k) = fast
+             gmodulus, ghalf, gscale, gz0, gz1, gz2, k0, k1, k2) = fast
             p0, p1, p2 = self.proximal_ticks
             a0, a1, a2 = self.actuator_ticks
             g0, g1, g2 = self.gimbal_ticks
@@ -321,9 +385,9 @@ class DeltaTelemetry:
                                           float((g1 - gz1 + ghalf) % gmodulus - ghalf) * gscale,
                                           float((g2 - gz2 + ghalf) % gmodulus - ghalf) * gscale]),
                     spring_torques=_array([
-                        k * (float((a0 - p0 - dz0 + half) % modulus - half) * scale),
-                        k * (float((a1 - p1 - dz1 + half) % modulus - half) * scale),
-                        k * (float((a2 - p2 - dz2 + half) % modulus - half) * scale)]),
+                        k0 * (float((a0 - p0 - dz0 + half) % modulus - half) * scale),
+                        k1 * (float((a1 - p1 - dz1 + half) % modulus - half) * scale),
+                        k2 * (float((a2 - p2 - dz2 + half) % modulus - half) * scale)]),
                     joint_torques=_array(self.joint_torques, dtype=float),
                     status=member, applied_sequence=self.applied_sequence,
                     firmware_time=self.firmware_time_us * 1e-6)
@@ -339,6 +403,10 @@ class DeltaTelemetry:
         deflection_zero = [int(a) - int(p) for a, p in zip(calibration.actuator_zero,
                                                            calibration.proximal_zero)]
         tau = sea.spring_torques_from_ticks3(calibration.spring, act, prox, deflection_zero)
+        if calibration.joint_stiffness is not None:  # each joint's own k on the same deflection
+            unit = sea.SeaParameters(1.0, calibration.spring.torque_limit, bits)
+            d = sea.spring_torques_from_ticks3(unit, act, prox, deflection_zero)
+            tau = [float(k) * v for k, v in zip(calibration.joint_stiffness, d)]
         return DeltaState(np.array(theta), np.array(phi), np.array(alpha), np.array(tau),
                           np.array(self.joint_torques, dtype=float),
                           DeltaStatus(self.status), self.applied_sequence,
@@ -489,12 +557,12 @@ def _calibration_constants(calibration: DeltaCalibration):
             pz, az, gz = (calibration.proximal_zero, calibration.actuator_zero,
                           calibration.gimbal_zero)
             if _zeros_ok(pz, modulus) and _zeros_ok(az, modulus) and _zeros_ok(gz, gmodulus):
-                k = spring.stiffness
+                k0, k1, k2 = calibration.stiffnesses()
                 constants = (modulus, modulus >> 1, sea._TWO_PI / float(modulus),
                              pz[0], pz[1], pz[2], az[0], az[1], az[2],
                              az[0] - pz[0], az[1] - pz[1], az[2] - pz[2],
                              gmodulus, gmodulus >> 1, sea._TWO_PI / float(gmodulus),
-                             gz[0], gz[1], gz[2], k)
+                             gz[0], gz[1], gz[2], k0, k1, k2)
     if len(_CALIBRATIONS) >= 64:
         _CALIBRATIONS.clear()
     _CALIBRATIONS[id(calibration)] = (calibration, constants)

@@ -43,7 +43,6 @@ def session_series(bag: str) -> Dict[str, Any]:
     from omnid.bag.record import read_bag
     from omnid.bag.replay import robot_index, read_records, robot_setup, telemetry_of, tick_rate
     from omnid.control.arm import ArmKinematics
-    from omnid.link.messages import DeltaCalibration
     robots, session = read_records(bag)
     out = {"robots": {}, "truth": [], "human": []}  # type: Dict[str, Any]
     for name in sorted(n for n, r in robots.items() if r.command):
@@ -51,7 +50,7 @@ def session_series(bag: str) -> Dict[str, Any]:
         setup = robot_setup(r, robot_index(name), session)
         cfg = setup.cfg
         kin = ArmKinematics(cfg.delta, cfg.masses)
-        cal = DeltaCalibration(spring=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+        cal = cfg.delta_calibration()
         home = np.asarray(cfg.delta.home_position, dtype=float)
         ticks = sorted(r.command)
         t0 = ticks[0]

@@ -34,6 +34,10 @@ from omnid.sim.firmware.core import (
 from omnid.sim.firmware.plants import BlockedJoints
 
 DELTA_ADDRESS = 0x10
+MOTOR_FRICTION = 0.03
+"""Nm at the joint: the Coulomb friction of an unpowered actuator and its drive (relax mode)."""
+COAST_TIME_CONSTANT = 0.02
+"""s: how fast an unpowered actuator's spring unwinds (the drive's viscous drag over k)."""
 HOME_THETA = math.radians(36.6)
 """rad: the paper's home pose, every leg (the default plant sits there)."""
 
@@ -81,6 +85,14 @@ class DeltaFirmware(FirmwareCore):
     damping_ratio: the torque loop's response; watchdog_ticks: loop ticks (40 = 50 ms);
     proximal_zero, actuator_zero (23-bit), gimbal_zero (gimbal_bits): the encoder reading at
     angle 0 (3 each); frame_version: see FirmwareCore.
+
+    The physical springs, which only relax mode's coasting motors feel (every other mode acts
+    through the plant, which applies the same errors: omnid.sim.physics): the true torque is
+    (k (phi - theta) - spring_bias) / (1 + spring_gain_error) (Nm), so the true stiffness is
+    k / (1 + gain) and the true zero lies spring_bias / k rad from the firmware's.  In relax
+    mode an unpowered actuator coasts until that torque is within its Coulomb friction
+    ``motor_friction`` (Nm at the joint), relaxing with ``coast_time_constant`` (s): the spring
+    zero a relaxed joint shows is off by up to motor_friction / k, on the side it came from.
     """
 
     POLL = DeltaPoll
@@ -97,7 +109,11 @@ class DeltaFirmware(FirmwareCore):
                  actuator_zero: Sequence[int] = (0, 0, 0),
                  gimbal_zero: Sequence[int] = (0, 0, 0),
                  gimbal_bits: int = sea.GIMBAL_ENCODER_BITS,
-                 frame_version: int = frames.PROTOCOL_VERSION) -> None:
+                 frame_version: int = frames.PROTOCOL_VERSION,
+                 spring_gain_error: Sequence[float] = (0.0, 0.0, 0.0),
+                 spring_bias: Sequence[float] = (0.0, 0.0, 0.0),
+                 motor_friction: float = MOTOR_FRICTION,
+                 coast_time_constant: float = COAST_TIME_CONSTANT) -> None:
         identity = Identity(check_int(device_kind, "device_kind", 0, 255),
                             check_int(protocol_version, "protocol_version", 0, 255),
                             check_int(firmware_version, "firmware_version", 0, 0xFFFF),
@@ -118,6 +134,20 @@ class DeltaFirmware(FirmwareCore):
         self.actuator_zero = _ticks3(actuator_zero, bits, "actuator_zero")
         self.gimbal_zero = _ticks3(gimbal_zero, self.gimbal_bits, "gimbal_zero")
         self._transition = second_order_transition(natural_frequency_hz, damping_ratio, DT)
+        self.spring_gain_error = [float(v) for v in spring_gain_error]
+        self.spring_bias = [float(v) for v in spring_bias]
+        if len(self.spring_gain_error) != 3 or len(self.spring_bias) != 3 or not all(
+                math.isfinite(v) for v in self.spring_gain_error + self.spring_bias) or any(
+                v <= -1.0 for v in self.spring_gain_error):
+            raise FirmwareError("spring_gain_error, spring_bias: expected 3 finite numbers each "
+                                "(gains > -1), got %r, %r" % (spring_gain_error, spring_bias))
+        for name, value in (("motor_friction", motor_friction),
+                            ("coast_time_constant", coast_time_constant)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+                raise FirmwareError("%s: expected a number >= 0, got %r" % (name, value))
+        self.motor_friction = float(motor_friction)
+        self._coast_decay = math.exp(-DT / coast_time_constant) if coast_time_constant > 0 \
+            else 0.0
         # the loop's state in plain floats, one per joint (numpy on 3-vectors costs more in
         # dispatch than the arithmetic; the operations and their order are the array ones)
         a = self._transition
@@ -173,6 +203,8 @@ class DeltaFirmware(FirmwareCore):
             s = _BRAKES_ENGAGED
         elif mode == DeltaMode.HOLD:
             s = _HOLDING
+        elif mode == DeltaMode.RELAX:
+            s = _RELAXED
         else:
             s = _TORQUE_ACTIVE
         if self.encoder_fault:
@@ -235,6 +267,10 @@ class DeltaFirmware(FirmwareCore):
         if mode is _BRAKE:
             self._theta_q = [q0, q1, q2]
             self._phi_dot = [0.0, 0.0, 0.0]
+        elif mode is _RELAX:
+            self._theta_q = [q0, q1, q2]
+            self._phi_dot = [0.0, 0.0, 0.0]
+            self._phi = phi = self._coast(phi, [t0, t1, t2])
         else:
             p0, p1, p2 = self._theta_q
             self._theta_q = [q0, q1, q2]
@@ -263,6 +299,25 @@ class DeltaFirmware(FirmwareCore):
             plant.step(dt, torques)
         else:
             plant.step(dt, np.array(torques))
+
+    def _coast(self, phi: List[float], theta: List[float]) -> List[float]:
+        """One tick of relax mode: each unpowered actuator coasts while its spring's true
+        torque exceeds the motor's friction, toward the edge of that band."""
+        k = self.params.stiffness
+        band = self.motor_friction
+        out = []
+        for j in range(3):
+            g, b = self.spring_gain_error[j], self.spring_bias[j]
+            true = (k * (phi[j] - theta[j]) - b) / (1.0 + g)
+            if true > band:
+                true = band + (true - band) * self._coast_decay
+            elif true < -band:
+                true = -band + (true + band) * self._coast_decay
+            else:
+                out.append(phi[j])
+                continue
+            out.append(theta[j] + ((1.0 + g) * true + b) / k)
+        return out
 
     def _on_watchdog(self) -> None:
         self._set_mode(DeltaMode.BRAKE)
@@ -361,6 +416,8 @@ def _mode_member(mode) -> DeltaMode:
 _BRAKE = DeltaMode.BRAKE
 _TORQUE = DeltaMode.TORQUE
 _HOLD = DeltaMode.HOLD
+_RELAX = DeltaMode.RELAX
+_RELAXED = int(DeltaStatus.RELAXED)
 _BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
 _HOLDING = int(DeltaStatus.HOLDING)
 _TORQUE_ACTIVE = int(DeltaStatus.TORQUE_ACTIVE)
