@@ -10,6 +10,7 @@ add_message_files(
   FILES
   ArmInputRecord.msg
   BaseTickRecord.msg
+  CalibrationStep.msg
   ControllerSnapshot.msg
   DeltaCommandRecord.msg
   DeltaRawTelemetry.msg

@@ -250,7 +250,11 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    """calibrate payload BAG --payload FILE [--out FILE]: exit 2 with the reason when refused."""
+    """calibrate payload BAG --payload FILE [--out FILE], calibrate robot BAG [--out FILE]: exit
+    2 with the reason when refused."""
+    if args.what == "robot":
+        from omnid.bag.robot_calibration import main_robot
+        return main_robot(args.bag, args.out, args.json, args.robot)
     from omnid.bag.calibrate import main_payload
     return main_payload(args.bag, args.payload, args.out, args.json)
 
@@ -350,13 +354,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("calibrate", help="calibrations from a recorded session: calibrate "
-                       "payload BAG --payload FILE --out FILE")
+                       "payload BAG --payload FILE --out FILE, calibrate robot BAG --out FILE")
     csub = p.add_subparsers(dest="what", required=True)
     q = csub.add_parser("payload", help="the payload's mass and COM from hold segments in a few "
                         "orientations (the grasp geometry from --payload)")
     q.add_argument("bag", help="a ROS 1 bag (rosbag record of the nodes, or omnid sim --bag)")
     q.add_argument("--payload", required=True, help="the payload file (its grasps, its drawing)")
     q.add_argument("--out", help="write the updated payload file here")
+    q.add_argument("--json", action="store_true", help="print JSON")
+    q.set_defaults(func=cmd_calibrate)
+    q = csub.add_parser("robot", help="an arm's encoder zeros, spring zeros and spring "
+                        "stiffnesses from its recorded calibration routine")
+    q.add_argument("bag", help="a ROS 1 bag of the routine (rosbag record of the Delta node, or "
+                   "omnid sim robot_calibration --bag)")
+    q.add_argument("--out", help="write the robot's calibration file here")
+    q.add_argument("--robot", help="the robot (namespace), when the bag holds several routines")
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_calibrate)
 

@@ -23,6 +23,7 @@ from omnid.bag import topics as T  # noqa: E402
 from omnid.bag.record import (BagReadError, BagRecordError, BagRecorder, make_typestore,  # noqa: E402
                               package_msg_dir, read_bag, snapshot_state, to_ns, to_seconds)
 from omnid.control.types import ArmCommand, ArmMode  # noqa: E402
+from omnid.driver.robot_calibration import STAGES, STATES, Step  # noqa: E402
 from omnid.link.messages import DeltaTelemetry  # noqa: E402
 from omnid.link.poller import LinkState  # noqa: E402
 
@@ -32,7 +33,7 @@ CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
 CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
           "GainsRecord", "LinkRecord", "ModeRequestRecord", "TeamState", "ArmInputRecord",
-          "BaseTickRecord")
+          "BaseTickRecord", "CalibrationStep")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 
@@ -133,6 +134,13 @@ def _session() -> List[Record]:
             add(T.robot_topic(robot, T.BASE_SNAPSHOT),
                 lambda r, t, robot=robot, bs=bs: r.base_snapshot(t, robot, bs, 7),
                 {"controller": "recenter", "state": bs, "tick": 7})
+            step = Step(rng.randrange(1 << 32), rng.choice(STAGES), rng.uniform(0, 5),
+                        rng.choice(STATES), rng.choice(["", "Hang 1.5 kg"]),
+                        rng.choice(["", "not still"]))
+            add(T.robot_topic(robot, T.DELTA_CALIBRATION),
+                lambda r, t, robot=robot, step=step: r.calibration_step(t, robot, step),
+                {"tick": step.tick, "stage": step.stage, "load_kg": step.load_kg,
+                 "state": step.state, "prompt": step.prompt, "reason": step.reason})
             data = {"point": f3()}
             inp = (rng.randrange(1 << 32), "set_point", data, rng.random() < 0.5, "")
             add(T.robot_topic(robot, T.DELTA_INPUT),
@@ -178,6 +186,9 @@ def _fields(topic: str, msg: Any) -> Dict[str, Any]:
         return {k: np.asarray(getattr(msg, k)).tolist() for k in (
             "proximal_ticks", "actuator_ticks", "gimbal_ticks", "joint_torques", "status",
             "applied_sequence", "firmware_time_us", "poll_sequence")}
+    if topic.endswith("/delta/calibration"):
+        return {k: getattr(msg, k) for k in ("tick", "stage", "load_kg", "state", "prompt",
+                                             "reason")}
     if topic.endswith("/delta/input"):
         return {"tick": msg.tick, "kind": msg.kind, "data": json.loads(msg.data_json),
                 "accepted": msg.accepted, "reason": msg.reason}
@@ -242,13 +253,14 @@ def session(tmp_path_factory: Any) -> Tuple[Path, List[Record], BagRecorder]:
 def test_session_topics_name_every_stream_per_robot():
     topics = T.session_topics(2)
     names = [t.name for t in topics]
-    assert names[:14] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
+    assert names[:15] == ["/omnid1/delta/raw", "/omnid1/delta/command", "/omnid1/delta/link",
                           "/omnid1/joint_states", "/omnid1/delta/wrench", "/omnid1/base/cmd_vel",
                           "/omnid1/odom", "/omnid1/delta/mode_request", "/omnid1/delta/snapshot",
                           "/omnid1/delta/input", "/omnid1/delta/gains", "/omnid1/base/gains",
-                          "/omnid1/base/tick", "/omnid1/base/snapshot"]
-    assert names[14:28] == [n.replace("omnid1", "omnid2") for n in names[:14]]
-    assert names[28:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
+                          "/omnid1/base/tick", "/omnid1/base/snapshot",
+                          "/omnid1/delta/calibration"]
+    assert names[15:30] == [n.replace("omnid1", "omnid2") for n in names[:15]]
+    assert names[30:] == ["/payload/truth", "/human/wrench", "/omnid/config"]
     types = {t.name: t.msgtype for t in topics}
     assert types["/omnid2/delta/raw"] == "omnid/DeltaRawTelemetry"
     assert types["/omnid2/delta/gains"] == types["/omnid2/base/gains"] == "omnid/GainsRecord"

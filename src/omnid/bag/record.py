@@ -430,6 +430,17 @@ class BagRecorder:
                 reason=_text(reason, "reason"))
         self._record(self._robot_topic(robot, T.MODE_REQUEST), t, build)
 
+    def calibration_step(self, t: float, robot: str, step: Any) -> None:
+        """omnid/CalibrationStep on delta/calibration: one tick of the robot calibration
+        routine (an omnid.driver.robot_calibration.Step)."""
+        def build(seq: int, ns: int) -> Any:
+            return self._types["omnid/msg/CalibrationStep"](
+                header=self._header(seq, ns, ""), tick=_uint(step.tick, 32, "tick"),
+                stage=_text(step.stage, "stage"), load_kg=_real(step.load_kg, "load_kg"),
+                state=_text(step.state, "state"), prompt=_text(step.prompt, "prompt"),
+                reason=_text(step.reason, "reason"))
+        self._record(self._robot_topic(robot, T.DELTA_CALIBRATION), t, build)
+
     def controller_snapshot(self, t: float, robot: str, controller: str, state: Any,
                             tick: int) -> None:
         """omnid/ControllerSnapshot on delta/snapshot: a controller's ``snapshot()`` dict (or its

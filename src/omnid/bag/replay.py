@@ -64,6 +64,7 @@ class _Robot:
         self.base_tick = {}  # type: Dict[int, Any]  # base_node's ticks (its own numbering)
         self.base_snapshots = {}  # type: Dict[int, dict]
         self.base_retunes = {}  # type: Dict[int, List[dict]]
+        self.calibration = {}  # type: Dict[int, Any]  # the robot calibration routine's ticks
 
 
 def read_records(path: str, only: Optional[str] = None
@@ -109,6 +110,8 @@ def read_records(path: str, only: Optional[str] = None
                 r.retunes.setdefault(m.tick, []).append(json.loads(m.changes_json))
             elif rel == T.SNAPSHOT:
                 r.snapshots.setdefault(m.tick, {})[m.controller] = snapshot_state(m)
+            elif rel == T.DELTA_CALIBRATION:
+                r.calibration[m.tick] = m
             elif rel == T.BASE_CMD_VEL:
                 # the batch simulator's records are at t = tick / 100 s exactly
                 r.twist[int(round(ns * 1e-7))] = (m.linear.x, m.linear.y, m.angular.z)
@@ -121,7 +124,7 @@ def read_records(path: str, only: Optional[str] = None
 
 _REPLAYED = ("delta_node/config", T.DELTA_LINK, T.DELTA_RAW, T.DELTA_COMMAND, T.MODE_REQUEST,
              T.DELTA_INPUT, T.DELTA_GAINS, T.SNAPSHOT, T.BASE_CMD_VEL, "base_node/config",
-             T.BASE_TICK, T.BASE_SNAPSHOT, T.BASE_GAINS)
+             T.BASE_TICK, T.BASE_SNAPSHOT, T.BASE_GAINS, T.DELTA_CALIBRATION)
 """The per-robot topics a replay reads (the rest of a bag is not deserialised)."""
 
 

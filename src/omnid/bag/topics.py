@@ -33,6 +33,7 @@ DELTA_GAINS = "delta/gains"
 BASE_GAINS = "base/gains"
 BASE_TICK = "base/tick"
 BASE_SNAPSHOT = "base/snapshot"
+DELTA_CALIBRATION = "delta/calibration"
 DELTA_STATE = "delta/state"
 """omnid/DeltaState, published by delta_node (not a replay input, so not in ROBOT_TOPICS)."""
 SNAPSHOT_CONTROLLERS = ("arm", "recenter")
@@ -66,6 +67,8 @@ ROBOT_TOPICS = (
      "a base tick: the wrist state and cmd_vel its twist came from, the odometry, the twist"),
     (BASE_SNAPSHOT, "omnid/ControllerSnapshot",
      "the base node's Recenterer state (controller 'recenter'), every second"),
+    (DELTA_CALIBRATION, "omnid/CalibrationStep",
+     "the robot calibration routine's tick: stage, mass on the wrist, state, operator prompt"),
 )  # type: Tuple[Tuple[str, str, str], ...]
 
 PAYLOAD_TRUTH = "/payload/truth"

@@ -640,7 +640,8 @@ SCENARIOS = {
     "single_overload": overload,
     "deadband": deadband,
     "payload_calibration": calibration_holds,
-}  # type: Dict[str, Callable[..., Dict[str, object]]]
+    "robot_calibration": None,  # omnid.sim.robot_calibration.run (see run_scenario)
+}  # type: Dict[str, Optional[Callable[..., Dict[str, object]]]]
 
 
 def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[int] = None,
@@ -657,6 +658,9 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
         raise KeyError("unknown scenario %r; known: %s" % (name, ", ".join(sorted(SCENARIOS))))
     spec = load_spec(name)
     spec.update(overrides or {})
+    if name == "robot_calibration":  # one arm and its own recorder (no team, no BagTap)
+        from omnid.sim.robot_calibration import run
+        return run(spec, bag)
     tap = None
     if bag is not None:
         import yaml
@@ -670,7 +674,7 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
                                               "robot": robot_tree}))
         _TAPS.append(tap)
     try:
-        m = SCENARIOS[name](spec, duration, robots, payload)
+        m = SCENARIOS[name](spec, duration, robots, payload)  # type: ignore[misc]
     finally:
         if tap is not None:
             _TAPS.remove(tap)
