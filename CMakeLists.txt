@@ -22,6 +22,7 @@ add_message_files(
 )
 add_service_files(
   FILES
+  Calibrate.srv
   SetMode.srv
   SimFault.srv
 )

@@ -10,6 +10,7 @@
   <arg name="delta_port" default="$(eval (arg('link_dir') + '/' + arg('robot') + '/delta') if arg('sim') else '/dev/omnid_delta')"/>
   <arg name="base_port" default="$(eval (arg('link_dir') + '/' + arg('robot') + '/base') if arg('sim') else '/dev/omnid_base')"/>
   <arg name="config" default="$(find omnid)/config/omnid.yaml"/>
+  <arg name="calibration" default=""/>     <!-- the robot's calibration file (omnid calibrate robot); '' for the nominal constants -->
   <arg name="payload" default=""/>         <!-- a payload file (config-relative or absolute); '' for none -->
   <arg name="grasp" default="0"/>          <!-- this robot's grasp in the payload file -->
   <arg name="mode" default="hold"/>        <!-- asked for once the link is up -->
@@ -23,6 +24,7 @@
   <group ns="$(arg robot)">
     <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)">
       <rosparam command="load" file="$(arg config)"/>
+      <rosparam if="$(eval arg('calibration') != '')" command="load" file="$(arg calibration)" ns="calibration"/>
       <param name="robot" value="$(arg robot)"/>
       <param name="port" value="$(arg delta_port)"/>
       <param name="payload" value="$(arg payload)"/>

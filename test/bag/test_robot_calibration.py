@@ -240,3 +240,14 @@ def test_the_calibration_section_is_checked_key_by_key():
         with pytest.raises(ConfigError) as e:
             robot_config_from_dict(dict(tree, calibration=section), source="f.yaml")
         assert str(e.value).startswith("f.yaml: %s: " % key) and what in str(e.value)
+
+
+def test_the_stiffness_plot_draws_the_fit_of_the_bag(routine, tmp_path):
+    from omnid.tools.plots import plot_bag
+    _, bag, r, _ = routine
+    figs = plot_bag(bag, str(tmp_path))
+    fig = figs["stiffness_fit_omnid1.png"]
+    assert os.path.getsize(fig["path"]) > 10000
+    with open(fig["path"], "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    assert fig["stiffness"] == r["stiffness"] and fig["points"] == 7

@@ -22,7 +22,7 @@ from nav_msgs.msg import Path
 
 from omnid.config import default_config_dir, load_payload
 from omnid.msg import ArmInputRecord, ControllerSnapshot, DeltaState, GainsRecord, TeamState
-from omnid.srv import SetMode, SimFault
+from omnid.srv import Calibrate, SetMode, SimFault
 
 ROBOTS = ("omnid1", "omnid2", "omnid3")
 
@@ -196,6 +196,14 @@ class TeamSimTest(unittest.TestCase):
         self.assertFalse(r.accepted)
         self.assertIn("carries", r.reason)  # a third of the payload on the wrist
         self.assertEqual(r.mode, "float")
+        calibrate = rospy.ServiceProxy("/omnid1/calibrate", Calibrate)
+        calibrate.wait_for_service(10.0)
+        r = calibrate("start")  # the robot calibration routine: never with a payload afloat
+        self.assertFalse(r.accepted)
+        self.assertEqual(r.reason, "calibration starts from brake or hold (nothing on the "
+                                   "wrist), not float")
+        r = calibrate("next")
+        self.assertEqual((r.accepted, r.reason), (False, "no calibration routine is running"))
         r = set_mode("float")  # already floating: accepted, float start-up again from hold
         self.assertTrue(r.accepted, r.reason)
         self.w.wait("omnid1's float start-up (hold)",

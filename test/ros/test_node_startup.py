@@ -83,3 +83,18 @@ def test_bad_robot_parameter_stops_both_drivers(tmp_path):
     assert 1 <= len(fatal) <= 2, out  # delta_node and base_node, one line each (the first ends it)
     assert all("sea.stiffness: expected a positive number, got -60.1" in f for f in fatal)
     assert "exit code 1" in out and "Traceback" not in out
+
+
+def test_a_bad_calibration_file_stops_the_delta_node_naming_its_key(tmp_path):
+    """calibration:=FILE loads the robot's calibration (omnid calibrate robot's file) under
+    delta_node's ~calibration; a spring 50 % stiffer than its rating is a failed fit."""
+    bad = tmp_path / "omnid1_calibration.yaml"
+    bad.write_text("robot: omnid1\nproximal_zero: [1, 2, 3]\nspring_zero: [0, 5, -5]\n"
+                   "stiffness: [60.1, 90.0, 60.1]\n")
+    _, out = launch_robot(["sim:=true", "link_dir:=%s" % (tmp_path / "links"),
+                           "calibration:=%s" % bad])
+    fatal = [line for line in out.splitlines() if "[FATAL]" in line]
+    assert len(fatal) >= 1, out
+    assert all("calibration.stiffness: expected each within 25 % of sea.stiffness" in f
+               for f in fatal), fatal
+    assert "exit code 1" in out and "Traceback" not in out

@@ -16,6 +16,8 @@ class ArmMode(enum.Enum):
     BRAKE = "brake"    # motor brakes on: the springs carry the load
     HOLD = "hold"      # actuators servoed where they are: the springs carry the load, motors on
     TORQUE = "torque"  # track the joint torque set-points
+    RELAX = "relax"    # motors off, brakes released: the robot calibration routine only, in the
+                       # home jig (omnid.driver.robot_calibration); never a controller's output
 
 
 @dataclass(frozen=True)

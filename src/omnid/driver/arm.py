@@ -27,13 +27,15 @@ from omnid.control.arm_controller import ArmController, Mode
 from omnid.control.gains import arm_gains
 from omnid.control.motion import CartesianTrajectory
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
+from omnid.driver.robot_calibration import CalibrationRoutine, RoutineConfig, Step
 from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
                                  DeltaState, DeltaStatus, DeltaTelemetry)
 from omnid.errors import OmnidError
 from omnid.link.poller import LinkState, TickInput
 
 _MODES = {ArmMode.TORQUE: int(DeltaMode.TORQUE), ArmMode.HOLD: int(DeltaMode.HOLD),
-          ArmMode.BRAKE: int(DeltaMode.BRAKE)}
+          ArmMode.BRAKE: int(DeltaMode.BRAKE), ArmMode.RELAX: int(DeltaMode.RELAX)}
+_ARM_MODES = {v: k for k, v in _MODES.items()}
 _BRAKES_ENGAGED = int(DeltaStatus.BRAKES_ENGAGED)
 _RELEASE = int(CommandFlags.RELEASE_BRAKES)
 BRAKE = DeltaCommand(int(DeltaMode.BRAKE))
@@ -113,18 +115,23 @@ class ArmTick:
     telemetry_age: Optional[float] = None  # s, the age of the telemetry the tick used
     inputs: Tuple[Input, ...] = ()  # set points and trajectories applied before the modes
     missed_ticks: int = 0  # the link's consecutive ticks without fresh telemetry, at this tick
+    calibration: Optional[Step] = None  # the robot calibration routine's tick, while it runs
 
 
 class ArmDriver:
     """cfg: the robot's validated configuration; controller: its ArmController;
     on_tick: called with each ArmTick in the link thread (must return at once);
     snapshot_every: take the controller's snapshot before the first tick with telemetry and
-    then every this many ticks (0: never)."""
+    then every this many ticks (0: never); rate: the link's ticks per second.
+
+    ``calibrate`` runs the robot calibration routine in place of the controller (from brake or
+    hold, until ended): mode requests, set points and trajectories are refused meanwhile."""
 
     def __init__(self, cfg: RobotConfig, controller: ArmController,
                  on_tick: Optional[Callable[[ArmTick], None]] = None,
-                 snapshot_every: int = 0) -> None:
+                 snapshot_every: int = 0, rate: float = 100.0) -> None:
         self.cfg = cfg
+        self.rate = float(rate)  # Hz, the link's tick rate (the calibration routine's clock)
         self.controller = controller
         self.on_tick = on_tick
         self.calibration = cfg.delta_calibration()
@@ -140,6 +147,7 @@ class ArmDriver:
         # trajectory's data (waypoints in s from when it is taken, m); state a replay restores
         self._set_point = None  # type: Optional[Tuple[float, float, float]]
         self._trajectory = None  # type: Optional[dict]
+        self.routine = None  # type: Optional[CalibrationRoutine]  # while calibrating
 
     def request(self, mode: Mode) -> ModeRequest:
         """Queue a mode request for the next tick (any thread)."""
@@ -175,6 +183,48 @@ class ArmDriver:
         with self._lock:
             self._requests.append(r)
         return r
+
+    def calibrate(self, action: str, config: Optional[RoutineConfig] = None) -> ModeRequest:
+        """Queue a calibration routine action for the next tick (any thread): 'start' (with
+        ``config``), 'next' (the operator did what it asked), 'end' (back to the controller, in
+        hold).  ``wait`` gives (accepted, reason); the prompt is ``calibration_prompt()``."""
+        r = ModeRequest(None, kind="calibration", data={"action": str(action),
+                                                        "config": config})
+        with self._lock:
+            self._requests.append(r)
+        return r
+
+    def calibration_prompt(self) -> str:
+        routine = self.routine
+        return routine.prompt() if routine is not None else ""
+
+    def _calibration(self, data: dict) -> Tuple[bool, str]:
+        action, c, routine = data.get("action"), self.controller, self.routine
+        if action == "start":
+            if routine is not None:
+                return False, "the calibration routine is running already"
+            if c.mode not in (Mode.BRAKE, Mode.HOLD):
+                return False, ("calibration starts from brake or hold (nothing on the wrist), "
+                               "not %s" % c.mode.value)
+            sea_ = self.cfg.sea
+            self.routine = CalibrationRoutine(data.get("config") or RoutineConfig(), self.rate,
+                                              sea_.encoder_bits, sea_.torque_limit,
+                                              sea_.stiffness)
+            c.request(Mode.BRAKE)  # what the controller resumes from is a brake, never a load
+            return True, ""
+        if routine is None:
+            return False, "no calibration routine is running"
+        if action == "next":
+            return routine.proceed()
+        if action == "end":
+            self.routine = None
+            if routine.state == "aborted":
+                return True, ""
+            # the routine held the last mass: the controller holds it too (hold servoes the
+            # actuators where they are), so ending never lets go of what is on the wrist
+            accepted, reason = c.request(Mode.HOLD)
+            return True, "" if accepted else reason
+        return False, "calibration action: expected start, next or end, got %r" % (action,)
 
     def _within(self, x: Sequence[float]) -> bool:
         """Inside the workspace sphere the controller's own checks use (its boundary)."""
@@ -265,11 +315,21 @@ class ArmDriver:
         # the inputs first, then the mode requests, then the retunes (each in the order made):
         # the order a replay applies a tick's records in, whatever the threads' interleaving was
         for r in pending:
+            if r.kind == "calibration":
+                accepted, reason = self._calibration(r.data)  # type: ignore[arg-type]
+                r.resolve(accepted, reason)
+                continue
+            if r.kind and self.routine is not None:
+                r.resolve(False, "the calibration routine is running")
+                continue
             if r.kind:
                 accepted, reason = self._apply_input(r.kind, r.data, t, wrist)  # type: ignore
                 inputs.append((r.kind, r.data, accepted, reason))
                 r.resolve(accepted, reason)
         for r in pending:
+            if r.mode is not None and self.routine is not None:
+                r.resolve(False, "the calibration routine is running (end it first)")
+                continue
             if r.mode is not None:
                 accepted, reason = self._request(r.mode, t, wrist)
                 modes.append((r.mode.value, accepted, reason))
@@ -352,6 +412,9 @@ class ArmDriver:
             before = self._wrist(state) if state is not None else None
             inputs, modes, retunes = self._apply_requests(None if m is None else m.t, before)
         requests = tuple(modes)
+        routine = self.routine
+        if routine is not None and not self._shutdown:
+            return self._routine_tick(inp, telemetry, state, routine, requests, retunes, inputs)
         if m is None:
             cmd = ArmCommand(ArmMode.BRAKE, reason="shutting down" if self._shutdown
                              else "no telemetry yet")
@@ -372,6 +435,25 @@ class ArmDriver:
         if self.on_tick is not None:
             self.on_tick(record)
         return to_delta_command(cmd, self.calibration)
+
+
+    def _routine_tick(self, inp: TickInput, telemetry: Optional[DeltaTelemetry],
+                      state: Optional[DeltaState], routine: CalibrationRoutine,
+                      requests: tuple, retunes: list, inputs: list) -> DeltaCommand:
+        """A tick of the calibration routine: raw telemetry in (fresh only), its command out,
+        unconverted (it works in the firmware's own units: no calibration is trusted)."""
+        dcmd, step = routine.step(inp.tick, telemetry if inp.fresh else None)
+        mode = _ARM_MODES.get(int(dcmd.mode), ArmMode.BRAKE)
+        cmd = ArmCommand(mode, tuple(dcmd.torques) if mode is ArmMode.TORQUE else (0.0, 0.0, 0.0),
+                         reason="calibration %s: %s" % (step.stage, step.reason or step.state),
+                         release_brakes=bool(int(dcmd.flags) & _RELEASE))
+        record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests,
+                         cmd, None, "calibration", step.reason, "", tuple(retunes), None, (),
+                         float("nan"), inp.telemetry_age, tuple(inputs), inp.missed_ticks, step)
+        self.last = record
+        if self.on_tick is not None:
+            self.on_tick(record)
+        return dcmd
 
 
 def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,

@@ -23,7 +23,9 @@ with telemetry and then every second), ``delta/gains`` (omnid/GainsRecord: each 
 tick it was applied before),
 ``delta/markers`` (visualization_msgs/MarkerArray, 10 Hz: the links, the gimbal, the wrist force,
 the workspace sphere), ``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode``
-(omnid/SetMode).  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
+(omnid/SetMode); service ``calibrate`` (omnid/Calibrate: start, next, end) runs the robot
+calibration routine in place of the controller (omnid.driver.robot_calibration), its ticks on
+``delta/calibration`` (omnid/CalibrationStep).  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
 the impedance mode's set point) and ``delta/trajectory`` (nav_msgs/Path, <robot>/delta_base: the
 motion mode's waypoints, each pose's stamp minus the path's the waypoint's time from when the
 next tick takes it; orientations ignored); each is checked against the workspace sphere, taken
@@ -57,13 +59,13 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.model.delta import link_segments
-from omnid.msg import (ArmInputRecord, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
+from omnid.msg import (ArmInputRecord, CalibrationStep, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
                        DeltaState, GainsRecord, LinkRecord, ModeRequestRecord)
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 fatal, gains_server, level_for, link_values, param,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
-from omnid.srv import SetMode, SetModeResponse
+from omnid.srv import Calibrate, CalibrateResponse, SetMode, SetModeResponse
 
 COMPLIANT = ("gravity_comp", "float", "approx_float")
 MODES = {m.value: m for m in Mode}
@@ -101,7 +103,8 @@ class DeltaNode:
         self.dropped = 0
         # a snapshot every second of ticks: a replay can start at any of them
         self.driver = ArmDriver(self.cfg, self.controller,
-                                snapshot_every=max(1, int(round(float(self.rate)))))
+                                snapshot_every=max(1, int(round(float(self.rate)))),
+                                rate=float(self.rate))
         self.home = tuple(float(v) for v in self.cfg.delta.home_position)
         link = SerialLink(LinkConfig(port=self.port, address=0x10, kind=DeviceKind.DELTA))
         self.poller = DevicePoller(link, DELTA, self.driver.command,
@@ -129,6 +132,8 @@ class DeltaNode:
         self.pub_gains = rospy.Publisher("delta/gains", GainsRecord, queue_size=10)
         self.pub_input = rospy.Publisher("delta/input", ArmInputRecord, queue_size=10)
         self.pub_markers = rospy.Publisher("delta/markers", MarkerArray, queue_size=2)
+        self.pub_calibration = rospy.Publisher("delta/calibration", CalibrationStep,
+                                               queue_size=50)
         self.pub_diag = diagnostics_publisher()
         self.frame_platform, self.frame_wrist = frame("platform"), frame("gimbal")
         self.tf = tf2_ros.TransformBroadcaster()
@@ -147,6 +152,7 @@ class DeltaNode:
                         "grasp": self.grasp, "mode": self.mode, "rate": self.rate,
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
         rospy.Service("set_mode", SetMode, self._set_mode)
+        rospy.Service("calibrate", Calibrate, self._calibrate)
         rospy.Subscriber("delta/set_point", PointStamped, self._set_point, queue_size=10)
         rospy.Subscriber("delta/trajectory", Path, self._trajectory, queue_size=2)
         self.gains = gains_server(DeltaGainsConfig, ARM_GAINS, self.controller.gains,
@@ -171,6 +177,13 @@ class DeltaNode:
         accepted, reason = self.driver.request(mode).wait(1.0)
         return SetModeResponse(accepted, reason, self.controller.mode.value)
 
+    def _calibrate(self, req) -> CalibrateResponse:
+        accepted, reason = self.driver.calibrate(req.action).wait(1.0)
+        if accepted or reason:
+            rospy.loginfo("%s: calibration %s: %s%s", self.robot, req.action,
+                          "accepted" if accepted else "refused: ", reason)
+        return CalibrateResponse(accepted, reason, self.driver.calibration_prompt())
+
     def _frame_ok(self, frame: str, what: str) -> bool:
         if frame in ("", self.frame_delta):
             return True
@@ -192,6 +205,12 @@ class DeltaNode:
 
     def _publish(self, r: ArmTick, report) -> None:
         stamp = rospy.Time.now()
+        if r.calibration is not None:
+            c = r.calibration
+            step = CalibrationStep(tick=c.tick, stage=c.stage, load_kg=c.load_kg, state=c.state,
+                                   prompt=c.prompt, reason=c.reason)
+            step.header.stamp = stamp
+            self.pub_calibration.publish(step)
         for kind, data, accepted, reason in r.inputs:
             rec = ArmInputRecord(tick=r.tick, kind=kind, accepted=accepted, reason=reason,
                                  data_json=json.dumps(data, sort_keys=True))

@@ -15,8 +15,11 @@ From a bag (a ``rosbag record`` of the nodes or ``omnid sim --bag``; read with r
   the bag has both.
 
 ``--sea``: the SEA's torque step response and frequency response (omnid.sim.sea_scenarios, the
-paper's Figs. of the actuator), ``sea_step.png`` and ``sea_freq.png``.  The stiffness fit of the
-paper's figure needs the robot calibration routine's static loads, which are not recorded yet.
+paper's Figs. of the actuator), ``sea_step.png`` and ``sea_freq.png``.
+
+- ``stiffness_fit_<robot>.png`` — from a recorded robot calibration routine (omnid calibrate
+  robot's fit): static joint torque against spring deflection at each hung mass, loading and
+  unloading, and the fitted line, per joint (the paper's stiffness figure).
 
 Every figure's data are returned with it (``plot_bag``'s and ``plot_sea``'s dicts), so a test
 can check that what is drawn is what the bag holds.
@@ -151,7 +154,45 @@ def plot_bag(bag: str, out_dir: str, mass: Optional[float] = None) -> Dict[str, 
         figs["human_vs_inertial.png"] = {
             "path": _save(fig, os.path.join(out_dir, "human_vs_inertial.png")),
             "human_peak_N": max(math.sqrt(sum(v * v for v in f)) for _, f in s["human"])}
+    figs.update(_stiffness_figures(bag, out_dir))
     return figs
+
+
+def _stiffness_figures(bag: str, out_dir: str) -> Dict[str, Dict[str, Any]]:
+    """``stiffness_fit_<robot>.png`` for each robot whose calibration routine the bag holds: the
+    static joint torque against the spring deflection at each hung mass (loading and unloading)
+    and the fitted k, as in the paper's stiffness figure.  A routine the fit refuses gives
+    {"refused": reason} instead of a figure."""
+    from omnid.bag.calibrate import CalibrationError
+    from omnid.bag.replay import read_records, robot_index, robot_setup
+    from omnid.bag.robot_calibration import fit_robot
+    plt = _pyplot()
+    robots, session = read_records(bag)
+    out = {}  # type: Dict[str, Dict[str, Any]]
+    for name in sorted(n for n, r in robots.items() if r.calibration):
+        key = "stiffness_fit_%s.png" % name
+        try:
+            fit = fit_robot(robots[name], robot_setup(robots[name], robot_index(name), session))
+        except CalibrationError as e:
+            out[key] = {"refused": str(e)}
+            continue
+        fig, axes = plt.subplots(1, 3, figsize=(12, 4), sharey=True)
+        for j, ax in enumerate(axes):
+            d = [1e3 * row[j] for row in fit["deflection_rad"]]
+            tau = [row[j] for row in fit["static_torque_Nm"]]
+            for branch, marker in (("loading", "^"), ("unloading", "v")):
+                ax.plot([x for x, b in zip(d, fit["branches"]) if b == branch],
+                        [t for t, b in zip(tau, fit["branches"]) if b == branch], marker,
+                        label=branch)
+            k, c = fit["stiffness"][j], fit["arm_weight_offset_Nm"][j]
+            xs = [min(d), max(d)]
+            ax.plot(xs, [k * 1e-3 * x + c for x in xs], "-",
+                    label="k = %.2f Nm/rad" % k)
+            ax.set_title("joint %d" % (j + 1))
+            _labels(ax, "spring deflection (mrad)", "static joint torque (Nm)" if j == 0 else "")
+        out[key] = {"path": _save(fig, os.path.join(out_dir, key)),
+                    "stiffness": fit["stiffness"], "points": len(fit["loads_kg"])}
+    return out
 
 
 def _inertial(truth: List[Any], mass: float, k: int = 5) -> List[Any]:
