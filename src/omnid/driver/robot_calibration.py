@@ -108,6 +108,7 @@ class CalibrationRoutine:
             change = "Make the mass at the wrist %.3g kg in all (hanger included), then continue." % m
             self._plan.append(("load", m, "wait", first if i == 0 else change))
             self._plan.append(("load", m, "hold", ""))
+        self._first_hold = next(i for i, p in enumerate(self._plan) if p[0] == "load")
         self._index = 0
         self._ticks = 0          # ticks spent in the current action
         self._proceed = False
@@ -128,6 +129,11 @@ class CalibrationRoutine:
     @property
     def finished(self) -> bool:
         return self.state in ("done", "aborted")
+
+    def current(self) -> Tuple[str, float]:
+        """The stage and the mass (kg) the routine is at (or ends at)."""
+        stage, load = self._plan[min(self._index, len(self._plan) - 1)][:2]
+        return stage, load
 
     def prompt(self) -> str:
         if self.state == "done":
@@ -201,7 +207,9 @@ class CalibrationRoutine:
 
     def _act(self, action: str, load: float, telemetry: DeltaTelemetry) -> DeltaCommand:
         c = self.config
-        hold = self._command(DeltaMode.HOLD) if self._index > 5 else _BRAKE
+        # waiting: braked in the jig; once the springs are relaxed, the actuators held (hold) so
+        # the jig can go and the masses be hung
+        hold = self._command(DeltaMode.HOLD) if self._index >= self._first_hold else _BRAKE
         if action == "wait":
             if self._proceed:
                 self._proceed = False
@@ -245,8 +253,7 @@ class CalibrationRoutine:
     def _record(self, tick: int, stage: Optional[str] = None,
                 load: Optional[float] = None) -> Step:
         if stage is None:
-            i = min(self._index, len(self._plan) - 1)
-            stage, load = self._plan[i][0], self._plan[i][1]
+            stage, load = self.current()
         state = self.state
         return Step(int(tick), stage, float(load or 0.0), state, self.prompt(),
                     self.reason if state == "aborted" else "")

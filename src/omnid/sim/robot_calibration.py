@@ -110,7 +110,7 @@ def run(spec: dict, bag: Optional[str] = None) -> Dict[str, object]:
             seq = (seq + 1) & 0xFFFF
             if routine.waiting:  # the operator
                 waited += 1
-                stage, load = routine._plan[routine._index][:2]
+                stage, load = routine.current()
                 if stage == "load" and in_jig and waited >= delay:
                     fw.plant = ArmPlant(physics, 0)  # the jig away: the arm on its springs
                     in_jig = False
