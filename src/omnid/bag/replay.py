@@ -77,16 +77,33 @@ def read_records(path: str, only: Optional[str] = None
     robots = {}  # type: Dict[str, _Robot]
     session = None
     try:
+        where = {}  # type: Dict[str, Optional[Tuple[_Robot, str]]]  # topic -> (robot, rel)
         for topic, ns, m in _messages(path, only):
-            parts = topic.split("/")
             if topic == T.CONFIG:
                 session = _yaml(m.data, topic)
                 continue
-            if len(parts) < 3 or not parts[1].startswith(T.ROBOT_PREFIX) or parts[1] == "omnid":
+            found = where.get(topic, False)
+            if found is False:
+                parts = topic.split("/")
+                if len(parts) < 3 or not parts[1].startswith(T.ROBOT_PREFIX) \
+                        or parts[1] == "omnid":
+                    found = None
+                else:
+                    r = robots.get(parts[1])
+                    if r is None:
+                        r = robots[parts[1]] = _Robot(parts[1])
+                    found = (r, "/".join(parts[2:]))
+                where[topic] = found
+            if found is None:
                 continue
-            r = robots.setdefault(parts[1], _Robot(parts[1]))
-            rel = "/".join(parts[2:])
-            if rel == "delta_node/config":
+            r, rel = found
+            if rel == T.DELTA_RAW:
+                r.raw[m.tick] = m
+            elif rel == T.DELTA_COMMAND:
+                r.command[m.tick] = m
+            elif rel == T.DELTA_LINK:
+                r.link[m.tick] = m
+            elif rel == "delta_node/config":
                 r.config = _yaml(m.data, topic)
             elif rel == "base_node/config":
                 r.base_config = _yaml(m.data, topic)
@@ -96,12 +113,6 @@ def read_records(path: str, only: Optional[str] = None
                 r.base_snapshots[m.tick] = snapshot_state(m)
             elif rel == T.BASE_GAINS:
                 r.base_retunes.setdefault(m.tick, []).append(json.loads(m.changes_json))
-            elif rel == T.DELTA_LINK:
-                r.link[m.tick] = m
-            elif rel == T.DELTA_RAW:
-                r.raw[m.tick] = m
-            elif rel == T.DELTA_COMMAND:
-                r.command[m.tick] = m
             elif rel == T.MODE_REQUEST:
                 r.requests.setdefault(m.tick, []).append(m.mode)
             elif rel == T.DELTA_INPUT:
@@ -136,21 +147,33 @@ def _replayed(topic: str, only: Optional[str] = None) -> bool:
 
 
 def _messages(path: str, only: Optional[str] = None) -> Iterator[Tuple[str, int, Any]]:
-    """(topic, ns, message) of the replayed topics, one connection after another (every record
-    names its tick, so no merge into time order is needed); the hot per-tick types through
-    omnid.bag.fast, the others through rosbags."""
+    """(topic, ns, message) of the replayed topics, each topic's in its own order (every record
+    names its tick, so no merge into time order is needed): one pass over the file through
+    omnid.bag.chunks where it takes the bag, else one connection after another through rosbags;
+    the hot per-tick types decoded by omnid.bag.fast, the others by rosbags."""
     from rosbags.rosbag1 import Reader
 
+    from omnid.bag.chunks import open_bag
     from omnid.bag.fast import READERS
     from omnid.bag.record import checked_connections, make_typestore
     store = make_typestore()
+
+    def decode(c: Any, raw: bytes) -> Any:
+        fast = READERS.get(c.msgtype)
+        return fast(raw) if fast is not None else store.deserialize_ros1(raw, c.msgtype)
+
+    bag = open_bag(path)  # one pass over the chunks; None: rosbags reads it
+    if bag is not None:
+        wanted = {c.topic for c in bag.connections if _replayed(c.topic, only)}
+        conns = checked_connections(bag, store, path, wanted, missing_ok=True)
+        for c, ns, raw in bag.messages(conns):
+            yield c.topic, ns, decode(c, raw)
+        return
     with Reader(path) as reader:
         wanted = {c.topic for c in reader.connections if _replayed(c.topic, only)}
         for c in checked_connections(reader, store, path, wanted, missing_ok=True):
-            fast = READERS.get(c.msgtype)
             for _, ns, raw in reader.messages(connections=[c]):
-                yield c.topic, ns, (fast(raw) if fast is not None
-                                    else store.deserialize_ros1(raw, c.msgtype))
+                yield c.topic, ns, decode(c, raw)
 
 
 def _one_line(e: BaseException) -> str:
@@ -413,10 +436,18 @@ def _replay_one(path: str, name: str, tolerance: float,
 def _robot_names(path: str) -> List[str]:
     """The robots with commands in the bag."""
     from rosbags.rosbag1 import Reader
+
+    from omnid.bag.chunks import open_bag
+
+    def names(connections: Any) -> List[str]:
+        return sorted({c.topic.split("/")[1] for c in connections
+                       if _replayed(c.topic) and c.topic.endswith("/" + T.DELTA_COMMAND)})
+    bag = open_bag(path)  # (rosbags' open parses the whole index: 0.2 s for a minute's team)
+    if bag is not None:
+        return names(bag.connections)
     try:
         with Reader(path) as reader:
-            return sorted({c.topic.split("/")[1] for c in reader.connections
-                           if _replayed(c.topic) and c.topic.endswith("/" + T.DELTA_COMMAND)})
+            return names(reader.connections)
     except Exception as e:  # rosbags' reader errors: not a bag, a truncated index
         raise ReplayError("%s: cannot read the bag: %s" % (path, _one_line(e)))
 
@@ -445,6 +476,13 @@ def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TO
     if jobs > 1:
         import concurrent.futures
         import multiprocessing
+
+        # what every worker imports, imported once before the fork
+        import omnid.bag.fast  # noqa: F401
+        import omnid.bag.record  # noqa: F401
+        import omnid.driver.arm  # noqa: F401
+        import omnid.driver.base  # noqa: F401
+        import omnid.sim.team  # noqa: F401
         with concurrent.futures.ProcessPoolExecutor(
                 jobs, mp_context=multiprocessing.get_context("fork")) as pool:
             futures = [pool.submit(_replay_one, path, n, float(tolerance), gains) for n in names]
