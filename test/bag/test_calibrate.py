@@ -104,9 +104,61 @@ def test_a_hand_on_the_payload_during_a_hold_is_refused(tmp_path, capsys):
     assert "--payload" in capsys.readouterr().err
 
 
-def test_a_recording_of_the_nodes_is_refused_with_the_reason(capsys):
+def _as_the_nodes_record_it(batch_bag, out):
+    """The batch recording as `rosbag record` of the nodes would hold it: each robot its own tick
+    count (offset by 1000 x its number) and link clock, its records arriving a few ms apart from
+    the others', its configuration on its own delta_node/config (no session spec)."""
+    import yaml
+    from rosbags.rosbag1 import Reader, Writer
+
+    from omnid.bag.record import make_typestore
+    store = make_typestore()
+    tree = None
+    with Reader(batch_bag) as reader, Writer(out) as writer:
+        conns = {}
+        for c in reader.connections:
+            if c.topic == "/omnid/config":
+                tree = yaml.safe_load(store.deserialize_ros1(
+                    next(reader.messages(connections=[c]))[2], c.msgtype).data)["robot"]
+        for i, name in enumerate(("omnid1", "omnid2", "omnid3")):
+            topic = "/%s/delta_node/config" % name
+            conns[topic] = writer.add_connection(topic, "std_msgs/msg/String", typestore=store)
+            text = yaml.safe_dump({"config": tree, "payload": "payloads/pvc_pipes.yaml",
+                                   "grasp": i, "rate": 100})
+            writer.write(conns[topic], 1, store.serialize_ros1(
+                store.types["std_msgs/msg/String"](data=text), "std_msgs/msg/String"))
+        keep = [c for c in reader.connections
+                if c.topic.split("/")[-2:] in (["delta", "raw"], ["delta", "command"],
+                                               ["delta", "link"])]
+        for c in keep:
+            conns[c.topic] = writer.add_connection(c.topic, c.msgtype, typestore=store)
+        for c, ns, raw in reader.messages(connections=keep):
+            i = int(c.topic.split("/")[1][len("omnid"):]) - 1
+            m = store.deserialize_ros1(raw, c.msgtype)
+            m.tick += 1000 * (i + 1)
+            if hasattr(m, "tick_time"):
+                m.tick_time += 37.0 * (i + 1)
+            writer.write(conns[c.topic], ns + 1000000 * (3, 6, 1)[i],
+                         store.serialize_ros1(m, c.msgtype))
+
+
+def test_a_recording_of_the_nodes_matches_the_robots_holds_in_time(recording, tmp_path):
+    bag, _ = recording
+    nodes = str(tmp_path / "nodes.bag")
+    _as_the_nodes_record_it(bag, nodes)
+    batch = calibrate_payload(bag, PVC)
+    r = calibrate_payload(nodes, PVC)
+    assert r["segments"] == batch["segments"] == 4
+    # the same holds found on the bag's clock: the same estimate, within what a tick or two of
+    # a 100-tick window changes
+    assert r["mass_kg"] == pytest.approx(batch["mass_kg"], abs=0.005)
+    np.testing.assert_allclose(r["com_m"], batch["com_m"], atol=5e-4)
+    assert [t for t, _ in r["segment_ticks"]][0] > 1000  # robot 1's own numbering
+
+
+def test_a_recording_of_the_nodes_without_holds_is_refused_with_the_reason(capsys):
     import os
     node_bag = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data",
                             "float.bag")
     assert main(["calibrate", "payload", node_bag, "--payload", PVC]) == 2
-    assert "each robot counts its own ticks" in capsys.readouterr().err
+    assert "0 segment(s) held still in hold" in capsys.readouterr().err

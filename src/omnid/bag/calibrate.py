@@ -32,6 +32,10 @@ smaller than about n F_s L / (m g) (3 x 0.8 N x 0.9 m / 153 N = 14 mm here) is b
 segments can see;
 the reported uncertainties are statistical and do not include that bias.
 
+Robots that count their own ticks (a recording of the nodes) are matched in time: each robot's
+hold runs on the bag's clock (its commands' record times), the segments where all of them held
+(``time_segments``).
+
 Refused, with the reason (CalibrationError): fewer than two segments, orientations too similar,
 a segment in which a wrist moved (``max_motion`` m) or a force changed (``max_spread`` N), a
 payload of several bodies.
@@ -89,6 +93,38 @@ def segments(per_robot: List[Dict[int, Tuple[Any, ...]]], ticks: int) -> List[Li
     if run:
         runs.append(run)
     return [r[-ticks:] for r in runs if len(r) >= ticks]
+
+
+def time_segments(per_robot: List[Dict[int, Tuple[Any, ...]]], times: List[Dict[int, float]],
+                  window: float) -> List[List[List[int]]]:
+    """For robots that count their own ticks (a recording of the nodes): the stretches of time
+    in which every robot held, found from each robot's hold runs (consecutive ticks) placed on
+    the bag's clock (each command's record time), at least ``window`` s long; for each, every
+    robot's ticks in its last ``window`` s."""
+    intervals = []  # per robot: its hold runs as (first, last) times
+    for samples, t in zip(per_robot, times):
+        runs = []  # type: List[Tuple[float, float]]
+        prev = None
+        for tick in sorted(samples):
+            if tick not in t:
+                continue
+            if prev is not None and tick == prev + 1:
+                runs[-1] = (runs[-1][0], t[tick])
+            else:
+                runs.append((t[tick], t[tick]))
+            prev = tick
+        intervals.append(runs)
+    common = intervals[0] if intervals else []
+    for runs in intervals[1:]:
+        common = [(max(a0, b0), min(a1, b1)) for a0, a1 in common for b0, b1 in runs
+                  if max(a0, b0) < min(a1, b1)]
+    out = []
+    for a, b in sorted(common):
+        if b - a < window:
+            continue
+        out.append([sorted(k for k in samples if k in t and b - window < t[k] <= b)
+                    for samples, t in zip(per_robot, times)])
+    return out
 
 
 def estimate(forces: Sequence[Sequence[Any]], rotations: Sequence[Sequence[Any]],
@@ -164,16 +200,13 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
         raise CalibrationError("%s holds %d robots' records; %s has %d grasps"
                                % (bag, len(names), payload.name, len(payload.grasps)))
     per_robot, grasps = [], []
+    batch = True  # one tick count for the team (omnid sim --bag), else each robot its own
     for name in names:
         try:
             setup = robot_setup(robots[name], robot_index(name), session)
         except ReplayError as e:
             raise CalibrationError(str(e))
-        if not setup.batch:
-            raise CalibrationError(
-                "%s is a recording of the nodes: each robot counts its own ticks, and matching "
-                "their hold segments in time across robots is not built yet; record the "
-                "routine with `omnid sim --bag` (one tick count for the team)" % bag)
+        batch = batch and setup.batch
         grasp = setup.grasp if setup.payload is not None else robot_index(name)
         if not 0 <= grasp < len(payload.grasps):
             raise CalibrationError("%s held grasp %d; %s has %d grasps"
@@ -181,11 +214,18 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
         per_robot.append(_samples(robots[name], setup, payload, grasp))
         grasps.append(payload.grasps[grasp].position)  # each robot's own grasp, in its order
     rate = min(tick_rate(robots[n]) for n in names)  # the node's ~rate, whatever it was
-    segs = segments(per_robot, int(round(window * rate)))
+    if batch:
+        segs = [[seg] * len(names) for seg in segments(per_robot, int(round(window * rate)))]
+    else:  # the nodes: each robot's ticks placed on the bag's clock
+        segs = time_segments(per_robot, [{k: ns * 1e-9 for k, ns in robots[n].command_ns.items()}
+                                         for n in names], window)
     forces, rotations = [], []
-    for k, seg in enumerate(segs):
+    for k, per in enumerate(segs):
         fs, Rs = [], []
-        for name, samples in zip(names, per_robot):
+        for name, samples, seg in zip(names, per_robot, per):
+            if len(seg) < max(3, int(0.8 * window * rate)):
+                raise CalibrationError("segment %d: %s has %d fresh hold ticks in its last %.1f s"
+                                       % (k + 1, name, len(seg), window))
             f = np.array([samples[t][0] for t in seg])
             x = np.array([samples[t][2] for t in seg])
             moved = float(np.max(x.max(axis=0) - x.min(axis=0)))
@@ -204,7 +244,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
         forces.append(fs)
         rotations.append(Rs)
     result = estimate(forces, rotations, grasps, min_tilt_deg)
-    result["segment_ticks"] = [[s[0], s[-1]] for s in segs]
+    result["segment_ticks"] = [[per[0][0], per[0][-1]] for per in segs]  # the first robot's
     result["file_mass_kg"] = sum(b.mass for b in payload.bodies)
     result["file_com_m"] = list(payload.bodies[0].com)
     return result

@@ -54,6 +54,7 @@ class _Robot:
         self.link = {}  # type: Dict[int, Any]
         self.raw = {}  # type: Dict[int, Any]
         self.command = {}  # type: Dict[int, Any]
+        self.command_ns = {}  # type: Dict[int, int]  # each command's record time (ns)
         self.requests = {}  # type: Dict[int, List[str]]
         self.inputs = {}  # type: Dict[int, List[Tuple[str, dict]]]
         self.retunes = {}  # type: Dict[int, List[dict]]
@@ -101,6 +102,7 @@ def read_records(path: str, only: Optional[str] = None
                 r.raw[m.tick] = m
             elif rel == T.DELTA_COMMAND:
                 r.command[m.tick] = m
+                r.command_ns[m.tick] = ns
             elif rel == T.DELTA_LINK:
                 r.link[m.tick] = m
             elif rel == "delta_node/config":
