@@ -1,0 +1,159 @@
+"""The constraint stack: payload velocity and kinetic energy -> a scaling in [0, 1] -> damping.
+
+In the style of OpenPHRI's velocity and kinetic-energy constraints: each constraint gives a
+scaling s in [0, 1] of the allowed payload velocity, the smallest applies.  A float mode is a
+force controller, so the scaling is not applied to a velocity command: it becomes viscous wrist
+damping that grows as s falls,
+
+    b = (1 - s) b_max,    b_max = headroom / v_max,
+
+where ``headroom`` (N) is what the arm can still add to its support force within its limits
+(the joint-torque limit less what supporting the payload takes; omnid.control's capacity), so
+that at v_max the damping force b_max v_max uses at most that headroom.  The gravity support is
+never scaled: only the damping is added on top of it.
+
+- velocity: s_v = 1 below ``onset`` v_max, falling linearly to 0 at v_max;
+- kinetic energy E = 1/2 m |v|^2 of the payload (its file's mass): s_E = 1 below onset^2 E_max,
+  falling linearly in E to 0 at E_max, with E_max = 1/2 m v_max^2 unless configured (so for the
+  payload's own mass the two agree; a configured E_max lower than that binds first).
+
+A payload faster than v_max (1 + ``stop_margin``) for ``stop_after`` s is more than the damping
+holds off: a stop, with the reason.  ``steady_speed`` says what speed a steady push of F newtons
+settles at: F = b(v) v, solved for v, for the test's stated margins.
+"""
+import math
+from dataclasses import dataclass
+from typing import List, Optional, Sequence, Tuple
+
+from omnid.errors import OmnidError
+
+REDUCED_SPEED = 0.25
+"""m/s: ISO 10218-1's reduced speed for hand guiding, the default payload speed limit."""
+
+
+class ConstraintError(OmnidError):
+    """A constraint configured with a value that cannot bound anything."""
+
+
+@dataclass(frozen=True)
+class SpeedLimits:
+    """max_speed (m/s); onset (fraction of it where damping starts); max_energy (J, None: half
+    the payload's mass times max_speed squared); stop_margin (fraction above max_speed that is a
+    stop once it lasts stop_after s)."""
+
+    max_speed: float = REDUCED_SPEED
+    onset: float = 0.6
+    max_energy: Optional[float] = None
+    stop_margin: float = 0.2
+    stop_after: float = 0.2
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.max_speed) and self.max_speed > 0):
+            raise ConstraintError("max_speed: expected a positive m/s, got %r" % (self.max_speed,))
+        if not 0.0 <= self.onset < 1.0:
+            raise ConstraintError("onset: expected a fraction in [0, 1), got %r" % (self.onset,))
+        if self.max_energy is not None and not (math.isfinite(self.max_energy)
+                                                and self.max_energy > 0):
+            raise ConstraintError("max_energy: expected a positive J or None, got %r"
+                                  % (self.max_energy,))
+        if not (self.stop_margin >= 0 and self.stop_after >= 0):
+            raise ConstraintError("stop_margin, stop_after: expected >= 0, got %r, %r"
+                                  % (self.stop_margin, self.stop_after))
+
+
+@dataclass(frozen=True)
+class Active:
+    """One constraint's state: its name, the value it watches (m/s or J), its bound, its
+    scaling."""
+
+    name: str
+    value: float
+    bound: float
+    scaling: float
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The stack's answer for one tick: the scaling that applies, the damping it asks for
+    (N s/m, never negative), every constraint's state, and a stop reason ('' when none)."""
+
+    scaling: float
+    damping: float
+    constraints: Tuple[Active, ...]
+    stop: str = ""
+
+    def active(self) -> List[Active]:
+        """The constraints that scale (s < 1)."""
+        return [c for c in self.constraints if c.scaling < 1.0]
+
+
+def _ramp(value: float, start: float, end: float) -> float:
+    """1 up to start, 0 from end, linear between."""
+    if value <= start:
+        return 1.0
+    if value >= end:
+        return 0.0
+    return (end - value) / (end - start)
+
+
+class ConstraintStack:
+    """The stack for a payload of ``mass`` kg under ``limits``; ``step(t, v, headroom)`` per
+    tick with the payload's velocity (3,) m/s (world or any fixed axes) at time t (s)."""
+
+    def __init__(self, mass: float, limits: SpeedLimits = SpeedLimits()) -> None:
+        if not (math.isfinite(mass) and mass > 0):
+            raise ConstraintError("mass: expected a positive kg, got %r" % (mass,))
+        self.mass = float(mass)
+        self.limits = limits
+        self.max_energy = (limits.max_energy if limits.max_energy is not None
+                           else 0.5 * self.mass * limits.max_speed ** 2)
+        self._over_since = None  # type: Optional[float]
+
+    def scalings(self, speed: float) -> Tuple[Active, Active]:
+        lim = self.limits
+        vmax = lim.max_speed
+        e = 0.5 * self.mass * speed * speed
+        return (Active("velocity", speed, vmax, _ramp(speed, lim.onset * vmax, vmax)),
+                Active("kinetic_energy", e, self.max_energy,
+                       _ramp(e, lim.onset ** 2 * self.max_energy, self.max_energy)))
+
+    def step(self, t: float, velocity: Sequence[float], headroom: float) -> Verdict:
+        speed = math.sqrt(sum(float(v) * float(v) for v in velocity))
+        cs = self.scalings(speed)
+        s = min(c.scaling for c in cs)
+        b_max = max(0.0, float(headroom)) / self.limits.max_speed
+        damping = (1.0 - s) * b_max
+        stop = ""
+        limit = self.limits.max_speed * (1.0 + self.limits.stop_margin)
+        if speed > limit:
+            if self._over_since is None:
+                self._over_since = t
+            if t - self._over_since >= self.limits.stop_after:
+                stop = ("payload speed %.2f m/s beyond %.2f m/s (the %.2f m/s limit + %.0f %%) "
+                        "for %.2f s: more than the damping can hold off"
+                        % (speed, limit, self.limits.max_speed, 100 * self.limits.stop_margin,
+                           t - self._over_since))
+        else:
+            self._over_since = None
+        return Verdict(s, damping, cs, stop)
+
+    def steady_speed(self, force: float, headroom: float) -> float:
+        """The speed (m/s) a steady push of ``force`` N settles at against this damping alone
+        (force = b(v) v; b = (1 - s(v)) headroom / v_max): inf when no speed up to the stop's
+        bound holds it (the push is more than the headroom can hold off)."""
+        b_max = max(0.0, headroom) / self.limits.max_speed
+        lo, hi = 0.0, self.limits.max_speed * (1.0 + self.limits.stop_margin)
+
+        def net(v: float) -> float:
+            s = min(c.scaling for c in self.scalings(v))
+            return (1.0 - s) * b_max * v - force
+
+        if net(hi) < 0:
+            return math.inf
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if net(mid) < 0:
+                lo = mid
+            else:
+                hi = mid
+        return hi

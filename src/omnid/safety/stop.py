@@ -1,0 +1,128 @@
+"""The stop that holds.
+
+Cutting an Omnid's power removes its gravity cancellation, so a stop never means "motors off":
+it means the arm locked where it is with its load on the springs (the controller's hold, the
+firmware's brake only if hold fails) and the base stopped, within ``hold_within`` s.
+
+A ``StopLatch`` per robot gathers the stop's sources:
+
+- ``estop``: the e-stop input (a topic and a service on every robot);
+- ``enable``: the enabling (dead-man) input, when the configuration requires one: released (or
+  never pressed, or not heard from for ``enable_timeout`` s) is a stop;
+- ``fault``: the robot's own fault (a guard's trigger, a lost link);
+- ``team``: with team coupling on, another robot's stop (propagated), a team-wide e-stop, or the
+  team's heartbeat not heard for ``heartbeat_timeout`` s.
+
+Once stopped it stays stopped until an explicit ``resume`` (which the caller grants only after
+re-running the start-up checks), and only when no source is still asserting a stop: releasing
+the e-stop button does not restart anything by itself.
+"""
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Tuple
+
+SOURCES = ("estop", "enable", "fault", "team", "heartbeat")
+"""What can assert a stop.  estop, enable and heartbeat assert while their condition lasts; a
+fault and a team stop assert until the explicit resume."""
+
+
+@dataclass(frozen=True)
+class StopConfig:
+    """require_enable: a dead-man input must be held for the robot to move; enable_timeout (s)
+    without hearing it counts as released; team: team coupling on (stops propagate, the
+    heartbeat is watched); heartbeat_timeout (s); hold_within (s): the bound on reaching the
+    hold after a stop."""
+
+    require_enable: bool = False
+    enable_timeout: float = 0.25
+    team: bool = False
+    heartbeat_timeout: float = 0.5
+    hold_within: float = 0.1
+
+
+class StopLatch:
+    """One robot's stop state; ``update(t)`` each tick returns (stopped, reason)."""
+
+    def __init__(self, config: StopConfig = StopConfig()) -> None:
+        self.config = config
+        self._asserted = {}  # type: Dict[str, str]  # source -> reason, while it asserts
+        self.stopped = False
+        self.reason = ""
+        self.since = None  # type: Optional[float]
+        self._enable_t = None  # type: Optional[float]
+        self._enabled = False
+        self._heartbeat_t = None  # type: Optional[float]
+        self.history = []  # type: List[Tuple[float, str]]
+
+    # -- inputs ---------------------------------------------------------------------------------
+    def estop(self, t: float, pressed: bool, who: str = "e-stop") -> None:
+        self._set("estop", pressed, "%s pressed" % who, t)
+
+    def enable(self, t: float, held: bool) -> None:
+        self._enable_t, self._enabled = t, bool(held)
+
+    def fault(self, t: float, reason: str) -> None:
+        """The robot's own fault: a stop until resumed (a fault does not un-assert itself)."""
+        self._set("fault", True, reason, t)
+
+    def team_stop(self, t: float, reason: str) -> None:
+        """Another robot stopped (propagated) or a team-wide e-stop, with team coupling on."""
+        if self.config.team:
+            self._set("team", True, reason, t)
+
+    def heartbeat(self, t: float) -> None:
+        self._heartbeat_t = t
+
+    def _set(self, source: str, on: bool, reason: str, t: float) -> None:
+        if on:
+            self._asserted[source] = reason
+            self._trip(t, reason)
+        else:
+            self._asserted.pop(source, None)
+
+    def _trip(self, t: float, reason: str) -> None:
+        if not self.stopped:
+            self.stopped, self.reason, self.since = True, reason, t
+            self.history.append((t, reason))
+
+    # -- the tick -------------------------------------------------------------------------------
+    def update(self, t: float) -> Tuple[bool, str]:
+        c = self.config
+        if c.require_enable:
+            if self._enable_t is None or not self._enabled:
+                self._asserted["enable"] = "the enabling input is released"
+            elif t - self._enable_t > c.enable_timeout:
+                self._asserted["enable"] = ("the enabling input not heard for %.2f s"
+                                            % (t - self._enable_t))
+            else:
+                self._asserted.pop("enable", None)
+            if "enable" in self._asserted:
+                self._trip(t, self._asserted["enable"])
+        if c.team and self._heartbeat_t is not None:
+            if t - self._heartbeat_t > c.heartbeat_timeout:
+                self._asserted["heartbeat"] = ("the team's heartbeat not heard for %.2f s"
+                                               % (t - self._heartbeat_t))
+                self._trip(t, self._asserted["heartbeat"])
+            else:
+                self._asserted.pop("heartbeat", None)
+        return self.stopped, self.reason
+
+    def resume(self, t: float) -> Tuple[bool, str]:
+        """An explicit resume: refused while any source still asserts a stop.  The caller then
+        re-runs the start-up checks (omnid.control.startup) before anything moves."""
+        self.update(t)
+        still = [r for s, r in self._asserted.items() if s not in ("fault", "team")]
+        if still:
+            return False, "cannot resume: %s" % "; ".join(still)
+        self._asserted.pop("fault", None)
+        self._asserted.pop("team", None)
+        self.stopped, self.reason, self.since = False, "", None
+        return True, ""
+
+    def held_in_time(self, t_hold: float) -> bool:
+        """Whether a hold reached at ``t_hold`` (s) came within the configured bound."""
+        return self.since is not None and t_hold - self.since <= self.config.hold_within + 1e-9
+
+    @property
+    def asserted(self) -> Dict[str, str]:
+        return dict(self._asserted)
+

@@ -1,0 +1,77 @@
+"""The constraint stack on the PVC assembly's numbers (15.6 kg, three arms): scalings, the damping
+they ask for within the force headroom, the steady speed of a push, the stop on an excess."""
+import math
+
+import pytest
+
+from omnid.safety.constraints import ConstraintError, ConstraintStack, SpeedLimits
+
+MASS = 15.6  # kg, the PVC assembly's file
+HEADROOM = 23.0  # N an arm has left after carrying a third of it (74 N capacity less 51 N)
+
+
+def test_below_the_onset_nothing_scales_and_no_damping_is_added():
+    s = ConstraintStack(MASS)
+    v = s.step(0.0, (0.1, 0.1, 0.0), HEADROOM)  # 0.141 m/s < 0.6 x 0.25
+    assert v.scaling == 1.0 and v.damping == 0.0 and v.active() == [] and v.stop == ""
+    assert [c.name for c in v.constraints] == ["velocity", "kinetic_energy"]
+    assert v.constraints[1].value == pytest.approx(0.5 * MASS * 0.02)  # E = 1/2 m v^2
+
+
+def test_the_velocity_constraint_binds_for_the_payloads_own_energy_bound():
+    s = ConstraintStack(MASS)
+    assert s.max_energy == pytest.approx(0.5 * MASS * 0.25 ** 2)  # 0.4875 J
+    v = s.step(0.0, (0.2, 0.0, 0.0), HEADROOM)
+    vel, energy = v.constraints
+    assert vel.scaling == pytest.approx(0.5)                 # (0.25 - 0.2) / (0.25 - 0.15)
+    assert energy.scaling == pytest.approx((0.0625 - 0.04) / (0.0625 * 0.64))  # 0.5625
+    assert v.scaling == vel.scaling
+    assert v.damping == pytest.approx(0.5 * HEADROOM / 0.25)  # 46 N s/m
+
+
+def test_a_lower_energy_bound_binds_first_and_is_reported_with_its_value():
+    s = ConstraintStack(MASS, SpeedLimits(max_energy=0.2))
+    v = s.step(0.0, (0.0, 0.15, 0.0), HEADROOM)  # E = 0.1755 J, within 0.36 x 0.2 .. 0.2
+    assert v.scaling == v.constraints[1].scaling == pytest.approx((0.2 - 0.1755) / (0.2 * 0.64))
+    assert [c.name for c in v.active()] == ["kinetic_energy"]
+
+
+def test_damping_rises_with_speed_and_at_the_limit_spends_exactly_the_headroom():
+    s = ConstraintStack(MASS)
+    speeds = [0.10 + 0.01 * i for i in range(20)]
+    b = [s.step(0.0, (v, 0.0, 0.0), HEADROOM).damping for v in speeds]
+    assert all(b2 >= b1 for b1, b2 in zip(b, b[1:])) and b[-1] > b[0]
+    at = s.step(0.0, (0.25, 0.0, 0.0), HEADROOM)
+    assert at.scaling == 0.0 and at.damping * 0.25 == pytest.approx(HEADROOM)
+    assert s.step(0.0, (0.25, 0.0, 0.0), -5.0).damping == 0.0  # no headroom: no damping
+
+
+def test_steady_speed_of_a_push_solves_force_equals_damping_times_speed():
+    s = ConstraintStack(MASS)
+    # per arm, a third of the push: F = (v - 0.15) / 0.1 x (23 / 0.25) x v
+    for push, want in ((5.0, 0.1801), (10.0, 0.2034)):
+        a, b = 920.0, -138.0
+        closed = (-b + math.sqrt(b * b + 4 * a * push)) / (2 * a)
+        assert closed == pytest.approx(want, abs=1e-4)
+        assert s.steady_speed(push, HEADROOM) == pytest.approx(closed, abs=1e-9)
+    # beyond the headroom at the stop's bound (1.2 x 23 N): no steady speed holds it
+    assert s.steady_speed(1.2 * HEADROOM + 0.1, HEADROOM) == math.inf
+
+
+def test_an_excess_that_lasts_is_a_stop_a_brief_one_is_not():
+    s = ConstraintStack(MASS)
+    assert s.step(0.0, (0.31, 0.0, 0.0), HEADROOM).stop == ""
+    assert s.step(0.1, (0.31, 0.0, 0.0), HEADROOM).stop == ""
+    assert s.step(0.15, (0.2, 0.0, 0.0), HEADROOM).stop == ""   # back under: the clock restarts
+    assert s.step(0.2, (0.31, 0.0, 0.0), HEADROOM).stop == ""
+    stop = s.step(0.4, (0.31, 0.0, 0.0), HEADROOM).stop
+    assert stop.startswith("payload speed 0.31 m/s beyond 0.30 m/s (the 0.25 m/s limit + 20 %)")
+
+
+@pytest.mark.parametrize("kw", [{"max_speed": 0.0}, {"onset": 1.0}, {"max_energy": -1.0},
+                                {"stop_margin": -0.1}])
+def test_bad_limits_are_refused(kw):
+    with pytest.raises(ConstraintError):
+        SpeedLimits(**kw)
+    with pytest.raises(ConstraintError):
+        ConstraintStack(0.0)
