@@ -26,6 +26,7 @@ from typing import Optional, Sequence, Tuple
 from omnid.control.arm import ArmKinematics, ArmKinematicsError, ArmSnapshot
 from omnid.control.boundary import BoundaryConfig, boundary_force
 from omnid.control.float_share import FloatShare
+from omnid.safety.guards import OscillationObserver
 from omnid.control.gains import ARM_GAINS, GainError
 from omnid.control.gains import check as check_gains
 from omnid.control.gains import values as gain_values
@@ -145,6 +146,7 @@ class ArmController:
         self.boundary = BoundaryConfig(tuple(float(v) for v in g.home_position), g.workspace_radius,
                                        g.boundary_band, config.boundary_stiffness)
         self.counter = TorqueCounter()
+        self.oscillation = OscillationObserver()  # omnid.safety.guards: a sustained swing holds
         self.impedance = ImpedanceController(config.impedance)
         self.motion = MotionController(config.motion)
         self.mode = Mode.BRAKE
@@ -237,6 +239,7 @@ class ArmController:
                                             stiffness=self.config.boundary_stiffness)
 
     def _enter(self, mode: Mode, reason: str) -> None:
+        self.oscillation.reset()  # each mode is watched from its own start
         if mode is not self.mode or mode in STARTUP_MODES:
             self._running = mode not in STARTUP_MODES
             self._startup.reset(self._last_t or 0.0)
@@ -298,6 +301,9 @@ class ArmController:
             return self._safe(Mode.BRAKE, "the firmware braked (watchdog or fault)")
         if self.mode not in TORQUE_MODES:
             return self._hold_or_brake()
+        found = self.oscillation.step(m.t, self._xdot)  # a sustained swing: stop, keep the load
+        if found is not None:
+            return self._safe(Mode.HOLD, found.reason())
 
         f_manip = self.kin.f_manip(snap)
         f_meas = _add(snap.wrist_force(tq), _scale(f_manip, -1.0))
@@ -525,6 +531,7 @@ class ArmController:
             "counter": self.counter.as_dict(),
             "gains": self.gains(),
             "spring_torques": snapshot_vector(self._spring_torques),
+            "oscillation": self.oscillation.snapshot(),
         }
 
     def restore(self, state: dict) -> None:
@@ -534,7 +541,7 @@ class ArmController:
         SnapshotError naming the key, and then nothing of this controller has changed: every
         value is checked, the parts restored into scratch copies first, before any is taken."""
         owner = "ArmController.restore"
-        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm")
+        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation",))
         modes = tuple(m.value for m in Mode)
         mode = Mode(r.text("mode", modes))
         pending = r.text("pending", modes, optional=True)
@@ -571,7 +578,14 @@ class ArmController:
                 scratch.restore(r.part(key))  # type: ignore[attr-defined]
             except OmnidError as e:
                 raise SnapshotError("%s: key %r: %s" % (owner, key, e))
+        oscillation = OscillationObserver()  # (absent in an older bag's snapshot: a fresh one)
+        if "oscillation" in state:
+            try:
+                oscillation.restore(state["oscillation"])
+            except ValueError as e:
+                raise SnapshotError("%s: key 'oscillation': %s" % (owner, e))
         # Every value checked: from here on nothing can fail.
+        self.oscillation = oscillation
         self._set_gains(gains)
         for key, part, _ in parts:
             part.restore(state[key])  # type: ignore[attr-defined]

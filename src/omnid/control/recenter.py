@@ -128,14 +128,14 @@ class SnapshotReader:
     snapshot, which says whose it is and in which layout)."""
 
     def __init__(self, owner: str, state, keys: Tuple[str, ...],
-                 controller: Optional[str] = None) -> None:
+                 controller: Optional[str] = None, optional: Tuple[str, ...] = ()) -> None:
         self.owner = owner
         if not isinstance(state, dict):
             raise SnapshotError("%s: expected a dict from snapshot(), got %r" % (owner, state))
-        expected = set(keys)
+        expected = set(keys) | set(optional)
         if controller is not None:
             expected |= {"controller", "version"}
-        missing = sorted(expected - set(state))
+        missing = sorted(expected - set(state) - set(optional))
         if missing:
             raise SnapshotError("%s: key %r missing from the snapshot" % (owner, missing[0]))
         unknown = sorted(set(state) - expected, key=repr)

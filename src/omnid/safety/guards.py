@@ -15,7 +15,7 @@ from typing import List, Optional, Sequence, Tuple
 class OscillationConfig:
     min_amplitude: float = 0.01   # m/s at each half-period's peak
     f_min: float = 0.5            # Hz
-    f_max: float = 40.0           # Hz
+    f_max: float = 50.0           # Hz (the 100 Hz loop's Nyquist: a tick-by-tick flip)
     periods: int = 3
     regularity: float = 0.3       # fraction: each half-period within this of the median
 
@@ -50,7 +50,35 @@ class OscillationObserver:
         self.found = None  # type: Optional[Oscillation]
 
     def reset(self) -> None:
-        self.__init__(self.config)  # type: ignore[misc]
+        self._axes = [_Axis(), _Axis(), _Axis()]
+        self.found = None
+
+    def snapshot(self) -> dict:
+        """The observer's state as JSON-serialisable lists (a controller's snapshot carries it)."""
+        return {"axes": [[a.sign, a.start, a.peak, [list(h) for h in a.halves]]
+                         for a in self._axes],
+                "found": None if self.found is None else [
+                    self.found.axis, self.found.frequency, self.found.amplitude,
+                    self.found.detected_at]}
+
+    def restore(self, state: dict) -> None:
+        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
+        try:
+            axes = []
+            for sign, start, peak, halves in state["axes"]:
+                a = _Axis()
+                a.sign, a.start, a.peak = int(sign), None if start is None else float(start), \
+                    float(peak)
+                a.halves = [(float(d), float(p)) for d, p in halves]
+                axes.append(a)
+            found = state["found"]
+            found = None if found is None else Oscillation(int(found[0]), float(found[1]),
+                                                           float(found[2]), float(found[3]))
+            if len(axes) != 3:
+                raise ValueError("expected 3 axes")
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError("oscillation observer state: %s" % e)
+        self._axes, self.found = axes, found
 
     def step(self, t: float, velocity: Sequence[float]) -> Optional[Oscillation]:
         if self.found is not None:
