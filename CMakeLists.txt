@@ -24,6 +24,7 @@ add_service_files(
   FILES
   Calibrate.srv
   SetMode.srv
+  Stop.srv
   SimFault.srv
 )
 generate_messages(DEPENDENCIES std_msgs)

@@ -11,6 +11,7 @@ import time
 import unittest
 
 import rospy
+from std_msgs.msg import Bool
 import rostest
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -22,7 +23,7 @@ from nav_msgs.msg import Path
 
 from omnid.config import default_config_dir, load_payload
 from omnid.msg import ArmInputRecord, ControllerSnapshot, DeltaState, GainsRecord, TeamState
-from omnid.srv import Calibrate, SetMode, SimFault
+from omnid.srv import Calibrate, SetMode, SimFault, Stop
 
 ROBOTS = ("omnid1", "omnid2", "omnid3")
 
@@ -236,6 +237,29 @@ class TeamSimTest(unittest.TestCase):
             sched = {kv.key: kv.value for kv in self.w.diag["omnid2/delta"].values}["scheduling"]
         self.assertTrue(sched.startswith("SCHED_FIFO") or "refused" in sched, sched)
 
+
+    def test_5c_an_estop_holds_one_robot_until_resumed_and_the_others_float_on(self):
+        pub = rospy.Publisher("/omnid3/estop", Bool, queue_size=1, latch=True)
+        pub.publish(Bool(True))
+        self.w.wait("omnid3 holds on its e-stop",
+                    lambda: self.w.last("omnid3").mode == "hold"
+                    and self.w.last("omnid3").reason == "stopped: estop topic pressed", 5.0)
+        for r in ("omnid1", "omnid2"):  # coupling off: the others float on
+            self.assertEqual(self.w.last(r).mode, "float")
+        stop = rospy.ServiceProxy("/omnid3/stop", Stop)
+        stop.wait_for_service(10.0)
+        r = stop("resume")
+        self.assertEqual((r.accepted, r.reason, r.stopped),
+                         (False, "cannot resume: estop topic pressed", True))
+        pub.publish(Bool(False))  # released on the topic, and (synchronously) on the service
+        r = stop("release")
+        self.assertEqual((r.accepted, r.stopped), (True, True), r.reason)  # still held
+        r = rospy.ServiceProxy("/omnid3/set_mode", SetMode)("float")
+        self.assertFalse(r.accepted)
+        self.assertIn("resume first", r.reason)
+        r = stop("resume")
+        self.assertEqual((r.accepted, r.stopped), (True, False), r.reason)
+        self.w.wait("omnid3 floats again", lambda: self.w.last("omnid3").compliant, 15.0)
 
     def test_5b_a_base_back_from_a_watchdog_trip_is_cleared_and_recenters_again(self):
         fault = rospy.ServiceProxy("/sim_node/fault", SimFault)

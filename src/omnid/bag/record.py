@@ -46,6 +46,10 @@ TERM_FIELDS = TERMS
 """DeltaCommandRecord's f_com terms: omnid.control.arm_controller.TERMS, in that order."""
 
 
+INPUT_KINDS = ("set_point", "trajectory", "estop", "team_stop", "resume")
+"""ArmInputRecord kinds: the driver's inputs (omnid.driver.arm) applied before a tick."""
+
+
 class BagRecordError(OmnidError):
     """A record that could not be written (it has been counted in ``BagRecorder.failures``)."""
 
@@ -460,8 +464,9 @@ class BagRecorder:
         """omnid/ArmInputRecord on delta/input: a set point or trajectory (omnid.driver.arm.Input)
         applied before control tick ``tick``, its data as JSON."""
         def build(seq: int, ns: int) -> Any:
-            if kind not in ("set_point", "trajectory"):
-                raise BagRecordError("kind: expected set_point or trajectory, got %r" % (kind,))
+            if kind not in INPUT_KINDS:
+                raise BagRecordError("kind: expected one of %s, got %r"
+                                     % (", ".join(INPUT_KINDS), kind))
             return self._types["omnid/msg/ArmInputRecord"](
                 header=self._header(seq, ns, ""), tick=_uint(tick, 32, "tick"), kind=kind,
                 data_json=json.dumps(data, sort_keys=True), accepted=_flag(accepted, "accepted"),

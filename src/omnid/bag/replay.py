@@ -380,8 +380,14 @@ def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, ho
         for kind, data in robot.inputs.get(n, ()):
             if kind == "set_point":
                 driver.set_point(data["point"])
-            else:
+            elif kind == "trajectory":
                 driver.follow(data["waypoints"], data.get("shape", "minimum_jerk"))
+            elif kind == "estop":
+                driver.estop(data.get("pressed", True), data.get("who", "e-stop"))
+            elif kind == "team_stop":
+                driver.team_stop(data.get("reason", "team stop"))
+            elif kind == "resume":
+                driver.resume()
         for mode in robot.requests.get(n, ()):
             driver.request(Mode(mode))
         for changes in robot.retunes.get(n, ()):

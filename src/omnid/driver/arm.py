@@ -31,6 +31,7 @@ from omnid.driver.robot_calibration import CalibrationRoutine, RoutineConfig, St
 from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
                                  DeltaState, DeltaStatus, DeltaTelemetry)
 from omnid.errors import OmnidError
+from omnid.safety.stop import StopLatch
 from omnid.link.poller import LinkState, TickInput
 
 _MODES = {ArmMode.TORQUE: int(DeltaMode.TORQUE), ArmMode.HOLD: int(DeltaMode.HOLD),
@@ -148,6 +149,8 @@ class ArmDriver:
         self._set_point = None  # type: Optional[Tuple[float, float, float]]
         self._trajectory = None  # type: Optional[dict]
         self.routine = None  # type: Optional[CalibrationRoutine]  # while calibrating
+        self.stop = StopLatch()  # omnid.safety.stop: a stop holds until an explicit resume
+        self._resume_mode = None  # type: Optional[Mode]  # the mode a stop interrupted
 
     def request(self, mode: Mode) -> ModeRequest:
         """Queue a mode request for the next tick (any thread)."""
@@ -193,6 +196,54 @@ class ArmDriver:
         with self._lock:
             self._requests.append(r)
         return r
+
+    def estop(self, pressed: bool = True, who: str = "e-stop") -> ModeRequest:
+        """Queue the e-stop input for the next tick (any thread): pressed, the arm holds where it
+        is with its load and stays held (the base stops with it); released, it stays held until
+        ``resume``."""
+        return self._queue("estop", {"pressed": bool(pressed), "who": str(who)})
+
+    def team_stop(self, reason: str) -> ModeRequest:
+        """Another robot's stop, or a team-wide e-stop (team coupling on): the arm holds."""
+        return self._queue("team_stop", {"reason": str(reason)})
+
+    def resume(self) -> ModeRequest:
+        """The explicit resume after a stop: refused while a source still asserts one; accepted,
+        the mode the stop interrupted is asked for again, its start-up checks and all."""
+        return self._queue("resume", {})
+
+    def _queue(self, kind: str, data: dict) -> ModeRequest:
+        r = ModeRequest(None, kind=kind, data=data)
+        with self._lock:
+            self._requests.append(r)
+        return r
+
+    def _stop_input(self, kind: str, data: dict, t: Optional[float],
+                    wrist: Optional[Sequence[float]]) -> Tuple[bool, str]:
+        """An e-stop, team stop or resume, at this tick's measurement time."""
+        now = t if t is not None else 0.0
+        c = self.controller
+        if kind == "resume":
+            ok, why = self.stop.resume(now)
+            if not ok:
+                return False, why
+            mode, self._resume_mode = self._resume_mode, None
+            if mode is None or mode in (Mode.BRAKE, Mode.HOLD):
+                return True, ""
+            return self._request(mode, t, wrist)
+        was = self.stop.stopped
+        if kind == "estop":
+            self.stop.estop(now, bool(data.get("pressed", True)), str(data.get("who", "e-stop")))
+        else:
+            if not self.stop.config.team:
+                return False, "team coupling is off: each robot stops on its own inputs"
+            self.stop.team_stop(now, str(data.get("reason", "team stop")))
+        if self.stop.stopped and not was:
+            if c.mode not in (Mode.BRAKE, Mode.HOLD):
+                self._resume_mode = c.mode
+                c.request(Mode.HOLD)
+                c.reason = "stopped: %s" % self.stop.reason
+        return True, ""
 
     def calibration_prompt(self) -> str:
         routine = self.routine
@@ -319,6 +370,11 @@ class ArmDriver:
                 accepted, reason = self._calibration(r.data)  # type: ignore[arg-type]
                 r.resolve(accepted, reason)
                 continue
+            if r.kind in _STOP_KINDS:  # before everything: a stop is never refused
+                accepted, reason = self._stop_input(r.kind, r.data, t, wrist)  # type: ignore
+                inputs.append((r.kind, r.data, accepted, reason))
+                r.resolve(accepted, reason)
+                continue
             if r.kind and self.routine is not None:
                 r.resolve(False, "the calibration routine is running")
                 continue
@@ -346,6 +402,9 @@ class ArmDriver:
                  wrist: Optional[Sequence[float]]) -> Tuple[bool, str]:
         """A mode request; impedance and motion take (and use up) the input kept for them."""
         c = self.controller
+        if self.stop.stopped and mode not in (Mode.BRAKE, Mode.HOLD):
+            return False, "refused %s: stopped (%s); resume first" % (mode.value,
+                                                                     self.stop.reason)
         if mode is Mode.MOTION:
             if self._trajectory is None:
                 return c.request(mode)  # refused: no trajectory
@@ -376,9 +435,15 @@ class ArmDriver:
         """The inputs kept for a later request (a replay restores them with the controller's
         snapshot)."""
         return {"controller": "driver", "set_point": None if self._set_point is None
-                else list(self._set_point), "trajectory": self._trajectory}
+                else list(self._set_point), "trajectory": self._trajectory,
+                "stop": self.stop.snapshot(),
+                "resume_mode": None if self._resume_mode is None else self._resume_mode.value}
 
     def restore_driver(self, state: dict) -> None:
+        if isinstance(state.get("stop"), dict):  # (older bags: not stopped)
+            self.stop.restore(state["stop"])
+        mode = state.get("resume_mode")
+        self._resume_mode = None if mode is None else Mode(mode)
         p = state.get("set_point")
         self._set_point = None if p is None else tuple(float(v) for v in p)  # type: ignore
         self._trajectory = state.get("trajectory")
@@ -463,6 +528,9 @@ def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,
     return ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control, payload,
                          grasp, arm_gains(cfg.safety.max_wrist_stiffness))
 
+
+_STOP_KINDS = ("estop", "team_stop", "resume")
+"""The inputs of the stop (omnid.safety.stop), recorded on delta/input like set points."""
 
 MAX_INPUT_STEP = 0.02
 """m: how far from the wrist a set point or a trajectory's first waypoint may be when it is

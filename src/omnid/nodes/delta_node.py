@@ -25,7 +25,9 @@ tick it was applied before),
 the workspace sphere), ``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode``
 (omnid/SetMode); service ``calibrate`` (omnid/Calibrate: start, next, end) runs the robot
 calibration routine in place of the controller (omnid.driver.robot_calibration), its ticks on
-``delta/calibration`` (omnid/CalibrationStep).  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
+``delta/calibration`` (omnid/CalibrationStep); service ``stop`` (omnid/Stop: press, release,
+resume) and topic ``estop`` (std_msgs/Bool): the stop that holds (omnid.safety.stop: the arm
+held where it is with its load until an explicit resume).  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
 the impedance mode's set point) and ``delta/trajectory`` (nav_msgs/Path, <robot>/delta_base: the
 motion mode's waypoints, each pose's stamp minus the path's the waypoint's time from when the
 next tick takes it; orientations ignored); each is checked against the workspace sphere, taken
@@ -47,6 +49,7 @@ import yaml
 from geometry_msgs.msg import Point, PointStamped, TransformStamped, WrenchStamped
 from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
 from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
@@ -65,7 +68,8 @@ from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostic
                                 fatal, gains_server, level_for, link_values, param,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
-from omnid.srv import Calibrate, CalibrateResponse, SetMode, SetModeResponse
+from omnid.srv import (Calibrate, CalibrateResponse, SetMode, SetModeResponse, Stop,
+                       StopResponse)
 
 COMPLIANT = ("gravity_comp", "float", "approx_float")
 MODES = {m.value: m for m in Mode}
@@ -153,6 +157,8 @@ class DeltaNode:
                         "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
         rospy.Service("set_mode", SetMode, self._set_mode)
         rospy.Service("calibrate", Calibrate, self._calibrate)
+        rospy.Service("stop", Stop, self._stop)
+        rospy.Subscriber("estop", Bool, self._estop, queue_size=10)
         rospy.Subscriber("delta/set_point", PointStamped, self._set_point, queue_size=10)
         rospy.Subscriber("delta/trajectory", Path, self._trajectory, queue_size=2)
         self.gains = gains_server(DeltaGainsConfig, ARM_GAINS, self.controller.gains,
@@ -176,6 +182,22 @@ class DeltaNode:
                 req.mode, ", ".join(MODES)), self.controller.mode.value)
         accepted, reason = self.driver.request(mode).wait(1.0)
         return SetModeResponse(accepted, reason, self.controller.mode.value)
+
+    def _stop(self, req) -> StopResponse:
+        if req.action in ("press", "release"):
+            r = self.driver.estop(req.action == "press", "the stop service")
+        elif req.action == "resume":
+            r = self.driver.resume()
+        else:
+            return StopResponse(False, "action: expected press, release or resume, got %r"
+                                % (req.action,), self.driver.stop.stopped)
+        accepted, reason = r.wait(1.0)
+        rospy.loginfo("%s: stop %s: %s%s", self.robot, req.action,
+                      "accepted" if accepted else "refused: ", reason)
+        return StopResponse(accepted, reason, self.driver.stop.stopped)
+
+    def _estop(self, msg: Bool) -> None:
+        self.driver.estop(bool(msg.data), "estop topic")
 
     def _calibrate(self, req) -> CalibrateResponse:
         accepted, reason = self.driver.calibrate(req.action).wait(1.0)

@@ -126,3 +126,16 @@ class StopLatch:
     def asserted(self) -> Dict[str, str]:
         return dict(self._asserted)
 
+    def snapshot(self) -> dict:
+        return {"stopped": self.stopped, "reason": self.reason, "since": self.since,
+                "asserted": dict(self._asserted), "enable_t": self._enable_t,
+                "enabled": self._enabled, "heartbeat_t": self._heartbeat_t}
+
+    def restore(self, state: dict) -> None:
+        self.stopped, self.reason = bool(state["stopped"]), str(state["reason"])
+        self.since = None if state["since"] is None else float(state["since"])
+        self._asserted = {str(k): str(v) for k, v in state["asserted"].items()}
+        self._enable_t = state.get("enable_t")
+        self._enabled = bool(state.get("enabled", False))
+        self._heartbeat_t = state.get("heartbeat_t")
+

@@ -1,0 +1,89 @@
+"""The stop that holds, on the simulated team floating the PVC assembly (three Omnids, the
+paper-plant errors): an e-stop on one robot with coupling off holds that robot and lets the
+others float on, nothing dropped; with coupling on (the stop propagated) while a person guides
+the payload at up to 0.1 m/s and lets go at the stop, the payload comes to rest within 2 s and
+5 cm; resuming needs the explicit command and runs the float's start-up again."""
+import math
+
+import pytest
+
+from omnid.control.arm_controller import Mode
+from omnid.sim.batch import Recorder
+from omnid.sim.humans import PathTracker
+from omnid.safety.stop import StopConfig, StopLatch
+from omnid.sim.scenarios import _start_float, _setup, load_spec
+
+
+def _team(coupling=False):
+    sim = _setup(load_spec("pvc_float"), None, None)
+    for link in sim.links:
+        link.driver.stop = StopLatch(StopConfig(team=coupling))
+    assert _start_float(sim, Recorder(sim), 4.0) == ""
+    return sim
+
+
+def _run(sim, seconds, each=None):
+    for _ in range(int(round(seconds * 100))):
+        sim.control_step()
+        if each is not None:
+            each(sim)
+
+
+def test_an_estop_on_one_robot_holds_it_and_the_others_float_on():
+    sim = _team()
+    z0 = sim.physics.body.p[2]
+    r = sim.links[0].driver.estop(True)
+    sim.control_step()
+    assert r.result == (True, "")
+    c0 = sim.links[0].controller
+    assert c0.mode is Mode.HOLD and c0.reason == "stopped: e-stop pressed"
+    assert sim.links[0].last_command.mode.value == "hold"  # the firmware servoes: load kept
+    assert [l.controller.mode for l in sim.links[1:]] == [Mode.FLOAT, Mode.FLOAT]
+    r = sim.links[1].driver.team_stop("omnid1 stopped")  # coupling off: not a stop here
+    sim.control_step()
+    assert r.result == (False, "team coupling is off: each robot stops on its own inputs")
+    lowest = [z0]
+    _run(sim, 2.0, lambda s: lowest.append(min(lowest[-1], s.physics.body.p[2])))
+    assert z0 - lowest[-1] < 0.005  # never dropped: under 5 mm in 2 s
+    assert [l.controller.mode for l in sim.links[1:]] == [Mode.FLOAT, Mode.FLOAT]
+    # stopped: a mode request is refused until the explicit resume
+    r = sim.links[0].driver.request(Mode.FLOAT)
+    sim.control_step()
+    assert r.result == (False, "refused float: stopped (e-stop pressed); resume first")
+    r = sim.links[0].driver.resume()
+    sim.control_step()
+    assert r.result == (False, "cannot resume: e-stop pressed")
+    sim.links[0].driver.estop(False)
+    sim.control_step()
+    assert c0.mode is Mode.HOLD  # releasing the button restarts nothing
+    r = sim.links[0].driver.resume()
+    sim.control_step()
+    assert r.result == (True, "") and c0.mode is Mode.FLOAT  # the float's start-up again
+    _run(sim, 2.0)
+    assert c0.mode is Mode.FLOAT and c0.reason == "" and c0._running
+
+
+def test_a_propagated_stop_while_guided_brings_the_payload_to_rest_where_it_was():
+    sim = _team(coupling=True)
+    t0 = sim.t + 0.01
+    hand = PathTracker(t0, 4.0, (0.2, 0.0, 0.0), kp=200.0, kd=90.0, max_force=40.0,
+                       release=t0 + 2.0, ff_mass=15.6)  # lets go at the stop
+    sim.physics.humans[:] = [hand]
+    speeds = []
+    _run(sim, 2.0, lambda s: speeds.append(math.sqrt(sum(v * v for v in s.physics.body.v))))
+    assert 0.07 < max(speeds) < 0.11  # guided at up to 0.1 m/s
+    p_stop = list(sim.physics.body.p)
+    z_stop = p_stop[2]
+    for i, link in enumerate(sim.links):  # robot 1's e-stop, the others told by the team layer
+        (link.driver.estop(True) if i == 0 else link.driver.team_stop("omnid1 stopped: "
+                                                                      "e-stop pressed"))
+    trace = []
+    _run(sim, 2.0, lambda s: trace.append((s.t, list(s.physics.body.p),
+                                           math.sqrt(sum(v * v for v in s.physics.body.v)))))
+    assert all(l.controller.mode is Mode.HOLD for l in sim.links)
+    assert sim.links[1].controller.reason == "stopped: omnid1 stopped: e-stop pressed"
+    t_end, p_end, v_end = trace[-1]
+    assert v_end < 0.01                                   # at rest within 2 s
+    assert math.dist(p_end, p_stop) < 0.05                # within 5 cm of where it stopped
+    assert min(p[2] for _, p, _ in trace) > z_stop - 0.01  # never dropped
+    assert all(b.twist_cmd == [0.0, 0.0, 0.0] for b in sim.physics.robots)  # the bases stopped
