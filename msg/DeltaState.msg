@@ -6,6 +6,7 @@ uint32 tick                  # the link's control-tick counter
 float64 tick_time            # s, the link's monotonic clock at the tick's start (the loop's own time)
 string mode                  # the controller's mode: brake, hold, gravity_comp, float, approx_float, impedance, motion
 bool compliant               # torques are flowing in gravity_comp or a float mode: the base may recenter
+bool stopped                 # the robot's stop holds it (omnid.safety.stop): its base stops too
 string reason                # why the controller is in this mode ('' when asked for it)
 string warning               # a running condition worth knowing (ill-conditioned share, saturation)
 string command_mode          # what the firmware was told: brake, hold or torque

@@ -334,3 +334,16 @@ def test_the_real_time_team_serves_every_firmware_and_injects_faults(tmp_path):
     assert truth["t"] > 0.0
     with pytest.raises(ValueError):
         team.stop_device(3, "delta")
+
+
+def test_the_robots_stop_stops_the_base_whatever_its_source():
+    drv = BaseDriver(CFG.base, Recenterer(CFG.recenter), source="cmd_vel")
+    tel = base_telemetry()
+    drv.set_cmd_vel(0.0, 0.2, 0.0, 0.0)
+    assert drv.command(tick(1, tel, now=0.1)) != STOP
+    drv.set_stopped(True)  # its Delta node's stop (DeltaState.stopped)
+    assert drv.command(tick(2, tel, now=0.2)) == STOP
+    assert (drv.last.source, drv.last.reason) == ("stop", "stopped")  # recorded as such
+    drv.set_stopped(False)
+    drv.set_cmd_vel(0.25, 0.2, 0.0, 0.0)
+    assert drv.command(tick(3, tel, now=0.3)) != STOP and drv.last.source == "cmd_vel"

@@ -244,8 +244,10 @@ class TeamSimTest(unittest.TestCase):
         self.w.wait("omnid3 holds on its e-stop",
                     lambda: self.w.last("omnid3").mode == "hold"
                     and self.w.last("omnid3").reason == "stopped: estop topic pressed", 5.0)
+        self.assertTrue(self.w.last("omnid3").stopped)  # its base_node stops on this
         for r in ("omnid1", "omnid2"):  # coupling off: the others float on
             self.assertEqual(self.w.last(r).mode, "float")
+            self.assertFalse(self.w.last(r).stopped)
         stop = rospy.ServiceProxy("/omnid3/stop", Stop)
         stop.wait_for_service(10.0)
         r = stop("resume")

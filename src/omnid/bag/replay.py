@@ -347,6 +347,7 @@ def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any]) -> None:
                           if rec.has_wrist else None,
                           (rec.cmd_vel_time,) + tuple(rec.cmd_vel) if rec.has_cmd_vel else None)
         driver.odometry.pose = Pose2D(*rec.pose)  # the pose this tick's twist used
+        driver.set_stopped(rec.source == "stop" and driver.source != "stop")  # the robot's stop
         driver.command(TickInput(n, float(rec.tick_time), LinkState(rec.link_state), None,
                                  False, None))
         d = _diff(driver.last.command, rec.twist)

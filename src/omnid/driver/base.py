@@ -97,6 +97,7 @@ class BaseDriver:
         self.odometry = Odometry(geometry)
         self.recenter = recenter
         self.source = source
+        self._stopped = False
         self.max_age, self.cmd_vel_max_age = float(max_age), float(cmd_vel_max_age)
         self.last = None  # type: Optional[BaseTick]
         self._lock = threading.Lock()
@@ -172,10 +173,15 @@ class BaseDriver:
     def shut_down(self) -> None:
         self._shutdown = True
 
+    def set_stopped(self, stopped: bool) -> None:
+        """The robot's stop (its Delta node's ``stopped``): while it lasts the base stops,
+        whatever its source, and its tick records the source as ``stop``."""
+        self._stopped = bool(stopped)
+
     def _twist(self, now: float, wrist: Optional[Tuple[float, float, float, float, bool]],
-               cmd_vel: Optional[Tuple[float, float, float, float]]
+               cmd_vel: Optional[Tuple[float, float, float, float]], source: str
                ) -> Tuple[Tuple[float, float, float], str]:
-        if self.source == "recenter":
+        if source == "recenter":
             if wrist is None or now - wrist[0] > self.max_age:
                 self.recenter.reset()
                 return (0.0, 0.0, 0.0), "no recent wrist state from the Delta"
@@ -184,7 +190,7 @@ class BaseDriver:
                 return (0.0, 0.0, 0.0), "the arm is not compliant"
             tw = self.recenter.step(now, wrist[1], wrist[2], wrist[3])
             return (tw.v_x, tw.v_y, tw.omega_z), ""
-        if self.source == "cmd_vel":
+        if source == "cmd_vel":
             if cmd_vel is None or now - cmd_vel[0] > self.cmd_vel_max_age:
                 return (0.0, 0.0, 0.0), "no recent cmd_vel"
             cfg = self.recenter.config
@@ -196,13 +202,14 @@ class BaseDriver:
             if not all(map(math.isfinite, (vx, vy, wz))):
                 return (0.0, 0.0, 0.0), "non-finite cmd_vel"
             return (vx, vy, wz), ""
-        if self.source == "trajectory":
+        if source == "trajectory":
             if not self.tracker.trajectory:
                 self.tracker.reset()
                 return (0.0, 0.0, 0.0), "no trajectory"
             tw = self.tracker.step(now, self.odometry.pose)
             return (tw.v_x, tw.v_y, tw.omega_z), ""
-        return (0.0, 0.0, 0.0), "source is stop"
+        self.recenter.reset()
+        return (0.0, 0.0, 0.0), "stopped" if self._stopped else "source is stop"
 
     def command(self, inp: TickInput) -> BaseCommand:
         """The DevicePoller's command function (see the module docstring)."""
@@ -215,6 +222,7 @@ class BaseDriver:
         self._apply_trajectories(inp.now)
         with self._lock:
             wrist, cmd_vel = self._wrist, self._cmd_vel
+        source = "stop" if self._stopped else self.source
         if inp.fresh and inp.telemetry is not None:
             self.odometry.update(inp.telemetry)
             latched = bool(int(inp.telemetry.status) & _WATCHDOG)
@@ -226,9 +234,9 @@ class BaseDriver:
         elif inp.state is not LinkState.OK:
             twist, reason = (0.0, 0.0, 0.0), "link %s" % inp.state.value
         else:
-            twist, reason = self._twist(inp.now, wrist, cmd_vel)
+            twist, reason = self._twist(inp.now, wrist, cmd_vel, source)
         self.last = BaseTick(inp.tick, inp.now, inp.state, inp.fresh, self.odometry.pose,
-                             self.odometry.twist, twist, self.source, reason, retunes, wrist,
+                             self.odometry.twist, twist, source, reason, retunes, wrist,
                              cmd_vel, snapshot)
         if reason:
             return STOP

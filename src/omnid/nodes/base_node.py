@@ -102,6 +102,7 @@ class BaseNode:
             self.dropped += 1
 
     def _delta_state(self, msg: DeltaState) -> None:
+        self.driver.set_stopped(bool(msg.stopped))  # the robot's stop: the base stops too
         if not all(map(math.isfinite, msg.wrist_offset)):
             self.driver.set_wrist(time.monotonic(), 0.0, 0.0, 0.0, False)
             return

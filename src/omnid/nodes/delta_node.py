@@ -296,6 +296,7 @@ class DeltaNode:
         offset = tuple(a - b for a, b in zip(wrist, self.home))
         margin = self.cfg.delta.workspace_radius - math.sqrt(sum(x * x for x in offset))
         st = DeltaState(tick=r.tick, tick_time=r.time, mode=r.mode,
+                        stopped=self.driver.stop.stopped,
                         compliant=r.mode in COMPLIANT and c.mode.value == "torque",
                         reason=r.reason, warning=r.warning, command_mode=c.mode.value,
                         torques=list(c.torques), f_com=list(c.f_com), wrist=list(wrist),
