@@ -24,8 +24,8 @@ add_service_files(
   FILES
   Calibrate.srv
   SetMode.srv
-  Stop.srv
   SimFault.srv
+  Stop.srv
 )
 generate_messages(DEPENDENCIES std_msgs)
 

@@ -57,7 +57,7 @@ def _fields(buf: bytes, pos: int, end: int) -> Dict[str, bytes]:
         name, sep, value = field.partition(b"=")
         if not sep:
             raise ChunkFormatError("a header field without '='")
-        out[name.decode("ascii", "replace")] = value
+        out[str(name, "ascii", "replace")] = value
     return out
 
 
@@ -108,10 +108,10 @@ def connections(buf: bytes) -> Tuple[List[Connection], int]:
             continue
         conn = _fields(buf, a, b)
         out.append(Connection(_U32.unpack(header["conn"])[0],
-                              header["topic"].decode("utf-8"),
-                              rosbags_typename(conn["type"].decode("utf-8")),
-                              conn["md5sum"].decode("ascii"),
-                              conn.get("message_definition", b"").decode("utf-8")))
+                              str(header["topic"], "utf-8"),
+                              rosbags_typename(str(conn["type"], "utf-8")),
+                              str(conn["md5sum"], "ascii"),
+                              str(conn.get("message_definition", b""), "utf-8")))
     return out, index_pos
 
 
@@ -157,7 +157,7 @@ def _chunk_messages(buf: bytes, chunk: Tuple[Dict[str, bytes], int, int], offset
         data = bz2.decompress(buf[a:b])
         base, end = 0, len(data)
     else:
-        raise ChunkFormatError("chunk compression %s" % compression.decode("ascii", "replace"))
+        raise ChunkFormatError("chunk compression %s" % str(compression, "ascii", "replace"))
     unpack_u32 = _U32.unpack_from
     for off in sorted(offsets):
         pos = base + off
