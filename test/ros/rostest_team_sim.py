@@ -61,6 +61,18 @@ class Watch:
         with self.lock:
             return self.states[robot][-1] if self.states[robot] else None
 
+    def still(self, robot, seconds=0.5, within=0.002):
+        """The robot's wrist moved less than ``within`` m over its last ``seconds`` of states
+        (a pushed floating payload coasts until friction stops it)."""
+        with self.lock:
+            states = list(self.states[robot])
+        if not states:
+            return False
+        t_end = states[-1].tick_time
+        recent = [s.wrist for s in states if t_end - s.tick_time <= seconds]
+        return (states[0].tick_time <= t_end - seconds and len(recent) > 2
+                and max(math.dist(w, recent[-1]) for w in recent) < within)
+
     def collect(self, topic, msg_type, until, timeout):
         """The messages on ``topic`` until ``until(messages)`` holds (bounded by ``timeout``)."""
         got = []
@@ -360,6 +372,8 @@ class TeamSimTest(unittest.TestCase):
         pub_path = rospy.Publisher("/omnid1/delta/trajectory", Path, queue_size=2, latch=True)
         set_mode = rospy.ServiceProxy("/omnid1/set_mode", SetMode)
         try:
+            # the set points are placed by the wrist: first let the last test's push die out
+            self.w.wait("omnid1's wrist still", lambda: self.w.still("omnid1"), 10.0)
             x0 = list(self.w.last("omnid1").wrist)
             far = PointStamped()
             far.header.frame_id = "omnid1/delta_base"
