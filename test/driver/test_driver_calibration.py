@@ -93,3 +93,16 @@ def test_start_is_refused_out_of_a_compliant_mode_and_end_without_a_routine():
     assert b.ask(b.driver.calibrate("end")) == (False, "no calibration routine is running")
     assert b.ask(b.driver.calibrate("dance"))[0] is False
     assert math.isfinite(b.tick)
+
+
+def test_an_estop_during_the_routine_aborts_it_braked():
+    b = Bench()
+    b.step()
+    assert b.ask(b.driver.calibrate("start")) == (True, "")
+    assert b.ask(b.driver.calibrate("next")) == (True, "")
+    for _ in range(150):  # into the springs' winding
+        b.step()
+    assert b.ask(b.driver.estop(True)) == (True, "")
+    cmd, tick = b.step()
+    assert cmd.mode == int(DeltaMode.BRAKE) and tick.calibration.state == "aborted"
+    assert tick.calibration.reason == "stopped: e-stop pressed"

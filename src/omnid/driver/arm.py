@@ -239,6 +239,8 @@ class ArmDriver:
                 return False, "team coupling is off: each robot stops on its own inputs"
             self.stop.team_stop(now, str(data.get("reason", "team stop")))
         if self.stop.stopped and not was:
+            if self.routine is not None:  # calibrating: the routine brakes (the load stays up)
+                self.routine.abort("stopped: %s" % self.stop.reason)
             if c.mode not in (Mode.BRAKE, Mode.HOLD):
                 self._resume_mode = c.mode
                 c.request(Mode.HOLD)
