@@ -53,6 +53,14 @@ safety:
   max_payload_stiffness: 7500.0           # N/m, translational block of the payload's K
   max_payload_rotational_stiffness: 2000.0  # Nm/rad, rotational block of the payload's K
 
+stop:
+  # The stop that holds (src/omnid/safety/stop.py): e-stop, enabling input, team coupling.
+  require_enable: false      # a dead-man input (the node's `enable` topic) must be held to move
+  enable_timeout: 0.25       # s without hearing it counts as released
+  team: false                # team coupling: another robot's stop and a lost heartbeat stop it
+  heartbeat_timeout: 0.5     # s without the team's heartbeat (team_monitor's /team/heartbeat)
+  hold_within: 0.1           # s, the bound on reaching the hold after a stop
+
 control:
   # The manipulator controller (src/omnid/control/arm_controller.py; docs/safe_states.md).
   startup:

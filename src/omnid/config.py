@@ -21,6 +21,7 @@ from omnid.control.base_trajectory import BaseTrajectoryConfig
 from omnid.control.recenter import RecenterConfig
 from omnid.errors import OmnidError
 from omnid.link.messages import DeltaCalibration
+from omnid.safety.stop import StopConfig
 from omnid.model.delta import DeltaGeometry, KinematicsError, gimbal_offset_from_home
 from omnid.model.dynamics import ArmMasses
 from omnid.model.mecanum import MecanumGeometry
@@ -49,7 +50,7 @@ def default_config_dir() -> str:
 
 
 SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
-               "recenter", "base_trajectory", "calibration")
+               "recenter", "base_trajectory", "calibration", "stop")
 """The top-level sections of a robot tree (config/omnid.yaml, a node's private parameters)."""
 
 
@@ -210,6 +211,7 @@ class RobotConfig:
     recenter: RecenterConfig = RecenterConfig()
     base_trajectory: BaseTrajectoryConfig = BaseTrajectoryConfig()
     calibration: Optional[DeltaCalibration] = None
+    stop: StopConfig = StopConfig()
 
     def delta_calibration(self) -> DeltaCalibration:
         """The arm's encoder zeros and spring constants: its calibration file's (the
@@ -352,13 +354,18 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
     recenter = dataclass_from_section(RecenterConfig, top.section("recenter", required=False))
     trajectory = dataclass_from_section(BaseTrajectoryConfig,
                                         top.section("base_trajectory", required=False))
+    stop = dataclass_from_section(StopConfig, top.section("stop", required=False))
+    for name in ("enable_timeout", "heartbeat_timeout", "hold_within"):
+        if not getattr(stop, name) > 0:
+            raise top.error("stop.%s" % name, "expected a positive number of seconds, got %r"
+                            % (getattr(stop, name),))
     calibration = None
     if "calibration" in top.data:
         calibration = _calibration(top.section("calibration"), sea, gimbal_bits)
     return RobotConfig(name=name, delta=delta, sea=sea, masses=masses, base=base,
                        gimbal_encoder_bits=gimbal_bits, safety=safety, home_height=home_height,
                        source=source, control=control, recenter=recenter,
-                       base_trajectory=trajectory, calibration=calibration)
+                       base_trajectory=trajectory, calibration=calibration, stop=stop)
 
 
 def load_robot_config(path: Optional[str] = None,

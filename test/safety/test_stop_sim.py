@@ -87,3 +87,54 @@ def test_a_propagated_stop_while_guided_brings_the_payload_to_rest_where_it_was(
     assert math.dist(p_end, p_stop) < 0.05                # within 5 cm of where it stopped
     assert min(p[2] for _, p, _ in trace) > z_stop - 0.01  # never dropped
     assert all(b.twist_cmd == [0.0, 0.0, 0.0] for b in sim.physics.robots)  # the bases stopped
+
+
+def _keep_sending(sim, what, robots, every=10):
+    """A dead-man held (or the team's heartbeat) at 10 Hz, from each robot's driver's view."""
+    count = [0]
+
+    def each(s):
+        count[0] += 1
+        if count[0] % every == 0:
+            for i in robots:
+                getattr(s.links[i].driver, what)(*((True,) if what == "enable" else ()))
+    return each
+
+
+def test_releasing_the_dead_man_holds_its_robot_and_nothing_drops():
+    sim = _setup(load_spec("pvc_float"), None, None)
+    sim.links[0].driver.stop = StopLatch(StopConfig(require_enable=True, enable_timeout=0.25))
+    sim.links[0].driver.enable(True)  # held from the start, at 10 Hz (after each control tick)
+    held = _keep_sending(sim, "enable", [0])
+    sim.taps.append(held)
+    assert _start_float(sim, Recorder(sim), 4.0) == ""
+    _run(sim, 1.0)
+    assert sim.links[0].controller.mode is Mode.FLOAT  # held: it floats
+    z0 = sim.physics.body.p[2]
+    sim.taps.remove(held)
+    sim.links[0].driver.enable(False)  # let go of the dead-man
+    _run(sim, 0.05)
+    c0 = sim.links[0].controller
+    assert c0.mode is Mode.HOLD and c0.reason == "stopped: the enabling input is released"
+    assert [l.controller.mode for l in sim.links[1:]] == [Mode.FLOAT, Mode.FLOAT]
+    _run(sim, 2.0)
+    assert abs(sim.physics.body.p[2] - z0) < 0.005
+
+
+def test_a_lost_team_heartbeat_holds_every_coupled_robot():
+    sim = _team(coupling=True)
+    for link in sim.links:
+        link.driver.heartbeat()
+    beating = _keep_sending(sim, "heartbeat", [0, 1, 2])
+    _run(sim, 1.0, beating)
+    assert all(l.controller.mode is Mode.FLOAT for l in sim.links)
+    z0 = sim.physics.body.p[2]
+    _run(sim, 0.7)  # the team layer falls silent
+    for l in sim.links:
+        assert l.controller.mode is Mode.HOLD
+        assert l.controller.reason.startswith("stopped: the team's heartbeat not heard for 0.5")
+    _run(sim, 2.0)
+    assert abs(sim.physics.body.p[2] - z0) < 0.005
+    r = sim.links[0].driver.resume()
+    sim.control_step()
+    assert r.result[0] is False and "heartbeat" in r.result[1]  # still silent: no resume

@@ -46,7 +46,8 @@ TERM_FIELDS = TERMS
 """DeltaCommandRecord's f_com terms: omnid.control.arm_controller.TERMS, in that order."""
 
 
-INPUT_KINDS = ("set_point", "trajectory", "estop", "team_stop", "resume")
+INPUT_KINDS = ("set_point", "trajectory", "estop", "team_stop", "resume", "enable",
+               "heartbeat")
 """ArmInputRecord kinds: the driver's inputs (omnid.driver.arm) applied before a tick."""
 
 

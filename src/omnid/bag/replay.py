@@ -389,6 +389,10 @@ def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, ho
                 driver.team_stop(data.get("reason", "team stop"))
             elif kind == "resume":
                 driver.resume()
+            elif kind == "enable":
+                driver.enable(data.get("held", False))
+            elif kind == "heartbeat":
+                driver.heartbeat()
         for mode in robot.requests.get(n, ()):
             driver.request(Mode(mode))
         for changes in robot.retunes.get(n, ()):

@@ -149,7 +149,7 @@ class ArmDriver:
         self._set_point = None  # type: Optional[Tuple[float, float, float]]
         self._trajectory = None  # type: Optional[dict]
         self.routine = None  # type: Optional[CalibrationRoutine]  # while calibrating
-        self.stop = StopLatch()  # omnid.safety.stop: a stop holds until an explicit resume
+        self.stop = StopLatch(cfg.stop)  # omnid.safety.stop: a stop holds until a resume
         self._resume_mode = None  # type: Optional[Mode]  # the mode a stop interrupted
 
     def request(self, mode: Mode) -> ModeRequest:
@@ -207,6 +207,15 @@ class ArmDriver:
         """Another robot's stop, or a team-wide e-stop (team coupling on): the arm holds."""
         return self._queue("team_stop", {"reason": str(reason)})
 
+    def enable(self, held: bool) -> ModeRequest:
+        """The enabling (dead-man) input, when the robot's stop requires one: released, or not
+        heard for its timeout, is a stop."""
+        return self._queue("enable", {"held": bool(held)})
+
+    def heartbeat(self) -> ModeRequest:
+        """The team's heartbeat (team coupling on): not heard for its timeout, the arm holds."""
+        return self._queue("heartbeat", {})
+
     def resume(self) -> ModeRequest:
         """The explicit resume after a stop: refused while a source still asserts one; accepted,
         the mode the stop interrupted is asked for again, its start-up checks and all."""
@@ -220,9 +229,9 @@ class ArmDriver:
 
     def _stop_input(self, kind: str, data: dict, t: Optional[float],
                     wrist: Optional[Sequence[float]]) -> Tuple[bool, str]:
-        """An e-stop, team stop or resume, at this tick's measurement time."""
+        """An e-stop, team stop, enabling input, heartbeat or resume, at this tick's measurement
+        time."""
         now = t if t is not None else 0.0
-        c = self.controller
         if kind == "resume":
             ok, why = self.stop.resume(now)
             if not ok:
@@ -234,18 +243,29 @@ class ArmDriver:
         was = self.stop.stopped
         if kind == "estop":
             self.stop.estop(now, bool(data.get("pressed", True)), str(data.get("who", "e-stop")))
+        elif kind == "enable":
+            self.stop.enable(now, bool(data.get("held", False)))
+            self.stop.update(now)
+        elif kind == "heartbeat":
+            self.stop.heartbeat(now)
         else:
             if not self.stop.config.team:
                 return False, "team coupling is off: each robot stops on its own inputs"
             self.stop.team_stop(now, str(data.get("reason", "team stop")))
+        self._on_stop(was)
+        return True, ""
+
+    def _on_stop(self, was: bool) -> None:
+        """A stop that just began: the arm holds where it is (the routine, if calibrating, brakes),
+        and the mode it interrupted is kept for the resume."""
         if self.stop.stopped and not was:
+            c = self.controller
             if self.routine is not None:  # calibrating: the routine brakes (the load stays up)
                 self.routine.abort("stopped: %s" % self.stop.reason)
             if c.mode not in (Mode.BRAKE, Mode.HOLD):
                 self._resume_mode = c.mode
                 c.request(Mode.HOLD)
                 c.reason = "stopped: %s" % self.stop.reason
-        return True, ""
 
     def calibration_prompt(self) -> str:
         routine = self.routine
@@ -479,6 +499,10 @@ class ArmDriver:
             before = self._wrist(state) if state is not None else None
             inputs, modes, retunes = self._apply_requests(None if m is None else m.t, before)
         requests = tuple(modes)
+        if m is not None and (self.stop.config.require_enable or self.stop.config.team):
+            was = self.stop.stopped  # the enabling input's and the heartbeat's timeouts
+            self.stop.update(m.t)
+            self._on_stop(was)
         routine = self.routine
         if routine is not None and not self._shutdown:
             return self._routine_tick(inp, telemetry, state, routine, requests, retunes, inputs)
@@ -531,7 +555,7 @@ def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,
                          grasp, arm_gains(cfg.safety.max_wrist_stiffness))
 
 
-_STOP_KINDS = ("estop", "team_stop", "resume")
+_STOP_KINDS = ("estop", "team_stop", "resume", "enable", "heartbeat")
 """The inputs of the stop (omnid.safety.stop), recorded on delta/input like set points."""
 
 MAX_INPUT_STEP = 0.02

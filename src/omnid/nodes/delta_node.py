@@ -27,7 +27,11 @@ the workspace sphere), ``~config`` (latched YAML), /diagnostics (1 Hz). Service 
 calibration routine in place of the controller (omnid.driver.robot_calibration), its ticks on
 ``delta/calibration`` (omnid/CalibrationStep); service ``stop`` (omnid/Stop: press, release,
 resume) and topic ``estop`` (std_msgs/Bool): the stop that holds (omnid.safety.stop: the arm
-held where it is with its load until an explicit resume).  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
+held where it is with its load until an explicit resume); ``enable`` (std_msgs/Bool), the
+dead-man input when ``stop/require_enable``; with ``stop/team`` (team coupling) ``/team/stop``
+(std_msgs/String "<robot>: <reason>", published on this robot's own stop, taken from the
+others'), ``/team/estop`` (std_msgs/Bool) and ``/team/heartbeat`` (std_msgs/Header, from
+team_monitor): a lost heartbeat holds the arm.  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
 the impedance mode's set point) and ``delta/trajectory`` (nav_msgs/Path, <robot>/delta_base: the
 motion mode's waypoints, each pose's stamp minus the path's the waypoint's time from when the
 next tick takes it; orientations ignored); each is checked against the workspace sphere, taken
@@ -49,7 +53,7 @@ import yaml
 from geometry_msgs.msg import Point, PointStamped, TransformStamped, WrenchStamped
 from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
@@ -159,6 +163,17 @@ class DeltaNode:
         rospy.Service("calibrate", Calibrate, self._calibrate)
         rospy.Service("stop", Stop, self._stop)
         rospy.Subscriber("estop", Bool, self._estop, queue_size=10)
+        rospy.Subscriber("enable", Bool, lambda m: self.driver.enable(bool(m.data)),
+                         queue_size=10)
+        self._stopped_seen = False
+        self.pub_team_stop = None
+        if self.cfg.stop.team:  # team coupling: the team layer's stop, e-stop and heartbeat
+            self.pub_team_stop = rospy.Publisher("/team/stop", String, queue_size=10)
+            rospy.Subscriber("/team/stop", String, self._team_stop, queue_size=10)
+            rospy.Subscriber("/team/estop", Bool, lambda m: m.data and self.driver.team_stop(
+                "team e-stop pressed"), queue_size=10)
+            rospy.Subscriber("/team/heartbeat", Header, lambda m: self.driver.heartbeat(),
+                             queue_size=10)
         rospy.Subscriber("delta/set_point", PointStamped, self._set_point, queue_size=10)
         rospy.Subscriber("delta/trajectory", Path, self._trajectory, queue_size=2)
         self.gains = gains_server(DeltaGainsConfig, ARM_GAINS, self.controller.gains,
@@ -196,6 +211,11 @@ class DeltaNode:
                       "accepted" if accepted else "refused: ", reason)
         return StopResponse(accepted, reason, self.driver.stop.stopped)
 
+    def _team_stop(self, msg: String) -> None:
+        who, _, reason = msg.data.partition(": ")
+        if who != self.robot:  # another robot's stop, propagated
+            self.driver.team_stop("%s stopped: %s" % (who, reason))
+
     def _estop(self, msg: Bool) -> None:
         self.driver.estop(bool(msg.data), "estop topic")
 
@@ -227,6 +247,12 @@ class DeltaNode:
 
     def _publish(self, r: ArmTick, report) -> None:
         stamp = rospy.Time.now()
+        stopped = self.driver.stop.stopped
+        if stopped and not self._stopped_seen and self.pub_team_stop is not None:
+            reason = self.driver.stop.reason
+            if not reason.startswith("omnid") or " stopped: " not in reason:  # our own stop
+                self.pub_team_stop.publish(String("%s: %s" % (self.robot, reason)))
+        self._stopped_seen = stopped
         if r.calibration is not None:
             c = r.calibration
             step = CalibrationStep(tick=c.tick, stage=c.stage, load_kg=c.load_kg, state=c.state,

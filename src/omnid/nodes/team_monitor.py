@@ -20,6 +20,7 @@ import tf2_ros
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
 from omnid.config import ConfigError, default_config_dir, load_payload
 from omnid.msg import TeamState
@@ -55,6 +56,8 @@ class TeamMonitorNode:
         self.broadcaster = tf2_ros.TransformBroadcaster()
         self.pub_pose = rospy.Publisher("/team/payload_pose", PoseStamped, queue_size=10)
         self.pub_state = rospy.Publisher("/team/state", TeamState, queue_size=10)
+        # the team layer's heartbeat: robots with team coupling hold when it falls silent
+        self.pub_heartbeat = rospy.Publisher("/team/heartbeat", Header, queue_size=10)
         self.pub_diag = diagnostics_publisher()
 
     def _joints(self, msg: JointState, i: int) -> None:
@@ -73,6 +76,8 @@ class TeamMonitorNode:
         return [v.x, v.y, v.z]
 
     def _tick(self, _event) -> None:
+        beat = Header(stamp=rospy.Time.now(), frame_id="world")
+        self.pub_heartbeat.publish(beat)  # first: the robots' coupling watches only this
         wrists = [self._wrist(r) for r in self.robots]
         with self.lock:
             thetas = list(self.thetas)
