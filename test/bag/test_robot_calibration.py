@@ -251,3 +251,16 @@ def test_the_stiffness_plot_draws_the_fit_of_the_bag(routine, tmp_path):
     with open(fig["path"], "rb") as f:
         assert f.read(8) == b"\x89PNG\r\n\x1a\n"
     assert fig["stiffness"] == r["stiffness"] and fig["points"] == 7
+
+
+def test_a_resampled_window_counts_only_its_last_still_run():
+    from types import SimpleNamespace
+
+    from omnid.bag.robot_calibration import _windows
+    states = (["wait"] * 2 + ["settle"] * 2 + ["sample"] * 3 + ["settle"] + ["sample"] * 4)
+    records = {t: SimpleNamespace(stage="load", load_kg=1.5, state=st, reason="")
+               for t, st in enumerate(states, start=10)}
+    records[22] = SimpleNamespace(stage="load", load_kg=2.5, state="wait", reason="")
+    records[23] = SimpleNamespace(stage="load", load_kg=2.5, state="sample", reason="")
+    windows = _windows(SimpleNamespace(calibration=records))
+    assert windows == [("load", 1.5, [18, 19, 20, 21]), ("load", 2.5, [23])]

@@ -8,6 +8,7 @@ def test_an_estop_stops_until_released_and_resumed():
     assert s.update(0.0) == (False, "")
     s.estop(1.0, True)
     assert s.update(1.01) == (True, "e-stop pressed") and s.since == 1.0
+    assert s.source == "estop"
     assert s.resume(1.5) == (False, "cannot resume: e-stop pressed")
     s.estop(2.0, False)
     assert s.update(2.1)[0] is True  # releasing the button restarts nothing
@@ -43,9 +44,11 @@ def test_team_stops_and_a_lost_heartbeat_only_with_coupling_on():
     on.heartbeat(0.0)
     assert on.update(0.4)[0] is False
     assert on.update(0.6) == (True, "the team's heartbeat not heard for 0.60 s")
+    assert on.source == "heartbeat"
     assert on.resume(0.7)[0] is False  # still not heard
     on.heartbeat(0.8)
     assert on.resume(0.8) == (True, "")
     on.team_stop(1.0, "omnid2 stopped: e-stop pressed")
     assert on.update(1.0) == (True, "omnid2 stopped: e-stop pressed")
+    assert on.source == "team"  # a propagated stop: the node does not propagate it again
     assert on.resume(1.1) == (True, "")  # an explicit resume after the team's stop

@@ -45,40 +45,25 @@ from omnid.bag.calibrate import G, CalibrationError
 
 
 def _windows(robot: Any) -> List[Tuple[str, float, List[int]]]:
-    """(stage, load, ticks) of every sampled window, in order: consecutive sample ticks of one
-    stage and mass; a stage and mass sampled more than once (the routine re-sampled a window
-    that was not still) keeps its last run."""
-    runs = []  # type: List[Tuple[str, float, List[int]]]
+    """(stage, load, ticks) of every sampled window, in order.  The routine's ticks fall into
+    blocks of one stage and mass; in each, the last run of consecutive sample ticks is the
+    window (the routine re-samples a window that was not still, after a settle tick)."""
+    blocks = []  # type: List[Tuple[str, float, List[int]]]  # the last run so far of each block
     prev = None
     for tick in sorted(robot.calibration):
         m = robot.calibration[tick]
         if m.state == "aborted":
             raise CalibrationError("the routine aborted at tick %d: %s" % (tick, m.reason))
-        if m.state != "sample":
-            prev = None
-            continue
-        key = (m.stage, round(float(m.load_kg), 6))
-        if prev is not None and prev == key and runs and runs[-1][2][-1] == tick - 1:
-            runs[-1][2].append(tick)
-        else:
-            runs.append((m.stage, float(m.load_kg), [tick]))
-        prev = key
-    # the last run of each consecutive (stage, load) group
-    out = []  # type: List[Tuple[str, float, List[int]]]
-    for stage, load, ticks in runs:
-        if out and out[-1][0] == stage and out[-1][1] == load and out[-1][2][-1] < ticks[0] \
-                and _contiguous_settle(robot, out[-1][2][-1], ticks[0]):
-            out[-1] = (stage, load, ticks)
-        else:
-            out.append((stage, load, ticks))
-    return out
-
-
-def _contiguous_settle(robot: Any, a: int, b: int) -> bool:
-    """Only settle ticks of the same stage between sample runs a and b (a re-sample)."""
-    s = robot.calibration[a].stage
-    return all(robot.calibration[t].state == "settle" and robot.calibration[t].stage == s
-               for t in range(a + 1, b) if t in robot.calibration)
+        key = (m.stage, float(m.load_kg))
+        if not blocks or key != (blocks[-1][0], blocks[-1][1]):
+            blocks.append((m.stage, float(m.load_kg), []))
+        if m.state == "sample":
+            run = blocks[-1][2]
+            if run and prev != tick - 1:
+                run.clear()  # a new run within the block: keep the last one only
+            run.append(tick)
+            prev = tick
+    return [b for b in blocks if b[2]]
 
 
 def _means(robot: Any, ticks: Sequence[int], bits: int, gbits: int) -> Dict[str, Any]:

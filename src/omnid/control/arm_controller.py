@@ -176,10 +176,12 @@ class ArmController:
 
     # -- requests -------------------------------------------------------------------------------
     def request(self, mode: Mode, trajectory: Optional[CartesianTrajectory] = None,
-                set_point: Optional[Sequence[float]] = None) -> Tuple[bool, str]:
-        """Ask for a mode; refused (with the reason, the current mode kept) when unsafe."""
+                set_point: Optional[Sequence[float]] = None,
+                why: str = "requested") -> Tuple[bool, str]:
+        """Ask for a mode; refused (with the reason, the current mode kept) when unsafe.  ``why``:
+        the reason brake and hold report (a stop says which)."""
         if mode in (Mode.BRAKE, Mode.HOLD):
-            self._enter(mode, "requested")
+            self._enter(mode, why)
             return True, ""
         snap = self._snapshot
         if snap is None:

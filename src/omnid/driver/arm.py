@@ -264,8 +264,7 @@ class ArmDriver:
                 self.routine.abort("stopped: %s" % self.stop.reason)
             if c.mode not in (Mode.BRAKE, Mode.HOLD):
                 self._resume_mode = c.mode
-                c.request(Mode.HOLD)
-                c.reason = "stopped: %s" % self.stop.reason
+                c.request(Mode.HOLD, why="stopped: %s" % self.stop.reason)
 
     def calibration_prompt(self) -> str:
         routine = self.routine

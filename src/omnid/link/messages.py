@@ -245,6 +245,17 @@ class DeltaCalibration:
         except (TypeError, ValueError, AttributeError):
             nominal = False  # unusual zeros: to_state's general path will say what is wrong
         object.__setattr__(self, "_nominal", nominal)
+        # the conversion to the firmware's set-points, per joint (k_fw / k_j, k_fw zero_j):
+        # computed once, not on every tick's command
+        conversion = None
+        if not nominal:
+            try:
+                k_fw = self.spring.stiffness
+                conversion = tuple((k_fw / k, k_fw * z) for k, z in zip(
+                    self.stiffnesses(), self.spring_zero_radians()))
+            except (TypeError, ValueError, AttributeError, OmnidError):
+                conversion = None  # bad zeros: to_state refuses them with the reason
+        object.__setattr__(self, "_conversion", conversion)
 
     def stiffnesses(self) -> Tuple[float, float, float]:
         """k of each joint (Nm/rad)."""
@@ -268,19 +279,20 @@ class DeltaCalibration:
     def firmware_torques(self, torques: Sequence[float]) -> Tuple[float, float, float]:
         """The firmware set-points (Nm in its units) that give ``torques`` (Nm) in the springs:
         the deflection tau / k_j + zero_j, times the firmware's k."""
-        if self.nominal:
+        conversion = self._conversion  # type: ignore[attr-defined]
+        if conversion is None:
             return tuple(float(t) for t in torques)  # type: ignore[return-value]
-        k_fw = self.spring.stiffness
-        return tuple(k_fw * (float(t) / k + z) for t, k, z in zip(  # type: ignore[return-value]
-            torques, self.stiffnesses(), self.spring_zero_radians()))
+        (a0, b0), (a1, b1), (a2, b2) = conversion
+        t0, t1, t2 = torques
+        return (a0 * float(t0) + b0, a1 * float(t1) + b1, a2 * float(t2) + b2)
 
     def true_torques(self, firmware_torques: Sequence[float]) -> Tuple[float, float, float]:
         """firmware_torques' inverse: the spring torques (Nm) the firmware's set-points give."""
-        if self.nominal:
+        conversion = self._conversion  # type: ignore[attr-defined]
+        if conversion is None:
             return tuple(float(t) for t in firmware_torques)  # type: ignore[return-value]
-        k_fw = self.spring.stiffness
-        return tuple(k * (float(t) / k_fw - z) for t, k, z in zip(  # type: ignore[return-value]
-            firmware_torques, self.stiffnesses(), self.spring_zero_radians()))
+        return tuple((float(t) - b) / a for t, (a, b) in zip(  # type: ignore[return-value]
+            firmware_torques, conversion))
 
 
 @dataclass(frozen=True)

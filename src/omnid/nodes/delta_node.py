@@ -249,9 +249,9 @@ class DeltaNode:
         stamp = rospy.Time.now()
         stopped = self.driver.stop.stopped
         if stopped and not self._stopped_seen and self.pub_team_stop is not None:
-            reason = self.driver.stop.reason
-            if not reason.startswith("omnid") or " stopped: " not in reason:  # our own stop
-                self.pub_team_stop.publish(String("%s: %s" % (self.robot, reason)))
+            if self.driver.stop.source != "team":  # our own stop, not one propagated to us
+                self.pub_team_stop.publish(String("%s: %s" % (self.robot,
+                                                           self.driver.stop.reason)))
         self._stopped_seen = stopped
         if r.calibration is not None:
             c = r.calibration

@@ -48,6 +48,7 @@ class StopLatch:
         self.stopped = False
         self.reason = ""
         self.since = None  # type: Optional[float]
+        self.source = ""  # which of SOURCES tripped the stop in force ('' when none)
         self._enable_t = None  # type: Optional[float]
         self._enabled = False
         self._heartbeat_t = None  # type: Optional[float]
@@ -75,13 +76,14 @@ class StopLatch:
     def _set(self, source: str, on: bool, reason: str, t: float) -> None:
         if on:
             self._asserted[source] = reason
-            self._trip(t, reason)
+            self._trip(t, reason, source)
         else:
             self._asserted.pop(source, None)
 
-    def _trip(self, t: float, reason: str) -> None:
+    def _trip(self, t: float, reason: str, source: str) -> None:
         if not self.stopped:
             self.stopped, self.reason, self.since = True, reason, t
+            self.source = source
             self.history.append((t, reason))
 
     # -- the tick -------------------------------------------------------------------------------
@@ -96,12 +98,12 @@ class StopLatch:
             else:
                 self._asserted.pop("enable", None)
             if "enable" in self._asserted:
-                self._trip(t, self._asserted["enable"])
+                self._trip(t, self._asserted["enable"], "enable")
         if c.team and self._heartbeat_t is not None:
             if t - self._heartbeat_t > c.heartbeat_timeout:
                 self._asserted["heartbeat"] = ("the team's heartbeat not heard for %.2f s"
                                                % (t - self._heartbeat_t))
-                self._trip(t, self._asserted["heartbeat"])
+                self._trip(t, self._asserted["heartbeat"], "heartbeat")
             else:
                 self._asserted.pop("heartbeat", None)
         return self.stopped, self.reason
@@ -115,7 +117,7 @@ class StopLatch:
             return False, "cannot resume: %s" % "; ".join(still)
         self._asserted.pop("fault", None)
         self._asserted.pop("team", None)
-        self.stopped, self.reason, self.since = False, "", None
+        self.stopped, self.reason, self.since, self.source = False, "", None, ""
         return True, ""
 
     def held_in_time(self, t_hold: float) -> bool:
@@ -128,12 +130,14 @@ class StopLatch:
 
     def snapshot(self) -> dict:
         return {"stopped": self.stopped, "reason": self.reason, "since": self.since,
+                "source": self.source,
                 "asserted": dict(self._asserted), "enable_t": self._enable_t,
                 "enabled": self._enabled, "heartbeat_t": self._heartbeat_t}
 
     def restore(self, state: dict) -> None:
         self.stopped, self.reason = bool(state["stopped"]), str(state["reason"])
         self.since = None if state["since"] is None else float(state["since"])
+        self.source = str(state.get("source", ""))
         self._asserted = {str(k): str(v) for k, v in state["asserted"].items()}
         self._enable_t = state.get("enable_t")
         self._enabled = bool(state.get("enabled", False))

@@ -357,6 +357,14 @@ class TeamPhysics:
             if r.anchor is None:
                 r.anchor = list(x)
 
+    def add_mass(self, kg: float) -> None:
+        """``kg`` more at body 0's load point (a tool left on the payload, a mass hung at a bare
+        wrist; negative takes it off): the weight gravity pulls and the body's inertial mass."""
+        m0, com0 = self.loads[0]
+        self.loads[0] = (m0 + kg, com0)
+        self.payload_mass += kg
+        self.body.mass += kg
+
     def gimbal_angles(self, i: int) -> Vec:
         """alpha (x, y, z) rad of robot i: R_delta_wrist = Rz(-yaw) R_payload R(grasp_rpy)."""
         r = self.robots[i]

@@ -36,14 +36,6 @@ from omnid.sim.team import TICKS_PER_CONTROL, ArmPlant
 ROBOT = "omnid1"
 
 
-def _mass(physics, delta: float) -> None:
-    """Hang ``delta`` kg more at the gimbal centre (the body's mass and its weight)."""
-    m0, com0 = physics.loads[0]
-    physics.loads[0] = (m0 + delta, com0)
-    physics.payload_mass += delta
-    physics.body.mass += delta
-
-
 def run(spec: dict, bag: Optional[str] = None) -> Dict[str, object]:
     from omnid.sim.batch import build_team
     cfg = load_robot_config()
@@ -118,10 +110,10 @@ def run(spec: dict, bag: Optional[str] = None) -> Dict[str, object]:
                     # the mass changed gently, over ramp ticks (lowered onto the hanger)
                     step_kg = (load - start) / ramp if ramp > 0 else load - hung
                     if abs(load - hung) <= abs(step_kg) + 1e-12:
-                        _mass(physics, load - hung)
+                        physics.add_mass(load - hung)
                         hung = load
                     else:
-                        _mass(physics, step_kg)
+                        physics.add_mass(step_kg)
                         hung += step_kg
                 elif waited >= delay:
                     start = hung

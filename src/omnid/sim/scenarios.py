@@ -573,12 +573,8 @@ def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[in
     reached, and the plant's true mass and COM (the file's plus com_error) to compare with."""
     sim = _setup(spec, payload, robots)
     extra = float(spec.get("extra_mass_kg", 0.0))  # the payload heavier than its file says
-    if extra:  # at its COM (a tool left on it): the weight gravity pulls and the body's mass
-        ph = sim.physics
-        m0, com0 = ph.loads[0]
-        ph.loads[0] = (m0 + extra, com0)
-        ph.payload_mass += extra
-        ph.body.mass += extra
+    if extra:  # at its COM (a tool left on it)
+        sim.physics.add_mass(extra)
     rec = Recorder(sim)
     reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
     hand = spec.get("hand", {})
