@@ -92,6 +92,21 @@ control:
     kp: [400.0, 400.0, 400.0]          # 1/s^2
     kd: [40.0, 40.0, 40.0]             # 1/s
     max_force: 60.0                    # N
+  speed:                     # monitored speed, the constraint stack (src/omnid/safety/constraints.py)
+    enabled: true            # float and approximate float damp the payload near the limit
+    max_speed: 0.25          # m/s, the payload's (ISO 10218-1's reduced speed for hand guiding)
+    onset: 0.6               # fraction of max_speed where the damping starts
+    max_energy: 0.0          # J, kinetic energy bound (0: 1/2 m max_speed^2 of the payload)
+    stop_margin: 0.2         # fraction over max_speed that is a stop once it lasts stop_after
+    stop_after: 0.1          # s over that bound, not coming down: a stop (held)
+    damping_share: 1.0       # fraction of the arm's force headroom the damping may spend
+  oscillation:               # the oscillation observer (src/omnid/safety/guards.py)
+    enabled: true            # a sustained swing of the wrist is a stop (held)
+    min_amplitude: 0.01      # m/s at each half-period's peak
+    f_min: 0.5               # Hz
+    f_max: 50.0              # Hz
+    periods: 3               # full periods in a row
+    regularity: 0.3          # each half-period within this fraction of the run's median
 
 recenter:
   # The mobile base's recentering PD law on the wrist offset (x, y, alpha_z).
@@ -106,6 +121,7 @@ recenter:
   omega_max: 1.0             # rad/s
   a_max: 1.0                 # m/s^2
   alpha_max: 2.0             # rad/s^2
+  feedforward: 0.0           # fraction of the wrist's ground velocity added (lag (1-ff) v/kp_xy)
 
 base_trajectory:
   # The mobile base's trajectory tracking on odometry: feed-forward plus feedback.

@@ -158,3 +158,30 @@ def test_control_sections_load_and_are_validated(robot):
     bad["control"]["gain"] = 1.0
     with pytest.raises(ConfigError, match=r"control.gain: unknown key"):
         robot_config_from_dict(bad, source="t.yaml")
+
+
+def test_the_guards_sections_load_and_are_validated(robot):
+    cfg = robot_config_from_dict(robot)
+    assert cfg.control.speed.max_speed == 0.25 and cfg.control.speed.enabled
+    assert cfg.control.speed.stop_after == 0.1 and cfg.control.oscillation.periods == 3
+    assert cfg.recenter.feedforward == 0.0
+    for path, value, message in (
+            (("control", "speed", "onset"), 1.5, r"control.speed: onset: expected a fraction"),
+            (("control", "speed", "enabled"), 1, r"control.speed.enabled: expected true or false"),
+            (("control", "oscillation", "periods"), 2.5, r"control.oscillation.periods: expected "
+                                                         r"an integer"),
+            (("recenter", "feedforward"), 1.0, r"recenter: RecenterConfig.feedforward: expected "
+                                               r"a fraction in \[0, 1\)"),
+            (("recenter", "v_max"), 0.2, r"recenter.v_max: expected more than the payload's "
+                                         r"speed limit control.speed.max_speed \(0.25 m/s\)")):
+        bad = copy.deepcopy(robot)
+        section = bad
+        for key in path[:-1]:
+            section = section[key]
+        section[path[-1]] = value
+        with pytest.raises(ConfigError, match=message):
+            robot_config_from_dict(bad, source="t.yaml")
+    off = copy.deepcopy(robot)  # the speed limit off: the bases' own limit is theirs to choose
+    off["control"]["speed"]["enabled"] = False
+    off["recenter"]["v_max"] = 0.2
+    assert robot_config_from_dict(off).control.speed.enabled is False

@@ -24,6 +24,8 @@ move:                     # the hand's defaults; each segment may override them
 recenter:
   kp_xy: 8.0              # 1/s: the bases keep the wrists within ~4 cm at a 0.23 m/s walk
   kd_xy: 0.2              # s
+  feedforward: 0.9        # the wrist's ground velocity: the bases keep up (lag 0.1 v / kp_xy)
+  a_max: 3.0              # m/s^2: a 30 N push accelerates the payload at up to 1.9 m/s^2
 claims:
   drift_m: 0.005
   tilt_deg: 0.5

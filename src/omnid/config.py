@@ -352,6 +352,10 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
                         "limit sea.torque_limit (%r Nm), got %r" % (sea.torque_limit,
                                                                     control.limits.torque_limit))
     recenter = dataclass_from_section(RecenterConfig, top.section("recenter", required=False))
+    if control.speed.enabled and not recenter.v_max > control.speed.max_speed:
+        raise top.error("recenter.v_max", "expected more than the payload's speed limit "
+                        "control.speed.max_speed (%r m/s), so the bases keep up with it; got %r"
+                        % (control.speed.max_speed, recenter.v_max))
     trajectory = dataclass_from_section(BaseTrajectoryConfig,
                                         top.section("base_trajectory", required=False))
     stop = dataclass_from_section(StopConfig, top.section("stop", required=False))

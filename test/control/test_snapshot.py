@@ -60,9 +60,9 @@ class LoggedRecenterer(Recenterer):
         self.log.append(("reset", (command,), None))
         super().reset(command)
 
-    def step(self, *args):
-        out = super().step(*args)
-        self.log.append(("step", args, out))
+    def step(self, *args, **kwargs):
+        out = super().step(*args, **kwargs)
+        self.log.append(("step", (args, kwargs), out))
         return out
 
 
@@ -75,6 +75,7 @@ class Session:
         n = len(sim.links)
         self.measurements = [[] for _ in range(n)]  # per robot, per tick: the ArmMeasurement
         self.commands = [[] for _ in range(n)]
+        self.twists = [[] for _ in range(n)]  # the base twist each step used (an input)
         self.recenter_calls = [[] for _ in range(n)]  # per robot, per tick: its calls
         self.snapshots = {}  # tick -> per robot (arm state, recenter state, controller mode)
         self.requests = {}  # tick -> the mode requested just before it
@@ -103,6 +104,7 @@ class Session:
                 s.firmware_time, s.proximal_angles, s.actuator_angles, s.gimbal_angles,
                 s.spring_torques, True, bool(int(s.status) & BRAKES_ENGAGED)))
             self.commands[i].append(link.last_command)
+            self.twists[i].append(link.controller._base_twist)
             self.recenter_calls[i].append(list(logs[i]))
             logs[i][:] = []
         if tick + 1 in SNAPSHOT_TICKS:
@@ -121,6 +123,7 @@ class Session:
         for n in range(start, TICKS):
             if n in self.requests:
                 ctl.request(self.requests[n])
+            ctl.set_base_twist(self.twists[i][n])
             out.append(ctl.step(self.measurements[i][n]))
         return out
 
@@ -200,7 +203,7 @@ def test_a_restored_recenterer_gives_the_same_twists_exactly(session, start):
                 if kind == "reset":
                     fresh.reset(*args)
                 else:
-                    assert fresh.step(*args) == out
+                    assert fresh.step(*args[0], **args[1]) == out
                     steps += 1
         assert steps >= (200 if start < APPROX_AFTER else 80)
         assert fresh.snapshot() == session.sim.links[i].recenter.snapshot()
@@ -353,7 +356,8 @@ BAD_ARM = [
     ("not a dict", lambda s: None, "expected a dict"),
     ("missing mode", _delete(["mode"]), "'mode'"),
     ("missing xdot", _delete(["xdot"]), "'xdot'"),
-    ("unknown key", _set(["speed"], 1.0), "'speed'"),
+    ("unknown key", _set(["velocity_limit"], 1.0), "'velocity_limit'"),
+    ("speed not a dict", _set(["speed"], 1.0), "'speed'"),
     ("a mode that does not exist", _set(["mode"], "flying"), "'mode'"),
     ("mode as an enum name", _set(["mode"], "FLOAT"), "'mode'"),
     ("another controller's", _set(["controller"], "recenter"), "'controller'"),

@@ -260,6 +260,19 @@ class TeamSimTest(unittest.TestCase):
         for r in ("omnid1", "omnid2"):  # coupling off: the others float on
             self.assertEqual(self.w.last(r).mode, "float")
             self.assertFalse(self.w.last(r).stopped)
+        # /diagnostics: omnid3's safety status a warning with the stop's source and reason, the
+        # others' every guard watching (1 Hz)
+        self.w.wait("omnid3's safety status reports the e-stop",
+                    lambda: self.w.diag.get("omnid3/safety") is not None
+                    and self.w.diag["omnid3/safety"].message
+                    == "stopped (estop): estop topic pressed", 5.0)
+        self.assertEqual(self.w.diag["omnid3/safety"].level, DiagnosticStatus.WARN)
+        values = {kv.key: kv.value for kv in self.w.diag["omnid3/safety"].values}
+        self.assertEqual((values["stop_source"], values["asserted"]),
+                         ("estop", "estop: estop topic pressed"))
+        other = self.w.diag.get("omnid1/safety")
+        self.assertIsNotNone(other)
+        self.assertEqual(other.level, DiagnosticStatus.OK)
         stop = rospy.ServiceProxy("/omnid3/stop", Stop)
         stop.wait_for_service(10.0)
         r = stop("resume")
@@ -366,7 +379,9 @@ class TeamSimTest(unittest.TestCase):
 
     def test_9_set_points_and_trajectories_come_on_topics_and_a_loaded_arm_refuses_them(self):
         inputs = []
-        sub = rospy.Subscriber("/omnid1/delta/input", ArmInputRecord, inputs.append)
+        # (delta/input also carries every tick's base_twist: the odometry the speed limit used)
+        sub = rospy.Subscriber("/omnid1/delta/input", ArmInputRecord,
+                               lambda m: m.kind != "base_twist" and inputs.append(m))
         pub_point = rospy.Publisher("/omnid1/delta/set_point", PointStamped, queue_size=10,
                                     latch=True)
         pub_path = rospy.Publisher("/omnid1/delta/trajectory", Path, queue_size=2, latch=True)

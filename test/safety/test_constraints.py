@@ -8,10 +8,19 @@ from omnid.safety.constraints import ConstraintError, ConstraintStack, SpeedLimi
 
 MASS = 15.6  # kg, the PVC assembly's file
 HEADROOM = 23.0  # N an arm has left after carrying a third of it (74 N capacity less 51 N)
+FULL = SpeedLimits(damping_share=1.0)  # the damping may spend the whole headroom
+
+
+def test_a_smaller_share_keeps_part_of_the_headroom_for_the_support():
+    s = ConstraintStack(MASS, SpeedLimits(damping_share=0.5))
+    at = s.step(0.0, (0.25, 0.0, 0.0), HEADROOM)
+    assert at.damping * 0.25 == pytest.approx(0.5 * HEADROOM)
+    assert s.steady_speed(0.6 * HEADROOM + 0.1, HEADROOM) == math.inf  # 1.2 x half of it
+    assert SpeedLimits().damping_share == 1.0  # by default all of it
 
 
 def test_below_the_onset_nothing_scales_and_no_damping_is_added():
-    s = ConstraintStack(MASS)
+    s = ConstraintStack(MASS, FULL)
     v = s.step(0.0, (0.1, 0.1, 0.0), HEADROOM)  # 0.141 m/s < 0.6 x 0.25
     assert v.scaling == 1.0 and v.damping == 0.0 and v.active() == [] and v.stop == ""
     assert [c.name for c in v.constraints] == ["velocity", "kinetic_energy"]
@@ -19,7 +28,7 @@ def test_below_the_onset_nothing_scales_and_no_damping_is_added():
 
 
 def test_the_velocity_constraint_binds_for_the_payloads_own_energy_bound():
-    s = ConstraintStack(MASS)
+    s = ConstraintStack(MASS, FULL)
     assert s.max_energy == pytest.approx(0.5 * MASS * 0.25 ** 2)  # 0.4875 J
     v = s.step(0.0, (0.2, 0.0, 0.0), HEADROOM)
     vel, energy = v.constraints
@@ -30,14 +39,14 @@ def test_the_velocity_constraint_binds_for_the_payloads_own_energy_bound():
 
 
 def test_a_lower_energy_bound_binds_first_and_is_reported_with_its_value():
-    s = ConstraintStack(MASS, SpeedLimits(max_energy=0.2))
+    s = ConstraintStack(MASS, SpeedLimits(max_energy=0.2, damping_share=1.0))
     v = s.step(0.0, (0.0, 0.15, 0.0), HEADROOM)  # E = 0.1755 J, within 0.36 x 0.2 .. 0.2
     assert v.scaling == v.constraints[1].scaling == pytest.approx((0.2 - 0.1755) / (0.2 * 0.64))
     assert [c.name for c in v.active()] == ["kinetic_energy"]
 
 
 def test_damping_rises_with_speed_and_at_the_limit_spends_exactly_the_headroom():
-    s = ConstraintStack(MASS)
+    s = ConstraintStack(MASS, FULL)
     speeds = [0.10 + 0.01 * i for i in range(20)]
     b = [s.step(0.0, (v, 0.0, 0.0), HEADROOM).damping for v in speeds]
     assert all(b2 >= b1 for b1, b2 in zip(b, b[1:])) and b[-1] > b[0]
@@ -47,7 +56,7 @@ def test_damping_rises_with_speed_and_at_the_limit_spends_exactly_the_headroom()
 
 
 def test_steady_speed_of_a_push_solves_force_equals_damping_times_speed():
-    s = ConstraintStack(MASS)
+    s = ConstraintStack(MASS, FULL)
     # per arm, a third of the push: F = (v - 0.15) / 0.1 x (23 / 0.25) x v
     for push, want in ((5.0, 0.1801), (10.0, 0.2034)):
         a, b = 920.0, -138.0
@@ -58,18 +67,33 @@ def test_steady_speed_of_a_push_solves_force_equals_damping_times_speed():
     assert s.steady_speed(1.2 * HEADROOM + 0.1, HEADROOM) == math.inf
 
 
-def test_an_excess_that_lasts_is_a_stop_a_brief_one_is_not():
-    s = ConstraintStack(MASS)
+def test_an_excess_that_lasts_without_coming_down_is_a_stop_a_brief_one_is_not():
+    s = ConstraintStack(MASS, FULL)  # the bound: 0.25 x 1.2 = 0.30 m/s, for 0.1 s
+    assert s.limits.stop_after == 0.1
     assert s.step(0.0, (0.31, 0.0, 0.0), HEADROOM).stop == ""
+    assert s.step(0.05, (0.31, 0.0, 0.0), HEADROOM).stop == ""
+    assert s.step(0.08, (0.2, 0.0, 0.0), HEADROOM).stop == ""   # back under: the clock restarts
     assert s.step(0.1, (0.31, 0.0, 0.0), HEADROOM).stop == ""
-    assert s.step(0.15, (0.2, 0.0, 0.0), HEADROOM).stop == ""   # back under: the clock restarts
-    assert s.step(0.2, (0.31, 0.0, 0.0), HEADROOM).stop == ""
-    stop = s.step(0.4, (0.31, 0.0, 0.0), HEADROOM).stop
-    assert stop.startswith("payload speed 0.31 m/s beyond 0.30 m/s (the 0.25 m/s limit + 20 %)")
+    assert s.step(0.19, (0.33, 0.0, 0.0), HEADROOM).stop == ""
+    stop = s.step(0.2, (0.33, 0.0, 0.0), HEADROOM).stop
+    assert stop.startswith("payload speed 0.33 m/s beyond 0.30 m/s (the 0.25 m/s limit + 20 %) "
+                           "for 0.10 s")
+
+
+def test_an_excess_coming_down_is_the_damping_holding_it_off_not_a_stop():
+    s = ConstraintStack(MASS, FULL)
+    # over the bound for 0.3 s, but from its 0.34 m/s peak falling: each 1 cm/s fall restarts it
+    speeds = [0.32, 0.34, 0.329, 0.323, 0.318, 0.312, 0.307, 0.301]
+    for k, v in enumerate(speeds):
+        assert s.step(0.05 * k, (v, 0.0, 0.0), HEADROOM).stop == "", k
+    # a plateau does not come down: a stop 0.1 s on
+    s = ConstraintStack(MASS, FULL)
+    assert [s.step(0.05 * k, (0.32, 0.0, 0.0), HEADROOM).stop != "" for k in range(4)] == \
+        [False, False, True, True]
 
 
 @pytest.mark.parametrize("kw", [{"max_speed": 0.0}, {"onset": 1.0}, {"max_energy": -1.0},
-                                {"stop_margin": -0.1}])
+                                {"damping_share": 0.0}, {"stop_margin": -0.1}])
 def test_bad_limits_are_refused(kw):
     with pytest.raises(ConstraintError):
         SpeedLimits(**kw)

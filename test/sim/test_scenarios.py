@@ -23,10 +23,16 @@ def test_pvc_float(pvc):
     assert m["moved_xy_m"] == pytest.approx(0.5, abs=0.02)
     assert m["lifted_m"] == pytest.approx(0.1, abs=0.01)
     assert m["turned_deg"] == pytest.approx(20.0, abs=1.0)
-    # minimum jerk over 4 s peaks at 1.875 * 0.5 / 4 = 0.234 m/s
-    assert 0.22 < m["payload_speed_peak_m_s"] < 0.25
+    # minimum jerk over 4 s peaks at 1.875 * 0.5 / 4 = 0.234 m/s; the constraint stack's
+    # damping from 0.6 v_max = 0.15 m/s holds the hand back to 0.19 m/s
+    assert 0.17 < m["payload_speed_peak_m_s"] < 0.22
+    # every guard on: no stop, no warning, the stack active (scaling below 1, damping added)
+    assert m["stops"] == [] and m["warning_ticks"] == 0, m["first_warning"]
+    assert m["speed_scaling_min"] < 0.5 and m["speed_damping_peak_N_s_m"] > 10.0
     assert m["inertial_force_peak_N"] > 1.0
-    assert m["human_force_peak_N"] <= 1.2 * m["inertial_force_peak_N"] + 3.0
+    # weightless: the person's force is the payload's inertia, where the speed limit does not
+    # damp (above its onset the damping is felt on purpose)
+    assert m["human_force_peak_undamped_N"] <= 1.2 * m["inertial_force_peak_undamped_N"] + 3.0
     assert m["inertial_torque_peak_Nm"] > 1.0 and m["human_torque_peak_Nm"] > 1.0
     # the bases followed (recentering), robot by robot further for those on the turn's outside
     assert min(m["base_travel_m"]) > 0.3

@@ -81,6 +81,7 @@ class Recorded:
     def __init__(self):
         self.raw, self.command, self.twist = {}, {}, {}
         self.requests = {}  # tick -> [mode values], in the order made
+        self.twists = {}  # tick -> the base's odometry twist given before its step (an input)
         self.snapshots = {}  # tick taken before -> {"arm": state, "recenter": state}
 
 
@@ -100,6 +101,9 @@ def read_session(path, robots):
             r.command[tick] = msg.message
         elif rel == "base/cmd_vel":
             r.twist[tick] = msg.message
+        elif rel == "delta/input" and msg.message.kind == "base_twist":
+            assert msg.message.tick == tick
+            r.twists[tick] = json.loads(msg.message.data_json)["twist"]
         elif rel == "delta/mode_request":
             assert msg.message.tick == tick
             r.requests.setdefault(tick, []).append(msg.message.mode)
@@ -139,6 +143,8 @@ def replay(rec, index, payload, recenter_config, start, stop):
     for n in range(start, stop):
         for mode in rec.requests.get(n, ()):
             arm.request(Mode(mode))
+        if n in rec.twists:
+            arm.set_base_twist(rec.twists[n])
         state, m = measurement(rec.raw[n], calibration)
         cmd = arm.step(m)
         want = rec.command[n]
@@ -153,7 +159,7 @@ def replay(rec, index, payload, recenter_config, start, stop):
             wrist = None
         if arm.mode in RECENTER_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None:
             tw = base.step(n / 100, wrist[0] - home[0], wrist[1] - home[1],
-                           float(state.gimbal_angles[2]))
+                           float(state.gimbal_angles[2]), base_velocity=arm.base_twist[:2])
             twist = [tw.v_x, tw.v_y, tw.omega_z]
         else:
             base.reset()

@@ -47,7 +47,7 @@ TERM_FIELDS = TERMS
 
 
 INPUT_KINDS = ("set_point", "trajectory", "estop", "team_stop", "resume", "enable",
-               "heartbeat")
+               "heartbeat", "base_twist")
 """ArmInputRecord kinds: the driver's inputs (omnid.driver.arm) applied before a tick."""
 
 

@@ -393,6 +393,8 @@ def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, ho
                 driver.enable(data.get("held", False))
             elif kind == "heartbeat":
                 driver.heartbeat()
+            elif kind == "base_twist":
+                driver.base_twist(data["twist"])
         for mode in robot.requests.get(n, ()):
             driver.request(Mode(mode))
         for changes in robot.retunes.get(n, ()):

@@ -26,7 +26,6 @@ from typing import Optional, Sequence, Tuple
 from omnid.control.arm import ArmKinematics, ArmKinematicsError, ArmSnapshot
 from omnid.control.boundary import BoundaryConfig, boundary_force
 from omnid.control.float_share import FloatShare
-from omnid.safety.guards import OscillationObserver
 from omnid.control.gains import ARM_GAINS, GainError
 from omnid.control.gains import check as check_gains
 from omnid.control.gains import values as gain_values
@@ -40,6 +39,8 @@ from omnid.control.startup import StartupAverager, StartupConfig
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
 from omnid.errors import OmnidError
 from omnid.model.payload import Payload, ShareStatus
+from omnid.safety.constraints import ConstraintStack, SpeedLimits, Verdict
+from omnid.safety.guards import OscillationConfig, OscillationObserver
 
 Vec3 = Tuple[float, float, float]
 ZERO = (0.0, 0.0, 0.0)
@@ -57,6 +58,7 @@ class Mode(enum.Enum):
 
 STARTUP_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
 TORQUE_MODES = STARTUP_MODES + (Mode.IMPEDANCE, Mode.MOTION)
+FLOAT_MODES = (Mode.FLOAT, Mode.APPROX_FLOAT)  # the payload's: the speed limit applies
 
 TERMS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
 """The terms of the wrist force the controller asks for (N, delta_base; ``ArmController.terms``),
@@ -99,6 +101,8 @@ class ArmControlConfig:
     task_max_load: float = 15.0
     impedance: ImpedanceConfig = ImpedanceConfig()
     motion: MotionConfig = MotionConfig()
+    speed: SpeedLimits = SpeedLimits()
+    oscillation: OscillationConfig = OscillationConfig()
 
     def __post_init__(self) -> None:
         for name in ("boundary_stiffness", "wrist_damping"):
@@ -146,7 +150,14 @@ class ArmController:
         self.boundary = BoundaryConfig(tuple(float(v) for v in g.home_position), g.workspace_radius,
                                        g.boundary_band, config.boundary_stiffness)
         self.counter = TorqueCounter()
-        self.oscillation = OscillationObserver()  # omnid.safety.guards: a sustained swing holds
+        # omnid.safety: a sustained swing holds; the payload's speed and energy add damping
+        self.oscillation = OscillationObserver(config.oscillation)
+        self.speed = ConstraintStack(payload.mass if payload is not None
+                                     else kinematics.masses.moving_mass, config.speed) \
+            if config.speed.enabled else None
+        self.verdict = None  # type: Optional[Verdict]  # the stack's, last float tick
+        self.trip = None  # type: Optional[Tuple[Mode, str]]  # a guard's stop: the mode it ended
+        self._base_twist = ZERO  # (v_x, v_y m/s, omega_z rad/s) base_link: the wheel odometry's
         self.impedance = ImpedanceController(config.impedance)
         self.motion = MotionController(config.motion)
         self.mode = Mode.BRAKE
@@ -172,7 +183,12 @@ class ArmController:
         self._last_share = None  # type: Optional[Vec3]
         self._share = None  # type: Optional[FloatShare]
         self.terms = ZERO_TERMS  # the last step's, in TERMS order (not state: recomputed each step)
+        self.guard_warning = ""  # the guards' warning, last step (recomputed each step)
         self.share_condition = math.nan  # float: the statics share's conditioning, last step
+
+    def warnings(self) -> str:
+        """The last step's warnings (the statics share's, the guards'), '' when none."""
+        return "; ".join(w for w in (self.warning, self.guard_warning) if w)
 
     # -- requests -------------------------------------------------------------------------------
     def request(self, mode: Mode, trajectory: Optional[CartesianTrajectory] = None,
@@ -242,6 +258,8 @@ class ArmController:
 
     def _enter(self, mode: Mode, reason: str) -> None:
         self.oscillation.reset()  # each mode is watched from its own start
+        if self.speed is not None:
+            self.speed.reset()
         if mode is not self.mode or mode in STARTUP_MODES:
             self._running = mode not in STARTUP_MODES
             self._startup.reset(self._last_t or 0.0)
@@ -265,6 +283,9 @@ class ArmController:
     def step(self, m: ArmMeasurement) -> ArmCommand:
         """One control tick; ``terms`` (and, in float, ``share_condition``) say what went in."""
         self.terms = ZERO_TERMS
+        self.guard_warning = ""
+        if self.mode not in FLOAT_MODES:
+            self.verdict = None
         if self.mode is not Mode.FLOAT:
             self.share_condition = math.nan
         return self._step(m)
@@ -303,9 +324,9 @@ class ArmController:
             return self._safe(Mode.BRAKE, "the firmware braked (watchdog or fault)")
         if self.mode not in TORQUE_MODES:
             return self._hold_or_brake()
-        found = self.oscillation.step(m.t, self._xdot)  # a sustained swing: stop, keep the load
-        if found is not None:
-            return self._safe(Mode.HOLD, found.reason())
+        found = self.oscillation.step(m.t, self._xdot) if cfg.oscillation.enabled else None
+        if found is not None:  # a sustained swing: stop, keep the load
+            return self._trip(found.reason())
 
         f_manip = self.kin.f_manip(snap)
         f_meas = _add(snap.wrist_force(tq), _scale(f_manip, -1.0))
@@ -360,6 +381,12 @@ class ArmController:
         if cfg.wrist_damping:
             damping = _scale(self._xdot, -cfg.wrist_damping)
             other = _add(other, damping)
+        if self.speed is not None and self.mode in FLOAT_MODES:
+            limited = self._speed_damping(m.t, snap, _add(support, other))
+            if isinstance(limited, ArmCommand):
+                return limited
+            if limited is not None:
+                damping, other = _add(damping, limited), _add(other, limited)
         command = self._torque_command(snap, support, other, tq)
         if command.mode is ArmMode.TORQUE:
             self.terms = (f_manip, extra, spring, boundary, damping, task)
@@ -381,8 +408,73 @@ class ArmController:
         self._previous_torques = torques  # type: ignore[assignment]
         f_com = snap.wrist_force(torques)
         return ArmCommand(ArmMode.TORQUE, torques, f_com,  # type: ignore[arg-type]
-                          shaped.reason if shaped.limited else self.warning,
+                          shaped.reason if shaped.limited else self.warnings(),
                           release_brakes=self._releasing > 0)
+
+    # -- the guards (omnid.safety) --------------------------------------------------------------
+    def set_base_twist(self, twist: Sequence[float]) -> None:
+        """The base's wheel odometry (v_x, v_y m/s, omega_z rad/s; base_link, which delta_base's
+        axes are): with the wrist's own velocity, the payload's at the grasp.  An input, held
+        until the next (ArmDriver.base_twist records each on delta/input)."""
+        vx, vy, wz = (float(v) for v in twist)
+        if all(map(math.isfinite, (vx, vy, wz))):
+            self._base_twist = (vx, vy, wz)
+
+    @property
+    def base_twist(self) -> Vec3:
+        """The base's twist last given (set_base_twist)."""
+        return self._base_twist
+
+    def payload_velocity(self, x: Sequence[float]) -> Vec3:
+        """The grasp point's velocity (m/s, base_link axes, over the ground): the base's twist
+        at the wrist's position plus the wrist's velocity relative to the base."""
+        vx, vy, wz = self._base_twist
+        d = self._xdot
+        return (vx - wz * x[1] + d[0], vy + wz * x[0] + d[1], d[2])
+
+    def _trip(self, reason: str) -> ArmCommand:
+        """A guard's stop: hold with the reason, and note it for the driver's stop latch (a fault:
+        held until an explicit resume, propagated to the team when coupled)."""
+        self.trip = (self.mode, reason)
+        return self._safe(Mode.HOLD, reason)
+
+    def take_trip(self) -> Optional[Tuple[Mode, str]]:
+        """The guard stop of the last step (the mode it ended, the reason), once."""
+        trip, self.trip = self.trip, None
+        return trip
+
+    def _speed_damping(self, t: float, snap: ArmSnapshot, force: Vec3):
+        """The constraint stack's damping force on the payload's velocity (None when it adds
+        none), or the hold when the payload is faster than the damping holds off."""
+        v = self.payload_velocity(snap.x)
+        speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        stack = self.speed
+        headroom = 0.0
+        if speed > stack.onset_speed:  # (the headroom only where a scaling can be below 1)
+            headroom = self._capacity(snap, force, _scale(v, -1.0 / speed))
+        verdict = self.verdict = stack.step(t, v, headroom)
+        if verdict.stop:
+            return self._trip("speed limit: %s" % verdict.stop)
+        if speed > stack.limits.max_speed:
+            self.guard_warning = ("payload at %.2f m/s over the %.2f m/s limit: %.0f N s/m of "
+                                  "damping" % (speed, stack.limits.max_speed, verdict.damping))
+        if verdict.damping <= 0.0:
+            return None
+        return _scale(v, -verdict.damping)
+
+    def _capacity(self, snap: ArmSnapshot, force: Vec3, direction: Vec3) -> float:
+        """The largest force (N) the arm can add along the unit ``direction`` on top of ``force``
+        with every joint within the torque limit: max f with |J^T (force + f u)| <= limit."""
+        limit = self.config.limits.torque_limit
+        base = snap.joint_torques(force)
+        per_newton = snap.joint_torques(direction)
+        capacity = math.inf
+        for t0, c in zip(base, per_newton):
+            if c > 0:
+                capacity = min(capacity, (limit - t0) / c)
+            elif c < 0:
+                capacity = min(capacity, (-limit - t0) / c)
+        return max(0.0, capacity)
 
     # -- pieces ---------------------------------------------------------------------------------
     def _update_velocity(self, t: float, x: Vec3) -> None:
@@ -453,16 +545,7 @@ class ArmController:
         """The largest upward force (N) the arm can add at this pose, on top of holding itself,
         with every joint within the torque limit: max f with |J^T (f_manip + f z)| <= limit."""
         snap = self._snapshot
-        limit = self.config.limits.torque_limit
-        base = snap.joint_torques(self.kin.f_manip(snap))  # type: ignore[union-attr]
-        per_newton = snap.joint_torques((0.0, 0.0, 1.0))  # type: ignore[union-attr]
-        capacity = math.inf
-        for t0, c in zip(base, per_newton):
-            if c > 0:
-                capacity = min(capacity, (limit - t0) / c)
-            elif c < 0:
-                capacity = min(capacity, (-limit - t0) / c)
-        return max(0.0, capacity)
+        return self._capacity(snap, self.kin.f_manip(snap), (0.0, 0.0, 1.0))  # type: ignore
 
     def _float_startup(self, m: ArmMeasurement, f_meas: Vec3) -> str:
         """Weight from the measured vertical load and this robot's share; '' or the refusal."""
@@ -534,6 +617,8 @@ class ArmController:
             "gains": self.gains(),
             "spring_torques": snapshot_vector(self._spring_torques),
             "oscillation": self.oscillation.snapshot(),
+            "speed": None if self.speed is None else self.speed.snapshot(),
+            "base_twist": snapshot_vector(self._base_twist),
         }
 
     def restore(self, state: dict) -> None:
@@ -543,7 +628,7 @@ class ArmController:
         SnapshotError naming the key, and then nothing of this controller has changed: every
         value is checked, the parts restored into scratch copies first, before any is taken."""
         owner = "ArmController.restore"
-        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation",))
+        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation", "speed", "base_twist"))
         modes = tuple(m.value for m in Mode)
         mode = Mode(r.text("mode", modes))
         pending = r.text("pending", modes, optional=True)
@@ -586,8 +671,24 @@ class ArmController:
                 oscillation.restore(state["oscillation"])
             except ValueError as e:
                 raise SnapshotError("%s: key 'oscillation': %s" % (owner, e))
+        base_twist = r.vector("base_twist") if "base_twist" in state else ZERO
+        speed_state = state.get("speed")
+        if speed_state is not None and not isinstance(speed_state, dict):
+            raise SnapshotError("%s: key 'speed': expected a dict or None, got %r"
+                                % (owner, speed_state))
+        if self.speed is not None and speed_state is not None:
+            try:  # (a scratch stack: restore checks before anything is taken)
+                ConstraintStack(self.speed.mass, self.speed.limits).restore(speed_state)
+            except ValueError as e:
+                raise SnapshotError("%s: key 'speed': %s" % (owner, e))
         # Every value checked: from here on nothing can fail.
         self.oscillation = oscillation
+        self._base_twist = tuple(base_twist)  # type: ignore[assignment]
+        if self.speed is not None:
+            if speed_state is not None:
+                self.speed.restore(speed_state)
+            else:
+                self.speed.reset()
         self._set_gains(gains)
         for key, part, _ in parts:
             part.restore(state[key])  # type: ignore[attr-defined]

@@ -39,7 +39,7 @@ Pure and deterministic: ``step()`` uses the arguments and the attributes the obj
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -273,7 +273,11 @@ class RecenterConfig:
     kp_xy (1/s, > 0), kd_xy (s, >= 0): PD gains on the (x, y) offset; kp_yaw (1/s, > 0), kd_yaw
     (s, >= 0): on alpha_z; derivative_time_constant (s, >= 0): the derivative's low-pass (0: raw
     finite difference); dead_zone_radius (m, >= 0), dead_zone_yaw (rad, >= 0, < pi); v_max (m/s),
-    omega_max (rad/s), a_max (m/s^2), alpha_max (rad/s^2), all > 0.
+    omega_max (rad/s), a_max (m/s^2), alpha_max (rad/s^2), all > 0; feedforward (in [0, 1)):
+    the fraction of the wrist's own ground velocity (the base's odometry plus the offset's rate)
+    added to the command, so the base keeps up with a moving payload (a P law alone lags it by
+    v / kp_xy: 3 cm at 0.25 m/s for kp_xy = 8/s, where the arm's force headroom along the push
+    is a quarter of what it is at the centre); the lag becomes (1 - feedforward) v / kp_xy.
     """
 
     kp_xy: float = 1.5
@@ -287,12 +291,16 @@ class RecenterConfig:
     omega_max: float = 1.0
     a_max: float = 1.0
     alpha_max: float = 2.0
+    feedforward: float = 0.0
 
     def __post_init__(self) -> None:
         check_fields(self, positive=("kp_xy", "kp_yaw", "v_max", "omega_max", "a_max",
                                      "alpha_max"),
                      non_negative=("kd_xy", "kd_yaw", "derivative_time_constant",
                                    "dead_zone_radius", "dead_zone_yaw"))
+        if not 0.0 <= self.feedforward < 1.0:
+            raise ControlConfigError("RecenterConfig.feedforward: expected a fraction in [0, 1), "
+                                     "got %r" % (self.feedforward,))
         if not self.dead_zone_yaw < math.pi:
             raise ControlConfigError("RecenterConfig.dead_zone_yaw: expected less than pi rad, "
                                      "got %r" % (self.dead_zone_yaw,))
@@ -340,19 +348,24 @@ class Recenterer:
                                            command.omega_z))
 
     def step(self, t: float, x: float, y: float, alpha_z: float,
-             mount_yaw: float = 0.0) -> Twist2D:
+             mount_yaw: float = 0.0,
+             base_velocity: Optional[Sequence[float]] = None) -> Twist2D:
         """The chassis twist (base_link) for this tick.
 
         t: time (s, the caller's clock); x, y: the gimbal centre's offset from the workspace
         centre in delta_base axes (m); alpha_z: the gimbal yaw (rad); mount_yaw: the yaw of
-        delta_base in base_link (rad).  Raises ControlInputError on a non-finite input (state
-        unchanged).
+        delta_base in base_link (rad); base_velocity: the base's (v_x, v_y) m/s from its wheel
+        odometry (base_link), for the feedforward (None: none).  Raises ControlInputError on a
+        non-finite input (state unchanged).
         """
         t = check_input("Recenterer.step", "t", t)
         x = check_input("Recenterer.step", "x", x)
         y = check_input("Recenterer.step", "y", y)
         alpha_z = check_input("Recenterer.step", "alpha_z", alpha_z)
         mount_yaw = check_input("Recenterer.step", "mount_yaw", mount_yaw)
+        if base_velocity is not None:
+            base_velocity = (check_input("Recenterer.step", "base_velocity[0]", base_velocity[0]),
+                             check_input("Recenterer.step", "base_velocity[1]", base_velocity[1]))
         cfg = self.config
 
         # The offset in base_link axes, through the smooth dead zones.
@@ -390,6 +403,10 @@ class Recenterer:
         else:
             vx = cfg.kp_xy * ex + cfg.kd_xy * rx
             vy = cfg.kp_xy * ey + cfg.kd_xy * ry
+        if cfg.feedforward and base_velocity is not None:
+            ff = cfg.feedforward  # the wrist's ground velocity: the base's plus the offset's rate
+            vx += ff * (base_velocity[0] + rx)
+            vy += ff * (base_velocity[1] + ry)
         w = 0.0 if inside_yaw else cfg.kp_yaw * ea + cfg.kd_yaw * ra
 
         command = limit_twist(self.command, Twist2D(vx, vy, w), dt, self.limits)

@@ -151,6 +151,7 @@ class ArmDriver:
         self.routine = None  # type: Optional[CalibrationRoutine]  # while calibrating
         self.stop = StopLatch(cfg.stop)  # omnid.safety.stop: a stop holds until a resume
         self._resume_mode = None  # type: Optional[Mode]  # the mode a stop interrupted
+        self._twist = None  # type: Optional[List[float]]  # the base's latest odometry twist
 
     def request(self, mode: Mode) -> ModeRequest:
         """Queue a mode request for the next tick (any thread)."""
@@ -215,6 +216,13 @@ class ArmDriver:
     def heartbeat(self) -> ModeRequest:
         """The team's heartbeat (team coupling on): not heard for its timeout, the arm holds."""
         return self._queue("heartbeat", {})
+
+    def base_twist(self, twist: Sequence[float]) -> None:
+        """The base's wheel odometry twist (v_x, v_y m/s, omega_z rad/s, base_link; any thread):
+        the latest one is given to the controller before the next tick (its payload velocity,
+        for the speed limit) and recorded on delta/input; the ones it supersedes are not."""
+        with self._lock:
+            self._twist = [float(v) for v in twist]
 
     def resume(self) -> ModeRequest:
         """The explicit resume after a stop: refused while a source still asserts one; accepted,
@@ -493,10 +501,14 @@ class ArmDriver:
             m = self.measurement(inp, state)
         with self._lock:
             pending = bool(self._requests)
+            twist, self._twist = self._twist, None
         inputs, modes, retunes = [], [], []  # type: ignore[var-annotated]
         if pending:  # (the wrist before the step only when a request may need it)
             before = self._wrist(state) if state is not None else None
             inputs, modes, retunes = self._apply_requests(None if m is None else m.t, before)
+        if twist is not None:
+            self.controller.set_base_twist(twist)
+            inputs.append(("base_twist", {"twist": twist}, True, ""))
         requests = tuple(modes)
         if m is not None and (self.stop.config.require_enable or self.stop.config.team):
             was = self.stop.stopped  # the enabling input's and the heartbeat's timeouts
@@ -512,13 +524,20 @@ class ArmDriver:
                 self.controller.request(Mode.BRAKE)
         else:
             cmd = self.controller.step(m)
+            trip = self.controller.take_trip()
+            if trip is not None:  # a guard's stop: the latch holds it until a resume
+                was = self.stop.stopped
+                self.stop.fault(m.t, trip[1])
+                if not was:
+                    self._resume_mode = trip[0]
+                self._on_stop(was)
             snap = self.controller._snapshot  # its evaluation of these angles, when it made one
             theta = state.proximal_angles.tolist()  # type: ignore[union-attr]
             wrist = tuple(snap.x) if snap is not None and list(snap.theta) == theta \
                 else self._wrist(state)
         c = self.controller
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
-                         wrist, c.mode.value, c.reason, getattr(c, "warning", ""),  # type: ignore
+                         wrist, c.mode.value, c.reason, c.warnings(),
                          tuple(retunes), snapshot, c.terms, c.share_condition,
                          inp.telemetry_age, tuple(inputs), inp.missed_ticks)
         self.last = record

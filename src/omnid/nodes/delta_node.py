@@ -36,7 +36,9 @@ the impedance mode's set point) and ``delta/trajectory`` (nav_msgs/Path, <robot>
 motion mode's waypoints, each pose's stamp minus the path's the waypoint's time from when the
 next tick takes it; orientations ignored); each is checked against the workspace sphere, taken
 at once in its mode and by the next set_mode for it, and recorded on ``delta/input``
-(omnid/ArmInputRecord).  dynamic_reconfigure server ``~gains`` (cfg/DeltaGains.cfg): wrist damping,
+(omnid/ArmInputRecord).  Subscribes ``odom`` (nav_msgs/Odometry, base_node's wheel odometry):
+its twist, with the wrist's own velocity, is the payload's speed the float modes limit
+(omnid.safety.constraints), recorded on ``delta/input`` as ``base_twist``.  dynamic_reconfigure server ``~gains`` (cfg/DeltaGains.cfg): wrist damping,
 boundary stiffness, approximate-float c and epsilon, within the bounded ranges of
 omnid.control.gains; each change is applied in the link thread before the next tick.
 On shutdown the arm brakes (the springs keep the load) before the port closes.
@@ -50,8 +52,9 @@ import sys
 import rospy
 import tf2_ros
 import yaml
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Point, PointStamped, TransformStamped, WrenchStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header, String
 from visualization_msgs.msg import Marker, MarkerArray
@@ -72,6 +75,7 @@ from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostic
                                 fatal, gains_server, level_for, link_values, param,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
+from omnid.safety.status import ERROR, OK, WARN, safety_status
 from omnid.srv import (Calibrate, CalibrateResponse, SetMode, SetModeResponse, Stop,
                        StopResponse)
 
@@ -174,6 +178,8 @@ class DeltaNode:
                 "team e-stop pressed"), queue_size=10)
             rospy.Subscriber("/team/heartbeat", Header, lambda m: self.driver.heartbeat(),
                              queue_size=10)
+        # the base's wheel odometry: with the wrist's velocity, the payload's (the speed limit)
+        rospy.Subscriber("odom", Odometry, self._odom, queue_size=2)
         rospy.Subscriber("delta/set_point", PointStamped, self._set_point, queue_size=10)
         rospy.Subscriber("delta/trajectory", Path, self._trajectory, queue_size=2)
         self.gains = gains_server(DeltaGainsConfig, ARM_GAINS, self.controller.gains,
@@ -232,6 +238,10 @@ class DeltaNode:
         rospy.logwarn("%s: %s in frame %r ignored: expected %s", self.robot, what, frame,
                       self.frame_delta)
         return False
+
+    def _odom(self, msg: Odometry) -> None:
+        t = msg.twist.twist  # base_link (child_frame_id), REP 105
+        self.driver.base_twist((t.linear.x, t.linear.y, t.angular.z))
 
     def _set_point(self, msg: PointStamped) -> None:
         if self._frame_ok(msg.header.frame_id, "set point"):
@@ -409,7 +419,12 @@ class DeltaNode:
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
                  mode=self.controller.mode.value, reason=self.controller.reason,
                  last_tick=r.tick if r is not None else None),
-            hardware_id=self.port)])
+            hardware_id=self.port), self._safety_diagnostic()])
+
+    def _safety_diagnostic(self):
+        level, message, values = safety_status(self.driver)
+        return diagnostic("%s/safety" % self.robot, _LEVELS[level], message, values,
+                          hardware_id=self.port)
 
     def run(self) -> None:
         rospy.loginfo("%s: Delta on %s at %.0f Hz, asking for %s", self.robot, self.port,
@@ -418,6 +433,9 @@ class DeltaNode:
         start_driver(self.runner, self.queue, self._handle, "%s-delta-pub" % self.robot,
                      self._diagnostics,
                      lambda: stop_driver(self.driver, self.runner, self.rate), self.gc)
+
+
+_LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR}
 
 
 def main() -> None:

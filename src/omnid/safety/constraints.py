@@ -5,11 +5,11 @@ scaling s in [0, 1] of the allowed payload velocity, the smallest applies.  A fl
 force controller, so the scaling is not applied to a velocity command: it becomes viscous wrist
 damping that grows as s falls,
 
-    b = (1 - s) b_max,    b_max = headroom / v_max,
+    b = (1 - s) b_max,    b_max = share headroom / v_max,
 
-where ``headroom`` (N) is what the arm can still add to its support force within its limits
-(the joint-torque limit less what supporting the payload takes; omnid.control's capacity), so
-that at v_max the damping force b_max v_max uses at most that headroom.  The gravity support is
+where ``headroom`` (N) is what the arm can still add to its force along -v within its limits
+(the joint-torque limit less what supporting the payload takes: ArmController's capacity), so
+that at v_max the damping force b_max v_max uses ``damping_share`` of that headroom.  The gravity support is
 never scaled: only the damping is added on top of it.
 
 - velocity: s_v = 1 below ``onset`` v_max, falling linearly to 0 at v_max;
@@ -17,8 +17,10 @@ never scaled: only the damping is added on top of it.
   falling linearly in E to 0 at E_max, with E_max = 1/2 m v_max^2 unless configured (so for the
   payload's own mass the two agree; a configured E_max lower than that binds first).
 
-A payload faster than v_max (1 + ``stop_margin``) for ``stop_after`` s is more than the damping
-holds off: a stop, with the reason.  ``steady_speed`` says what speed a steady push of F newtons
+A payload faster than v_max (1 + ``stop_margin``) for ``stop_after`` s without coming down (by
+FALLING from its peak: each time it does, the time starts again) is more than the damping holds
+off: a stop, with the reason.  (A push the damping does hold off overshoots while the bases catch
+up with the payload, and then comes down: no stop.)  ``steady_speed`` says what speed a steady push of F newtons
 settles at: F = b(v) v, solved for v, for the test's stated margins.
 """
 import math
@@ -26,6 +28,9 @@ from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
 from omnid.errors import OmnidError
+
+FALLING = 0.01
+"""m/s: a speed this far below its peak over the stop's bound is coming down."""
 
 REDUCED_SPEED = 0.25
 """m/s: ISO 10218-1's reduced speed for hand guiding, the default payload speed limit."""
@@ -37,25 +42,32 @@ class ConstraintError(OmnidError):
 
 @dataclass(frozen=True)
 class SpeedLimits:
-    """max_speed (m/s); onset (fraction of it where damping starts); max_energy (J, None: half
-    the payload's mass times max_speed squared); stop_margin (fraction above max_speed that is a
-    stop once it lasts stop_after s)."""
+    """enabled: the float modes run the stack; max_speed (m/s); onset (fraction of it where
+    damping starts); max_energy (J, 0: half the payload's mass times max_speed squared);
+    stop_margin (fraction above max_speed that is a stop once it lasts stop_after s);
+    damping_share: the fraction of the arm's force headroom (along the payload's velocity) the
+    damping may take at max_speed, the rest kept for the support's own margins (the boundary
+    spring, a payload heavier than its file within the mass tolerance)."""
 
+    enabled: bool = True
     max_speed: float = REDUCED_SPEED
     onset: float = 0.6
-    max_energy: Optional[float] = None
+    max_energy: float = 0.0
     stop_margin: float = 0.2
-    stop_after: float = 0.2
+    stop_after: float = 0.1
+    damping_share: float = 1.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.max_speed) and self.max_speed > 0):
             raise ConstraintError("max_speed: expected a positive m/s, got %r" % (self.max_speed,))
         if not 0.0 <= self.onset < 1.0:
             raise ConstraintError("onset: expected a fraction in [0, 1), got %r" % (self.onset,))
-        if self.max_energy is not None and not (math.isfinite(self.max_energy)
-                                                and self.max_energy > 0):
-            raise ConstraintError("max_energy: expected a positive J or None, got %r"
-                                  % (self.max_energy,))
+        if not (math.isfinite(self.max_energy) and self.max_energy >= 0):
+            raise ConstraintError("max_energy: expected a positive J (or 0: from the mass), got "
+                                  "%r" % (self.max_energy,))
+        if not 0.0 < self.damping_share <= 1.0:
+            raise ConstraintError("damping_share: expected a fraction in (0, 1], got %r"
+                                  % (self.damping_share,))
         if not (self.stop_margin >= 0 and self.stop_after >= 0):
             raise ConstraintError("stop_margin, stop_after: expected >= 0, got %r, %r"
                                   % (self.stop_margin, self.stop_after))
@@ -105,9 +117,33 @@ class ConstraintStack:
             raise ConstraintError("mass: expected a positive kg, got %r" % (mass,))
         self.mass = float(mass)
         self.limits = limits
-        self.max_energy = (limits.max_energy if limits.max_energy is not None
+        self.max_energy = (limits.max_energy if limits.max_energy > 0
                            else 0.5 * self.mass * limits.max_speed ** 2)
         self._over_since = None  # type: Optional[float]
+        self._peak = 0.0  # m/s: the highest speed since the last time it came down
+
+    @property
+    def onset_speed(self) -> float:
+        """m/s: below this speed every scaling is 1 (no damping, no headroom needed)."""
+        lim = self.limits
+        return min(lim.onset * lim.max_speed,
+                   math.sqrt(2.0 * lim.onset ** 2 * self.max_energy / self.mass))
+
+    def snapshot(self) -> dict:
+        return {"over_since": self._over_since, "peak": self._peak}
+
+    def restore(self, state: dict) -> None:
+        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
+        try:
+            v = state["over_since"]
+            v = None if v is None else float(v)
+            peak = float(state.get("peak", 0.0))
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise ValueError("constraint stack state: %s" % e)
+        self._over_since, self._peak = v, peak
+
+    def reset(self) -> None:
+        self._over_since, self._peak = None, 0.0
 
     def scalings(self, speed: float) -> Tuple[Active, Active]:
         lim = self.limits
@@ -121,27 +157,30 @@ class ConstraintStack:
         speed = math.sqrt(sum(float(v) * float(v) for v in velocity))
         cs = self.scalings(speed)
         s = min(c.scaling for c in cs)
-        b_max = max(0.0, float(headroom)) / self.limits.max_speed
+        b_max = self.limits.damping_share * max(0.0, float(headroom)) / self.limits.max_speed
         damping = (1.0 - s) * b_max
         stop = ""
         limit = self.limits.max_speed * (1.0 + self.limits.stop_margin)
         if speed > limit:
             if self._over_since is None:
-                self._over_since = t
+                self._over_since, self._peak = t, speed
+            if speed < self._peak - FALLING:  # coming down: the damping is holding it off
+                self._over_since, self._peak = t, speed
+            self._peak = max(self._peak, speed)
             if t - self._over_since >= self.limits.stop_after:
                 stop = ("payload speed %.2f m/s beyond %.2f m/s (the %.2f m/s limit + %.0f %%) "
                         "for %.2f s: more than the damping can hold off"
                         % (speed, limit, self.limits.max_speed, 100 * self.limits.stop_margin,
                            t - self._over_since))
         else:
-            self._over_since = None
+            self._over_since, self._peak = None, 0.0
         return Verdict(s, damping, cs, stop)
 
     def steady_speed(self, force: float, headroom: float) -> float:
         """The speed (m/s) a steady push of ``force`` N settles at against this damping alone
-        (force = b(v) v; b = (1 - s(v)) headroom / v_max): inf when no speed up to the stop's
+        (force = b(v) v; b = (1 - s(v)) share headroom / v_max): inf when no speed up to the stop's
         bound holds it (the push is more than the headroom can hold off)."""
-        b_max = max(0.0, headroom) / self.limits.max_speed
+        b_max = self.limits.damping_share * max(0.0, headroom) / self.limits.max_speed
         lo, hi = 0.0, self.limits.max_speed * (1.0 + self.limits.stop_margin)
 
         def net(v: float) -> float:

@@ -13,6 +13,7 @@ from typing import List, Optional, Sequence, Tuple
 
 @dataclass(frozen=True)
 class OscillationConfig:
+    enabled: bool = True
     min_amplitude: float = 0.01   # m/s at each half-period's peak
     f_min: float = 0.5            # Hz
     f_max: float = 50.0           # Hz (the 100 Hz loop's Nyquist: a tick-by-tick flip)

@@ -136,8 +136,10 @@ class BagTap:
                 self.bag.joint_states(t, name, state.proximal_angles, state.actuator_angles,
                                       state.gimbal_angles, state.spring_torques)
             cmd = link.last_command
+            record = getattr(getattr(link, "driver", None), "last", None)
+            for kind, data, accepted, reason in (record.inputs if record is not None else ()):
+                self.bag.arm_input(t, name, tick, kind, data, accepted, reason)
             if cmd is not None:
-                record = getattr(getattr(link, "driver", None), "last", None)
                 self.bag.command_of(t, name, cmd, getattr(link, "last_command_sequence", 0), tick,
                                     record.terms if record is not None and record.terms
                                     else None)

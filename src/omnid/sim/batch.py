@@ -7,8 +7,10 @@ friction per robot) and, with ``preload``, starts each firmware with the actuato
 the springs carry the payload's static share (the payload put on braked arms and settled).
 
 ``Recorder`` samples after every control tick: payload drift and tilt against a reference pose,
-the human and inertial force (both through the same 20 ms first-order filter), support forces,
-and at the end the counters (boundary contacts, brakes, saturation, the largest true joint
+the human and inertial force (both through the same 20 ms first-order filter; their peaks, and
+their peaks over the ticks the speed limit's constraint stack does not damp on any robot, since
+that damping is meant to be felt: ``damped_ticks`` counts the others), support forces, the guards (warning
+ticks, stops, the lowest speed scaling and the most damping asked), and at the end the counters (boundary contacts, brakes, saturation, the largest true joint
 torque).  Units SI; forces N in world axes; angles reported in degrees only in metric names
 ending ``_deg``.
 """
@@ -147,6 +149,14 @@ class Recorder:
         if sim.payload is not None:
             self.shares = [float(f[2]) for f in payload_shares(sim.payload, np.eye(3)).forces]
         self.share_min = [math.inf] * len(self.shares)
+        # the guards (omnid.safety): warning ticks (any robot), the first one's text, the lowest
+        # speed scaling and the most damping the constraint stack asked of any robot
+        self.guard_warnings = 0
+        self.guard_warning_first = ""
+        self.scaling_min = 1.0
+        self.damping_peak = 0.0
+        self.damped_ticks = 0  # ticks the constraint stack damped on some robot
+        self.human_free = self.inertial_free = 0.0  # the peaks over the other ticks
 
     def set_reference(self) -> None:
         """Drift and tilt are measured from the pose now."""
@@ -173,14 +183,39 @@ class Recorder:
         self._L_prev = list(b.Lw)
         self._fh = [self._fh[k] + a * (ph.human_force[k] - self._fh[k]) for k in range(3)]
         self._th = [self._th[k] + a * (ph.human_torque[k] - self._th[k]) for k in range(3)]
+        damped = False
+        for link in sim.links:
+            v = link.controller.verdict
+            if v is not None and v.scaling < 1.0:
+                damped = True
+        if damped:
+            self.damped_ticks += 1
         if self.track_forces:
-            self.human_peak = max(self.human_peak, math.sqrt(sum(x * x for x in self._fh)))
-            self.inertial_peak = max(self.inertial_peak, math.sqrt(sum(x * x for x in self._fi)))
+            fh = math.sqrt(sum(x * x for x in self._fh))
+            fi = math.sqrt(sum(x * x for x in self._fi))
+            self.human_peak, self.inertial_peak = max(self.human_peak, fh), \
+                max(self.inertial_peak, fi)
+            if not damped:  # (the speed limit's damping is felt on purpose)
+                self.human_free = max(self.human_free, fh)
+                self.inertial_free = max(self.inertial_free, fi)
             self.human_torque_peak = max(self.human_torque_peak,
                                          math.sqrt(sum(x * x for x in self._th)))
             self.inertial_torque_peak = max(self.inertial_torque_peak,
                                             math.sqrt(sum(x * x for x in self._ti)))
+        if self.track_forces:
             self.speed_peak = max(self.speed_peak, math.sqrt(sum(x * x for x in b.v)))
+        warned = ""
+        for link in sim.links:
+            last = link.driver.last
+            if last is not None and last.warning and not warned:
+                warned = last.warning
+            v = link.controller.verdict
+            if v is not None:
+                self.scaling_min = min(self.scaling_min, v.scaling)
+                self.damping_peak = max(self.damping_peak, v.damping)
+        if warned:
+            self.guard_warnings += 1
+            self.guard_warning_first = self.guard_warning_first or warned
         for i, r in enumerate(ph.robots):
             self.support[i].append(r.force[2])
             if self.reference is not None and self.shares[i] > 0.0:
@@ -209,6 +244,14 @@ class Recorder:
             "brake_events": sum(l.brake_commands + sum(1 for e in l.firmware.events()
                                                        if e.name == "brake") for l in links),
             "saturation_events": sat,
+            "warning_ticks": self.guard_warnings,
+            "first_warning": self.guard_warning_first,
+            "stops": [list(h) for l in links for h in l.driver.stop.history],
+            "speed_scaling_min": self.scaling_min,
+            "damped_ticks": self.damped_ticks,
+            "human_force_peak_undamped_N": self.human_free,
+            "inertial_force_peak_undamped_N": self.inertial_free,
+            "speed_damping_peak_N_s_m": self.damping_peak,
             "real_time_factor": virtual / wall if wall > 0 else float("inf"),
             "virtual_time_s": virtual,
         }

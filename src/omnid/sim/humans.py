@@ -13,6 +13,8 @@ applied.  Two kinds:
   (torque, world).  ``body``: which body of an articulated payload the hand holds.  ``ff_mass`` (kg)
   adds the feedforward ff_mass * a_ref of a person who knows the payload's heft (the bound
   still applies).
+- SteadyPush: a constant force (N, world) at a handle from ``start`` for ``duration`` s (a
+  person leaning on the payload, or a shove).
 - RampPush: a force ramping at ``rate`` N/s along a unit direction from ``start`` until the
   handle has moved ``threshold`` m from where it was at ``start`` (the push found the deadband:
   ``breakaway_force`` N, ``breakaway_time`` s) or ``max_force`` is reached; then it lets go.
@@ -148,4 +150,19 @@ class RampPush:
             self.last_force = [0.0, 0.0, 0.0]
             return self.last_force, self.handle
         self.last_force = [mag * d for d in self.direction]
+        return self.last_force, self.handle
+
+
+class SteadyPush:
+    """A constant push (see the module docstring)."""
+
+    def __init__(self, start: float, duration: float, force: Sequence[float],
+                 handle: Sequence[float] = ZERO) -> None:
+        self.start, self.end = float(start), float(start) + float(duration)
+        self.force = [float(f) for f in force]
+        self.handle = tuple(float(h) for h in handle)
+        self.last_force = [0.0, 0.0, 0.0]
+
+    def __call__(self, t: float, body: RigidBody):
+        self.last_force = list(self.force) if self.start <= t < self.end else [0.0, 0.0, 0.0]
         return self.last_force, self.handle

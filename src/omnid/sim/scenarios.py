@@ -153,8 +153,8 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         "floats": not reason,
         "drift": not reason and m["payload_drift_m"] < c.get("drift_m", 0.005),
         "tilt": not reason and m["payload_tilt_deg"] < c.get("tilt_deg", 0.5),
-        "human_force": not reason and m["human_force_peak_N"]
-        <= 1.2 * m["inertial_force_peak_N"] + 3.0,
+        "human_force": not reason and m["human_force_peak_undamped_N"]
+        <= 1.2 * m["inertial_force_peak_undamped_N"] + 3.0,
         "peak_speed": not reason and m["payload_speed_peak_m_s"] < c.get("peak_speed", 0.25),
         "support_share": _supports(m),
         "no_boundary_contacts": m["boundary_contacts"] == 0,

@@ -180,7 +180,8 @@ def recenter_twist(recenter: Recenterer, controller: ArmController, command: Opt
         recenter.reset()
         return None
     tw = recenter.step(t, wrist[0] - home[0], wrist[1] - home[1],
-                       float(state.gimbal_angles[2]))
+                       float(state.gimbal_angles[2]),
+                       base_velocity=controller.base_twist[:2])  # the odometry the arm was given
     return [tw.v_x, tw.v_y, tw.omega_z]
 
 
@@ -293,6 +294,7 @@ class TeamSim:
         """One control tick, then TICKS_PER_CONTROL firmware+physics ticks; ``on_tick(self)``
         after each physics tick."""
         for link, base, robot in zip(self.links, self.bases, self.physics.robots):
+            link.driver.base_twist(base.odometry.twist)  # as delta_node hears base_node's odom
             link.control(self.tick)
             twist = link.base_twist(self.t)
             base.drive(self.tick, twist)

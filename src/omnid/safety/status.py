@@ -1,0 +1,48 @@
+"""What the guards say, for a person: one robot's safety status as a level, a line and key-values
+(delta_node publishes it on /diagnostics as ``<robot>/safety``; pure, so it is tested without ROS).
+
+Levels: ``error`` while stopped by the robot's own fault (a guard's trip: the speed limit, the
+oscillation observer), ``warn`` while stopped by anything else (an e-stop, the dead-man, the team)
+or while a guard warns (the payload over its speed limit, an ill-conditioned grasp), else ``ok``.
+The values: the stop (whether, its source and reason, the inputs still asserting one), each of the
+constraint stack's constraints with its value, bound and scaling, the damping it adds, and the
+oscillation observer's state.
+"""
+from typing import Any, Dict, Tuple
+
+OK, WARN, ERROR = "ok", "warn", "error"
+
+
+def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
+    """(level, message, values) of an ArmDriver (omnid.driver.arm) now."""
+    stop, c = driver.stop, driver.controller
+    values = {"stopped": str(bool(stop.stopped)), "stop_source": stop.source or "-",
+              "stop_reason": stop.reason or "-",
+              "asserted": ", ".join("%s: %s" % kv for kv in sorted(stop.asserted.items()))
+              or "-"}
+    verdict = c.verdict
+    if verdict is None:
+        values["speed_limit"] = "idle (%s)" % ("not a float mode" if c.speed is not None
+                                               else "disabled")
+    else:
+        for a in verdict.constraints:
+            values["constraint_%s" % a.name] = "%.3f of %.3f %s, scaling %.2f" % (
+                a.value, a.bound, "m/s" if a.name == "velocity" else "J", a.scaling)
+        values["speed_scaling"] = "%.2f" % verdict.scaling
+        values["speed_damping_N_s_m"] = "%.1f" % verdict.damping
+    found = c.oscillation.found
+    values["oscillation"] = found.reason() if found is not None else (
+        "watching" if c.config.oscillation.enabled else "disabled")
+    warning = c.warnings()
+    if warning:
+        values["warning"] = warning
+    if stop.stopped:
+        level = ERROR if stop.source == "fault" else WARN
+        return level, "stopped (%s): %s" % (stop.source, stop.reason), values
+    if warning:
+        return WARN, warning, values
+    active = [a.name for a in verdict.active()] if verdict is not None else []
+    if active:
+        return OK, "damping the payload (%s): scaling %.2f" % (", ".join(active),
+                                                               verdict.scaling), values
+    return OK, "collaborative: every guard watching", values

@@ -1,0 +1,42 @@
+"""The safety status delta_node publishes on /diagnostics (<robot>/safety), on the simulated PVC
+team: a level, a line a person can read and the values behind it, for each kind of trigger."""
+import sys
+import os
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from test_speed_sim import _push, _team  # noqa: E402
+
+from omnid.safety.status import ERROR, OK, WARN, safety_status  # noqa: E402
+
+
+def test_floating_untouched_every_guard_watches():
+    sim = _team()
+    level, message, values = safety_status(sim.links[0].driver)
+    assert (level, message) == (OK, "collaborative: every guard watching")
+    assert values["stopped"] == "False" and values["oscillation"] == "watching"
+    assert values["constraint_velocity"].endswith("of 0.250 m/s, scaling 1.00")
+    assert values["speed_damping_N_s_m"] == "0.0"
+
+
+def test_a_push_the_stack_damps_is_reported_with_its_scaling():
+    sim = _team()
+    _push(sim, 15.0, 1.0)
+    level, message, values = safety_status(sim.links[1].driver)
+    assert level == OK and message.startswith("damping the payload (velocity, kinetic_energy): "
+                                              "scaling 0.")
+    assert float(values["speed_scaling"]) < 0.6 and float(values["speed_damping_N_s_m"]) > 20.0
+
+
+def test_a_guard_trip_is_an_error_with_its_reason_an_estop_a_warning():
+    sim = _team()
+    _push(sim, 60.0, 0.5)
+    level, message, values = safety_status(sim.links[0].driver)
+    assert level == ERROR and message.startswith("stopped (fault): speed limit: payload speed ")
+    assert values["stop_source"] == "fault" and values["speed_limit"] == "idle (not a float mode)"
+    sim = _team()
+    sim.links[2].driver.estop(True)
+    sim.control_step()
+    level, message, values = safety_status(sim.links[2].driver)
+    assert (level, message) == (WARN, "stopped (estop): e-stop pressed")
+    assert values["asserted"] == "estop: e-stop pressed"
