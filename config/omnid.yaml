@@ -107,6 +107,16 @@ control:
     f_max: 50.0              # Hz
     periods: 3               # full periods in a row
     regularity: 0.3          # each half-period within this fraction of the run's median
+  drift:                     # the drift guard (src/omnid/safety/drift.py), float modes
+    enabled: true            # a slow steady creep with the wrist force as modelled is a stop
+    min_speed: 0.003         # m/s at the grasp: slower is at rest (the friction's deadband)
+    max_speed: 0.05          # m/s: faster is someone guiding it
+    max_accel: 0.05          # m/s^2 over 0.2 s
+    max_turn: 45.0           # deg from the creep's first direction
+    keep: 0.8                # never slower than this fraction of its first speed (not coasting)
+    force_tolerance: 3.0     # N between the springs' force and the one commanded
+    persist: 3.0             # s of all of it without a break
+    settle: 0.5              # s in hold before the held springs' load is read as the error
 
 recenter:
   # The mobile base's recentering PD law on the wrist offset (x, y, alpha_z).

@@ -164,12 +164,15 @@ def test_the_guards_sections_load_and_are_validated(robot):
     cfg = robot_config_from_dict(robot)
     assert cfg.control.speed.max_speed == 0.25 and cfg.control.speed.enabled
     assert cfg.control.speed.stop_after == 0.1 and cfg.control.oscillation.periods == 3
+    assert cfg.control.drift.persist == 3.0 and cfg.control.drift.max_speed == 0.05
     assert cfg.recenter.feedforward == 0.0
     for path, value, message in (
             (("control", "speed", "onset"), 1.5, r"control.speed: onset: expected a fraction"),
             (("control", "speed", "enabled"), 1, r"control.speed.enabled: expected true or false"),
             (("control", "oscillation", "periods"), 2.5, r"control.oscillation.periods: expected "
                                                          r"an integer"),
+            (("control", "drift", "min_speed"), 0.1, r"control.drift: min_speed: expected less "
+                                                     r"than max_speed"),
             (("recenter", "feedforward"), 1.0, r"recenter: RecenterConfig.feedforward: expected "
                                                r"a fraction in \[0, 1\)"),
             (("recenter", "v_max"), 0.2, r"recenter.v_max: expected more than the payload's "

@@ -14,7 +14,7 @@ def test_floating_untouched_every_guard_watches():
     sim = _team()
     level, message, values = safety_status(sim.links[0].driver)
     assert (level, message) == (OK, "collaborative: every guard watching")
-    assert values["stopped"] == "False" and values["oscillation"] == "watching"
+    assert values["stopped"] == "False" and values["oscillation"] == values["drift"] == "watching"
     assert values["constraint_velocity"].endswith("of 0.250 m/s, scaling 1.00")
     assert values["speed_damping_N_s_m"] == "0.0"
 

@@ -40,6 +40,7 @@ from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
 from omnid.errors import OmnidError
 from omnid.model.payload import Payload, ShareStatus
 from omnid.safety.constraints import ConstraintStack, SpeedLimits, Verdict
+from omnid.safety.drift import DriftConfig, DriftGuard, estimate as drift_estimate
 from omnid.safety.guards import OscillationConfig, OscillationObserver
 
 Vec3 = Tuple[float, float, float]
@@ -103,6 +104,7 @@ class ArmControlConfig:
     motion: MotionConfig = MotionConfig()
     speed: SpeedLimits = SpeedLimits()
     oscillation: OscillationConfig = OscillationConfig()
+    drift: DriftConfig = DriftConfig()
 
     def __post_init__(self) -> None:
         for name in ("boundary_stiffness", "wrist_damping"):
@@ -156,6 +158,10 @@ class ArmController:
                                      else kinematics.masses.moving_mass, config.speed) \
             if config.speed.enabled else None
         self.verdict = None  # type: Optional[Verdict]  # the stack's, last float tick
+        self.drift = DriftGuard(config.drift)
+        self._drift_held = None  # type: Optional[float]  # when a drift's hold began (estimate)
+        self.drift_estimate = None  # type: Optional[Tuple[float, float, float]]  # drift.estimate
+        self._last_f_com = None  # type: Optional[Vec3]  # the last torque command's
         self.trip = None  # type: Optional[Tuple[Mode, str]]  # a guard's stop: the mode it ended
         self._base_twist = ZERO  # (v_x, v_y m/s, omega_z rad/s) base_link: the wheel odometry's
         self.impedance = ImpedanceController(config.impedance)
@@ -267,7 +273,11 @@ class ArmController:
         self.reason = reason
         if mode in (Mode.BRAKE, Mode.HOLD):
             self._previous_torques = None
+            self._last_f_com = None
             self._releasing = 0 if mode is Mode.BRAKE else self._releasing
+        else:  # a new mode is watched from its own start; a drift's estimate is of its hold
+            self.drift.reset()
+            self._drift_held = None
 
     def _safe(self, mode: Mode, reason: str) -> ArmCommand:
         """Go to hold or brake with the reason, and say so in this tick's command."""
@@ -323,6 +333,8 @@ class ArmController:
         elif m.firmware_braked and self.mode is not Mode.BRAKE:
             return self._safe(Mode.BRAKE, "the firmware braked (watchdog or fault)")
         if self.mode not in TORQUE_MODES:
+            if self._drift_held is not None and m.t - self._drift_held >= cfg.drift.settle:
+                self._estimate_drift(snap, tq, m.gimbal_angles)
             return self._hold_or_brake()
         found = self.oscillation.step(m.t, self._xdot) if cfg.oscillation.enabled else None
         if found is not None:  # a sustained swing: stop, keep the load
@@ -381,6 +393,14 @@ class ArmController:
         if cfg.wrist_damping:
             damping = _scale(self._xdot, -cfg.wrist_damping)
             other = _add(other, damping)
+        if cfg.drift.enabled and self.mode in FLOAT_MODES and self.payload is not None:
+            last = self._last_f_com
+            error = math.inf if last is None else math.sqrt(sum(
+                (a - b) ** 2 for a, b in zip(snap.wrist_force(tq), last)))
+            drift = self.drift.step(m.t, self.payload_velocity(snap.x), error)
+            if drift is not None:
+                self._drift_held = m.t
+                return self._trip(drift.reason())
         if self.speed is not None and self.mode in FLOAT_MODES:
             limited = self._speed_damping(m.t, snap, _add(support, other))
             if isinstance(limited, ArmCommand):
@@ -407,6 +427,7 @@ class ArmController:
                                                        limits.max_torque_step))
         self._previous_torques = torques  # type: ignore[assignment]
         f_com = snap.wrist_force(torques)
+        self._last_f_com = f_com
         return ArmCommand(ArmMode.TORQUE, torques, f_com,  # type: ignore[arg-type]
                           shaped.reason if shaped.limited else self.warnings(),
                           release_brakes=self._releasing > 0)
@@ -461,6 +482,18 @@ class ArmController:
         if verdict.damping <= 0.0:
             return None
         return _scale(v, -verdict.damping)
+
+    def _estimate_drift(self, snap: ArmSnapshot, tq: Sequence[float],
+                        alpha: Sequence[float]) -> None:
+        """Once the held springs have settled after a drift: the error the load they carry now
+        points to (omnid.safety.drift.estimate), added to the hold's reason."""
+        self._drift_held = None
+        measured = snap.wrist_force(tq)[2] - self.kin.f_manip(snap)[2]
+        share, com, mass = self.drift_estimate = drift_estimate(
+            self.payload, self.grasp_index, _floats(alpha), measured)  # type: ignore[arg-type]
+        self.reason += ("; held, this robot carries %.1f N against its share of %.1f N of the "
+                        "file's weight here: as a COM error along the payload's normal %+.0f mm,"
+                        " or as a mass error %+.2f kg" % (measured, share, 1e3 * com, mass))
 
     def _capacity(self, snap: ArmSnapshot, force: Vec3, direction: Vec3) -> float:
         """The largest force (N) the arm can add along the unit ``direction`` on top of ``force``
@@ -619,6 +652,8 @@ class ArmController:
             "oscillation": self.oscillation.snapshot(),
             "speed": None if self.speed is None else self.speed.snapshot(),
             "base_twist": snapshot_vector(self._base_twist),
+            "drift": self.drift.snapshot(), "drift_held": snapshot_number(self._drift_held),
+            "last_f_com": snapshot_vector(self._last_f_com),
         }
 
     def restore(self, state: dict) -> None:
@@ -628,7 +663,8 @@ class ArmController:
         SnapshotError naming the key, and then nothing of this controller has changed: every
         value is checked, the parts restored into scratch copies first, before any is taken."""
         owner = "ArmController.restore"
-        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation", "speed", "base_twist"))
+        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation", "speed", "base_twist", "drift", "drift_held",
+                                      "last_f_com"))
         modes = tuple(m.value for m in Mode)
         mode = Mode(r.text("mode", modes))
         pending = r.text("pending", modes, optional=True)
@@ -681,8 +717,18 @@ class ArmController:
                 ConstraintStack(self.speed.mass, self.speed.limits).restore(speed_state)
             except ValueError as e:
                 raise SnapshotError("%s: key 'speed': %s" % (owner, e))
+        drift = DriftGuard(self.config.drift)
+        if "drift" in state:
+            try:
+                drift.restore(state["drift"])
+            except ValueError as e:
+                raise SnapshotError("%s: key 'drift': %s" % (owner, e))
+        drift_held = r.number("drift_held", optional=True) if "drift_held" in state else None
+        last_f_com = r.vector("last_f_com", optional=True) if "last_f_com" in state else None
         # Every value checked: from here on nothing can fail.
         self.oscillation = oscillation
+        self.drift, self._drift_held = drift, drift_held
+        self._last_f_com = last_f_com  # type: ignore[assignment]
         self._base_twist = tuple(base_twist)  # type: ignore[assignment]
         if self.speed is not None:
             if speed_state is not None:

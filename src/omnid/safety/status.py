@@ -5,8 +5,8 @@ Levels: ``error`` while stopped by the robot's own fault (a guard's trip: the sp
 oscillation observer), ``warn`` while stopped by anything else (an e-stop, the dead-man, the team)
 or while a guard warns (the payload over its speed limit, an ill-conditioned grasp), else ``ok``.
 The values: the stop (whether, its source and reason, the inputs still asserting one), each of the
-constraint stack's constraints with its value, bound and scaling, the damping it adds, and the
-oscillation observer's state.
+constraint stack's constraints with its value, bound and scaling, the damping it adds, the drift
+guard's state and estimate, and the oscillation observer's state.
 """
 from typing import Any, Dict, Tuple
 
@@ -30,6 +30,13 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
                 a.value, a.bound, "m/s" if a.name == "velocity" else "J", a.scaling)
         values["speed_scaling"] = "%.2f" % verdict.scaling
         values["speed_damping_N_s_m"] = "%.1f" % verdict.damping
+    drift = c.drift.found
+    values["drift"] = drift.reason() if drift is not None else (
+        "watching" if c.config.drift.enabled else "disabled")
+    if c.drift_estimate is not None:
+        share, com, mass = c.drift_estimate
+        values["drift_estimate"] = ("share %.1f N; COM along the normal %+.0f mm, or mass "
+                                    "%+.2f kg" % (share, 1e3 * com, mass))
     found = c.oscillation.found
     values["oscillation"] = found.reason() if found is not None else (
         "watching" if c.config.oscillation.enabled else "disabled")

@@ -1,0 +1,190 @@
+"""The drift guard: the signature of a model error in a float mode, and the error it points to.
+
+A robot cannot see whether a person touches the payload.  What it can see, at its own grasp, is
+the payload's velocity (the base's odometry plus the wrist's; ArmController.payload_velocity) and
+whether its wrist force is the one the model asked for.  A payload file with its mass or centre of
+mass wrong leaves the float with an unbalanced force or torque: after a re-orientation, a slow,
+steady creep (the FZI cartesian_controllers' users' "sinking after re-orientation").  The guard
+calls it a drift when, for ``persist`` s without a break, at this grasp:
+
+- the payload moves slowly: between ``min_speed`` and ``max_speed`` (a person guiding moves it
+  faster; a payload at rest, or held in the friction's deadband, slower);
+- steadily: its acceleration (over the last 0.2 s) under ``max_accel``, its direction within
+  ``max_turn`` of where the creep began, and never slowing below ``keep`` of its speed then (a
+  pushed payload coasting to rest slows; a creep from a model error does not);
+- with the wrist force as modelled: the springs' force within ``force_tolerance`` of the one
+  commanded (a stiff contact or a person leaning on the wrist would not be).
+
+Then the mode holds (a fault on the stop latch, as for the other guards) and, once the held
+springs have settled, ``estimate`` says what error the load the springs now carry points to:
+this robot's vertical force against its share of the file's weight at this orientation, as a
+centre-of-mass error along the payload's normal (the one re-orientation reveals: level, it moves
+no share) or as a mass error.  One robot sees its own share only, so it gives both readings.
+"""
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence, Tuple
+
+from omnid.control.float_share import FloatShare
+from omnid.errors import OmnidError
+from omnid.model.payload import Body, Payload
+
+
+@dataclass(frozen=True)
+class DriftConfig:
+    enabled: bool = True
+    min_speed: float = 0.003   # m/s
+    max_speed: float = 0.05    # m/s
+    max_accel: float = 0.05    # m/s^2
+    max_turn: float = 45.0     # deg
+    keep: float = 0.8          # fraction of the creep's starting speed it never falls below
+    force_tolerance: float = 3.0  # N
+    persist: float = 3.0       # s
+    settle: float = 0.5        # s in hold before the estimate
+
+    def __post_init__(self) -> None:
+        for name in ("min_speed", "max_speed", "max_accel", "max_turn", "force_tolerance",
+                     "persist", "settle"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise DriftError("%s: expected a positive number, got %r" % (name, v))
+        if not self.min_speed < self.max_speed:
+            raise DriftError("min_speed: expected less than max_speed, got %r" % (self.min_speed,))
+        if not 0.0 < self.keep <= 1.0:
+            raise DriftError("keep: expected a fraction in (0, 1], got %r" % (self.keep,))
+
+
+class DriftError(OmnidError):
+    """A drift guard configured with a value that cannot work."""
+
+
+@dataclass(frozen=True)
+class Drift:
+    """A detected creep: since (s), its distance (m) and speed (m/s) at the detection, its unit
+    direction (base_link axes)."""
+
+    since: float
+    detected_at: float
+    distance: float
+    speed: float
+    direction: Tuple[float, float, float]
+
+    def reason(self) -> str:
+        return ("drift guard: the payload crept %.0f mm at %.0f mm/s for %.1f s with the wrist "
+                "force as modelled (a payload-file error, or a steady push)"
+                % (1e3 * self.distance, 1e3 * self.speed, self.detected_at - self.since))
+
+
+def _norm(v: Sequence[float]) -> float:
+    return math.sqrt(sum(float(x) * float(x) for x in v))
+
+
+class DriftGuard:
+    """``step(t, v, force_error)`` per float tick (v: the payload's velocity at the grasp, m/s;
+    force_error: |f_springs - f_commanded|, N): the Drift once detected (and on every later tick
+    until ``reset``), else None."""
+
+    def __init__(self, config: DriftConfig = DriftConfig()) -> None:
+        self.config = config
+        self.reset()
+
+    def reset(self) -> None:
+        self._since = None  # type: Optional[float]
+        self._v0 = (0.0, 0.0, 0.0)
+        self._speed0 = 0.0
+        self._distance = 0.0
+        self._last = None  # type: Optional[Tuple[float, Tuple[float, float, float]]]
+        self._accel_ref = None  # type: Optional[Tuple[float, Tuple[float, float, float]]]
+        self.found = None  # type: Optional[Drift]
+
+    def snapshot(self) -> dict:
+        f = self.found
+        return {"since": self._since, "v0": list(self._v0), "speed0": self._speed0,
+                "distance": self._distance,
+                "last": None if self._last is None else [self._last[0], list(self._last[1])],
+                "accel_ref": None if self._accel_ref is None
+                else [self._accel_ref[0], list(self._accel_ref[1])],
+                "found": None if f is None else [f.since, f.detected_at, f.distance, f.speed,
+                                                 list(f.direction)]}
+
+    def restore(self, state: dict) -> None:
+        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
+        def pair(p):
+            return None if p is None else (float(p[0]), tuple(float(x) for x in p[1]))
+        try:
+            since = state["since"]
+            since = None if since is None else float(since)
+            v0 = tuple(float(x) for x in state["v0"])
+            speed0, distance = float(state["speed0"]), float(state["distance"])
+            last, ref = pair(state["last"]), pair(state["accel_ref"])
+            f = state["found"]
+            found = None if f is None else Drift(float(f[0]), float(f[1]), float(f[2]),
+                                                 float(f[3]), tuple(float(x) for x in f[4]))
+            if len(v0) != 3:
+                raise ValueError("v0: expected 3 numbers")
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            raise ValueError("drift guard state: %s" % e)
+        self._since, self._v0, self._speed0, self._distance = since, v0, speed0, distance
+        self._last, self._accel_ref, self.found = last, ref, found  # type: ignore[assignment]
+
+    def step(self, t: float, velocity: Sequence[float], force_error: float) -> Optional[Drift]:
+        if self.found is not None:
+            return self.found
+        c = self.config
+        v = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
+        speed = _norm(v)
+        if self._last is not None and t > self._last[0]:
+            if self._since is not None:
+                self._distance += speed * (t - self._last[0])
+        self._last = (t, v)
+        # the acceleration over the last 0.2 s (a reference sample kept at least that old)
+        ref = self._accel_ref
+        if ref is None or t - ref[0] > 0.4:
+            self._accel_ref = ref = (t, v)
+        accel = 0.0
+        if t - ref[0] >= 0.2:
+            accel = _norm([v[k] - ref[1][k] for k in range(3)]) / (t - ref[0])
+            self._accel_ref = (t, v)
+        creeping = (c.min_speed <= speed <= c.max_speed and accel <= c.max_accel
+                    and force_error <= c.force_tolerance)
+        if creeping and self._since is not None:
+            cos = sum(a * b for a, b in zip(v, self._v0)) / (speed * self._speed0)
+            creeping = cos >= math.cos(math.radians(c.max_turn)) and speed >= c.keep * self._speed0
+        if not creeping:
+            if self._since is not None:
+                self._since = None
+            if c.min_speed <= speed <= c.max_speed and accel <= c.max_accel \
+                    and force_error <= c.force_tolerance:
+                self._start(t, v, speed)  # a creep may begin here
+            return None
+        if self._since is None:
+            self._start(t, v, speed)
+            return None
+        if t - self._since >= c.persist:
+            self.found = Drift(self._since, t, self._distance, speed,
+                               tuple(x / speed for x in v))  # type: ignore[arg-type]
+            return self.found
+        return None
+
+    def _start(self, t: float, v: Tuple[float, float, float], speed: float) -> None:
+        self._since, self._v0, self._speed0, self._distance = t, v, speed, 0.0
+
+
+def estimate(payload: Payload, index: int, alpha: Sequence[float],
+             measured_z: float, step: float = 0.01) -> Tuple[float, float, float]:
+    """(share_z N, COM error along the payload's normal m, mass error kg): robot ``index``'s share
+    of the file's weight at gimbal angles ``alpha`` and the errors its measured vertical force
+    ``measured_z`` (N, the held springs' beyond the arm's weight) points to, each read alone
+    (the COM error: from the share's change for a COM moved by ``step`` m along the normal)."""
+    share = FloatShare(payload, index)
+    s0 = share.share(alpha)[0][2]
+    b = payload.bodies[0]
+    normal = (0.0, 0.0, 1.0)  # the payload frame's z
+    moved = Payload(payload.name, (Body(b.mass, tuple(b.com[k] + step * normal[k]
+                                                      for k in range(3)), b.inertia),)
+                    + tuple(payload.bodies[1:]), payload.grasps, payload.hinges)
+    s1 = FloatShare(moved, index).share(alpha)[0][2]
+    per_metre = (s1 - s0) / step
+    com = (measured_z - s0) / per_metre if abs(per_metre) > 1e-6 else math.nan
+    mass = (measured_z / s0 - 1.0) * payload.mass if abs(s0) > 1e-6 else math.nan
+    return s0, com, mass
