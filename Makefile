@@ -111,7 +111,8 @@ test: build lint $(WS)/.py38
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros
 	@echo "== rostest and launch-file checks (catkin run_tests)"
 	@rm -rf $(WS)/build/test_results
-	@$(DEVEL) catkin_make -C $(WS) run_tests > $(WS)/run_tests.log 2>&1 || { tail -n 60 $(WS)/run_tests.log; exit 1; }
+	@# -j1: each rostest brings up a whole simulated team; two at once starve a two-core machine
+	@$(DEVEL) catkin_make -C $(WS) run_tests -j1 > $(WS)/run_tests.log 2>&1 || { tail -n 60 $(WS)/run_tests.log; exit 1; }
 	@$(DEVEL) catkin_test_results --verbose $(WS)/build/test_results || { tail -n 60 $(WS)/run_tests.log; exit 1; }
 	@echo "all tests passed"
 

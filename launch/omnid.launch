@@ -3,6 +3,11 @@
      (with ROS_MASTER_URI pointing at the team's master and ROS_IP at this NUC's address).
      In the simulator:   sim:=true names the emulators' ports under link_dir (team_sim.launch). -->
 <launch>
+  <!-- numpy's BLAS on one thread: its worker threads spin between the nodes' small solves, and
+       on the robot's two-core PC they starve the link threads (team_monitor drew 60-77 % of a
+       core for its 10 Hz statics) -->
+  <env name="OPENBLAS_NUM_THREADS" value="1"/>
+  <env name="OMP_NUM_THREADS" value="1"/>
   <arg name="robot" default="omnid1"/>
   <arg name="sim" default="false"/>
   <arg name="link_dir" default="/tmp/omnid"/>
@@ -20,6 +25,7 @@
   <arg name="rate" default="100"/>         <!-- Hz, both links -->
   <arg name="output" default="screen"/>    <!-- the nodes' output: screen or log -->
   <arg name="required" default="false"/>   <!-- true: a driver that dies ends the launch -->
+  <arg name="team" default="false"/>       <!-- team coupling: stops propagate, the team heartbeat is watched -->
 
   <group ns="$(arg robot)">
     <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)">
@@ -31,6 +37,7 @@
       <param name="grasp" value="$(arg grasp)"/>
       <param name="mode" value="$(arg mode)"/>
       <param name="rate" value="$(arg rate)"/>
+      <param name="stop/team" value="$(arg team)"/>
     </node>
     <node pkg="omnid" type="base_node" name="base_node" output="$(arg output)" required="$(arg required)">
       <rosparam command="load" file="$(arg config)"/>

@@ -2,6 +2,11 @@
      elsewhere (team_sim.launch on one machine, or omnid.launch sim:=true per robot).
        roslaunch omnid sim.launch [scenario:=pvc_float] [push_at:=12] -->
 <launch>
+  <!-- numpy's BLAS on one thread: its worker threads spin between the nodes' small solves, and
+       on the robot's two-core PC they starve the link threads (team_monitor drew 60-77 % of a
+       core for its 10 Hz statics) -->
+  <env name="OPENBLAS_NUM_THREADS" value="1"/>
+  <env name="OMP_NUM_THREADS" value="1"/>
   <arg name="scenario" default="pvc_float"/>
   <arg name="link_dir" default="/tmp/omnid"/>
   <arg name="push_at" default="-1"/>       <!-- s of sim time: the scripted human's move; < 0: none -->

@@ -2,6 +2,11 @@
      ptys, and three Omnids (omnid.launch, sim:=true) floating the PVC assembly.
        roslaunch omnid team_sim.launch [push_at:=12] [rviz:=true] -->
 <launch>
+  <!-- numpy's BLAS on one thread: its worker threads spin between the nodes' small solves, and
+       on the robot's two-core PC they starve the link threads (team_monitor drew 60-77 % of a
+       core for its 10 Hz statics) -->
+  <env name="OPENBLAS_NUM_THREADS" value="1"/>
+  <env name="OMP_NUM_THREADS" value="1"/>
   <arg name="scenario" default="pvc_float"/>
   <arg name="payload" default="payloads/pvc_pipes.yaml"/>
   <arg name="mode" default="float"/>
@@ -10,6 +15,7 @@
   <arg name="kp_xy" default="8.0"/>        <!-- the scenario's recentering gains: the bases keep up with a walk -->
   <arg name="kd_xy" default="0.2"/>
   <arg name="rviz" default="false"/>
+  <arg name="team" default="false"/>       <!-- team coupling on every robot (stop/team) -->
 
   <include file="$(find omnid)/launch/sim.launch">
     <arg name="scenario" value="$(arg scenario)"/>
@@ -21,18 +27,21 @@
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
+    <arg name="team" value="$(arg team)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid2"/> <arg name="grasp" value="1"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
+    <arg name="team" value="$(arg team)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid3"/> <arg name="grasp" value="2"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
+    <arg name="team" value="$(arg team)"/>
   </include>
   <node pkg="omnid" type="team_monitor" name="team_monitor" output="log">
     <rosparam command="load" file="$(find omnid)/config/omnid.yaml"/>

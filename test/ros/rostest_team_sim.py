@@ -158,6 +158,10 @@ class TeamSimTest(unittest.TestCase):
         self.assertEqual((st.rank, st.n_p, st.force_rank), (6, 6, 6))
         self.assertGreater(st.collinearity, 0.1)
         self.assertLess(st.pose_residual, 0.005)
+        # each wrist's spring stiffness, its proximal angles from TF by inverse kinematics: about
+        # the 2021 N/m of the home pose
+        self.assertEqual(len(st.wrist_stiffness), 3)
+        self.assertTrue(all(1900.0 < k < 2200.0 for k in st.wrist_stiffness), st.wrist_stiffness)
         # the fitted frame's origin is the payload file's origin; the truth reports the COM of the
         # payload with the arms' moving masses on it, some centimetres from that origin
         with self.w.lock:
@@ -174,7 +178,10 @@ class TeamSimTest(unittest.TestCase):
     def test_2c_the_delta_nodes_record_a_controller_snapshot_every_second(self):
         snaps = self.w.collect("/omnid3/delta/snapshot", ControllerSnapshot,
                                lambda got: len(got) >= 2, 5.0)
-        self.assertEqual(snaps[1].tick - snaps[0].tick, 100)  # 1 s of ticks at 100 Hz
+        # 1 s of ticks at 100 Hz; taken on a fresh tick, so a stale one at the hundredth
+        # (the simulator late on a loaded machine) puts it on the next fresh one
+        self.assertTrue(100 <= snaps[1].tick - snaps[0].tick <= 105,
+                        snaps[1].tick - snaps[0].tick)
         state = json.loads(snaps[1].state_json)
         self.assertEqual((snaps[1].controller, state["controller"], state["mode"]),
                          ("arm", "arm", "float"))

@@ -42,6 +42,7 @@ from omnid.model.payload import Payload, ShareStatus
 from omnid.safety.constraints import ConstraintStack, SpeedLimits, Verdict
 from omnid.safety.drift import DriftConfig, DriftGuard, estimate as drift_estimate
 from omnid.safety.guards import OscillationConfig, OscillationObserver
+from omnid.safety.stiffness import mode_stiffness, stiffness_refusal
 
 Vec3 = Tuple[float, float, float]
 ZERO = (0.0, 0.0, 0.0)
@@ -142,8 +143,12 @@ class ArmController:
 
     def __init__(self, kinematics: ArmKinematics, config: ArmControlConfig = ArmControlConfig(),
                  payload: Optional[Payload] = None, grasp_index: int = 0,
-                 gain_table: Tuple = ARM_GAINS) -> None:
+                 gain_table: Tuple = ARM_GAINS,
+                 stiffness_bounds: Optional[Tuple[float, float, float]] = None) -> None:
         self.kin = kinematics
+        # the paper's safety conditions on the modes' stiffness (omnid.safety.stiffness): each
+        # wrist's (N/m), the team's translational (N/m) and rotational (Nm/rad); None: unchecked
+        self.stiffness_bounds = stiffness_bounds
         self.gain_table = gain_table  # the tunable gains' ranges (gains.arm_gains(the bound))
         self.config = config
         self.payload = payload
@@ -227,6 +232,9 @@ class ArmController:
                                "(at most %.0f N: control.task_max_load); %s does not support a "
                                "payload: use float or approx_float" % (
                                    mode.value, size, self.config.task_max_load, mode.value))
+        refusal = self._stiffness_refusal(mode, self.config, snap)
+        if refusal:
+            return False, "refused %s: %s" % (mode.value, refusal)
         if mode is Mode.MOTION:
             if trajectory is None:
                 return False, "refused motion: no trajectory"
@@ -250,8 +258,24 @@ class ArmController:
             new = check_gains(changes, self.gain_table, "ArmController.retune")
         except GainError as e:
             return False, str(e)
+        if self.mode in TORQUE_MODES:  # live: the mode's stiffness with the new gains
+            refusal = self._stiffness_refusal(self.mode, dataclasses.replace(self.config, **new),
+                                              self._snapshot)
+            if refusal:
+                return False, "retune refused in %s: %s" % (self.mode.value, refusal)
         self._set_gains(new)
         return True, ""
+
+    def _stiffness_refusal(self, mode: Mode, config: ArmControlConfig,
+                           snap: Optional[ArmSnapshot]) -> str:
+        """'' or why ``mode`` under ``config`` is stiffer than the safety bounds allow."""
+        if self.stiffness_bounds is None or mode not in TORQUE_MODES:
+            return ""
+        inertia = self._task_inertia(snap) if mode is Mode.MOTION and snap is not None else None
+        K = mode_stiffness(mode.value, config, inertia)
+        team = self.payload if mode in FLOAT_MODES else None
+        return stiffness_refusal(K, self.stiffness_bounds, team, config.boundary_stiffness
+                                 if mode in STARTUP_MODES else 0.0)
 
     def gains(self) -> dict:
         """The tunable gains in force, by name (SI units)."""

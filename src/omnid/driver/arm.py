@@ -220,7 +220,8 @@ class ArmDriver:
     def base_twist(self, twist: Sequence[float]) -> None:
         """The base's wheel odometry twist (v_x, v_y m/s, omega_z rad/s, base_link; any thread):
         the latest one is given to the controller before the next tick (its payload velocity,
-        for the speed limit) and recorded on delta/input; the ones it supersedes are not."""
+        for the speed limit) and recorded on delta/input when it differs from the one the
+        controller has by more than TWIST_RESOLUTION; the ones it supersedes are not."""
         with self._lock:
             self._twist = [float(v) for v in twist]
 
@@ -506,8 +507,9 @@ class ArmDriver:
         if pending:  # (the wrist before the step only when a request may need it)
             before = self._wrist(state) if state is not None else None
             inputs, modes, retunes = self._apply_requests(None if m is None else m.t, before)
-        if twist is not None:
-            self.controller.set_base_twist(twist)
+        if twist is not None and max(abs(a - b) for a, b in zip(
+                twist, self.controller.base_twist)) > TWIST_RESOLUTION:
+            self.controller.set_base_twist(twist)  # (within the resolution: the last one kept)
             inputs.append(("base_twist", {"twist": twist}, True, ""))
         requests = tuple(modes)
         if m is not None and (self.stop.config.require_enable or self.stop.config.team):
@@ -568,13 +570,21 @@ class ArmDriver:
 def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,
                          control=None) -> ArmController:
     """The ArmController of a robot: its kinematics, its control config (or ``control``), the
-    payload and grasp, and the tunable gains' ranges scaled to its safety bound on K_i."""
+    payload and grasp, the tunable gains' ranges scaled to its safety bound on K_i, and the
+    safety section's stiffness bounds (checked at every mode start and retune)."""
+    sf = cfg.safety
     return ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control, payload,
-                         grasp, arm_gains(cfg.safety.max_wrist_stiffness))
+                         grasp, arm_gains(sf.max_wrist_stiffness),
+                         (sf.max_wrist_stiffness, sf.max_payload_stiffness,
+                          sf.max_payload_rotational_stiffness))
 
 
 _STOP_KINDS = ("estop", "team_stop", "resume", "enable", "heartbeat")
 """The inputs of the stop (omnid.safety.stop), recorded on delta/input like set points."""
+
+TWIST_RESOLUTION = 1e-4
+"""m/s (and rad/s): a base twist this close to the one the controller has is not given to it
+(nor recorded): the payload's speed to 0.1 mm/s, and a base at rest costs nothing."""
 
 MAX_INPUT_STEP = 0.02
 """m: how far from the wrist a set point or a trajectory's first waypoint may be when it is

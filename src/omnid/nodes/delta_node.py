@@ -179,7 +179,7 @@ class DeltaNode:
             rospy.Subscriber("/team/heartbeat", Header, lambda m: self.driver.heartbeat(),
                              queue_size=10)
         # the base's wheel odometry: with the wrist's velocity, the payload's (the speed limit)
-        rospy.Subscriber("odom", Odometry, self._odom, queue_size=2)
+        rospy.Subscriber("odom", Odometry, self._odom, queue_size=1)
         rospy.Subscriber("delta/set_point", PointStamped, self._set_point, queue_size=10)
         rospy.Subscriber("delta/trajectory", Path, self._trajectory, queue_size=2)
         self.gains = gains_server(DeltaGainsConfig, ARM_GAINS, self.controller.gains,

@@ -1,7 +1,10 @@
-"""team_monitor: the team's view of its payload, from every robot's TF and joint states.
+"""team_monitor: the team's view of its payload, from every robot's TF.
 
 At ``~rate`` Hz (10) it looks up each robot's gimbal centre in ``world`` (TF ``world ->
-<robot>/gimbal``) and reads its proximal angles (``<robot>/joint_states``), and publishes
+<robot>/gimbal``) and in its ``delta_base`` (TF ``<robot>/delta_base -> <robot>/gimbal``, whose
+inverse kinematics give the proximal angles its stiffness needs: not the 100 Hz joint states,
+which cost this node three quarters of a core to deserialise on the team's two-core PC), and
+publishes
 omnid.team.monitor's view: ``/team/payload_pose`` (geometry_msgs/PoseStamped, world: the payload
 frame fitted to the wrists, the team's payload frame, also as TF ``world -> team/payload``),
 ``/team/state`` (omnid/TeamState: manipulability rank, collinearity, stiffness against the
@@ -13,16 +16,15 @@ Parameters (private): the robot tree (validated), ``~payload`` (file, config-rel
 """
 import math
 import os
-import threading
 
 import rospy
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TransformStamped
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 from omnid.config import ConfigError, default_config_dir, load_payload
+from omnid.model.delta import KinematicsError, inverse_kinematics
 from omnid.msg import TeamState
 from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, param,
                                 publish_diagnostics, robot_config)
@@ -47,10 +49,6 @@ class TeamMonitorNode:
                             "a list of %d robot namespaces (one per grasp)" % n)
         self.rate = float(param("rate", 10.0, lambda v: 0.5 <= float(v) <= 100.0, "0.5..100 Hz"))
         self.monitor = TeamMonitor(self.cfg, self.payload)
-        self.lock = threading.Lock()
-        self.thetas = [None] * n
-        for i, r in enumerate(self.robots):
-            rospy.Subscriber("/%s/joint_states" % r, JointState, self._joints, i, queue_size=1)
         self.tf = tf2_ros.Buffer()
         self.listener = tf2_ros.TransformListener(self.tf)
         self.broadcaster = tf2_ros.TransformBroadcaster()
@@ -60,9 +58,20 @@ class TeamMonitorNode:
         self.pub_heartbeat = rospy.Publisher("/team/heartbeat", Header, queue_size=10)
         self.pub_diag = diagnostics_publisher()
 
-    def _joints(self, msg: JointState, i: int) -> None:
-        with self.lock:
-            self.thetas[i] = list(msg.position[:3]) if len(msg.position) >= 3 else None
+    def _theta(self, robot: str):
+        """The proximal angles (rad) that put the gimbal where TF says it is in delta_base."""
+        try:
+            t = self.tf.lookup_transform("%s/delta_base" % robot, "%s/gimbal" % robot,
+                                         rospy.Time(0))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException,
+                tf2_ros.ExtrapolationException):
+            return None
+        v = t.transform.translation
+        try:
+            return [float(a) for a in inverse_kinematics(self.cfg.delta, (v.x, v.y, v.z),
+                                                         check_limits=False)]
+        except KinematicsError:
+            return None
 
     def _wrist(self, robot: str):
         try:
@@ -79,8 +88,7 @@ class TeamMonitorNode:
         beat = Header(stamp=rospy.Time.now(), frame_id="world")
         self.pub_heartbeat.publish(beat)  # first: the robots' coupling watches only this
         wrists = [self._wrist(r) for r in self.robots]
-        with self.lock:
-            thetas = list(self.thetas)
+        thetas = [self._theta(r) if w is not None else None for r, w in zip(self.robots, wrists)]
         view = self.monitor.update(wrists, thetas)
         stamp = rospy.Time.now()
         if view.position is not None:

@@ -6,9 +6,14 @@ oscillation observer), ``warn`` while stopped by anything else (an e-stop, the d
 or while a guard warns (the payload over its speed limit, an ill-conditioned grasp), else ``ok``.
 The values: the stop (whether, its source and reason, the inputs still asserting one), each of the
 constraint stack's constraints with its value, bound and scaling, the damping it adds, the drift
-guard's state and estimate, and the oscillation observer's state.
+guard's state and estimate, the springs' passive stiffness at the wrist's pose against its bound
+(reported, not a level: it is the hardware's), and the oscillation observer's state.
 """
 from typing import Any, Dict, Tuple
+
+import numpy as np
+
+from omnid.model.stiffness import wrist_stiffness
 
 OK, WARN, ERROR = "ok", "warn", "error"
 
@@ -37,6 +42,12 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
         share, com, mass = c.drift_estimate
         values["drift_estimate"] = ("share %.1f N; COM along the normal %+.0f mm, or mass "
                                     "%+.2f kg" % (share, 1e3 * com, mass))
+    snap = c._snapshot
+    if snap is not None:  # the springs' own stiffness here (the hardware's; team_monitor warns)
+        K = wrist_stiffness(driver.cfg.delta, driver.cfg.sea.stiffness, list(snap.theta))
+        lam, bound = float(max(np.linalg.eigvalsh(K))), driver.cfg.safety.max_wrist_stiffness
+        values["passive_wrist_stiffness"] = "%.0f N/m (safety.max_wrist_stiffness %.0f N/m%s)" % (
+            lam, bound, ", over it" if lam > bound else "")
     found = c.oscillation.found
     values["oscillation"] = found.reason() if found is not None else (
         "watching" if c.config.oscillation.enabled else "disabled")
