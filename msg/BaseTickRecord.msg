@@ -14,5 +14,6 @@ bool has_cmd_vel
 float64 cmd_vel_time         # s, link clock, when it arrived
 float64[3] cmd_vel           # vx, vy (m/s), wz (rad/s) as received
 float64[3] pose              # the odometry's x, y (m), yaw (rad) at this tick
+float64[3] odom_twist        # the odometry's vx, vy (m/s), wz (rad/s): the recentering feedforward's
 float64[3] twist             # the twist commanded: vx, vy (m/s), wz (rad/s); zeros when stopped
 string reason                # why stopped ('' when moving as asked)

@@ -347,3 +347,23 @@ def test_the_robots_stop_stops_the_base_whatever_its_source():
     drv.set_stopped(False)
     drv.set_cmd_vel(0.25, 0.2, 0.0, 0.0)
     assert drv.command(tick(3, tel, now=0.3)) != STOP and drv.last.source == "cmd_vel"
+
+
+def test_base_driver_feeds_its_odometry_forward_and_records_the_twist_it_used():
+    # the base already moving at 0.2 m/s with the wrist at rest 5 cm ahead: with feedforward 0.9
+    # the command adds 0.9 x 0.2 m/s to the PD's, within the acceleration limit from 0.2 m/s
+    import dataclasses
+    from omnid.control.recenter import Twist2D
+    ff = dataclasses.replace(CFG.recenter, feedforward=0.9, a_max=100.0)
+    out = {}
+    for name, config in (("pd", dataclasses.replace(ff, feedforward=0.0)), ("ff", ff)):
+        drv = BaseDriver(CFG.base, Recenterer(config))
+        drv.recenter.reset(Twist2D(0.2, 0.0, 0.0))
+        drv.odometry.twist = (0.2, 0.0, 0.0)  # (no fresh telemetry: the odometry is kept)
+        drv.set_wrist(1.0, 0.05, 0.0, 0.0, compliant=True)
+        drv.command(tick(1, None, fresh=False, now=1.0))  # the recenterer's clock starts
+        drv.set_wrist(1.01, 0.05, 0.0, 0.0, compliant=True)
+        drv.command(tick(2, None, fresh=False, now=1.01))
+        out[name] = (drv.last.command[0], drv.last.odom_twist)
+    assert out["ff"][0] - out["pd"][0] == pytest.approx(0.9 * 0.2, abs=1e-12)
+    assert out["ff"][1] == (0.2, 0.0, 0.0)  # what base/tick records, and a replay sets back

@@ -89,6 +89,11 @@ class CoupledTest(unittest.TestCase):
         self.assertEqual(self.diag["omnid1/safety"].message,
                          "stopped (team): omnid2 stopped: estop topic pressed")
         self.assertEqual(self.diag["omnid1/safety"].level, DiagnosticStatus.WARN)
+        # and team_monitor's team status leads with the team's collaborative mode
+        self.wait("the team status says the team is not collaborative", lambda:
+                  self.diag.get("team") is not None
+                  and self.diag["team"].message.startswith("not collaborative: "), 5.0)
+        self.assertIn("omnid2 stopped (estop): estop topic pressed", self.diag["team"].message)
         # resuming: refused at omnid2 while pressed; the others' (team) stops are theirs to end
         stop = {r: rospy.ServiceProxy("/%s/stop" % r, Stop) for r in ROBOTS}
         for s in stop.values():
@@ -103,6 +108,8 @@ class CoupledTest(unittest.TestCase):
         self.wait("every robot floats again", lambda: all(
             self.states[r].mode == "float" and self.states[r].compliant
             and not self.states[r].stopped for r in ROBOTS), 20.0)
+        self.wait("the team collaborative again", lambda: self.diag["team"].message.startswith(
+            "collaborative: 3 robots, every guard watching"), 5.0)
 
 
 if __name__ == "__main__":

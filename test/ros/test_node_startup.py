@@ -98,3 +98,4 @@ def test_a_bad_calibration_file_stops_the_delta_node_naming_its_key(tmp_path):
     assert all("calibration.stiffness: expected each within 25 % of sea.stiffness" in f
                for f in fatal), fatal
     assert "exit code 1" in out and "Traceback" not in out
+

@@ -41,3 +41,24 @@ def test_a_guard_trip_is_an_error_with_its_reason_an_estop_a_warning():
     level, message, values = safety_status(sim.links[2].driver)
     assert (level, message) == (WARN, "stopped (estop): e-stop pressed")
     assert values["asserted"] == "estop: e-stop pressed"
+
+
+def test_the_teams_collaborative_status_names_who_stopped_and_why():
+    from omnid.safety.status import team_status
+    robots = ("omnid1", "omnid2", "omnid3")
+    ok = (OK, "collaborative: every guard watching")
+    assert team_status(robots, {r: ok for r in robots}) == (
+        OK, "collaborative: 3 robots, every guard watching")
+    assert team_status(robots, {"omnid1": ok, "omnid2": ok}) == (
+        WARN, "collaborative status unknown: no safety status from omnid3")
+    level, line = team_status(robots, {"omnid1": (WARN, "stopped (team): omnid2 stopped: e-stop"),
+                                       "omnid2": (WARN, "stopped (estop): e-stop pressed"),
+                                       "omnid3": ok})
+    assert (level, line) == (WARN, "not collaborative: omnid1 stopped (team): omnid2 stopped: "
+                                   "e-stop; omnid2 stopped (estop): e-stop pressed")
+    level, _ = team_status(robots, {"omnid1": (ERROR, "stopped (fault): speed limit: ..."),
+                                    "omnid2": ok, "omnid3": ok})
+    assert level == ERROR
+    assert team_status(robots, {"omnid1": (WARN, "payload at 0.26 m/s over the 0.25 m/s limit"),
+                                "omnid2": ok, "omnid3": ok})[1].startswith(
+        "collaborative, with warnings: omnid1 payload at 0.26 m/s")

@@ -497,7 +497,8 @@ class BagRecorder:
     def base_tick(self, t: float, robot: str, tick: int, tick_time: float, link_state: Any,
                   fresh: bool, source: str, wrist: Optional[Sequence[Any]],
                   cmd_vel: Optional[Sequence[float]], pose: Sequence[float],
-                  twist: Sequence[float], reason: str) -> None:
+                  twist: Sequence[float], reason: str,
+                  odom_twist: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         """omnid/BaseTickRecord on base/tick: one base tick (omnid.driver.base.BaseTick) with its
         inputs: wrist (t, dx, dy, alpha_z, compliant) or None, cmd_vel (t, vx, vy, wz) or None."""
         def build(seq: int, ns: int) -> Any:
@@ -512,8 +513,8 @@ class BagRecorder:
                 compliant=_flag(bool(w[4]), "compliant") if w else False,
                 has_cmd_vel=c is not None, cmd_vel_time=_real(c[0], "cmd_vel") if c else 0.0,
                 cmd_vel=_reals(c[1:4] if c else (0.0, 0.0, 0.0), 3, "cmd_vel"),
-                pose=_reals(pose, 3, "pose"), twist=_reals(twist, 3, "twist"),
-                reason=_text(reason, "reason"))
+                pose=_reals(pose, 3, "pose"), odom_twist=_reals(odom_twist, 3, "odom_twist"),
+                twist=_reals(twist, 3, "twist"), reason=_text(reason, "reason"))
         self._record(self._robot_topic(robot, T.BASE_TICK), t, build)
 
     def base_snapshot(self, t: float, robot: str, state: Any, tick: int) -> None:

@@ -346,7 +346,8 @@ def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any]) -> None:
         driver.set_inputs((rec.wrist_time,) + tuple(rec.wrist) + (rec.compliant,)
                           if rec.has_wrist else None,
                           (rec.cmd_vel_time,) + tuple(rec.cmd_vel) if rec.has_cmd_vel else None)
-        driver.odometry.pose = Pose2D(*rec.pose)  # the pose this tick's twist used
+        driver.odometry.pose = Pose2D(*rec.pose)  # the pose and twist this tick's twist used
+        driver.odometry.twist = tuple(float(v) for v in rec.odom_twist)
         driver.set_stopped(rec.source == "stop" and driver.source != "stop")  # the robot's stop
         driver.command(TickInput(n, float(rec.tick_time), LinkState(rec.link_state), None,
                                  False, None))

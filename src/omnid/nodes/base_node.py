@@ -46,9 +46,9 @@ from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
 from omnid.link.serial_link import LinkConfig, SerialLink
 from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecord
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
-                                gains_server, level_for, link_values, param, publish_config,
-                                publish_diagnostics, publish_retunes, robot_config,
-                                start_driver, stop_driver)
+                                gains_server, level_for, link_values, param,
+                                publish_config, publish_diagnostics, publish_retunes,
+                                robot_config, start_driver, stop_driver)
 
 
 class BaseNode:
@@ -152,7 +152,8 @@ class BaseNode:
                              compliant=bool(w[4]) if w else False, has_cmd_vel=c is not None,
                              cmd_vel_time=c[0] if c else 0.0,
                              cmd_vel=list(c[1:4]) if c else [0.0] * 3,
-                             pose=[r.pose.x, r.pose.y, r.pose.yaw], twist=list(r.command),
+                             pose=[r.pose.x, r.pose.y, r.pose.yaw],
+                             odom_twist=list(r.odom_twist), twist=list(r.command),
                              reason=r.reason)
         rec.header.stamp = stamp
         self.pub_tick.publish(rec)

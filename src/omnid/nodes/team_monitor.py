@@ -8,7 +8,9 @@ publishes
 omnid.team.monitor's view: ``/team/payload_pose`` (geometry_msgs/PoseStamped, world: the payload
 frame fitted to the wrists, the team's payload frame, also as TF ``world -> team/payload``),
 ``/team/state`` (omnid/TeamState: manipulability rank, collinearity, stiffness against the
-bounds, warnings) and a "team" status on /diagnostics.  It is an observer: nothing in the robots'
+bounds, warnings) and a "team" status on /diagnostics, led by the team's collaborative-mode
+status from the robots' ``<robot>/safety`` statuses (omnid.safety.status.team_status: every
+guard watching, or who is stopped and why).  It is an observer: nothing in the robots'
 float loops depends on it.
 
 Parameters (private): the robot tree (validated), ``~payload`` (file, config-relative),
@@ -19,7 +21,7 @@ import os
 
 import rospy
 import tf2_ros
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from std_msgs.msg import Header
 
@@ -28,8 +30,13 @@ from omnid.model.delta import KinematicsError, inverse_kinematics
 from omnid.msg import TeamState
 from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, param,
                                 publish_diagnostics, robot_config)
+from omnid.safety.status import ERROR, OK, WARN, team_status
 from omnid.sim.rigid import quaternion_xyzw
 from omnid.team.monitor import TeamMonitor
+
+
+_LEVEL_NAMES = {DiagnosticStatus.OK: OK, DiagnosticStatus.WARN: WARN,
+                DiagnosticStatus.ERROR: ERROR}
 
 
 class TeamMonitorNode:
@@ -57,6 +64,12 @@ class TeamMonitorNode:
         # the team layer's heartbeat: robots with team coupling hold when it falls silent
         self.pub_heartbeat = rospy.Publisher("/team/heartbeat", Header, queue_size=10)
         self.pub_diag = diagnostics_publisher()
+        # the robots' <robot>/safety statuses (1 Hz each): the team's collaborative-mode status
+        self.safety = {}  # type: dict
+        names = {"%s/safety" % r: r for r in self.robots}
+        rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: self.safety.update(
+            (names[s.name], (_LEVEL_NAMES.get(s.level, WARN), s.message))
+            for s in m.status if s.name in names), queue_size=20)
 
     def _theta(self, robot: str):
         """The proximal angles (rad) that put the gimbal where TF says it is in delta_base."""
@@ -117,10 +130,15 @@ class TeamMonitorNode:
         level = DiagnosticStatus.OK if not view.warnings else DiagnosticStatus.WARN
         if view.robots < len(self.robots):
             level = DiagnosticStatus.WARN
+        collab_level, collab = team_status(self.robots, dict(self.safety))
+        level = max(level, {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
+                            ERROR: DiagnosticStatus.ERROR}[collab_level])
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "team", level, "; ".join(view.warnings) or "%d robots, rank %d of %d" % (
-                view.robots, view.rank, view.n_p),
+            "team", level, "; ".join([collab] + list(view.warnings)) if collab_level != OK
+            or view.warnings else "%s; %d robots, rank %d of %d" % (
+                collab, view.robots, view.rank, view.n_p),
             {"robots": view.robots, "rank": view.rank, "n_p": view.n_p,
+             "collaborative": collab,
              "force_rank": view.force_rank, "collinearity": "%.4f" % view.collinearity,
              "pose_residual_m": "%.4f" % view.residual if not math.isnan(view.residual) else "-",
              "payload_translational_stiffness": "%.0f" % view.payload_stiffness[0],

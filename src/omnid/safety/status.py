@@ -64,3 +64,22 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
         return OK, "damping the payload (%s): scaling %.2f" % (", ".join(active),
                                                                verdict.scaling), values
     return OK, "collaborative: every guard watching", values
+
+
+def team_status(robots, statuses) -> Tuple[str, str]:
+    """The team's collaborative-mode status from its robots' ``<robot>/safety`` statuses
+    (robot -> (level, message), the latest heard; a robot missing is unheard): (level, line)."""
+    stopped = ["%s %s" % (r, statuses[r][1]) for r in robots
+               if r in statuses and statuses[r][1].startswith("stopped")]
+    unheard = [r for r in robots if r not in statuses]
+    warned = [r for r in robots if r in statuses and statuses[r][0] != OK
+              and not statuses[r][1].startswith("stopped")]
+    if stopped:
+        level = ERROR if any(statuses[r][0] == ERROR for r in robots if r in statuses) else WARN
+        return level, "not collaborative: " + "; ".join(stopped)
+    if unheard:
+        return WARN, "collaborative status unknown: no safety status from %s" % ", ".join(unheard)
+    if warned:
+        return WARN, "collaborative, with warnings: " + "; ".join(
+            "%s %s" % (r, statuses[r][1]) for r in warned)
+    return OK, "collaborative: %d robots, every guard watching" % len(robots)
