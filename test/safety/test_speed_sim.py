@@ -116,7 +116,7 @@ def test_a_60_N_shove_ends_in_a_stop_that_holds_the_payload(headroom):
             in c.reason
         assert link.driver.stop.stopped and link.driver.stop.source == "fault"
         assert link.last_command.mode.value == "hold"  # the actuators held with their load
-    assert min(z for _, _, z, _ in trace) > z0 - 0.01  # never dropped: measured 4.6 mm at most
+    assert min(z for _, _, z, _ in trace) > z0 - 0.01  # never dropped: measured 5.1 mm at most
     # resuming needs the explicit command (the shove is over): the float's start-up again
     link = sim.links[0]
     r = link.driver.request(Mode.FLOAT)
