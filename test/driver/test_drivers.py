@@ -367,3 +367,34 @@ def test_base_driver_feeds_its_odometry_forward_and_records_the_twist_it_used():
         out[name] = (drv.last.command[0], drv.last.odom_twist)
     assert out["ff"][0] - out["pd"][0] == pytest.approx(0.9 * 0.2, abs=1e-12)
     assert out["ff"][1] == (0.2, 0.0, 0.0)  # what base/tick records, and a replay sets back
+
+
+def test_a_base_twist_not_heard_for_0_2_s_is_zero_to_the_controller_and_recorded():
+    from omnid.driver.arm import ArmDriver
+    ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
+    drv = ArmDriver(CFG, ctrl)
+    tel = braked_telemetry()
+    drv.base_twist((0.2, 0.0, 0.0))
+    drv.command(tick(1, tel))
+    assert ctrl.base_twist == (0.2, 0.0, 0.0)
+    assert drv.last.inputs == (("base_twist", {"twist": [0.2, 0.0, 0.0]}, True, ""),)
+    drv.base_twist((0.2, float("nan"), 0.0))  # counted and dropped
+    drv.base_twist((0.2,))
+    assert drv.bad_twists == 2
+    for n in range(2, 22):  # 0.2 s of ticks without one: the last kept
+        drv.command(tick(n, tel))
+    assert ctrl.base_twist == (0.2, 0.0, 0.0)
+    drv.command(tick(22, tel))  # then zero, recorded (a replay applies it from the record)
+    assert ctrl.base_twist == (0.0, 0.0, 0.0)
+    assert drv.last.inputs == (("base_twist", {"twist": [0.0, 0.0, 0.0]}, True, ""),)
+
+
+def test_a_restored_controller_keeps_its_configured_oscillation_observer():
+    import dataclasses
+    from omnid.safety.guards import OscillationConfig
+    config = dataclasses.replace(CFG.control, oscillation=OscillationConfig(min_amplitude=0.05,
+                                                                            periods=5))
+    a = ArmController(ArmKinematics(CFG.delta, CFG.masses), config, PVC, 0)
+    b = ArmController(ArmKinematics(CFG.delta, CFG.masses), config, PVC, 0)
+    b.restore(a.snapshot())
+    assert b.oscillation.config == config.oscillation

@@ -99,3 +99,24 @@ def test_bad_limits_are_refused(kw):
         SpeedLimits(**kw)
     with pytest.raises(ConstraintError):
         ConstraintStack(0.0)
+
+
+def test_a_rippling_excess_is_still_a_stop_within_five_stop_afters():
+    # twice the limit with a 6 mm/s ripple at 50 Hz: it comes down 1 cm/s from a peak over and
+    # over, but it never goes under the bound: a stop once 5 x 0.1 s over it in a row
+    s = ConstraintStack(MASS, FULL)
+    stops = [s.step(0.01 * k, (0.5 + (0.006 if k % 2 else -0.006) + (0.012 if k % 4 == 1
+                                                                      else 0.0), 0.0, 0.0),
+                    HEADROOM).stop for k in range(80)]
+    first = next(k for k, why in enumerate(stops) if why)
+    assert first == 50  # 0.5 s over the bound
+
+
+def test_a_state_that_is_not_finite_is_refused():
+    s = ConstraintStack(MASS)
+    with pytest.raises(ValueError, match="constraint stack state"):
+        s.restore({"over_since": float("nan"), "peak": 0.3, "first_over": 0.0})
+    with pytest.raises(ValueError, match="both or neither"):
+        s.restore({"over_since": 1.0, "peak": 0.3, "first_over": None})
+    with pytest.raises(ConstraintError):
+        SpeedLimits(stop_after=float("inf"))

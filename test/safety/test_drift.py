@@ -129,3 +129,16 @@ def test_level_the_error_moves_no_share_and_tilted_it_does():
     assert math.isnan(level[1])  # a COM error along the normal changes no share level
     pitched = estimate(wrong, 0, (0.0, math.radians(10.0), 0.0), 50.0)
     assert abs(pitched[1]) < 1.0 and math.isfinite(pitched[1])
+
+
+def test_a_state_a_step_would_trip_over_is_refused():
+    good = DriftGuard()
+    _run(good, lambda t: (0.012, 0.0, 0.0), 1.0)
+    state = good.snapshot()
+    for key, value in (("speed0", 0.0), ("accel_ref", [0.5, [0.0]]), ("distance", math.nan)):
+        bad = dict(state)
+        bad[key] = value
+        g = DriftGuard()
+        with pytest.raises(ValueError, match="drift guard state"):
+            g.restore(bad)
+        assert g.snapshot() == DriftGuard().snapshot()  # nothing changed

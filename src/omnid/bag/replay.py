@@ -292,6 +292,7 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
         if not accepted:
             raise ReplayError("--gain: %s" % reason)
     driver = ArmDriver(setup.cfg, controller)
+    driver.twist_timeout = False  # (a zero it gave for an unheard base is in the records)
     if isinstance(driver_state, dict):
         driver.restore_driver(driver_state)
     recenter = None

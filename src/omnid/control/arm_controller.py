@@ -288,6 +288,7 @@ class ArmController:
 
     def _enter(self, mode: Mode, reason: str) -> None:
         self.oscillation.reset()  # each mode is watched from its own start
+        self.verdict = None
         if self.speed is not None:
             self.speed.reset()
         if mode is not self.mode or mode in STARTUP_MODES:
@@ -725,7 +726,7 @@ class ArmController:
                 scratch.restore(r.part(key))  # type: ignore[attr-defined]
             except OmnidError as e:
                 raise SnapshotError("%s: key %r: %s" % (owner, key, e))
-        oscillation = OscillationObserver()  # (absent in an older bag's snapshot: a fresh one)
+        oscillation = OscillationObserver(self.config.oscillation)  # (absent in older bags)
         if "oscillation" in state:
             try:
                 oscillation.restore(state["oscillation"])
@@ -750,6 +751,7 @@ class ArmController:
         drift_held = r.number("drift_held", optional=True) if "drift_held" in state else None
         last_f_com = r.vector("last_f_com", optional=True) if "last_f_com" in state else None
         # Every value checked: from here on nothing can fail.
+        self.trip, self.verdict, self.drift_estimate = None, None, None  # (per-step outputs)
         self.oscillation = oscillation
         self.drift, self._drift_held = drift, drift_held
         self._last_f_com = last_f_com  # type: ignore[assignment]

@@ -152,6 +152,9 @@ class ArmDriver:
         self.stop = StopLatch(cfg.stop)  # omnid.safety.stop: a stop holds until a resume
         self._resume_mode = None  # type: Optional[Mode]  # the mode a stop interrupted
         self._twist = None  # type: Optional[List[float]]  # the base's latest odometry twist
+        self._twist_age = 0  # ticks since a twist last arrived
+        self.twist_timeout = True  # (a replay turns it off: the zero it gave is recorded)
+        self.bad_twists = 0
 
     def request(self, mode: Mode) -> ModeRequest:
         """Queue a mode request for the next tick (any thread)."""
@@ -221,9 +224,18 @@ class ArmDriver:
         """The base's wheel odometry twist (v_x, v_y m/s, omega_z rad/s, base_link; any thread):
         the latest one is given to the controller before the next tick (its payload velocity,
         for the speed limit) and recorded on delta/input when it differs from the one the
-        controller has by more than TWIST_RESOLUTION; the ones it supersedes are not."""
+        controller has by more than TWIST_RESOLUTION; the ones it supersedes are not.  One not
+        of 3 finite numbers is counted in ``bad_twists`` and dropped.  None heard for
+        TWIST_TIMEOUT s (a base_node gone), the controller is given zero, recorded so."""
+        try:
+            values = [float(v) for v in twist]
+        except (TypeError, ValueError):
+            values = []
+        if len(values) != 3 or not all(map(math.isfinite, values)):
+            self.bad_twists += 1  # (counted, dropped: the controller keeps the last good one)
+            return
         with self._lock:
-            self._twist = [float(v) for v in twist]
+            self._twist = values
 
     def resume(self) -> ModeRequest:
         """The explicit resume after a stop: refused while a source still asserts one; accepted,
@@ -507,6 +519,10 @@ class ArmDriver:
         if pending:  # (the wrist before the step only when a request may need it)
             before = self._wrist(state) if state is not None else None
             inputs, modes, retunes = self._apply_requests(None if m is None else m.t, before)
+        self._twist_age = 0 if twist is not None else self._twist_age + 1
+        if twist is None and self.twist_timeout and self._twist_age > TWIST_TIMEOUT * self.rate \
+                and any(self.controller.base_twist):
+            twist = [0.0, 0.0, 0.0]  # the base's odometry not heard: not moving, as far as known
         if twist is not None and max(abs(a - b) for a, b in zip(
                 twist, self.controller.base_twist)) > TWIST_RESOLUTION:
             self.controller.set_base_twist(twist)  # (within the resolution: the last one kept)
@@ -581,6 +597,9 @@ def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,
 
 _STOP_KINDS = ("estop", "team_stop", "resume", "enable", "heartbeat")
 """The inputs of the stop (omnid.safety.stop), recorded on delta/input like set points."""
+
+TWIST_TIMEOUT = 0.2
+"""s without a base twist (base_node's odom at 100 Hz) before the controller is given zero."""
 
 TWIST_RESOLUTION = 1e-4
 """m/s (and rad/s): a base twist this close to the one the controller has is not given to it

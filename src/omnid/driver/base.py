@@ -230,6 +230,8 @@ class BaseDriver:
             if latched and not self.latched:
                 self.watchdog_trips += 1
             self.latched = latched
+        if inp.state is not LinkState.OK:  # a stale or lost link: the wheels' speed unknown
+            self.odometry.twist = (0.0, 0.0, 0.0)
         if self._shutdown:
             twist, reason = (0.0, 0.0, 0.0), "shutting down"
         elif inp.state is not LinkState.OK:

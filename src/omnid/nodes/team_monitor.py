@@ -18,6 +18,7 @@ Parameters (private): the robot tree (validated), ``~payload`` (file, config-rel
 """
 import math
 import os
+import time
 
 import rospy
 import tf2_ros
@@ -34,6 +35,9 @@ from omnid.safety.status import ERROR, OK, WARN, team_status
 from omnid.sim.rigid import quaternion_xyzw
 from omnid.team.monitor import TeamMonitor
 
+
+SAFETY_STALE = 3.0
+"""s: a robot's <robot>/safety status (1 Hz) older than this counts as not heard."""
 
 _LEVEL_NAMES = {DiagnosticStatus.OK: OK, DiagnosticStatus.WARN: WARN,
                 DiagnosticStatus.ERROR: ERROR}
@@ -68,7 +72,7 @@ class TeamMonitorNode:
         self.safety = {}  # type: dict
         names = {"%s/safety" % r: r for r in self.robots}
         rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: self.safety.update(
-            (names[s.name], (_LEVEL_NAMES.get(s.level, WARN), s.message))
+            (names[s.name], (_LEVEL_NAMES.get(s.level, WARN), s.message, time.monotonic()))
             for s in m.status if s.name in names), queue_size=20)
 
     def _theta(self, robot: str):
@@ -130,7 +134,10 @@ class TeamMonitorNode:
         level = DiagnosticStatus.OK if not view.warnings else DiagnosticStatus.WARN
         if view.robots < len(self.robots):
             level = DiagnosticStatus.WARN
-        collab_level, collab = team_status(self.robots, dict(self.safety))
+        now = time.monotonic()  # a status older than SAFETY_STALE s is a robot unheard
+        collab_level, collab = team_status(self.robots, {
+            r: (level, message) for r, (level, message, heard) in list(self.safety.items())
+            if now - heard <= SAFETY_STALE})
         level = max(level, {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
                             ERROR: DiagnosticStatus.ERROR}[collab_level])
         publish_diagnostics(self.pub_diag, [diagnostic(

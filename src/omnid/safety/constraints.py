@@ -32,6 +32,10 @@ from omnid.errors import OmnidError
 FALLING = 0.01
 """m/s: a speed this far below its peak over the stop's bound is coming down."""
 
+OVER_CAP = 5.0
+"""stop_after's: over the bound this long in a row is a stop even while it keeps coming down in
+ripples (a noisy speed that falls FALLING below each new peak would otherwise never stop)."""
+
 REDUCED_SPEED = 0.25
 """m/s: ISO 10218-1's reduced speed for hand guiding, the default payload speed limit."""
 
@@ -68,7 +72,8 @@ class SpeedLimits:
         if not 0.0 < self.damping_share <= 1.0:
             raise ConstraintError("damping_share: expected a fraction in (0, 1], got %r"
                                   % (self.damping_share,))
-        if not (self.stop_margin >= 0 and self.stop_after >= 0):
+        if not (math.isfinite(self.stop_margin) and math.isfinite(self.stop_after)
+                and self.stop_margin >= 0 and self.stop_after >= 0):
             raise ConstraintError("stop_margin, stop_after: expected >= 0, got %r, %r"
                                   % (self.stop_margin, self.stop_after))
 
@@ -121,6 +126,7 @@ class ConstraintStack:
                            else 0.5 * self.mass * limits.max_speed ** 2)
         self._over_since = None  # type: Optional[float]
         self._peak = 0.0  # m/s: the highest speed since the last time it came down
+        self._first_over = None  # type: Optional[float]  # when it went over the bound
 
     @property
     def onset_speed(self) -> float:
@@ -130,20 +136,26 @@ class ConstraintStack:
                    math.sqrt(2.0 * lim.onset ** 2 * self.max_energy / self.mass))
 
     def snapshot(self) -> dict:
-        return {"over_since": self._over_since, "peak": self._peak}
+        return {"over_since": self._over_since, "peak": self._peak,
+                "first_over": self._first_over}
 
     def restore(self, state: dict) -> None:
         """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
         try:
-            v = state["over_since"]
+            v, first = state["over_since"], state.get("first_over", state["over_since"])
             v = None if v is None else float(v)
+            first = None if first is None else float(first)
             peak = float(state.get("peak", 0.0))
+            if not all(math.isfinite(x) for x in (v or 0.0, first or 0.0, peak)) or peak < 0:
+                raise ValueError("expected finite times and a non-negative peak")
+            if (v is None) != (first is None):
+                raise ValueError("over_since and first_over: both or neither")
         except (KeyError, TypeError, ValueError, AttributeError) as e:
             raise ValueError("constraint stack state: %s" % e)
-        self._over_since, self._peak = v, peak
+        self._over_since, self._peak, self._first_over = v, peak, first
 
     def reset(self) -> None:
-        self._over_since, self._peak = None, 0.0
+        self._over_since, self._peak, self._first_over = None, 0.0, None
 
     def scalings(self, speed: float) -> Tuple[Active, Active]:
         lim = self.limits
@@ -163,17 +175,19 @@ class ConstraintStack:
         limit = self.limits.max_speed * (1.0 + self.limits.stop_margin)
         if speed > limit:
             if self._over_since is None:
-                self._over_since, self._peak = t, speed
+                self._over_since, self._peak, self._first_over = t, speed, t
             if speed < self._peak - FALLING:  # coming down: the damping is holding it off
                 self._over_since, self._peak = t, speed
             self._peak = max(self._peak, speed)
-            if t - self._over_since >= self.limits.stop_after:
+            # (and however it ripples, never over the bound for OVER_CAP stop_after in a row)
+            if t - self._over_since >= self.limits.stop_after \
+                    or t - self._first_over >= OVER_CAP * self.limits.stop_after:
                 stop = ("payload speed %.2f m/s beyond %.2f m/s (the %.2f m/s limit + %.0f %%) "
                         "for %.2f s: more than the damping can hold off"
                         % (speed, limit, self.limits.max_speed, 100 * self.limits.stop_margin,
                            t - self._over_since))
         else:
-            self._over_since, self._peak = None, 0.0
+            self._over_since, self._peak, self._first_over = None, 0.0, None
         return Verdict(s, damping, cs, stop)
 
     def steady_speed(self, force: float, headroom: float) -> float:

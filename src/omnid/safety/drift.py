@@ -120,8 +120,17 @@ class DriftGuard:
             f = state["found"]
             found = None if f is None else Drift(float(f[0]), float(f[1]), float(f[2]),
                                                  float(f[3]), tuple(float(x) for x in f[4]))
-            if len(v0) != 3:
-                raise ValueError("v0: expected 3 numbers")
+            vectors = [v0] + [x[1] for x in (last, ref) if x is not None] + (
+                [found.direction] if found is not None else [])
+            if any(len(x) != 3 for x in vectors):
+                raise ValueError("expected 3-vectors")
+            numbers = [x for vec in vectors for x in vec] + [speed0, distance] + [
+                x[0] for x in (last, ref) if x is not None] + ([since] if since is not None
+                                                              else [])
+            if not all(math.isfinite(x) for x in numbers):
+                raise ValueError("expected finite numbers")
+            if since is not None and not speed0 > 0:
+                raise ValueError("a creep under way needs its starting speed > 0")
         except (KeyError, TypeError, ValueError, IndexError) as e:
             raise ValueError("drift guard state: %s" % e)
         self._since, self._v0, self._speed0, self._distance = since, v0, speed0, distance

@@ -7,6 +7,7 @@ An oscillation is ``periods`` full periods in a row whose half-periods each reac
 ``regularity`` of the median of the run: a regular, growing or sustained swing.  Guiding by hand
 is neither regular nor repeated: a push, a pause, a push in another direction.
 """
+import math
 from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
@@ -77,6 +78,14 @@ class OscillationObserver:
                                                            float(found[2]), float(found[3]))
             if len(axes) != 3:
                 raise ValueError("expected 3 axes")
+            nums = [x for a in axes for x in ([a.peak] + ([a.start] if a.start is not None
+                                                          else []) + [y for h in a.halves
+                                                                      for y in h])]
+            if found is not None:
+                nums += [found.frequency, found.amplitude, found.detected_at]
+            if not all(math.isfinite(x) for x in nums) or any(a.sign not in (-1, 0, 1)
+                                                               for a in axes):
+                raise ValueError("expected finite numbers and signs in -1, 0, 1")
         except (KeyError, TypeError, ValueError) as e:
             raise ValueError("oscillation observer state: %s" % e)
         self._axes, self.found = axes, found
