@@ -366,7 +366,8 @@ class ArmController:
             return self._trip(found.reason())
 
         f_manip = self.kin.f_manip(snap)
-        f_meas = _add(snap.wrist_force(tq), _scale(f_manip, -1.0))
+        f_springs = snap.wrist_force(tq)
+        f_meas = _add(f_springs, _scale(f_manip, -1.0))
         if not self._running:
             return self._startup_tick(m, snap, f_meas)
         if self.mode in (Mode.IMPEDANCE, Mode.MOTION):
@@ -418,16 +419,17 @@ class ArmController:
         if cfg.wrist_damping:
             damping = _scale(self._xdot, -cfg.wrist_damping)
             other = _add(other, damping)
+        v_payload = self.payload_velocity(snap.x) if self.mode in FLOAT_MODES else ZERO
         if cfg.drift.enabled and self.mode in FLOAT_MODES and self.payload is not None:
             last = self._last_f_com
             error = math.inf if last is None else math.sqrt(sum(
-                (a - b) ** 2 for a, b in zip(snap.wrist_force(tq), last)))
-            drift = self.drift.step(m.t, self.payload_velocity(snap.x), error)
+                (a - b) ** 2 for a, b in zip(f_springs, last)))
+            drift = self.drift.step(m.t, v_payload, error)
             if drift is not None:
                 self._drift_held = m.t
                 return self._trip(drift.reason())
         if self.speed is not None and self.mode in FLOAT_MODES:
-            limited = self._speed_damping(m.t, snap, _add(support, other))
+            limited = self._speed_damping(m.t, snap, _add(support, other), v_payload)
             if isinstance(limited, ArmCommand):
                 return limited
             if limited is not None:
@@ -489,10 +491,9 @@ class ArmController:
         trip, self.trip = self.trip, None
         return trip
 
-    def _speed_damping(self, t: float, snap: ArmSnapshot, force: Vec3):
-        """The constraint stack's damping force on the payload's velocity (None when it adds
-        none), or the hold when the payload is faster than the damping holds off."""
-        v = self.payload_velocity(snap.x)
+    def _speed_damping(self, t: float, snap: ArmSnapshot, force: Vec3, v: Vec3):
+        """The constraint stack's damping force on the payload's velocity ``v`` (None when it
+        adds none), or the hold when the payload is faster than the damping holds off."""
         speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         stack = self.speed
         headroom = 0.0
