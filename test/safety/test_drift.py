@@ -123,12 +123,18 @@ def test_a_payload_coasting_after_a_push_is_not_a_drift():
     assert all(l.driver.stop.history == [] for l in sim.links)
 
 
-def test_level_the_error_moves_no_share_and_tilted_it_does():
-    wrong = _wrong_file(_setup(load_spec("pvc_float"), None, None).payload, -0.1)
+def test_level_the_error_moves_no_share_and_tilted_it_reads_back_exactly():
+    from omnid.control.float_share import FloatShare
+    true = _setup(load_spec("pvc_float"), None, None).payload
+    wrong = _wrong_file(true, -0.1)
     level = estimate(wrong, 0, (0.0, 0.0, 0.0), 50.0)
     assert math.isnan(level[1])  # a COM error along the normal changes no share level
-    pitched = estimate(wrong, 0, (0.0, math.radians(10.0), 0.0), 50.0)
-    assert abs(pitched[1]) < 1.0 and math.isfinite(pitched[1])
+    pitched = (0.0, math.radians(10.0), 0.0)
+    for i in range(3):  # each robot, given the share the real COM puts on it (the held load)
+        measured = FloatShare(true, i).share(pitched)[0][2]
+        share, com, mass = estimate(wrong, i, pitched, measured)
+        assert share != pytest.approx(measured, abs=0.5)  # the file's share is off
+        assert com == pytest.approx(0.1, abs=1e-3)  # and the error reads back: +100 mm
 
 
 def test_a_state_a_step_would_trip_over_is_refused():

@@ -162,7 +162,7 @@ class ArmController:
         self.speed = ConstraintStack(payload.mass if payload is not None
                                      else kinematics.masses.moving_mass, config.speed) \
             if config.speed.enabled else None
-        self.verdict = None  # type: Optional[Verdict]  # the stack's, last float tick
+        self.verdict = None  # type: Optional[Verdict]  # the stack's, this mode's last tick
         self.drift = DriftGuard(config.drift)
         self._drift_held = None  # type: Optional[float]  # when a drift's hold began (estimate)
         self.drift_estimate = None  # type: Optional[Tuple[float, float, float]]  # drift.estimate
@@ -319,8 +319,6 @@ class ArmController:
         """One control tick; ``terms`` (and, in float, ``share_condition``) say what went in."""
         self.terms = ZERO_TERMS
         self.guard_warning = ""
-        if self.mode not in FLOAT_MODES:
-            self.verdict = None
         if self.mode is not Mode.FLOAT:
             self.share_condition = math.nan
         return self._step(m)

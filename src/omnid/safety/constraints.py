@@ -124,16 +124,12 @@ class ConstraintStack:
         self.limits = limits
         self.max_energy = (limits.max_energy if limits.max_energy > 0
                            else 0.5 * self.mass * limits.max_speed ** 2)
+        # m/s: below this speed every scaling is 1 (no damping, no headroom needed)
+        self.onset_speed = min(limits.onset * limits.max_speed,
+                               math.sqrt(2.0 * limits.onset ** 2 * self.max_energy / self.mass))
         self._over_since = None  # type: Optional[float]
         self._peak = 0.0  # m/s: the highest speed since the last time it came down
         self._first_over = None  # type: Optional[float]  # when it went over the bound
-
-    @property
-    def onset_speed(self) -> float:
-        """m/s: below this speed every scaling is 1 (no damping, no headroom needed)."""
-        lim = self.limits
-        return min(lim.onset * lim.max_speed,
-                   math.sqrt(2.0 * lim.onset ** 2 * self.max_energy / self.mass))
 
     def snapshot(self) -> dict:
         return {"over_since": self._over_since, "peak": self._peak,

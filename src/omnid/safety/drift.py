@@ -86,6 +86,7 @@ class DriftGuard:
 
     def __init__(self, config: DriftConfig = DriftConfig()) -> None:
         self.config = config
+        self._cos_turn = math.cos(math.radians(config.max_turn))
         self.reset()
 
     def reset(self) -> None:
@@ -154,20 +155,13 @@ class DriftGuard:
         if t - ref[0] >= 0.2:
             accel = _norm([v[k] - ref[1][k] for k in range(3)]) / (t - ref[0])
             self._accel_ref = (t, v)
-        creeping = (c.min_speed <= speed <= c.max_speed and accel <= c.max_accel
-                    and force_error <= c.force_tolerance)
-        if creeping and self._since is not None:
-            cos = sum(a * b for a, b in zip(v, self._v0)) / (speed * self._speed0)
-            creeping = cos >= math.cos(math.radians(c.max_turn)) and speed >= c.keep * self._speed0
-        if not creeping:
-            if self._since is not None:
-                self._since = None
-            if c.min_speed <= speed <= c.max_speed and accel <= c.max_accel \
-                    and force_error <= c.force_tolerance:
-                self._start(t, v, speed)  # a creep may begin here
+        if not (c.min_speed <= speed <= c.max_speed and accel <= c.max_accel
+                and force_error <= c.force_tolerance):
+            self._since = None
             return None
-        if self._since is None:
-            self._start(t, v, speed)
+        if self._since is None or speed < c.keep * self._speed0 or sum(
+                a * b for a, b in zip(v, self._v0)) < self._cos_turn * speed * self._speed0:
+            self._start(t, v, speed)  # a creep begins here (or again: it turned or slowed)
             return None
         if t - self._since >= c.persist:
             self.found = Drift(self._since, t, self._distance, speed,

@@ -184,10 +184,19 @@ class Recorder:
         self._fh = [self._fh[k] + a * (ph.human_force[k] - self._fh[k]) for k in range(3)]
         self._th = [self._th[k] + a * (ph.human_torque[k] - self._th[k]) for k in range(3)]
         damped = False
-        for link in sim.links:
+        warned = ""
+        for link in sim.links:  # the guards: warnings, and the constraint stack's verdicts
+            last = link.driver.last
+            if last is not None and last.warning and not warned:
+                warned = last.warning
             v = link.controller.verdict
-            if v is not None and v.scaling < 1.0:
-                damped = True
+            if v is not None:
+                damped = damped or v.scaling < 1.0
+                self.scaling_min = min(self.scaling_min, v.scaling)
+                self.damping_peak = max(self.damping_peak, v.damping)
+        if warned:
+            self.guard_warnings += 1
+            self.guard_warning_first = self.guard_warning_first or warned
         if damped:
             self.damped_ticks += 1
         if self.track_forces:
@@ -204,18 +213,6 @@ class Recorder:
                                             math.sqrt(sum(x * x for x in self._ti)))
         if self.track_forces:
             self.speed_peak = max(self.speed_peak, math.sqrt(sum(x * x for x in b.v)))
-        warned = ""
-        for link in sim.links:
-            last = link.driver.last
-            if last is not None and last.warning and not warned:
-                warned = last.warning
-            v = link.controller.verdict
-            if v is not None:
-                self.scaling_min = min(self.scaling_min, v.scaling)
-                self.damping_peak = max(self.damping_peak, v.damping)
-        if warned:
-            self.guard_warnings += 1
-            self.guard_warning_first = self.guard_warning_first or warned
         for i, r in enumerate(ph.robots):
             self.support[i].append(r.force[2])
             if self.reference is not None and self.shares[i] > 0.0:
