@@ -14,7 +14,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics",
             "/tf_static"] + ["/omnid%d/%s" % (i, t) for i in (1, 2, 3)
@@ -103,16 +103,35 @@ def _norm(v: Sequence[float]) -> float:
     return math.sqrt(sum(x * x for x in v))
 
 
-def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
-    """The demo's summary of a recorded session (see the module docstring); 0 when drift < 5 mm,
-    human effort <= 1.2 x inertial + 3 N, every link healthy."""
+def _peak_filtered(series, half: int, keep=None) -> float:
+    """The largest |moving average| (over 2 half + 1 samples) of a (t, (3,)) series, at the
+    samples for which ``keep(t)`` holds (all when None)."""
+    best = 0.0
+    for i in range(len(series)):
+        if keep is not None and not keep(series[i][0]):
+            continue
+        window = [v for _, v in series[max(0, i - half):i + half + 1]]
+        mean = [sum(v[j] for v in window) / len(window) for j in range(3)]
+        best = max(best, _norm(mean))
+    return best
+
+
+def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
+    """The demo's summary of a recorded session (see the module docstring); 0 when every claim
+    holds: drift < 5 mm while nobody touches the payload; while the speed limit's constraint
+    stack damps no robot, the human's effort <= 1.2 x the payload's inertial force + 3 N (the
+    payload weightless); while it damps, the effort <= 1.2 x (inertial + the damping the robots
+    apply, the sum of their |f_damping|) + 3 N (the person feels the inertia and the speed limit,
+    nothing else); the support sums to the weight within 3 %; every link healthy and no robot's
+    safety status an error."""
     from omnid.bag.record import read_bag
     truth, human, support, diags = [], [], [], {}  # type: ignore[var-annotated]
     ready = None  # type: Optional[float]
     modes = {}  # type: Dict[str, str]
+    names = ["omnid%d" % (i + 1) for i in range(robots)]
+    damping = {n: [] for n in names}  # type: Dict[str, List[Tuple[float, float]]]
     for m in read_bag(bag, topics=["/payload/truth", "/human/applied", "/sim/support",
-                                   "/diagnostics"] + ["/omnid%d/delta/command" % i
-                                                      for i in (1, 2, 3)]):
+                                   "/diagnostics"] + ["/%s/delta/command" % n for n in names]):
         msg = m.message
         if m.topic == "/payload/truth":  # stamped with the simulated instant of the pose
             p = msg.pose.position
@@ -127,9 +146,13 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
             for s in msg.status:
                 diags[s.name] = {kv.key: kv.value for kv in s.values}
                 diags[s.name]["_level"] = int(s.level)
+                diags[s.name]["_message"] = s.message
         else:  # the team floats once every robot's commands are torques
-            modes[m.topic.split("/")[1]] = msg.mode
-            if ready is None and len(modes) == 3 and all(v == "torque" for v in modes.values()):
+            name = m.topic.split("/")[1]
+            modes[name] = msg.mode
+            damping[name].append((m.t, _norm(msg.f_damping)))
+            if ready is None and len(modes) == robots and \
+                    all(v == "torque" for v in modes.values()):
                 ready = m.t
     if ready is None or not truth:
         out.write("the team never floated the payload (modes: %s)\n" % modes)
@@ -149,33 +172,62 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
         v0, v1 = vel(i - k), vel(i + k)
         dt = truth[i + k][0] - truth[i - k][0]
         if v0 is not None and v1 is not None and dt > 0:
-            acc.append((truth[i][0], [(b_ - a_) / dt for a_, b_ in zip(v0, v1)]))
+            acc.append((truth[i][0], [mass * (b_ - a_) / dt for a_, b_ in zip(v0, v1)]))
+    # the speed limit's damping: the sum over the robots of |f_damping| (an upper bound on what
+    # they apply together), each robot's latest command at time t, the largest over +-0.2 s
+    import bisect
+    series = {n: ([t for t, _ in d], [v for _, v in d]) for n, d in damping.items()}
 
-    def smoothed_peak(series, scale=1.0, after=None, half=0):
-        best = 0.0
-        for i in range(len(series)):
-            if after is not None and series[i][0] < after:
-                continue
-            window = [v for t, v in series[max(0, i - half):i + half + 1]]
+    def damping_at(t: float, half: float = 0.2) -> float:
+        total = 0.0
+        for ts, vs in series.values():
+            lo, hi = bisect.bisect_left(ts, t - half), bisect.bisect_right(ts, t + half)
+            total += max(vs[max(0, lo - 1):hi], default=0.0)
+        return total
+    after = (lambda t: t >= pushed) if pushed else None
+    human_free = _peak_filtered(human, k, lambda t: damping_at(t) == 0.0)
+    inertial_free = _peak_filtered(acc, k, lambda t: (pushed is None or t >= pushed)
+                                   and damping_at(t) == 0.0)
+    human_damped = _peak_filtered(human, k, lambda t: damping_at(t) > 0.0)
+    # while damped: the inertial force plus the damping at each sample, their peak
+    allowed_damped = 0.0
+    for i in range(len(acc)):
+        t = acc[i][0]
+        d = damping_at(t)
+        if d > 0.0:
+            window = [v for _, v in acc[max(0, i - k):i + k + 1]]
             mean = [sum(v[j] for v in window) / len(window) for j in range(3)]
-            best = max(best, scale * _norm(mean))
-        return best
-    human_peak = smoothed_peak(human, half=k)
-    inertial_peak = smoothed_peak(acc, mass, pushed) if pushed else 0.0
+            allowed_damped = max(allowed_damped, _norm(mean) + d)
+    damping_peak = max((damping_at(t, 0.0) for t, _ in human), default=0.0)
+    damped_s = sum(1 for t, _ in human if damping_at(t) > 0.0) / 50.0
     moved = _norm([a - b for a, b in zip(truth[-1][1], quiet[-1])]) if quiet else 0.0
     n = len(support)
-    means = [sum(s[k] for s in support) / n for k in range(len(support[0]))] if n else []
+    means = [sum(s[j] for s in support) / n for j in range(len(support[0]))] if n else []
+    ok_free = human_free <= 1.2 * inertial_free + 3.0
+    ok_damped = human_damped <= 1.2 * allowed_damped + 3.0
+    ok_support = abs(sum(means) - mass * 9.81) <= 0.03 * mass * 9.81 if means else False
     out.write("\nThe team floated the payload %.1f s after the launch.\n" % (ready - truth[0][0]))
     out.write("  payload drift with nobody touching it: %.2f mm over %.1f s (claim: < 5 mm)\n"
               % (1e3 * drift, (pushed or truth[-1][0]) - ready - 0.5))
     if pushed:
-        out.write("  the human moved it %.3f m: peak effort %.1f N against an inertial force of "
-                  "%.1f N (claim: <= 1.2 x + 3 N)\n" % (moved, human_peak, inertial_peak))
-    out.write("  support per robot: %s N (sum %.1f N; the payload weighs %.1f N)\n"
-              % (", ".join("%.1f" % s for s in means), sum(means), mass * 9.81))
+        out.write("  the human moved it %.3f m\n" % moved)
+        out.write("    undamped (the speed limit's stack idle on every robot): peak effort %.1f N "
+                  "against an inertial force of %.1f N (claim: <= 1.2 x + 3 N)\n"
+                  % (human_free, inertial_free))
+        out.write("    damped (over 60 %% of the 0.25 m/s limit, %.1f s of the push): peak effort "
+                  "%.1f N against inertial + damping %.1f N, the damping up to %.1f N "
+                  "(claim: <= 1.2 x + 3 N)\n" % (damped_s, human_damped, allowed_damped,
+                                                    damping_peak))
+    out.write("  support per robot: %s N (sum %.1f N; the payload weighs %.1f N; claim: within "
+              "3 %%)\n" % (", ".join("%.1f" % s for s in means), sum(means), mass * 9.81))
     healthy = True
     for name in sorted(diags):
         d = diags[name]
+        if name.endswith("/safety"):  # a robot's guards (omnid.safety.status)
+            level = {0: "ok", 1: "warn", 2: "error"}.get(d["_level"], str(d["_level"]))
+            out.write("  %-14s %-5s %s\n" % (name, level, d["_message"]))
+            healthy = healthy and d["_level"] < 2
+            continue
         if "link_state" not in d:  # the team monitor's status: an observer, not a link
             out.write("  %-14s rank %s of %s, force rank %s, payload stiffness %s N/m, %s Nm/rad\n"
                       % (name, d.get("rank"), d.get("n_p"), d.get("force_rank"),
@@ -189,7 +241,7 @@ def summarize(bag: str, push_at: float, out=sys.stdout) -> int:
                      d.get("timeouts", "-"), d.get("corrupt_frames"), d.get("gc_pause_max_ms"),
                      extra))
         healthy = healthy and d.get("link_state") == "ok"
-    ok = drift < 0.005 and healthy and (not pushed or human_peak <= 1.2 * inertial_peak + 3.0)
+    ok = drift < 0.005 and healthy and ok_support and (not pushed or (ok_free and ok_damped))
     out.write("%s\n" % ("every claim holds" if ok else "A CLAIM FAILED"))
     return 0 if ok else 1
 
