@@ -87,14 +87,15 @@ class Session:
         sim.taps.append(lambda s: self._tap(s, logs))
         self.sim = sim
         for tick in range(TICKS):
-            sim.control_step()
+            if tick - 1 in (FLOAT_AFTER, APPROX_AFTER):  # through the drivers: this tick's
+                mode = Mode.FLOAT if tick - 1 == FLOAT_AFTER else Mode.APPROX_FLOAT
+                assert sim.request(mode) == ["", "", ""]  # (it runs the tick)
+                self.requests[tick] = mode
+            else:
+                sim.control_step()
             if tick == 120:  # in float: a person moves the payload 15 cm over 1.5 s
                 sim.physics.humans[:] = [PathTracker(sim.t, 1.5, (0.15, 0.05, 0.0),
                                                      max_force=40.0, release=sim.t + 2.0)]
-            if tick in (FLOAT_AFTER, APPROX_AFTER):
-                mode = Mode.FLOAT if tick == FLOAT_AFTER else Mode.APPROX_FLOAT
-                assert sim.request(mode) == ["", "", ""]
-                self.requests[tick + 1] = mode
 
     def _tap(self, sim, logs):
         tick = sim.tick // 8

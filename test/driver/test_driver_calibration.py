@@ -75,7 +75,8 @@ def test_start_runs_the_routine_in_place_of_the_controller_and_refuses_other_req
     assert tick.command.mode is ArmMode.HOLD and b.fw.mode == DeltaMode.HOLD
     # the spring relaxed within the drive's friction: the routine commanded the firmware's units
     true = [t - bias for t, bias in zip(b.fw.spring_torques(), (0.1, -0.1, 0.05))]
-    assert max(abs(abs(t) - 0.03) for t in true) < 1e-3
+    # (then the hold servo takes the actuator: it settles within its friction, 0.01 Nm)
+    assert max(abs(abs(t) - 0.03) for t in true) < 0.01
     assert b.ask(b.driver.calibrate("end")) == (True, "")
     cmd, tick = b.step()
     assert b.driver.routine is None and b.controller.mode is Mode.HOLD

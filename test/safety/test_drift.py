@@ -31,7 +31,8 @@ def test_a_steady_slow_creep_is_a_drift_after_3_s_with_its_distance():
     assert t == pytest.approx(3.0, abs=0.02)
     d = g.found
     assert d.distance == pytest.approx(0.0395, abs=0.001)  # the integral of 10..16 mm/s, 3 s
-    assert d.direction[0] > 0.98 and "crept 39 mm at 16 mm/s for 3.0 s" in d.reason()
+    # its speed: the velocity smoothed over 0.5 s, lagging the ramp by 1 mm/s
+    assert d.direction[0] > 0.98 and "crept 39 mm at 15 mm/s for 3.0 s" in d.reason()
 
 
 @pytest.mark.parametrize("what, velocity, force_error", [

@@ -14,7 +14,8 @@ from omnid.link.messages import (
     Identify, MsgType)
 from omnid.model import sea
 from omnid.sim.firmware.core import FirmwareError
-from omnid.sim.firmware.delta import DeltaFirmware, second_order_transition
+from omnid.sim.firmware.delta import DeltaFirmware
+from omnid.sim.firmware.drive import DriveParameters, spring_torque
 from omnid.sim.firmware.plants import BlockedJoints, FreeJoints, PlantError
 from support import CoreHost
 
@@ -156,7 +157,8 @@ def test_torque_setpoints_are_clamped_and_reported_once():
     assert host.poll(1).status & DeltaStatus.TORQUE_LIMIT
     assert not host.poll(2).status & DeltaStatus.TORQUE_LIMIT
     tel = host.poll(400)
-    np.testing.assert_allclose(tel.joint_torques, [9.0, -9.0, 3.0], atol=2e-4)
+    # the PID's steady error against the drive's friction: within the paper's 0.01 Nm precision
+    np.testing.assert_allclose(tel.joint_torques, [9.0, -9.0, 3.0], atol=0.01)
 
 
 @pytest.mark.parametrize("mode, torques", [(4, (1.0, 1.0, 1.0)), (255, (0.0, 0.0, 0.0)),
@@ -191,19 +193,82 @@ def test_five_newton_metre_step_on_a_blocked_joint_settles_within_0_1_s():
     assert settled_tick <= 80  # 0.1 s
     assert tau.max() <= 5.5  # overshoot well under 10 %
     assert tau[:4].max() < 2.5  # a response, not a jump
-    np.testing.assert_allclose(host.poll(240).joint_torques, 5.0, atol=SEA.torque_resolution)
+    np.testing.assert_allclose(host.poll(240).joint_torques, 5.0, atol=0.01)
 
 
-def test_transition_matches_the_closed_form_underdamped_response():
-    w, zeta, t = 2 * math.pi * 22.0, 0.9, 0.01
-    a = second_order_transition(22.0, 0.9, t)
-    wd = w * math.sqrt(1 - zeta ** 2)
-    e = math.exp(-zeta * w * t) * (math.cos(wd * t) + zeta * w / wd * math.sin(wd * t))
-    assert a[0, 0] == pytest.approx(e, rel=1e-9)
-    steps = np.linalg.matrix_power(second_order_transition(22.0, 0.9, 0.001), 10)
-    np.testing.assert_allclose(steps, a, rtol=1e-9, atol=1e-12)
-    with pytest.raises(FirmwareError):
-        second_order_transition(0.0, 0.9, 0.001)
+def test_the_drive_numbers_come_from_the_paper_or_are_marked_assumptions():
+    d = DriveParameters()
+    assert d.gear_ratio == pytest.approx(25.0 * 12.0 / 7.0)  # 40PE025 25:1 and a 12:7 belt
+    assert d.brake_joint_torque == pytest.approx(0.32 * 42.857, rel=1e-3)  # 13.7 Nm
+    # the actuator's inertia at the joint: the motor's through the reduction dominates
+    assert d.inertia == pytest.approx(0.065e-4 * 42.857 ** 2 + 1e-3, rel=1e-3)
+    with pytest.raises(OmnidError):
+        DriveParameters(peak_torque=5.0)  # below the continuous torque
+    with pytest.raises(OmnidError):
+        DriveParameters(kp=float("nan"))
+
+
+def _ramp(dev, plant, tick, joint, to, ticks):
+    """Move one blocked joint to ``to`` (rad) in ``ticks`` equal steps, a firmware tick each:
+    the payload's load arrives over time, as it does."""
+    theta = list(plant.proximal_angles())
+    start = theta[joint]
+    for i in range(1, ticks + 1):
+        theta[joint] = start + (to - start) * i / ticks
+        plant.set_proximal_angles(theta)
+        dev.advance_to(tick + i)
+    return tick + ticks
+
+
+def test_a_held_actuator_servoes_to_the_drives_peak_torque_then_back_drives():
+    plant = BlockedJoints([0.3, 0.3, 0.3])
+    dev = DeltaFirmware(plant=plant, watchdog_ticks=100000)
+    host = Host(dev)
+    host.command(0, DeltaMode.TORQUE, (2.0, 2.0, 2.0), RELEASE)
+    dev.advance_to(200)
+    host.command(200, DeltaMode.HOLD)
+    phi = dev.actuator_angles()
+    tau0 = dev.spring_torques()[0]
+    # 0.2 rad more deflection asks 12 Nm more of the hold: 14 Nm, within the 18 Nm peak
+    tick = _ramp(dev, plant, 200, 0, 0.1, 200)
+    dev.advance_to(tick + 400)
+    # the integrator takes the servo's deflection back, to within the drive's friction
+    assert abs(dev.actuator_angles()[0] - phi[0]) < 2e-4  # 0.012 Nm of spring
+    assert dev.spring_torques()[0] == pytest.approx(tau0 + 0.2 * 60.1, abs=0.015)
+    # 0.1 rad more asks 20 Nm: over the peak, the springs back-drive the actuator at 18 Nm
+    tick = _ramp(dev, plant, tick + 400, 0, 0.0, 200)
+    dev.advance_to(tick + 200)
+    assert 17.8 < dev.spring_torques()[0] < 18.05
+    assert dev.actuator_angles()[0] < phi[0] - 0.02
+
+
+def test_the_brake_holds_its_rating_through_the_reduction_and_slips_beyond():
+    plant = BlockedJoints([0.3, 0.3, 0.3])
+    dev = DeltaFirmware(plant=plant, watchdog_ticks=100000)
+    host = Host(dev)
+    host.command(0, DeltaMode.TORQUE, (2.0, 2.0, 2.0), RELEASE)
+    dev.advance_to(200)
+    host.command(200, DeltaMode.BRAKE)
+    phi = dev.actuator_angles()
+    tau0 = dev.spring_torques()[0]  # 2 Nm within the torque loop's friction error
+    tick = _ramp(dev, plant, 200, 0, 0.11, 200)  # 13.4 Nm: within the 13.7 Nm it holds
+    brake = DriveParameters().brake_joint_torque
+    assert dev.actuator_angles()[0] == phi[0]  # exactly: the shaft is locked
+    assert dev.spring_torques()[0] == pytest.approx(tau0 + 0.19 * 60.1, abs=1e-9)
+    _ramp(dev, plant, tick, 0, 0.0, 200)  # 20 Nm asked: the brake slips at its rating
+    tau = dev.spring_torques()
+    assert brake - 0.3 < tau[0] <= brake + 1e-6
+    assert dev.actuator_angles()[0] < phi[0] - 0.05
+
+
+def test_the_springs_meet_their_travel_stop():
+    d = DriveParameters()
+    k = 60.1
+    assert spring_torque(k, d.spring_travel, d.stop_stiffness, 0.2) == pytest.approx(k * 0.2)
+    beyond = spring_torque(k, d.spring_travel, d.stop_stiffness, d.spring_travel + 0.01)
+    assert beyond == pytest.approx(k * (d.spring_travel + 0.01) + d.stop_stiffness * 0.01)
+    assert spring_torque(k, d.spring_travel, d.stop_stiffness, -d.spring_travel - 0.01) == -beyond
+    assert d.spring_travel * k > d.peak_torque  # the drive's peak comes before the stop
 
 
 def test_hold_servoes_the_actuator_where_it_was_and_the_spring_stays_compliant():
@@ -214,15 +279,18 @@ def test_hold_servoes_the_actuator_where_it_was_and_the_spring_stays_compliant()
     dev.advance_to(200)
     host.command(200, DeltaMode.HOLD)
     phi = dev.actuator_angles()
+    tau = dev.spring_torques()
     plant.set_proximal_angles([0.35, 0.25, 0.3])  # the payload pushes the joints
-    dev.advance_to(400)
-    np.testing.assert_allclose(dev.actuator_angles(), phi, atol=2 * COUNT)
-    np.testing.assert_allclose(dev.spring_torques(), [2.0 - 0.05 * 60.1, 2.0 + 0.05 * 60.1, 2.0],
-                               atol=1e-3)
-    assert DeltaStatus(host.poll(400).status) == DeltaStatus.HOLDING
-    host.command(400, DeltaMode.HOLD)  # staying in hold keeps the held angle
-    dev.advance_to(600)
-    np.testing.assert_allclose(dev.actuator_angles(), phi, atol=2 * COUNT)
+    dev.advance_to(800)
+    # a servo, not a lock: back where it was within the drive's friction (0.03 Nm / 400 Nm/rad)
+    np.testing.assert_allclose(dev.actuator_angles(), phi, atol=1e-4)
+    np.testing.assert_allclose(dev.spring_torques(), tau + [-0.05 * 60.1, 0.05 * 60.1, 0.0],
+                               atol=0.01)
+    assert DeltaStatus(host.poll(800).status) == DeltaStatus.HOLDING
+    phi = dev.actuator_angles()
+    host.command(800, DeltaMode.HOLD)  # staying in hold keeps the held angle
+    dev.advance_to(1000)
+    np.testing.assert_allclose(dev.actuator_angles(), phi, atol=1e-4)
 
 
 def test_brake_freezes_the_actuator_exactly():
@@ -251,13 +319,14 @@ def test_positive_torque_lifts_a_free_joint_against_gravity():
     assert theta[1] > 0.7 and theta[2] < 0.0 < omega[1]  # more lifts, none lets it fall
     assert theta[2] < theta[0] < theta[1]
     assert abs(omega[0]) < 0.01  # compensated: it sags while the torque rises, then stays
-    np.testing.assert_allclose(host.poll(800).joint_torques, dev.torque_setpoints(), atol=0.05)
+    # joint 1 swings up at about 6 rad/s: the loop tracks it within its viscous drag, 0.15 Nm
+    np.testing.assert_allclose(host.poll(800).joint_torques, dev.torque_setpoints(), atol=0.15)
 
 
 def test_bad_arguments_raise_omnid_errors():
     for kwargs in ({"watchdog_ticks": 0}, {"proximal_zero": (0, 0, 1 << 23)},
                    {"actuator_zero": (0, 0)}, {"address": 256}, {"serial_number": -1},
-                   {"plant": object()}, {"natural_frequency_hz": float("nan")},
+                   {"plant": object()}, {"drive": 3.0},
                    {"params": 60.1}):
         with pytest.raises(OmnidError):
             DeltaFirmware(**kwargs)

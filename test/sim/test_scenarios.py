@@ -60,10 +60,12 @@ def test_deadband():
     assert not m["refused"], m["reason"]
     assert all(f is not None for f in m["breakaway_forces_N"])
     assert 0.2 <= m["deadband_N"] < 1.0
-    # the largest over the six directions; with the payload settled on its springs the
-    # friction is the same both ways along every axis (no preload left over from start-up)
+    # the largest over the six directions; with the payload settled on its springs the wrist
+    # friction is the same both ways along every axis; the torque loops' steady error against
+    # the drives' friction (0.03 Nm / (1 + kp) = 0.007 Nm a joint, on the side each last
+    # moved) tilts it by up to about 0.1 N at the wrist
     assert m["deadband_N"] == max(m["breakaway_forces_N"])
-    assert max(m["breakaway_forces_N"]) - min(m["breakaway_forces_N"]) < 0.05
+    assert max(m["breakaway_forces_N"]) - min(m["breakaway_forces_N"]) < 0.15
     assert all(m["claims"].values()), m["claims"]
 
 

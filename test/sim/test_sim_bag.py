@@ -223,38 +223,27 @@ def test_a_mid_bag_snapshot_replays_to_the_end_of_the_bag(pvc_bag):
         assert torque_ticks == ticks - 401 > 600 and arm.mode is Mode.FLOAT
 
 
-# --- the tap on its own: its snapshot period, and requests from link.requests ---------------------
+# --- the tap on its own: its snapshot period, and the requests the drivers applied -------------
 
-def keep(link, t, mode):
-    """What TeamSim.request is to keep on each link, (t, mode value), unless it keeps it now."""
-    if not link.requests or link.requests[-1] != (t, mode):
-        link.requests.append((t, mode))
-
-
-def test_a_tap_snapshots_mid_start_up_and_reads_requests_a_link_keeps(tmp_path):
+def test_a_tap_snapshots_mid_start_up_and_records_the_requests_the_drivers_applied(tmp_path):
     payload = load_payload(os.path.join(default_config_dir(), "payloads", "pvc_pipes.yaml"))
     errors = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant.yaml"))
     sim = build_team(CFG, payload, errors)
-    for link in sim.links:
-        if not isinstance(getattr(link, "requests", None), list):
-            link.requests = []
     path = str(tmp_path / "tap.bag")
     with BagTap(path, 3, snapshot_period=0.25) as tap:
         sim.taps.append(tap)
-        sim.control_step()
-        assert sim.request(Mode.FLOAT) == ["", "", ""]
-        for link in sim.links:
-            keep(link, sim.t, Mode.FLOAT.value)
-            assert "request" not in vars(link.controller)  # not wrapped: the list is read
-        sim.run(1.2)
-        assert sim.request(Mode.HOLD) == ["", "", ""]
-        for link in sim.links:
-            keep(link, sim.t, "hold")  # after the last tick: recorded on close
-    assert tap.ticks == 121 and tap.snapshot_ticks == [1, 26, 51, 76, 101]
+        sim.control_step()  # tick 0
+        assert sim.request(Mode.FLOAT) == ["", "", ""]  # the drivers apply it at tick 1
+        for link in sim.links:  # the robot's own path: nothing wrapped or patched
+            assert "request" not in vars(link.controller)
+            assert link.driver.last.requests == (("float", True, ""),)
+        sim.run(1.2)  # ticks 2 .. 121
+        assert sim.request(Mode.HOLD) == ["", "", ""]  # tick 122
+    assert tap.ticks == 123 and tap.snapshot_ticks == [1, 26, 51, 76, 101]
     assert tap.bag.failures == {}
     robots = read_session(path, 3)
     for index, rec in enumerate(robots):
-        assert rec.requests == {1: ["float"], 121: ["hold"]}
+        assert rec.requests == {1: ["float"], 122: ["hold"]}
         assert sorted(rec.snapshots) == [1, 26, 51, 76, 101]
         in_progress = rec.snapshots[26]["arm"]
         assert in_progress["mode"] == "float" and not in_progress["running"]
@@ -263,24 +252,26 @@ def test_a_tap_snapshots_mid_start_up_and_reads_requests_a_link_keeps(tmp_path):
         assert 40 <= torque_ticks <= 75 and arm.mode is Mode.FLOAT
 
 
-def test_a_tap_wraps_the_controllers_request_and_unwraps_it_on_close(tmp_path):
+def test_a_request_refused_by_the_driver_is_recorded_with_its_reason(tmp_path):
     sim = build_team(CFG, None, plant_errors.load(os.path.join(default_config_dir(), "sim",
                                                                "paper_plant.yaml")))
-    sim.links[0].requests = None  # a link that keeps no list of its requests
-    path = str(tmp_path / "wrap.bag")
+    path = str(tmp_path / "refused.bag")
     tap = BagTap(path, 1)
     sim.taps.append(tap)
     sim.control_step()
-    assert "request" in vars(sim.links[0].controller)
-    assert sim.links[0].controller.request(Mode.GRAVITY_COMP) == (True, "")
+    assert sim.request(Mode.GRAVITY_COMP) == [""]
     sim.run(0.05)
-    assert sim.links[0].controller.request(Mode.HOLD) == (True, "")
+    sim.links[0].driver.estop(True)  # the robot's stop: the driver refuses modes but hold
     sim.control_step()
+    refused = sim.request(Mode.GRAVITY_COMP)
+    assert refused[0].startswith("refused gravity_comp: stopped")
+    assert sim.request(Mode.HOLD) == [""]
     tap.close()
-    assert "request" not in vars(sim.links[0].controller)
-    requests = [(msg.t, msg.message.mode, msg.message.tick)
-                for msg in read_bag(path, ["/omnid1/delta/mode_request"])]
-    assert requests == [(0.01, "gravity_comp", 1), (0.06, "hold", 6)]
+    requests = [(round(msg.t, 6), msg.message.mode, msg.message.tick, msg.message.accepted,
+                 msg.message.reason[:30]) for msg in read_bag(path, ["/omnid1/delta/mode_request"])]
+    assert requests == [(0.01, "gravity_comp", 1, True, ""),
+                        (0.08, "gravity_comp", 8, False, refused[0][:30]),
+                        (0.09, "hold", 9, True, "")]
 
 
 @pytest.mark.parametrize("period", [0.0, -1.0, float("nan"), float("inf"), True, "1"])

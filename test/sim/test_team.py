@@ -55,7 +55,9 @@ def test_float_start_up_goes_through_the_link():
     for link in sim.links:
         assert link.controller.mode is Mode.FLOAT
         assert not link.firmware.brakes_engaged
-        assert link.firmware.frames_received == 2 * 101  # a poll and a command per tick
+        # a poll and a command per tick: the first, the request's (the drivers apply it at the
+        # next tick, which request() runs) and 100 more
+        assert link.firmware.frames_received == 2 * 102
         assert link.firmware.rx_errors() == {k: 0 for k in link.firmware.rx_errors()}
         assert link.decoder.error_counts() == {k: 0 for k in link.decoder.error_counts()}
 

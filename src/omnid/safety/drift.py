@@ -41,6 +41,7 @@ class DriftConfig:
     force_tolerance: float = 3.0  # N
     persist: float = 3.0       # s
     settle: float = 0.5        # s in hold before the estimate
+    smoothing: float = 0.5     # s, the velocity's low-pass time constant
 
     def __post_init__(self) -> None:
         for name in ("min_speed", "max_speed", "max_accel", "max_turn", "force_tolerance",
@@ -97,6 +98,7 @@ class DriftGuard:
         self._last = None  # type: Optional[Tuple[float, Tuple[float, float, float]]]
         self._accel_ref = None  # type: Optional[Tuple[float, Tuple[float, float, float]]]
         self.found = None  # type: Optional[Drift]
+        self._filtered = None  # type: Optional[Tuple[float, float, float]]
 
     def snapshot(self) -> dict:
         f = self.found
@@ -106,7 +108,8 @@ class DriftGuard:
                 "accel_ref": None if self._accel_ref is None
                 else [self._accel_ref[0], list(self._accel_ref[1])],
                 "found": None if f is None else [f.since, f.detected_at, f.distance, f.speed,
-                                                 list(f.direction)]}
+                                                 list(f.direction)],
+                "filtered": None if self._filtered is None else list(self._filtered)}
 
     def restore(self, state: dict) -> None:
         """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
@@ -121,8 +124,11 @@ class DriftGuard:
             f = state["found"]
             found = None if f is None else Drift(float(f[0]), float(f[1]), float(f[2]),
                                                  float(f[3]), tuple(float(x) for x in f[4]))
+            filtered = state.get("filtered")  # (absent from bags before the smoothing)
+            filtered = None if filtered is None else tuple(float(x) for x in filtered)
             vectors = [v0] + [x[1] for x in (last, ref) if x is not None] + (
-                [found.direction] if found is not None else [])
+                [found.direction] if found is not None else []) + (
+                [filtered] if filtered is not None else [])
             if any(len(x) != 3 for x in vectors):
                 raise ValueError("expected 3-vectors")
             numbers = [x for vec in vectors for x in vec] + [speed0, distance] + [
@@ -136,16 +142,26 @@ class DriftGuard:
             raise ValueError("drift guard state: %s" % e)
         self._since, self._v0, self._speed0, self._distance = since, v0, speed0, distance
         self._last, self._accel_ref, self.found = last, ref, found  # type: ignore[assignment]
+        self._filtered = filtered  # type: ignore[assignment]
 
     def step(self, t: float, velocity: Sequence[float], force_error: float) -> Optional[Drift]:
         if self.found is not None:
             return self.found
         c = self.config
-        v = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
+        raw = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
+        # the creep is what remains of the velocity over a second: a bounce on the springs or
+        # the boundary band averages out, a model error's creep does not
+        f = self._filtered
+        if f is None or self._last is None or not t > self._last[0]:
+            v = raw
+        else:
+            a = min(1.0, (t - self._last[0]) / c.smoothing)
+            v = (f[0] + a * (raw[0] - f[0]), f[1] + a * (raw[1] - f[1]), f[2] + a * (raw[2] - f[2]))
+        self._filtered = v
         speed = _norm(v)
         if self._last is not None and t > self._last[0]:
             if self._since is not None:
-                self._distance += speed * (t - self._last[0])
+                self._distance += _norm(raw) * (t - self._last[0])
         self._last = (t, v)
         # the acceleration over the last 0.2 s (a reference sample kept at least that old)
         ref = self._accel_ref

@@ -8,20 +8,19 @@ the session, the payload's ground truth and the humans' wrench on it (world, abo
 configuration once.
 
 Replay (``omnid replay``): control tick n runs at t_n = n / 100 s of sim time, and every record of
-that tick has t_n as its time.  A mode request made between two ticks (``TeamSim.request``) is
-recorded at the sim time it was made, which is the next tick's, t_n: it acts before tick n's
-step.  The controllers' snapshots (delta/snapshot, one ``arm`` and one ``recenter`` per robot) are
-taken after tick n-1's control and recorded at t_{n-1} with ``tick`` = n, the control tick they
-were taken before: restore them into fresh controllers, then for each tick from n on apply the
-mode requests recorded at t_n, step with tick n's telemetry, and the commands are the recorded
-ones exactly.  Snapshots come at the first tapped tick and then every ``snapshot_period`` s.
-
-Mode requests: a link that keeps ``requests``, a list of (t, mode value) that TeamSim.request
-appends to, is read from that list; otherwise the tap wraps the robot's ``controller.request``
-(from the first tick it sees, unwrapped on close) and notes each call with the sim's time.
+that tick has t_n as its time.  Mode requests go to each robot's driver
+(``TeamSim.request``, omnid.driver.arm.ArmDriver.request) as on the robot, and the driver
+applies them before its next tick's step; the tap records those the driver applied before tick
+n (its ArmTick's ``requests``, with their answers) at t_n, tick n.  The controllers' snapshots
+(delta/snapshot, one ``arm`` and one ``recenter`` per robot) are taken after tick n-1's control
+and recorded at t_{n-1} with ``tick`` = n, the control tick they were taken before: restore them
+into fresh controllers, then for each tick from n on apply the mode requests recorded at t_n,
+step with tick n's telemetry, and the commands are the recorded ones exactly.  Snapshots come
+at the first tapped tick and then every ``snapshot_period`` s.  Nothing is patched: what is
+recorded is what the drivers did.
 """
 import math
-from typing import Any, List, Optional, Tuple
+from typing import List, Optional
 
 
 from omnid.bag.record import BagRecorder
@@ -29,50 +28,6 @@ from omnid.bag.topics import robot_names
 from omnid.errors import OmnidError
 from omnid.sim.rigid import quaternion_xyzw as _quaternion_xyzw
 from omnid.sim.team import TICKS_PER_CONTROL
-
-
-class _RequestWatch:
-    """One robot's mode requests since the last tap: read from ``link.requests`` when the link
-    keeps that list, else noted by a wrapper around ``link.controller.request``."""
-
-    def __init__(self, sim: Any, link: Any) -> None:
-        self.link = link
-        requests = getattr(link, "requests", None)
-        self._list = requests if isinstance(requests, list) else None  # type: Optional[list]
-        self._read = 0
-        self._noted = []  # type: List[Tuple[float, str, Tuple[bool, str]]]
-        self._controller = None  # type: Any
-        self._wrapper = None  # type: Any
-        if self._list is None:
-            controller = link.controller
-            original = controller.request
-            noted = self._noted
-
-            def request(mode: Any, *args: Any, **kwargs: Any) -> Any:
-                answer = original(mode, *args, **kwargs)
-                noted.append((float(sim.t), getattr(mode, "value", mode), answer))
-                return answer
-
-            request.__wrapped__ = original  # type: ignore[attr-defined]
-            controller.request = request
-            self._controller, self._wrapper = controller, request
-
-    def take(self) -> List[Tuple[float, str, Tuple[bool, str]]]:
-        """The requests (t, mode value, (accepted, reason)) not taken yet, in the order they were
-        made (a link's own list has no answers: (True, ''))."""
-        if self._list is not None:
-            new = [(float(t), getattr(mode, "value", mode), (True, ""))
-                   for t, mode in self._list[self._read:]]
-            self._read += len(new)
-            return new
-        new, self._noted[:] = list(self._noted), []
-        return new
-
-    def unwrap(self) -> None:
-        c = self._controller
-        if c is not None and c.__dict__.get("request") is self._wrapper:
-            del c.request
-        self._controller = None
 
 
 class BagTap:
@@ -96,8 +51,6 @@ class BagTap:
         self.snapshot_ticks = []  # type: List[int]
         self._first_t = None  # type: Optional[float]
         self._periods = 0  # the snapshots are due at _first_t + _periods * snapshot_period
-        self._watches = None  # type: Optional[List[_RequestWatch]]
-        self._last_tick = -1
 
     def _snapshot_due(self, t: float) -> bool:
         """Whether the snapshots are taken at this tap (sim time t): at the first, then at the
@@ -109,22 +62,12 @@ class BagTap:
             self._periods += 1
         return due
 
-    def _record_requests(self, tick: int) -> None:
-        """The requests made since the last tap, which act before control tick ``tick``."""
-        for name, watch in zip(self.names, self._watches or ()):
-            for t, mode, (accepted, reason) in watch.take():
-                self.bag.mode_request(t, name, str(mode), tick, accepted, reason)
-
     def __call__(self, sim) -> None:
         t = float(sim.t)
-        if self._watches is None:
-            self._watches = [_RequestWatch(sim, link) for link in sim.links]
         if self._config is not None:
             self.bag.config(t, self._config)
             self._config = None
         tick = sim.tick // TICKS_PER_CONTROL  # this control tick's number (it has just run)
-        self._record_requests(tick)
-        self._last_tick = tick
         snapshot = self._snapshot_due(t)
         bases = getattr(sim, "bases", None) or [None] * len(sim.links)
         for name, link, robot, base in zip(self.names, sim.links, sim.physics.robots, bases):
@@ -137,6 +80,8 @@ class BagTap:
                                       state.gimbal_angles, state.spring_torques)
             cmd = link.last_command
             record = getattr(getattr(link, "driver", None), "last", None)
+            for mode, accepted, reason in (record.requests if record is not None else ()):
+                self.bag.mode_request(t, name, str(mode), tick, accepted, reason)
             for kind, data, accepted, reason in (record.inputs if record is not None else ()):
                 self.bag.arm_input(t, name, tick, kind, data, accepted, reason)
             if cmd is not None:
@@ -163,15 +108,8 @@ class BagTap:
         self.ticks += 1
 
     def close(self) -> None:
-        """Record the mode requests made after the last tick (at their time), undo the request
-        wrappers, write the bag's index."""
-        try:
-            if self._watches is not None:
-                self._record_requests(self._last_tick + 1)
-        finally:
-            for watch in self._watches or ():
-                watch.unwrap()
-            self.bag.close()
+        """Write the bag's index."""
+        self.bag.close()
 
     def __enter__(self) -> "BagTap":
         return self

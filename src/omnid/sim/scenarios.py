@@ -75,10 +75,12 @@ def _start_float(sim: TeamSim, rec: Recorder, timeout: float, mode: Mode = Mode.
     flowing); '' or the first refusal/reason."""
     sim.control_step(None)
     rec.sample(sim)
-    refusals = [r for r in sim.request(mode) if r]
+    refusals = [r for r in sim.request(mode) if r]  # (its tick: the drivers apply it)
+    rec.sample(sim)
     if refusals:
         return refusals[0]
-    while sim.t < timeout:
+    end = sim.t + timeout
+    while sim.t < end:
         sim.control_step(None)
         rec.sample(sim)
         if _running(sim, mode):

@@ -269,8 +269,10 @@ class TeamSim:
         self.taps = []  # type: List[Callable[[TeamSim], None]]
         for i in range(len(physics.robots)):
             phi = initial_phi[i] if initial_phi is not None else None
+            r = physics.robots[i]  # the springs' sensing errors: what the drive's motor feels
             fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
-                               params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits)
+                               params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits,
+                               spring_gain_error=r.torque_gain_error, spring_bias=r.torque_bias)
             ctrl = robot_arm_controller(cfg, payload, i, control)
             self.links.append(RobotLink(cfg, fw, ctrl, Recenterer(recenter or cfg.recenter)))
         lag = physics.base_lag if base_lag is None else base_lag
@@ -286,9 +288,26 @@ class TeamSim:
         """Virtual time, s."""
         return self.tick / 800.0
 
-    def request(self, mode: Mode) -> List[str]:
-        """Ask every controller for ``mode``; the refusals ('' when accepted)."""
-        return [link.controller.request(mode)[1] for link in self.links]
+    def request(self, mode: Mode,
+                on_tick: Optional[Callable[["TeamSim"], None]] = None) -> List[str]:
+        """Ask every robot for ``mode`` as its Delta node does: queued on its driver
+        (omnid.driver.arm.ArmDriver.request; refused there while the robot's stop holds),
+        applied before the next control tick's step, which this runs (``on_tick`` as
+        control_step's).  Each robot's answer, '' when accepted."""
+        pending = [link.driver.request(mode) for link in self.links]
+        self.control_step(on_tick)
+        return [r.result[1] if r.result is not None else "no answer from the driver"
+                for r in pending]
+
+    def advance(self) -> None:
+        """One firmware and physics tick with no host: the robots powered on before their
+        nodes run (the firmwares keep their modes; braked at power-on)."""
+        self.tick += 1
+        for link in self.links:
+            link.firmware.advance_to(self.tick)
+        for base in self.bases:
+            base.firmware.advance_to(self.tick)
+        self.physics.step()
 
     def control_step(self, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
         """One control tick, then TICKS_PER_CONTROL firmware+physics ticks; ``on_tick(self)``

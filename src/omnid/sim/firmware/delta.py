@@ -1,15 +1,14 @@
 """The emulated Delta controller: three SEA torque loops at 800 Hz, encoders, brakes, watchdog.
 
 Per joint i the spring torque is tau_i = k (phi_i - theta_i) (Nm; phi the actuator angle before
-the spring, theta the proximal angle after it, rad, docs/conventions.md).  The joint controllers'
-closed torque loop is modelled by its response: in torque mode phi follows a well-damped
-second-order system toward phi_target = theta_q + tau_set / k (theta_q the 23-bit encoder
-reading), with natural frequency ``natural_frequency_hz`` (22 Hz) and damping ratio
-``damping_ratio`` (0.7), so a 5 Nm step on a blocked joint settles within 2 % in about 43 ms
-(the paper: under 0.1 s), and a -3 dB bandwidth of about 22 Hz (the paper: 20-30 Hz).  The encoder's velocity estimate of theta is fed
-forward, so the torque error obeys that response whether or not the joint moves (a joint
-swinging at constant speed does not make the torque lag).  Hold servoes phi the same way to the phi held when
-hold began; brake freezes phi (phi' = 0).  The spring torques act on the plant
+the spring, theta the proximal angle after it, rad, docs/conventions.md).  The actuator is a
+physical drive (omnid.sim.firmware.drive): motor and gearhead inertia through the 42.9:1
+reduction, the firmware's 800 Hz PID on the measured spring torque in torque mode (the paper's
+"800 Hz PID joint controllers"), a PID on the actuator angle in hold, the drive's friction and
+peak torque, the brake's rating, the springs' travel stop.  The step response (a 5 Nm step on a
+blocked joint settles in under 0.1 s, the paper) and the bandwidth (20-30 Hz, the paper) are
+what those numbers give, measured by omnid.sim.sea_scenarios.  Brake locks the motor shaft; the
+springs slip it beyond the brake's rating.  The spring torques act on the plant
 (omnid.sim.firmware.plants) every tick.
 
 Modes, flags, status bits, the torque clamp and the watchdog follow docs/protocol.md; telemetry
@@ -31,6 +30,7 @@ from omnid.link.messages import (
 from omnid.model import sea
 from omnid.sim.firmware.core import (
     DEFAULT_WATCHDOG_TICKS, DT, FirmwareCore, FirmwareError, check_int)
+from omnid.sim.firmware.drive import DriveParameters, advance, clamp
 from omnid.sim.firmware.plants import BlockedJoints
 
 DELTA_ADDRESS = 0x10
@@ -40,34 +40,6 @@ COAST_TIME_CONSTANT = 0.02
 """s: how fast an unpowered actuator's spring unwinds (the drive's viscous drag over k)."""
 HOME_THETA = math.radians(36.6)
 """rad: the paper's home pose, every leg (the default plant sits there)."""
-
-
-def second_order_transition(natural_frequency_hz: float, damping_ratio: float,
-                            dt: float) -> np.ndarray:
-    """(2, 2) exact one-step transition of e'' = -w^2 e - 2 zeta w e' for the state (e, e').
-
-    e is the tracking error (rad), w = 2 pi natural_frequency_hz (rad/s), dt in s: the matrix
-    exponential of [[0, 1], [-w^2, -2 zeta w]] dt by scaling and squaring of its Taylor series
-    (valid for any damping, under-, critically or over-damped).
-    """
-    for name, value in (("natural_frequency_hz", natural_frequency_hz),
-                        ("damping_ratio", damping_ratio), ("dt", dt)):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                or not math.isfinite(float(value)) or float(value) <= 0.0:
-            raise FirmwareError("%s: expected a positive number, got %r" % (name, value))
-    w = 2.0 * math.pi * float(natural_frequency_hz)
-    m = np.array([[0.0, 1.0], [-w * w, -2.0 * float(damping_ratio) * w]]) * float(dt)
-    norm = float(np.abs(m).sum(axis=1).max())
-    squarings = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
-    a = m / float(1 << squarings)
-    term = np.eye(2)
-    result = np.eye(2)
-    for k in range(1, 18):
-        term = term @ a / k
-        result = result + term
-    for _ in range(squarings):
-        result = result @ result
-    return result
 
 
 def _ticks3(values: Sequence[int], bits: int, name: str) -> np.ndarray:
@@ -81,8 +53,9 @@ class DeltaFirmware(FirmwareCore):
 
     plant: a Delta plant (default BlockedJoints at the home pose); serial_number, device_kind,
     protocol_version, firmware_version (major << 8 | minor): what IDENTITY reports;
-    params: the SEA (stiffness k Nm/rad, torque_limit Nm, encoder bits); natural_frequency_hz,
-    damping_ratio: the torque loop's response; watchdog_ticks: loop ticks (40 = 50 ms);
+    params: the SEA (stiffness k Nm/rad, torque_limit Nm, encoder bits); drive: the actuator
+    as built and the firmware's loop gains (omnid.sim.firmware.drive.DriveParameters);
+    watchdog_ticks: loop ticks (40 = 50 ms);
     proximal_zero, actuator_zero (23-bit), gimbal_zero (gimbal_bits): the encoder reading at
     angle 0 (3 each); frame_version: see FirmwareCore.
 
@@ -103,7 +76,7 @@ class DeltaFirmware(FirmwareCore):
                  address: int = DELTA_ADDRESS, device_kind: int = int(DeviceKind.DELTA),
                  protocol_version: int = frames.PROTOCOL_VERSION, firmware_version: int = 0x0100,
                  params: sea.SeaParameters = sea.SeaParameters(),
-                 natural_frequency_hz: float = 22.0, damping_ratio: float = 0.7,
+                 drive: DriveParameters = DriveParameters(),
                  watchdog_ticks: int = DEFAULT_WATCHDOG_TICKS,
                  proximal_zero: Sequence[int] = (0, 0, 0),
                  actuator_zero: Sequence[int] = (0, 0, 0),
@@ -133,7 +106,10 @@ class DeltaFirmware(FirmwareCore):
         self.proximal_zero = _ticks3(proximal_zero, bits, "proximal_zero")
         self.actuator_zero = _ticks3(actuator_zero, bits, "actuator_zero")
         self.gimbal_zero = _ticks3(gimbal_zero, self.gimbal_bits, "gimbal_zero")
-        self._transition = second_order_transition(natural_frequency_hz, damping_ratio, DT)
+        if not isinstance(drive, DriveParameters):
+            raise FirmwareError("drive: expected omnid.sim.firmware.drive.DriveParameters, got %r"
+                                % (drive,))
+        self.drive = drive
         self.spring_gain_error = [float(v) for v in spring_gain_error]
         self.spring_bias = [float(v) for v in spring_bias]
         if len(self.spring_gain_error) != 3 or len(self.spring_bias) != 3 or not all(
@@ -150,8 +126,6 @@ class DeltaFirmware(FirmwareCore):
             else 0.0
         # the loop's state in plain floats, one per joint (numpy on 3-vectors costs more in
         # dispatch than the arithmetic; the operations and their order are the array ones)
-        a = self._transition
-        self._a = (float(a[0, 0]), float(a[0, 1]), float(a[1, 0]), float(a[1, 1]))
         self._resolution = params.angle_resolution
         res = self._resolution
         self._phi = [float(v) for v in
@@ -159,6 +133,12 @@ class DeltaFirmware(FirmwareCore):
         self._phi_dot = [0.0, 0.0, 0.0]
         self._theta_q = [round(v / res) * res if math.isfinite(v) else v for v in self._phi]
         self._phi_hold = list(self._phi)
+        # the loops' state per joint: integrator, last measured value (torque or angle), the
+        # motor torque last applied (Nm, joint side)
+        self._integral = [0.0, 0.0, 0.0]
+        self._last_measured = [0.0, 0.0, 0.0]
+        self._u = [0.0, 0.0, 0.0]
+        self._true_torque = [0.0, 0.0, 0.0]
         self._tau_set = [0.0, 0.0, 0.0]
         self._mode = DeltaMode.BRAKE
         self.torque_limited = False  # a set-point was clamped since the last telemetry
@@ -264,37 +244,54 @@ class DeltaFirmware(FirmwareCore):
         q0, q1, q2 = round(t0 / res) * res, round(t1 / res) * res, round(t2 / res) * res
         mode = self._mode
         phi = self._phi
-        if mode is _BRAKE:
-            self._theta_q = [q0, q1, q2]
-            self._phi_dot = [0.0, 0.0, 0.0]
-        elif mode is _RELAX:
-            self._theta_q = [q0, q1, q2]
-            self._phi_dot = [0.0, 0.0, 0.0]
-            self._phi = phi = self._coast(phi, [t0, t1, t2])
-        else:
-            p0, p1, p2 = self._theta_q
-            self._theta_q = [q0, q1, q2]
-            a00, a01, a10, a11 = self._a
-            f0, f1, f2 = phi
-            v0, v1, v2 = self._phi_dot
-            if mode is _TORQUE:
-                # the encoder's velocity estimate
-                d0, d1, d2 = (q0 - p0) / dt, (q1 - p1) / dt, (q2 - p2) / dt
-                k = self.params.stiffness
-                ts = self._tau_set
-                g0, g1, g2 = q0 + ts[0] / k, q1 + ts[1] / k, q2 + ts[2] / k
-            else:  # hold: the target is the phi held, not moving
-                g0, g1, g2 = self._phi_hold
-                d0 = d1 = d2 = 0.0
-            e0, e1, e2 = f0 - g0, f1 - g1, f2 - g2
-            v0, v1, v2 = v0 - d0, v1 - d1, v2 - d2
-            self._phi = phi = [g0 + d0 * dt + a00 * e0 + a01 * v0,
-                               g1 + d1 * dt + a00 * e1 + a01 * v1,
-                               g2 + d2 * dt + a00 * e2 + a01 * v2]
-            self._phi_dot = [d0 + a10 * e0 + a11 * v0, d1 + a10 * e1 + a11 * v1,
-                             d2 + a10 * e2 + a11 * v2]
+        theta = [t0, t1, t2]
         k = self.params.stiffness
-        torques = [k * (phi[0] - t0), k * (phi[1] - t1), k * (phi[2] - t2)]
+        gain, bias = self.spring_gain_error, self.spring_bias
+        p = self.drive
+        if mode is _RELAX:
+            self._theta_q = [q0, q1, q2]
+            self._phi_dot = [0.0, 0.0, 0.0]
+            self._phi = phi = self._coast(phi, theta)
+            torques = [k * (phi[0] - t0), k * (phi[1] - t1), k * (phi[2] - t2)]
+        else:
+            qs = [q0, q1, q2]
+            self._theta_q = qs
+            phi_dot = self._phi_dot
+            new_phi, new_dot, torques = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+            braked = mode is _BRAKE
+            peak, band = p.peak_torque, p.integral_band
+            integral, last, us = self._integral, self._last_measured, self._u
+            for j in range(3):
+                f = phi[j]
+                fq = round(f / res) * res  # the actuator encoder
+                if braked:
+                    u = 0.0
+                elif mode is _TORQUE:
+                    ts = self._tau_set[j]
+                    measured = k * (fq - qs[j])
+                    e = ts - measured
+                    u = ts + p.kp * e + p.ki * integral[j] - p.kd * (measured - last[j]) / dt
+                    last[j] = measured
+                    c = clamp(u, peak)
+                    if c == u and -band < e < band:  # no wind-up: saturated, or in a transient
+                        integral[j] += e * dt
+                    u = c
+                else:  # hold: the actuator angle held, the measured spring torque fed forward
+                    e = self._phi_hold[j] - fq
+                    u = k * (fq - qs[j]) + p.hold_kp * e + p.hold_ki * integral[j] \
+                        - p.hold_kd * (fq - last[j]) / dt
+                    last[j] = fq
+                    c = clamp(u, peak)
+                    if c == u:
+                        integral[j] += e * dt
+                    u = c
+                us[j] = u
+                nf, nd, true = advance(p, k, dt, u, braked, f, phi_dot[j], theta[j], gain[j],
+                                       bias[j])
+                new_phi[j], new_dot[j] = nf, nd
+                self._true_torque[j] = true
+                torques[j] = (1.0 + gain[j]) * true + bias[j]  # as the firmware's k (phi - theta)
+            self._phi, self._phi_dot = new_phi, new_dot
         if getattr(plant, "FLOAT_LISTS", False):
             plant.step(dt, torques)
         else:
@@ -323,10 +320,20 @@ class DeltaFirmware(FirmwareCore):
         self._set_mode(DeltaMode.BRAKE)
 
     def _set_mode(self, mode: DeltaMode) -> None:
+        """Enter ``mode``; the loops start bumplessly: torque with an empty integrator and the
+        measured torque as its last reading, hold with the actuator angle as its target and an
+        integrator that already carries the springs' torque (the motor keeps what it gave)."""
+        res, k = self._resolution, self.params.stiffness
+        phi_q = [round(f / res) * res for f in self._phi]
+        if mode == _TORQUE and self._mode != _TORQUE:
+            self._integral = [0.0, 0.0, 0.0]
+            self._last_measured = [k * (phi_q[j] - self._theta_q[j]) for j in range(3)]
         if mode == _HOLD and self._mode != _HOLD:
             self._phi_hold = list(self._phi)
+            self._integral = [0.0, 0.0, 0.0]  # the springs' torque is fed forward
+            self._last_measured = phi_q
         if mode == _BRAKE:
-            self._phi_dot = [0.0, 0.0, 0.0]
+            self._phi_dot = [0.0, 0.0, 0.0]  # the brake locks the motor shaft
         member = _mode_member(mode)
         self._mode = member  # a member, so that _step may compare by identity
 
