@@ -52,9 +52,10 @@ def test_arm_driver_applies_requests_inside_the_tick_and_brakes_without_telemetr
     refused = drv.request(Mode.MOTION)
     drv.command(tick(4, t))
     accepted, reason = refused.wait(0.0)  # a third of the PVC assembly is on this wrist
-    assert not accepted and "carries 56.7 N beyond the arm's own weight" in reason
-    # the wrist is where the kinematics put the gimbal centre: at home, 0.42 m up
-    assert drv.last.wrist[2] == pytest.approx(0.42, abs=2e-3)
+    assert not accepted and "carries 56.6 N beyond the arm's own weight" in reason
+    # the wrist is where the kinematics put the gimbal centre: 0.42 m up at home, 2.9 cm lower
+    # where the set-down left it (the payload's share on the braked springs)
+    assert drv.last.wrist[2] == pytest.approx(0.42 - 0.029, abs=2e-3)
     drv.shut_down()
     cmd = drv.command(tick(5, t))
     assert cmd.mode == int(DeltaMode.BRAKE) and ctrl.mode is Mode.BRAKE

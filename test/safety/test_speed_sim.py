@@ -74,7 +74,7 @@ def test_the_team_has_about_40_N_of_headroom_against_a_push_along_x(headroom):
 def test_a_15_N_push_is_damped_not_stopped(headroom):
     sim = _team()
     want = _steady(15.0, headroom, sim)
-    assert want == pytest.approx(0.198, abs=0.001)
+    assert want == pytest.approx(0.197, abs=0.001)  # (at the set-down's pose)
     trace = _push(sim, 15.0, 2.0)
     assert all(modes == (Mode.FLOAT,) * 3 for _, _, _, modes in trace)
     assert all(l.driver.stop.history == [] for l in sim.links)
@@ -91,7 +91,7 @@ def test_a_30_N_push_held_for_2_s_stays_under_the_limit_plus_the_derived_margin(
     want = _steady(30.0, headroom, sim)
     limits = sim.links[0].controller.speed.limits
     bound = limits.max_speed * (1.0 + limits.stop_margin)
-    assert want == pytest.approx(0.231, abs=0.001) and want < limits.max_speed
+    assert want == pytest.approx(0.230, abs=0.001) and want < limits.max_speed
     trace = _push(sim, 30.0, 2.0)
     assert all(modes == (Mode.FLOAT,) * 3 for _, _, _, modes in trace)  # no stop
     assert all(l.driver.stop.history == [] for l in sim.links)

@@ -17,7 +17,8 @@ def test_floating_untouched_every_guard_watches():
     assert values["stopped"] == "False" and values["oscillation"] == values["drift"] == "watching"
     assert values["constraint_velocity"].endswith("of 0.250 m/s, scaling 1.00")
     assert values["speed_damping_N_s_m"] == "0.0"
-    assert values["passive_wrist_stiffness"] == "2021 N/m (safety.max_wrist_stiffness 2500 N/m)"
+    # at the pose the set-down left (the wrist 2.9 cm below home, where Table I's 2021 N/m is)
+    assert values["passive_wrist_stiffness"] == "1969 N/m (safety.max_wrist_stiffness 2500 N/m)"
 
 
 def test_a_push_the_stack_damps_is_reported_with_its_scaling():

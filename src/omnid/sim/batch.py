@@ -1,10 +1,16 @@
 """Building a team simulation from files, and recording its metrics.
 
 ``build_team`` lays the robots out so that every gimbal centre starts at its arm's home position
-(payload level, payload frame origin at world height home_z - grasp z), builds the truth (the
+(payload level, payload frame origin at world height home_z - grasp z) and builds the truth (the
 payload file with the profile's COM error; the arm masses scaled; torque-sensing errors and
-friction per robot) and, with ``preload``, starts each firmware with the actuator angles that make
-the springs carry the payload's static share (the payload put on braked arms and settled).
+friction per robot).  With ``preload`` the team starts as robots start: powered on and braked,
+each arm's springs carrying its own moving parts, the payload resting on a stand under its true
+COM with its grasps at the wrists; then people lower the stand (``SET_DOWN_SPEED``) until the
+braked springs take the payload and the stand is away, and the payload rests on the springs
+alone for ``SET_DOWN_SETTLE`` s -- firmware and physics only, before any host talks to the
+robots.  Whatever load that puts on each robot is what its start-up measures: never the truth's
+share by construction (``start="at_share"`` is the old equilibrium start, kept for the one
+scenario that says why).
 
 ``Recorder`` samples after every control tick: payload drift and tilt against a reference pose,
 the human and inertial force (both through the same 20 ms first-order filter; their peaks, and
@@ -42,7 +48,7 @@ def truth_payload(payload: Payload, errors: PlantErrors) -> Payload:
 def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors,
                robots: Optional[int] = None, preload: bool = True, stand: bool = False,
                humans: Sequence = (), gravity: bool = True, control=None,
-               recenter=None) -> TeamSim:
+               recenter=None, start: str = "set_down") -> TeamSim:
     """A TeamSim for the payload file (see the module docstring); ``robots`` (default: one per
     grasp) uses the first grasps; ``stand`` puts a stand under the true COM at its start height.
     ``payload`` None: one Omnid with nothing on its wrist (the body is the arm's moving mass at
@@ -81,16 +87,66 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
     physics = TeamPhysics(bodies, [b.mass for b in truth.bodies], [b.com for b in truth.bodies],
                           cfg.delta, states, cfg.sea.stiffness, errors.base_lag, gravity, st,
                           humans, hinges=hinges)
+    if start not in STARTS:
+        raise ValueError("start: expected one of %s, got %r" % (", ".join(STARTS), start))
     phis = None
-    if preload and gravity:
+    if preload and gravity or stand:  # braked at power-on: the springs carry the arm alone
+        phis = [_arm_alone_phi(cfg, s) for s in states]
+    if preload and gravity and not stand and start == "at_share":
         shares = payload_shares(truth, np.eye(3)).forces
-        phis = []
-        for s, f in zip(states, shares):
-            tau = joint_torques_for(cfg.delta, s.masses, s.theta, s.wrist, f.tolist())
-            phis.append([s.theta[k] + ((1.0 + s.torque_gain_error[k]) * tau[k] + s.torque_bias[k])
-                         / cfg.sea.stiffness for k in range(3)])
-    return TeamSim(cfg, payload, physics, phis, control, recenter,
-                   [s_ for s_ in (errors.robot(i).wheel_slip for i in range(n))])
+        phis = [_arm_alone_phi(cfg, s, f.tolist()) for s, f in zip(states, shares)]
+    elif preload and gravity and not stand:  # people lower the payload onto the braked arms
+        physics.stand = Stand(tuple(tb.com), tb.com[2] + z0)
+    slips = [errors.robot(i).wheel_slip for i in range(n)]
+    if physics.stand is not None and not stand:
+        # the set-down, before any host: its own firmwares, braked from power-on; the team
+        # then starts at t = 0 from the actuator angles and the physics it left
+        phis = set_down(TeamSim(cfg, payload, physics, phis, control, recenter, slips))
+        physics.t, physics.ticks = 0.0, 0
+    return TeamSim(cfg, payload, physics, phis, control, recenter, slips)
+
+
+STARTS = ("set_down", "at_share")
+"""How a team with ``preload`` starts: ``set_down`` (as robots start: the payload lowered onto
+the braked arms) or ``at_share`` (the springs already carrying the truth's static share, the
+wrists' friction unloaded: a payload that people have moved and left; only where a scenario
+says why)."""
+
+SET_DOWN_SPEED = 0.02
+"""m/s: how fast people lower the stand under the payload (a careful two-handed set-down)."""
+SET_DOWN_DROP = 0.06
+"""m: the stand goes this far below where it began (the springs take the payload within the
+first 3 cm: its share over the wrist stiffness) and is then taken away."""
+SET_DOWN_SETTLE = 1.0
+"""s: the payload rests on the braked springs alone before the scenario begins."""
+
+
+def set_down(sim: TeamSim, speed: float = SET_DOWN_SPEED, drop: float = SET_DOWN_DROP,
+             settle: float = SET_DOWN_SETTLE) -> List[List[float]]:
+    """Lower the stand under the payload by ``drop`` m at ``speed`` m/s, take it away, let the
+    payload rest for ``settle`` s: firmware and physics ticks only (the robots are powered on
+    and braked; no host talks to them yet).  Returns each firmware's actuator angles (rad)
+    then: braked, they are where the next power-on finds them."""
+    st = sim.physics.stand
+    z0 = st.z
+    n = int(math.ceil(drop / speed * 800.0))
+    for i in range(n):
+        st.z = z0 - speed * (i + 1) / 800.0
+        sim.advance()
+    sim.physics.stand = None
+    for _ in range(int(round(settle * 800.0))):
+        sim.advance()
+    return [[float(v) for v in link.firmware.actuator_angles()] for link in sim.links]
+
+
+def _arm_alone_phi(cfg: RobotConfig, s: RobotState,
+                   force: Sequence[float] = (0.0, 0.0, 0.0)) -> List[float]:
+    """The actuator angles (rad) at which this robot's springs carry its own moving parts at its
+    current pose, and ``force`` (N, on the payload) beyond them, as the firmware's
+    k (phi - theta) reads them (its sensing errors included)."""
+    tau = joint_torques_for(cfg.delta, s.masses, s.theta, s.wrist, list(force))
+    return [s.theta[k] + ((1.0 + s.torque_gain_error[k]) * tau[k] + s.torque_bias[k])
+            / cfg.sea.stiffness for k in range(3)]
 
 
 def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity: bool,
@@ -107,10 +163,8 @@ def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity
     body.p = [0.0, 0.0, home[2]]
     physics = TeamPhysics(body, 0.0, (0.0, 0.0, 0.0), cfg.delta, [state], cfg.sea.stiffness,
                           errors.base_lag, gravity, None, humans)
-    tau = joint_torques_for(cfg.delta, state.masses, state.theta, state.wrist, [0.0, 0.0, 0.0])
-    phi = [state.theta[k] + ((1.0 + state.torque_gain_error[k]) * tau[k] + state.torque_bias[k])
-           / cfg.sea.stiffness for k in range(3)]
-    return TeamSim(cfg, None, physics, [phi], control, recenter, [e.wheel_slip])
+    return TeamSim(cfg, None, physics, [_arm_alone_phi(cfg, state)], control, recenter,
+                   [e.wheel_slip])
 
 
 def tilt_deg(R, R0) -> float:

@@ -1,0 +1,63 @@
+"""The quiet-float metrics can fail: the same PVC float with a fault the start-up's measurement
+cannot absorb exceeds the quiet bounds (drift 5 mm, tilt 0.5 deg), while the fault-free run stays
+within them.  The faults (issue 15): 0.5 kg laid on the payload after the team floats, and one
+joint's torque-sensing bias shifted by 0.2 Nm after the start-up.  A COM error at the start pose
+is absorbed by the start-up's measured residual, rightly, so it is not one of them."""
+import pytest
+
+from omnid.sim.batch import Recorder
+from omnid.sim.scenarios import _run, _setup, _start_float, load_spec
+
+QUIET_DRIFT_M, QUIET_TILT_DEG = 0.005, 0.5  # config/scenarios/pvc_float.yaml's claims
+
+
+def _quiet(fault=None, seconds=10.0):
+    """The pvc_float start-up and quiet period; ``fault(sim)`` right after the team floats.
+    (drift m, tilt deg, the robots' modes at the end)."""
+    spec = load_spec("pvc_float")
+    sim = _setup(spec, None, None)
+    rec = Recorder(sim)
+    assert _start_float(sim, rec, spec["startup_timeout"]) == ""
+    _run(sim, rec, spec["settle"])
+    rec.set_reference()
+    if fault is not None:
+        fault(sim)
+    _run(sim, rec, seconds)
+    return rec.drift, rec.tilt, [l.controller.mode.value for l in sim.links]
+
+
+def _mass(sim):
+    sim.physics.add_mass(0.5)  # a tool laid on the payload, at its true COM
+
+
+def _bias(sim, robot=0, joint=1, shift=0.2):
+    """The sensed spring torque of one joint reads ``shift`` Nm more than before: the physics
+    and the drive both feel the new offset (omnid.sim.physics.true_torques, drive.advance)."""
+    r = sim.physics.robots[robot]
+    bias = list(r.torque_bias)
+    bias[joint] += shift
+    r.torque_bias = tuple(bias)
+    sim.links[robot].firmware.spring_bias[joint] += shift
+
+
+@pytest.fixture(scope="module")
+def clean():
+    return _quiet()
+
+
+def test_the_fault_free_float_stays_within_the_quiet_bounds(clean):
+    drift, tilt, modes = clean
+    assert drift < QUIET_DRIFT_M and tilt < QUIET_TILT_DEG
+    assert modes == ["float"] * 3
+
+
+def test_half_a_kilogram_laid_on_after_the_start_up_exceeds_the_quiet_drift(clean):
+    drift, tilt, modes = _quiet(_mass)
+    # 4.9 N the float does not support, against about 2 N of wrist stiction over the team
+    assert drift > QUIET_DRIFT_M, (drift, clean[0])
+    assert drift > 10 * clean[0]
+
+
+def test_a_joints_torque_bias_shifted_by_0_2_Nm_exceeds_the_quiet_bounds(clean):
+    drift, tilt, modes = _quiet(_bias)
+    assert drift > QUIET_DRIFT_M or tilt > QUIET_TILT_DEG, (drift, tilt, clean)
