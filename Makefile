@@ -106,7 +106,7 @@ test: build lint $(WS)/.py38
 	@echo "== ROS-free tests, ROS Python ($$($(VPY) --version))"
 	@cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test --ignore=test/ros
 	@echo "== ROS-free tests, Noetic's versions (Python 3.8, numpy 1.17, rosbags 0.9.23)"
-	@cd $(ROOT) && $(PY38ENV)/bin/python -m pytest -q -p no:cacheprovider test --ignore=test/ros -m "not ros_python"
+	@cd $(ROOT) && $(PY38ENV)/bin/python -m pytest -q -p no:cacheprovider test --ignore=test/ros -m "not ros_python and not readme"
 	@echo "== node tests against a real ROS master"
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros
 	@echo "== rostest and launch-file checks (catkin run_tests)"

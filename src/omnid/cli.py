@@ -1,7 +1,8 @@
 """``python3 -m omnid <command>``: the robot model from the command line.
 
-Commands: params, manipulability, shares, sim, emulate, bench.  A bad argument or file prints one line on stderr
-naming the problem and exits with status 2; nothing prints a traceback for bad input.
+Commands: params, manipulability, shares, sim, emulate, bench, scenario-table.  A bad argument or
+file prints one line on stderr naming the problem and exits with status 2; nothing prints a
+traceback for bad input.
 """
 import argparse
 import json
@@ -374,6 +375,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
                    "[--json] [--quick] [--list]")
+    sub.add_parser("scenario-table", help="run every scenario and print the README's table: "
+                   "scenario-table [--write README.md] [--check README.md]")
 
     p = sub.add_parser("shares", help="each robot's share f_pay of the payload weight")
     p.add_argument("--payload", required=True, help="payload file (see config/payloads/)")
@@ -408,6 +411,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if argv[:1] == ["bench"]:  # the bench runner parses its own options
         from omnid.bench.runner import main as bench_main
         return bench_main(argv[1:])
+    if argv[:1] == ["scenario-table"]:  # the README's scenario table, from a run
+        from omnid.tools.scenario_table import main as table_main
+        return table_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(_join_negative_vectors(argv))
     if not getattr(args, "command", None):
