@@ -13,7 +13,8 @@ FIGURES = ["frame_encode_us", "frame_decode_us", "message_decode_us", "codec_vs_
            "node_loop_latency_ms", "replay_real_time_factor", "sim_real_time_factor",
            "sim_real_time_factor_3",
            "sim_real_time_factor_6",
-           "sim_real_time_factor_12"]
+           "sim_real_time_factor_12", "sim_physics_step_us", "sim_firmware_step_us",
+           "sim_host_tick_us"]
 
 
 def _check_figure(fig):
@@ -176,7 +177,8 @@ def test_main_lists_and_refuses_unknown_names(capsys):
         "control_tick_us", "(us)", "pty_roundtrip_ms", "(ms)", "node_loop_latency_ms", "(ms)",
         "replay_real_time_factor", "(x)", "sim_real_time_factor", "(x)",
         "sim_real_time_factor_3", "(x)", "sim_real_time_factor_6", "(x)", "sim_real_time_factor_12",
-        "(x)"]
+        "(x)", "sim_physics_step_us", "(us)", "sim_firmware_step_us", "(us)", "sim_host_tick_us",
+        "(us)"]
     assert runner.main(["no_such_figure", "--quick"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("omnid bench: unknown benchmark 'no_such_figure' (known: ")

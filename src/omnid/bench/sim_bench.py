@@ -43,3 +43,50 @@ def sim_real_time_factor(timing: Timing) -> Results:
             out["sim_real_time_factor_%d" % n] = {"value": m["real_time_factor"], "unit": "x",
                                                   "virtual_s": m["virtual_time_s"], "robots": n}
     return out
+
+
+@register({"sim_physics_step_us": "us", "sim_firmware_step_us": "us", "sim_host_tick_us": "us"})
+def sim_step_split(timing: Timing) -> Results:
+    """Where the batch simulator's time goes, on the PVC team in float: per 800 Hz step the
+    physics (three chains solved, the forces, the payload integrated) and the six firmwares
+    (three Delta drives, three bases), per 100 Hz control tick the hosts (polls, codecs, the
+    three drivers and controllers, the bases' odometry and recentering)."""
+    import time
+    from omnid.control.arm_controller import Mode
+    from omnid.sim.scenarios import _setup, load_spec
+    from omnid.sim.team import TICKS_PER_CONTROL
+
+    sim = _setup(load_spec("pvc_float"), None, None)
+    sim.control_step()
+    sim.request(Mode.FLOAT)
+    physics, firmware, host = [], [], []
+    clock = time.perf_counter
+    ticks = 100 if timing.batches < 50 else 600
+    for _ in range(ticks):
+        t0 = clock()
+        for link, base, robot in zip(sim.links, sim.bases, sim.physics.robots):
+            link.driver.base_twist(base.odometry.twist)
+            link.control(sim.tick)
+            twist = link.base_twist(sim.t)
+            base.drive(sim.tick, twist)
+            robot.twist_cmd = twist if twist is not None else [0.0, 0.0, 0.0]
+        host.append(clock() - t0)
+        for _ in range(TICKS_PER_CONTROL):
+            sim.tick += 1
+            t1 = clock()
+            for link in sim.links:
+                link.firmware.advance_to(sim.tick)
+            for base in sim.bases:
+                base.firmware.advance_to(sim.tick)
+            t2 = clock()
+            sim.physics.step()
+            t3 = clock()
+            firmware.append(t2 - t1)
+            physics.append(t3 - t2)
+
+    def pct(xs, q):
+        xs = sorted(xs)
+        return 1e6 * xs[min(len(xs) - 1, int(q * len(xs)))]
+    return {name: {"p50": pct(xs, 0.5), "p99": pct(xs, 0.99), "unit": "us"}
+            for name, xs in (("sim_physics_step_us", physics), ("sim_firmware_step_us", firmware),
+                             ("sim_host_tick_us", host))}
