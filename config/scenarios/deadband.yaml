@@ -3,11 +3,6 @@
 name: deadband
 payload: payloads/single_5kg.yaml
 plant: sim/paper_plant.yaml
-# The one scenario that does not start with a set-down: the paper's test is of a payload already
-# floating, its friction unloaded by the people who moved it; after a set-down the wrist's
-# friction keeps part of the weight (the start-up cannot see it) and the breakaway is skewed
-# along z by twice that part.  The scenario reports the set-down run beside it (set_down_*).
-start: at_share
 startup_timeout: 4.0      # s
 settle: 0.5               # s
 rate: 0.5                 # N/s, the push ramp

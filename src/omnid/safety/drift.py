@@ -7,8 +7,9 @@ mass wrong leaves the float with an unbalanced force or torque: after a re-orien
 steady creep (the FZI cartesian_controllers' users' "sinking after re-orientation").  The guard
 calls it a drift when, for ``persist`` s without a break, at this grasp:
 
-- the payload moves slowly: between ``min_speed`` and ``max_speed`` (a person guiding moves it
-  faster; a payload at rest, or held in the friction's deadband, slower);
+- the payload moves slowly: a creep begins between ``min_speed`` and ``max_speed`` (a person
+  guiding moves it faster; a payload at rest, or held in the friction's deadband, slower), and
+  one under way may speed up past ``max_speed`` as long as it stays gentle (a runaway);
 - steadily: its acceleration (over the last 0.2 s) under ``max_accel``, its direction within
   ``max_turn`` of where the creep began, and never slowing below ``keep`` of its speed then (a
   pushed payload coasting to rest slows; a creep from a model error does not);
@@ -171,8 +172,10 @@ class DriftGuard:
         if t - ref[0] >= 0.2:
             accel = _norm([v[k] - ref[1][k] for k in range(3)]) / (t - ref[0])
             self._accel_ref = (t, v)
-        if not (c.min_speed <= speed <= c.max_speed and accel <= c.max_accel
-                and force_error <= c.force_tolerance):
+        # max_speed bounds where a creep may begin (a person guiding moves faster); one under
+        # way that keeps speeding up gently past it is still one (an unattended runaway)
+        if not (c.min_speed <= speed and (speed <= c.max_speed or self._since is not None)
+                and accel <= c.max_accel and force_error <= c.force_tolerance):
             self._since = None
             return None
         if self._since is None or speed < c.keep * self._speed0 or sum(

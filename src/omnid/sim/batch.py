@@ -9,8 +9,7 @@ COM with its grasps at the wrists; then people lower the stand (``SET_DOWN_SPEED
 braked springs take the payload and the stand is away, and the payload rests on the springs
 alone for ``SET_DOWN_SETTLE`` s -- firmware and physics only, before any host talks to the
 robots.  Whatever load that puts on each robot is what its start-up measures: never the truth's
-share by construction (``start="at_share"`` is the old equilibrium start, kept for the one
-scenario that says why).
+share by construction.
 
 ``Recorder`` samples after every control tick: payload drift and tilt against a reference pose,
 the human and inertial force (both through the same 20 ms first-order filter; their peaks, and
@@ -28,7 +27,9 @@ import numpy as np
 
 from omnid.config import RobotConfig
 from omnid.model.payload import Body, Payload, payload_shares
-from omnid.sim.physics import HingeJoint, RobotState, Stand, TeamPhysics, joint_torques_for
+from omnid.sim.delta_chain import DeltaChain
+from omnid.sim.physics import (G, HingeJoint, RobotState, Stand, TeamPhysics,
+                               joint_torques_for)
 from omnid.sim.plant_errors import PlantErrors
 from omnid.sim.rigid import combined_body
 from omnid.sim.team import TeamSim
@@ -48,7 +49,7 @@ def truth_payload(payload: Payload, errors: PlantErrors) -> Payload:
 def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors,
                robots: Optional[int] = None, preload: bool = True, stand: bool = False,
                humans: Sequence = (), gravity: bool = True, control=None,
-               recenter=None, start: str = "set_down") -> TeamSim:
+               recenter=None) -> TeamSim:
     """A TeamSim for the payload file (see the module docstring); ``robots`` (default: one per
     grasp) uses the first grasps; ``stand`` puts a stand under the true COM at its start height.
     ``payload`` None: one Omnid with nothing on its wrist (the body is the arm's moving mass at
@@ -70,7 +71,8 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
             grasp=tuple(g.position), body=g.body, x=g.position[0] - home[0],
             y=g.position[1] - home[1], grasp_rpy=tuple(g.rpy), masses=e.true_masses(cfg.masses),
             torque_gain_error=tuple(e.torque_gain_error), torque_bias=tuple(e.torque_bias),
-            stiction=e.stiction, coulomb=e.coulomb))
+            stiction=e.stiction, coulomb=e.coulomb, chain=DeltaChain.build(cfg.delta, e.geometry),
+            gimbal_friction=tuple(e.gimbal_friction)))
     z0 = home[2] - payload.grasps[0].position[2]
     bodies = []
     for j, tb in enumerate(truth.bodies):  # each body with its robots' moving masses lumped on
@@ -87,15 +89,10 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
     physics = TeamPhysics(bodies, [b.mass for b in truth.bodies], [b.com for b in truth.bodies],
                           cfg.delta, states, cfg.sea.stiffness, errors.base_lag, gravity, st,
                           humans, hinges=hinges)
-    if start not in STARTS:
-        raise ValueError("start: expected one of %s, got %r" % (", ".join(STARTS), start))
     phis = None
     if preload and gravity or stand:  # braked at power-on: the springs carry the arm alone
         phis = [_arm_alone_phi(cfg, s) for s in states]
-    if preload and gravity and not stand and start == "at_share":
-        shares = payload_shares(truth, np.eye(3)).forces
-        phis = [_arm_alone_phi(cfg, s, f.tolist()) for s, f in zip(states, shares)]
-    elif preload and gravity and not stand:  # people lower the payload onto the braked arms
+    if preload and gravity and not stand:  # people lower the payload onto the braked arms
         physics.stand = Stand(tuple(tb.com), tb.com[2] + z0)
     slips = [errors.robot(i).wheel_slip for i in range(n)]
     if physics.stand is not None and not stand:
@@ -105,12 +102,6 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
         physics.t, physics.ticks = 0.0, 0
     return TeamSim(cfg, payload, physics, phis, control, recenter, slips)
 
-
-STARTS = ("set_down", "at_share")
-"""How a team with ``preload`` starts: ``set_down`` (as robots start: the payload lowered onto
-the braked arms) or ``at_share`` (the springs already carrying the truth's static share, the
-wrists' friction unloaded: a payload that people have moved and left; only where a scenario
-says why)."""
 
 SET_DOWN_SPEED = 0.02
 """m/s: how fast people lower the stand under the payload (a careful two-handed set-down)."""
@@ -144,7 +135,11 @@ def _arm_alone_phi(cfg: RobotConfig, s: RobotState,
     """The actuator angles (rad) at which this robot's springs carry its own moving parts at its
     current pose, and ``force`` (N, on the payload) beyond them, as the firmware's
     k (phi - theta) reads them (its sensing errors included)."""
-    tau = joint_torques_for(cfg.delta, s.masses, s.theta, s.wrist, list(force))
+    if s.chain is not None:  # the arm as built: its own statics
+        links, moving = TeamPhysics._chain_terms_of(s, G)
+        tau = s.chain.joint_torques(s.theta, s.wrist, list(force), links, moving)
+    else:
+        tau = joint_torques_for(cfg.delta, s.masses, s.theta, s.wrist, list(force))
     return [s.theta[k] + ((1.0 + s.torque_gain_error[k]) * tau[k] + s.torque_bias[k])
             / cfg.sea.stiffness for k in range(3)]
 
@@ -157,7 +152,9 @@ def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity
     state = RobotState(grasp=(0.0, 0.0, 0.0), x=-home[0], y=-home[1],
                        masses=e.true_masses(cfg.masses),
                        torque_gain_error=tuple(e.torque_gain_error),
-                       torque_bias=tuple(e.torque_bias), stiction=e.stiction, coulomb=e.coulomb)
+                       torque_bias=tuple(e.torque_bias), stiction=e.stiction, coulomb=e.coulomb,
+                       chain=DeltaChain.build(cfg.delta, e.geometry),
+                       gimbal_friction=tuple(e.gimbal_friction))
     body = combined_body(0.0, (0.0, 0.0, 0.0), [0.0] * 9, [(state.masses.moving_mass,
                                                            (0.0, 0.0, 0.0))])
     body.p = [0.0, 0.0, home[2]]

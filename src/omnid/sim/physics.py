@@ -13,11 +13,15 @@ simulation"):
 
     f_i = J^-T (tau_i - dV/dtheta)  = A^T ((tau_i - link_i cos theta_i) / b_i) - m_moving g z
 
-with A, b the differentiated leg constraints (omnid.control.arm) at theta_i, which the arm is
-slaved to: theta_i = IK(grasp point in delta_base).  tau_i is the true spring torque
+with A, b the differentiated leg constraints at theta_i, which the arm is slaved to: theta_i =
+IK(grasp point in delta_base).  A robot with a ``chain`` (omnid.sim.delta_chain.DeltaChain: the
+arm as built, each leg's own lengths, solved numerically; what build_team gives every robot)
+uses that chain's IK and statics; without one, the drawing's closed form below.  tau_i is the true spring torque
 (1 + gamma) k (phi - theta) recovered from what the firmware computed (see ArmPlantState).
 
-Per robot also: wrist friction (an elasto-plastic bristle, 3-D, delta_base axes: stiffness
+Per robot also: the gimbal bearings' Coulomb friction per axis (``gimbal_friction``, Nm, against
+the payload's rotation relative to the base, regularised below 0.01 rad/s); wrist friction (an
+elasto-plastic bristle, 3-D, delta_base axes: stiffness
 ``bristle_stiffness`` N/m, stiction ``stiction`` N, sliding ``coulomb`` N, so a payload at rest
 stays at rest below the deadband) and a stiff damped penalty where the grasp leaves the 0.15 m
 workspace sphere (or a joint passes its limit), counted in ``boundary_contacts`` (rising edges).
@@ -199,6 +203,11 @@ class RobotState:
     contacts: int = 0
     max_torque: float = 0.0
     wheel_driven: bool = False  # the twist is set by a wheel plant (omnid.sim.team.BasePlant)
+    # the arm as built (omnid.sim.delta_chain.DeltaChain: each leg's own lengths, solved as a
+    # closed chain); None: the drawing's closed form below
+    chain: Optional[object] = None
+    # Nm, per axis (delta_base x, y, z): the gimbal's bearings' Coulomb friction on the payload
+    gimbal_friction: Tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 Wrench = Callable[[float, RigidBody], Tuple[Sequence[float], ...]]
@@ -318,6 +327,41 @@ class TeamPhysics:
             self._mass_terms_cache[key] = hit
         return hit[3], hit[4]
 
+    @staticmethod
+    def _chain_terms_of(r: RobotState, g: float) -> Tuple[List[float], float]:
+        """(each leg's link weight, the moving weight) of a robot's chain and masses at g."""
+        m = r.masses
+        links = [g * (m.proximal_mass * m.proximal_com_fraction * leg.proximal
+                      + 0.5 * m.distal_mass * leg.proximal)
+                 for leg in r.chain.legs]  # type: ignore[attr-defined]
+        return links, g * m.moving_mass
+
+    def _chain_terms(self, r: RobotState) -> Tuple[List[float], float]:
+        """(each leg's link weight g (m_p c_p L_i + m_d L_i / 2), moving weight g m_moving) for a
+        robot's own chain and masses."""
+        key = ("chain", id(r))
+        g = self.g
+        hit = self._mass_terms_cache.get(key)
+        if hit is None or hit[0] is not r.masses or hit[1] is not r.chain or hit[2] != g:
+            links, moving = self._chain_terms_of(r, g)
+            hit = (r.masses, r.chain, g, links, moving)
+            self._mass_terms_cache[key] = hit
+        return hit[3], hit[4]
+
+    def _gimbal_torque(self, r: RobotState, w: Sequence[float]) -> Optional[Vec]:
+        """The gimbal bearings' friction torque (Nm, world) on the payload: per delta_base axis a
+        Coulomb torque against the payload's rotation relative to the base, regularised over
+        0.01 rad/s (so a payload at rest is not chattered); None when frictionless."""
+        gf = r.gimbal_friction
+        if not (gf[0] or gf[1] or gf[2]):
+            return None
+        c, s = math.cos(r.yaw), math.sin(r.yaw)
+        wz = w[2] - r.twist[2]
+        wx, wy = c * w[0] + s * w[1], -s * w[0] + c * w[1]  # world -> delta_base
+        t = [-gf[0] * max(-1.0, min(1.0, wx / 0.01)), -gf[1] * max(-1.0, min(1.0, wy / 0.01)),
+             -gf[2] * max(-1.0, min(1.0, wz / 0.01))]
+        return [c * t[0] - s * t[1], s * t[0] + c * t[1], t[2]]
+
     # -- kinematics ------------------------------------------------------------------------------
     def _to_delta(self, r: RobotState, w: Sequence[float]) -> Vec:
         c, s = math.cos(r.yaw), math.sin(r.yaw)
@@ -351,7 +395,9 @@ class TeamPhysics:
             dist = math.sqrt(d0 ** 2 + d1 ** 2 + d2 ** 2)
             xs = x if dist <= ws else [h0 + d0 * ws / dist, h1 + d1 * ws / dist,
                                        h2 + d2 * ws / dist]
-            theta = _ik3(gc, xs[0], xs[1], xs[2])
+            chain = r.chain
+            theta = _ik3(gc, xs[0], xs[1], xs[2]) if chain is None \
+                else chain.solve(xs, r.theta)  # type: ignore[attr-defined]
             if theta is not None:
                 r.theta = theta
             if r.anchor is None:
@@ -445,12 +491,15 @@ class TeamPhysics:
             elif t > jmax:
                 tau[k] -= self.kl * (t - jmax)
                 contact = True
-        link, moving_weight = self._mass_terms(r.masses)
-        gc = self._gc
-        if gc is None or gc.geometry is not geo:
-            gc = self._geo()
         x = r.wrist
-        f = _wrist_force3(gc, link, moving_weight, theta, x, tau)
+        if r.chain is not None:
+            f = r.chain.wrist_force(theta, x, tau, *self._chain_terms(r))  # type: ignore
+        else:
+            link, moving_weight = self._mass_terms(r.masses)
+            gc = self._gc
+            if gc is None or gc.geometry is not geo:
+                gc = self._geo()
+            f = _wrist_force3(gc, link, moving_weight, theta, x, tau)
         b = self.bodies[r.body]
         if gw is None:
             gw = b.point(r.grasp)
@@ -518,6 +567,11 @@ class TeamPhysics:
                 T[0] += d1 * f2 - d2 * f1
                 T[1] += d2 * f0 - d0 * f2
                 T[2] += d0 * f1 - d1 * f0
+                tg = self._gimbal_torque(r, w)
+                if tg is not None:
+                    T[0] += tg[0]
+                    T[1] += tg[1]
+                    T[2] += tg[2]
             Fs, Ts, ws = [F], [T], [w]
         else:
             ws = [b.omega() for b in bodies]
@@ -531,6 +585,10 @@ class TeamPhysics:
                 b = bodies[r.body]
                 gw = b.point(r.grasp)
                 self._apply(b, Fs[r.body], Ts[r.body], self._robot_force(r, ws[r.body], gw), gw)
+                tg = self._gimbal_torque(r, ws[r.body])
+                if tg is not None:
+                    for k in range(3):
+                        Ts[r.body][k] += tg[k]
             for j in self.hinges:
                 self._hinge(j, ws, Fs, Ts)
         hf = [0.0, 0.0, 0.0]

@@ -8,6 +8,13 @@ A profile (config/sim/*.yaml) gives, per robot (cycled when a scenario has more 
 - ``wheel_slip`` (fraction): the chassis moves (1 - slip) times what its wheels roll, so wheel
   odometry over-reports its travel by that fraction (0-3 %; drawn from its own stream, seed + 1,
   so adding it left the other numbers of a seed unchanged);
+- ``geometry`` (13,) m: the arm as built (omnid.sim.delta_chain.DeltaChain.build): per leg the
+  base-joint radius, proximal and distal lengths and platform radius off the drawing, uniform
+  within +-0.5 mm (assumption: machined and assembled parts, a half-millimetre tolerance), then
+  the gimbal offset within +-1 mm (assumption: the gimbal's stack-up);
+- ``gimbal_friction`` (3,) Nm: the gimbal bearings' Coulomb friction per axis (x, y, z), uniform
+  in 0.005-0.03 Nm (assumption: sealed ball bearings of about 10 mm bore, 0.5-3 N mm each);
+  both drawn from their own stream (seed + 2), so the earlier numbers of a seed are unchanged;
 and for the team: ``com_error`` (3,) m, the true payload COM minus the payload file's (|e| = 1 cm),
 and ``base_lag`` s, the bases' first-order time constant.
 
@@ -41,6 +48,8 @@ class RobotErrors:
     coulomb: float = 0.0
     mass_scale: Tuple[float, ...] = (1.0,) * 6
     wheel_slip: float = 0.0
+    geometry: Tuple[float, ...] = (0.0,) * 13
+    gimbal_friction: Tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def true_masses(self, nominal: ArmMasses) -> ArmMasses:
         """The arm's true masses: the nominal ones scaled (the COM fraction capped at 1)."""
@@ -68,7 +77,9 @@ def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
              gain: float = 0.02, deadband: Tuple[float, float] = (0.3, 1.0),
              com_error: float = 0.01, mass_fraction: float = 0.05,
              base_lag: Tuple[float, float] = (0.08, 0.15),
-             wheel_slip: Tuple[float, float] = (0.0, 0.03)) -> PlantErrors:
+             wheel_slip: Tuple[float, float] = (0.0, 0.03), length_tolerance: float = 0.0005,
+             gimbal_tolerance: float = 0.001,
+             gimbal_friction: Tuple[float, float] = (0.005, 0.03)) -> PlantErrors:
     """A profile drawn from ``seed``: biases uniform within +-torque_fraction * 9 Nm, gains within
     +-gain, stiction uniform in ``deadband`` (N) with coulomb 0.8 of it, mass scales within
     +-mass_fraction, the COM error a random direction of length ``com_error`` (m) kept within
@@ -85,6 +96,15 @@ def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
                                round(0.8 * float(st), 4), tuple(round(float(v), 5) for v in ms)))
     slips = np.random.RandomState(seed + 1).uniform(*wheel_slip, robots)
     out = [dataclasses.replace(r, wheel_slip=round(float(sl), 4)) for r, sl in zip(out, slips)]
+    built = np.random.RandomState(seed + 2)
+    made = []
+    for r in out:
+        geo = list(built.uniform(-1, 1, 12) * length_tolerance) + \
+            [float(built.uniform(-1, 1)) * gimbal_tolerance]
+        gf = built.uniform(gimbal_friction[0], gimbal_friction[1], 3)
+        made.append(dataclasses.replace(r, geometry=tuple(round(float(v), 7) for v in geo),
+                                        gimbal_friction=tuple(round(float(v), 5) for v in gf)))
+    out = made
     az = rng.uniform(-math.pi, math.pi)
     el = rng.uniform(-1, 1) * math.radians(15.0)
     e = com_error * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
@@ -102,7 +122,9 @@ def to_dict(errors: PlantErrors) -> dict:
 def from_dict(data: dict) -> PlantErrors:
     robots = tuple(RobotErrors(tuple(r["torque_bias"]), tuple(r["torque_gain_error"]),
                                float(r["stiction"]), float(r["coulomb"]), tuple(r["mass_scale"]),
-                               float(r.get("wheel_slip", 0.0)))
+                               float(r.get("wheel_slip", 0.0)),
+                               tuple(float(v) for v in r.get("geometry", (0.0,) * 13)),
+                               tuple(float(v) for v in r.get("gimbal_friction", (0.0,) * 3)))
                    for r in data["robots"])
     return PlantErrors(robots, tuple(data["com_error"]), float(data["base_lag"]),
                        int(data.get("seed", -1)))

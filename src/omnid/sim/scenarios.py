@@ -60,7 +60,7 @@ def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand
     recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
     payload = _payload(spec, payload_path)
     sim = build_team(cfg, payload, errors, robots, preload=preload, stand=stand,
-                     recenter=recenter, start=spec.get("start", "set_down"))
+                     recenter=recenter)
     sim.taps.extend(_TAPS)
     return sim
 
@@ -244,24 +244,16 @@ def _breakaways(spec: dict, duration: Optional[float], robots: Optional[int],
 def deadband(spec: dict, duration: Optional[float], robots: Optional[int],
              payload: Optional[str]) -> Dict[str, object]:
     """One Omnid floating a mass: ramped pushes in several directions find the breakaway force.
-
-    The claim is on the spec's start (config/scenarios/deadband.yaml says which and why); the
-    same pushes after a set-down start are reported beside it (``set_down_*``): there the
-    wrist's friction keeps part of the weight it took while the payload sank onto the springs,
-    the start-up reads the springs without it, and the float under-supports by that part, which
-    shows as a vertical asymmetry of the breakaway."""
+    (After the set-down the wrist's friction may keep part of the weight the springs took; the
+    start-up reads the springs without it and the float under-supports by that part, which shows
+    as a vertical asymmetry of the breakaway.)"""
     rec, reason, forces = _breakaways(spec, duration, robots, payload)
     m = rec.metrics()
     found = [f for f in forces if f is not None]
     band = max(found) if found else None  # the largest over directions (the issue's measure)
     m.update({"refused": bool(reason), "reason": reason, "deadband_N": band,
               "deadband_mean_N": sum(found) / len(found) if found else None,
-              "breakaway_forces_N": forces, "start": spec.get("start", "set_down")})
-    if spec.get("start", "set_down") != "set_down":
-        _, why, down = _breakaways(dict(spec, start="set_down"), duration, robots, payload)
-        got = [f for f in down if f is not None]
-        m.update({"set_down_breakaway_forces_N": down, "set_down_refused": why,
-                  "set_down_deadband_N": max(got) if got else None})
+              "breakaway_forces_N": forces})
     m["claims"] = {"floats": not reason, "all_found": bool(forces) and len(found) == len(forces),
                    "deadband": band is not None and 0.2 <= band < 1.0}
     return m

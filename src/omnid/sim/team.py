@@ -300,8 +300,8 @@ class TeamSim:
                 for r in pending]
 
     def advance(self) -> None:
-        """One firmware and physics tick with no host: the robots powered on before their
-        nodes run (the firmwares keep their modes; braked at power-on)."""
+        """One firmware and physics tick (no host traffic: alone, the robots powered on before
+        their nodes run, the firmwares keeping their modes; braked at power-on)."""
         self.tick += 1
         for link in self.links:
             link.firmware.advance_to(self.tick)
@@ -321,12 +321,7 @@ class TeamSim:
         for tap in self.taps:  # e.g. a bag recorder: what the controllers consumed and sent
             tap(self)
         for _ in range(TICKS_PER_CONTROL):
-            self.tick += 1
-            for link in self.links:
-                link.firmware.advance_to(self.tick)
-            for base in self.bases:
-                base.firmware.advance_to(self.tick)
-            self.physics.step()
+            self.advance()
             if on_tick is not None:
                 on_tick(self)
 

@@ -48,12 +48,11 @@ ROWS = [
                                    "in 10 s; support %s N"
                                    % (1e3 * m["payload_drift_m"], m["payload_tilt_deg"],
                                       ", ".join("%.1f" % f for f in m["support_force_N"]))),
-    ("deadband", lambda m: "one Omnid floating 5 kg: the smallest push that moves it, %.2f N, the "
-                           "largest of +-x, +-y, +-z (paper: under 1 N); after a set-down start "
-                           "%.2f N (+z %.2f, -z %.2f: the friction's hidden share)"
-                           % (m["deadband_N"], m["set_down_deadband_N"],
-                              m["set_down_breakaway_forces_N"][4],
-                              m["set_down_breakaway_forces_N"][5])),
+    ("deadband", lambda m: "one Omnid floating 5 kg set down on its braked arm: the smallest "
+                           "push that moves it, %.2f N, the largest of +-x, +-y, +-z (+z %.2f, "
+                           "-z %.2f; paper: under 1 N)"
+                           % (m["deadband_N"], m["breakaway_forces_N"][4],
+                              m["breakaway_forces_N"][5])),
     ("walk_the_dog", lambda m: "one bare Omnid in gravity compensation with recentering: a %.2f N "
                                "touch leads the wrist %.2f m and the base follows (lag %.1f cm, "
                                "%.1f mm at the end)"
