@@ -61,3 +61,17 @@ def test_half_a_kilogram_laid_on_after_the_start_up_exceeds_the_quiet_drift(clea
 def test_a_joints_torque_bias_shifted_by_0_2_Nm_exceeds_the_quiet_bounds(clean):
     drift, tilt, modes = _quiet(_bias)
     assert drift > QUIET_DRIFT_M or tilt > QUIET_TILT_DEG, (drift, tilt, clean)
+
+
+def test_the_start_up_measures_what_the_set_down_left_not_the_truths_share():
+    # the springs took the payload as people lowered it onto the braked arms: each robot's
+    # measured weight (its load over its share fraction) passes the 5 % check, but none is the
+    # file's 153.0 N exactly, and each keeps a horizontal residual the model did not predict
+    spec = load_spec("pvc_float")
+    sim = _setup(spec, None, None)
+    assert _start_float(sim, Recorder(sim), spec["startup_timeout"]) == ""
+    weights = [l.controller.weight for l in sim.links]
+    assert all(abs(w / (15.6 * 9.81) - 1.0) < 0.05 for w in weights), weights
+    # (measured: 152.6, 154.8, 152.1 N)
+    assert all(abs(w / (15.6 * 9.81) - 1.0) > 5e-4 for w in weights), weights
+    assert all(max(abs(v) for v in l.controller.f_const[:2]) > 0.05 for l in sim.links)
