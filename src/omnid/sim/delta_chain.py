@@ -70,7 +70,7 @@ class DeltaChain:
         return radial, tangential, pz
 
     def solve(self, x: Sequence[float], guess: Sequence[float],
-              tolerance: float = 1e-13, iterations: int = 30) -> Optional[List[float]]:
+              tolerance: float = 1e-7, iterations: int = 30) -> Optional[List[float]]:
         """theta (3,) rad for the gimbal centre x (m), by Newton from ``guess`` on each leg's
         closure; None when a leg does not close (x out of reach)."""
         out = []

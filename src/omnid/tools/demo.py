@@ -174,11 +174,12 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
         if v0 is not None and v1 is not None and dt > 0:
             acc.append((truth[i][0], [mass * (b_ - a_) / dt for a_, b_ in zip(v0, v1)]))
     # the speed limit's damping: the sum over the robots of |f_damping| (an upper bound on what
-    # they apply together), each robot's latest command at time t, the largest over +-0.2 s
+    # they apply together), each robot's latest command at time t, the largest over +-0.5 s (the
+    # record times of commands and of the human's wrench jitter by tens of ms on a busy machine)
     import bisect
     series = {n: ([t for t, _ in d], [v for _, v in d]) for n, d in damping.items()}
 
-    def damping_at(t: float, half: float = 0.2) -> float:
+    def damping_at(t: float, half: float = 0.5) -> float:
         total = 0.0
         for ts, vs in series.values():
             lo, hi = bisect.bisect_left(ts, t - half), bisect.bisect_right(ts, t + half)

@@ -33,7 +33,7 @@ from typing import List, Tuple
 
 from omnid.errors import OmnidError
 
-SUBSTEPS = 2
+SUBSTEPS = 1
 """Sub-steps of the drive mechanics per 800 Hz firmware tick."""
 
 
