@@ -103,12 +103,16 @@ test-fast: deps
 	@cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test --ignore=test/ros
 
 test: build lint $(WS)/.py38
+	@# the demo first, on a rested machine: the whole simulated team in real time takes about 1.5 of
+	@# this machine's 2 cores, and after minutes of the suites a shared VM's CPU runs slower
+	@echo "== make demo's run and its claims (test/ros/test_demo.py)"
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros/test_demo.py
 	@echo "== ROS-free tests, ROS Python ($$($(VPY) --version))"
 	@cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test --ignore=test/ros
 	@echo "== ROS-free tests, Noetic's versions (Python 3.8, numpy 1.17, rosbags 0.9.23)"
 	@cd $(ROOT) && $(PY38ENV)/bin/python -m pytest -q -p no:cacheprovider test --ignore=test/ros -m "not ros_python and not readme"
 	@echo "== node tests against a real ROS master"
-	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros
+	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros --ignore=test/ros/test_demo.py
 	@echo "== rostest and launch-file checks (catkin run_tests)"
 	@rm -rf $(WS)/build/test_results
 	@# -j1: each rostest brings up a whole simulated team; two at once starve a two-core machine
