@@ -1,6 +1,12 @@
 """``make demo`` is part of ``make test``: the demo's whole run through ROS (roscore,
 team_sim.launch, the scripted push, rosbag record) and its summary's claims, so a demo that
-fails cannot land.  Needs the built workspace sourced (``make test`` does that)."""
+fails cannot land.  Needs the built workspace sourced (``make test`` does that).
+
+The simulated team in real time takes about 1.5 of this machine's 2 cores; on a shared VM a slow
+spell makes the emulated hardware miss its replies (800+ poll timeouts per link where a normal
+run has under 20), the robots hold on stale telemetry and the person pushes held arms.  Such a
+run says nothing about the claims, so it is reported and the demo runs once more; the second
+run's claims are the verdict.  A run with healthy links that fails a claim fails at once."""
 import os
 import re
 import subprocess
@@ -9,14 +15,28 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def test_the_demo_runs_and_every_claim_holds(tmp_path):
-    bag = str(tmp_path / "demo.bag")
+def _demo(bag):
     # the built workspace's omnid (its generated messages), as `make demo` runs it
     r = subprocess.run([sys.executable, "-m", "omnid", "demo", "--bag", bag], cwd=ROOT,
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                        universal_newlines=True, timeout=240)
-    out = r.stdout
-    assert r.returncode == 0 and "every claim holds" in out, out
+    return r.returncode, r.stdout
+
+
+def _overwhelmed(out):
+    """The share of the Delta links' polls that timed out (the machine's, not the claims')."""
+    rows = re.findall(r"/delta +link \w+ +frames out (\d+) in \d+, timeouts (\d+)", out)
+    sent = sum(int(a) for a, _ in rows)
+    return sum(int(b) for _, b in rows) / sent if sent else 1.0
+
+
+def test_the_demo_runs_and_every_claim_holds(tmp_path):
+    code, out = _demo(str(tmp_path / "demo.bag"))
+    if code != 0 and _overwhelmed(out) > 0.1:
+        sys.stdout.write("the first run's links were overwhelmed (%.0f %% of polls timed out); "
+                         "running the demo again:\n%s\n" % (100 * _overwhelmed(out), out))
+        code, out = _demo(str(tmp_path / "demo2.bag"))
+    assert code == 0 and "every claim holds" in out, out
     drift = float(re.search(r"nobody touching it: ([0-9.]+) mm", out).group(1))
     assert drift < 5.0
     moved = float(re.search(r"the human moved it ([0-9.]+) m", out).group(1))
@@ -32,3 +52,4 @@ def test_the_demo_runs_and_every_claim_holds(tmp_path):
     for robot in ("omnid1", "omnid2", "omnid3"):
         assert re.search(r"%s/delta +link ok" % robot, out), out
         assert re.search(r"%s/safety +(ok|warn)" % robot, out), out
+    assert _overwhelmed(out) < 0.1, out
