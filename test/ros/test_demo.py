@@ -5,14 +5,18 @@ fails cannot land.  Needs the built workspace sourced (``make test`` does that).
 The simulated team in real time takes about 1.5 of this machine's 2 cores; on a shared VM a slow
 spell makes the emulated hardware miss its replies (800+ poll timeouts per link where a normal
 run has under 20), the robots hold on stale telemetry and the person pushes held arms.  Such a
-run says nothing about the claims, so it is reported and the demo runs once more; the second
-run's claims are the verdict.  A run with healthy links that fails a claim fails at once."""
+run says nothing about the claims, so it is reported and the demo runs again (twice at most);
+the last run's claims are the verdict, and its links must be healthy.  A run with healthy links
+that fails a claim fails at once."""
 import os
 import re
 import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+OVERWHELMED = 0.03
+"""The share of the Delta polls timed out beyond which a run measured the machine (a healthy run
+here: under 1 %; the slow spells seen: 8-30 %)."""
 
 
 def _demo(bag):
@@ -32,10 +36,12 @@ def _overwhelmed(out):
 
 def test_the_demo_runs_and_every_claim_holds(tmp_path):
     code, out = _demo(str(tmp_path / "demo.bag"))
-    if code != 0 and _overwhelmed(out) > 0.1:
-        sys.stdout.write("the first run's links were overwhelmed (%.0f %% of polls timed out); "
-                         "running the demo again:\n%s\n" % (100 * _overwhelmed(out), out))
-        code, out = _demo(str(tmp_path / "demo2.bag"))
+    for again in (2, 3):  # at most two more runs, each only after an overwhelmed one
+        if code == 0 or _overwhelmed(out) <= OVERWHELMED:
+            break
+        sys.stdout.write("run %d's links were overwhelmed (%.1f %% of polls timed out); running "
+                         "the demo again:\n%s\n" % (again - 1, 100 * _overwhelmed(out), out))
+        code, out = _demo(str(tmp_path / ("demo%d.bag" % again)))
     assert code == 0 and "every claim holds" in out, out
     drift = float(re.search(r"nobody touching it: ([0-9.]+) mm", out).group(1))
     assert drift < 5.0
@@ -52,4 +58,4 @@ def test_the_demo_runs_and_every_claim_holds(tmp_path):
     for robot in ("omnid1", "omnid2", "omnid3"):
         assert re.search(r"%s/delta +link ok" % robot, out), out
         assert re.search(r"%s/safety +(ok|warn)" % robot, out), out
-    assert _overwhelmed(out) < 0.1, out
+    assert _overwhelmed(out) <= OVERWHELMED, out
