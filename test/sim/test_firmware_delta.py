@@ -202,8 +202,8 @@ def test_the_drive_numbers_come_from_the_paper_or_are_marked_assumptions():
     assert d.brake_joint_torque == pytest.approx(0.32 * 42.857, rel=1e-3)  # 13.7 Nm
     # the actuator's inertia at the joint: the motor's through the reduction dominates
     assert d.inertia == pytest.approx(0.065e-4 * 42.857 ** 2 + 1e-3, rel=1e-3)
-    with pytest.raises(OmnidError):
-        DriveParameters(peak_torque=5.0)  # below the continuous torque
+    with pytest.raises(OmnidError, match="params.torque_limit 9"):
+        DeltaFirmware(drive=DriveParameters(peak_torque=5.0))  # below the set-points' clamp
     with pytest.raises(OmnidError):
         DriveParameters(kp=float("nan"))
 
@@ -220,13 +220,20 @@ def _ramp(dev, plant, tick, joint, to, ticks):
     return tick + ticks
 
 
-def test_a_held_actuator_servoes_to_the_drives_peak_torque_then_back_drives():
+def _loaded(mode):
+    """Three blocked joints at 0.3 rad wound to 2 Nm in torque mode, then ``mode`` at tick 200:
+    (plant, firmware)."""
     plant = BlockedJoints([0.3, 0.3, 0.3])
     dev = DeltaFirmware(plant=plant, watchdog_ticks=100000)
     host = Host(dev)
     host.command(0, DeltaMode.TORQUE, (2.0, 2.0, 2.0), RELEASE)
     dev.advance_to(200)
-    host.command(200, DeltaMode.HOLD)
+    host.command(200, mode)
+    return plant, dev
+
+
+def test_a_held_actuator_servoes_to_the_drives_peak_torque_then_back_drives():
+    plant, dev = _loaded(DeltaMode.HOLD)
     phi = dev.actuator_angles()
     tau0 = dev.spring_torques()[0]
     # 0.2 rad more deflection asks 12 Nm more of the hold: 14 Nm, within the 18 Nm peak
@@ -243,12 +250,7 @@ def test_a_held_actuator_servoes_to_the_drives_peak_torque_then_back_drives():
 
 
 def test_the_brake_holds_its_rating_through_the_reduction_and_slips_beyond():
-    plant = BlockedJoints([0.3, 0.3, 0.3])
-    dev = DeltaFirmware(plant=plant, watchdog_ticks=100000)
-    host = Host(dev)
-    host.command(0, DeltaMode.TORQUE, (2.0, 2.0, 2.0), RELEASE)
-    dev.advance_to(200)
-    host.command(200, DeltaMode.BRAKE)
+    plant, dev = _loaded(DeltaMode.BRAKE)
     phi = dev.actuator_angles()
     tau0 = dev.spring_torques()[0]  # 2 Nm within the torque loop's friction error
     tick = _ramp(dev, plant, 200, 0, 0.11, 200)  # 13.4 Nm: within the 13.7 Nm it holds

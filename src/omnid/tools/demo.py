@@ -185,7 +185,6 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
             lo, hi = bisect.bisect_left(ts, t - half), bisect.bisect_right(ts, t + half)
             total += max(vs[max(0, lo - 1):hi], default=0.0)
         return total
-    after = (lambda t: t >= pushed) if pushed else None
     human_free = _peak_filtered(human, k, lambda t: damping_at(t) == 0.0)
     inertial_free = _peak_filtered(acc, k, lambda t: (pushed is None or t >= pushed)
                                    and damping_at(t) == 0.0)

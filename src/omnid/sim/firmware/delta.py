@@ -109,6 +109,10 @@ class DeltaFirmware(FirmwareCore):
         if not isinstance(drive, DriveParameters):
             raise FirmwareError("drive: expected omnid.sim.firmware.drive.DriveParameters, got %r"
                                 % (drive,))
+        if drive.peak_torque < params.torque_limit:
+            raise FirmwareError("drive.peak_torque: expected at least the set-points' clamp, "
+                                "params.torque_limit %g Nm, got %g" % (params.torque_limit,
+                                                                     drive.peak_torque))
         self.drive = drive
         self.spring_gain_error = [float(v) for v in spring_gain_error]
         self.spring_bias = [float(v) for v in spring_bias]
@@ -133,12 +137,9 @@ class DeltaFirmware(FirmwareCore):
         self._phi_dot = [0.0, 0.0, 0.0]
         self._theta_q = [round(v / res) * res if math.isfinite(v) else v for v in self._phi]
         self._phi_hold = list(self._phi)
-        # the loops' state per joint: integrator, last measured value (torque or angle), the
-        # motor torque last applied (Nm, joint side)
+        # the loops' state per joint: integrator, last measured value (torque or angle)
         self._integral = [0.0, 0.0, 0.0]
         self._last_measured = [0.0, 0.0, 0.0]
-        self._u = [0.0, 0.0, 0.0]
-        self._true_torque = [0.0, 0.0, 0.0]
         self._tau_set = [0.0, 0.0, 0.0]
         self._mode = DeltaMode.BRAKE
         self.torque_limited = False  # a set-point was clamped since the last telemetry
@@ -260,7 +261,7 @@ class DeltaFirmware(FirmwareCore):
             new_phi, new_dot, torques = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
             braked = mode is _BRAKE
             peak, band = p.peak_torque, p.integral_band
-            integral, last, us = self._integral, self._last_measured, self._u
+            integral, last = self._integral, self._last_measured
             for j in range(3):
                 f = phi[j]
                 fq = round(f / res) * res  # the actuator encoder
@@ -285,11 +286,9 @@ class DeltaFirmware(FirmwareCore):
                     if c == u:
                         integral[j] += e * dt
                     u = c
-                us[j] = u
                 nf, nd, true = advance(p, k, dt, u, braked, f, phi_dot[j], theta[j], gain[j],
                                        bias[j])
                 new_phi[j], new_dot[j] = nf, nd
-                self._true_torque[j] = true
                 torques[j] = (1.0 + gain[j]) * true + bias[j]  # as the firmware's k (phi - theta)
             self._phi, self._phi_dot = new_phi, new_dot
         if getattr(plant, "FLOAT_LISTS", False):
@@ -321,8 +320,9 @@ class DeltaFirmware(FirmwareCore):
 
     def _set_mode(self, mode: DeltaMode) -> None:
         """Enter ``mode``; the loops start bumplessly: torque with an empty integrator and the
-        measured torque as its last reading, hold with the actuator angle as its target and an
-        integrator that already carries the springs' torque (the motor keeps what it gave)."""
+        measured torque as its last reading, hold with the actuator angle as its target, an empty
+        integrator (the measured spring torque is fed forward) and that angle as its last
+        reading."""
         res, k = self._resolution, self.params.stiffness
         phi_q = [round(f / res) * res for f in self._phi]
         if mode == _TORQUE and self._mode != _TORQUE:

@@ -29,7 +29,7 @@ one, else marked an assumption with its reasoning.
 """
 import math
 from dataclasses import dataclass, fields
-from typing import List, Tuple
+from typing import Tuple
 
 from omnid.errors import OmnidError
 
@@ -51,11 +51,10 @@ class DriveParameters:
     """kg m^2 at the joint: the SEA's yoke, pulley and spring anchors.  Assumption (a 0.5 kg
     aluminium yoke of about 8 cm radius of gyration would be 3e-3; the belt's output pulley and
     yoke are lighter)."""
-    continuous_torque: float = 9.0
-    """Nm at the joint: the paper's maximum continuous SEA torque (set-points clamp here)."""
     peak_torque: float = 18.0
     """Nm at the joint: the drive's peak (current-limited) torque.  Assumption: servo amplifiers
-    deliver 2-3x their continuous current for seconds; 2x is taken."""
+    deliver 2-3x their continuous current for seconds; 2x the paper's 9 Nm continuous (the SEA's
+    torque_limit, where set-points clamp, omnid.model.sea.SeaParameters) is taken."""
     brake_torque: float = 0.32
     """Nm at the motor shaft: the holding brake's rating.  Assumption: the brake option of 100 W
     servo motors is rated at the motor's continuous torque, 0.32 Nm; through the reduction,
@@ -102,19 +101,20 @@ class DriveParameters:
             if getattr(self, name) <= 0.0:
                 raise OmnidError("drive.%s: expected a positive number, got %r"
                                  % (name, getattr(self, name)))
-        if self.peak_torque < self.continuous_torque:
-            raise OmnidError("drive.peak_torque: expected >= continuous_torque (%g), got %g"
-                             % (self.continuous_torque, self.peak_torque))
+        # derived once (the firmware's tick reads them): the parameters are frozen
+        object.__setattr__(self, "_inertia",
+                           self.motor_inertia * self.gear_ratio ** 2 + self.yoke_inertia)
+        object.__setattr__(self, "_brake", self.brake_torque * self.gear_ratio)
 
     @property
     def inertia(self) -> float:
         """kg m^2: the actuator's inertia at the joint, J_motor N^2 + J_yoke."""
-        return self.motor_inertia * self.gear_ratio ** 2 + self.yoke_inertia
+        return self._inertia  # type: ignore[attr-defined]
 
     @property
     def brake_joint_torque(self) -> float:
         """Nm at the joint: what the brake holds, its rating times the reduction."""
-        return self.brake_torque * self.gear_ratio
+        return self._brake  # type: ignore[attr-defined]
 
 
 def spring_torque(k: float, travel: float, stop: float, deflection: float) -> float:
@@ -141,11 +141,9 @@ def advance(p: DriveParameters, k: float, dt: float, u: float, braked: bool, phi
     zero = bias / k
     travel, stop = p.spring_travel, p.stop_stiffness
     fc, b = p.coulomb, p.viscous
-    brake = p.brake_torque * p.gear_ratio
-    tau = 0.0
+    brake = p.brake_joint_torque
     for _ in range(SUBSTEPS):
-        d = phi - theta - zero
-        tau = kt * d if -travel < d < travel else spring_torque(kt, travel, stop, d)
+        tau = spring_torque(kt, travel, stop, phi - theta - zero)
         if braked:
             hold = brake
             drive = -tau
@@ -160,15 +158,8 @@ def advance(p: DriveParameters, k: float, dt: float, u: float, braked: bool, phi
             new_dot = 0.0  # friction stops it within the sub-step; it sticks
         phi_dot = new_dot
         phi += h * phi_dot
-    d = phi - theta - zero
-    tau = kt * d if -travel < d < travel else spring_torque(kt, travel, stop, d)
-    return phi, phi_dot, tau
+    return phi, phi_dot, spring_torque(kt, travel, stop, phi - theta - zero)
 
 
 def clamp(u: float, limit: float) -> float:
     return -limit if u < -limit else (limit if u > limit else u)
-
-
-def tick_constants(p: DriveParameters) -> List[float]:
-    """The loops' per-tick constants (kept with the firmware so the hot path reads floats)."""
-    return [p.kp, p.ki, p.kd, p.hold_kp, p.hold_ki, p.hold_kd, p.peak_torque]
