@@ -10,7 +10,7 @@ import tempfile
 
 import yaml
 
-from omnid.bench.runner import Results, Timing, register
+from omnid.bench.runner import Results, Timing, distribution, register
 
 
 def _ring_payload(path: str, robots: int, radius: float = 0.9) -> None:
@@ -55,38 +55,23 @@ def sim_step_split(timing: Timing) -> Results:
     from omnid.control.arm_controller import Mode
     from omnid.sim.scenarios import _setup, load_spec
     from omnid.sim.team import TICKS_PER_CONTROL
-
     sim = _setup(load_spec("pvc_float"), None, None)
     sim.control_step()
     sim.request(Mode.FLOAT)
-    physics, firmware, host = [], [], []
-    clock = time.perf_counter
+    physics, firmware, host = [], [], []  # ns
+    clock = time.perf_counter_ns
     ticks = 100 if timing.batches < 50 else 600
-    for _ in range(ticks):
+    for _ in range(ticks):  # TeamSim.control_step's parts, each timed
         t0 = clock()
-        for link, base, robot in zip(sim.links, sim.bases, sim.physics.robots):
-            link.driver.base_twist(base.odometry.twist)
-            link.control(sim.tick)
-            twist = link.base_twist(sim.t)
-            base.drive(sim.tick, twist)
-            robot.twist_cmd = twist if twist is not None else [0.0, 0.0, 0.0]
+        sim.host_tick()
         host.append(clock() - t0)
         for _ in range(TICKS_PER_CONTROL):
-            sim.tick += 1
             t1 = clock()
-            for link in sim.links:
-                link.firmware.advance_to(sim.tick)
-            for base in sim.bases:
-                base.firmware.advance_to(sim.tick)
+            sim.advance_firmware()
             t2 = clock()
             sim.physics.step()
             t3 = clock()
             firmware.append(t2 - t1)
             physics.append(t3 - t2)
-
-    def pct(xs, q):
-        xs = sorted(xs)
-        return 1e6 * xs[min(len(xs) - 1, int(q * len(xs)))]
-    return {name: {"p50": pct(xs, 0.5), "p99": pct(xs, 0.99), "unit": "us"}
-            for name, xs in (("sim_physics_step_us", physics), ("sim_firmware_step_us", firmware),
-                             ("sim_host_tick_us", host))}
+    return {"sim_physics_step_us": distribution(physics), "sim_firmware_step_us":
+            distribution(firmware), "sim_host_tick_us": distribution(host)}

@@ -299,25 +299,34 @@ class TeamSim:
         return [r.result[1] if r.result is not None else "no answer from the driver"
                 for r in pending]
 
-    def advance(self) -> None:
-        """One firmware and physics tick (no host traffic: alone, the robots powered on before
-        their nodes run, the firmwares keeping their modes; braked at power-on)."""
+    def advance_firmware(self) -> None:
+        """One firmware tick of every Delta and base (the physics not yet stepped)."""
         self.tick += 1
         for link in self.links:
             link.firmware.advance_to(self.tick)
         for base in self.bases:
             base.firmware.advance_to(self.tick)
+
+    def advance(self) -> None:
+        """One firmware and physics tick (no host traffic: alone, the robots powered on before
+        their nodes run, the firmwares keeping their modes; braked at power-on)."""
+        self.advance_firmware()
         self.physics.step()
 
-    def control_step(self, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
-        """One control tick, then TICKS_PER_CONTROL firmware+physics ticks; ``on_tick(self)``
-        after each physics tick."""
+    def host_tick(self) -> None:
+        """Every robot's hosts for one control tick: the Delta node's (poll, driver, command)
+        and the base's (poll, odometry, the recentering twist or stop)."""
         for link, base, robot in zip(self.links, self.bases, self.physics.robots):
             link.driver.base_twist(base.odometry.twist)  # as delta_node hears base_node's odom
             link.control(self.tick)
             twist = link.base_twist(self.t)
             base.drive(self.tick, twist)
             robot.twist_cmd = twist if twist is not None else [0.0, 0.0, 0.0]
+
+    def control_step(self, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
+        """One control tick (host_tick, the taps), then TICKS_PER_CONTROL firmware+physics
+        ticks; ``on_tick(self)`` after each physics tick."""
+        self.host_tick()
         for tap in self.taps:  # e.g. a bag recorder: what the controllers consumed and sent
             tap(self)
         for _ in range(TICKS_PER_CONTROL):
