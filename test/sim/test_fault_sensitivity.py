@@ -31,12 +31,8 @@ def _mass(sim):
 
 
 def _bias(sim, robot=0, joint=1, shift=0.2):
-    """The sensed spring torque of one joint reads ``shift`` Nm more than before: the physics
-    and the drive both feel the new offset (omnid.sim.physics.true_torques, drive.advance)."""
-    r = sim.physics.robots[robot]
-    bias = list(r.torque_bias)
-    bias[joint] += shift
-    r.torque_bias = tuple(bias)
+    """The sensed spring torque of one joint reads ``shift`` Nm more than before: the firmware
+    owns the springs' sensing (omnid.sim.firmware.drive), the physics gets the true torque."""
     sim.links[robot].firmware.spring_bias[joint] += shift
 
 

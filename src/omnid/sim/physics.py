@@ -16,8 +16,10 @@ simulation"):
 with A, b the differentiated leg constraints at theta_i, which the arm is slaved to: theta_i =
 IK(grasp point in delta_base).  A robot with a ``chain`` (omnid.sim.delta_chain.DeltaChain: the
 arm as built, each leg's own lengths, solved numerically; what build_team gives every robot)
-uses that chain's IK and statics; without one, the drawing's closed form below.  tau_i is the true spring torque
-(1 + gamma) k (phi - theta) recovered from what the firmware computed (see ArmPlantState).
+uses that chain's IK and statics; without one, the drawing's closed form below.  tau_i is the
+springs' true torque (RobotState.tau_spring), which the firmware's drive computes with the
+springs' sensing errors (omnid.sim.firmware.drive) and hands over through its plant
+(omnid.sim.team.ArmPlant).
 
 Per robot also: the gimbal bearings' Coulomb friction per axis (``gimbal_friction``, Nm, against
 the payload's rotation relative to the base, regularised below 0.01 rad/s); wrist friction (an
@@ -175,8 +177,9 @@ def joint_torques_for(geometry: DeltaGeometry, masses: ArmMasses, theta: Sequenc
 class RobotState:
     """One Omnid in the physics.  Base pose x, y (m), yaw (rad) in the world; twist (v_x, v_y
     m/s, omega_z rad/s, base_link) actual and commanded; grasp (payload-frame point, m) and
-    grasp_rpy; the true arm masses; plant errors: torque gain (1 + gain) and bias (Nm) of the
-    sensed spring torque; friction parameters (N, N/m, N s/m)."""
+    grasp_rpy; the true arm masses; the springs' sensing errors, torque gain (1 + gain) and bias
+    (Nm) of the sensed spring torque (the team's firmware is built with them: the physics itself
+    is given true torques); friction parameters (N, N/m, N s/m)."""
 
     grasp: Tuple[float, float, float]
     body: int = 0
@@ -196,7 +199,7 @@ class RobotState:
     # derived each step
     theta: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
     wrist: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    tau_fw: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    tau_spring: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])  # Nm, true (the firmware's)
     anchor: Optional[Vec] = None
     force: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
     in_contact: bool = False
@@ -463,22 +466,15 @@ class TeamPhysics:
             Ts[j.parent][k] -= tau[k]
 
     def true_torques(self, r: RobotState) -> Vec:
-        """The physical spring torques (Nm) from the firmware's k (phi - theta_reported)."""
-        out = []
-        for k in range(3):
-            sensed_zero = r.torque_bias[k]
-            out.append((r.tau_fw[k] - sensed_zero) / (1.0 + r.torque_gain_error[k]))
-        return out
+        """The physical spring torques (Nm): what the firmware's drive gave the plant."""
+        return list(r.tau_spring)
 
     def _robot_force(self, r: RobotState, w: Sequence[float],
                      gw: Optional[Sequence[float]] = None) -> Vec:
         """World force (N) robot r applies to the payload at its grasp: springs, friction, stops.
         ``gw``: the grasp point in the world (m), when the caller has it already."""
         geo = self.geometry
-        # true_torques, written out
-        tf, bias, gain = r.tau_fw, r.torque_bias, r.torque_gain_error
-        tau = [(tf[0] - bias[0]) / (1.0 + gain[0]), (tf[1] - bias[1]) / (1.0 + gain[1]),
-               (tf[2] - bias[2]) / (1.0 + gain[2])]
+        tau = list(r.tau_spring)
         r.max_torque = max(r.max_torque, max(abs(tau[0]), abs(tau[1]), abs(tau[2])))
         contact = False
         jmin, jmax = geo.joint_min, geo.joint_max

@@ -76,13 +76,14 @@ class ArmPlant:
         return self._gimbal
 
     def step(self, dt: float, spring_torques) -> None:
-        """Store the firmware's k (phi - theta) (3,) Nm; the physics integrates afterwards."""
+        """Store the springs' true torques (3,) Nm the firmware's drive computed; the physics
+        integrates afterwards."""
         if type(spring_torques) is list and len(spring_torques) == 3 and \
                 type(spring_torques[0]) is float and type(spring_torques[1]) is float and \
                 type(spring_torques[2]) is float:
-            self.physics.robots[self.index].tau_fw = list(spring_torques)
+            self.physics.robots[self.index].tau_spring = list(spring_torques)
         else:
-            self.physics.robots[self.index].tau_fw = [float(t) for t in spring_torques]
+            self.physics.robots[self.index].tau_spring = [float(t) for t in spring_torques]
 
 
 class BasePlant:
@@ -269,7 +270,7 @@ class TeamSim:
         self.taps = []  # type: List[Callable[[TeamSim], None]]
         for i in range(len(physics.robots)):
             phi = initial_phi[i] if initial_phi is not None else None
-            r = physics.robots[i]  # the springs' sensing errors: what the drive's motor feels
+            r = physics.robots[i]  # the springs' sensing errors: the firmware owns the springs
             fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
                                params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits,
                                spring_gain_error=r.torque_gain_error, spring_bias=r.torque_bias)

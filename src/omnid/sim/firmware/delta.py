@@ -59,10 +59,10 @@ class DeltaFirmware(FirmwareCore):
     proximal_zero, actuator_zero (23-bit), gimbal_zero (gimbal_bits): the encoder reading at
     angle 0 (3 each); frame_version: see FirmwareCore.
 
-    The physical springs, which only relax mode's coasting motors feel (every other mode acts
-    through the plant, which applies the same errors: omnid.sim.physics): the true torque is
-    (k (phi - theta) - spring_bias) / (1 + spring_gain_error) (Nm), so the true stiffness is
-    k / (1 + gain) and the true zero lies spring_bias / k rad from the firmware's.  In relax
+    The physical springs: their true torque is (k (phi - theta) - spring_bias) /
+    (1 + spring_gain_error) (Nm), so the true stiffness is k / (1 + gain) and the true zero lies
+    spring_bias / k rad from the firmware's.  The drive feels it, and it is what the plant is
+    given (plant.step's spring torques); the firmware itself reads k (phi - theta).  In relax
     mode an unpowered actuator coasts until that torque is within its Coulomb friction
     ``motor_friction`` (Nm at the joint), relaxing with ``coast_time_constant`` (s): the spring
     zero a relaxed joint shows is off by up to motor_friction / k, on the side it came from.
@@ -169,7 +169,8 @@ class DeltaFirmware(FirmwareCore):
         return np.array(self._tau_set)
 
     def spring_torques(self) -> np.ndarray:
-        """k (phi - theta) (3,) Nm, exact (not quantised): what acts on the plant."""
+        """k (phi - theta) (3,) Nm, exact (not quantised): the springs' torque as the firmware
+        reads it (what acts on the plant is the true torque: the sensing errors removed)."""
         return self.params.stiffness * (np.array(self._phi)
                                         - np.asarray(self.plant.proximal_angles()))
 
@@ -253,7 +254,7 @@ class DeltaFirmware(FirmwareCore):
             self._theta_q = [q0, q1, q2]
             self._phi_dot = [0.0, 0.0, 0.0]
             self._phi = phi = self._coast(phi, theta)
-            torques = [k * (phi[0] - t0), k * (phi[1] - t1), k * (phi[2] - t2)]
+            torques = [(k * (phi[j] - theta[j]) - bias[j]) / (1.0 + gain[j]) for j in range(3)]
         else:
             qs = [q0, q1, q2]
             self._theta_q = qs
@@ -288,8 +289,7 @@ class DeltaFirmware(FirmwareCore):
                     u = c
                 nf, nd, true = advance(p, k, dt, u, braked, f, phi_dot[j], theta[j], gain[j],
                                        bias[j])
-                new_phi[j], new_dot[j] = nf, nd
-                torques[j] = (1.0 + gain[j]) * true + bias[j]  # as the firmware's k (phi - theta)
+                new_phi[j], new_dot[j], torques[j] = nf, nd, true
             self._phi, self._phi_dot = new_phi, new_dot
         if getattr(plant, "FLOAT_LISTS", False):
             plant.step(dt, torques)
