@@ -28,8 +28,9 @@ def test_the_readme_table_is_the_last_run_of_the_script(results):
 
 @pytest.mark.readme
 def test_every_scenario_of_the_table_holds_its_claims(results):
-    for name, m in results.items():
-        assert all(m.get("claims", {}).values()), (name, m.get("claims"))
+    assert set(results) == {name for name, _ in scenario_table.ROWS}
+    for name, m in results.items():  # every row has claims, the SEA's the paper's bounds
+        assert m["claims"] and all(m["claims"].values()), (name, m["claims"])
 
 
 def test_the_comparison_sees_a_changed_number_and_forgives_a_rounding_flip():

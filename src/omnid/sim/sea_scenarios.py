@@ -57,9 +57,12 @@ def sea_step(step: float = 5.0, duration: float = 0.3) -> Dict[str, object]:
         if abs(tau - step) > band:
             settled_at = i + 1
     overshoot = max(trace) - step
-    return {"settling_time_s": settled_at / float(LOOP_HZ), "overshoot_Nm": overshoot,
+    settling = settled_at / float(LOOP_HZ)
+    return {"settling_time_s": settling, "overshoot_Nm": overshoot,
             "final_torque_Nm": trace[-1], "step_Nm": step, "band_Nm": band,
-            "dt_s": 1.0 / float(LOOP_HZ), "trace_Nm": trace}
+            "dt_s": 1.0 / float(LOOP_HZ), "trace_Nm": trace,
+            "claims": {"settles_under_0_1_s": settling < 0.1,  # the paper
+                       "on_target": abs(trace[-1] - step) < 0.01}}  # its 0.01 Nm precision
 
 
 def sea_freq(frequencies: Sequence[float] = (1, 2, 5, 10, 15, 20, 25, 30, 40, 60),
@@ -90,4 +93,6 @@ def sea_freq(frequencies: Sequence[float] = (1, 2, 5, 10, 15, 20, 25, 30, 40, 60
             bandwidth = math.exp(math.log(f0) + a * (math.log(f1) - math.log(f0)))
             break
     return {"bandwidth_hz": bandwidth, "frequencies_hz": list(frequencies), "gain": gains,
-            "phase_deg": phases}
+            "phase_deg": phases,
+            "claims": {"bandwidth_20_to_30_hz": bandwidth is not None
+                       and 20.0 <= bandwidth <= 30.0}}  # the paper

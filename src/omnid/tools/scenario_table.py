@@ -93,8 +93,7 @@ def render(results: Dict[str, dict]) -> str:
         if name not in results:
             continue
         m = results[name]
-        claims = _claims(m) if "claims" in m else "-"
-        lines.append("| `%s` | %s | %s |" % (name, text(m), claims))
+        lines.append("| `%s` | %s | %s |" % (name, text(m), _claims(m)))
     return "\n".join(lines) + "\n"
 
 
