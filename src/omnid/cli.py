@@ -274,7 +274,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         return demo.rviz_shot(args.rviz_shot)
     if args.summary_only:
         return demo.summarize(args.bag, args.push_at)
-    return demo.run(args.bag, args.push_at)
+    return demo.run(args.bag, args.push_at, replay_topics=args.replay_topics)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -323,6 +323,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--push-at", type=float, default=10.0, help="s of sim time before the "
                    "human moves the payload (default 10)")
     p.add_argument("--summary-only", action="store_true", help="summarise an existing --bag")
+    p.add_argument("--replay-topics", action="store_true", help="record what `omnid replay` "
+                   "needs too (raw telemetry, links, snapshots, ...: a heavier recording)")
     p.add_argument("--rviz-shot", metavar="PNG", help="instead: render the team in rviz under "
                    "Xvfb to PNG")
     p.set_defaults(func=cmd_demo)

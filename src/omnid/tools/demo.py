@@ -16,18 +16,20 @@ import tempfile
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
-RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics",
-            "/tf_static"] + ["/omnid%d/%s" % (i, t) for i in (1, 2, 3)
-                             for t in ("delta/raw", "delta/command", "delta/link",
-                                       "delta/mode_request", "delta/snapshot", "delta/input",
-                                       "delta/gains", "base/gains", "base/tick",
-                                       "base/snapshot", "odom", "base/cmd_vel",
-                                       "delta_node/config", "base_node/config")]
-"""What the demo records: the ground truth, the diagnostics, and per robot what a replay of its
-controllers needs (raw telemetry, commands, link records, mode requests, set points, retunes,
-snapshots, its configuration; ``omnid replay`` replays it) with
-the base's odometry and commands.  The derived streams (delta/state, joint_states, wrench, TF) are
-left out: on this 2-core machine recording them too slows the simulated robots' links."""
+RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics"] + [
+    "/omnid%d/delta/command" % i for i in (1, 2, 3)]
+"""What the demo records for its summary: the ground truth, the human's wrench, the supports,
+the diagnostics and each robot's commands (their f_damping)."""
+REPLAY = ["/tf_static"] + ["/omnid%d/%s" % (i, t) for i in (1, 2, 3)
+                           for t in ("delta/raw", "delta/link", "delta/mode_request",
+                                     "delta/snapshot", "delta/input", "delta/gains", "base/gains",
+                                     "base/tick", "base/snapshot", "odom", "base/cmd_vel",
+                                     "delta_node/config", "base_node/config")]
+"""What ``--replay-topics`` records besides: per robot what a replay of its controllers needs
+(raw telemetry, link records, mode requests, set points, retunes, snapshots, its configuration;
+``omnid replay`` replays it) with the base's odometry and commands.  Off by default: the
+recorder's 1800 messages/s of them (and the nodes' publishing to it) took the simulated team
+past this 2-core machine's CPU in slow spells, and the robots held on stale telemetry."""
 
 
 def _free_port() -> int:
@@ -59,8 +61,9 @@ def _stop(proc: Optional[subprocess.Popen], timeout: float = 15.0) -> None:
 
 
 def run(bag: str, push_at: float = 10.0, after: float = 7.0, log_dir: Optional[str] = None,
-        out=sys.stdout) -> int:
-    """Run the demo, record ``bag``; returns the summary's exit status (0: the claims hold)."""
+        out=sys.stdout, replay_topics: bool = False) -> int:
+    """Run the demo, record ``bag`` (with ``replay_topics``, REPLAY too); returns the summary's
+    exit status (0: the claims hold)."""
     work = log_dir or tempfile.mkdtemp(prefix="omnid-demo-")
     env = dict(os.environ)
     port = _free_port()
@@ -80,7 +83,8 @@ def run(bag: str, push_at: float = 10.0, after: float = 7.0, log_dir: Optional[s
                                    "push_at:=%g" % push_at, "link_dir:=%s" % link_dir],
                                   env=env, stdout=logf, stderr=subprocess.STDOUT)
         procs.append(launch)
-        record = subprocess.Popen(["rosbag", "record", "-O", bag] + RECORDED, env=env,
+        topics = RECORDED + (REPLAY if replay_topics else [])
+        record = subprocess.Popen(["rosbag", "record", "-O", bag] + topics, env=env,
                                   stdout=logf, stderr=subprocess.STDOUT)
         procs.append(record)
         end = time.monotonic() + push_at + after + 2.0
