@@ -48,6 +48,8 @@ def test_the_demo_runs_and_every_claim_holds(tmp_path):
     assert drift < 5.0
     moved = float(re.search(r"the human moved it ([0-9.]+) m", out).group(1))
     assert 0.45 < moved < 0.55, out  # the scripted 0.5 m move
+    after = re.search(r"after the human let go: drift ([0-9.]+) mm over ([0-9.]+) s", out)
+    assert float(after.group(1)) < 5.0 and float(after.group(2)) >= 1.0, out  # hands off
     free = re.search(r"undamped .*peak effort ([0-9.]+) N against an inertial force of "
                      r"([0-9.]+) N", out)
     assert float(free.group(1)) <= 1.2 * float(free.group(2)) + 3.0

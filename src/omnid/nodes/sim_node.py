@@ -20,6 +20,7 @@ Services: ``~fault`` (omnid/SimFault: stop or start one robot's device, or garbl
 import math
 import os
 import sys
+from typing import Optional
 
 import rospy
 import tf2_ros
@@ -31,7 +32,7 @@ from omnid.config import load_robot_config
 from omnid.driver.gc_watch import GcWatch
 from omnid.nodes.common import SWITCH_INTERVAL, fatal, param
 from omnid.sim import scenarios
-from omnid.sim.humans import PathTracker
+from omnid.sim.humans import LET_GO, PathTracker
 from omnid.sim.realtime import RealTimeTeam
 from omnid.sim.rigid import quaternion_xyzw
 from omnid.srv import SimFault, SimFaultResponse
@@ -61,6 +62,7 @@ class SimNode:
         self.names = robot_names(robots)
         self.team = RealTimeTeam(sim, self.link_dir, self.names)
         self.pushed = False
+        self.release_t = None  # type: Optional[float]
         self.pub_truth = rospy.Publisher("/payload/truth", PoseStamped, queue_size=10)
         self.pub_bases = rospy.Publisher("/sim/robots", PoseArray, queue_size=10)
         self.pub_support = rospy.Publisher("/sim/support", Float64MultiArray, queue_size=10)
@@ -106,10 +108,11 @@ class SimNode:
         get = lambda k, d=None: seg.get(k, mv.get(k, d))  # noqa: E731
         with self.team.lock:
             t0 = self.team.physics.t + 0.01
+            self.release_t = t0 + get("duration") + mv.get("settle", 1.0)
             self.team.physics.humans.append(PathTracker(
                 t0, get("duration"), get("displacement", (0.0, 0.0, 0.0)),
                 get("handle", (0.0, 0.0, 0.0)), get("kp", 150.0), get("kd", 40.0),
-                get("max_force", 40.0), release=t0 + get("duration") + mv.get("settle", 1.0),
+                get("max_force", 40.0), release=self.release_t,
                 kr=get("kr", 0.0), dr=get("dr", 0.0), ff_mass=get("ff_mass", 0.0)))
         rospy.loginfo("the scripted human starts moving the payload (%s)",
                       get("displacement", (0, 0, 0)))
@@ -140,6 +143,9 @@ class SimNode:
         if self.push_at >= 0 and not self.pushed and truth["t"] >= self.push_at:
             self.pushed = True
             self._start_push()
+        elif self.release_t is not None and truth["t"] >= self.release_t:
+            self.release_t = None  # once; omnid demo waits for this line
+            rospy.loginfo("%s %.2f s of sim time", LET_GO, truth["t"])
 
     def run(self) -> None:
         self.t0, self.sim_t0 = rospy.Time.now(), self.team.t

@@ -27,6 +27,11 @@ from omnid.sim.rigid import RigidBody, matmul, rodrigues
 ZERO = (0.0, 0.0, 0.0)
 
 
+LET_GO = "the scripted human lets go of the payload at"
+"""What sim_node logs (then the sim time) when the scripted move's hands let go: ``omnid demo``
+records until a while after it."""
+
+
 def min_jerk(s: float) -> Tuple[float, float, float]:
     """Position, velocity and acceleration of the unit minimum-jerk profile at s in [0, 1]
     (per unit duration): 10 s^3 - 15 s^4 + 6 s^5 and its derivatives."""

@@ -6,6 +6,7 @@ firmware emulators on ptys, three Omnids floating the PVC assembly, a scripted h
 bag (read with rosbags): drift of the payload while nobody touches it, the human's effort against
 the payload's inertial force, each robot's support, and link health.  Every wait is bounded.
 """
+import glob
 import math
 import os
 import signal
@@ -15,6 +16,12 @@ import sys
 import tempfile
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
+
+from omnid.sim.humans import LET_GO
+
+WAIT_MARGIN = 90.0
+"""s beyond ``push_at`` that the demo waits (wall) for the human's release before it calls the
+run failed (a healthy run here: about 19 s in all)."""
 
 RECORDED = ["/payload/truth", "/human/applied", "/sim/support", "/diagnostics"] + [
     "/omnid%d/delta/command" % i for i in (1, 2, 3)]
@@ -60,7 +67,16 @@ def _stop(proc: Optional[subprocess.Popen], timeout: float = 15.0) -> None:
         proc.wait(5.0)
 
 
-def run(bag: str, push_at: float = 10.0, after: float = 7.0, log_dir: Optional[str] = None,
+def _logged(log_dir: str, text: str) -> bool:
+    """Whether sim_node's log (under ROS_LOG_DIR) has a line with ``text``."""
+    for path in glob.glob(os.path.join(log_dir, "*", "sim_node-*.log")):
+        with open(path, errors="replace") as f:
+            if text in f.read():
+                return True
+    return False
+
+
+def run(bag: str, push_at: float = 10.0, after: float = 3.0, log_dir: Optional[str] = None,
         out=sys.stdout, replay_topics: bool = False) -> int:
     """Run the demo, record ``bag`` (with ``replay_topics``, REPLAY too); returns the summary's
     exit status (0: the claims hold)."""
@@ -87,14 +103,26 @@ def run(bag: str, push_at: float = 10.0, after: float = 7.0, log_dir: Optional[s
         record = subprocess.Popen(["rosbag", "record", "-O", bag] + topics, env=env,
                                   stdout=logf, stderr=subprocess.STDOUT)
         procs.append(record)
-        end = time.monotonic() + push_at + after + 2.0
-        out.write("recording %s for %.0f s (the human pushes at %.0f s of sim time)\n"
-                  % (bag, push_at + after + 2.0, push_at))
+        out.write("recording %s until %.0f s after the scripted human lets go (it pushes at "
+                  "%.0f s of sim time)\n" % (bag, after, push_at))
         out.flush()
-        while time.monotonic() < end:
+        # sim time, not the wall's: the nodes' start-up (seconds on a fresh machine) and a slow
+        # spell both put the simulation behind the wall clock, and a recording of fixed length
+        # ended mid-push (0.39 m of the 0.5 m move).  The simulator logs the hands' release and
+        # the recording goes on `after` s of wall past it (the summary measures the hands-off
+        # time it got from the bag).
+        deadline = time.monotonic() + push_at + WAIT_MARGIN
+        let_go = None  # type: Optional[float]
+        while let_go is None or time.monotonic() < let_go + after:
             if launch.poll() is not None:
                 raise RuntimeError("roslaunch exited early (%s); see %s" % (
                     launch.returncode, os.path.join(work, "demo.log")))
+            if let_go is None:
+                if _logged(os.path.join(work, "log"), LET_GO):
+                    let_go = time.monotonic()
+                elif time.monotonic() > deadline:
+                    raise RuntimeError("the scripted human did not let go within %.0f s of the "
+                                       "launch; see %s" % (push_at + WAIT_MARGIN, work))
             time.sleep(0.2)
     finally:
         for p in reversed(procs):
@@ -122,7 +150,8 @@ def _peak_filtered(series, half: int, keep=None) -> float:
 
 def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
     """The demo's summary of a recorded session (see the module docstring); 0 when every claim
-    holds: drift < 5 mm while nobody touches the payload; while the speed limit's constraint
+    holds: drift < 5 mm while nobody touches the payload, before the push and from 0.5 s after
+    the human lets go (at least 1 s of it); the payload moved 0.5 m within 10 %; while the speed limit's constraint
     stack damps no robot, the human's effort <= 1.2 x the payload's inertial force + 3 N (the
     payload weightless); while it damps, the effort <= 1.2 x (inertial + the damping the robots
     apply, the sum of their |f_damping|) + 3 N (the person feels the inertia and the speed limit,
@@ -205,6 +234,14 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
     damping_peak = max((damping_at(t, 0.0) for t, _ in human), default=0.0)
     damped_s = sum(1 for t, _ in human if damping_at(t) > 0.0) / 50.0
     moved = _norm([a - b for a, b in zip(truth[-1][1], quiet[-1])]) if quiet else 0.0
+    # hands off: from 0.5 s after the human's last touch (bag time, as the truth's stamps are
+    # sim instants offset by the node's start: both within tens of ms here) to the end
+    touched = [t for t, f in human if _norm(f) > 0.0]
+    let_go = touched[-1] if touched and human[-1][0] > touched[-1] else None
+    after = [p for t, p in truth if let_go is not None and t >= let_go + 0.5]
+    after_drift = max(_norm([a - b for a, b in zip(p, after[0])]) for p in after) if after \
+        else 0.0
+    after_s = truth[-1][0] - let_go - 0.5 if after else 0.0
     n = len(support)
     means = [sum(s[j] for s in support) / n for j in range(len(support[0]))] if n else []
     ok_free = human_free <= 1.2 * inertial_free + 3.0
@@ -214,7 +251,13 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
     out.write("  payload drift with nobody touching it: %.2f mm over %.1f s (claim: < 5 mm)\n"
               % (1e3 * drift, (pushed or truth[-1][0]) - ready - 0.5))
     if pushed:
-        out.write("  the human moved it %.3f m\n" % moved)
+        out.write("  the human moved it %.3f m (the script: 0.5 m; claim: within 10 %%)\n"
+                  % moved)
+        if let_go is None:
+            out.write("  the human never let go within the recording\n")
+        else:
+            out.write("  after the human let go: drift %.2f mm over %.1f s (from 0.5 s after; "
+                      "claim: < 5 mm)\n" % (1e3 * after_drift, after_s))
         out.write("    undamped (the speed limit's stack idle on every robot): peak effort %.1f N "
                   "against an inertial force of %.1f N (claim: <= 1.2 x + 3 N)\n"
                   % (human_free, inertial_free))
@@ -245,7 +288,10 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
                      d.get("timeouts", "-"), d.get("corrupt_frames"), d.get("gc_pause_max_ms"),
                      extra))
         healthy = healthy and d.get("link_state") == "ok"
-    ok = drift < 0.005 and healthy and ok_support and (not pushed or (ok_free and ok_damped))
+    ok_moved = abs(moved - 0.5) <= 0.05 and let_go is not None and after_s >= 1.0 and \
+        after_drift < 0.005
+    ok = drift < 0.005 and healthy and ok_support and \
+        (not pushed or (ok_free and ok_damped and ok_moved))
     out.write("%s\n" % ("every claim holds" if ok else "A CLAIM FAILED"))
     return 0 if ok else 1
 
