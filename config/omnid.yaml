@@ -132,6 +132,14 @@ recenter:
   a_max: 1.0                 # m/s^2
   alpha_max: 2.0             # rad/s^2
   feedforward: 0.0           # fraction of the wrist's ground velocity added (lag (1-ff) v/kp_xy)
+  # The rest target (a departure from the paper's law; rest_speed 0 turns it off): once the wrist
+  # has moved slower than rest_speed over the ground and against the base for rest_time, the base
+  # recenters on where the wrist then was, fixed in the world, until the wrist is rest_release
+  # from it.  Without it a base whose joints' friction carries the weightless payload along
+  # never closes its offset and creeps on (measured: 5 mm/s after a push and release).
+  rest_speed: 0.01           # m/s
+  rest_time: 0.3             # s
+  rest_release: 0.003        # m
 
 base_trajectory:
   # The mobile base's trajectory tracking on odometry: feed-forward plus feedback.

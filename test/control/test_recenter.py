@@ -1,5 +1,7 @@
 """Tests for omnid.control.recenter: the payload-float-mode recentering controller and the shared
 twist limiter."""
+import dataclasses
+import json
 import math
 
 import numpy as np
@@ -431,3 +433,140 @@ def test_reset_returns_to_the_initial_state():
         ctl.step(*i)
     ctl.reset()
     assert vars(ctl) == fresh
+
+
+# -- the rest target: a wrist the base carries ----------------------------------------------------
+
+def _carried(config: RecenterConfig, seconds: float, offset=(0.0056, 0.0)):
+    """The base's travel (m) and last command when the wrist moves with the base (the joints'
+    friction carrying a weightless payload): the offset never changes; odometry = the command."""
+    ctl = Recenterer(config)
+    pose, cmd = Pose2D(0.0, 0.0, 0.0), Twist2D()
+    for k in range(int(round(seconds / DT)) + 1):
+        cmd = ctl.step(k * DT, offset[0], offset[1], 0.0, base_velocity=(cmd.v_x, cmd.v_y))
+        pose = advance(pose, cmd, DT)
+    return math.hypot(pose.x, pose.y), cmd
+
+
+def test_the_papers_law_creeps_with_a_carried_wrist():
+    # the cause, measured on the simulated team after a release: 0.6 mm beyond the 5 mm dead
+    # zone, the base runs at kp_xy x 0.6 mm for as long as the friction carries the wrist
+    paper = dataclasses.replace(RecenterConfig(kp_xy=8.0), rest_speed=0.0)
+    travel, cmd = _carried(paper, 10.0)
+    assert cmd.v_x == pytest.approx(8.0 * 0.0006, rel=1e-6)
+    assert travel == pytest.approx(10.0 * 8.0 * 0.0006, rel=0.01)  # 48 mm in 10 s
+
+
+def test_the_rest_target_stops_a_base_that_carries_its_wrist():
+    cfg = RecenterConfig(kp_xy=8.0)
+    travel, cmd = _carried(cfg, 10.0)
+    # rest_time of the paper's creep, then at most the offset's excess over the dead zone
+    assert travel <= (cfg.rest_time + 0.02) * 8.0 * 0.0006 + 0.0006 + 1e-6  # 2.0 mm, not 48
+    assert math.hypot(cmd.v_x, cmd.v_y) < 1e-4
+
+
+def test_a_wrist_at_rest_engages_the_target_only_after_rest_time():
+    ctl = Recenterer(RecenterConfig(kp_xy=8.0))
+    for k in range(int(round(0.25 / DT))):
+        ctl.step(k * DT, 0.0056, 0.0, 0.0, base_velocity=(0.0, 0.0))
+    assert ctl.rest_target is None
+    for k in range(25, 40):
+        ctl.step(k * DT, 0.0056, 0.0, 0.0, base_velocity=(0.0, 0.0))
+    assert ctl.rest_target == pytest.approx((0.0056, 0.0, 0.0), abs=1e-4)
+    # no odometry (base_velocity None), no rest target: the paper's law
+    ctl.step(0.5, 0.0056, 0.0, 0.0)
+    assert ctl.rest_target is None
+
+
+def _walk(config: RecenterConfig, speed: float, seconds: float, rest_first: float = 1.0):
+    """The human holds the wrist 6 mm off for rest_first s, then walks it along x at speed;
+    the base does its command.  Returns the offsets (x) after the first second of the walk."""
+    ctl = Recenterer(config)
+    pose, cmd = Pose2D(0.0, 0.0, 0.0), Twist2D()
+    offsets = []
+    for k in range(int(round((rest_first + seconds) / DT)) + 1):
+        t = k * DT
+        wx = 0.006 + speed * max(0.0, t - rest_first)
+        x, y = wx - pose.x, -pose.y
+        cmd = ctl.step(t, x, y, 0.0, base_velocity=(cmd.v_x, cmd.v_y))
+        pose = advance(pose, cmd, DT)
+        if t > rest_first + 1.0:
+            offsets.append(x)
+    return offsets, cmd
+
+
+def test_a_person_moving_a_wrist_at_rest_is_followed_as_by_the_papers_law():
+    rest = RecenterConfig(kp_xy=8.0)
+    paper = dataclasses.replace(rest, rest_speed=0.0)
+    got, cmd = _walk(rest, 0.1, 5.0)
+    want, cmd_paper = _walk(paper, 0.1, 5.0)
+    assert cmd.v_x == pytest.approx(0.1, abs=1e-3)
+    assert got[-1] == pytest.approx(want[-1], abs=1e-6)  # the same lag, 0.1/8 + 5 mm
+    assert got[-1] == pytest.approx(0.1 / 8.0 + 0.005, abs=1e-4)
+
+
+def test_a_slow_guide_below_rest_speed_is_still_followed():
+    # 5 mm/s: the base stops on its rest target and starts again each time the wrist is
+    # rest_release from it; the wrist stays within the dead zone plus that, never further
+    offsets, _ = _walk(RecenterConfig(kp_xy=8.0), 0.005, 20.0)
+    assert max(offsets) <= 0.005 + 0.003 + 1e-3
+    assert offsets[-1] > 0.0
+
+
+def test_the_feedforward_goes_to_a_base_that_follows_never_to_one_that_overshot():
+    cfg = RecenterConfig(kp_xy=8.0, feedforward=0.9, rest_speed=0.0, a_max=100.0)
+    ctl = Recenterer(cfg)
+    # the wrist 1 cm ahead along +x, the base moving +x at 0.1 m/s: the feedforward adds 0.09
+    ctl.step(0.0, 0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
+    lead = ctl.step(DT, 0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
+    assert lead.v_x == pytest.approx(8.0 * 0.005 + 0.9 * 0.1, abs=2e-3)
+    # overshot: the wrist 1 cm behind the base that still moves +x: the P term alone
+    ctl = Recenterer(cfg)
+    ctl.step(0.0, -0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
+    back = ctl.step(DT, -0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
+    assert back.v_x < 0.1  # decelerating toward the wrist, not carried on by its own speed
+    assert ctl.command.v_x == back.v_x
+
+
+def test_rest_keys_are_validated():
+    for field in ("rest_time", "rest_release"):
+        with pytest.raises(ControlConfigError, match=field):
+            RecenterConfig(**{field: 0.0})
+    with pytest.raises(ControlConfigError, match="rest_speed"):
+        RecenterConfig(rest_speed=-0.01)
+
+
+def test_a_rest_yaw_target_stops_a_base_that_turns_its_gimbal_along():
+    # the gimbal's bearing friction turns the payload with the base: alpha_z never changes
+    cfg = RecenterConfig(kp_yaw=1.0)
+    excess = math.radians(0.5)  # beyond the 1 deg dead zone
+    # rest_time of the paper's turn, then at most the excess: 0.0115 rad, not 0.087
+    bound = (cfg.rest_time + 0.02) * cfg.kp_yaw * excess + excess + 1e-6
+    for rest_speed, most in ((0.0, None), (cfg.rest_speed, bound)):
+        ctl = Recenterer(dataclasses.replace(cfg, rest_speed=rest_speed))
+        cmd, turned = Twist2D(), 0.0
+        for k in range(1001):
+            cmd = ctl.step(k * DT, 0.0, 0.0, math.radians(1.5),
+                           base_velocity=(cmd.v_x, cmd.v_y, cmd.omega_z))
+            turned += cmd.omega_z * DT
+        if most is None:  # the paper's law turns on at kp_yaw x 0.5 deg for as long as it lasts
+            assert turned == pytest.approx(10.0 * math.radians(0.5), rel=0.02)
+        else:
+            assert abs(turned) < most and abs(cmd.omega_z) < 1e-4
+
+
+def test_the_rest_state_round_trips_and_an_older_snapshot_restores():
+    ctl = Recenterer(RecenterConfig(kp_xy=8.0))
+    for k in range(60):
+        ctl.step(k * DT, 0.0056, 0.001, 0.02, base_velocity=(0.0, 0.0, 0.0))
+    assert ctl.rest_target is not None
+    twin = Recenterer(RecenterConfig(kp_xy=8.0))
+    twin.restore(json.loads(json.dumps(ctl.snapshot())))
+    for k in range(60, 120):
+        a = ctl.step(k * DT, 0.0056 + 1e-4 * k, 0.001, 0.02, base_velocity=(0.001, 0.0, 0.0))
+        b = twin.step(k * DT, 0.0056 + 1e-4 * k, 0.001, 0.02, base_velocity=(0.001, 0.0, 0.0))
+        assert a == b
+    old = {k: v for k, v in ctl.snapshot().items()
+           if k not in ("raw_prev", "raw_rate", "rest_target", "rest_timer")}
+    twin.restore(old)  # a bag recorded before the rest target
+    assert twin.rest_target is None and twin.rest_timer == 0.0

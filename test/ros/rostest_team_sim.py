@@ -316,23 +316,44 @@ class TeamSimTest(unittest.TestCase):
         with self.w.lock:
             start = self.w.truth[-1][1]
 
-        def push(fx, seconds):
-            end = time.monotonic() + seconds
-            while time.monotonic() < end:  # 20 Hz, the way a joystick node publishes
-                w = WrenchStamped()
-                w.header.stamp, w.header.frame_id = rospy.Time.now(), "world"
-                w.wrench.force.x = fx
-                pub.publish(w)
-                rospy.rostime.wallsleep(0.05)
-        push(8.0, 0.6)
-        self.w.wait("the payload moves 2 cm along the push",
-                    lambda: self.w.truth[-1][1][0] - start[0] > 0.02, 5.0)
-        push(-8.0, 0.6)  # and the person stops it again
+        def send(fx):  # at 20 Hz, the way a joystick node publishes
+            w = WrenchStamped()
+            w.header.stamp, w.header.frame_id = rospy.Time.now(), "world"
+            w.wrench.force.x = fx
+            pub.publish(w)
+            rospy.rostime.wallsleep(0.05)
+
+        def velocity():  # m/s along x, over the last 0.2 s of truth
+            with self.w.lock:
+                (t1, p1) = self.w.truth[-1]
+                t0, p0 = next((t, p) for t, p in reversed(self.w.truth) if t <= t1 - 0.2)
+            return (p1[0] - p0[0]) / (t1 - t0)
+
+        deadline = time.monotonic() + 5.0
+        while self.w.truth[-1][1][0] - start[0] <= 0.02:  # 8 N until it has moved 2 cm
+            self.assertLess(time.monotonic(), deadline, "the payload did not move 2 cm")
+            send(8.0)
+        self.assertGreater(velocity(), 0.02)
+        # and the person stops it again: a hand that brakes (-150 N s/m, at most 8 N: the grip
+        # of a person, time constant 0.1 s on the 15.6 kg) until the payload is still; the
+        # push's momentum, not a fixed back push, decides how long
+        deadline = time.monotonic() + 5.0
+        while abs(velocity()) > 0.01:
+            self.assertLess(time.monotonic(), deadline, "the payload did not stop")
+            send(max(-8.0, min(8.0, -150.0 * velocity())))
+        send(0.0)  # and lets go (a joystick node's zero, not the last brake force held 0.5 s)
         with self.w.lock:
             end = self.w.truth[-1][1]
         dx, dy, dz = (a - b for a, b in zip(end, start))
         self.assertGreater(dx, 0.02)
         self.assertLess(max(abs(dy), abs(dz)), dx / 3, (dx, dy, dz))
+        # hands off for 1.5 s: it stays where it was left (before the rest target the bases,
+        # dragging their wrists through the joints' friction, carried it on at 5 mm/s)
+        t_off = time.monotonic()
+        self.w.wait("1.5 s after the last touch", lambda: self.w.truth[-1][0] > t_off + 1.5, 5.0)
+        with self.w.lock:
+            rest = [p for t, p in self.w.truth if t >= t_off]
+        self.assertLess(math.dist(rest[-1], rest[0]), 0.01, (rest[0], rest[-1]))
         pub.unregister()
         for r in ROBOTS:  # nobody dropped it: every arm still floats
             self.w.wait("%s floats after the push" % r, lambda r=r: self.w.last(r).compliant, 5.0)

@@ -12,6 +12,26 @@ law turns the offset into a chassis twist that moves the base *toward* the wrist
 
 so that as the base moves the offset shrinks: the human drags the wrist, the base follows.
 
+The rest target (``rest_speed`` > 0; a departure from the paper's law).  The offset shrinks only
+if the wrist stays put while the base moves; a floated payload is weightless, and the Delta's
+joint friction (which the springs do not sense) carries the wrist along with the base.  Measured
+on the simulated PVC team after a push, the person braking it to a stop and letting go: every
+wrist rested 0.6 mm beyond the dead zone's 5 mm edge, the three bases moved at kp_xy x 0.6 mm =
+5 mm/s, dragged the payload with them and so never closed the offset (28 mm in 5 s until the
+drift guard held two robots); with the feedforward (which adds the base's own velocity back) the
+same release ran away to 0.14 m/s.  Following a person and carrying the payload look alike at the
+wrist (a steady offset); what differs is whether the wrist moves once the base stops.  So once the
+wrist has moved slower than ``rest_speed`` over the ground (odometry plus the offset's rate) and
+turned slower than ``rest_yaw_rate`` (the base's yaw rate plus alpha_z's) for ``rest_time`` s,
+the law's offset and gimbal yaw are those of the pose the wrist then had, held fixed in the world
+(carried back by the base's own motion: -v dt, turned by -omega dt); the base closes on it and
+stops, carrying the payload at most the offset's excess over the dead zone.  A person holding the
+wrist still while the base recenters is at rest too: the target is then where the hand holds it.
+When the wrist is ``rest_release`` m or ``rest_release_yaw`` rad from that pose (a person moves
+it), the law takes the measured offset again.  While at rest the feedforward is off.  The same
+carry happens in yaw (the gimbal's bearing friction turns the payload with the base), measured
+after pvc_float's turn: it yawed back 6 deg and three drift guards held.
+
 Smooth dead zone: the dead-zone radius is subtracted from the error's magnitude and its direction
 kept, dz(e) = e (|e| - r0) / |e| for |e| > r0 and 0 inside; likewise for the yaw with the
 dead-zone angle.  The output is therefore continuous at the edge and no chatter comes from
@@ -278,6 +298,11 @@ class RecenterConfig:
     added to the command, so the base keeps up with a moving payload (a P law alone lags it by
     v / kp_xy: 3 cm at 0.25 m/s for kp_xy = 8/s, where the arm's force headroom along the push
     is a quarter of what it is at the centre); the lag becomes (1 - feedforward) v / kp_xy.
+    rest_speed (m/s, >= 0; 0: the paper's law), rest_yaw_rate (rad/s), rest_time (s),
+    rest_release (m), rest_release_yaw (rad): the rest target (see the module docstring): after
+    the wrist has moved over the ground slower than rest_speed and turned slower than
+    rest_yaw_rate for rest_time s, the base recenters on the pose the wrist then had, held fixed
+    in the world, until the wrist is rest_release m or rest_release_yaw rad from it.
     """
 
     kp_xy: float = 1.5
@@ -292,12 +317,18 @@ class RecenterConfig:
     a_max: float = 1.0
     alpha_max: float = 2.0
     feedforward: float = 0.0
+    rest_speed: float = 0.01
+    rest_time: float = 0.3
+    rest_release: float = 0.003
+    rest_yaw_rate: float = 0.02
+    rest_release_yaw: float = 0.035
 
     def __post_init__(self) -> None:
         check_fields(self, positive=("kp_xy", "kp_yaw", "v_max", "omega_max", "a_max",
-                                     "alpha_max"),
+                                     "alpha_max", "rest_time", "rest_release", "rest_yaw_rate",
+                                     "rest_release_yaw"),
                      non_negative=("kd_xy", "kd_yaw", "derivative_time_constant",
-                                   "dead_zone_radius", "dead_zone_yaw"))
+                                   "dead_zone_radius", "dead_zone_yaw", "rest_speed"))
         if not 0.0 <= self.feedforward < 1.0:
             raise ControlConfigError("RecenterConfig.feedforward: expected a fraction in [0, 1), "
                                      "got %r" % (self.feedforward,))
@@ -331,6 +362,10 @@ class Recenterer:
         self.error_prev = (0.0, 0.0, 0.0)  # type: Tuple[float, float, float]
         self.rate = (0.0, 0.0, 0.0)  # type: Tuple[float, float, float]
         self.command = Twist2D()
+        self.raw_prev = None  # type: Optional[Tuple[float, float, float]]
+        self.raw_rate = (0.0, 0.0, 0.0)  # type: Tuple[float, float, float]
+        self.rest_target = None  # type: Optional[Tuple[float, float, float]]
+        self.rest_timer = 0.0
         self.reset()
 
     def reset(self, command: Twist2D = Twist2D()) -> None:
@@ -342,6 +377,10 @@ class Recenterer:
         self.t_prev = None
         self.error_prev = (0.0, 0.0, 0.0)
         self.rate = (0.0, 0.0, 0.0)
+        self.raw_prev = None
+        self.raw_rate = (0.0, 0.0, 0.0)
+        self.rest_target = None
+        self.rest_timer = 0.0
         self.command = Twist2D(check_input("Recenterer.reset", "command.v_x", command.v_x),
                                check_input("Recenterer.reset", "command.v_y", command.v_y),
                                check_input("Recenterer.reset", "command.omega_z",
@@ -354,8 +393,9 @@ class Recenterer:
 
         t: time (s, the caller's clock); x, y: the gimbal centre's offset from the workspace
         centre in delta_base axes (m); alpha_z: the gimbal yaw (rad); mount_yaw: the yaw of
-        delta_base in base_link (rad); base_velocity: the base's (v_x, v_y) m/s from its wheel
-        odometry (base_link), for the feedforward (None: none).  Raises ControlInputError on a
+        delta_base in base_link (rad); base_velocity: the base's (v_x, v_y[, omega_z]) m/s
+        (rad/s) from its wheel odometry (base_link), for the feedforward and the rest target
+        (None: neither; without omega_z the rest target takes the last command's).  Raises ControlInputError on a
         non-finite input (state unchanged).
         """
         t = check_input("Recenterer.step", "t", t)
@@ -364,13 +404,18 @@ class Recenterer:
         alpha_z = check_input("Recenterer.step", "alpha_z", alpha_z)
         mount_yaw = check_input("Recenterer.step", "mount_yaw", mount_yaw)
         if base_velocity is not None:
-            base_velocity = (check_input("Recenterer.step", "base_velocity[0]", base_velocity[0]),
-                             check_input("Recenterer.step", "base_velocity[1]", base_velocity[1]))
+            base_velocity = tuple(check_input("Recenterer.step", "base_velocity[%d]" % k,
+                                              base_velocity[k])
+                                  for k in range(min(3, len(base_velocity))))
         cfg = self.config
 
         # The offset in base_link axes, through the smooth dead zones.
         c, s = math.cos(mount_yaw), math.sin(mount_yaw)
         ex, ey = c * x - s * y, s * x + c * y
+        dt = 0.0 if self.t_prev is None else t - self.t_prev
+        resting = self._rest(dt, ex, ey, wrap_angle(alpha_z), base_velocity)
+        if resting:
+            ex, ey, alpha_z = self.rest_target  # type: ignore[misc]
         r = math.hypot(ex, ey)
         r0 = cfg.dead_zone_radius
         inside_xy = not r > r0
@@ -403,10 +448,16 @@ class Recenterer:
         else:
             vx = cfg.kp_xy * ex + cfg.kd_xy * rx
             vy = cfg.kp_xy * ey + cfg.kd_xy * ry
-        if cfg.feedforward and base_velocity is not None:
-            ff = cfg.feedforward  # the wrist's ground velocity: the base's plus the offset's rate
-            vx += ff * (base_velocity[0] + rx)
-            vy += ff * (base_velocity[1] + ry)
+        if cfg.feedforward and base_velocity is not None and not resting and not inside_xy:
+            # the wrist's ground velocity (the base's plus the offset's rate), while the wrist
+            # leads along it: a base that has overshot (the wrist behind it) gets none, or its
+            # own velocity fed back would carry the payload on through the joints' friction
+            wx, wy = base_velocity[0] + rx, base_velocity[1] + ry
+            lead = ex * wx + ey * wy
+            if lead > 0.0:
+                ff = cfg.feedforward * lead / (math.hypot(ex, ey) * math.hypot(wx, wy))
+                vx += ff * wx
+                vy += ff * wy
         w = 0.0 if inside_yaw else cfg.kp_yaw * ea + cfg.kd_yaw * ra
 
         command = limit_twist(self.command, Twist2D(vx, vy, w), dt, self.limits)
@@ -416,8 +467,50 @@ class Recenterer:
         self.command = command
         return command
 
+    def _rest(self, dt: float, ex: float, ey: float, ea: float,
+              base_velocity: Optional[Sequence[float]]) -> bool:
+        """Update the raw offsets' rates and the rest target (module docstring) for the measured
+        offset (ex, ey) (base_link) and gimbal yaw ea; whether the law uses the target."""
+        cfg = self.config
+        if self.raw_prev is not None and dt > 0.0:
+            beta = dt / (cfg.derivative_time_constant + dt)
+            qx, qy, qa = self.raw_rate
+            px, py, pa = self.raw_prev
+            self.raw_rate = (qx + beta * ((ex - px) / dt - qx), qy + beta * ((ey - py) / dt - qy),
+                             qa + beta * (wrap_angle(ea - pa) / dt - qa))
+        self.raw_prev = (ex, ey, ea)
+        if not cfg.rest_speed > 0.0 or base_velocity is None:
+            self.rest_target, self.rest_timer = None, 0.0
+            return False
+        if not dt > 0.0:
+            return self.rest_target is not None
+        # the base's yaw rate: its odometry's when given, else its last command
+        w = float(base_velocity[2]) if len(base_velocity) > 2 else self.command.omega_z
+        if self.rest_target is not None:  # a pose fixed in the world, seen from the moving base
+            wt = -w * dt
+            tx = self.rest_target[0] - base_velocity[0] * dt
+            ty = self.rest_target[1] - base_velocity[1] * dt
+            cw, sw = math.cos(wt), math.sin(wt)
+            self.rest_target = (cw * tx - sw * ty, sw * tx + cw * ty,
+                                wrap_angle(self.rest_target[2] + wt))
+            if math.hypot(ex - self.rest_target[0], ey - self.rest_target[1]) \
+                    > cfg.rest_release or abs(wrap_angle(ea - self.rest_target[2])) \
+                    > cfg.rest_release_yaw:
+                self.rest_target, self.rest_timer = None, 0.0  # a person moves it
+            return self.rest_target is not None
+        qx, qy, qa = self.raw_rate  # the wrist's motion over the ground: the base's plus its own
+        if math.hypot(base_velocity[0] + qx, base_velocity[1] + qy) < cfg.rest_speed \
+                and abs(w + qa) < cfg.rest_yaw_rate:
+            self.rest_timer += dt
+        else:
+            self.rest_timer = 0.0
+        if self.rest_timer >= cfg.rest_time:
+            self.rest_target = (ex, ey, ea)
+        return self.rest_target is not None
+
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
     _STATE_KEYS = ("t_prev", "error_prev", "rate", "command", "gains")
+    _REST_KEYS = ("raw_prev", "raw_rate", "rest_target", "rest_timer")
 
     def retune(self, changes) -> Tuple[bool, str]:
         """Change the PD gains (omnid.control.gains.BASE_GAINS) from the next step on; all or
@@ -441,14 +534,24 @@ class Recenterer:
                 "t_prev": snapshot_number(self.t_prev),
                 "error_prev": snapshot_vector(self.error_prev), "rate": snapshot_vector(self.rate),
                 "command": [float(c.v_x), float(c.v_y), float(c.omega_z)],
-                "gains": self.gains()}
+                "gains": self.gains(), "raw_prev": snapshot_vector(self.raw_prev),
+                "raw_rate": snapshot_vector(self.raw_rate),
+                "rest_target": snapshot_vector(self.rest_target),
+                "rest_timer": float(self.rest_timer)}
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
         is not one, and then nothing has changed."""
-        r = SnapshotReader("Recenterer.restore", state, self._STATE_KEYS, "recenter")
+        r = SnapshotReader("Recenterer.restore", state, self._STATE_KEYS, "recenter",
+                           optional=self._REST_KEYS)  # (absent from bags before the rest target)
         t_prev = r.number("t_prev", optional=True)
         error_prev, rate, command = r.vector("error_prev"), r.vector("rate"), r.vector("command")
+        raw_prev = r.vector("raw_prev", optional=True) if "raw_prev" in state else None
+        raw_rate = r.vector("raw_rate") if "raw_rate" in state else (0.0, 0.0, 0.0)
+        target = r.vector("rest_target", optional=True) if "rest_target" in state else None
+        timer = r.number("rest_timer") if "rest_timer" in state else 0.0
+        if timer < 0:  # type: ignore[operator]
+            raise r.fail("rest_timer", "a number >= 0")
         try:
             gains = check_gains(r.part("gains"), BASE_GAINS, "Recenterer.restore: key 'gains'",
                                 complete=True)
@@ -459,3 +562,5 @@ class Recenterer:
         self.error_prev = error_prev  # type: ignore[assignment]
         self.rate = rate  # type: ignore[assignment]
         self.command = Twist2D(*command)  # type: ignore[misc]
+        self.raw_prev, self.raw_rate = raw_prev, raw_rate  # type: ignore[assignment]
+        self.rest_target, self.rest_timer = target, float(timer)  # type: ignore[assignment,arg-type]

@@ -189,7 +189,7 @@ class BaseDriver:
                 self.recenter.reset()
                 return (0.0, 0.0, 0.0), "the arm is not compliant"
             tw = self.recenter.step(now, wrist[1], wrist[2], wrist[3],
-                                    base_velocity=self.odometry.twist[:2])  # (feedforward)
+                                    base_velocity=self.odometry.twist[:3])  # (feedforward, rest)
             return (tw.v_x, tw.v_y, tw.omega_z), ""
         if source == "cmd_vel":
             if cmd_vel is None or now - cmd_vel[0] > self.cmd_vel_max_age:

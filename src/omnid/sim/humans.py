@@ -2,7 +2,7 @@
 
 Each human is a callable ``(t, body) -> (force (3,) N world, handle (3,) m payload frame)``, the
 omnid.sim.physics.Wrench signature, called once per physics tick; ``last_force`` keeps what it
-applied.  Two kinds:
+applied.  The kinds:
 
 - PathTracker: a bounded PD "hand" moving the handle along a minimum-jerk path from where it is
   at ``start`` by ``displacement`` (m, world) over ``duration`` s, then holding the end point
@@ -18,6 +18,8 @@ applied.  Two kinds:
 - RampPush: a force ramping at ``rate`` N/s along a unit direction from ``start`` until the
   handle has moved ``threshold`` m from where it was at ``start`` (the push found the deadband:
   ``breakaway_force`` N, ``breakaway_time`` s) or ``max_force`` is reached; then it lets go.
+- PushAndStop: a push until the payload has moved a distance, then a braking hand until it is
+  still, then hands off (the release the float must survive: the payload stays where it is left).
 """
 import math
 from typing import Optional, Sequence, Tuple
@@ -171,3 +173,40 @@ class SteadyPush:
     def __call__(self, t: float, body: RigidBody):
         self.last_force = list(self.force) if self.start <= t < self.end else [0.0, 0.0, 0.0]
         return self.last_force, self.handle
+
+
+class PushAndStop:
+    """A person who pushes the payload and stops it again (see the module docstring): ``force``
+    (N, world) at the COM from ``start`` until the payload has moved ``distance`` m, then a
+    braking hand, -``brake`` N s/m times its velocity (at most ``max_force`` N), until it is
+    slower than ``still`` m/s; then lets go (``released_at``, s)."""
+
+    def __init__(self, start: float, force: Sequence[float], distance: float,
+                 brake: float = 150.0, max_force: float = 8.0, still: float = 0.01) -> None:
+        self.start, self.force = float(start), [float(f) for f in force]
+        self.distance, self.brake = float(distance), float(brake)
+        self.max_force, self.still = float(max_force), float(still)
+        self.phase = "wait"
+        self.origin = None  # type: Optional[list]
+        self.released_at = None  # type: Optional[float]
+        self.last_force = [0.0, 0.0, 0.0]
+
+    def __call__(self, t: float, body: RigidBody):
+        f = [0.0, 0.0, 0.0]
+        if self.phase == "wait" and t >= self.start:
+            self.phase, self.origin = "push", list(body.p)
+        if self.phase == "push":
+            moved = math.sqrt(sum((a - b) ** 2 for a, b in zip(body.p, self.origin)))
+            if moved >= self.distance:
+                self.phase = "brake"
+            else:
+                f = list(self.force)
+        if self.phase == "brake":
+            speed = math.sqrt(sum(v * v for v in body.v))
+            if speed < self.still:
+                self.phase, self.released_at = "released", t
+            else:
+                k = min(self.brake, self.max_force / speed)
+                f = [-k * v for v in body.v]
+        self.last_force = f
+        return self.last_force, ZERO

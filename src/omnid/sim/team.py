@@ -182,7 +182,7 @@ def recenter_twist(recenter: Recenterer, controller: ArmController, command: Opt
         return None
     tw = recenter.step(t, wrist[0] - home[0], wrist[1] - home[1],
                        float(state.gimbal_angles[2]),
-                       base_velocity=controller.base_twist[:2])  # the odometry the arm was given
+                       base_velocity=controller.base_twist[:3])  # the odometry the arm was given
     return [tw.v_x, tw.v_y, tw.omega_z]
 
 
