@@ -364,8 +364,9 @@ class Recenterer:
         self.command = Twist2D()
         self.raw_prev = None  # type: Optional[Tuple[float, float, float]]
         self.raw_rate = (0.0, 0.0, 0.0)  # type: Tuple[float, float, float]
-        self.rest_target = None  # type: Optional[Tuple[float, float, float]]
-        self.rest_timer = 0.0
+        self.rest_target = None  # type: Optional[Tuple[float, float]]
+        self.rest_yaw = None  # type: Optional[float]
+        self.rest_timer = (0.0, 0.0)  # type: Tuple[float, float]
         self.reset()
 
     def reset(self, command: Twist2D = Twist2D()) -> None:
@@ -380,7 +381,8 @@ class Recenterer:
         self.raw_prev = None
         self.raw_rate = (0.0, 0.0, 0.0)
         self.rest_target = None
-        self.rest_timer = 0.0
+        self.rest_yaw = None
+        self.rest_timer = (0.0, 0.0)
         self.command = Twist2D(check_input("Recenterer.reset", "command.v_x", command.v_x),
                                check_input("Recenterer.reset", "command.v_y", command.v_y),
                                check_input("Recenterer.reset", "command.omega_z",
@@ -414,8 +416,10 @@ class Recenterer:
         ex, ey = c * x - s * y, s * x + c * y
         dt = 0.0 if self.t_prev is None else t - self.t_prev
         resting = self._rest(dt, ex, ey, wrap_angle(alpha_z), base_velocity)
-        if resting:
-            ex, ey, alpha_z = self.rest_target  # type: ignore[misc]
+        if self.rest_target is not None:
+            ex, ey = self.rest_target
+        if self.rest_yaw is not None:
+            alpha_z = self.rest_yaw
         r = math.hypot(ex, ey)
         r0 = cfg.dead_zone_radius
         inside_xy = not r > r0
@@ -469,8 +473,9 @@ class Recenterer:
 
     def _rest(self, dt: float, ex: float, ey: float, ea: float,
               base_velocity: Optional[Sequence[float]]) -> bool:
-        """Update the raw offsets' rates and the rest target (module docstring) for the measured
-        offset (ex, ey) (base_link) and gimbal yaw ea; whether the law uses the target."""
+        """Update the raw offsets' rates and the rest targets (module docstring; the offset's
+        and the gimbal yaw's, each on its own) for the measured offset (ex, ey) (base_link) and
+        gimbal yaw ea; whether the offset's target is in use (the feedforward is then off)."""
         cfg = self.config
         if self.raw_prev is not None and dt > 0.0:
             beta = dt / (cfg.derivative_time_constant + dt)
@@ -480,37 +485,50 @@ class Recenterer:
                              qa + beta * (wrap_angle(ea - pa) / dt - qa))
         self.raw_prev = (ex, ey, ea)
         if not cfg.rest_speed > 0.0 or base_velocity is None:
-            self.rest_target, self.rest_timer = None, 0.0
+            self.rest_target, self.rest_yaw, self.rest_timer = None, None, (0.0, 0.0)
             return False
         if not dt > 0.0:
             return self.rest_target is not None
         # the base's yaw rate: its odometry's when given, else its last command
         w = float(base_velocity[2]) if len(base_velocity) > 2 else self.command.omega_z
-        if self.rest_target is not None:  # a pose fixed in the world, seen from the moving base
-            wt = -w * dt
+        wt = -w * dt  # a pose fixed in the world, seen from the moving base, turns by -w dt
+        qx, qy, qa = self.raw_rate
+        timer_xy, timer_yaw = self.rest_timer
+        if self.rest_target is not None:
             tx = self.rest_target[0] - base_velocity[0] * dt
             ty = self.rest_target[1] - base_velocity[1] * dt
             cw, sw = math.cos(wt), math.sin(wt)
-            self.rest_target = (cw * tx - sw * ty, sw * tx + cw * ty,
-                                wrap_angle(self.rest_target[2] + wt))
-            if math.hypot(ex - self.rest_target[0], ey - self.rest_target[1]) \
-                    > cfg.rest_release or abs(wrap_angle(ea - self.rest_target[2])) \
-                    > cfg.rest_release_yaw:
-                self.rest_target, self.rest_timer = None, 0.0  # a person moves it
-            return self.rest_target is not None
-        qx, qy, qa = self.raw_rate  # the wrist's motion over the ground: the base's plus its own
-        if math.hypot(base_velocity[0] + qx, base_velocity[1] + qy) < cfg.rest_speed \
-                and abs(w + qa) < cfg.rest_yaw_rate:
-            self.rest_timer += dt
+            self.rest_target = (cw * tx - sw * ty, sw * tx + cw * ty)
+            if math.hypot(ex - self.rest_target[0], ey - self.rest_target[1]) > cfg.rest_release:
+                self.rest_target, timer_xy = None, 0.0  # a person moves it
         else:
-            self.rest_timer = 0.0
-        if self.rest_timer >= cfg.rest_time:
-            self.rest_target = (ex, ey, ea)
+            # still over the ground (the base's motion plus the wrist's against it), or still
+            # against a base that moves: the base carries it, or a person walks it as fast
+            # (then the wrist leaves the target at once and the law follows it again)
+            if math.hypot(base_velocity[0] + qx, base_velocity[1] + qy) < cfg.rest_speed \
+                    or math.hypot(qx, qy) < cfg.rest_speed:
+                timer_xy += dt
+            else:
+                timer_xy = 0.0
+            if timer_xy >= cfg.rest_time:
+                self.rest_target = (ex, ey)
+        if self.rest_yaw is not None:
+            self.rest_yaw = wrap_angle(self.rest_yaw + wt)
+            if abs(wrap_angle(ea - self.rest_yaw)) > cfg.rest_release_yaw:
+                self.rest_yaw, timer_yaw = None, 0.0
+        else:
+            if abs(w + qa) < cfg.rest_yaw_rate or abs(qa) < cfg.rest_yaw_rate:
+                timer_yaw += dt
+            else:
+                timer_yaw = 0.0
+            if timer_yaw >= cfg.rest_time:
+                self.rest_yaw = ea
+        self.rest_timer = (timer_xy, timer_yaw)
         return self.rest_target is not None
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
     _STATE_KEYS = ("t_prev", "error_prev", "rate", "command", "gains")
-    _REST_KEYS = ("raw_prev", "raw_rate", "rest_target", "rest_timer")
+    _REST_KEYS = ("raw_prev", "raw_rate", "rest_target", "rest_yaw", "rest_timer")
 
     def retune(self, changes) -> Tuple[bool, str]:
         """Change the PD gains (omnid.control.gains.BASE_GAINS) from the next step on; all or
@@ -537,7 +555,8 @@ class Recenterer:
                 "gains": self.gains(), "raw_prev": snapshot_vector(self.raw_prev),
                 "raw_rate": snapshot_vector(self.raw_rate),
                 "rest_target": snapshot_vector(self.rest_target),
-                "rest_timer": float(self.rest_timer)}
+                "rest_yaw": snapshot_number(self.rest_yaw),
+                "rest_timer": snapshot_vector(self.rest_timer)}
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
@@ -548,10 +567,12 @@ class Recenterer:
         error_prev, rate, command = r.vector("error_prev"), r.vector("rate"), r.vector("command")
         raw_prev = r.vector("raw_prev", optional=True) if "raw_prev" in state else None
         raw_rate = r.vector("raw_rate") if "raw_rate" in state else (0.0, 0.0, 0.0)
-        target = r.vector("rest_target", optional=True) if "rest_target" in state else None
-        timer = r.number("rest_timer") if "rest_timer" in state else 0.0
-        if timer < 0:  # type: ignore[operator]
-            raise r.fail("rest_timer", "a number >= 0")
+        target = r.vector("rest_target", optional=True, n=2) if "rest_target" in state \
+            else None
+        rest_yaw = r.number("rest_yaw", optional=True) if "rest_yaw" in state else None
+        timer = r.vector("rest_timer", n=2) if "rest_timer" in state else (0.0, 0.0)
+        if min(timer) < 0:  # type: ignore[type-var]
+            raise r.fail("rest_timer", "two numbers >= 0")
         try:
             gains = check_gains(r.part("gains"), BASE_GAINS, "Recenterer.restore: key 'gains'",
                                 complete=True)
@@ -563,4 +584,5 @@ class Recenterer:
         self.rate = rate  # type: ignore[assignment]
         self.command = Twist2D(*command)  # type: ignore[misc]
         self.raw_prev, self.raw_rate = raw_prev, raw_rate  # type: ignore[assignment]
-        self.rest_target, self.rest_timer = target, float(timer)  # type: ignore[assignment,arg-type]
+        self.rest_target, self.rest_yaw = target, rest_yaw  # type: ignore[assignment]
+        self.rest_timer = timer  # type: ignore[assignment]

@@ -104,6 +104,26 @@ def _run(sim: TeamSim, rec: Recorder, duration: float) -> None:
         rec.sample(sim)
 
 
+def _hands_off(sim: TeamSim, rec: Recorder, seconds: float) -> Dict[str, object]:
+    """Nobody touches the payload for ``seconds`` s after the last hand let go: from 1 s on,
+    its drift (m), yaw (deg), mean speed over the last 5 s (m/s), and whether every robot still
+    floats at the end (issue 16's release checks)."""
+    b = sim.physics.body
+    t0 = sim.t
+    track = []
+    while sim.t < t0 + seconds - 1e-9:
+        sim.control_step(None)
+        rec.sample(sim)
+        if sim.t >= t0 + 1.0:
+            track.append((sim.t, list(b.p), math.atan2(b.R[1][0], b.R[0][0])))
+    last = [x for x in track if x[0] >= track[-1][0] - 5.0]
+    return {"release_drift_m": max(math.dist(p, track[0][1]) for _, p, _ in track),
+            "release_yaw_deg": max(abs(math.degrees(h - track[0][2])) for _, _, h in track),
+            "release_speed_m_s": math.dist(last[-1][1], last[0][1]) / max(
+                last[-1][0] - last[0][0], 1e-9),
+            "release_floats": all(l.controller.mode is Mode.FLOAT for l in sim.links)}
+
+
 def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
                 payload: Optional[str]) -> Dict[str, object]:
     """Float start-up; a quiet period (drift, tilt); a human moves the payload along a path."""
@@ -138,6 +158,8 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         rec.track_forces = False
         sim.physics.humans[:] = []
         moved = [b.p[k] - start[k] for k in range(3)]
+        if spec.get("hands_off"):
+            out.update(_hands_off(sim, rec, float(spec["hands_off"])))
         out["moved_m"] = sum(x * x for x in moved) ** 0.5
         out["moved_xy_m"] = math.hypot(moved[0], moved[1])
         out["lifted_m"] = moved[2]
@@ -162,6 +184,10 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         "no_boundary_contacts": m["boundary_contacts"] == 0,
         "no_saturation": m["saturation_events"] == 0,
     }
+    if spec.get("hands_off") and not reason:  # it stays where the hands left it
+        m["claims"]["stays_when_released"] = m["release_drift_m"] < 0.005 and \
+            m["release_yaw_deg"] < 0.5 and m["release_speed_m_s"] < 1e-4 and \
+            bool(m["release_floats"])
     return m
 
 
