@@ -397,8 +397,8 @@ class Recenterer:
         centre in delta_base axes (m); alpha_z: the gimbal yaw (rad); mount_yaw: the yaw of
         delta_base in base_link (rad); base_velocity: the base's (v_x, v_y[, omega_z]) m/s
         (rad/s) from its wheel odometry (base_link), for the feedforward and the rest target
-        (None: neither; without omega_z the rest target takes the last command's).  Raises ControlInputError on a
-        non-finite input (state unchanged).
+        (None: neither; without omega_z the rest target takes the last command's).  Raises
+        ControlInputError on a non-finite input (state unchanged).
         """
         t = check_input("Recenterer.step", "t", t)
         x = check_input("Recenterer.step", "x", x)
