@@ -132,14 +132,19 @@ recenter:
   a_max: 1.0                 # m/s^2
   alpha_max: 2.0             # rad/s^2
   feedforward: 0.0           # fraction of the wrist's ground velocity added (lag (1-ff) v/kp_xy)
-  # The rest target (a departure from the paper's law; rest_speed 0 turns it off): once the wrist
-  # has moved slower than rest_speed over the ground and against the base for rest_time, the base
-  # recenters on where the wrist then was, fixed in the world, until the wrist is rest_release
-  # from it.  Without it a base whose joints' friction carries the weightless payload along
-  # never closes its offset and creeps on (measured: 5 mm/s after a push and release).
+  feedforward_lead_only: true  # ... only while the wrist leads the base (none once it overshot)
+  # The rest targets (a departure from the paper's law; rest_speed 0, the schema's default and
+  # so every bag recorded before them, is the paper's): once the wrist has been still, over the
+  # ground or against the base, for rest_time, the base recenters on where the wrist then was,
+  # fixed in the world, until the wrist is rest_release (rest_release_yaw) from it.  Without them
+  # a base whose joints' friction carries the weightless payload along never closes its offset
+  # and creeps on (measured: 5 mm/s after a push and release).
   rest_speed: 0.01           # m/s
+  rest_yaw_rate: 0.02        # rad/s
   rest_time: 0.3             # s
   rest_release: 0.003        # m
+  rest_release_yaw: 0.035    # rad (2 deg)
+  rest_relative: false       # also on a wrist still against a moving base (see omnid.control.recenter)
 
 base_trajectory:
   # The mobile base's trajectory tracking on odometry: feed-forward plus feedback.

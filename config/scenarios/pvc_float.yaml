@@ -8,7 +8,6 @@ plant: sim/paper_plant.yaml
 startup_timeout: 4.0      # s
 settle: 0.2               # s after every robot floats, before the quiet period
 quiet: 10.0               # s
-hands_off: 10.0           # s after the last hand lets go: drift, yaw, speed (claim: it stays)
 move:                     # the hand's defaults; each segment may override them
   handle: [0.0, 0.0, 0.0] # m, payload frame
   kp: 200.0               # N/m, the hand's PD

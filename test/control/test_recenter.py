@@ -437,6 +437,11 @@ def test_reset_returns_to_the_initial_state():
 
 # -- the rest target: a wrist the base carries ----------------------------------------------------
 
+REST8 = RecenterConfig(kp_xy=8.0, feedforward_lead_only=True, rest_speed=0.01, rest_yaw_rate=0.02,
+                       rest_time=0.3, rest_release=0.003, rest_release_yaw=0.035)
+"""config/omnid.yaml's rest targets with pvc_float's kp_xy (the schema's default is the paper's
+law: no rest targets)."""
+
 def _carried(config: RecenterConfig, seconds: float, offset=(0.0056, 0.0)):
     """The base's travel (m) and last command when the wrist moves with the base (the joints'
     friction carrying a weightless payload): the offset never changes; odometry = the command."""
@@ -451,14 +456,14 @@ def _carried(config: RecenterConfig, seconds: float, offset=(0.0056, 0.0)):
 def test_the_papers_law_creeps_with_a_carried_wrist():
     # the cause, measured on the simulated team after a release: 0.6 mm beyond the 5 mm dead
     # zone, the base runs at kp_xy x 0.6 mm for as long as the friction carries the wrist
-    paper = dataclasses.replace(RecenterConfig(kp_xy=8.0), rest_speed=0.0)
+    paper = dataclasses.replace(REST8, rest_speed=0.0)
     travel, cmd = _carried(paper, 10.0)
     assert cmd.v_x == pytest.approx(8.0 * 0.0006, rel=1e-6)
     assert travel == pytest.approx(10.0 * 8.0 * 0.0006, rel=0.01)  # 48 mm in 10 s
 
 
 def test_the_rest_target_stops_a_base_that_carries_its_wrist():
-    cfg = RecenterConfig(kp_xy=8.0)
+    cfg = REST8
     travel, cmd = _carried(cfg, 10.0)
     # rest_time of the paper's creep, then at most the offset's excess over the dead zone
     assert travel <= (cfg.rest_time + 0.02) * 8.0 * 0.0006 + 0.0006 + 1e-6  # 2.0 mm, not 48
@@ -466,7 +471,7 @@ def test_the_rest_target_stops_a_base_that_carries_its_wrist():
 
 
 def test_a_wrist_at_rest_engages_the_target_only_after_rest_time():
-    ctl = Recenterer(RecenterConfig(kp_xy=8.0))
+    ctl = Recenterer(REST8)
     for k in range(int(round(0.25 / DT))):
         ctl.step(k * DT, 0.0056, 0.0, 0.0, base_velocity=(0.0, 0.0))
     assert ctl.rest_target is None
@@ -497,7 +502,7 @@ def _walk(config: RecenterConfig, speed: float, seconds: float, rest_first: floa
 
 
 def test_a_person_moving_a_wrist_at_rest_is_followed_as_by_the_papers_law():
-    rest = RecenterConfig(kp_xy=8.0)
+    rest = REST8
     paper = dataclasses.replace(rest, rest_speed=0.0)
     # a steady walk holds the wrist still against the base too: the target engages each
     # rest_time and the wrist leaves it within rest_release; the lag stays the paper's within
@@ -514,13 +519,13 @@ def test_a_person_moving_a_wrist_at_rest_is_followed_as_by_the_papers_law():
 def test_a_slow_guide_below_rest_speed_is_still_followed():
     # 5 mm/s: the base stops on its rest target and starts again each time the wrist is
     # rest_release from it; the wrist stays within the dead zone plus that, never further
-    offsets, _ = _walk(RecenterConfig(kp_xy=8.0), 0.005, 20.0)
+    offsets, _ = _walk(REST8, 0.005, 20.0)
     assert max(offsets) <= 0.005 + 0.003 + 1e-3
     assert offsets[-1] > 0.0
 
 
 def test_the_feedforward_goes_to_a_base_that_follows_never_to_one_that_overshot():
-    cfg = RecenterConfig(kp_xy=8.0, feedforward=0.9, rest_speed=0.0, a_max=100.0)
+    cfg = dataclasses.replace(REST8, feedforward=0.9, rest_speed=0.0, a_max=100.0)
     ctl = Recenterer(cfg)
     # the wrist 1 cm ahead along +x, the base moving +x at 0.1 m/s: the feedforward adds 0.09
     ctl.step(0.0, 0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
@@ -544,7 +549,7 @@ def test_rest_keys_are_validated():
 
 def test_a_rest_yaw_target_stops_a_base_that_turns_its_gimbal_along():
     # the gimbal's bearing friction turns the payload with the base: alpha_z never changes
-    cfg = RecenterConfig(kp_yaw=1.0)
+    cfg = dataclasses.replace(REST8, kp_yaw=1.0)
     excess = math.radians(0.5)  # beyond the 1 deg dead zone
     # rest_time of the paper's turn, then at most the excess: 0.0115 rad, not 0.087
     bound = (cfg.rest_time + 0.02) * cfg.kp_yaw * excess + excess + 1e-6
@@ -562,11 +567,11 @@ def test_a_rest_yaw_target_stops_a_base_that_turns_its_gimbal_along():
 
 
 def test_the_rest_state_round_trips_and_an_older_snapshot_restores():
-    ctl = Recenterer(RecenterConfig(kp_xy=8.0))
+    ctl = Recenterer(REST8)
     for k in range(60):
         ctl.step(k * DT, 0.0056, 0.001, 0.02, base_velocity=(0.0, 0.0, 0.0))
     assert ctl.rest_target is not None
-    twin = Recenterer(RecenterConfig(kp_xy=8.0))
+    twin = Recenterer(REST8)
     twin.restore(json.loads(json.dumps(ctl.snapshot())))
     for k in range(60, 120):
         a = ctl.step(k * DT, 0.0056 + 1e-4 * k, 0.001, 0.02, base_velocity=(0.001, 0.0, 0.0))
@@ -577,3 +582,21 @@ def test_the_rest_state_round_trips_and_an_older_snapshot_restores():
                          "rest_timer")}
     twin.restore(old)  # a bag recorded before the rest target
     assert twin.rest_target is None and twin.rest_yaw is None and twin.rest_timer == (0.0, 0.0)
+
+
+def test_rest_relative_stops_a_carry_already_under_way():
+    # the bases chasing their wrists at 2 cm/s when the hands let go (pvc_float after its turn):
+    # over the ground the wrist is never still, so only rest_relative's probe stops the carry
+    def carry(config):
+        ctl = Recenterer(config)
+        cmd, travel = Twist2D(0.02, 0.0, 0.0), 0.0
+        ctl.reset(cmd)
+        for k in range(501):
+            cmd = ctl.step(k * DT, 0.0075, 0.0, 0.0, base_velocity=(cmd.v_x, cmd.v_y, 0.0))
+            travel += cmd.v_x * DT
+        return travel, cmd
+    travel, cmd = carry(REST8)
+    assert cmd.v_x == pytest.approx(8.0 * 0.0025, rel=1e-3)  # carried on at kp x 2.5 mm
+    assert travel == pytest.approx(0.1, rel=0.02)
+    travel, cmd = carry(dataclasses.replace(REST8, rest_relative=True))
+    assert travel < 0.02 and abs(cmd.v_x) < 1e-4

@@ -23,14 +23,23 @@ same release ran away to 0.14 m/s.  Following a person and carrying the payload 
 wrist (a steady offset); what differs is whether the wrist moves once the base stops.  So once the
 wrist has moved slower than ``rest_speed`` over the ground (odometry plus the offset's rate) and
 turned slower than ``rest_yaw_rate`` (the base's yaw rate plus alpha_z's) for ``rest_time`` s,
-the law's offset and gimbal yaw are those of the pose the wrist then had, held fixed in the world
+each channel on its own, the law's offset (gimbal yaw) is that of the pose the wrist then had,
+held fixed in the world
 (carried back by the base's own motion: -v dt, turned by -omega dt); the base closes on it and
 stops, carrying the payload at most the offset's excess over the dead zone.  A person holding the
 wrist still while the base recenters is at rest too: the target is then where the hand holds it.
 When the wrist is ``rest_release`` m or ``rest_release_yaw`` rad from that pose (a person moves
-it), the law takes the measured offset again.  While at rest the feedforward is off.  The same
-carry happens in yaw (the gimbal's bearing friction turns the payload with the base), measured
-after pvc_float's turn: it yawed back 6 deg and three drift guards held.
+it), the law takes the measured offset again.  While at rest the feedforward is off.
+
+Not solved by it: a carry that is under way when the hands let go.  After pvc_float's turn the
+bases, still turning and chasing their wrists tangentially at 2 cm/s, carry the payload round
+through the joints' and the gimbals' friction (it yaws back 7 deg, three drift guards hold).
+``rest_relative`` also engages a target when the wrist is still against a base that moves, a
+probe (a person's push leaves it within rest_release; a carried wrist does not), and with it
+that release stays put (0.05 mm, 0.001 deg, every robot floating); but the probe's stop-and-go
+makes the payload velocity the drift guard sees unsteady, and a 10 cm COM-error creep then runs
+8 s and 0.24 m before the oscillation guard holds it, where without it the drift guard holds at
+6.5 s and 0.09 m.  Off until the drift guard can tell the two apart (issue 16).
 
 Smooth dead zone: the dead-zone radius is subtracted from the error's magnitude and its direction
 kept, dz(e) = e (|e| - r0) / |e| for |e| > r0 and 0 inside; likewise for the yaw with the
@@ -298,11 +307,15 @@ class RecenterConfig:
     added to the command, so the base keeps up with a moving payload (a P law alone lags it by
     v / kp_xy: 3 cm at 0.25 m/s for kp_xy = 8/s, where the arm's force headroom along the push
     is a quarter of what it is at the centre); the lag becomes (1 - feedforward) v / kp_xy.
-    rest_speed (m/s, >= 0; 0: the paper's law), rest_yaw_rate (rad/s), rest_time (s),
+    feedforward_lead_only: the feedforward only while the wrist leads the base along its
+    ground velocity (scaled by the cosine between them), none to a base that has overshot.
+    rest_speed (m/s, >= 0; 0, the default: the paper's law), rest_yaw_rate (rad/s), rest_time (s),
     rest_release (m), rest_release_yaw (rad): the rest target (see the module docstring): after
     the wrist has moved over the ground slower than rest_speed and turned slower than
     rest_yaw_rate for rest_time s, the base recenters on the pose the wrist then had, held fixed
-    in the world, until the wrist is rest_release m or rest_release_yaw rad from it.
+    in the world, until the wrist is rest_release m or rest_release_yaw rad from it;
+    rest_relative: a wrist still against a moving base engages it too (see the module
+    docstring: off by default).
     """
 
     kp_xy: float = 1.5
@@ -317,11 +330,13 @@ class RecenterConfig:
     a_max: float = 1.0
     alpha_max: float = 2.0
     feedforward: float = 0.0
-    rest_speed: float = 0.01
+    feedforward_lead_only: bool = False
+    rest_speed: float = 0.0
     rest_time: float = 0.3
     rest_release: float = 0.003
     rest_yaw_rate: float = 0.02
     rest_release_yaw: float = 0.035
+    rest_relative: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self, positive=("kp_xy", "kp_yaw", "v_max", "omega_max", "a_max",
@@ -457,9 +472,12 @@ class Recenterer:
             # leads along it: a base that has overshot (the wrist behind it) gets none, or its
             # own velocity fed back would carry the payload on through the joints' friction
             wx, wy = base_velocity[0] + rx, base_velocity[1] + ry
-            lead = ex * wx + ey * wy
-            if lead > 0.0:
-                ff = cfg.feedforward * lead / (math.hypot(ex, ey) * math.hypot(wx, wy))
+            if not cfg.feedforward_lead_only:  # the whole of it (before the rest target)
+                vx += cfg.feedforward * wx
+                vy += cfg.feedforward * wy
+            elif ex * wx + ey * wy > 0.0:
+                ff = cfg.feedforward * (ex * wx + ey * wy) / (math.hypot(ex, ey)
+                                                               * math.hypot(wx, wy))
                 vx += ff * wx
                 vy += ff * wy
         w = 0.0 if inside_yaw else cfg.kp_yaw * ea + cfg.kd_yaw * ra
@@ -502,11 +520,11 @@ class Recenterer:
             if math.hypot(ex - self.rest_target[0], ey - self.rest_target[1]) > cfg.rest_release:
                 self.rest_target, timer_xy = None, 0.0  # a person moves it
         else:
-            # still over the ground (the base's motion plus the wrist's against it), or still
-            # against a base that moves: the base carries it, or a person walks it as fast
-            # (then the wrist leaves the target at once and the law follows it again)
+            # still over the ground (the base's motion plus the wrist's against it), or (with
+            # rest_relative) still against a base that moves: the base carries it, or a person
+            # walks it as fast (then the wrist leaves the target and the law follows it again)
             if math.hypot(base_velocity[0] + qx, base_velocity[1] + qy) < cfg.rest_speed \
-                    or math.hypot(qx, qy) < cfg.rest_speed:
+                    or (cfg.rest_relative and math.hypot(qx, qy) < cfg.rest_speed):
                 timer_xy += dt
             else:
                 timer_xy = 0.0
@@ -517,7 +535,8 @@ class Recenterer:
             if abs(wrap_angle(ea - self.rest_yaw)) > cfg.rest_release_yaw:
                 self.rest_yaw, timer_yaw = None, 0.0
         else:
-            if abs(w + qa) < cfg.rest_yaw_rate or abs(qa) < cfg.rest_yaw_rate:
+            if abs(w + qa) < cfg.rest_yaw_rate or (cfg.rest_relative
+                                                   and abs(qa) < cfg.rest_yaw_rate):
                 timer_yaw += dt
             else:
                 timer_yaw = 0.0

@@ -184,7 +184,7 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         "no_boundary_contacts": m["boundary_contacts"] == 0,
         "no_saturation": m["saturation_events"] == 0,
     }
-    if spec.get("hands_off") and not reason:  # it stays where the hands left it
+    if spec.get("hands_off") and not reason and c.get("stays_when_released", False):
         m["claims"]["stays_when_released"] = m["release_drift_m"] < 0.005 and \
             m["release_yaw_deg"] < 0.5 and m["release_speed_m_s"] < 1e-4 and \
             bool(m["release_floats"])
@@ -671,6 +671,7 @@ SCENARIOS = {
     "articulated": articulated,
     "walk_the_dog": walk_the_dog,
     "pvc_float": float_carry,
+    "pvc_release": float_carry,
     "four_robot_float": quiet_float,
     "single_overload": overload,
     "deadband": deadband,

@@ -37,19 +37,20 @@ ROWS = [
                             "arms: drift %.2f mm, tilt %.3f deg in 10 s; a human moves it %.3f m "
                             "(peak %.3f m/s), lifts %.3f m, turns %.1f deg; undamped %.1f N "
                             "against %.1f N inertial, %.1f N at most while the speed limit damps; "
-                            "boundary contacts %d, saturation %d, supports >= %s %% of the "
-                            "shares; let go, from 1 s to 10 s after: drift %.2f mm, yaw %.3f deg, "
-                            "last 5 s %.3f mm/s, %s"
+                            "boundary contacts %d, saturation %d, supports >= %s %% of the shares"
                             % (1e3 * m["payload_drift_m"], m["payload_tilt_deg"], m["moved_xy_m"],
                                m["payload_speed_peak_m_s"], m["lifted_m"], m["turned_deg"],
                                m["human_force_peak_undamped_N"],
                                m["inertial_force_peak_undamped_N"], m["human_force_peak_N"],
                                m["boundary_contacts"], m["saturation_events"],
-                               _pct(min(v for v in m["support_share_min"] if v is not None)),
-                               1e3 * m["release_drift_m"], m["release_yaw_deg"],
-                               1e3 * m["release_speed_m_s"],
-                               "every robot floating" if m["release_floats"]
-                               else "a robot stopped")),
+                               _pct(min(v for v in m["support_share_min"] if v is not None)))),
+    ("pvc_release", lambda m: "pvc_float's moves, then the hands let go: from 1 s to 10 s after, "
+                              "drift %.2f mm, yaw %.2f deg, last 5 s %.3f mm/s, %s (issue 16: "
+                              "not yet claimed)"
+                              % (1e3 * m["release_drift_m"], m["release_yaw_deg"],
+                                 1e3 * m["release_speed_m_s"],
+                                 "every robot floating" if m["release_floats"]
+                                 else "a drift guard holding")),
     ("four_robot_float", lambda m: "four Omnids float a 20 kg panel: drift %.2f mm, tilt %.3f deg "
                                    "in 10 s; support %s N"
                                    % (1e3 * m["payload_drift_m"], m["payload_tilt_deg"],
