@@ -16,6 +16,10 @@
   <arg name="kd_xy" default="0.2"/>
   <arg name="rviz" default="false"/>
   <arg name="team" default="false"/>       <!-- team coupling on every robot (stop/team) -->
+  <!-- each simulated robot's calibration, fitted from its own simulated routine (omnid
+       sim-calibrate): the emulated encoders carry the profile's mount offsets, as a real
+       robot's do, and the nodes read them through what the routine measured -->
+  <arg name="calibration_dir" default="$(find omnid)/config/sim/paper_plant_calibration"/>
 
   <include file="$(find omnid)/launch/sim.launch">
     <arg name="scenario" value="$(arg scenario)"/>
@@ -23,21 +27,21 @@
     <arg name="push_at" value="$(arg push_at)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
-    <arg name="robot" value="omnid1"/> <arg name="grasp" value="0"/>
+    <arg name="robot" value="omnid1"/> <arg name="calibration" value="$(arg calibration_dir)/omnid1.yaml"/> <arg name="grasp" value="0"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
     <arg name="team" value="$(arg team)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
-    <arg name="robot" value="omnid2"/> <arg name="grasp" value="1"/>
+    <arg name="robot" value="omnid2"/> <arg name="calibration" value="$(arg calibration_dir)/omnid2.yaml"/> <arg name="grasp" value="1"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
     <arg name="team" value="$(arg team)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
-    <arg name="robot" value="omnid3"/> <arg name="grasp" value="2"/>
+    <arg name="robot" value="omnid3"/> <arg name="calibration" value="$(arg calibration_dir)/omnid3.yaml"/> <arg name="grasp" value="2"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>

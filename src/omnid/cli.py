@@ -1,6 +1,6 @@
 """``python3 -m omnid <command>``: the robot model from the command line.
 
-Commands: params, manipulability, shares, sim, emulate, bench, scenario-table.  A bad argument or
+Commands: params, manipulability, shares, sim, emulate, bench, scenario-table, sim-calibrate.  A bad argument or
 file prints one line on stderr naming the problem and exits with status 2; nothing prints a
 traceback for bad input.
 """
@@ -377,6 +377,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
                    "[--json] [--quick] [--list]")
+    sub.add_parser("sim-calibrate", help="fit each simulated robot's calibration from its own "
+                   "routine, beside its plant profile: sim-calibrate [--plant FILE] [--check N]")
     sub.add_parser("scenario-table", help="run every scenario and print the README's table: "
                    "scenario-table [--write README.md] [--check README.md]")
 
@@ -416,6 +418,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if argv[:1] == ["scenario-table"]:  # the README's scenario table, from a run
         from omnid.tools.scenario_table import main as table_main
         return table_main(argv[1:])
+    if argv[:1] == ["sim-calibrate"]:  # each simulated robot's calibration, from its routine
+        from omnid.tools.sim_calibration import main as cal_main
+        return cal_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(_join_negative_vectors(argv))
     if not getattr(args, "command", None):

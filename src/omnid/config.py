@@ -372,6 +372,15 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
                        base_trajectory=trajectory, calibration=calibration, stop=stop)
 
 
+def robot_config_with_calibration(cfg: RobotConfig, section: Any,
+                                  source: str = "<calibration>") -> RobotConfig:
+    """``cfg`` with ``section`` (a calibration file's contents, what omnid calibrate robot
+    wrote) as its calibration; ConfigError naming the key when it is not one."""
+    top = _Section({"calibration": section}, "", source)
+    return dataclasses.replace(cfg, calibration=_calibration(
+        top.section("calibration"), cfg.sea, cfg.gimbal_encoder_bits))
+
+
 def load_robot_config(path: Optional[str] = None,
                       calibration: Optional[str] = None) -> RobotConfig:
     """Read and validate a robot file (default: config/omnid.yaml), with the calibration file

@@ -115,17 +115,20 @@ def _as_the_nodes_record_it(batch_bag, out):
 
     from omnid.bag.record import make_typestore
     store = make_typestore()
-    tree = None
+    tree, cals = None, {}
     with Reader(batch_bag) as reader, Writer(out) as writer:
         conns = {}
         for c in reader.connections:
             if c.topic == "/omnid/config":
-                tree = yaml.safe_load(store.deserialize_ros1(
-                    next(reader.messages(connections=[c]))[2], c.msgtype).data)["robot"]
+                session = yaml.safe_load(store.deserialize_ros1(
+                    next(reader.messages(connections=[c]))[2], c.msgtype).data)
+                tree, cals = session["robot"], session.get("calibrations") or {}
         for i, name in enumerate(("omnid1", "omnid2", "omnid3")):
             topic = "/%s/delta_node/config" % name
             conns[topic] = writer.add_connection(topic, "std_msgs/msg/String", typestore=store)
-            text = yaml.safe_dump({"config": tree, "payload": "payloads/pvc_pipes.yaml",
+            # its parameters: the robot file and, under calibration, its calibration file
+            mine = dict(tree, calibration=cals[name]) if name in cals else tree
+            text = yaml.safe_dump({"config": mine, "payload": "payloads/pvc_pipes.yaml",
                                    "grasp": i, "rate": 100})
             writer.write(conns[topic], 1, store.serialize_ros1(
                 store.types["std_msgs/msg/String"](data=text), "std_msgs/msg/String"))

@@ -12,7 +12,8 @@ import os
 import pytest
 
 from omnid.bag.record import read_bag, snapshot_state  # noqa: E402
-from omnid.config import default_config_dir, load_payload, load_robot_config  # noqa: E402
+from omnid.config import (default_config_dir, load_payload, load_robot_config,  # noqa: E402
+                          robot_config_with_calibration)
 from omnid.control.arm import ArmKinematics, ArmKinematicsError  # noqa: E402
 from omnid.control.arm_controller import ArmController, Mode  # noqa: E402
 from omnid.control.recenter import Recenterer  # noqa: E402
@@ -137,7 +138,11 @@ def replay(rec, index, payload, recenter_config, start, stop):
     arm.restore(rec.snapshots[start]["arm"])
     base = Recenterer(recenter_config)
     base.restore(rec.snapshots[start]["recenter"])
-    calibration = DeltaCalibration(spring=CFG.sea, gimbal_bits=CFG.gimbal_encoder_bits)
+    # the robot's own calibration (omnid sim-calibrate's file), as its host converted with
+    section = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant.yaml")
+                                ).calibration(index)
+    calibration = DeltaCalibration(spring=CFG.sea, gimbal_bits=CFG.gimbal_encoder_bits) \
+        if section is None else robot_config_with_calibration(CFG, section).delta_calibration()
     home = [float(v) for v in CFG.delta.home_position]
     torque_ticks = 0
     for n in range(start, stop):
@@ -159,7 +164,7 @@ def replay(rec, index, payload, recenter_config, start, stop):
             wrist = None
         if arm.mode in RECENTER_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None:
             tw = base.step(n / 100, wrist[0] - home[0], wrist[1] - home[1],
-                           float(state.gimbal_angles[2]), base_velocity=arm.base_twist[:2])
+                           float(state.gimbal_angles[2]), base_velocity=arm.base_twist[:3])
             twist = [tw.v_x, tw.v_y, tw.omega_z]
         else:
             base.reset()

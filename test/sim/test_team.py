@@ -1,4 +1,6 @@
 """The lockstep team runner: firmware bytes, preload equilibrium, the plant adapter."""
+import dataclasses
+import math
 import os
 
 import pytest
@@ -14,12 +16,16 @@ PAPER = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant
 
 
 def test_paper_plant_is_the_seeded_profile():
-    assert PAPER == plant_errors.generate(PAPER.seed)
+    # (the calibrations beside it are fitted from the robots' routines: omnid sim-calibrate)
+    assert dataclasses.replace(PAPER, calibrations=()) == plant_errors.generate(PAPER.seed)
+    assert len(PAPER.calibrations) == len(PAPER.robots)
+    assert all(c is not None for c in PAPER.calibrations)
     for r in PAPER.robots:
         assert max(abs(b) for b in r.torque_bias) <= 0.02 * 9.0
         assert max(abs(g) for g in r.torque_gain_error) <= 0.02
         assert 0.3 <= r.stiction <= 1.0
         assert all(abs(s - 1.0) <= 0.05 for s in r.mass_scale)
+        assert max(abs(z) for z in r.encoder_zero) <= math.radians(0.2)
     assert sum(e * e for e in PAPER.com_error) ** 0.5 == pytest.approx(0.01, abs=1e-5)
 
 

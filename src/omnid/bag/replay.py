@@ -203,7 +203,8 @@ class _Setup:
 
 def robot_setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
     from omnid.config import (SCHEMA_KEYS, ConfigError, default_config_dir, load_payload,
-                              load_robot_config, payload_from_dict, robot_config_from_dict)
+                              load_robot_config, payload_from_dict, robot_config_from_dict,
+                              robot_config_with_calibration)
     try:
         if robot.config is not None:  # a Delta node's ~config
             tree = robot.config.get("config") or {}
@@ -226,6 +227,10 @@ def robot_setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
             raise ReplayError("%s: the session's scenario spec is not a mapping" % T.CONFIG)
         cfg = (robot_config_from_dict(session["robot"], source="the bag's robot tree")
                if "robot" in session else load_robot_config())
+        cal = (session.get("calibrations") or {}).get(robot.name)
+        if cal is not None:  # the robot's own calibration (omnid sim-calibrate's file)
+            cfg = robot_config_with_calibration(cfg, cal, "%s's recorded calibration"
+                                                % robot.name)
         p = spec.get("payload")
         payload = None
         if isinstance(p, dict):

@@ -95,12 +95,14 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
     if preload and gravity and not stand:  # people lower the payload onto the braked arms
         physics.stand = Stand(tuple(tb.com), tb.com[2] + z0)
     slips = [errors.robot(i).wheel_slip for i in range(n)]
+    built = dict(encoder_zero=[errors.robot(i).encoder_zero for i in range(n)],
+                 calibrations=[errors.calibration(i) for i in range(n)])
     if physics.stand is not None and not stand:
         # the set-down, before any host: its own firmwares, braked from power-on; the team
         # then starts at t = 0 from the actuator angles and the physics it left
-        phis = set_down(TeamSim(cfg, payload, physics, phis, control, recenter, slips))
+        phis = set_down(TeamSim(cfg, payload, physics, phis, control, recenter, slips, **built))
         physics.t, physics.ticks = 0.0, 0
-    return TeamSim(cfg, payload, physics, phis, control, recenter, slips)
+    return TeamSim(cfg, payload, physics, phis, control, recenter, slips, **built)
 
 
 SET_DOWN_SPEED = 0.02
@@ -161,7 +163,8 @@ def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity
     physics = TeamPhysics(body, 0.0, (0.0, 0.0, 0.0), cfg.delta, [state], cfg.sea.stiffness,
                           errors.base_lag, gravity, None, humans)
     return TeamSim(cfg, None, physics, [_arm_alone_phi(cfg, state)], control, recenter,
-                   [e.wheel_slip])
+                   [e.wheel_slip], encoder_zero=[e.encoder_zero],
+                   calibrations=[errors.calibration(0)])
 
 
 def tilt_deg(R, R0) -> float:

@@ -15,8 +15,16 @@ A profile (config/sim/*.yaml) gives, per robot (cycled when a scenario has more 
 - ``gimbal_friction`` (3,) Nm: the gimbal bearings' Coulomb friction per axis (x, y, z), uniform
   in 0.005-0.03 Nm (assumption: sealed ball bearings of about 10 mm bore, 0.5-3 N mm each);
   both drawn from their own stream (seed + 2), so the earlier numbers of a seed are unchanged;
+- ``encoder_zero`` (3,) rad: each proximal encoder's mount offset, uniform within +-0.2 deg
+  (assumption: an encoder fitted to its shaft by hand), from its own stream (seed + 3): the
+  firmware's readings are off by it until a calibration finds it;
 and for the team: ``com_error`` (3,) m, the true payload COM minus the payload file's (|e| = 1 cm),
 and ``base_lag`` s, the bases' first-order time constant.
+
+A profile may have its robots' calibrations beside it: ``<profile>_calibration/omnidN.yaml``, what
+``omnid calibrate robot`` fitted from each robot's own simulated routine (``omnid sim-calibrate``
+writes them).  ``load`` reads them into ``calibrations``; the batch team's hosts then convert
+their telemetry with them, never with the plant's truth.
 
 ``generate(seed)`` draws a profile from a fixed seed (numpy.random.RandomState, identical on
 numpy 1.17 and later); ``load``/``save`` read and write the YAML.  The controllers never see these
@@ -24,8 +32,9 @@ numbers: they act only through the physics and the firmware's telemetry.
 """
 import dataclasses
 import math
+import os
 from dataclasses import dataclass
-from typing import List, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 import yaml
@@ -50,6 +59,7 @@ class RobotErrors:
     wheel_slip: float = 0.0
     geometry: Tuple[float, ...] = (0.0,) * 13
     gimbal_friction: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    encoder_zero: Tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def true_masses(self, nominal: ArmMasses) -> ArmMasses:
         """The arm's true masses: the nominal ones scaled (the COM fraction capped at 1)."""
@@ -68,6 +78,11 @@ class PlantErrors:
     com_error: Tuple[float, float, float] = (0.0, 0.0, 0.0)
     base_lag: float = 0.1
     seed: int = -1
+    calibrations: Tuple[Optional[dict], ...] = ()  # per robot, cycled: a calibration section
+
+    def calibration(self, i: int) -> Optional[dict]:
+        """Robot i's calibration section (a file omnid calibrate robot wrote), or None."""
+        return self.calibrations[i % len(self.calibrations)] if self.calibrations else None
 
     def robot(self, i: int) -> RobotErrors:
         return self.robots[i % len(self.robots)]
@@ -79,7 +94,8 @@ def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
              base_lag: Tuple[float, float] = (0.08, 0.15),
              wheel_slip: Tuple[float, float] = (0.0, 0.03), length_tolerance: float = 0.0005,
              gimbal_tolerance: float = 0.001,
-             gimbal_friction: Tuple[float, float] = (0.005, 0.03)) -> PlantErrors:
+             gimbal_friction: Tuple[float, float] = (0.005, 0.03),
+             encoder_zero: float = math.radians(0.2)) -> PlantErrors:
     """A profile drawn from ``seed``: biases uniform within +-torque_fraction * 9 Nm, gains within
     +-gain, stiction uniform in ``deadband`` (N) with coulomb 0.8 of it, mass scales within
     +-mass_fraction, the COM error a random direction of length ``com_error`` (m) kept within
@@ -104,7 +120,9 @@ def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
         gf = built.uniform(gimbal_friction[0], gimbal_friction[1], 3)
         made.append(dataclasses.replace(r, geometry=tuple(round(float(v), 7) for v in geo),
                                         gimbal_friction=tuple(round(float(v), 5) for v in gf)))
-    out = made
+    zeros = np.random.RandomState(seed + 3).uniform(-1, 1, (robots, 3)) * encoder_zero
+    out = [dataclasses.replace(r, encoder_zero=tuple(round(float(v), 7) for v in z))
+           for r, z in zip(made, zeros)]
     az = rng.uniform(-math.pi, math.pi)
     el = rng.uniform(-1, 1) * math.radians(15.0)
     e = com_error * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
@@ -124,16 +142,33 @@ def from_dict(data: dict) -> PlantErrors:
                                float(r["stiction"]), float(r["coulomb"]), tuple(r["mass_scale"]),
                                float(r.get("wheel_slip", 0.0)),
                                tuple(float(v) for v in r.get("geometry", (0.0,) * 13)),
-                               tuple(float(v) for v in r.get("gimbal_friction", (0.0,) * 3)))
+                               tuple(float(v) for v in r.get("gimbal_friction", (0.0,) * 3)),
+                               tuple(float(v) for v in r.get("encoder_zero", (0.0,) * 3)))
                    for r in data["robots"])
     return PlantErrors(robots, tuple(data["com_error"]), float(data["base_lag"]),
                        int(data.get("seed", -1)))
 
 
+def calibration_path(path: str, i: int) -> str:
+    """Where robot i's calibration of the profile at ``path`` lives (see the module docstring)."""
+    return os.path.join(os.path.splitext(path)[0] + "_calibration", "omnid%d.yaml" % (i + 1))
+
+
 def load(path: str) -> PlantErrors:
-    """Read a profile YAML (config/sim/paper_plant.yaml)."""
+    """Read a profile YAML (config/sim/paper_plant.yaml) and its robots' calibrations, if any."""
     with open(path) as f:
-        return from_dict(yaml.safe_load(f))
+        errors = from_dict(yaml.safe_load(f))
+    found = []  # type: List[Optional[dict]]
+    for i in range(len(errors.robots)):
+        p = calibration_path(path, i)
+        if os.path.exists(p):
+            with open(p) as f:
+                found.append(yaml.safe_load(f))
+        else:
+            found.append(None)
+    if any(c is not None for c in found):
+        errors = dataclasses.replace(errors, calibrations=tuple(found))
+    return errors
 
 
 def save(errors: PlantErrors, path: str) -> None:

@@ -706,8 +706,13 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
         from omnid.config import default_robot_file
         with open(default_robot_file()) as f:  # the robot tree the team is built from
             robot_tree = yaml.safe_load(f)
+        # each robot's calibration, as its Delta node records it under its ~config
+        profile = plant_errors.load(os.path.join(default_config_dir(), spec.get(
+            "plant", "sim/paper_plant.yaml")))
+        cals = {"omnid%d" % (i + 1): profile.calibration(i) for i in range(n)
+                if profile.calibration(i) is not None}
         tap = BagTap(bag, n, yaml.safe_dump({"scenario": name, "spec": spec,
-                                              "robot": robot_tree}))
+                                              "robot": robot_tree, "calibrations": cals}))
         _TAPS.append(tap)
     try:
         m = SCENARIOS[name](spec, duration, robots, payload)  # type: ignore[misc]

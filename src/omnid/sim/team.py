@@ -6,7 +6,10 @@ telemetry, run the Delta node's own tick on it (omnid.driver.arm.ArmDriver: to_s
 ArmController, the DeltaCommand), send the command; the base's commanded twist comes from the Recenterer on the
 measured wrist offset while the arm floats.  Then 8 times: every firmware advances one loop tick
 (its plant, an ArmPlant, reads the physics and stores the spring torques), then the physics
-integrates one tick.  The controllers see only the telemetry, never the physics' truth.
+integrates one tick.  The controllers see only the telemetry, never the physics' truth: each
+firmware's encoders carry the robot's mount offsets (``encoder_zero``) and each host converts
+with the calibration its robot's own simulated routine gave (``calibrations``: omnid
+sim-calibrate's files), or the nominal constants without one.
 
 Each base runs the same way: the host polls the base firmware (omnid.sim.firmware.base) over its
 own codec, integrates wheel odometry from the encoder counts (omnid.model.mecanum), and commands
@@ -17,7 +20,7 @@ base in the physics, so odometry over-reports the travel by the slip, as on a re
 import math
 from typing import Any, Callable, List, Optional, Sequence
 
-from omnid.config import RobotConfig
+from omnid.config import RobotConfig, robot_config_with_calibration
 from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
 from omnid.control.recenter import RecenterConfig, Recenterer
 from omnid.control.types import ArmCommand, ArmMode
@@ -261,21 +264,32 @@ class TeamSim:
                  control: Optional[ArmControlConfig] = None,
                  recenter: Optional[RecenterConfig] = None,
                  wheel_slip: Optional[Sequence[float]] = None,
-                 base_lag: Optional[float] = None) -> None:
+                 base_lag: Optional[float] = None,
+                 encoder_zero: Optional[Sequence[Sequence[float]]] = None,
+                 calibrations: Optional[Sequence[Optional[dict]]] = None) -> None:
         self.cfg = cfg
         self.payload = payload
         self.physics = physics
         self.tick = 0
         self.links = []  # type: List[RobotLink]
         self.taps = []  # type: List[Callable[[TeamSim], None]]
+        counts = float(1 << cfg.sea.encoder_bits) / (2.0 * math.pi)
         for i in range(len(physics.robots)):
             phi = initial_phi[i] if initial_phi is not None else None
             r = physics.robots[i]  # the springs' sensing errors: the firmware owns the springs
+            # each encoder's mount offset shifts both its readings (the spring's unchanged)
+            zero = [int(round(float(z) * counts)) % (1 << cfg.sea.encoder_bits)
+                    for z in (encoder_zero[i] if encoder_zero is not None else (0.0,) * 3)]
             fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
                                params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits,
-                               spring_gain_error=r.torque_gain_error, spring_bias=r.torque_bias)
-            ctrl = robot_arm_controller(cfg, payload, i, control)
-            self.links.append(RobotLink(cfg, fw, ctrl, Recenterer(recenter or cfg.recenter)))
+                               spring_gain_error=r.torque_gain_error, spring_bias=r.torque_bias,
+                               proximal_zero=zero, actuator_zero=zero)
+            host = cfg
+            section = calibrations[i] if calibrations is not None else None
+            if section is not None:  # what omnid calibrate robot fitted for this robot
+                host = robot_config_with_calibration(cfg, section)
+            ctrl = robot_arm_controller(host, payload, i, control)
+            self.links.append(RobotLink(host, fw, ctrl, Recenterer(recenter or cfg.recenter)))
         lag = physics.base_lag if base_lag is None else base_lag
         self.bases = []  # type: List[BaseLink]
         for i, r in enumerate(physics.robots):
