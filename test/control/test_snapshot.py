@@ -80,9 +80,9 @@ class Session:
         self.snapshots = {}  # tick -> per robot (arm state, recenter state, controller mode)
         self.requests = {}  # tick -> the mode requested just before it
         logs = []
-        for link in sim.links:
+        for link, base in zip(sim.links, sim.bases):
             log = []
-            link.recenter = LoggedRecenterer(RECENTER, log)
+            link.recenter = base.driver.recenter = LoggedRecenterer(RECENTER, log)  # one, shared
             logs.append(log)
         sim.taps.append(lambda s: self._tap(s, logs))
         self.sim = sim

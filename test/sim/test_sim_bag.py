@@ -84,6 +84,7 @@ class Recorded:
         self.requests = {}  # tick -> [mode values], in the order made
         self.twists = {}  # tick -> the base's odometry twist given before its step (an input)
         self.snapshots = {}  # tick taken before -> {"arm": state, "recenter": state}
+        self.base_odom = {}  # tick -> the odometry twist the base's driver used (base/tick)
 
 
 def read_session(path, robots):
@@ -105,6 +106,9 @@ def read_session(path, robots):
         elif rel == "delta/input" and msg.message.kind == "base_twist":
             assert msg.message.tick == tick
             r.twists[tick] = json.loads(msg.message.data_json)["twist"]
+        elif rel == "base/tick":
+            assert msg.message.tick == tick
+            r.base_odom[tick] = [float(v) for v in msg.message.odom_twist]
         elif rel == "delta/mode_request":
             assert msg.message.tick == tick
             r.requests.setdefault(tick, []).append(msg.message.mode)
@@ -157,14 +161,15 @@ def replay(rec, index, payload, recenter_config, start, stop):
                 cmd.release_brakes) == (want.mode, want.torques.tolist(), want.f_com.tolist(),
                                         want.reason, want.release_brakes), (index, n)
         torque_ticks += cmd.mode is ArmMode.TORQUE
-        # RobotLink.base_twist: the recentering twist while the arm is compliant
+        # the base's driver (omnid.driver.base): the recentering twist while the arm is compliant,
+        # on the odometry it had just updated
         try:
             wrist = kin.evaluate(state.proximal_angles.tolist()).x
         except ArmKinematicsError:
             wrist = None
         if arm.mode in RECENTER_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None:
             tw = base.step(n / 100, wrist[0] - home[0], wrist[1] - home[1],
-                           float(state.gimbal_angles[2]), base_velocity=arm.base_twist[:3])
+                           float(state.gimbal_angles[2]), base_velocity=rec.base_odom[n])
             twist = [tw.v_x, tw.v_y, tw.omega_z]
         else:
             base.reset()

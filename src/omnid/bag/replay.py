@@ -15,9 +15,11 @@ mode requests, then the retunes, then the step), and its command is compared wit
 one.  Missed ticks and link faults are inputs like any other (a stale tick replays with the last
 fresh telemetry and the recorded age); only a gap in the record itself (a tick with no link
 record, a fresh tick with no telemetry) ends that robot's replay, with the reason.  A bag of the
-batch simulator also replays each base's recentering twist (omnid.sim.team.recenter_twist from
-the recenter snapshot); a node bag does not record the base's inputs yet, so its twists are not
-replayed (``max_twist_diff`` None).
+bag with base ticks (base/tick, base/snapshot: the base node's, or the batch simulator's bases,
+which run the same driver) also replays each base's twists through omnid.driver.base.BaseDriver
+from its first Recenterer snapshot; an older batch bag replays them with omnid.sim.team.
+recenter_twist from the arm's recenter snapshot; a bag without either has ``max_twist_diff``
+None.
 
 Result per robot: ticks replayed, the largest torque (Nm) and twist differences, the first tick
 that differs beyond the tolerance and which term of f_com differs most there (or ``mode``, or
@@ -301,7 +303,9 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     if isinstance(driver_state, dict):
         driver.restore_driver(driver_state)
     recenter = None
-    if setup.batch and "recenter" in robot.snapshots[start] and robot.twist:
+    base_ticks = bool(robot.base_tick and robot.base_snapshots)
+    if setup.batch and not base_ticks and "recenter" in robot.snapshots[start] and robot.twist:
+        # a batch bag from before its bases ran the base node's driver: their twists replay here
         recenter = Recenterer(setup.recenter)
         recenter.restore(robot.snapshots[start]["recenter"])
         out["max_twist_diff"] = 0.0
@@ -312,8 +316,8 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     try:
         _replay_ticks(robot, driver, controller, recenter, home, telemetry, start, last,
                       tolerance, out)
-        if not setup.batch and robot.base_tick and robot.base_snapshots:
-            _replay_base(robot, tolerance, out)
+        if base_ticks:
+            _replay_base(robot, tolerance, out, setup if setup.batch else None)
     except ReplayError:
         raise
     except (KeyError, TypeError, ValueError, OmnidError) as e:
@@ -322,7 +326,8 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     return out
 
 
-def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any]) -> None:
+def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any],
+                 setup: Optional[_Setup] = None) -> None:
     """The base node's ticks from its first Recenterer snapshot: each tick's recorded inputs
     (the Delta's wrist state and cmd_vel as the driver held them, the odometry pose, the link
     state) through omnid.driver.base.BaseDriver; the twists compared with the recorded ones."""
@@ -333,11 +338,15 @@ def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any]) -> None:
     from omnid.link.poller import LinkState, TickInput
     from omnid.model.mecanum import Pose2D
     conf = robot.base_config or {}
-    tree = conf.get("config") or {}
-    cfg = robot_config_from_dict({k: tree[k] for k in SCHEMA_KEYS if k in tree},
-                                 source="%s's recorded base configuration" % robot.name)
+    if setup is not None:  # a batch bag: the session's robot tree and scenario recentering
+        cfg, recenter_config = setup.cfg, setup.recenter
+    else:
+        tree = conf.get("config") or {}
+        cfg = robot_config_from_dict({k: tree[k] for k in SCHEMA_KEYS if k in tree},
+                                     source="%s's recorded base configuration" % robot.name)
+        recenter_config = cfg.recenter
     start = min(robot.base_snapshots)
-    recenter = Recenterer(cfg.recenter)
+    recenter = Recenterer(recenter_config)
     recenter.restore(robot.base_snapshots[start])
     driver = BaseDriver(cfg.base, recenter, conf.get("source", "recenter"),
                         tracker=BaseTrajectoryTracker(cfg.base_trajectory))

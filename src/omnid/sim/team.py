@@ -3,8 +3,8 @@
 Lockstep in virtual time.  One control tick (100 Hz, ``TICKS_PER_CONTROL`` = 8 firmware ticks)
 per robot: poll the Delta firmware with bytes through omnid.link.codec.CobsCrcCodec, decode its
 telemetry, run the Delta node's own tick on it (omnid.driver.arm.ArmDriver: to_state, the
-ArmController, the DeltaCommand), send the command; the base's commanded twist comes from the Recenterer on the
-measured wrist offset while the arm floats.  Then 8 times: every firmware advances one loop tick
+ArmController, the DeltaCommand), send the command; the base's commanded twist comes from the
+base's driver and its Recenterer on the measured wrist offset while the arm floats.  Then 8 times: every firmware advances one loop tick
 (its plant, an ArmPlant, reads the physics and stores the spring torques), then the physics
 integrates one tick.  The controllers see only the telemetry, never the physics' truth: each
 firmware's encoders carry the robot's mount offsets (``encoder_zero``) and each host converts
@@ -12,13 +12,14 @@ with the calibration its robot's own simulated routine gave (``calibrations``: o
 sim-calibrate's files), or the nominal constants without one.
 
 Each base runs the same way: the host polls the base firmware (omnid.sim.firmware.base) over its
-own codec, integrates wheel odometry from the encoder counts (omnid.model.mecanum), and commands
-the recentering twist (or stop).  The firmware's wheels are a BasePlant: first-order wheels (the
+own codec and runs the base node's own tick on the reply (omnid.driver.base.BaseDriver: wheel
+odometry from the encoder counts, then the recentering twist on the wrist state the Delta's
+driver reports, as delta_node publishes it to base_node, or stop while the robot's stop holds).  The firmware's wheels are a BasePlant: first-order wheels (the
 profile's base lag) whose kinematic chassis twist, reduced by the robot's wheel slip, moves the
 base in the physics, so odometry over-reports the travel by the slip, as on a real floor.
 """
 import math
-from typing import Any, Callable, List, Optional, Sequence
+from typing import Any, Callable, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig, robot_config_with_calibration
 from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
@@ -29,7 +30,7 @@ from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
 from omnid.driver.arm import ArmDriver, robot_arm_controller
 from omnid.link.poller import LinkState, TickInput
-from omnid.driver.base import STOP, Odometry
+from omnid.driver.base import STOP, BaseDriver, Odometry
 from omnid.model.mecanum import MecanumGeometry, Pose2D
 from omnid.model.payload import Payload
 from omnid.sim.firmware.base import BASE_ADDRESS, BaseFirmware
@@ -130,16 +131,24 @@ class BasePlant:
 
 
 class BaseLink:
-    """One robot's base host side: codec, odometry from the encoder counts, the twist sent."""
+    """One robot's base host side: codec, and the base node's own tick (omnid.driver.base.
+    BaseDriver: odometry from the encoder counts, the recentering twist from the wrist state
+    its Delta reports, the robot's stop, the watchdog latch) on ``recenter``."""
 
-    def __init__(self, geometry: MecanumGeometry, firmware: BaseFirmware) -> None:
+    def __init__(self, geometry: MecanumGeometry, firmware: BaseFirmware,
+                 recenter: Optional[Recenterer] = None) -> None:
         self.geometry = geometry
         self.firmware = firmware
         self.codec = CobsCrcCodec()
         self.decoder = self.codec.decoder()
         self.sequence = 0
-        self.odometry = Odometry(geometry)  # base_link in odom, from the wheels alone
+        self.driver = BaseDriver(geometry, recenter if recenter is not None else Recenterer())
         self.last_telemetry = None  # type: Optional[BaseTelemetry]
+
+    @property
+    def odometry(self) -> Odometry:
+        """base_link in odom from the wheels alone (the driver's)."""
+        return self.driver.odometry
 
     @property
     def odom(self) -> Pose2D:
@@ -156,14 +165,26 @@ class BaseLink:
         self.sequence = (self.sequence + 1) & 0xFFFF
         return self.firmware.receive(wire, tick)
 
-    def drive(self, tick: int, twist: Optional[Sequence[float]]) -> None:
-        """Poll (odometry), then command ``twist`` (base_link) or, with None, stop."""
+    def _poll(self, tick: int) -> BaseTelemetry:
         packets = [p for p in self.decoder.feed(self._send(BasePoll(), tick))
                    if isinstance(p.message, BaseTelemetry)]
         if not packets:
             raise RuntimeError("no telemetry from the base firmware at tick %d" % tick)
-        tel = self.last_telemetry = packets[-1].message
-        self.odometry.update(tel)
+        self.last_telemetry = packets[-1].message
+        return self.last_telemetry
+
+    def tick(self, tick: int, t: float) -> List[float]:
+        """The base node's tick: poll, then BaseDriver.command on the reply (its inputs set
+        before: set_wrist, set_stopped), the command sent; the twist commanded (zeros: stop)."""
+        tel = self._poll(tick)
+        command = self.driver.command(TickInput(tick, t, LinkState.OK, tel, True, 0.0))
+        self._send(command, tick)
+        return list(self.driver.last.command)  # type: ignore[union-attr]
+
+    def drive(self, tick: int, twist: Optional[Sequence[float]]) -> None:
+        """Poll (odometry), then command ``twist`` (base_link) or, with None, stop, bypassing
+        the driver (a test's wheels)."""
+        self.odometry.update(self._poll(tick))
         if twist is None:
             command = STOP
         else:
@@ -174,10 +195,11 @@ class BaseLink:
 def recenter_twist(recenter: Recenterer, controller: ArmController, command: Optional[ArmCommand],
                    wrist: Optional[Sequence[float]], home: Sequence[float], state: Any,
                    t: float) -> Optional[List[float]]:
-    """The simulated base's twist (v_x, v_y, omega_z) for this tick: the recentering step on the
-    wrist's offset from home and the gimbal yaw while the arm is compliant (gravity compensation
-    or a float mode, torque commands flowing), else None (stop; the recenterer resets).  The
-    batch simulator's RobotLink and the replay of its bags (omnid.bag.replay) both call it."""
+    """The simulated base's twist (v_x, v_y, omega_z) for this tick as the batch simulator gave
+    it before its bases ran the base node's driver: the recentering step on the wrist's offset
+    from home and the gimbal yaw while the arm is compliant (gravity compensation or a float
+    mode, torque commands flowing), else None (stop; the recenterer resets), on the odometry the
+    arm was given.  The replay of such older bags (omnid.bag.replay) calls it."""
     floating = controller.mode in _RECENTER_MODES and command is not None \
         and command.mode is ArmMode.TORQUE
     if not floating or wrist is None:
@@ -242,12 +264,16 @@ class RobotLink:
         self.last_command_sequence = self.sequence
         self._send(command, tick)
 
-    def base_twist(self, t: float) -> Optional[List[float]]:
-        """The recentering twist (v_x, v_y, omega_z) while the arm is compliant (gravity
-        compensation or a float mode, torque commands flowing), else None: stop."""
-        return recenter_twist(self.recenter, self.controller, self.last_command, self.wrist,
-                              self.home, self.last_state, t)
-
+    def wrist_input(self, t: float) -> Tuple[float, float, float, float, bool]:
+        """(t, dx, dy, alpha_z, compliant): the wrist's offset from home, the gimbal yaw and
+        whether the arm is compliant (a recentering mode, torques on), as delta_node reports it
+        to base_node (zeros and not compliant without a wrist)."""
+        cmd, state = self.last_command, self.last_state
+        if self.wrist is None or state is None or cmd is None:
+            return (t, 0.0, 0.0, 0.0, False)
+        return (t, self.wrist[0] - self.home[0], self.wrist[1] - self.home[1],
+                float(state.gimbal_angles[2]),
+                self.controller.mode in _RECENTER_MODES and cmd.mode is ArmMode.TORQUE)
 
 class TeamSim:
     """Firmwares, controllers and physics in lockstep (see the module docstring).
@@ -296,7 +322,8 @@ class TeamSim:
             slip = wheel_slip[i] if wheel_slip is not None else 0.0
             plant = BasePlant(physics, i, cfg.base, lag, slip)
             self.bases.append(BaseLink(cfg.base, BaseFirmware(cfg.base, plant,
-                                                              serial_number=101 + i)))
+                                                              serial_number=101 + i),
+                                       self.links[i].recenter))  # the same Recenterer
 
     @property
     def t(self) -> float:
@@ -331,12 +358,14 @@ class TeamSim:
     def host_tick(self) -> None:
         """Every robot's hosts for one control tick: the Delta node's (poll, driver, command)
         and the base's (poll, odometry, the recentering twist or stop)."""
+        t = self.t
         for link, base, robot in zip(self.links, self.bases, self.physics.robots):
             link.driver.base_twist(base.odometry.twist)  # as delta_node hears base_node's odom
             link.control(self.tick)
-            twist = link.base_twist(self.t)
-            base.drive(self.tick, twist)
-            robot.twist_cmd = twist if twist is not None else [0.0, 0.0, 0.0]
+            # what delta_node publishes on delta/state and base_node takes from it
+            base.driver.set_stopped(link.driver.stop.stopped)
+            base.driver.set_wrist(*link.wrist_input(t))
+            robot.twist_cmd = base.tick(self.tick, t)
 
     def control_step(self, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
         """One control tick (host_tick, the taps), then TICKS_PER_CONTROL firmware+physics
