@@ -18,6 +18,7 @@ from omnid.control.arm import ArmKinematics, ArmKinematicsError  # noqa: E402
 from omnid.control.arm_controller import ArmController, Mode  # noqa: E402
 from omnid.control.recenter import Recenterer  # noqa: E402
 from omnid.control.types import ArmMeasurement, ArmMode  # noqa: E402
+from omnid.driver.arm import COMPLIANT_MODES  # noqa: E402
 from omnid.link.messages import DeltaCalibration, DeltaStatus, DeltaTelemetry  # noqa: E402
 from omnid.sim import plant_errors  # noqa: E402
 from omnid.sim.bagtap import BagTap  # noqa: E402
@@ -27,7 +28,6 @@ from omnid.sim.scenarios import load_spec, run_scenario  # noqa: E402
 CFG = load_robot_config()
 PER_ROBOT_EVERY_TICK = ("delta/raw", "delta/command", "delta/link", "joint_states", "delta/wrench",
                         "base/cmd_vel", "odom")
-RECENTER_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)  # omnid.sim.team's
 
 
 def test_a_recorded_scenario_holds_every_tick_of_every_robot(tmp_path):
@@ -167,7 +167,7 @@ def replay(rec, index, payload, recenter_config, start, stop):
             wrist = kin.evaluate(state.proximal_angles.tolist()).x
         except ArmKinematicsError:
             wrist = None
-        if arm.mode in RECENTER_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None:
+        if arm.mode.value in COMPLIANT_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None:
             tw = base.step(n / 100, wrist[0] - home[0], wrist[1] - home[1],
                            float(state.gimbal_angles[2]), base_velocity=rec.base_odom[n])
             twist = [tw.v_x, tw.v_y, tw.omega_z]

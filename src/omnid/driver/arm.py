@@ -82,6 +82,10 @@ class ModeRequest:
         return self.result  # type: ignore[return-value]
 
 
+COMPLIANT_MODES = ("gravity_comp", "float", "approx_float")
+"""The controller modes (values) in which the wrist moves where people push it."""
+
+
 @dataclass(frozen=True)
 class ArmTick:
     """One control tick: what came in, what the controller decided, where the wrist is.
@@ -117,6 +121,13 @@ class ArmTick:
     inputs: Tuple[Input, ...] = ()  # set points and trajectories applied before the modes
     missed_ticks: int = 0  # the link's consecutive ticks without fresh telemetry, at this tick
     calibration: Optional[Step] = None  # the robot calibration routine's tick, while it runs
+
+    @property
+    def compliant(self) -> bool:
+        """Whether the arm gives way to people: a compliant mode (COMPLIANT_MODES) with torque
+        commands flowing.  delta_node reports it on delta/state, and the base recenters only
+        under a compliant wrist (omnid.driver.base)."""
+        return self.mode in COMPLIANT_MODES and self.command.mode is ArmMode.TORQUE
 
 
 class ArmDriver:

@@ -79,7 +79,6 @@ from omnid.safety.status import ERROR, OK, WARN, safety_status
 from omnid.srv import (Calibrate, CalibrateResponse, SetMode, SetModeResponse, Stop,
                        StopResponse)
 
-COMPLIANT = ("gravity_comp", "float", "approx_float")
 MODES = {m.value: m for m in Mode}
 QUEUE_SIZE = 200  # 2 s of ticks
 
@@ -333,7 +332,7 @@ class DeltaNode:
         margin = self.cfg.delta.workspace_radius - math.sqrt(sum(x * x for x in offset))
         st = DeltaState(tick=r.tick, tick_time=r.time, mode=r.mode,
                         stopped=self.driver.stop.stopped,
-                        compliant=r.mode in COMPLIANT and c.mode.value == "torque",
+                        compliant=r.compliant,
                         reason=r.reason, warning=r.warning, command_mode=c.mode.value,
                         torques=list(c.torques), f_com=list(c.f_com), wrist=list(wrist),
                         wrist_offset=list(offset),

@@ -97,7 +97,7 @@ class BagTap:
             if base is not None:  # the wheel odometry the base's host side integrated
                 o, ot = base.odom, base.odom_twist
                 self.bag.odom(t, name, o.x, o.y, o.yaw, ot[0], ot[1], ot[2])
-                b = getattr(getattr(base, "driver", None), "last", None)
+                b = base.driver.last
                 if b is not None:  # the base node's tick, as base_node records it
                     self.bag.base_tick(t, name, tick, b.time, b.link_state.value, b.fresh,
                                        b.source, b.wrist_input, b.cmd_vel_input,
@@ -106,7 +106,7 @@ class BagTap:
             if snapshot:
                 self.bag.controller_snapshot_of(t, name, "arm", link.controller, tick + 1)
                 self.bag.controller_snapshot_of(t, name, "recenter", link.recenter, tick + 1)
-                if base is not None and getattr(base, "driver", None) is not None:
+                if base is not None:  # the same Recenterer, as base_node records it
                     self.bag.base_snapshot(t, name, base.driver.recenter.snapshot(), tick + 1)
         if snapshot:
             self.snapshot_ticks.append(tick + 1)

@@ -28,11 +28,12 @@ from omnid.control.types import ArmCommand, ArmMode
 from omnid.link.codec import CobsCrcCodec
 from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
-from omnid.driver.arm import ArmDriver, robot_arm_controller
+from omnid.driver.arm import COMPLIANT_MODES, ArmDriver, robot_arm_controller
 from omnid.link.poller import LinkState, TickInput
-from omnid.driver.base import STOP, BaseDriver, Odometry
+from omnid.driver.base import STOP, BaseDriver, Odometry, wrist_offset
 from omnid.model.mecanum import MecanumGeometry, Pose2D
 from omnid.model.payload import Payload
+from omnid.model.sea import radians_to_ticks
 from omnid.sim.firmware.base import BASE_ADDRESS, BaseFirmware
 from omnid.sim.firmware.delta import DELTA_ADDRESS, DeltaFirmware
 from omnid.sim.physics import TeamPhysics
@@ -40,8 +41,6 @@ from omnid.sim.physics import TeamPhysics
 TICKS_PER_CONTROL = 8
 """Firmware (and physics) ticks per control tick: 800 Hz / 100 Hz."""
 _TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
-_RECENTER_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
-"""Arm modes in which the base recenters under the wrist (the wrist moves where people push)."""
 
 
 class ArmPlant:
@@ -136,13 +135,13 @@ class BaseLink:
     its Delta reports, the robot's stop, the watchdog latch) on ``recenter``."""
 
     def __init__(self, geometry: MecanumGeometry, firmware: BaseFirmware,
-                 recenter: Optional[Recenterer] = None) -> None:
+                 recenter: Recenterer) -> None:
         self.geometry = geometry
         self.firmware = firmware
         self.codec = CobsCrcCodec()
         self.decoder = self.codec.decoder()
         self.sequence = 0
-        self.driver = BaseDriver(geometry, recenter if recenter is not None else Recenterer())
+        self.driver = BaseDriver(geometry, recenter)
         self.last_telemetry = None  # type: Optional[BaseTelemetry]
 
     @property
@@ -200,7 +199,7 @@ def recenter_twist(recenter: Recenterer, controller: ArmController, command: Opt
     from home and the gimbal yaw while the arm is compliant (gravity compensation or a float
     mode, torque commands flowing), else None (stop; the recenterer resets), on the odometry the
     arm was given.  The replay of such older bags (omnid.bag.replay) calls it."""
-    floating = controller.mode in _RECENTER_MODES and command is not None \
+    floating = controller.mode.value in COMPLIANT_MODES and command is not None \
         and command.mode is ArmMode.TORQUE
     if not floating or wrist is None:
         recenter.reset()
@@ -265,15 +264,13 @@ class RobotLink:
         self._send(command, tick)
 
     def wrist_input(self, t: float) -> Tuple[float, float, float, float, bool]:
-        """(t, dx, dy, alpha_z, compliant): the wrist's offset from home, the gimbal yaw and
-        whether the arm is compliant (a recentering mode, torques on), as delta_node reports it
-        to base_node (zeros and not compliant without a wrist)."""
-        cmd, state = self.last_command, self.last_state
-        if self.wrist is None or state is None or cmd is None:
+        """(t, dx, dy, alpha_z, compliant) of the driver's last tick, as delta_node reports it
+        on delta/state and base_node takes it (zeros and not compliant without a wrist)."""
+        record = self.driver.last
+        if record is None or record.wrist is None or record.state is None:
             return (t, 0.0, 0.0, 0.0, False)
-        return (t, self.wrist[0] - self.home[0], self.wrist[1] - self.home[1],
-                float(state.gimbal_angles[2]),
-                self.controller.mode in _RECENTER_MODES and cmd.mode is ArmMode.TORQUE)
+        dx, dy = wrist_offset(record.wrist, self.home)
+        return (t, dx, dy, float(record.state.gimbal_angles[2]), record.compliant)
 
 class TeamSim:
     """Firmwares, controllers and physics in lockstep (see the module docstring).
@@ -299,12 +296,12 @@ class TeamSim:
         self.tick = 0
         self.links = []  # type: List[RobotLink]
         self.taps = []  # type: List[Callable[[TeamSim], None]]
-        counts = float(1 << cfg.sea.encoder_bits) / (2.0 * math.pi)
+        bits = cfg.sea.encoder_bits
         for i in range(len(physics.robots)):
             phi = initial_phi[i] if initial_phi is not None else None
             r = physics.robots[i]  # the springs' sensing errors: the firmware owns the springs
             # each encoder's mount offset shifts both its readings (the spring's unchanged)
-            zero = [int(round(float(z) * counts)) % (1 << cfg.sea.encoder_bits)
+            zero = [radians_to_ticks(float(z), bits)
                     for z in (encoder_zero[i] if encoder_zero is not None else (0.0,) * 3)]
             fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
                                params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits,
