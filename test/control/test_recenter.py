@@ -531,12 +531,13 @@ def test_the_feedforward_goes_to_a_base_that_follows_never_to_one_that_overshot(
     ctl.step(0.0, 0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
     lead = ctl.step(DT, 0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
     assert lead.v_x == pytest.approx(8.0 * 0.005 + 0.9 * 0.1, abs=2e-3)
-    # overshot: the wrist 1 cm behind the base that still moves +x: the P term alone
-    ctl = Recenterer(cfg)
-    ctl.step(0.0, -0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
-    back = ctl.step(DT, -0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
-    assert back.v_x < 0.1  # decelerating toward the wrist, not carried on by its own speed
-    assert ctl.command.v_x == back.v_x
+    # overshot: the wrist 1 cm behind the base that still moves +x: the P term alone, -0.04,
+    # where the whole feedforward would have kept it going forward at +0.05
+    for lead_only, want in ((True, -8.0 * 0.005), (False, -8.0 * 0.005 + 0.9 * 0.1)):
+        ctl = Recenterer(dataclasses.replace(cfg, feedforward_lead_only=lead_only))
+        ctl.step(0.0, -0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
+        back = ctl.step(DT, -0.01, 0.0, 0.0, base_velocity=(0.1, 0.0))
+        assert back.v_x == pytest.approx(want, abs=1e-9)
 
 
 def test_rest_keys_are_validated():

@@ -24,8 +24,8 @@ wrist (a steady offset); what differs is whether the wrist moves once the base s
 wrist has moved slower than ``rest_speed`` over the ground (odometry plus the offset's rate) and
 turned slower than ``rest_yaw_rate`` (the base's yaw rate plus alpha_z's) for ``rest_time`` s,
 each channel on its own, the law's offset (gimbal yaw) is that of the pose the wrist then had,
-held fixed in the world
-(carried back by the base's own motion: -v dt, turned by -omega dt); the base closes on it and
+held fixed in the world (carried back by the base's own motion: -v dt, turned by -omega dt);
+the base closes on it and
 stops, carrying the payload at most the offset's excess over the dead zone.  A person holding the
 wrist still while the base recenters is at rest too: the target is then where the hand holds it.
 When the wrist is ``rest_release`` m or ``rest_release_yaw`` rad from that pose (a person moves
@@ -495,6 +495,8 @@ class Recenterer:
         and the gimbal yaw's, each on its own) for the measured offset (ex, ey) (base_link) and
         gimbal yaw ea; whether the offset's target is in use (the feedforward is then off)."""
         cfg = self.config
+        if not cfg.rest_speed > 0.0:  # the paper's law: nothing to keep (the config is fixed)
+            return False
         if self.raw_prev is not None and dt > 0.0:
             beta = dt / (cfg.derivative_time_constant + dt)
             qx, qy, qa = self.raw_rate
@@ -502,7 +504,7 @@ class Recenterer:
             self.raw_rate = (qx + beta * ((ex - px) / dt - qx), qy + beta * ((ey - py) / dt - qy),
                              qa + beta * (wrap_angle(ea - pa) / dt - qa))
         self.raw_prev = (ex, ey, ea)
-        if not cfg.rest_speed > 0.0 or base_velocity is None:
+        if base_velocity is None:
             self.rest_target, self.rest_yaw, self.rest_timer = None, None, (0.0, 0.0)
             return False
         if not dt > 0.0:
