@@ -30,25 +30,16 @@ def _release(recenter: dict, force=(8.0, 0.0, 0.0), distance=0.02, watch=10.0):
     scenarios._run(sim, rec, 1.0)
     hand = PushAndStop(sim.t, force, distance)
     sim.physics.humans[:] = [hand]
-    b = sim.physics.body
-    start = list(b.p)
+    start = list(sim.physics.body.p)
     end = sim.t + 10.0
     while hand.released_at is None:
         assert sim.t < end, "the hand did not stop the payload within 10 s"
         sim.control_step(None)
-    released = hand.released_at
-    track = []  # (t, p, heading) from 1 s after the release
-    while sim.t < released + watch:
-        sim.control_step(None)
-        if sim.t >= released + 1.0:
-            track.append((sim.t, list(b.p), math.atan2(b.R[1][0], b.R[0][0])))
-    moved = math.dist(track[0][1], start)
-    drift = max(math.dist(p, track[0][1]) for _, p, _ in track)
-    yaw = max(abs(math.degrees(h - track[0][2])) for _, _, h in track)
-    last = [x for x in track if x[0] >= track[-1][0] - 5.0]
-    speed = math.dist(last[-1][1], last[0][1]) / (last[-1][0] - last[0][0])
-    modes = [l.controller.mode for l in sim.links]
-    return moved, drift, yaw, speed, modes
+    moved = math.dist(sim.physics.body.p, start)
+    # the scenarios' own release checks (pvc_release's), from 1 s after the hand let go
+    m = scenarios._hands_off(sim, rec, watch)
+    return (moved, m["release_drift_m"], m["release_yaw_deg"], m["release_speed_m_s"],
+            [l.controller.mode for l in sim.links])
 
 
 @pytest.mark.parametrize("feedforward", [0.0, 0.9], ids=["robot_config", "pvc_float_ff"])

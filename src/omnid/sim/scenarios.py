@@ -23,6 +23,7 @@ from omnid.config import default_config_dir, load_payload, load_robot_config, pa
 from omnid.control.arm_controller import Mode
 from omnid.control.types import ArmMode
 from omnid.model.manipulability import grasp_force_rank
+from omnid.model.mecanum import wrap_angle
 from omnid.sim import plant_errors
 from omnid.sim.batch import Recorder, build_team
 from omnid.sim.humans import PathTracker, RampPush
@@ -118,7 +119,8 @@ def _hands_off(sim: TeamSim, rec: Recorder, seconds: float) -> Dict[str, object]
             track.append((sim.t, list(b.p), math.atan2(b.R[1][0], b.R[0][0])))
     last = [x for x in track if x[0] >= track[-1][0] - 5.0]
     return {"release_drift_m": max(math.dist(p, track[0][1]) for _, p, _ in track),
-            "release_yaw_deg": max(abs(math.degrees(h - track[0][2])) for _, _, h in track),
+            "release_yaw_deg": max(abs(math.degrees(wrap_angle(h - track[0][2])))
+                                   for _, _, h in track),
             "release_speed_m_s": math.dist(last[-1][1], last[0][1]) / max(
                 last[-1][0] - last[0][0], 1e-9),
             "release_floats": all(l.controller.mode is Mode.FLOAT for l in sim.links)}
