@@ -135,6 +135,11 @@ def _norm(v: Sequence[float]) -> float:
     return math.sqrt(sum(x * x for x in v))
 
 
+def _drift(points: Sequence[Sequence[float]]) -> float:
+    """The farthest (m) any of ``points`` is from the first (0 for none)."""
+    return max(_norm([a - b for a, b in zip(p, points[0])]) for p in points) if points else 0.0
+
+
 def _peak_filtered(series, half: int, keep=None) -> float:
     """The largest |moving average| (over 2 half + 1 samples) of a (t, (3,)) series, at the
     samples for which ``keep(t)`` holds (all when None)."""
@@ -169,7 +174,7 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
         if m.topic == "/payload/truth":  # stamped with the simulated instant of the pose
             p = msg.pose.position
             truth.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
-                          (p.x, p.y, p.z)))
+                          (p.x, p.y, p.z), m.t))
         elif m.topic == "/human/applied":
             f = msg.wrench.force
             human.append((m.t, (f.x, f.y, f.z)))
@@ -191,8 +196,11 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
         out.write("the team never floated the payload (modes: %s)\n" % modes)
         return 1
     pushed = next((t for t, f in human if _norm(f) > 0.0), None)
-    quiet = [p for t, p in truth if ready + 0.5 <= t <= (pushed if pushed else 1e18)]
-    drift = max(_norm([a - b for a, b in zip(p, quiet[0])]) for p in quiet) if quiet else 0.0
+    # Two clocks: the truth's stamps are the simulated instants (for its derivatives); every
+    # window is cut on the bag's clock, the one the commands and the human's wrench have (a
+    # simulation that fell behind the wall offsets the two by its lag)
+    quiet = [p for _, p, tb in truth if ready + 0.5 <= tb <= (pushed if pushed else 1e18)]
+    drift = _drift(quiet)
     # the inertial force m |a| of the payload and the human's force, both over the same 0.2 s:
     # a from central differences of the 50 Hz truth 5 samples apart, the force's moving average
     mass = 15.6
@@ -200,12 +208,12 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
     k = 5
     for i in range(2 * k, len(truth) - 2 * k):
         def vel(j):
-            (ta, pa), (tb, pb) = truth[j - k], truth[j + k]
+            (ta, pa, _), (tb, pb, _) = truth[j - k], truth[j + k]
             return [(y - x) / (tb - ta) for x, y in zip(pa, pb)] if tb > ta else None
         v0, v1 = vel(i - k), vel(i + k)
         dt = truth[i + k][0] - truth[i - k][0]
         if v0 is not None and v1 is not None and dt > 0:
-            acc.append((truth[i][0], [mass * (b_ - a_) / dt for a_, b_ in zip(v0, v1)]))
+            acc.append((truth[i][2], [mass * (b_ - a_) / dt for a_, b_ in zip(v0, v1)]))
     # the speed limit's damping: the sum over the robots of |f_damping| (an upper bound on what
     # they apply together), each robot's latest command at time t, the largest over +-0.5 s (the
     # record times of commands and of the human's wrench jitter by tens of ms on a busy machine)
@@ -234,22 +242,20 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
     damping_peak = max((damping_at(t, 0.0) for t, _ in human), default=0.0)
     damped_s = sum(1 for t, _ in human if damping_at(t) > 0.0) / 50.0
     moved = _norm([a - b for a, b in zip(truth[-1][1], quiet[-1])]) if quiet else 0.0
-    # hands off: from 0.5 s after the human's last touch (bag time, as the truth's stamps are
-    # sim instants offset by the node's start: both within tens of ms here) to the end
+    # hands off: from 0.5 s after the human's last touch to the end
     touched = [t for t, f in human if _norm(f) > 0.0]
     let_go = touched[-1] if touched and human[-1][0] > touched[-1] else None
-    after = [p for t, p in truth if let_go is not None and t >= let_go + 0.5]
-    after_drift = max(_norm([a - b for a, b in zip(p, after[0])]) for p in after) if after \
-        else 0.0
-    after_s = truth[-1][0] - let_go - 0.5 if after else 0.0
+    after = [p for _, p, tb in truth if let_go is not None and tb >= let_go + 0.5]
+    after_drift = _drift(after)
+    after_s = truth[-1][2] - let_go - 0.5 if after and let_go is not None else 0.0
     n = len(support)
     means = [sum(s[j] for s in support) / n for j in range(len(support[0]))] if n else []
     ok_free = human_free <= 1.2 * inertial_free + 3.0
     ok_damped = human_damped <= 1.2 * allowed_damped + 3.0
     ok_support = abs(sum(means) - mass * 9.81) <= 0.03 * mass * 9.81 if means else False
-    out.write("\nThe team floated the payload %.1f s after the launch.\n" % (ready - truth[0][0]))
+    out.write("\nThe team floated the payload %.1f s after the launch.\n" % (ready - truth[0][2]))
     out.write("  payload drift with nobody touching it: %.2f mm over %.1f s (claim: < 5 mm)\n"
-              % (1e3 * drift, (pushed or truth[-1][0]) - ready - 0.5))
+              % (1e3 * drift, (pushed or truth[-1][2]) - ready - 0.5))
     if pushed:
         out.write("  the human moved it %.3f m (the script: 0.5 m; claim: within 10 %%)\n"
                   % moved)
