@@ -13,4 +13,4 @@ max_duration: 120.0             # s
 routine:                        # omnid.driver.robot_calibration.RoutineConfig
   loads_kg: [0.5, 1.5, 2.5, 3.5]
   preload: 1.0
-hang_time: 1.0                  # s over which the operator lowers each change of mass on
+hang_time: 3.0                  # s over which the operator lowers each change of mass on

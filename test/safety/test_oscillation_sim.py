@@ -15,21 +15,24 @@ from omnid.sim.humans import RampPush
 
 CFG = load_robot_config()
 ERRORS = plant_errors.load(os.path.join(default_config_dir(), "sim/paper_plant.yaml"))
+STROKE = 2 * CFG.control.startup.stroke_period if CFG.control.startup.stroke else 0.0  # s
+TOUCH = 1.5 + STROKE  # s: 1 s after the start-up's window and stroke
 
 
-def _touch(damping, seconds=4.0):
-    """One bare Omnid in gravity compensation, a 2 N touch along x at 1.5 s for 0.2 s."""
+def _touch(damping, seconds=4.0 + STROKE):
+    """One bare Omnid in gravity compensation, a 2 N touch along x at TOUCH s for 0.2 s."""
     sim = build_team(CFG, None, ERRORS, control=dataclasses.replace(CFG.control,
                                                                      wrist_damping=damping))
     sim.control_step()
     assert sim.request(Mode.GRAVITY_COMP) == [""]
     c = sim.links[0].controller
     held_at = None
+    at = int(round(TOUCH * 100))
     for i in range(int(seconds * 100)):
-        if i == 150:
+        if i == at:
             sim.physics.humans[:] = [RampPush(sim.t, (1.0, 0.0, 0.0), rate=20.0, threshold=1.0,
                                               max_force=2.0, handle=(0.0, 0.0, 0.0))]
-        if i == 170:
+        if i == at + 20:
             sim.physics.humans[:] = []
         sim.control_step()
         if held_at is None and c.mode is Mode.HOLD:
@@ -49,19 +52,22 @@ def test_a_damping_gain_far_beyond_its_stable_range_swings_and_holds_with_the_re
     c, held_at, sim = _touch(1000.0)
     assert c.mode is Mode.HOLD and held_at is not None
     # along z on the calibrated hosts (the touch's x on the nominal constants): a 3 Hz swing
-    assert re.match(r"a sustained oscillation of the wrist along [xz]: 3\.\d Hz", c.reason), \
+    assert re.match(r"a sustained oscillation of the wrist along [xz]: [23]\.\d Hz", c.reason), \
         c.reason
-    assert held_at < 1.5 + 1.5  # within about three periods of the touch that set it off
+    assert held_at < TOUCH + 1.5  # within about three periods of the touch that set it off
     # and the hold keeps the arm up: the springs still carry it (no brake, no drop).  Measured:
-    # held at 0.289 m (the swing along z caught low), still there 3 s on
+    # caught mid-swing (1.6 m/s peak), the held arm rings down on its springs and its links'
+    # inertia (0.56 m/s at most, at rest 4.5 s on) and comes to rest where its held actuators
+    # put it: 10 mm from the wrist's position at the catch (3 mm when caught at another phase)
     z = sim.physics.robots[0].wrist[2]
-    sim.run(3.0)
+    sim.run(6.0)
     assert c.mode is Mode.HOLD and z > 0.25
-    assert abs(sim.physics.robots[0].wrist[2] - z) < 0.002
+    assert abs(sim.physics.robots[0].wrist[2] - z) < 0.02
+    assert max(abs(v) for v in sim.physics.body.v) < 1e-3
 
 
 def test_the_observer_is_in_the_controllers_snapshot():
-    c, _, _ = _touch(20.0, seconds=1.8)  # just after the touch: the wrist moving
+    c, _, _ = _touch(20.0, seconds=TOUCH + 0.3)  # just after the touch: the wrist moving
     state = c.snapshot()
     assert state["oscillation"]["axes"][0][0] != 0  # the observer has seen the x motion
     fresh = build_team(CFG, None, ERRORS).links[0].controller

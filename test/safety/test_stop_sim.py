@@ -59,8 +59,9 @@ def test_an_estop_on_one_robot_holds_it_and_the_others_float_on():
     r = sim.links[0].driver.resume()
     sim.control_step()
     assert r.result == (True, "") and c0.mode is Mode.FLOAT  # the float's start-up again
-    _run(sim, 2.0)
-    assert c0.mode is Mode.FLOAT and c0.reason == "" and c0._running
+    _run(sim, 0.5 + 2 * 0.8 + 0.3)  # its window and its stroke, beside the others' float
+    assert c0.mode is Mode.FLOAT and c0.reason == "" and c0.running
+    assert not c0._startup.stroke_note  # the stroke ran to its end
 
 
 def test_a_propagated_stop_while_guided_brings_the_payload_to_rest_where_it_was():

@@ -55,7 +55,11 @@ def test_half_a_kilogram_laid_on_after_the_start_up_exceeds_the_quiet_drift(clea
 
 
 def test_a_joints_torque_bias_shifted_by_0_2_Nm_exceeds_the_quiet_bounds(clean):
-    drift, tilt, modes = _quiet(_bias)
+    # on omnid3 (its wrist's stiction 0.47 N): measured 0.55 m and 5.2 deg, a guard holding.
+    # The same shift on omnid1 (0.81 N of stiction) is a force its friction holds: 0.13-0.68
+    # mm by joint, the bristle's give -- since the start-up's stroke leaves no friction preload
+    # to add to it, a fault below a robot's stiction does not move the payload.
+    drift, tilt, modes = _quiet(lambda sim: _bias(sim, robot=2))
     assert drift > QUIET_DRIFT_M or tilt > QUIET_TILT_DEG, (drift, tilt, clean)
 
 

@@ -17,7 +17,7 @@ from omnid.config import (default_config_dir, load_payload, load_robot_config,  
 from omnid.control.arm import ArmKinematics, ArmKinematicsError  # noqa: E402
 from omnid.control.arm_controller import ArmController, Mode  # noqa: E402
 from omnid.control.recenter import Recenterer  # noqa: E402
-from omnid.control.types import ArmMeasurement, ArmMode  # noqa: E402
+from omnid.control.types import STARTUP_STROKE, ArmMeasurement, ArmMode  # noqa: E402
 from omnid.driver.arm import COMPLIANT_MODES  # noqa: E402
 from omnid.link.messages import DeltaCalibration, DeltaStatus, DeltaTelemetry  # noqa: E402
 from omnid.sim import plant_errors  # noqa: E402
@@ -48,17 +48,18 @@ def test_a_recorded_scenario_holds_every_tick_of_every_robot(tmp_path):
             requests.append((msg.topic, msg.t, msg.message.mode, msg.message.tick,
                              msg.message.accepted))
     ticks = counts["/omnid1/delta/raw"]
-    assert ticks == int(round(m["virtual_time_s"] * 100)) == 103  # one record per 100 Hz tick
+    assert ticks == int(round(m["virtual_time_s"] * 100)) > 100  # one record per 100 Hz tick
     for robot in ("omnid1", "omnid2", "omnid3", "omnid4"):
         for topic in PER_ROBOT_EVERY_TICK:
             assert counts["/%s/%s" % (robot, topic)] == ticks
-        assert counts["/%s/delta/snapshot" % robot] == 4  # arm and recenter at 0 s and 1 s
+        # arm and recenter every second: the start-up's window and stroke, then the float
+        assert counts["/%s/delta/snapshot" % robot] == 2 * (1 + (ticks - 1) // 100)
         assert counts["/%s/delta/mode_request" % robot] == 1
     assert counts["/payload/truth"] == ticks and counts["/omnid/config"] == 1
     assert sum(counts.values()) == m["bag_records"]
-    # Snapshots: taken after ticks 0 and 100, before ticks 1 and 101, at t 0.0 and 1.0.
-    assert snapshots == [(0.0, "arm", 1), (0.0, "recenter", 1), (1.0, "arm", 101),
-                         (1.0, "recenter", 101)]
+    # Snapshots: taken after ticks 0, 100, ..., before ticks 1, 101, ..., at t 0.0, 1.0, ...
+    assert snapshots == [(float(k), part, 100 * k + 1) for k in range(1 + (ticks - 1) // 100)
+                         for part in ("arm", "recenter")]
     # The float request, made after tick 0, at tick 1's time (before its step).
     assert requests == [("/omnid%d/delta/mode_request" % i, 0.01, "float", 1, True)
                         for i in range(1, 5)]
@@ -167,7 +168,8 @@ def replay(rec, index, payload, recenter_config, start, stop):
             wrist = kin.evaluate(state.proximal_angles.tolist()).x
         except ArmKinematicsError:
             wrist = None
-        if arm.mode.value in COMPLIANT_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None:
+        if arm.mode.value in COMPLIANT_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None \
+                and not cmd.reason.startswith(STARTUP_STROKE):  # (ArmTick.compliant)
             tw = base.step(n / 100, wrist[0] - home[0], wrist[1] - home[1],
                            float(state.gimbal_angles[2]), base_velocity=rec.base_odom[n])
             twist = [tw.v_x, tw.v_y, tw.omega_z]

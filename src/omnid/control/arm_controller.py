@@ -36,8 +36,9 @@ from omnid.control.motion import CartesianTrajectory, MotionConfig, MotionContro
 from omnid.control.recenter import (SNAPSHOT_VERSION, SnapshotError, SnapshotReader,
                                     snapshot_number, snapshot_vector)
 from omnid.control.startup import StartupAverager, StartupConfig
-from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
+from omnid.control.types import STARTUP_STROKE, ArmCommand, ArmMeasurement, ArmMode
 from omnid.errors import OmnidError
+from omnid.model.dynamics import GRAVITY
 from omnid.model.payload import Payload, ShareStatus
 from omnid.safety.constraints import ConstraintStack, SpeedLimits, Verdict
 from omnid.safety.drift import DriftConfig, DriftGuard, estimate as drift_estimate
@@ -582,6 +583,25 @@ class ArmController:
         self._startup.add(m.t, f_meas, snap.x[2], speed)
         if self._startup.refused:
             return self._safe(Mode.HOLD, "%s: %s" % (self.mode.value, self._startup.refused))
+        if self._startup.stroking:  # the friction-cancelling stroke (omnid.control.startup)
+            if not self._startup.stroke_begun and self.mode is Mode.FLOAT:
+                # the float's checks on the still window's reading first: a payload beyond the
+                # arm's capacity or far off its file is refused before the arm pushes on it
+                refusal = self._float_startup(m, self._startup.stroke_force)
+                if refusal:
+                    return self._safe(Mode.HOLD, refusal)
+            moved = max(0.0, self._startup.stroke_force[2]) / -GRAVITY + self.kin.masses.moving_mass
+            servo = self._startup.stroke(m.t, f_meas, snap.x, self._xdot, moved)
+            if servo is not None:
+                support = _add(self.kin.f_manip(snap), self._startup.stroke_force)
+                command = self._torque_command(snap, support, servo, m.spring_torques)
+                if command.mode is ArmMode.TORQUE:
+                    reason = STARTUP_STROKE + (": " + command.reason if command.reason else "")
+                    return ArmCommand(ArmMode.TORQUE, command.torques, command.f_com, reason,
+                                      release_brakes=command.release_brakes)
+                return command
+            if self._startup.stroke_note:
+                self.warning = self._startup.stroke_note
         result = self._startup.done
         if result is None:
             return self._hold_or_brake(startup=True)
@@ -597,6 +617,11 @@ class ArmController:
         self.reason = ""
         self._previous_torques = None
         return self._hold_or_brake()
+
+    @property
+    def running(self) -> bool:
+        """Past the start-up of the current mode (its measurements taken, its law running)."""
+        return bool(self._running)
 
     def _vertical_capacity(self) -> float:
         """The largest upward force (N) the arm can add at this pose, on top of holding itself,

@@ -39,6 +39,11 @@ class ArmMeasurement:
     firmware_braked: bool = False
 
 
+STARTUP_STROKE = "start-up stroke"
+"""The reason of the start-up stroke's torque commands (omnid.control.startup): the arm servoes
+its wrist then, it does not give way to people."""
+
+
 @dataclass(frozen=True)
 class ArmCommand:
     """mode; torques (3,) Nm (used in TORQUE mode, zeros otherwise); f_com (3,) N the wrist force

@@ -26,7 +26,7 @@ from omnid.control.arm import ArmKinematics, ArmKinematicsError
 from omnid.control.arm_controller import ArmController, Mode
 from omnid.control.gains import arm_gains
 from omnid.control.motion import CartesianTrajectory
-from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
+from omnid.control.types import STARTUP_STROKE, ArmCommand, ArmMeasurement, ArmMode
 from omnid.driver.robot_calibration import CalibrationRoutine, RoutineConfig, Step
 from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
                                  DeltaState, DeltaStatus, DeltaTelemetry)
@@ -127,7 +127,8 @@ class ArmTick:
         """Whether the arm gives way to people: a compliant mode (COMPLIANT_MODES) with torque
         commands flowing.  delta_node reports it on delta/state, and the base recenters only
         under a compliant wrist (omnid.driver.base)."""
-        return self.mode in COMPLIANT_MODES and self.command.mode is ArmMode.TORQUE
+        return self.mode in COMPLIANT_MODES and self.command.mode is ArmMode.TORQUE \
+            and not self.command.reason.startswith(STARTUP_STROKE)
 
 
 class ArmDriver:

@@ -104,11 +104,13 @@ class DeltaChain:
         return out
 
     def wrist_force(self, theta: Sequence[float], x: Sequence[float], tau: Sequence[float],
-                    link_weight: Sequence[float], moving_weight: float) -> List[float]:
+                    link_weight: Sequence[float], moving_weight: float,
+                    rates: Optional[list] = None) -> List[float]:
         """f (N, base axes) the arm applies to the payload at its gimbal centre x (m) with the
         joint torques tau (Nm, the springs' true torques); link_weight (Nm): each leg's gravity
         torque scale, dV_i/dtheta_i = link_weight_i cos theta_i; moving_weight (N): what hangs
-        at the wrist (platform, gimbal, the distal links' share)."""
+        at the wrist (platform, gimbal, the distal links' share).  ``rates``: a list that gets
+        each leg's d theta_i / dx (rad/m, base axes), for the arm's inertia."""
         f = [0.0, 0.0, -moving_weight]
         for i in range(3):
             col, den, ct = self._statics(i, theta[i], x)
@@ -116,6 +118,8 @@ class DeltaChain:
             f[0] += q * col[0]
             f[1] += q * col[1]
             f[2] += q * col[2]
+            if rates is not None:
+                rates.append((col[0] / den, col[1] / den, col[2] / den))
         return f
 
     def _statics(self, i: int, theta: float, x: Sequence[float]

@@ -137,8 +137,9 @@ def _ik3(gc: _Geo, px: float, py: float, z: float) -> Optional[Vec]:
 
 
 def _wrist_force3(gc: _Geo, link: float, moving_weight: float, theta: Sequence[float],
-                  x: Sequence[float], tau: Sequence[float]) -> Vec:
-    """wrist_force written out (link = g (m_p c_p L + m_d L / 2), moving_weight = g m_moving)."""
+                  x: Sequence[float], tau: Sequence[float], rates: Optional[list] = None) -> Vec:
+    """wrist_force written out (link = g (m_p c_p L + m_d L / 2), moving_weight = g m_moving);
+    ``rates`` gets each leg's d theta / dx (rad/m, delta_base), as DeltaChain.wrist_force's."""
     L, r0 = gc.L, gc.r0
     p0, p1, p2 = x[0], x[1], x[2] - gc.goff
     f0, f1, f2 = 0.0, 0.0, -moving_weight
@@ -151,7 +152,41 @@ def _wrist_force3(gc: _Geo, link: float, moving_weight: float, theta: Sequence[f
         f0 += r_0 * q
         f1 += r_1 * q
         f2 += r_2 * q
+        if rates is not None:
+            rates.append((r_0 / b, r_1 / b, r_2 / b))
     return [f0, f1, f2]
+
+
+def _spd_inverse(A: Sequence[Sequence[float]]) -> List[List[float]]:
+    """The inverse of a symmetric positive definite matrix given by its upper triangle (A[p][q],
+    q >= p), by Cholesky (A = L L^T) in plain floats: no BLAS call on the 800 Hz path (a numpy
+    inverse there cost milliseconds a step in the ROS sim node, against its other threads)."""
+    n = len(A)
+    L = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        Lj = L[j]
+        acc = A[j][j]
+        for k in range(j):
+            acc -= Lj[k] * Lj[k]
+        d = math.sqrt(acc)
+        Lj[j] = d
+        for i in range(j + 1, n):
+            Li = L[i]
+            acc = A[j][i]
+            for k in range(j):
+                acc -= Li[k] * Lj[k]
+            Li[j] = acc / d
+    # L^-1 (lower), then A^-1 = L^-T L^-1
+    Li = [[0.0] * n for _ in range(n)]
+    for i in range(n):
+        Li[i][i] = 1.0 / L[i][i]
+        for j in range(i):
+            acc = 0.0
+            for k in range(j, i):
+                acc -= L[i][k] * Li[k][j]
+            Li[i][j] = acc / L[i][i]
+    return [[sum(Li[k][p] * Li[k][q] for k in range(max(p, q), n)) for q in range(n)]
+            for p in range(n)]
 
 
 def joint_torques_for(geometry: DeltaGeometry, masses: ArmMasses, theta: Sequence[float],
@@ -211,6 +246,18 @@ class RobotState:
     chain: Optional[object] = None
     # Nm, per axis (delta_base x, y, z): the gimbal's bearings' Coulomb friction on the payload
     gimbal_friction: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # the arm's inertia (TeamPhysics.arm_inertia), derived each step: each leg's d theta / dx
+    # (rad/m, delta_base) now and a step ago, the grasp's velocity relative to the base (m/s,
+    # delta_base), the base's velocity under the grasp (m/s, world x, y) now and a step ago, and
+    # the grasp point (m, world)
+    rates: Optional[list] = None
+    rates_prev: Optional[list] = None
+    vrel: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    vbase: Optional[Tuple[float, float]] = None
+    vbase_prev: Optional[Tuple[float, float]] = None
+    grasp_world: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    arm_known: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # N: the links' force not owed to
+    # the body's acceleration (their velocity terms, the base's and the centripetal acceleration)
 
 
 Wrench = Callable[[float, RigidBody], Tuple[Sequence[float], ...]]
@@ -281,7 +328,7 @@ class TeamPhysics:
                  base_lag: float = 0.1, gravity: bool = True, stand: Optional[Stand] = None,
                  humans: Sequence[Wrench] = (), boundary_stiffness: float = 2.0e4,
                  boundary_damping: float = 300.0, limit_stiffness: float = 300.0,
-                 hinges: Sequence[HingeJoint] = ()) -> None:
+                 hinges: Sequence[HingeJoint] = (), arm_inertia: bool = True) -> None:
         if isinstance(body, RigidBody):
             body, payload_mass, payload_com = [body], [payload_mass], [payload_com]
         self.bodies = list(body)  # type: List[RigidBody]
@@ -303,6 +350,10 @@ class TeamPhysics:
         self.stand = stand
         self.humans = list(humans)
         self.kb, self.cb, self.kl = boundary_stiffness, boundary_damping, limit_stiffness
+        self.arm_inertia = bool(arm_inertia)
+        self.arm_refresh = 8  # steps between inversions of the arms' inertia (a control tick)
+        self._arm_cache = {}  # type: dict
+        self._arm_solution = {}  # type: dict
         self.t = 0.0
         self.ticks = 0
         self.human_force = [0.0, 0.0, 0.0]   # N, world: the humans' total force
@@ -350,6 +401,24 @@ class TeamPhysics:
             hit = (r.masses, r.chain, g, links, moving)
             self._mass_terms_cache[key] = hit
         return hit[3], hit[4]
+
+    def _joint_inertias(self, r: RobotState) -> Tuple[float, float, float]:
+        """kg m^2 about each proximal joint of robot r: the link's own inertia about its axis
+        (proximal_inertia about its COM, moved to the joint) and half its distal pair at the
+        knee, with each leg's own length when the robot has a chain."""
+        key = ("inertia", id(r))
+        hit = self._mass_terms_cache.get(key)
+        if hit is None or hit[0] is not r.masses or hit[1] is not r.chain \
+                or hit[2] is not self.geometry:
+            m = r.masses
+            lengths = [leg.proximal for leg in r.chain.legs] if r.chain is not None \
+                else [self.geometry.proximal_length] * 3  # type: ignore[attr-defined]
+            inertias = tuple(m.proximal_inertia
+                             + m.proximal_mass * (m.proximal_com_fraction * L) ** 2
+                             + 0.5 * m.distal_mass * L * L for L in lengths)
+            hit = (r.masses, r.chain, self.geometry, inertias)
+            self._mass_terms_cache[key] = hit
+        return hit[3]
 
     def _gimbal_torque(self, r: RobotState, w: Sequence[float]) -> Optional[Vec]:
         """The gimbal bearings' friction torque (Nm, world) on the payload: per delta_base axis a
@@ -488,14 +557,17 @@ class TeamPhysics:
                 tau[k] -= self.kl * (t - jmax)
                 contact = True
         x = r.wrist
+        rates = [] if self.arm_inertia else None  # type: Optional[list]
         if r.chain is not None:
-            f = r.chain.wrist_force(theta, x, tau, *self._chain_terms(r))  # type: ignore
+            f = r.chain.wrist_force(theta, x, tau, *self._chain_terms(r),  # type: ignore
+                                    rates=rates)
         else:
             link, moving_weight = self._mass_terms(r.masses)
             gc = self._gc
             if gc is None or gc.geometry is not geo:
                 gc = self._geo()
-            f = _wrist_force3(gc, link, moving_weight, theta, x, tau)
+            f = _wrist_force3(gc, link, moving_weight, theta, x, tau, rates)
+        r.rates_prev, r.rates = r.rates, rates
         b = self.bodies[r.body]
         if gw is None:
             gw = b.point(r.grasp)
@@ -510,6 +582,9 @@ class TeamPhysics:
         vby = s * tw0 + c * tw1 + tw2 * (gw[0] - r.x)
         rx, ry = bv[0] + vg0 - vbx, bv[1] + vg1 - vby
         vrel = [c * rx + s * ry, -s * rx + c * ry, bv[2] + vg2]
+        r.vrel = vrel
+        r.grasp_world = gw
+        r.vbase_prev, r.vbase = r.vbase, (vbx, vby)
         home = self.home
         d = [x[0] - home[0], x[1] - home[1], x[2] - home[2]]
         dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
@@ -540,6 +615,137 @@ class TeamPhysics:
         fw = [c * f[0] - s * f[1], s * f[0] + c * f[1], f[2]]
         r.force = fw
         return fw
+
+    def _arm_inertia(self, i: int, b: RigidBody, w: Sequence[float], F: Vec, T: Vec,
+                     h: float) -> None:
+        """Replace body i's net force F and torque T (about its COM) with what the body gets once
+        the proximal links of its robots turn with it (the arms are rigidly grasped, so their
+        joints accelerate with the payload).
+
+        Each leg's joint turns at theta_j' = g_j . v_rel (g_j = d theta_j / dx, v_rel the grasp's
+        velocity relative to the base) and takes I_j theta_j'' = I_j (g_j . a_rel + g_j' . v_rel)
+        to accelerate, which by virtual work is the wrist force -g_j I_j theta_j''.  Summed over
+        the legs, the arm's force on the payload is -Lambda a_rel + e, with Lambda = sum I_j g_j
+        g_j^T (kg, configuration-dependent; the platform's, gimbal's and distal links' mass is
+        lumped on the body already) and e = -sum g_j I_j (g_j' . v_rel), g_j' by the difference
+        over the last step.  a_rel = a - d x alpha + omega x (omega x d) - a_base for the body's
+        (a, alpha), the grasp's lever d from the COM and the base's acceleration under the grasp
+        (its velocity's difference over the last step; the base frame's own rotation rate in
+        a_rel is left out, a few mm/s^2 at the bases' 0.2 rad/s).  Newton-Euler in (a, alpha) is
+        then A (a, alpha) = rhs with A = blkdiag(m 1, I_world) + sum_j I_j u_j u_j^T, u_j = (g_j,
+        d x g_j) in world axes: symmetric positive definite, inverted every ``arm_refresh``
+        steps (the pose moves millimetres in that time) and applied every step.
+        The body then gets F = m a and T = I_world alpha + omega x L."""
+        cache = self._arm_cache.get(i)
+        if cache is None or self.ticks % self.arm_refresh == 0:
+            robots = [r for r in self.robots if r.body == i and r.rates]
+            cache = self._arm_factor(b, robots) if robots else None
+            self._arm_cache[i] = cache
+            if cache is None:
+                return
+        inv, P, parts = cache
+        Lw = b.Lw
+        w0, w1, w2 = w
+        g0 = w1 * Lw[2] - w2 * Lw[1]
+        g1 = w2 * Lw[0] - w0 * Lw[2]
+        g2 = w0 * Lw[1] - w1 * Lw[0]
+        r0, r1, r2, r3, r4, r5 = F[0], F[1], F[2], T[0] - g0, T[1] - g1, T[2] - g2
+        for r, (d0, d1, d2), legs in parts:
+            vb, vq = r.vbase, r.vbase_prev
+            if vq is not None:
+                ab0, ab1 = (vb[0] - vq[0]) / h, (vb[1] - vq[1]) / h
+            else:
+                ab0 = ab1 = 0.0
+            wd0, wd1, wd2 = w1 * d2 - w2 * d1, w2 * d0 - w0 * d2, w0 * d1 - w1 * d0
+            q0 = ab0 - (w1 * wd2 - w2 * wd1)
+            q1 = ab1 - (w2 * wd0 - w0 * wd2)
+            q2 = w1 * wd0 - w0 * wd1
+            g, gp = r.rates, r.rates_prev
+            v0, v1, v2 = r.vrel
+            E0 = E1 = E2 = 0.0
+            for j in range(3):
+                Ij, (u0, u1, u2, _, _, _) = legs[j]
+                k = u0 * q0 + u1 * q1 + u2 * q2
+                if gp:
+                    gx, gy, gz = g[j]
+                    px, py, pz = gp[j]
+                    k -= ((gx - px) * v0 + (gy - py) * v1 + (gz - pz) * v2) / h
+                k *= Ij
+                E0 += k * u0
+                E1 += k * u1
+                E2 += k * u2
+            r.arm_known = (E0, E1, E2)
+            r0 += E0
+            r1 += E1
+            r2 += E2
+            r3 += d1 * E2 - d2 * E1
+            r4 += d2 * E0 - d0 * E2
+            r5 += d0 * E1 - d1 * E0
+        # (F, T - omega x L) = blkdiag(m 1, I_world) A^-1 rhs, P cached with the factor
+        out = [row[0] * r0 + row[1] * r1 + row[2] * r2 + row[3] * r3 + row[4] * r4 + row[5] * r5
+               for row in P]
+        F[0], F[1], F[2] = out[0], out[1], out[2]
+        T[0], T[1], T[2] = out[3] + g0, out[4] + g1, out[5] + g2
+        self._arm_solution[i] = (inv, (r0, r1, r2, r3, r4, r5))
+
+    def _arm_factor(self, b: RigidBody, robots: Sequence[RobotState]) -> tuple:
+        """(A^-1, blkdiag(m 1, I_world) A^-1, per robot (robot, lever d, [(I_j, u_j)])) for
+        _arm_inertia, at the current pose."""
+        m = b.mass
+        R = b.R
+        I = b.I
+        RI = [[R[p][0] * I[0][k] + R[p][1] * I[1][k] + R[p][2] * I[2][k] for k in range(3)]
+              for p in range(3)]
+        Iw = [[RI[p][0] * R[q][0] + RI[p][1] * R[q][1] + RI[p][2] * R[q][2] for q in range(3)]
+              for p in range(3)]
+        A = [[m, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, m, 0.0, 0.0, 0.0, 0.0],
+             [0.0, 0.0, m, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0] + Iw[0], [0.0, 0.0, 0.0] + Iw[1],
+             [0.0, 0.0, 0.0] + Iw[2]]
+        bp = b.p
+        parts = []
+        for r in robots:
+            inertias = self._joint_inertias(r)
+            c, s = math.cos(r.yaw), math.sin(r.yaw)  # delta_base -> world: Rz(yaw)
+            gw = r.grasp_world
+            d0, d1, d2 = gw[0] - bp[0], gw[1] - bp[1], gw[2] - bp[2]
+            legs = []
+            for j in range(3):
+                Ij = inertias[j]
+                gx, gy, gz = r.rates[j]
+                ux, uy = c * gx - s * gy, s * gx + c * gy
+                u = (ux, uy, gz, d1 * gz - d2 * uy, d2 * ux - d0 * gz, d0 * uy - d1 * ux)
+                legs.append((Ij, u))
+                for p in range(6):  # the upper triangle
+                    ip = Ij * u[p]
+                    row = A[p]
+                    for q in range(p, 6):
+                        row[q] += ip * u[q]
+            parts.append((r, (d0, d1, d2), legs))
+        inv = _spd_inverse(A)  # symmetric positive definite: the mass and inertia are > 0
+        P = [[m * v for v in inv[p]] for p in range(3)]
+        P += [[Iw[p][0] * inv[3][q] + Iw[p][1] * inv[4][q] + Iw[p][2] * inv[5][q]
+               for q in range(6)] for p in range(3)]
+        return inv, P, parts
+
+    def arm_force(self, i: int) -> Vec:
+        """The proximal links' inertial force (N, world) robot i put on the payload over the
+        last step (zero at rest; not part of RobotState.force, which is the springs', the
+        statics', the friction's and the stops')."""
+        r = self.robots[i]
+        cache, last = self._arm_cache.get(r.body), self._arm_solution.get(r.body)
+        if not self.arm_inertia or cache is None or last is None:
+            return [0.0, 0.0, 0.0]
+        inv, rhs = last
+        sol = [sum(row[q] * rhs[q] for q in range(6)) for row in inv]
+        for rr, _, legs in cache[2]:
+            if rr is r:
+                f = list(r.arm_known)
+                for Ij, u in legs:
+                    k = Ij * sum(u[p] * sol[p] for p in range(6))
+                    for q in range(3):
+                        f[q] -= k * u[q]
+                return f
+        return [0.0, 0.0, 0.0]
 
     def step(self, h: float = DT) -> None:
         """Advance everything by h (s): forces at the current state, then integrate."""
@@ -612,6 +818,9 @@ class TeamPhysics:
             fz = max(0.0, fz)
             st.force = [-st.grip * vs[0], -st.grip * vs[1], fz] if fz > 0.0 else [0.0, 0.0, 0.0]
             self._apply(b, Fs[0], Ts[0], st.force, sp)
+        if self.arm_inertia:
+            for i, b in enumerate(bodies):
+                self._arm_inertia(i, b, ws[i], Fs[i], Ts[i], h)
         for b, F, T in zip(bodies, Fs, Ts):
             b.step(h, F, T)
         a = 1.0 - math.exp(-h / self.base_lag)

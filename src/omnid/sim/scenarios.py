@@ -67,7 +67,7 @@ def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand
 
 
 def _running(sim: TeamSim, mode: Mode) -> bool:
-    return all(l.controller.mode is mode and l.last_command is not None
+    return all(l.controller.mode is mode and l.controller.running and l.last_command is not None
                and l.last_command.mode is ArmMode.TORQUE for l in sim.links)
 
 
