@@ -150,3 +150,45 @@ def test_emulate_serves_both_controllers_until_terminated(tmp_path):
 def test_sim_sea_step_json():
     d = ok_json("sim", "--scenario", "sea_step")
     assert d["settling_time_s"] < 0.1
+
+
+@pytest.mark.parametrize("args, names", [
+    (("--scenario", "pvc_float", "--robots", "9"), "--robots: pvc_float's payload pvc_pipes has 3"),
+    (("--scenario", "pvc_float", "--robots", "0"), "--robots: expected a whole number"),
+    (("--scenario", "deadband", "--robots", "2"), "has 1 grasps"),
+    (("--scenario", "walk_the_dog", "--payload", "config/payloads/pvc_pipes.yaml"),
+     "--payload: walk_the_dog runs one Omnid"),
+    (("--scenario", "walk_the_dog", "--robots", "3"), "--robots: walk_the_dog runs one Omnid"),
+    (("--scenario", "robot_calibration", "--duration", "5"), "--duration: robot_calibration"),
+    (("--scenario", "pvc_float", "--duration", "-1"), "--duration: expected a positive"),
+    (("--scenario", "pvc_float", "--duration", "nan"), "--duration: expected a positive"),
+    (("--scenario", "pvc_float", "--payload", "no/such.yaml"), "no/such.yaml"),
+    (("--scenario", "sea_step", "--robots", "3"), "--robots: the SEA scenarios"),
+    (("--scenario", "sea_freq", "--payload", "config/payloads/pvc_pipes.yaml"),
+     "--payload: the SEA scenarios"),
+    (("--scenario", "no_such_scenario"), "unknown scenario"),
+])
+def test_every_sim_argument_that_cannot_run_is_one_line_and_exit_2(args, names):
+    r = omnid("sim", *args)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert names in lines[0], lines[0]
+
+
+def test_shares_reports_each_robot_against_its_capacity_and_exits_1_over_it(tmp_path):
+    import yaml
+    with open(os.path.join(ROOT, "config", "payloads", "pvc_pipes.yaml")) as f:
+        heavy = yaml.safe_load(f)
+    heavy["mass"] = 30.0  # 109 N on robot 0, 93 N on the others: each arm lifts 74.4 N at home
+    path = tmp_path / "heavy.yaml"
+    path.write_text(yaml.safe_dump(heavy))
+    r = omnid("shares", "--payload", str(path), "--json")
+    assert r.returncode == 1, r.stderr
+    d = json.loads(r.stdout)
+    assert d["capacity_N"] == pytest.approx(74.4, abs=0.1)
+    assert d["over_capacity"] == [True, True, True]
+    assert all(max(abs(t) for t in tq) > 9.0 for tq in d["joint_torques_Nm"])
+    assert "robot 0's share 109.0 N is beyond its capacity of 74.4 N" in r.stderr
+    ok = omnid("shares", "--payload", os.path.join(ROOT, "config", "payloads", "pvc_pipes.yaml"))
+    assert ok.returncode == 0 and "76.2 % of its capacity" in ok.stdout, ok.stdout

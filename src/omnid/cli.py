@@ -114,10 +114,20 @@ def cmd_manipulability(args: argparse.Namespace) -> int:
 
 
 def cmd_shares(args: argparse.Namespace) -> int:
-    from omnid.config import load_payload
+    """Each robot's share of the payload's weight, against what its arm can carry at home: 0,
+    or 1 when a share is beyond a robot's capacity (the float would refuse it)."""
+    from omnid.config import load_payload, load_robot_config
+    from omnid.control.arm import ArmKinematics
+    from omnid.control.arm_controller import force_capacity
     from omnid.model.payload import ShareStatus, payload_shares, rotation_from_rpy
 
     payload = load_payload(args.payload)
+    cfg = load_robot_config(args.robot)
+    kin = ArmKinematics(cfg.delta, cfg.masses)
+    snap = kin.evaluate([cfg.delta.home_theta] * 3)
+    f_manip = kin.f_manip(snap)
+    limit = cfg.control.limits.torque_limit
+    capacity = force_capacity(snap, f_manip, (0.0, 0.0, 1.0), limit)
     roll, pitch, yaw = args.rpy
     result = payload_shares(payload, rotation_from_rpy(roll, pitch, yaw))
     if result.status is ShareStatus.SINGULAR:
@@ -127,15 +137,30 @@ def cmd_shares(args: argparse.Namespace) -> int:
     if result.message:
         sys.stderr.write("omnid shares: warning: %s\n" % result.message)
     forces = np.asarray(result.forces)
+    # the joint torques each share takes on top of the arm's own weight, at the home pose
+    torques = [snap.joint_torques([f_manip[k] + float(f[k]) for k in range(3)]) for f in forces]
+    over = [float(f[2]) > capacity or max(abs(t) for t in tq) > limit
+            for f, tq in zip(forces, torques)]
     if args.json:
         print(json.dumps({"forces_N": [[float(v) for v in f] for f in forces],
-                          "weight_N": float(result.weight)}))
+                          "weight_N": float(result.weight), "capacity_N": float(capacity),
+                          "joint_torques_Nm": [[float(t) for t in tq] for tq in torques],
+                          "over_capacity": over}))
     else:
-        print("payload '%s', weight %.2f N, rpy (%.3f, %.3f, %.3f) rad:"
-              % (payload.name, result.weight, roll, pitch, yaw))
-        for i, f in enumerate(forces):
-            print("  robot %d: f_pay = (%8.3f, %8.3f, %8.3f) N" % (i, f[0], f[1], f[2]))
-    return 0
+        print("payload '%s', weight %.2f N, rpy (%.3f, %.3f, %.3f) rad; each arm lifts at most "
+              "%.1f N at home (the %.0f Nm joint limit less its own weight):"
+              % (payload.name, result.weight, roll, pitch, yaw, capacity, limit))
+        for i, (f, tq, bad) in enumerate(zip(forces, torques, over)):
+            print("  robot %d: f_pay = (%8.3f, %8.3f, %8.3f) N, %5.1f %% of its capacity, joint "
+                  "torques up to %.2f Nm%s" % (i, f[0], f[1], f[2], 100.0 * f[2] / capacity
+                                               if capacity > 0 else math.inf,
+                                               max(abs(t) for t in tq),
+                                               "  OVER CAPACITY" if bad else ""))
+    for i, (f, bad) in enumerate(zip(forces, over)):
+        if bad:
+            sys.stderr.write("omnid shares: robot %d's share %.1f N is beyond its capacity of "
+                             "%.1f N: the float would refuse it\n" % (i, f[2], capacity))
+    return 1 if any(over) else 0
 
 
 def cmd_emulate(args: argparse.Namespace) -> int:
@@ -176,8 +201,11 @@ SEA_SCENARIOS = ("sea_step", "sea_freq")
 def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in batch (virtual time) and print its metrics."""
     if args.scenario in SEA_SCENARIOS:
-        if args.bag:
-            raise OmnidError("--bag: the SEA scenarios have no team to record")
+        for flag, value in (("--bag", args.bag), ("--payload", args.payload),
+                            ("--robots", args.robots), ("--duration", args.duration)):
+            if value is not None:
+                raise OmnidError("%s: the SEA scenarios run one actuator on its bench (no team, "
+                                 "no payload, their own duration)" % flag)
         from omnid.sim import sea_scenarios
         metrics = getattr(sea_scenarios, args.scenario)()
     else:
@@ -382,10 +410,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("scenario-table", help="run every scenario and print the README's table: "
                    "scenario-table [--write README.md] [--check README.md]")
 
-    p = sub.add_parser("shares", help="each robot's share f_pay of the payload weight")
+    p = sub.add_parser("shares", help="each robot's share f_pay of the payload weight, against "
+                       "its arm's capacity (exit 1 when one is over)")
     p.add_argument("--payload", required=True, help="payload file (see config/payloads/)")
     p.add_argument("--rpy", type=_rpy, default=[0.0, 0.0, 0.0], metavar="R,P,Y",
                    help="payload roll, pitch, yaw in rad (default 0,0,0)")
+    p.add_argument("--robot", help="robot file for the arms' capacity (default "
+                   "config/omnid.yaml)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_shares)
     return parser

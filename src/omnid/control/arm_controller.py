@@ -139,6 +139,22 @@ def _floats(v: Sequence[float]) -> list:
     return v.tolist() if hasattr(v, "tolist") else [float(x) for x in v]
 
 
+def force_capacity(snap: ArmSnapshot, force: Sequence[float], direction: Sequence[float],
+                   limit: float) -> float:
+    """The largest force (N) an arm at ``snap`` can add along the unit ``direction`` on top of
+    ``force`` (N) with every joint within ``limit`` (Nm): max f with |J^T (force + f u)| <= limit
+    (0 when ``force`` alone is beyond it)."""
+    base = snap.joint_torques(force)
+    per_newton = snap.joint_torques(direction)
+    capacity = math.inf
+    for t0, c in zip(base, per_newton):
+        if c > 0:
+            capacity = min(capacity, (limit - t0) / c)
+        elif c < 0:
+            capacity = min(capacity, (-limit - t0) / c)
+    return max(0.0, capacity)
+
+
 class ArmController:
     """One robot's manipulator controller (see the module docstring)."""
 
@@ -523,16 +539,7 @@ class ArmController:
     def _capacity(self, snap: ArmSnapshot, force: Vec3, direction: Vec3) -> float:
         """The largest force (N) the arm can add along the unit ``direction`` on top of ``force``
         with every joint within the torque limit: max f with |J^T (force + f u)| <= limit."""
-        limit = self.config.limits.torque_limit
-        base = snap.joint_torques(force)
-        per_newton = snap.joint_torques(direction)
-        capacity = math.inf
-        for t0, c in zip(base, per_newton):
-            if c > 0:
-                capacity = min(capacity, (limit - t0) / c)
-            elif c < 0:
-                capacity = min(capacity, (-limit - t0) / c)
-        return max(0.0, capacity)
+        return force_capacity(snap, force, direction, self.config.limits.torque_limit)
 
     # -- pieces ---------------------------------------------------------------------------------
     def _update_velocity(self, t: float, x: Vec3) -> None:

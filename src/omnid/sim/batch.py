@@ -26,6 +26,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from omnid.config import RobotConfig
+from omnid.errors import OmnidError
 from omnid.model.payload import Body, Payload, payload_shares
 from omnid.sim.delta_chain import DeltaChain
 from omnid.sim.physics import (G, HingeJoint, RobotState, Stand, TeamPhysics,
@@ -33,6 +34,11 @@ from omnid.sim.physics import (G, HingeJoint, RobotState, Stand, TeamPhysics,
 from omnid.sim.plant_errors import PlantErrors
 from omnid.sim.rigid import combined_body
 from omnid.sim.team import TeamSim
+
+
+class ScenarioError(OmnidError):
+    """A simulation asked for with arguments it cannot run with (the CLI prints the one line and
+    exits 2): too many robots for the payload's grasps, a payload for a bare arm, ..."""
 
 
 def truth_payload(payload: Payload, errors: PlantErrors) -> Payload:
@@ -58,8 +64,8 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
         return _build_bare(cfg, errors, humans, gravity, control, recenter)
     n = len(payload.grasps) if robots is None else int(robots)
     if not 1 <= n <= len(payload.grasps):
-        raise ValueError("robots: expected 1..%d for %s, got %r" % (len(payload.grasps),
-                                                                    payload.name, robots))
+        raise ScenarioError("--robots: expected 1..%d for %s (one per grasp), got %r"
+                            % (len(payload.grasps), payload.name, robots))
     if n < len(payload.grasps):
         payload = Payload(payload.name, payload.bodies, payload.grasps[:n], payload.hinges)
     truth = truth_payload(payload, errors)

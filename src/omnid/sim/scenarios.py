@@ -25,7 +25,7 @@ from omnid.control.types import ArmMode
 from omnid.model.manipulability import grasp_force_rank
 from omnid.model.mecanum import wrap_angle
 from omnid.sim import plant_errors
-from omnid.sim.batch import Recorder, build_team
+from omnid.sim.batch import Recorder, ScenarioError, build_team
 from omnid.sim.humans import PathTracker, RampPush
 from omnid.sim.team import TeamSim
 
@@ -291,9 +291,7 @@ def walk_the_dog(spec: dict, duration: Optional[float], robots: Optional[int],
                  payload: Optional[str]) -> Dict[str, object]:
     """One Omnid, nothing on its wrist, gravity compensation with recentering: a light touch on
     the wrist leads it along a path and the base follows under it."""
-    if payload is not None or robots not in (None, 1):
-        raise ValueError("walk_the_dog: one Omnid and no payload (got robots=%r, payload=%r)"
-                         % (robots, payload))
+    check_arguments("walk_the_dog", duration, robots, payload)
     cfg = load_robot_config()
     errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
         "plant", "sim/paper_plant.yaml")))
@@ -682,6 +680,37 @@ SCENARIOS = {
 }  # type: Dict[str, Optional[Callable[..., Dict[str, object]]]]
 
 
+BARE_ARM = ("walk_the_dog", "robot_calibration")
+"""The scenarios of one Omnid with nothing on its wrist: no payload file, one robot."""
+
+
+def check_arguments(name: str, duration: Optional[float], robots: Optional[int],
+                    payload: Optional[str], spec: Optional[dict] = None) -> None:
+    """ScenarioError (one line naming the argument) unless scenario ``name`` can run with these
+    arguments; the payload file is loaded (ConfigError naming it when it cannot be)."""
+    if duration is not None and not (isinstance(duration, (int, float)) and math.isfinite(duration)
+                                     and duration > 0):
+        raise ScenarioError("--duration: expected a positive number of seconds, got %r"
+                            % (duration,))
+    if robots is not None and not (isinstance(robots, int) and robots >= 1):
+        raise ScenarioError("--robots: expected a whole number of robots, at least 1, got %r"
+                            % (robots,))
+    if name in BARE_ARM:
+        if payload is not None:
+            raise ScenarioError("--payload: %s runs one Omnid with nothing on its wrist; it takes "
+                                "no payload file" % name)
+        if robots not in (None, 1):
+            raise ScenarioError("--robots: %s runs one Omnid, got %d" % (name, robots))
+        if name == "robot_calibration" and duration is not None:
+            raise ScenarioError("--duration: robot_calibration runs its routine to its end; it "
+                                "takes no duration")
+        return
+    p = _payload(spec if spec is not None else load_spec(name), payload)
+    if robots is not None and robots > len(p.grasps):
+        raise ScenarioError("--robots: %s's payload %s has %d grasps (one robot each), got %d"
+                            % (name, p.name, len(p.grasps), robots))
+
+
 def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[int] = None,
                  payload: Optional[str] = None, bag: Optional[str] = None,
                  overrides: Optional[Dict[str, object]] = None) -> Dict[str, object]:
@@ -696,6 +725,7 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
         raise KeyError("unknown scenario %r; known: %s" % (name, ", ".join(sorted(SCENARIOS))))
     spec = load_spec(name)
     spec.update(overrides or {})
+    check_arguments(name, duration, robots, payload, spec)
     if name == "robot_calibration":  # one arm and its own recorder (no team, no BagTap)
         from omnid.sim.robot_calibration import run
         return run(spec, bag)
