@@ -17,7 +17,7 @@ from omnid.config import (default_config_dir, load_payload, load_robot_config,  
 from omnid.control.arm import ArmKinematics, ArmKinematicsError  # noqa: E402
 from omnid.control.arm_controller import ArmController, Mode  # noqa: E402
 from omnid.control.recenter import Recenterer  # noqa: E402
-from omnid.control.types import STARTUP_STROKE, ArmMeasurement, ArmMode  # noqa: E402
+from omnid.control.types import ArmMeasurement, ArmMode  # noqa: E402
 from omnid.driver.arm import COMPLIANT_MODES  # noqa: E402
 from omnid.link.messages import DeltaCalibration, DeltaStatus, DeltaTelemetry  # noqa: E402
 from omnid.sim import plant_errors  # noqa: E402
@@ -169,7 +169,7 @@ def replay(rec, index, payload, recenter_config, start, stop):
         except ArmKinematicsError:
             wrist = None
         if arm.mode.value in COMPLIANT_MODES and cmd.mode is ArmMode.TORQUE and wrist is not None \
-                and not cmd.reason.startswith(STARTUP_STROKE):  # (ArmTick.compliant)
+                and arm.running:  # ArmTick.compliant: past the start-up (its stroke)
             tw = base.step(n / 100, wrist[0] - home[0], wrist[1] - home[1],
                            float(state.gimbal_angles[2]), base_velocity=rec.base_odom[n])
             twist = [tw.v_x, tw.v_y, tw.omega_z]

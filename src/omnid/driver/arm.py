@@ -26,7 +26,7 @@ from omnid.control.arm import ArmKinematics, ArmKinematicsError
 from omnid.control.arm_controller import ArmController, Mode
 from omnid.control.gains import arm_gains
 from omnid.control.motion import CartesianTrajectory
-from omnid.control.types import STARTUP_STROKE, ArmCommand, ArmMeasurement, ArmMode
+from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
 from omnid.driver.robot_calibration import CalibrationRoutine, RoutineConfig, Step
 from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
                                  DeltaState, DeltaStatus, DeltaTelemetry)
@@ -121,14 +121,15 @@ class ArmTick:
     inputs: Tuple[Input, ...] = ()  # set points and trajectories applied before the modes
     missed_ticks: int = 0  # the link's consecutive ticks without fresh telemetry, at this tick
     calibration: Optional[Step] = None  # the robot calibration routine's tick, while it runs
+    running: bool = True  # the controller past its start-up (omnid.control.startup: its stroke)
 
     @property
     def compliant(self) -> bool:
-        """Whether the arm gives way to people: a compliant mode (COMPLIANT_MODES) with torque
-        commands flowing.  delta_node reports it on delta/state, and the base recenters only
+        """Whether the arm gives way to people: a compliant mode (COMPLIANT_MODES) past its
+        start-up (not the start-up stroke's servo) with torque commands flowing.  delta_node reports it on delta/state, and the base recenters only
         under a compliant wrist (omnid.driver.base)."""
         return self.mode in COMPLIANT_MODES and self.command.mode is ArmMode.TORQUE \
-            and not self.command.reason.startswith(STARTUP_STROKE)
+            and self.running
 
 
 class ArmDriver:
@@ -569,7 +570,7 @@ class ArmDriver:
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
                          wrist, c.mode.value, c.reason, c.warnings(),
                          tuple(retunes), snapshot, c.terms, c.share_condition,
-                         inp.telemetry_age, tuple(inputs), inp.missed_ticks)
+                         inp.telemetry_age, tuple(inputs), inp.missed_ticks, running=c.running)
         self.last = record
         if self.on_tick is not None:
             self.on_tick(record)

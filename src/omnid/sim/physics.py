@@ -256,8 +256,6 @@ class RobotState:
     vbase: Optional[Tuple[float, float]] = None
     vbase_prev: Optional[Tuple[float, float]] = None
     grasp_world: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    arm_known: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # N: the links' force not owed to
-    # the body's acceleration (their velocity terms, the base's and the centripetal acceleration)
 
 
 Wrench = Callable[[float, RigidBody], Tuple[Sequence[float], ...]]
@@ -353,7 +351,6 @@ class TeamPhysics:
         self.arm_inertia = bool(arm_inertia)
         self.arm_refresh = 8  # steps between inversions of the arms' inertia (a control tick)
         self._arm_cache = {}  # type: dict
-        self._arm_solution = {}  # type: dict
         self.t = 0.0
         self.ticks = 0
         self.human_force = [0.0, 0.0, 0.0]   # N, world: the humans' total force
@@ -567,7 +564,6 @@ class TeamPhysics:
             if gc is None or gc.geometry is not geo:
                 gc = self._geo()
             f = _wrist_force3(gc, link, moving_weight, theta, x, tau, rates)
-        r.rates_prev, r.rates = r.rates, rates
         b = self.bodies[r.body]
         if gw is None:
             gw = b.point(r.grasp)
@@ -582,9 +578,10 @@ class TeamPhysics:
         vby = s * tw0 + c * tw1 + tw2 * (gw[0] - r.x)
         rx, ry = bv[0] + vg0 - vbx, bv[1] + vg1 - vby
         vrel = [c * rx + s * ry, -s * rx + c * ry, bv[2] + vg2]
-        r.vrel = vrel
-        r.grasp_world = gw
-        r.vbase_prev, r.vbase = r.vbase, (vbx, vby)
+        if rates is not None:  # what _arm_inertia reads; nothing to keep with it off
+            r.rates_prev, r.rates = r.rates, rates
+            r.vrel, r.grasp_world = vrel, gw
+            r.vbase_prev, r.vbase = r.vbase, (vbx, vby)
         home = self.home
         d = [x[0] - home[0], x[1] - home[1], x[2] - home[2]]
         dist = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
@@ -636,14 +633,14 @@ class TeamPhysics:
         d x g_j) in world axes: symmetric positive definite, inverted every ``arm_refresh``
         steps (the pose moves millimetres in that time) and applied every step.
         The body then gets F = m a and T = I_world alpha + omega x L."""
-        cache = self._arm_cache.get(i)
-        if cache is None or self.ticks % self.arm_refresh == 0:
+        cache = self._arm_cache.get(i, False)  # False: not built yet; None: no arm on this body
+        if cache is False or self.ticks % self.arm_refresh == 0:
             robots = [r for r in self.robots if r.body == i and r.rates]
             cache = self._arm_factor(b, robots) if robots else None
             self._arm_cache[i] = cache
-            if cache is None:
-                return
-        inv, P, parts = cache
+        if cache is None:
+            return
+        P, parts = cache
         Lw = b.Lw
         w0, w1, w2 = w
         g0 = w1 * Lw[2] - w2 * Lw[1]
@@ -674,7 +671,6 @@ class TeamPhysics:
                 E0 += k * u0
                 E1 += k * u1
                 E2 += k * u2
-            r.arm_known = (E0, E1, E2)
             r0 += E0
             r1 += E1
             r2 += E2
@@ -686,10 +682,9 @@ class TeamPhysics:
                for row in P]
         F[0], F[1], F[2] = out[0], out[1], out[2]
         T[0], T[1], T[2] = out[3] + g0, out[4] + g1, out[5] + g2
-        self._arm_solution[i] = (inv, (r0, r1, r2, r3, r4, r5))
 
     def _arm_factor(self, b: RigidBody, robots: Sequence[RobotState]) -> tuple:
-        """(A^-1, blkdiag(m 1, I_world) A^-1, per robot (robot, lever d, [(I_j, u_j)])) for
+        """(blkdiag(m 1, I_world) A^-1, per robot (robot, lever d, [(I_j, u_j)])) for
         _arm_inertia, at the current pose."""
         m = b.mass
         R = b.R
@@ -725,27 +720,7 @@ class TeamPhysics:
         P = [[m * v for v in inv[p]] for p in range(3)]
         P += [[Iw[p][0] * inv[3][q] + Iw[p][1] * inv[4][q] + Iw[p][2] * inv[5][q]
                for q in range(6)] for p in range(3)]
-        return inv, P, parts
-
-    def arm_force(self, i: int) -> Vec:
-        """The proximal links' inertial force (N, world) robot i put on the payload over the
-        last step (zero at rest; not part of RobotState.force, which is the springs', the
-        statics', the friction's and the stops')."""
-        r = self.robots[i]
-        cache, last = self._arm_cache.get(r.body), self._arm_solution.get(r.body)
-        if not self.arm_inertia or cache is None or last is None:
-            return [0.0, 0.0, 0.0]
-        inv, rhs = last
-        sol = [sum(row[q] * rhs[q] for q in range(6)) for row in inv]
-        for rr, _, legs in cache[2]:
-            if rr is r:
-                f = list(r.arm_known)
-                for Ij, u in legs:
-                    k = Ij * sum(u[p] * sol[p] for p in range(6))
-                    for q in range(3):
-                        f[q] -= k * u[q]
-                return f
-        return [0.0, 0.0, 0.0]
+        return P, parts
 
     def step(self, h: float = DT) -> None:
         """Advance everything by h (s): forces at the current state, then integrate."""

@@ -291,7 +291,6 @@ def walk_the_dog(spec: dict, duration: Optional[float], robots: Optional[int],
                  payload: Optional[str]) -> Dict[str, object]:
     """One Omnid, nothing on its wrist, gravity compensation with recentering: a light touch on
     the wrist leads it along a path and the base follows under it."""
-    check_arguments("walk_the_dog", duration, robots, payload)
     cfg = load_robot_config()
     errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
         "plant", "sim/paper_plant.yaml")))
