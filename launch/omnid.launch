@@ -22,10 +22,15 @@
   <arg name="base_source" default="recenter"/>  <!-- recenter, cmd_vel, trajectory or stop -->
   <arg name="kp_xy" default="1.5"/>        <!-- 1/s, recentering gain (config/omnid.yaml's default) -->
   <arg name="kd_xy" default="0.1"/>        <!-- s -->
-  <arg name="rate" default="100"/>         <!-- Hz, both links -->
+  <arg name="rate" default="100"/>         <!-- Hz, the Delta's link (the paper's whole-arm loop) -->
+  <arg name="base_rate" default="$(arg rate)"/>  <!-- Hz, the base's link -->
   <arg name="output" default="screen"/>    <!-- the nodes' output: screen or log -->
   <arg name="required" default="false"/>   <!-- true: a driver that dies ends the launch -->
   <arg name="team" default="false"/>       <!-- team coupling: stops propagate, the team heartbeat is watched -->
+  <!-- SCHED_FIFO priority of the link threads (where the user may: root, or rtprio in
+       limits.conf); 0 for none.  The simulated team runs with 0: on one PC the FIFO threads of
+       six links would preempt the simulator, which stands in for the hardware -->
+  <arg name="rt_priority" default="10"/>
 
   <group ns="$(arg robot)">
     <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)">
@@ -38,6 +43,7 @@
       <param name="mode" value="$(arg mode)"/>
       <param name="rate" value="$(arg rate)"/>
       <param name="stop/team" value="$(arg team)"/>
+      <param name="rt_priority" value="$(arg rt_priority)"/>
     </node>
     <node pkg="omnid" type="base_node" name="base_node" output="$(arg output)" required="$(arg required)">
       <rosparam command="load" file="$(arg config)"/>
@@ -46,7 +52,8 @@
       <param name="robot" value="$(arg robot)"/>
       <param name="port" value="$(arg base_port)"/>
       <param name="source" value="$(arg base_source)"/>
-      <param name="rate" value="$(arg rate)"/>
+      <param name="rate" value="$(arg base_rate)"/>
+      <param name="rt_priority" value="$(arg rt_priority)"/>
     </node>
   </group>
 </launch>

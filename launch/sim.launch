@@ -11,8 +11,10 @@
   <arg name="link_dir" default="/tmp/omnid"/>
   <arg name="push_at" default="-1"/>       <!-- s of sim time: the scripted human's move; < 0: none -->
   <arg name="output" default="log"/>
-  <!-- the simulator yields the CPU to the drivers it hosts (on robots, each NUC runs its own) -->
-  <node pkg="omnid" type="sim_node" name="sim_node" output="$(arg output)" launch-prefix="nice -n 10">
+  <!-- the simulator at the drivers' priority (it stands in for the robots' microcontrollers, which
+       no host load delays: niced below the drivers, a busy spell put it behind the wall clock);
+       required: without it the drivers talk to nothing, so the launch ends -->
+  <node pkg="omnid" type="sim_node" name="sim_node" output="$(arg output)" required="true">
     <param name="scenario" value="$(arg scenario)"/>
     <param name="link_dir" value="$(arg link_dir)"/>
     <param name="push_at" value="$(arg push_at)"/>

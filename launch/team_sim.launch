@@ -16,6 +16,9 @@
   <arg name="kd_xy" default="0.2"/>
   <arg name="rviz" default="false"/>
   <arg name="team" default="false"/>       <!-- team coupling on every robot (stop/team) -->
+  <!-- Hz, the bases' links: the team's seven processes share this one PC's two cores (on the
+       robots each has its NUC), and the bases at 100 Hz drew a third of them -->
+  <arg name="base_rate" default="50"/>
   <!-- each simulated robot's calibration, fitted from its own simulated routine (omnid
        sim-calibrate): the emulated encoders carry the profile's mount offsets, as a real
        robot's do, and the nodes read them through what the routine measured -->
@@ -31,21 +34,21 @@
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
-    <arg name="team" value="$(arg team)"/>
+    <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid2"/> <arg name="calibration" value="$(arg calibration_dir)/omnid2.yaml"/> <arg name="grasp" value="1"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
-    <arg name="team" value="$(arg team)"/>
+    <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid3"/> <arg name="calibration" value="$(arg calibration_dir)/omnid3.yaml"/> <arg name="grasp" value="2"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
-    <arg name="team" value="$(arg team)"/>
+    <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <node pkg="omnid" type="team_monitor" name="team_monitor" output="log">
     <rosparam command="load" file="$(find omnid)/config/omnid.yaml"/>

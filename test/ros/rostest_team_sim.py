@@ -252,9 +252,10 @@ class TeamSimTest(unittest.TestCase):
         r = rospy.ServiceProxy("/omnid2/set_mode", SetMode)("float")
         self.assertTrue(r.accepted, r.reason)
         self.w.wait("omnid2 floats again", lambda: self.w.last("omnid2").compliant, 15.0)
-        with self.w.lock:  # the link thread ran real-time where the machine allows it
+        with self.w.lock:  # the simulated team's links run without SCHED_FIFO (team_sim.launch:
+            # on one PC six FIFO link threads preempted the simulator), and diagnostics say so
             sched = {kv.key: kv.value for kv in self.w.diag["omnid2/delta"].values}["scheduling"]
-        self.assertTrue(sched.startswith("SCHED_FIFO") or "refused" in sched, sched)
+        self.assertEqual(sched, "off")
 
 
     def test_5c_an_estop_holds_one_robot_until_resumed_and_the_others_float_on(self):

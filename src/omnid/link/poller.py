@@ -252,6 +252,18 @@ class DevicePoller:
                           sequence, acknowledged, self.last_error)
 
 
+def sched_fifo(priority: int) -> str:
+    """Put the calling thread on SCHED_FIFO at ``priority`` (Linux) where allowed; what it got:
+    "off" (priority <= 0), "SCHED_FIFO <priority>", or "normal priority (SCHED_FIFO refused: ...)"."""
+    if priority <= 0:
+        return "off"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return "SCHED_FIFO %d" % priority
+    except (AttributeError, OSError) as e:
+        return "normal priority (SCHED_FIFO refused: %s)" % e
+
+
 class LinkRunner:
     """The thread that owns one device's port and runs its ticks at the configured rate.
 
@@ -297,14 +309,8 @@ class LinkRunner:
         then preempts ordinary work on a busy PC (give the user the rtprio limit, e.g.
         /etc/security/limits.d, as for any real-time driver).  Without the permission the loop
         runs at normal priority and ``realtime`` says why."""
-        if self.realtime_priority <= 0:
-            self.realtime = "off"
-            return
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
-            self.realtime = "SCHED_FIFO %d" % self.realtime_priority
-        except (AttributeError, OSError) as e:
-            self.realtime = "normal priority (SCHED_FIFO refused: %s)" % e
+        self.realtime = sched_fifo(self.realtime_priority)
+        if "refused" in self.realtime:
             _log.warning("link thread %s: %s", self._thread.name, self.realtime)
 
     def _run(self) -> None:

@@ -24,13 +24,15 @@ from typing import Optional
 
 import rospy
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped, WrenchStamped
 from std_msgs.msg import Float64MultiArray
 
 from omnid.bag.topics import robot_names
 from omnid.config import load_robot_config
 from omnid.driver.gc_watch import GcWatch
-from omnid.nodes.common import SWITCH_INTERVAL, fatal, param
+from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal, param,
+                                 publish_diagnostics)
 from omnid.sim import scenarios
 from omnid.sim.humans import LET_GO, PathTracker
 from omnid.sim.realtime import RealTimeTeam
@@ -40,6 +42,10 @@ from omnid.srv import SimFault, SimFaultResponse
 
 def _quaternion(R):
     return tuple(quaternion_xyzw(R))
+
+LAG_WARN = 0.005
+"""s behind the wall clock past which a second of the simulator's loop counts as late (the
+drivers wait 4 ms for a reply)."""
 
 
 class SimNode:
@@ -60,7 +66,9 @@ class SimNode:
         self.cfg = load_robot_config()
         sim = scenarios._setup(self.spec, None, robots)
         self.names = robot_names(robots)
-        self.team = RealTimeTeam(sim, self.link_dir, self.names)
+        rt = param("rt_priority", 0, lambda v: isinstance(v, int) and 0 <= v <= 99,
+                   "a SCHED_FIFO priority 1..99, or 0 for none")
+        self.team = RealTimeTeam(sim, self.link_dir, self.names, realtime_priority=rt)
         self.pushed = False
         self.release_t = None  # type: Optional[float]
         self.pub_truth = rospy.Publisher("/payload/truth", PoseStamped, queue_size=10)
@@ -68,6 +76,8 @@ class SimNode:
         self.pub_support = rospy.Publisher("/sim/support", Float64MultiArray, queue_size=10)
         self.pub_human = rospy.Publisher("/human/applied", WrenchStamped, queue_size=10)
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
+        self.pub_diag = diagnostics_publisher()
+        self._slips_reported = 0
         rospy.Subscriber("/human/wrench", WrenchStamped, self._human, queue_size=1)
         rospy.Service("~fault", SimFault, self._fault)
 
@@ -147,6 +157,19 @@ class SimNode:
             self.release_t = None  # once; omnid demo waits for this line
             rospy.loginfo("%s %.2f s of sim time", LET_GO, truth["t"])
 
+    def _diagnostics(self, _event) -> None:
+        """sim/realtime on /diagnostics, once a second: whether the emulated hardware kept the
+        wall clock (WARN for a second in which it slipped or lagged past LAG_WARN)."""
+        t = self.team.timing()
+        slipped = t["slips"] > self._slips_reported
+        self._slips_reported = t["slips"]
+        late = slipped or t["lag_max_s"] > LAG_WARN
+        msg = ("behind the wall clock (the machine is short of CPU): worst lag %.1f ms%s"
+               % (1e3 * t["lag_max_s"], ", slipped" if slipped else "")) if late else "real time"
+        publish_diagnostics(self.pub_diag, [diagnostic(
+            "sim/realtime", DiagnosticStatus.WARN if late else DiagnosticStatus.OK, msg,
+            dict(t, scheduling=self.team.realtime, sim_time_s=round(self.team.t, 3)))])
+
     def run(self) -> None:
         self.t0, self.sim_t0 = rospy.Time.now(), self.team.t
         GcWatch().settle()  # the emulators' loop must not stop for a full collection either
@@ -161,9 +184,11 @@ class SimNode:
             transforms.append(t)
         self.static_tf.sendTransform(transforms)
         rospy.Timer(rospy.Duration(0.02), self._publish)
+        rospy.Timer(rospy.Duration(1.0), self._diagnostics)
         rospy.on_shutdown(self.team.stop)
-        rospy.loginfo("simulating %d Omnids under %s; links in %s", len(self.names),
-                      self.spec.get("payload"), os.path.abspath(self.link_dir))
+        rospy.loginfo("simulating %d Omnids under %s; links in %s; the loop at %s",
+                      len(self.names), self.spec.get("payload"),
+                      os.path.abspath(self.link_dir), self.team.realtime)
         rospy.spin()
 
 

@@ -11,7 +11,9 @@ firmware and write its replies at once (the firmware answers from its UART inter
 
 Bytes that arrived while the loop waited are fed at the tick it last ran, before it catches up
 to the wall clock.  If the loop falls behind by more than ``max_lag`` s (a loaded machine), the
-missing ticks are not bunched: the simulated clock slips (``slips`` counts it).
+missing ticks are not bunched: the simulated clock slips (``slips`` counts it).  While it
+catches up, the loop looks at the ports every ``catch_up`` ticks, so a poll is answered within
+that much physics rather than after the whole catch-up (the drivers wait 4 ms for a reply).
 
 ``lock`` guards the physics and the firmwares: hold it to read the truth or push the payload from
 another thread.  Fault injection per robot and device: ``stop_device(i, "delta")`` stops serving
@@ -27,6 +29,7 @@ import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from omnid.bag.topics import robot_names
+from omnid.link.poller import sched_fifo
 from omnid.sim.physics import RigidBody
 from omnid.sim.pty import PtyPort
 from omnid.sim.team import TeamSim
@@ -65,13 +68,17 @@ class RealTimeTeam:
     """See the module docstring.  names: the robots' namespaces (default omnid1..N)."""
 
     def __init__(self, sim: TeamSim, link_dir: str, names: Optional[Sequence[str]] = None,
-                 loop_hz: float = LOOP_HZ, max_lag: float = 0.02) -> None:
+                 loop_hz: float = LOOP_HZ, max_lag: float = 0.02,
+                 realtime_priority: int = 0) -> None:
         self.sim = sim
         self.physics = sim.physics
         self.names = list(names) if names is not None else robot_names(len(sim.links))
         self.link_dir = link_dir
         self.loop_hz = float(loop_hz)
         self.max_lag = float(max_lag)
+        self.catch_up = 2  # ticks stepped between looks at the ports while the loop is behind
+        self.realtime_priority = int(realtime_priority)
+        self.realtime = "off"  # what the loop's thread got (SCHED_FIFO, or why not)
         self.lock = threading.RLock()
         self.devices = []  # type: List[Tuple[int, str, object, str]]
         for i, name in enumerate(self.names):
@@ -85,7 +92,11 @@ class RealTimeTeam:
         self.human = ExternalWrench()
         self.physics.humans.append(self.human)
         self.slips = 0
+        self.slipped = 0.0  # s of simulated time the slips gave up
+        self.lag_max = 0.0  # s: the loop's worst lag behind the wall clock since timing()
+        self._wall0 = None  # type: Optional[float]
         self.tick = sim.tick
+        self._sim0 = self.tick
         self._t0 = 0.0
         self._stop = threading.Event()
         self._thread = None  # type: Optional[threading.Thread]
@@ -104,6 +115,7 @@ class RealTimeTeam:
         for i, device, _, path in self.devices:
             self.ports[(i, device)] = PtyPort(path)
         self._t0 = time.monotonic() - self.tick / self.loop_hz
+        self._wall0, self._sim0 = time.monotonic(), self.tick
         self._thread = threading.Thread(target=self._run, name="omnid-sim", daemon=True)
         self._thread.start()
         return self
@@ -145,25 +157,36 @@ class RealTimeTeam:
                              % (len(self.names) - 1, DEVICES, i, device))
 
     # -- the loop -------------------------------------------------------------------------------
-    def _advance(self, now: float) -> int:
+    def _advance(self, now: float) -> bool:
+        """Step toward the wall clock's tick, at most ``catch_up`` ticks; True while behind."""
         target = int((now - self._t0) * self.loop_hz)
         behind = target - self.tick
+        self.lag_max = max(self.lag_max, behind / self.loop_hz)
         if behind > self.max_lag * self.loop_hz:  # slip the clock rather than bunch the ticks
             self.slips += 1
+            self.slipped += (behind - 1) / self.loop_hz
             self._t0 += (behind - 1) / self.loop_hz
             target = self.tick + 1
+        end = min(target, self.tick + self.catch_up)
         with self.lock:
             fws = [d[2] for d in self.devices]
             physics = self.physics
-            while self.tick < target:
+            while self.tick < end:
                 self.tick += 1
                 for fw in fws:
                     fw.advance_to(self.tick)
                 physics.step()
             self.sim.tick = self.tick
-        return self.tick
+        return self.tick < target
+
+    def _set_priority(self) -> None:
+        """SCHED_FIFO at ``realtime_priority`` for the loop's thread, where allowed: the
+        simulator stands in for the robots' own microcontrollers, which no host load delays, so
+        on one PC with the drivers it must not wait behind them."""
+        self.realtime = sched_fifo(self.realtime_priority)
 
     def _run(self) -> None:
+        self._set_priority()
         try:
             fds = {}
             for (i, device), port in self.ports.items():
@@ -171,9 +194,12 @@ class RealTimeTeam:
             fw_of = {(i, d): fw for i, d, fw, _ in self.devices}
             while not self._stop.is_set():
                 now = time.monotonic()
-                tick = self._advance(now)
-                wake = self._t0 + (tick + 1) / self.loop_hz
-                readable, _, _ = select.select(list(fds), [], [], max(0.0, min(0.05, wake - now)))
+                behind = self._advance(now)
+                wake = self._t0 + (self.tick + 1) / self.loop_hz
+                # behind: only look at the ports between chunks of the catch-up, so a late loop
+                # still answers a poll within a few ticks' physics, not after the whole catch-up
+                readable, _, _ = select.select(list(fds), [], [], 0.0 if behind
+                                               else max(0.0, min(0.05, wake - now)))
                 # bytes that arrived while this thread waited (or was kept off the CPU) count at
                 # the tick it last ran, before the catch-up: a late loop must not make the
                 # firmware's watchdog see a gap the host never left
@@ -194,6 +220,17 @@ class RealTimeTeam:
                             port.write(frame)
         except BaseException as e:  # noqa: BLE001 - surfaced by stop()
             self.error = e
+
+    def timing(self) -> Dict[str, float]:
+        """How well the loop kept the wall clock: ``slips`` and the simulated time they gave up
+        (s, since start), the worst lag behind the wall clock since the last call (s), and the
+        real-time factor since start (simulated s per wall s; 1 when it kept up)."""
+        wall = time.monotonic() - self._wall0 if self._wall0 is not None else 0.0
+        out = {"slips": self.slips, "slipped_s": self.slipped, "lag_max_s": self.lag_max,
+               "real_time_factor": (self.tick - self._sim0) / self.loop_hz / wall
+               if wall > 0 else 1.0}
+        self.lag_max = 0.0
+        return out
 
     # -- the truth ------------------------------------------------------------------------------
     def truth(self) -> Dict[str, object]:
