@@ -2,22 +2,20 @@
 team_sim.launch, the scripted push, rosbag record) and its summary's claims, so a demo that
 fails cannot land.  Needs the built workspace sourced (``make test`` does that).
 
-The simulated team in real time takes about 1.5 of this machine's 2 cores; on a shared VM a slow
-spell makes the emulated hardware miss its replies (800+ poll timeouts per link where a normal
-run has under 20), the robots hold on stale telemetry and the person pushes held arms.  Such a
-run that fails says nothing about the claims, so it is reported and the demo runs again (twice
-at most); the last run's claims are the verdict.  A run with healthy links that fails a claim
-fails at once, and a run whose claims hold passes however its links fared (one here held every
-claim with 15 % of its polls timed out)."""
+The simulated team in real time takes about 1.2-1.5 of this machine's 2 cores; on a shared VM a
+slow spell puts the emulated hardware behind the wall clock or the drivers' ticks late (poll
+timeouts, firmware watchdog trips), and the person pushes arms whose controllers no longer see
+the plant in real time.  Such a run that fails says nothing about the claims: the summary calls
+it void (exit status 3, with what the machine missed), it is reported and the demo runs again
+(twice at most); the last run's claims are the verdict.  A run that kept real time and fails a
+claim fails at once, and a run whose claims hold passes however its links fared."""
 import os
 import re
 import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-OVERWHELMED = 0.03
-"""The share of the Delta polls timed out beyond which a run measured the machine (a healthy run
-here: under 1 %; the slow spells seen: 8-30 %)."""
+VOID = 3  # omnid.tools.demo.VOID: the run could not keep real time
 
 
 def _demo(bag):
@@ -28,20 +26,13 @@ def _demo(bag):
     return r.returncode, r.stdout
 
 
-def _overwhelmed(out):
-    """The share of the Delta links' polls that timed out (the machine's, not the claims')."""
-    rows = re.findall(r"/delta +link \w+ +frames out (\d+) in \d+, timeouts (\d+)", out)
-    sent = sum(int(a) for a, _ in rows)
-    return sum(int(b) for _, b in rows) / sent if sent else 1.0
-
-
 def test_the_demo_runs_and_every_claim_holds(tmp_path):
     code, out = _demo(str(tmp_path / "demo.bag"))
-    for again in (2, 3):  # at most two more runs, each only after an overwhelmed one
-        if code == 0 or _overwhelmed(out) <= OVERWHELMED:
+    for again in (2, 3):  # at most two more runs, each only after a void one
+        if code != VOID:
             break
-        sys.stdout.write("run %d's links were overwhelmed (%.1f %% of polls timed out); running "
-                         "the demo again:\n%s\n" % (again - 1, 100 * _overwhelmed(out), out))
+        sys.stdout.write("run %d could not keep real time; running the demo again:\n%s\n"
+                         % (again - 1, out))
         code, out = _demo(str(tmp_path / ("demo%d.bag" % again)))
     assert code == 0 and "every claim holds" in out, out
     drift = float(re.search(r"nobody touching it: ([0-9.]+) mm", out).group(1))

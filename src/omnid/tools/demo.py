@@ -164,6 +164,7 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
     safety status an error."""
     from omnid.bag.record import read_bag
     truth, human, support, diags = [], [], [], {}  # type: ignore[var-annotated]
+    clock = []  # type: List[Tuple[float, float, int, float]]
     ready = None  # type: Optional[float]
     modes = {}  # type: Dict[str, str]
     names = ["omnid%d" % (i + 1) for i in range(robots)]
@@ -182,6 +183,10 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
             support.append(list(msg.data))
         elif m.topic == "/diagnostics":
             for s in msg.status:
+                if s.name == "sim/realtime":
+                    v = {kv.key: kv.value for kv in s.values}
+                    clock.append((m.t, float(v["lag_max_s"]), int(v["slips"]),
+                                  float(v["real_time_factor"])))
                 diags[s.name] = {kv.key: kv.value for kv in s.values}
                 diags[s.name]["_level"] = int(s.level)
                 diags[s.name]["_message"] = s.message
@@ -194,6 +199,10 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
                 ready = m.t
     if ready is None or not truth:
         out.write("the team never floated the payload (modes: %s)\n" % modes)
+        kept, why = _kept_real_time(clock, diags, -math.inf)
+        if not kept:
+            out.write("(a void run: %s)\n" % why)
+            return VOID
         return 1
     pushed = next((t for t, f in human if _norm(f) > 0.0), None)
     # Two clocks: the truth's stamps are the simulated instants (for its derivatives); every
@@ -281,6 +290,13 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
             out.write("  %-14s %-5s %s\n" % (name, level, d["_message"]))
             healthy = healthy and d["_level"] < 2
             continue
+        if name == "sim/realtime":  # the emulated hardware's clock (sim_node), over the run
+            during = [c for c in clock if c[0] >= ready]
+            out.write("  %-14s worst lag behind the wall clock %.1f ms, %d slips from the float "
+                      "on (real-time factor %.2f)\n"
+                      % (name, 1e3 * max((c[1] for c in during), default=0.0),
+                         _slips(clock, ready), float(d["real_time_factor"])))
+            continue
         if "link_state" not in d:  # the team monitor's status: an observer, not a link
             out.write("  %-14s rank %s of %s, force rank %s, payload stiffness %s N/m, %s Nm/rad\n"
                       % (name, d.get("rank"), d.get("n_p"), d.get("force_rank"),
@@ -298,8 +314,57 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
         after_drift < 0.005
     ok = drift < 0.005 and healthy and ok_support and \
         (not pushed or (ok_free and ok_damped and ok_moved))
+    kept, why = _kept_real_time(clock, diags, ready)
     out.write("%s\n" % ("every claim holds" if ok else "A CLAIM FAILED"))
+    if not ok and not kept:
+        out.write("(a void run: %s; the claims are about robots whose hardware runs in real "
+                  "time)\n" % why)
+        return VOID
     return 0 if ok else 1
+
+
+VOID = 3
+"""summarize's status for a run whose claims failed while this machine could not keep the
+simulated hardware in real time (see _kept_real_time): it measured the machine, not the robots."""
+
+
+def _kept_real_time(clock: Sequence[Tuple[float, float, int, float]], diags: Dict[str, dict],
+                    ready: float) -> Tuple[bool, str]:
+    """(whether the run kept real time from the team's float on, what went wrong): the simulator
+    (sim/realtime, once a second) never slipped or fell more than LAG_VOID behind the wall clock,
+    no base firmware's watchdog tripped (a host tick that came too late) and the Delta links'
+    polls timed out at most OVERWHELMED of the time."""
+    lag = max((c[1] for c in clock if c[0] >= ready), default=0.0)
+    slips = _slips(clock, ready)
+    trips = sum(int(d.get("watchdog_trips", 0)) for d in diags.values())
+    rows = [d for n, d in diags.items() if n.endswith("/delta") and "frames_out" in d]
+    sent = sum(int(d["frames_out"]) for d in rows)
+    timeouts = sum(int(d["timeouts"]) for d in rows) / sent if sent else 0.0
+    why = []
+    if not clock:
+        why.append("the simulator reported no timing")
+    if slips or lag > LAG_VOID:
+        why.append("the simulated hardware fell up to %.0f ms behind the wall clock (%d slips)"
+                   % (1e3 * lag, slips))
+    if trips:
+        why.append("%d firmware watchdog trips (host ticks too late)" % trips)
+    if timeouts > OVERWHELMED:
+        why.append("%.0f %% of the Delta polls timed out" % (100 * timeouts))
+    return not why, "; ".join(why)
+
+
+def _slips(clock: Sequence[Tuple[float, float, int, float]], ready: float) -> int:
+    """The simulator's slips from ``ready`` on (its reports count them from its start)."""
+    during = [c for c in clock if c[0] >= ready]
+    before = [c for c in clock if c[0] < ready]
+    return during[-1][2] - (before[-1][2] if before else 0) if during else 0
+
+
+LAG_VOID = 0.02
+"""s: the simulator's loop this far behind the wall clock (its slip threshold) voids a run."""
+OVERWHELMED = 0.03
+"""The share of the Delta polls timed out beyond which a run measured the machine (a healthy run
+here: under 1 %)."""
 
 
 def rviz_shot(png: str, wait: float = 12.0, display: str = ":99", out=sys.stdout) -> int:
