@@ -13,7 +13,7 @@ from omnid.config import default_config_dir, load_payload, load_robot_config
 from omnid.sim import plant_errors
 from omnid.sim.batch import build_team
 from omnid.sim.realtime import RealTimeTeam
-from omnid.tools.demo import LAG_VOID, VOID, _kept_real_time, _slips
+from omnid.tools.demo import LAG_VOID, VOID, _clock_since, _kept_real_time
 
 
 @pytest.fixture
@@ -68,7 +68,7 @@ def test_a_run_that_kept_real_time_is_not_void():
     kept, why = _kept_real_time(clock, dict(LINKS, **{"omnid1/base": {"watchdog_trips": "0"}}),
                                 ready=10.0)
     assert kept and why == ""
-    assert _slips(clock, 10.0) == 0
+    assert _clock_since(clock, 10.0) == (0.004, 0)
 
 
 @pytest.mark.parametrize("change, words", [
@@ -102,8 +102,9 @@ def test_each_sign_of_a_starved_machine_voids_the_run(change, words):
 def test_the_loop_thread_asks_for_sched_fifo_where_allowed(team):
     import threading
     assert team.realtime == "off"  # sim_node's default: the drivers' priority
-    team.realtime_priority = 5
-    th = threading.Thread(target=team._set_priority)  # its own thread, never the test's
+    from omnid.link.poller import sched_fifo
+    got = []
+    th = threading.Thread(target=lambda: got.append(sched_fifo(5)))  # its own thread, never the test's
     th.start()
     th.join(5.0)
-    assert team.realtime == "SCHED_FIFO 5" or "SCHED_FIFO refused" in team.realtime
+    assert got == ["SCHED_FIFO 5"] or "SCHED_FIFO refused" in got[0]

@@ -86,6 +86,7 @@ class RealTimeTeam:
                                  os.path.join(link_dir, name, "delta")))
             self.devices.append((i, "base", sim.bases[i].firmware,
                                  os.path.join(link_dir, name, "base")))
+        self._firmwares = [d[2] for d in self.devices]  # stepped every tick, in this order
         self.ports = {}  # type: Dict[Tuple[int, str], PtyPort]
         self.stopped = set()  # type: set
         self._garble = {}  # type: Dict[Tuple[int, str], int]
@@ -94,9 +95,8 @@ class RealTimeTeam:
         self.slips = 0
         self.slipped = 0.0  # s of simulated time the slips gave up
         self.lag_max = 0.0  # s: the loop's worst lag behind the wall clock since timing()
-        self._wall0 = None  # type: Optional[float]
         self.tick = sim.tick
-        self._sim0 = self.tick
+        self._wall0, self._sim0 = None, self.tick  # type: Optional[float], int
         self._t0 = 0.0
         self._stop = threading.Event()
         self._thread = None  # type: Optional[threading.Thread]
@@ -169,24 +169,19 @@ class RealTimeTeam:
             target = self.tick + 1
         end = min(target, self.tick + self.catch_up)
         with self.lock:
-            fws = [d[2] for d in self.devices]
             physics = self.physics
             while self.tick < end:
                 self.tick += 1
-                for fw in fws:
+                for fw in self._firmwares:
                     fw.advance_to(self.tick)
                 physics.step()
             self.sim.tick = self.tick
         return self.tick < target
 
-    def _set_priority(self) -> None:
-        """SCHED_FIFO at ``realtime_priority`` for the loop's thread, where allowed: the
-        simulator stands in for the robots' own microcontrollers, which no host load delays, so
-        on one PC with the drivers it must not wait behind them."""
-        self.realtime = sched_fifo(self.realtime_priority)
-
     def _run(self) -> None:
-        self._set_priority()
+        # SCHED_FIFO where asked and allowed: the simulator stands in for microcontrollers,
+        # which no host load delays
+        self.realtime = sched_fifo(self.realtime_priority)
         try:
             fds = {}
             for (i, device), port in self.ports.items():

@@ -291,11 +291,10 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
             healthy = healthy and d["_level"] < 2
             continue
         if name == "sim/realtime":  # the emulated hardware's clock (sim_node), over the run
-            during = [c for c in clock if c[0] >= ready]
+            lag, slips = _clock_since(clock, ready)
             out.write("  %-14s worst lag behind the wall clock %.1f ms, %d slips from the float "
                       "on (real-time factor %.2f)\n"
-                      % (name, 1e3 * max((c[1] for c in during), default=0.0),
-                         _slips(clock, ready), float(d["real_time_factor"])))
+                      % (name, 1e3 * lag, slips, float(d["real_time_factor"])))
             continue
         if "link_state" not in d:  # the team monitor's status: an observer, not a link
             out.write("  %-14s rank %s of %s, force rank %s, payload stiffness %s N/m, %s Nm/rad\n"
@@ -334,8 +333,7 @@ def _kept_real_time(clock: Sequence[Tuple[float, float, int, float]], diags: Dic
     (sim/realtime, once a second) never slipped or fell more than LAG_VOID behind the wall clock,
     no base firmware's watchdog tripped (a host tick that came too late) and the Delta links'
     polls timed out at most OVERWHELMED of the time."""
-    lag = max((c[1] for c in clock if c[0] >= ready), default=0.0)
-    slips = _slips(clock, ready)
+    lag, slips = _clock_since(clock, ready)
     trips = sum(int(d.get("watchdog_trips", 0)) for d in diags.values())
     rows = [d for n, d in diags.items() if n.endswith("/delta") and "frames_out" in d]
     sent = sum(int(d["frames_out"]) for d in rows)
@@ -353,11 +351,14 @@ def _kept_real_time(clock: Sequence[Tuple[float, float, int, float]], diags: Dic
     return not why, "; ".join(why)
 
 
-def _slips(clock: Sequence[Tuple[float, float, int, float]], ready: float) -> int:
-    """The simulator's slips from ``ready`` on (its reports count them from its start)."""
+def _clock_since(clock: Sequence[Tuple[float, float, int, float]], ready: float
+                 ) -> Tuple[float, int]:
+    """The simulator's worst lag (s) and its slips from ``ready`` on (its reports count the
+    slips from its start)."""
     during = [c for c in clock if c[0] >= ready]
     before = [c for c in clock if c[0] < ready]
-    return during[-1][2] - (before[-1][2] if before else 0) if during else 0
+    slips = during[-1][2] - (before[-1][2] if before else 0) if during else 0
+    return max((c[1] for c in during), default=0.0), slips
 
 
 LAG_VOID = 0.02
