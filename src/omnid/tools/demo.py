@@ -185,8 +185,11 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
             for s in msg.status:
                 if s.name == "sim/realtime":
                     v = {kv.key: kv.value for kv in s.values}
-                    clock.append((m.t, float(v["lag_max_s"]), int(v["slips"]),
-                                  float(v["real_time_factor"])))
+                    try:  # another tool's status of that name is not the simulator's timing
+                        clock.append((m.t, float(v["lag_max_s"]), int(v["slips"]),
+                                      float(v["real_time_factor"])))
+                    except (KeyError, ValueError):
+                        pass
                 diags[s.name] = {kv.key: kv.value for kv in s.values}
                 diags[s.name]["_level"] = int(s.level)
                 diags[s.name]["_message"] = s.message
@@ -293,8 +296,8 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
         if name == "sim/realtime":  # the emulated hardware's clock (sim_node), over the run
             lag, slips = _clock_since(clock, ready)
             out.write("  %-14s worst lag behind the wall clock %.1f ms, %d slips from the float "
-                      "on (real-time factor %.2f)\n"
-                      % (name, 1e3 * lag, slips, float(d["real_time_factor"])))
+                      "on (real-time factor %s)\n"
+                      % (name, 1e3 * lag, slips, d.get("real_time_factor", "?")[:4]))
             continue
         if "link_state" not in d:  # the team monitor's status: an observer, not a link
             out.write("  %-14s rank %s of %s, force rank %s, payload stiffness %s N/m, %s Nm/rad\n"
