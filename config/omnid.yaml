@@ -151,7 +151,12 @@ recenter:
   rest_time: 0.3             # s
   rest_release: 0.003        # m
   rest_release_yaw: 0.035    # rad (2 deg)
-  rest_relative: false       # also on a wrist still against a moving base (see omnid.control.recenter)
+  rest_relative: true        # also on a wrist still against a moving base (see omnid.control.recenter)
+  # At rest the base stays put unless the wrist is this far off (0: it closes on the target down
+  # to the dead zone, and in doing so drags the weightless payload along through the joints'
+  # friction: measured 51.8 mm and 4.7 deg after pvc_release's hands let go, every robot held)
+  rest_radius: 0.03          # m
+  rest_radius_yaw: 0.0872665 # rad (5 deg)
 
 base_trajectory:
   # The mobile base's trajectory tracking on odometry: feed-forward plus feedback.

@@ -1,6 +1,6 @@
 # pvc_float, and then nobody touches it for `hands_off` s (omnid.sim.scenarios.float_carry):
-# does the payload stay where the hands left it?  Issue 16's release check, reported; its claim
-# stays off until the float passes it (the bases carry the payload round after the turn).
+# does the payload stay where the hands left it?  Issue 16's release check: from 1 s to 10 s after
+# the hands let go, drift < 5 mm, yaw < 0.5 deg, < 0.1 mm/s over the last 5 s, every robot in float.
 # Three Omnids float the paper's PVC pipe assembly.
 # Float start-up, then `quiet` s with no human (drift and tilt), then a human moves the payload
 # 0.5 m across in 4 s, lifts it 0.1 m and turns it 20 deg about the vertical (`move.segments`).
@@ -34,4 +34,4 @@ claims:
   drift_m: 0.005
   tilt_deg: 0.5
   peak_speed: 0.25        # m/s
-  # stays_when_released: true   # drift < 5 mm, yaw < 0.5 deg, < 0.1 mm/s, every robot floating
+  stays_when_released: true   # drift < 5 mm, yaw < 0.5 deg, < 0.1 mm/s, every robot floating

@@ -601,3 +601,53 @@ def test_rest_relative_stops_a_carry_already_under_way():
     assert travel == pytest.approx(0.1, rel=0.02)
     travel, cmd = carry(dataclasses.replace(REST8, rest_relative=True))
     assert travel < 0.02 and abs(cmd.v_x) < 1e-4
+
+
+def _closing(config: RecenterConfig, offset: float, seconds: float = 5.0) -> float:
+    """The base's travel (m) when the wrist rests at ``offset`` (m, x) on a payload that stays
+    where it is (a person holds it, or nothing drags it): the offset shrinks as the base moves."""
+    ctl = Recenterer(config)
+    pose, cmd = Pose2D(0.0, 0.0, 0.0), Twist2D()
+    for k in range(int(round(seconds / DT)) + 1):
+        cmd = ctl.step(k * DT, offset - pose.x, -pose.y, 0.0,
+                       base_velocity=(cmd.v_x, cmd.v_y, cmd.omega_z))
+        pose = advance(pose, cmd, DT)
+    return pose.x
+
+
+def test_at_rest_the_base_stays_within_the_rest_radius():
+    # pvc_release's cause: a wrist resting 12 mm off; closing on its target the base moves 7 mm
+    # (down to the dead zone's edge) and through the friction carries the payload with it; with
+    # the rest radius it moves only for rest_time, before the target engages
+    radius = dataclasses.replace(REST8, kp_xy=1.5, rest_radius=0.03)
+    closed = _closing(dataclasses.replace(radius, rest_radius=0.0), 0.012)
+    assert closed == pytest.approx(0.012 - 0.005, abs=2e-4)
+    kept = _closing(radius, 0.012)
+    assert kept < (REST8.rest_time + 0.05) * 1.5 * 0.007  # 3.7 mm, then never again
+    assert kept < closed / 2
+    # beyond the radius it closes on the target down to the radius, not to the dead zone
+    far = _closing(radius, 0.05, seconds=10.0)
+    assert 0.05 - far == pytest.approx(0.03, abs=1e-3)
+
+
+def test_at_rest_the_base_turns_only_outside_the_rest_yaw_radius():
+    cfg = dataclasses.replace(REST8, kp_yaw=1.0, rest_radius_yaw=math.radians(5.0))
+    for alpha, turns in ((math.radians(3.0), False), (math.radians(8.0), True)):
+        ctl = Recenterer(cfg)
+        cmd, turned = Twist2D(), 0.0
+        for k in range(1001):  # the payload stays: the gimbal turns back as the base turns
+            cmd = ctl.step(k * DT, 0.0, 0.0, alpha - turned,
+                           base_velocity=(cmd.v_x, cmd.v_y, cmd.omega_z))
+            turned += cmd.omega_z * DT
+        if turns:  # down to the rest radius, then stays
+            assert alpha - turned == pytest.approx(math.radians(5.0), abs=math.radians(0.3))
+        else:  # rest_time of the paper's turn, then none
+            assert abs(turned) < (cfg.rest_time + 0.05) * (alpha - cfg.dead_zone_yaw)
+        assert abs(cmd.omega_z) < 1e-4
+
+
+def test_the_rest_radii_are_validated():
+    for field, bad in (("rest_radius", -0.01), ("rest_radius_yaw", -0.1),
+                       ("rest_radius_yaw", math.pi)):
+        with pytest.raises(ControlConfigError, match=field):
+            RecenterConfig(**{field: bad})

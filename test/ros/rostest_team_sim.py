@@ -321,11 +321,17 @@ class TeamSimTest(unittest.TestCase):
                     lambda: self.w.diag_values("omnid2/base")["watchdog_latched"] == "False", 5.0)
 
     def test_3b_a_push_on_human_wrench_moves_the_payload_its_way(self):
+        self._push_and_release("the team as it came up")
+
+    def test_6_after_the_faults_the_same_push_is_left_in_place(self):
+        # after test_5b's base watchdog trip and test_5c's e-stop and resume: before the rest
+        # radius (recenter.rest_radius) the bases, closing on their rest targets, dragged the
+        # released payload 13-17 mm in 1.5 s here (on the team as it came up: 0.0 mm)
+        self._push_and_release("the team after its faults")
+
+    def _push_and_release(self, what):
         pub = rospy.Publisher("/human/wrench", WrenchStamped, queue_size=10)
-        # on the team as it came up, before the fault tests: after test_5b's base watchdog trip
-        # and test_5c's e-stop and resume the same push and release crept 13-17 mm in 1.5 s
-        # (alone: 0.0 mm), issue 16's open release item
-        self._wait_at_rest("the team at rest before the push")
+        self._wait_at_rest("%s at rest before the push" % what)
         with self.w.lock:
             start = self.w.truth[-1][1]
 
@@ -372,8 +378,10 @@ class TeamSimTest(unittest.TestCase):
         self.w.wait("1.5 s after the last touch", lambda: self.w.truth[-1][0] > t_off + 1.5, 5.0)
         with self.w.lock:
             rest = [p for t, p in self.w.truth if t >= t_off]
-        self.assertLess(math.dist(rest[-1], rest[0]), 0.01,
-                        "from %s to %s, let go at %.4f m/s" % (rest[0], rest[-1], v_release))
+        rospy.logwarn("%s: the released payload moved %.2f mm in 1.5 s (let go at %.1f mm/s)",
+                      what, 1e3 * math.dist(rest[-1], rest[0]), 1e3 * v_release)
+        self.assertLess(math.dist(rest[-1], rest[0]), 0.01, "%s: from %s to %s, let go at "
+                        "%.4f m/s" % (what, rest[0], rest[-1], v_release))
         pub.unregister()
         for r in ROBOTS:  # nobody dropped it: every arm still floats
             self.w.wait("%s floats after the push" % r, lambda r=r: self.w.last(r).compliant, 5.0)

@@ -31,15 +31,19 @@ wrist still while the base recenters is at rest too: the target is then where th
 When the wrist is ``rest_release`` m or ``rest_release_yaw`` rad from that pose (a person moves
 it), the law takes the measured offset again.  While at rest the feedforward is off.
 
-Not solved by it: a carry that is under way when the hands let go.  After pvc_float's turn the
-bases, still turning and chasing their wrists tangentially at 2 cm/s, carry the payload round
-through the joints' and the gimbals' friction (it yaws back 7 deg, three drift guards hold).
-``rest_relative`` also engages a target when the wrist is still against a base that moves, a
-probe (a person's push leaves it within rest_release; a carried wrist does not), and with it
-that release stays put (0.05 mm, 0.001 deg, every robot floating); but the probe's stop-and-go
-makes the payload velocity the drift guard sees unsteady, and a 10 cm COM-error creep then runs
-8 s and 0.24 m before the oscillation guard holds it, where without it the drift guard holds at
-6.5 s and 0.09 m.  Off until the drift guard can tell the two apart (issue 16).
+Measured after that, on pvc_release (pvc_float's moves, then 10 s hands off): closing on the
+target still drags the payload.  At the end of the turn the wrists rest 8-12 mm off centre; the
+bases, closing the excess over the dead zone at kp_xy x 5 mm, carry their grasps through the
+friction (0.6-0.8 N at each wrist, stuck or sliding) and turn the payload with them: 51.8 mm and
+4.7 deg after the release, every robot held by its drift guard.  So at rest the base stays put
+unless the wrist is ``rest_radius`` m (``rest_radius_yaw`` rad) off centre: a wrist left within
+it stays off centre, as far as the person left it, and nothing moves once nobody touches the
+payload (0.00 mm, 0.00 deg, every robot floating).  ``rest_relative`` also engages a target when
+the wrist is still against a base that moves (a person's push leaves it within rest_release; a
+carried wrist does not), so a carry under way when the hands let go stops too: with it a
+10 cm COM error in the file still creeps and the drift guards still hold it (at 3 s, after
+75 mm; 108 mm without the rest radius).  ``rest_radius`` 0 is the target closed down to the dead
+zone (the behaviour before it).
 
 Smooth dead zone: the dead-zone radius is subtracted from the error's magnitude and its direction
 kept, dz(e) = e (|e| - r0) / |e| for |e| > r0 and 0 inside; likewise for the yaw with the
@@ -314,8 +318,10 @@ class RecenterConfig:
     the wrist has moved over the ground slower than rest_speed and turned slower than
     rest_yaw_rate for rest_time s, the base recenters on the pose the wrist then had, held fixed
     in the world, until the wrist is rest_release m or rest_release_yaw rad from it;
-    rest_relative: a wrist still against a moving base engages it too (see the module
-    docstring: off by default).
+    rest_relative: a wrist still against a moving base engages it too; rest_radius (m, >= 0),
+    rest_radius_yaw (rad, >= 0, < pi): at rest, the dead zones widened to these, so the base
+    stays put unless the wrist is that far off (0: the target is closed down to the dead zone;
+    see the module docstring).
     """
 
     kp_xy: float = 1.5
@@ -337,19 +343,23 @@ class RecenterConfig:
     rest_yaw_rate: float = 0.02
     rest_release_yaw: float = 0.035
     rest_relative: bool = False
+    rest_radius: float = 0.0
+    rest_radius_yaw: float = 0.0
 
     def __post_init__(self) -> None:
         check_fields(self, positive=("kp_xy", "kp_yaw", "v_max", "omega_max", "a_max",
                                      "alpha_max", "rest_time", "rest_release", "rest_yaw_rate",
                                      "rest_release_yaw"),
                      non_negative=("kd_xy", "kd_yaw", "derivative_time_constant",
-                                   "dead_zone_radius", "dead_zone_yaw", "rest_speed"))
+                                   "dead_zone_radius", "dead_zone_yaw", "rest_speed",
+                                   "rest_radius", "rest_radius_yaw"))
         if not 0.0 <= self.feedforward < 1.0:
             raise ControlConfigError("RecenterConfig.feedforward: expected a fraction in [0, 1), "
                                      "got %r" % (self.feedforward,))
-        if not self.dead_zone_yaw < math.pi:
-            raise ControlConfigError("RecenterConfig.dead_zone_yaw: expected less than pi rad, "
-                                     "got %r" % (self.dead_zone_yaw,))
+        for name in ("dead_zone_yaw", "rest_radius_yaw"):
+            if not getattr(self, name) < math.pi:
+                raise ControlConfigError("RecenterConfig.%s: expected less than pi rad, got %r"
+                                         % (name, getattr(self, name)))
 
     @property
     def limits(self) -> TwistLimits:
@@ -437,6 +447,8 @@ class Recenterer:
             alpha_z = self.rest_yaw
         r = math.hypot(ex, ey)
         r0 = cfg.dead_zone_radius
+        if self.rest_target is not None and cfg.rest_radius > r0:
+            r0 = cfg.rest_radius  # at rest: the base stays unless the wrist is this far off
         inside_xy = not r > r0
         if inside_xy:
             ex = ey = 0.0
@@ -445,6 +457,8 @@ class Recenterer:
             ex, ey = ex * k, ey * k
         ea = wrap_angle(alpha_z)
         a0 = cfg.dead_zone_yaw
+        if self.rest_yaw is not None and cfg.rest_radius_yaw > a0:
+            a0 = cfg.rest_radius_yaw
         inside_yaw = not abs(ea) > a0
         ea = 0.0 if inside_yaw else ea - math.copysign(a0, ea)
 

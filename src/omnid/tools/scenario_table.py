@@ -45,8 +45,8 @@ ROWS = [
                                m["boundary_contacts"], m["saturation_events"],
                                _pct(min(v for v in m["support_share_min"] if v is not None)))),
     ("pvc_release", lambda m: "pvc_float's moves, then the hands let go: from 1 s to 10 s after, "
-                              "drift %.2f mm, yaw %.2f deg, last 5 s %.3f mm/s, %s (issue 16: "
-                              "not yet claimed)"
+                              "drift %.2f mm, yaw %.2f deg, last 5 s %.3f mm/s, %s (claim: "
+                              "< 5 mm, < 0.5 deg, < 0.1 mm/s, every robot floating)"
                               % (1e3 * m["release_drift_m"], m["release_yaw_deg"],
                                  1e3 * m["release_speed_m_s"],
                                  "every robot floating" if m["release_floats"]
