@@ -68,9 +68,8 @@ control:
     timeout: 3.0             # s without a still, steady window before the start-up is refused
     max_speed: 0.01          # m/s of the wrist counted as still
     max_spread: 3.0          # N of force deviation counted as steady
-    stroke: 0.0              # m: after the window, two slow strokes up and back; the mean force
-                             # of the second cancels the wrist's friction (0: the window alone;
-                             # 0.006 measured best, off until issue 16's float holds the release)
+    stroke: 0.006            # m: after the window, two slow strokes up and back; the mean force
+                             # of the second cancels the wrist's friction (0: the window alone)
     stroke_period: 0.8       # s, each of its two periods (the second is averaged)
     stroke_bandwidth: 2.5    # Hz, the servo that moves the wrist along it (on the weighed mass)
     stroke_damping_ratio: 0.7
@@ -110,7 +109,7 @@ control:
   oscillation:               # the oscillation observer (src/omnid/safety/guards.py)
     enabled: true            # a sustained swing of the wrist is a stop (held)
     min_amplitude: 0.01      # m/s at each half-period's peak
-    f_min: 0.5               # Hz
+    f_min: 0.3               # Hz
     f_max: 50.0              # Hz
     periods: 3               # full periods in a row
     regularity: 0.3          # each half-period within this fraction of the run's median

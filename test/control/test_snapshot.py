@@ -39,9 +39,14 @@ PAPER = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant
 RECENTER = dataclasses.replace(CFG.recenter, kp_xy=8.0, kd_xy=0.2)  # pvc_float's
 BRAKES_ENGAGED = 0x01  # omnid.link.messages.DeltaStatus.BRAKES_ENGAGED
 
-TICKS = 560
-FLOAT_AFTER, APPROX_AFTER = 0, 420  # the tick after which each mode is requested
-SNAPSHOT_TICKS = (1, 30, 140, 200, 440)  # the control ticks the snapshots are taken before
+STROKE = int(round(2 * CFG.control.startup.stroke_period * 100))  # ticks of the start-up stroke
+TICKS = 560 + 2 * STROKE
+FLOAT_AFTER, APPROX_AFTER = 0, 420 + STROKE  # the tick after which each mode is requested
+PUSH_AT = 120 + STROKE  # in float: a person moves the payload
+IN_FLOAT = 200 + STROKE
+# the control ticks the snapshots are taken before: braked, the float's window, its stroke, the
+# float, the approximate float's window, its stroke
+SNAPSHOT_TICKS = (1, 30, 140, IN_FLOAT, 440 + STROKE, APPROX_AFTER + 120)
 
 
 def through_json(state):
@@ -93,7 +98,7 @@ class Session:
                 self.requests[tick] = mode
             else:
                 sim.control_step()
-            if tick == 120:  # in float: a person moves the payload 15 cm over 1.5 s
+            if tick == PUSH_AT:  # in float: a person moves the payload 15 cm over 1.5 s
                 sim.physics.humans[:] = [PathTracker(sim.t, 1.5, (0.15, 0.05, 0.0),
                                                      max_force=40.0, release=sim.t + 2.0)]
 
@@ -139,7 +144,8 @@ def test_the_session_goes_through_start_up_float_and_a_second_start_up(session):
         modes = [(c.mode, round(c.f_com[2], 6)) for c in session.commands[i]]
         assert modes[0][0] is ArmMode.BRAKE
         float_ticks = [n for n, c in enumerate(session.commands[i]) if c.mode is ArmMode.TORQUE]
-        # float from tick 52 (a 0.5 s window), approximate float from tick 472
+        # the stroke from tick 52 (a 0.5 s window), float after it, approximate float after the
+        # second request's window and stroke
         assert 45 <= float_ticks[0] <= 120 and len(float_ticks) >= 400
         assert float_ticks[-1] == TICKS - 1 and APPROX_AFTER + 1 not in float_ticks
         # the bases followed the push: the recenterer stepped, and commanded real speeds
@@ -150,9 +156,13 @@ def test_the_session_goes_through_start_up_float_and_a_second_start_up(session):
                for n, states in session.snapshots.items()}
     assert [m for m, _, _ in by_tick[1]] == ["brake"] * 3
     assert all(m == "float" and not running and 10 <= n < 40 for m, running, n in by_tick[30])
-    assert all(m == "float" and running for m, running, _ in by_tick[140] + by_tick[200])
+    assert all(m == "float" and not running for m, running, _ in by_tick[140])
+    assert all(a["startup"]["stroke"] is not None for a, _, _ in session.snapshots[140])
+    assert all(m == "float" and running for m, running, _ in by_tick[IN_FLOAT])
     assert all(m == "approx_float" and not running and 10 <= n < 40
-               for m, running, n in by_tick[440])
+               for m, running, n in by_tick[440 + STROKE])
+    assert all(a["startup"]["stroke"] is not None
+               for a, _, _ in session.snapshots[APPROX_AFTER + 120])
     assert [c.controller.mode for c in session.sim.links] == [Mode.APPROX_FLOAT] * 3
 
 
@@ -171,7 +181,7 @@ def test_a_restored_arm_controller_gives_the_same_commands_exactly(session, star
 
 def test_a_controller_never_restored_or_one_key_off_by_1e9_gives_other_commands(session):
     # The equality above is not vacuous: the state restored is what makes the commands.
-    i, start = 0, 200
+    i, start = 0, IN_FLOAT
     state = session.snapshots[start][i][0]
     recorded = session.commands[i][start:]
     fresh = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, i)
@@ -188,7 +198,8 @@ def test_a_controller_never_restored_or_one_key_off_by_1e9_gives_other_commands(
     replayed = session.replay_arm(session.fresh_arm(i, off), i, 30)
     recorded = session.commands[i][30:]
     differ = [n for n, (a, b) in enumerate(zip(replayed, recorded)) if a != b]
-    assert len(differ) >= 300 and replayed[:differ[0]] == recorded[:differ[0]]
+    # (the window's sum feeds the stroke's servo; the stroke's own mean then takes over)
+    assert len(differ) >= 150 and replayed[:differ[0]] == recorded[:differ[0]]
 
 
 @pytest.mark.parametrize("start", SNAPSHOT_TICKS)
@@ -395,7 +406,7 @@ def test_a_malformed_arm_snapshot_is_refused_naming_the_key_and_changes_nothing(
                                                                                change, key):
     # The controller restored into is mid-float; the bad dict is a start-up one (every value
     # differs), so anything half-restored would show.
-    ctl = session.fresh_arm(0, session.snapshots[200][0][0])
+    ctl = session.fresh_arm(0, session.snapshots[IN_FLOAT][0][0])
     before = ctl.snapshot()
     bad = change(copy.deepcopy(session.snapshots[30][0][0]))
     with pytest.raises(SnapshotError) as err:
@@ -405,7 +416,8 @@ def test_a_malformed_arm_snapshot_is_refused_naming_the_key_and_changes_nothing(
     assert message.startswith("ArmController.restore: ") and key in message, message
     assert ctl.snapshot() == before
     # and it still steps exactly like the original from there
-    assert session.replay_arm(ctl, 0, 200)[:100] == session.commands[0][200:300]
+    assert session.replay_arm(ctl, 0, IN_FLOAT)[:100] == \
+        session.commands[0][IN_FLOAT:IN_FLOAT + 100]
 
 
 BAD_RECENTER = [
@@ -462,6 +474,14 @@ def test_the_parts_round_trip_on_their_own():
     for k in range(30, 80):
         for a in (avg, twin):
             a.add(0.01 * k, (1.0, 2.0, 30.0 + 0.01 * k), 0.3, 0.0)
+    assert avg.stroking and twin.stroking and twin.snapshot() == avg.snapshot()
+    for k in range(80, 260):  # the stroke, restored once more half-way
+        if k == 150:
+            twin = StartupAverager(CFG.control.startup)
+            twin.restore(through_json(avg.snapshot()))
+        args = (0.01 * k, (1.0, 2.0, 30.0 + 0.01 * k), (0.0, 0.0, 0.3 + 1e-5 * k),
+                (0.0, 0.0, 1e-3), 4.0)
+        assert avg.stroke(*args) == twin.stroke(*args)
     assert avg.done is not None and twin.done == avg.done and twin.snapshot() == avg.snapshot()
 
     imp = ImpedanceController(CFG.control.impedance)

@@ -133,8 +133,7 @@ def test_a_coasting_payload_keeps_its_energy_while_the_links_inertia_changes():
     body.p = [0.0, 0.0, HOME[2] - 0.04]
     robots = [RobotState(grasp=g, x=g[0] - HOME[0], y=g[1] - HOME[1], masses=m,
                          chain=DeltaChain.build(GEO)) for g in grasps]
-    ph = TeamPhysics(body, PAYLOAD, (0.0, 0.0, 0.0), GEO, robots, gravity=False,
-                     arm_inertia=True)
+    ph = TeamPhysics(body, PAYLOAD, (0.0, 0.0, 0.0), GEO, robots, gravity=False)
     body.v = [0.12, 0.05, 0.15]
     body.set_omega([0.0, 0.0, 0.25])
     _track_joint_rates(ph)

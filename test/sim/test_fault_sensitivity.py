@@ -55,7 +55,11 @@ def test_half_a_kilogram_laid_on_after_the_start_up_exceeds_the_quiet_drift(clea
 
 
 def test_a_joints_torque_bias_shifted_by_0_2_Nm_exceeds_the_quiet_bounds(clean):
-    drift, tilt, modes = _quiet(_bias)
+    # on omnid3 (its wrist's stiction 0.47 N): measured 0.55 m and 5.2 deg, a guard holding.
+    # The same shift on omnid1 (0.81 N of stiction) is a force its friction holds: 0.13-0.68
+    # mm by joint, the bristle's give -- since the start-up's stroke leaves no friction preload
+    # to add to it, a fault below a robot's stiction does not move the payload.
+    drift, tilt, modes = _quiet(lambda sim: _bias(sim, robot=2))
     assert drift > QUIET_DRIFT_M or tilt > QUIET_TILT_DEG, (drift, tilt, clean)
 
 
@@ -68,7 +72,6 @@ def test_the_start_up_measures_what_the_set_down_left_not_the_truths_share():
     assert _start_float(sim, Recorder(sim), spec["startup_timeout"]) == ""
     weights = [l.controller.weight for l in sim.links]
     assert all(abs(w / (15.6 * 9.81) - 1.0) < 0.05 for w in weights), weights
-    # (measured: 155.2, 153.0, 151.0 N)
-    # (the old start at the truth's share was exact to 1e-9; a real start is off by sensing)
-    assert all(abs(w / (15.6 * 9.81) - 1.0) > 1e-5 for w in weights), weights
+    # (measured: 152.6, 154.8, 152.1 N)
+    assert all(abs(w / (15.6 * 9.81) - 1.0) > 5e-4 for w in weights), weights
     assert all(max(abs(v) for v in l.controller.f_const[:2]) > 0.05 for l in sim.links)

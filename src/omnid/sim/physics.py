@@ -326,7 +326,7 @@ class TeamPhysics:
                  base_lag: float = 0.1, gravity: bool = True, stand: Optional[Stand] = None,
                  humans: Sequence[Wrench] = (), boundary_stiffness: float = 2.0e4,
                  boundary_damping: float = 300.0, limit_stiffness: float = 300.0,
-                 hinges: Sequence[HingeJoint] = (), arm_inertia: bool = False) -> None:
+                 hinges: Sequence[HingeJoint] = (), arm_inertia: bool = True) -> None:
         if isinstance(body, RigidBody):
             body, payload_mass, payload_com = [body], [payload_mass], [payload_com]
         self.bodies = list(body)  # type: List[RigidBody]

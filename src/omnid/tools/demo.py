@@ -193,9 +193,11 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
                 diags[s.name] = {kv.key: kv.value for kv in s.values}
                 diags[s.name]["_level"] = int(s.level)
                 diags[s.name]["_message"] = s.message
-        else:  # the team floats once every robot's commands are torques
+        else:  # the team floats once every robot's commands are the float's torques (the
+            # start-up stroke's servo commands torques too, with no terms: it lifts the payload
+            # 6 mm and back, which a quiet window begun there would count as drift)
             name = m.topic.split("/")[1]
-            modes[name] = msg.mode
+            modes[name] = msg.mode if msg.mode != "torque" or any(msg.f_manip) else "stroke"
             damping[name].append((m.t, _norm(msg.f_damping)))
             if ready is None and len(modes) == robots and \
                     all(v == "torque" for v in modes.values()):
