@@ -372,15 +372,16 @@ class TeamSimTest(unittest.TestCase):
         dx, dy, dz = (a - b for a, b in zip(end, start))
         self.assertGreater(dx, 0.02)
         self.assertLess(max(abs(dy), abs(dz)), dx / 3, (dx, dy, dz))
-        # hands off for 1.5 s: it stays where it was left (before the rest target the bases,
-        # dragging their wrists through the joints' friction, carried it on at 5 mm/s)
+        # hands off for 1.5 s: it stays where it was left, within issue 16's 5 mm (before the
+        # rest target the bases, dragging their wrists through the joints' friction, carried it
+        # on at 5 mm/s; measured with the rest radius: 0.01-0.07 mm)
         t_off = time.monotonic()
         self.w.wait("1.5 s after the last touch", lambda: self.w.truth[-1][0] > t_off + 1.5, 5.0)
         with self.w.lock:
             rest = [p for t, p in self.w.truth if t >= t_off]
         rospy.logwarn("%s: the released payload moved %.2f mm in 1.5 s (let go at %.1f mm/s)",
                       what, 1e3 * math.dist(rest[-1], rest[0]), 1e3 * v_release)
-        self.assertLess(math.dist(rest[-1], rest[0]), 0.01, "%s: from %s to %s, let go at "
+        self.assertLess(math.dist(rest[-1], rest[0]), 0.005, "%s: from %s to %s, let go at "
                         "%.4f m/s" % (what, rest[0], rest[-1], v_release))
         pub.unregister()
         for r in ROBOTS:  # nobody dropped it: every arm still floats

@@ -69,7 +69,8 @@ before the torque limits shape their sum into f_com: f_manip (the arm's own weig
 f_support (gravity_comp's residual f_res, float's share f_pay + f_const, approximate float's
 f_pay'), f_spring (approximate float's c (z0 - z)), f_boundary (f_rest inside the workspace
 band), f_damping (-b xdot), f_task (the impedance or motion law's force).  All zero on a tick
-that commands no torque."""
+that commands no torque, and on the start-up stroke's (its servo's torques, under the reason
+STARTUP_STROKE)."""
 ZERO_TERMS = (ZERO,) * len(TERMS)
 
 

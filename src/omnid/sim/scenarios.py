@@ -105,6 +105,11 @@ def _run(sim: TeamSim, rec: Recorder, duration: float) -> None:
         rec.sample(sim)
 
 
+RELEASE_BOUNDS = {"release_drift_m": 0.005, "release_yaw_deg": 0.5, "release_speed_m_s": 1e-4}
+"""Issue 16's hands-off check (from 1 s to 10 s after the release: drift m, yaw deg, mean speed
+over the last 5 s m/s), each below its bound, and every robot still floating."""
+
+
 def _hands_off(sim: TeamSim, rec: Recorder, seconds: float) -> Dict[str, object]:
     """Nobody touches the payload for ``seconds`` s after the last hand let go: from 1 s on,
     its drift (m), yaw (deg), mean speed over the last 5 s (m/s), and whether every robot still
@@ -187,9 +192,8 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         "no_saturation": m["saturation_events"] == 0,
     }
     if spec.get("hands_off") and not reason and c.get("stays_when_released", False):
-        m["claims"]["stays_when_released"] = m["release_drift_m"] < 0.005 and \
-            m["release_yaw_deg"] < 0.5 and m["release_speed_m_s"] < 1e-4 and \
-            bool(m["release_floats"])
+        m["claims"]["stays_when_released"] = all(
+            m[k] < bound for k, bound in RELEASE_BOUNDS.items()) and bool(m["release_floats"])
     return m
 
 

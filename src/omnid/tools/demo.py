@@ -17,6 +17,7 @@ import tempfile
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from omnid.control.types import STARTUP_STROKE
 from omnid.sim.humans import LET_GO
 
 WAIT_MARGIN = 90.0
@@ -194,10 +195,10 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
                 diags[s.name]["_level"] = int(s.level)
                 diags[s.name]["_message"] = s.message
         else:  # the team floats once every robot's commands are the float's torques (the
-            # start-up stroke's servo commands torques too, with no terms: it lifts the payload
-            # 6 mm and back, which a quiet window begun there would count as drift)
+            # start-up stroke's servo commands torques too, under its reason: it lifts the
+            # payload 6 mm and back, which a quiet window begun there would count as drift)
             name = m.topic.split("/")[1]
-            modes[name] = msg.mode if msg.mode != "torque" or any(msg.f_manip) else "stroke"
+            modes[name] = "stroke" if msg.reason.startswith(STARTUP_STROKE) else msg.mode
             damping[name].append((m.t, _norm(msg.f_damping)))
             if ready is None and len(modes) == robots and \
                     all(v == "torque" for v in modes.values()):

@@ -44,13 +44,7 @@ ROWS = [
                                m["inertial_force_peak_undamped_N"], m["human_force_peak_N"],
                                m["boundary_contacts"], m["saturation_events"],
                                _pct(min(v for v in m["support_share_min"] if v is not None)))),
-    ("pvc_release", lambda m: "pvc_float's moves, then the hands let go: from 1 s to 10 s after, "
-                              "drift %.2f mm, yaw %.2f deg, last 5 s %.3f mm/s, %s (claim: "
-                              "< 5 mm, < 0.5 deg, < 0.1 mm/s, every robot floating)"
-                              % (1e3 * m["release_drift_m"], m["release_yaw_deg"],
-                                 1e3 * m["release_speed_m_s"],
-                                 "every robot floating" if m["release_floats"]
-                                 else "a drift guard holding")),
+    ("pvc_release", lambda m: _release_row(m)),
     ("four_robot_float", lambda m: "four Omnids float a 20 kg panel: drift %.2f mm, tilt %.3f deg "
                                    "in 10 s; support %s N"
                                    % (1e3 * m["payload_drift_m"], m["payload_tilt_deg"],
@@ -75,6 +69,17 @@ ROWS = [
                                       "robots hold at each (the recording `omnid calibrate "
                                       "payload` reads)"),
 ]  # type: List[Row]
+
+
+def _release_row(m: dict) -> str:
+    from omnid.sim.scenarios import RELEASE_BOUNDS  # (the simulator only when a row is drawn)
+    return ("pvc_float's moves, then the hands let go: from 1 s to 10 s after, drift %.2f mm, "
+            "yaw %.2f deg, last 5 s %.3f mm/s, %s (claim: < %g mm, < %g deg, < %g mm/s, every "
+            "robot floating)"
+            % (1e3 * m["release_drift_m"], m["release_yaw_deg"], 1e3 * m["release_speed_m_s"],
+               "every robot floating" if m["release_floats"] else "a drift guard holding",
+               1e3 * RELEASE_BOUNDS["release_drift_m"], RELEASE_BOUNDS["release_yaw_deg"],
+               1e3 * RELEASE_BOUNDS["release_speed_m_s"]))
 
 
 def run(names: Optional[Sequence[str]] = None) -> Dict[str, dict]:
