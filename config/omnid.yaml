@@ -90,6 +90,8 @@ control:
   release_ticks: 20          # ticks for the brakes to report released after a request
   task_max_load: 15.0        # N: impedance and motion refused with more than this on the wrist
                              # (they support the arm's own weight, not a payload's)
+  boundary_hold_after: 3.0   # s leaning on the workspace boundary in float (>= the force below): hold
+  boundary_hold_force: 1.0   # N of f_rest counted as leaning (1 mm into the band at 1000 N/m)
   impedance:
     stiffness: [300.0, 300.0, 300.0]   # N/m
     damping: [30.0, 30.0, 30.0]        # N s/m
@@ -106,6 +108,7 @@ control:
     stop_margin: 0.2         # fraction over max_speed that is a stop once it lasts stop_after
     stop_after: 0.1          # s over that bound, not coming down: a stop (held)
     damping_share: 1.0       # fraction of the arm's force headroom the damping may spend
+    damping_rate: 15.0       # 1/s: the damping at most this per kg the robot carries (a stable loop)
   oscillation:               # the oscillation observer (src/omnid/safety/guards.py)
     enabled: true            # a sustained swing of the wrist is a stop (held)
     min_amplitude: 0.01      # m/s at each half-period's peak
@@ -123,6 +126,13 @@ control:
     force_tolerance: 3.0     # N between the springs' force and the one commanded
     persist: 3.0             # s of all of it without a break
     settle: 0.5              # s in hold before the held springs' load is read as the error
+  settle:                    # the float's vertical settle damping (src/omnid/control/settle.py)
+    enabled: true            # a payload let go moving up or down comes to rest (not the paper's law)
+    rate_low: 0.5            # 1/s per kg carried while guided: 0.95 N for 19 kg lifted at 0.1 m/s
+    rate_high: 10.0          # 1/s per kg carried once let go (fast, and slowing as a coast does)
+    accel_filter: 0.03       # s, time constant of the acceleration estimate
+    rest_speed: 0.002        # m/s, slower is at rest (the high damping ends)
+    trigger_speed: 0.12      # m/s: the high damping only for a payload let go this fast
 
 recenter:
   # The mobile base's recentering PD law on the wrist offset (x, y, alpha_z).

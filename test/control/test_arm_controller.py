@@ -434,3 +434,43 @@ def test_a_payload_put_on_the_wrist_in_impedance_is_held_not_let_sink():
     cmd = ctl.step(measure(HOME, (0.0, 0.0, 40.0), t=t))  # 40 N laid on it
     assert cmd.mode is ArmMode.HOLD and ctl.mode is Mode.HOLD
     assert "carries 40.0 N beyond the arm's own weight" in ctl.reason
+
+
+# --- the boundary hold (control.boundary_hold_after) ----------------------------------------------
+
+def _float_at_depth(depths, config):
+    """One arm floating 5 kg on its own grasp, started at home; then the wrist held still at
+    home - z for each (z, seconds) of ``depths`` (the workspace sphere's band begins at R - w =
+    0.13 m; f_rest = 1000 N/m x the depth past it).  The commands' modes and reasons."""
+    payload = Payload("one", (Body(5.0, (0.0, 0.0, 0.0)),), (Grasp((0.0, 0.0, 0.0)),))
+    f = (0.0, 0.0, 5.0 * G)
+    ctl, cmd, t = started(Mode.FLOAT, payload, 0, f, config=config)
+    assert ctl.running and cmd.mode is ArmMode.TORQUE
+    out = []
+    for z, seconds in depths:
+        theta = inverse_kinematics(CFG.delta, CFG.delta.home_position + [0.0, 0.0, -z])
+        for _ in range(int(round(seconds / DT))):
+            cmd = ctl.step(measure(theta, f, t=t))
+            t += DT
+            out.append((round(t, 2), cmd.mode, ctl.reason))
+    return ctl, out
+
+
+def test_a_float_leaning_on_the_workspace_boundary_for_3_s_holds():
+    cfg = ArmControlConfig(boundary_hold_after=3.0)
+    ctl, out = _float_at_depth([(0.133, 3.5)], cfg)  # 3 mm into the band: f_rest 3 N
+    held = [t for t, mode, _ in out if mode is ArmMode.HOLD]
+    assert held and 2.95 <= held[0] - out[0][0] <= 3.05  # 3 s after it began to lean
+    assert ctl.mode is Mode.HOLD and ctl.reason.startswith(
+        "workspace boundary: the wrist has leaned on the workspace boundary with 3.0 N")
+    assert ctl.take_trip() is not None  # a guard's stop: latched by the driver
+
+
+def test_leaning_lightly_or_by_moments_never_holds():
+    cfg = ArmControlConfig(boundary_hold_after=3.0)
+    # 0.5 mm into the band (0.5 N < 1 N) for 5 s; then 3 N twice for 2 s with a break between
+    _, out = _float_at_depth([(0.1305, 5.0), (0.133, 2.0), (0.12, 0.1), (0.133, 2.0)], cfg)
+    assert all(mode is ArmMode.TORQUE for _, mode, _ in out)
+    # and off by default (the paper's law): the same lean for 5 s floats on
+    _, out = _float_at_depth([(0.133, 5.0)], ArmControlConfig())
+    assert all(mode is ArmMode.TORQUE for _, mode, _ in out)

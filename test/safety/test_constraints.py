@@ -120,3 +120,22 @@ def test_a_state_that_is_not_finite_is_refused():
         s.restore({"over_since": 1.0, "peak": 0.3, "first_over": None})
     with pytest.raises(ConstraintError):
         SpeedLimits(stop_after=float("inf"))
+
+
+def test_the_damping_is_capped_per_kg_carried_so_its_loop_stays_stable():
+    # vertically an arm has hundreds of N of headroom: headroom / v_max alone gave ~1600 N s/m
+    # over a 19 kg team (80/s), which overshoots through the 10 ms tick and the 20 ms velocity
+    # filter; damping_rate 15/s caps it at 15 m
+    s = ConstraintStack(MASS, SpeedLimits(damping_rate=15.0))
+    assert s.b_max(400.0, carried=6.0) == pytest.approx(90.0)
+    assert s.b_max(10.0, carried=6.0) == pytest.approx(10.0 / s.limits.max_speed)  # headroom binds
+    v = s.limits.max_speed
+    assert s.step(0.0, (0.0, 0.0, v), 400.0, carried=6.0).damping == pytest.approx(90.0)
+    # uncapped by default (the law before): the headroom alone
+    assert ConstraintStack(MASS).b_max(400.0, carried=6.0) == pytest.approx(400.0 / v)
+    # a steady push against the cap: F = b(v) v with b_max = 90 N s/m
+    want = s.steady_speed(20.0, 400.0, carried=6.0)
+    lo = s.limits.onset * v
+    assert (want - lo) / (v - lo) * 90.0 * want == pytest.approx(20.0, rel=1e-6)
+    with pytest.raises(ConstraintError, match="damping_rate"):
+        SpeedLimits(damping_rate=-1.0)

@@ -106,13 +106,16 @@ def _tilt_and_let_go(sim, seconds):
 def test_a_com_error_along_the_normal_tilted_10_deg_is_held_within_10_s():
     sim = _team(dz=-0.1)  # the file's COM 10 cm below the real one, along the payload's normal
     first = _tilt_and_let_go(sim, 10.0)
-    # measured: 7.95 s, robot 2's oscillation guard (its wrist bouncing at 0.8 Hz along z on
-    # the workspace's band as the payload tips; on the uncalibrated hosts the drift guard at 6.96)
+    # measured: 6.5 s, robot 0's boundary hold (control.boundary_hold_after: the payload tips
+    # until that wrist leans on the workspace's lower band with 2.3 N).  Before the settle damping
+    # robot 2's oscillation guard at 7.95 s (its wrist bouncing at 0.8 Hz on the upper band: the
+    # settle's damping now breaks that rhythm, and with the boundary hold off nothing held in 30 s)
     assert first is not None and first < 10.0
     held = [l for l in sim.links if l.controller.mode is Mode.HOLD]
     assert held  # the robot that saw it; the others float on (coupling off)
     assert held[0].controller.reason.startswith(("drift guard: the payload crept ",
-                                                 "a sustained oscillation of the wrist"))
+                                                 "a sustained oscillation of the wrist",
+                                                 "workspace boundary: the wrist has leaned"))
     assert held[0].driver.stop.stopped and held[0].driver.stop.source == "fault"
 
 

@@ -35,6 +35,7 @@ from omnid.control.limits import (LimitsConfig, TorqueCounter, is_finite_command
 from omnid.control.motion import CartesianTrajectory, MotionConfig, MotionController
 from omnid.control.recenter import (SNAPSHOT_VERSION, SnapshotError, SnapshotReader,
                                     snapshot_number, snapshot_vector)
+from omnid.control.settle import Settle, SettleConfig
 from omnid.control.startup import StartupAverager, StartupConfig
 from omnid.control.types import STARTUP_STROKE, ArmCommand, ArmMeasurement, ArmMode
 from omnid.errors import OmnidError
@@ -87,7 +88,10 @@ class ArmControlConfig:
     approx_spring c (N/m) and approx_epsilon (m) of approximate float; share_warn_below and
     share_hold_below: conditioning thresholds of the statics share (warn and keep the last
     well-conditioned share; go to hold); stale_brake_after (s) of stale telemetry before hold
-    gives way to brake; release_ticks: ticks allowed for the brakes to report released.
+    gives way to brake; release_ticks: ticks allowed for the brakes to report released;
+    boundary_hold_after (s, 0: never) and boundary_hold_force (N): a float whose wrist leans on
+    the workspace boundary with at least that force for that long holds (a share the payload does
+    not have here: a wrong file tipping the payload onto the arms' limits).
     """
 
     startup: StartupConfig = StartupConfig()
@@ -103,19 +107,22 @@ class ArmControlConfig:
     stale_brake_after: float = 0.5
     release_ticks: int = 20
     task_max_load: float = 15.0
+    boundary_hold_after: float = 0.0
+    boundary_hold_force: float = 1.0
     impedance: ImpedanceConfig = ImpedanceConfig()
     motion: MotionConfig = MotionConfig()
     speed: SpeedLimits = SpeedLimits()
     oscillation: OscillationConfig = OscillationConfig()
     drift: DriftConfig = DriftConfig()
+    settle: SettleConfig = SettleConfig()
 
     def __post_init__(self) -> None:
-        for name in ("boundary_stiffness", "wrist_damping"):
+        for name in ("boundary_stiffness", "wrist_damping", "boundary_hold_after"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ControlError("control.%s: expected a non-negative number, got %r" % (name, v))
         for name in ("mass_tolerance", "velocity_filter", "approx_spring", "approx_epsilon",
-                     "stale_brake_after", "task_max_load"):
+                     "stale_brake_after", "task_max_load", "boundary_hold_force"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ControlError("control.%s: expected a positive number, got %r" % (name, v))
@@ -182,7 +189,9 @@ class ArmController:
             if config.speed.enabled else None
         self.verdict = None  # type: Optional[Verdict]  # the stack's, this mode's last tick
         self.drift = DriftGuard(config.drift)
+        self.settle = Settle(config.settle)  # the float's vertical settle damping (enabled: on)
         self._drift_held = None  # type: Optional[float]  # when a drift's hold began (estimate)
+        self._boundary_since = None  # type: Optional[float]  # float leaning on f_rest since
         self.drift_estimate = None  # type: Optional[Tuple[float, float, float]]  # drift.estimate
         self._last_f_com = None  # type: Optional[Vec3]  # the last torque command's
         self.trip = None  # type: Optional[Tuple[Mode, str]]  # a guard's stop: the mode it ended
@@ -306,6 +315,7 @@ class ArmController:
 
     def _enter(self, mode: Mode, reason: str) -> None:
         self.oscillation.reset()  # each mode is watched from its own start
+        self.settle.reset()
         self.verdict = None
         if self.speed is not None:
             self.speed.reset()
@@ -321,6 +331,7 @@ class ArmController:
         else:  # a new mode is watched from its own start; a drift's estimate is of its hold
             self.drift.reset()
             self._drift_held = None
+        self._boundary_since = None
 
     def _safe(self, mode: Mode, reason: str) -> ArmCommand:
         """Go to hold or brake with the reason, and say so in this tick's command."""
@@ -432,10 +443,25 @@ class ArmController:
         if self.mode in STARTUP_MODES:
             boundary = boundary_force(self.boundary, snap.x)
             other = _add(other, boundary)
+            if self.mode is Mode.FLOAT and cfg.boundary_hold_after > 0:
+                leaning = math.sqrt(sum(f * f for f in boundary))
+                if leaning < cfg.boundary_hold_force:
+                    self._boundary_since = None
+                elif self._boundary_since is None:
+                    self._boundary_since = m.t
+                elif m.t - self._boundary_since >= cfg.boundary_hold_after:
+                    return self._trip(
+                        "workspace boundary: the wrist has leaned on the workspace boundary with "
+                        "%.1f N (at least %.1f N) for %.1f s in float: the payload's share here is "
+                        "not the file's (a COM error tipping it) or a hand holds it at the edge"
+                        % (leaning, cfg.boundary_hold_force, m.t - self._boundary_since))
         if cfg.wrist_damping:
             damping = _scale(self._xdot, -cfg.wrist_damping)
             other = _add(other, damping)
         v_payload = self.payload_velocity(snap.x) if self.mode in FLOAT_MODES else ZERO
+        if cfg.settle.enabled and self.mode in FLOAT_MODES:
+            fz, _ = self.settle.step(m.t, v_payload[2], max(0.0, extra[2]) / -GRAVITY)
+            damping, other = _add(damping, (0.0, 0.0, fz)), _add(other, (0.0, 0.0, fz))
         if cfg.drift.enabled and self.mode in FLOAT_MODES and self.payload is not None:
             last = self._last_f_com
             error = math.inf if last is None else math.sqrt(sum(
@@ -445,7 +471,8 @@ class ArmController:
                 self._drift_held = m.t
                 return self._trip(drift.reason())
         if self.speed is not None and self.mode in FLOAT_MODES:
-            limited = self._speed_damping(m.t, snap, _add(support, other), v_payload)
+            limited = self._speed_damping(m.t, snap, _add(support, other), v_payload,
+                                          max(0.0, extra[2]) / -GRAVITY)
             if isinstance(limited, ArmCommand):
                 return limited
             if limited is not None:
@@ -507,15 +534,17 @@ class ArmController:
         trip, self.trip = self.trip, None
         return trip
 
-    def _speed_damping(self, t: float, snap: ArmSnapshot, force: Vec3, v: Vec3):
+    def _speed_damping(self, t: float, snap: ArmSnapshot, force: Vec3, v: Vec3,
+                       carried: float = math.inf):
         """The constraint stack's damping force on the payload's velocity ``v`` (None when it
-        adds none), or the hold when the payload is faster than the damping holds off."""
+        adds none), or the hold when the payload is faster than the damping holds off;
+        ``carried`` (kg): this robot's share of the payload, for the damping's cap."""
         speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         stack = self.speed
         headroom = 0.0
         if speed > stack.onset_speed:  # (the headroom only where a scaling can be below 1)
             headroom = self._capacity(snap, force, _scale(v, -1.0 / speed))
-        verdict = self.verdict = stack.step(t, v, headroom)
+        verdict = self.verdict = stack.step(t, v, headroom, carried)
         if verdict.stop:
             return self._trip("speed limit: %s" % verdict.stop)
         if speed > stack.limits.max_speed:
@@ -711,6 +740,8 @@ class ArmController:
             "base_twist": snapshot_vector(self._base_twist),
             "drift": self.drift.snapshot(), "drift_held": snapshot_number(self._drift_held),
             "last_f_com": snapshot_vector(self._last_f_com),
+            "settle": self.settle.snapshot(),
+            "boundary_since": snapshot_number(self._boundary_since),
         }
 
     def restore(self, state: dict) -> None:
@@ -721,7 +752,7 @@ class ArmController:
         value is checked, the parts restored into scratch copies first, before any is taken."""
         owner = "ArmController.restore"
         r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation", "speed", "base_twist", "drift", "drift_held",
-                                      "last_f_com"))
+                                      "last_f_com", "settle", "boundary_since"))
         modes = tuple(m.value for m in Mode)
         mode = Mode(r.text("mode", modes))
         pending = r.text("pending", modes, optional=True)
@@ -782,9 +813,18 @@ class ArmController:
                 raise SnapshotError("%s: key 'drift': %s" % (owner, e))
         drift_held = r.number("drift_held", optional=True) if "drift_held" in state else None
         last_f_com = r.vector("last_f_com", optional=True) if "last_f_com" in state else None
+        boundary_since = (r.number("boundary_since", optional=True) if "boundary_since" in state
+                          else None)
+        settle = Settle(self.config.settle)  # (absent in older bags: at rest)
+        if "settle" in state:
+            try:
+                settle.restore(state["settle"])
+            except ValueError as e:
+                raise SnapshotError("%s: key 'settle': %s" % (owner, e))
         # Every value checked: from here on nothing can fail.
         self.trip, self.verdict, self.drift_estimate = None, None, None  # (per-step outputs)
-        self.oscillation = oscillation
+        self.oscillation, self.settle = oscillation, settle
+        self._boundary_since = boundary_since
         self.drift, self._drift_held = drift, drift_held
         self._last_f_com = last_f_com  # type: ignore[assignment]
         self._base_twist = tuple(base_twist)  # type: ignore[assignment]

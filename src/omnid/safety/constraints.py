@@ -12,6 +12,14 @@ where ``headroom`` (N) is what the arm can still add to its force along -v withi
 that at v_max the damping force b_max v_max uses ``damping_share`` of that headroom.  The gravity support is
 never scaled: only the damping is added on top of it.
 
+b_max is also at most ``damping_rate`` times the mass the robot carries (its share of the
+payload's weight / g; ``step``'s ``carried``).  Damping is a loop through the wrist velocity
+estimate (filtered, sampled at the tick) and the torque ramp: over the team, b/m is the rate at
+which the payload's speed falls, and once 1/(b/m) nears the loop's delay (tens of ms) the damping
+overshoots and reverses the payload.  Vertically the arms have hundreds of N of headroom, so
+b_max = headroom / v_max reached ~80/s: a payload shoved up was pulled down through its support,
+fell, and coasted 9 cm below where the shove began.  0 leaves b_max uncapped (the law before).
+
 - velocity: s_v = 1 below ``onset`` v_max, falling linearly to 0 at v_max;
 - kinetic energy E = 1/2 m |v|^2 of the payload (its file's mass): s_E = 1 below onset^2 E_max,
   falling linearly in E to 0 at E_max, with E_max = 1/2 m v_max^2 unless configured (so for the
@@ -51,7 +59,8 @@ class SpeedLimits:
     stop_margin (fraction above max_speed that is a stop once it lasts stop_after s);
     damping_share: the fraction of the arm's force headroom (along the payload's velocity) the
     damping may take at max_speed, the rest kept for the support's own margins (the boundary
-    spring, a payload heavier than its file within the mass tolerance)."""
+    spring, a payload heavier than its file within the mass tolerance); damping_rate (1/s, 0:
+    none): the damping's cap per kg the robot carries, b_max <= damping_rate m."""
 
     enabled: bool = True
     max_speed: float = REDUCED_SPEED
@@ -60,6 +69,7 @@ class SpeedLimits:
     stop_margin: float = 0.2
     stop_after: float = 0.1
     damping_share: float = 1.0
+    damping_rate: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.max_speed) and self.max_speed > 0):
@@ -69,6 +79,9 @@ class SpeedLimits:
         if not (math.isfinite(self.max_energy) and self.max_energy >= 0):
             raise ConstraintError("max_energy: expected a positive J (or 0: from the mass), got "
                                   "%r" % (self.max_energy,))
+        if not (math.isfinite(self.damping_rate) and self.damping_rate >= 0):
+            raise ConstraintError("damping_rate: expected a non-negative 1/s (0: no cap), got %r"
+                                  % (self.damping_rate,))
         if not 0.0 < self.damping_share <= 1.0:
             raise ConstraintError("damping_share: expected a fraction in (0, 1], got %r"
                                   % (self.damping_share,))
@@ -161,11 +174,20 @@ class ConstraintStack:
                 Active("kinetic_energy", e, self.max_energy,
                        _ramp(e, lim.onset ** 2 * self.max_energy, self.max_energy)))
 
-    def step(self, t: float, velocity: Sequence[float], headroom: float) -> Verdict:
+    def b_max(self, headroom: float, carried: float = math.inf) -> float:
+        """The damping at zero scaling (N s/m): the headroom's share over v_max, capped at
+        damping_rate times the ``carried`` kg (when the rate is set)."""
+        b = self.limits.damping_share * max(0.0, float(headroom)) / self.limits.max_speed
+        if self.limits.damping_rate > 0:
+            b = min(b, self.limits.damping_rate * max(0.0, float(carried)))
+        return b
+
+    def step(self, t: float, velocity: Sequence[float], headroom: float,
+             carried: float = math.inf) -> Verdict:
         speed = math.sqrt(sum(float(v) * float(v) for v in velocity))
         cs = self.scalings(speed)
         s = min(c.scaling for c in cs)
-        b_max = self.limits.damping_share * max(0.0, float(headroom)) / self.limits.max_speed
+        b_max = self.b_max(headroom, carried)
         damping = (1.0 - s) * b_max
         stop = ""
         limit = self.limits.max_speed * (1.0 + self.limits.stop_margin)
@@ -186,11 +208,12 @@ class ConstraintStack:
             self._over_since, self._peak, self._first_over = None, 0.0, None
         return Verdict(s, damping, cs, stop)
 
-    def steady_speed(self, force: float, headroom: float) -> float:
+    def steady_speed(self, force: float, headroom: float, carried: float = math.inf) -> float:
         """The speed (m/s) a steady push of ``force`` N settles at against this damping alone
-        (force = b(v) v; b = (1 - s(v)) share headroom / v_max): inf when no speed up to the stop's
-        bound holds it (the push is more than the headroom can hold off)."""
-        b_max = self.limits.damping_share * max(0.0, headroom) / self.limits.max_speed
+        (force = b(v) v; b = (1 - s(v)) b_max): inf when no speed up to the stop's bound holds it
+        (the push is more than the damping can hold off).  For a team, the sums of the headrooms
+        and of the carried masses."""
+        b_max = self.b_max(headroom, carried)
         lo, hi = 0.0, self.limits.max_speed * (1.0 + self.limits.stop_margin)
 
         def net(v: float) -> float:

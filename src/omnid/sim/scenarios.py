@@ -25,8 +25,8 @@ from omnid.control.types import ArmMode
 from omnid.model.manipulability import grasp_force_rank
 from omnid.model.mecanum import wrap_angle
 from omnid.sim import plant_errors
-from omnid.sim.batch import Recorder, ScenarioError, build_team
-from omnid.sim.humans import PathTracker, RampPush
+from omnid.sim.batch import Recorder, ScenarioError, build_team, tilt_deg
+from omnid.sim.humans import PathTracker, RampPush, SteadyPush
 from omnid.sim.team import TeamSim
 
 
@@ -105,30 +105,166 @@ def _run(sim: TeamSim, rec: Recorder, duration: float) -> None:
         rec.sample(sim)
 
 
-RELEASE_BOUNDS = {"release_drift_m": 0.005, "release_yaw_deg": 0.5, "release_speed_m_s": 1e-4}
-"""Issue 16's hands-off check (from 1 s to 10 s after the release: drift m, yaw deg, mean speed
-over the last 5 s m/s), each below its bound, and every robot still floating."""
+RELEASE_BOUNDS = {"release_drift_m": 0.005, "release_yaw_deg": 0.5, "release_tilt_deg": 0.5,
+                  "release_speed_m_s": 1e-4}
+"""Issue 16's hands-off check (from 1 s to 10 s after the release: drift m, yaw deg, tilt deg,
+mean speed over the last 5 s m/s), each below its bound, and every robot still floating."""
 
 
-def _hands_off(sim: TeamSim, rec: Recorder, seconds: float) -> Dict[str, object]:
+HANDS_OFF_MIN = 6.0
+"""s: the shortest hands-off watch (its checks run from 1 s on, its speed over the last 5 s)."""
+
+def _hands_off(sim: TeamSim, rec: Recorder, seconds: float,
+               on_tick: Optional[Callable[[TeamSim], None]] = None) -> Dict[str, object]:
     """Nobody touches the payload for ``seconds`` s after the last hand let go: from 1 s on,
-    its drift (m), yaw (deg), mean speed over the last 5 s (m/s), and whether every robot still
-    floats at the end (issue 16's release checks)."""
+    its drift (m), yaw (deg), tilt (deg), mean speed over the last 5 s (m/s), and whether every
+    robot still floats at the end (issue 16's release checks)."""
+    if not seconds >= HANDS_OFF_MIN:
+        raise ScenarioError("hands off: expected at least %g s, got %r" % (HANDS_OFF_MIN, seconds))
     b = sim.physics.body
     t0 = sim.t
     track = []
     while sim.t < t0 + seconds - 1e-9:
         sim.control_step(None)
         rec.sample(sim)
+        if on_tick is not None:
+            on_tick(sim)
         if sim.t >= t0 + 1.0:
-            track.append((sim.t, list(b.p), math.atan2(b.R[1][0], b.R[0][0])))
+            track.append((sim.t, list(b.p), math.atan2(b.R[1][0], b.R[0][0]),
+                          [list(r) for r in b.R]))
     last = [x for x in track if x[0] >= track[-1][0] - 5.0]
-    return {"release_drift_m": max(math.dist(p, track[0][1]) for _, p, _ in track),
+    return {"release_drift_m": max(math.dist(p, track[0][1]) for _, p, _, _ in track),
             "release_yaw_deg": max(abs(math.degrees(wrap_angle(h - track[0][2])))
-                                   for _, _, h in track),
+                                   for _, _, h, _ in track),
+            "release_tilt_deg": max(tilt_deg(R, track[0][3]) for _, _, _, R in track),
             "release_speed_m_s": math.dist(last[-1][1], last[0][1]) / max(
                 last[-1][0] - last[0][0], 1e-9),
             "release_floats": all(l.controller.mode is Mode.FLOAT for l in sim.links)}
+
+
+REST_SPEED = 0.002
+"""m/s: a payload slower than this vertically is at rest (issue 16: within 1 s of a shove)."""
+
+
+def vertical_shove(sim: TeamSim, rec: Recorder, force: float, duration: float = 0.5,
+                   watch: float = 10.0) -> Dict[str, object]:
+    """A hand shoves the floating payload's COM vertically with ``force`` N (up > 0) for
+    ``duration`` s and lets go; ``watch`` s hands off.  Heights in m from where the shove began:
+    at the release, the lowest after it; ``rest_after_s`` (s after the release from which the
+    vertical speed stays under REST_SPEED; None if never), ``support_min_mg`` (the team's summed
+    vertical force on the payload over its weight, lowest while it descends after the release;
+    None if it never does), the stops (``stopped``: the robots held, with the reason), for a
+    stop the distance it travelled before (``detect_m``) and the team's vertical spring
+    stiffness then (``k_team_n_m``, sum of K_zz of the wrists), so that a push pressing on the
+    held springs for the rest of the shove sinks about detect + F / K; and _hands_off's checks."""
+    from omnid.model.stiffness import wrist_stiffness
+    b = sim.physics.body
+    z0 = b.p[2]
+    stop = {}  # type: Dict[str, float]
+
+    def watch_stop(s: TeamSim) -> None:
+        if not stop and any(l.controller.mode is Mode.HOLD for l in s.links):
+            stop["detect_m"] = b.p[2] - z0
+            stop["k_team_n_m"] = float(sum(
+                wrist_stiffness(l.controller.kin.geometry, s.physics.k,
+                                l.controller._snapshot.theta)[2][2] for l in s.links
+                if l.controller._snapshot is not None))
+
+    sim.physics.humans[:] = [SteadyPush(sim.t, duration, (0.0, 0.0, float(force)))]
+    end = sim.t + duration
+    while sim.t < end - 1e-9:
+        sim.control_step(None)
+        rec.sample(sim)
+        watch_stop(sim)
+    sim.physics.humans[:] = []
+    released, t_rel = b.p[2] - z0, sim.t
+    weight = sim.physics.payload_mass * sim.physics.g
+    seen = {"low": released, "moving": t_rel, "support": math.inf}
+
+    def after(s: TeamSim) -> None:
+        watch_stop(s)
+        seen["low"] = min(seen["low"], b.p[2] - z0)
+        if abs(b.v[2]) >= REST_SPEED:
+            seen["moving"] = s.t
+        if b.v[2] <= -REST_SPEED:
+            seen["support"] = min(seen["support"],
+                                  sum(r.force[2] for r in s.physics.robots) / weight)
+
+    out = _hands_off(sim, rec, watch, after)  # type: Dict[str, object]
+    stops = [(i, l.controller.reason) for i, l in enumerate(sim.links)
+             if l.controller.mode is not Mode.FLOAT]
+    out.update({"force_n": float(force), "released_m": released, "lowest_m": seen["low"],
+                "rest_after_s": (seen["moving"] - t_rel) if seen["moving"] < sim.t - 1.0 else None,
+                "support_min_mg": seen["support"] if math.isfinite(seen["support"]) else None,
+                "stopped": stops})
+    out.update(stop)
+    return out
+
+
+def _path_action(sim: TeamSim, rec: Recorder, act: dict, hand: dict) -> None:
+    """A hand moves the payload along one minimum-jerk path (``act``: displacement m and/or
+    turn_deg about the world vertical or a rotation vector in deg, duration s; ``hand``: the PD's
+    defaults, as float_carry's ``move``), holds the end point ``settle`` s and lets go."""
+    get = lambda k, d=None: act.get(k, hand.get(k, d))  # noqa: E731
+    turn = get("turn_deg", 0.0)
+    turn = [math.radians(a) for a in turn] if isinstance(turn, (list, tuple)) \
+        else math.radians(turn)
+    t0 = sim.t + 0.01
+    human = PathTracker(t0, get("duration"), get("displacement", (0.0, 0.0, 0.0)),
+                        get("handle", (0.0, 0.0, 0.0)), get("kp", 150.0), get("kd", 40.0),
+                        get("max_force", 40.0), release=t0 + get("duration") + get("settle", 1.0),
+                        kr=get("kr", 0.0), dr=get("dr", 0.0), ff_mass=get("ff_mass", 0.0),
+                        turn=turn)
+    sim.physics.humans[:] = [human]
+    _run(sim, rec, human.release - sim.t)
+    sim.physics.humans[:] = []
+
+
+def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
+                 payload: Optional[str]) -> Dict[str, object]:
+    """Float; then each of ``actions`` in turn (a path: move, lift, turn, tilt; or a vertical
+    ``shove`` of ``force`` N), after each the hands let go for ``hands_off`` s (the last for
+    ``last_hands_off``, or ``duration``).  ``releases``: per action its name and the release checks
+    (_hands_off's; for a shove vertical_shove's as well).  A stop ends the sequence."""
+    sim = _setup(spec, payload, robots)
+    rec = Recorder(sim)
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
+    releases = []  # type: List[Dict[str, object]]
+    actions = spec.get("actions", [])
+    if not reason:
+        _run(sim, rec, spec.get("settle", 0.5))
+        for i, act in enumerate(actions):
+            last = i == len(actions) - 1
+            watch = float(spec.get("hands_off", 10.0)) if not last else float(
+                duration if duration is not None else spec.get("last_hands_off", 60.0))
+            if "force" in act:
+                r = vertical_shove(sim, rec, float(act["force"]), float(act.get("duration", 0.5)),
+                                   watch)
+            else:
+                _path_action(sim, rec, act, spec.get("hand", {}))
+                r = _hands_off(sim, rec, watch)
+            r["action"], r["watched_s"] = act["name"], watch
+            releases.append(r)
+            if not r["release_floats"]:
+                break
+    m = rec.metrics()
+    m.update({"refused": bool(reason), "reason": reason, "releases": releases})
+
+    def stays(r: Dict[str, object]) -> bool:
+        ok = all(r[k] < bound for k, bound in RELEASE_BOUNDS.items()) and bool(r["release_floats"])
+        if "force_n" in r:  # a shove: at rest within 1 s, never 2 cm below where it began (up)
+            # or where it was let go (down), the support >= 0.9 m g while it descends
+            floor = min(0.0, r["released_m"])  # type: ignore[type-var]
+            ok = ok and r["rest_after_s"] is not None and r["rest_after_s"] < 1.0 \
+                and r["lowest_m"] > floor - 0.02 \
+                and (r["support_min_mg"] is None or r["support_min_mg"] >= 0.9)
+        return ok
+
+    m["claims"] = {"floats": not reason,
+                   "every_action": not reason and len(releases) == len(actions),
+                   "stays_after_each": not reason and bool(releases) and all(map(stays, releases)),
+                   "no_boundary_contacts": m["boundary_contacts"] == 0}
+    return m
 
 
 def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
@@ -675,6 +811,7 @@ SCENARIOS = {
     "walk_the_dog": walk_the_dog,
     "pvc_float": float_carry,
     "pvc_release": float_carry,
+    "release_each": release_each,
     "four_robot_float": quiet_float,
     "single_overload": overload,
     "deadband": deadband,
@@ -708,6 +845,10 @@ def check_arguments(name: str, duration: Optional[float], robots: Optional[int],
             raise ScenarioError("--duration: robot_calibration runs its routine to its end; it "
                                 "takes no duration")
         return
+    if name == "release_each" and duration is not None and duration < HANDS_OFF_MIN:
+        raise ScenarioError("--duration: release_each watches the last release from 1 s on and "
+                            "its speed over the last 5 s: at least %g s, got %r"
+                            % (HANDS_OFF_MIN, duration))
     p = _payload(spec if spec is not None else load_spec(name), payload)
     if robots is not None and robots > len(p.grasps):
         raise ScenarioError("--robots: %s's payload %s has %d grasps (one robot each), got %d"
