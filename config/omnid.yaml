@@ -79,7 +79,7 @@ control:
     max_force: 150.0         # N, bound on |f_com|
     max_torque_step: 1.0     # Nm per tick: bumpless switching
   boundary_stiffness: 1000.0 # N/m, f_rest inside the 2 cm band of the workspace sphere
-  mass_tolerance: 0.05       # measured vs payload-file weight, fraction (float mode)
+  mass_tolerance: 0.05       # float start-up: measured load vs the file's share, fraction of the share
   wrist_damping: 0.0         # N s/m, optional viscous damping of the wrist
   velocity_filter: 0.02      # s, time constant of the wrist velocity estimate
   approx_spring: 200.0       # N/m, c of f_spring = c (z0 - z) (approximate float)
@@ -92,6 +92,8 @@ control:
                              # (they support the arm's own weight, not a payload's)
   boundary_hold_after: 3.0   # s leaning on the workspace boundary in float (>= the force below): hold
   boundary_hold_force: 1.0   # N of f_rest counted as leaning (1 mm into the band at 1000 N/m)
+  weight_sensing: 1.8        # N: the start-up weight check allows mass_tolerance of the share + this
+  weight_friction: 1.0       # N + this friction band (the start-up stroke measures it when it runs)
   impedance:
     stiffness: [300.0, 300.0, 300.0]   # N/m
     damping: [30.0, 30.0, 30.0]        # N s/m

@@ -142,10 +142,41 @@ def test_float_refuses_a_payload_file_whose_mass_is_off():
     payload = Payload("single", (Body(5.0, (0.0, 0.0, 0.0)),), (Grasp((0.0, 0.0, 0.0)),))
     ctl, cmd, _ = started(Mode.FLOAT, payload, 0, (0.0, 0.0, 5.6 * G))  # 12 % heavier
     assert ctl.mode is Mode.HOLD and cmd.mode is ArmMode.HOLD
-    assert "measured payload weight 54.9 N (5.60 kg)" in ctl.reason
-    assert "payload file's 49.1 N (5.00 kg)" in ctl.reason and "tolerance 5 %" in ctl.reason
+    # in N: 54.9 N measured against the 49.1 N share, 5.9 N off, more than 5 % of the share
+    # (2.5 N) + the paper's force sensing (2 % of 90 N) + the wrist's friction (1 N, no stroke)
+    assert ctl.reason.startswith("float refused: grasp 1 carries 54.9 N against its share of "
+                                 "49.1 N of the payload file's 49.1 N (5.00 kg) here: +5.9 N, "
+                                 "beyond the 5.3 N allowed (5 % of the share + 1.8 N force "
+                                 "sensing + 1.0 N friction)"), ctl.reason
     ok_ctl, _, _ = started(Mode.FLOAT, payload, 0, (0.0, 0.0, 5.2 * G))  # 4 %: within
     assert ok_ctl.mode is Mode.FLOAT and ok_ctl.reason == ""
+
+
+def test_the_weight_check_is_in_newtons_so_a_small_share_is_not_amplified():
+    # 0.5 kg read 0.6 N light (the sensing's error, 1.2 % of its range): as a weight, measured /
+    # fraction, that was "-12.2 %" and a refusal; in N it is within 1.8 N + 1 N, and the robot says
+    # how coarse its check is
+    payload = Payload("light", (Body(0.5, (0.0, 0.0, 0.0)),), (Grasp((0.0, 0.0, 0.0)),))
+    ctl, cmd, _ = started(Mode.FLOAT, payload, 0, (0.0, 0.0, 0.5 * G - 0.6))
+    assert ctl.mode is Mode.FLOAT and ctl.reason == ""
+    assert ctl.warnings().startswith("grasp 1's share, 4.9 N, is too small to check the "
+                                     "payload's weight to 5 %: checked to +-62 %"), ctl.warnings()
+    # the note stays while the mode runs, in every command's reason (and the safety diagnostics)
+    assert cmd.reason == ctl.warnings()
+    ctl.request(Mode.HOLD)
+    ctl.step(measure(HOME, (0.0, 0.0, 0.5 * G), t=5.0))
+    assert ctl.warnings() == ""  # a new mode: its own checks
+
+
+def test_a_refusal_names_the_robot_and_its_grasp():
+    from omnid.driver.arm import robot_arm_controller
+    payload = Payload("single", (Body(5.0, (0.0, 0.0, 0.0)),), (Grasp((0.0, 0.0, 0.0)),))
+    ctl = robot_arm_controller(CFG, payload, 0, ArmControlConfig(), robot="omnid3")
+    ctl.step(measure(HOME, (0.0, 0.0, 6.0 * G), t=0.0))
+    assert ctl.request(Mode.FLOAT)[0]
+    run_startup(ctl, HOME, (0.0, 0.0, 6.0 * G), t0=DT)
+    assert ctl.mode is Mode.HOLD
+    assert ctl.reason.startswith("float refused: omnid3 (grasp 1) carries 58.9 N"), ctl.reason
 
 
 def test_singular_layout_goes_to_hold_with_the_reason():

@@ -120,6 +120,7 @@ class Session:
 
     def fresh_arm(self, i, state):
         ctl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, i)
+        ctl.robot = "omnid%d" % (i + 1)  # (its name in messages: the team's, not in the state)
         ctl.restore(state)
         return ctl
 

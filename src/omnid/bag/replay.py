@@ -286,7 +286,7 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     start = starts[0]
     last = max(robot.command)
     out["start_tick"] = start
-    controller = robot_arm_controller(setup.cfg, setup.payload, setup.grasp)
+    controller = robot_arm_controller(setup.cfg, setup.payload, setup.grasp, robot=robot.name)
     state = dict(robot.snapshots[start]["arm"])
     driver_state = state.pop("driver", None)  # the inputs the driver kept (newer bags)
     try:

@@ -83,7 +83,10 @@ class ControlError(OmnidError):
 class ArmControlConfig:
     """Gains, limits and thresholds of the manipulator controller (config/omnid.yaml: control).
 
-    mass_tolerance: how far the measured payload weight may differ from the file's (fraction);
+    mass_tolerance (fraction), weight_sensing (N) and weight_friction (N): the float's start-up
+    weight check, |measured load - the file's share| <= mass_tolerance x share + the force
+    sensing's accuracy (the paper's +-2 % of 90 N) + the wrist's friction band (the stroke's
+    measurement of it when it ran, else weight_friction);
     wrist_damping (N s/m); velocity_filter (s) time constant of the wrist velocity estimate;
     approx_spring c (N/m) and approx_epsilon (m) of approximate float; share_warn_below and
     share_hold_below: conditioning thresholds of the statics share (warn and keep the last
@@ -109,6 +112,8 @@ class ArmControlConfig:
     task_max_load: float = 15.0
     boundary_hold_after: float = 0.0
     boundary_hold_force: float = 1.0
+    weight_sensing: float = 1.8
+    weight_friction: float = 1.0
     impedance: ImpedanceConfig = ImpedanceConfig()
     motion: MotionConfig = MotionConfig()
     speed: SpeedLimits = SpeedLimits()
@@ -122,7 +127,8 @@ class ArmControlConfig:
             if not (math.isfinite(v) and v >= 0):
                 raise ControlError("control.%s: expected a non-negative number, got %r" % (name, v))
         for name in ("mass_tolerance", "velocity_filter", "approx_spring", "approx_epsilon",
-                     "stale_brake_after", "task_max_load", "boundary_hold_force"):
+                     "stale_brake_after", "task_max_load", "boundary_hold_force",
+                     "weight_sensing", "weight_friction"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ControlError("control.%s: expected a positive number, got %r" % (name, v))
@@ -201,6 +207,8 @@ class ArmController:
         self.mode = Mode.BRAKE
         self.reason = "start-up: braked until a mode is requested"
         self.warning = ""
+        self.startup_note = ""  # the start-up's caveat, kept while its mode runs
+        self.robot = ""  # this robot's name in messages (who()), set by the driver's owner
         self._startup = StartupAverager(config.startup)
         self._running = False          # past the start-up phase of the current mode
         self._pending = None  # type: Optional[Mode]
@@ -226,7 +234,7 @@ class ArmController:
 
     def warnings(self) -> str:
         """The last step's warnings (the statics share's, the guards'), '' when none."""
-        return "; ".join(w for w in (self.warning, self.guard_warning) if w)
+        return "; ".join(w for w in (self.warning, self.guard_warning, self.startup_note) if w)
 
     # -- requests -------------------------------------------------------------------------------
     def request(self, mode: Mode, trajectory: Optional[CartesianTrajectory] = None,
@@ -315,6 +323,7 @@ class ArmController:
 
     def _enter(self, mode: Mode, reason: str) -> None:
         self.oscillation.reset()  # each mode is watched from its own start
+        self.startup_note = ""
         self.settle.reset()
         self.verdict = None
         if self.speed is not None:
@@ -614,6 +623,7 @@ class ArmController:
         return _add(base, self.f_const)
 
     def _startup_tick(self, m: ArmMeasurement, snap: ArmSnapshot, f_meas: Vec3) -> ArmCommand:
+        band = None  # type: Optional[float]  # N, the friction the stroke measured (this tick)
         speed = math.sqrt(sum(v * v for v in self._xdot))
         if math.sqrt(sum(v * v for v in f_meas)) > self.config.limits.max_force:
             speed = math.inf  # an implausible reading: the window starts again
@@ -624,11 +634,15 @@ class ArmController:
             if not self._startup.stroke_begun and self.mode is Mode.FLOAT:
                 # the float's checks on the still window's reading first: a payload beyond the
                 # arm's capacity or far off its file is refused before the arm pushes on it
-                refusal = self._float_startup(m, self._startup.stroke_force)
+                refusal = self._float_startup(m, self._startup.stroke_force, note=False)
                 if refusal:
                     return self._safe(Mode.HOLD, refusal)
-            moved = max(0.0, self._startup.stroke_force[2]) / -GRAVITY + self.kin.masses.moving_mass
+            still = self._startup.stroke_force
+            moved = max(0.0, still[2]) / -GRAVITY + self.kin.masses.moving_mass
             servo = self._startup.stroke(m.t, f_meas, snap.x, self._xdot, moved)
+            if servo is None and not self._startup.stroke_note and self._startup.done:
+                # the stroke's reading against the still window's: what the friction held
+                band = abs(still[2] - self._startup.done.force[2])
             if servo is not None:
                 support = _add(self.kin.f_manip(snap), self._startup.stroke_force)
                 command = self._torque_command(snap, support, servo, m.spring_torques)
@@ -647,7 +661,7 @@ class ArmController:
         elif self.mode is Mode.APPROX_FLOAT:
             self.f_pay_prime, self.z0 = result.force, result.height
         elif self.mode is Mode.FLOAT:
-            refusal = self._float_startup(m, result.force)
+            refusal = self._float_startup(m, result.force, band)
             if refusal:
                 return self._safe(Mode.HOLD, refusal)
         self._running = True
@@ -666,28 +680,54 @@ class ArmController:
         snap = self._snapshot
         return self._capacity(snap, self.kin.f_manip(snap), (0.0, 0.0, 1.0))  # type: ignore
 
-    def _float_startup(self, m: ArmMeasurement, f_meas: Vec3) -> str:
-        """Weight from the measured vertical load and this robot's share; '' or the refusal."""
+    def who(self) -> str:
+        """This robot in messages: its name (``robot``, set by its driver's owner) and its grasp's
+        number in the payload file (from 1)."""
+        grasp = "grasp %d" % (self.grasp_index + 1)
+        return "%s (%s)" % (self.robot, grasp) if self.robot else grasp
+
+    def _float_startup(self, m: ArmMeasurement, f_meas: Vec3,
+                       band: Optional[float] = None, note: bool = True) -> str:
+        """The float's checks on the measured load ``f_meas`` (N) and this robot's share; '' or
+        the refusal.  ``band`` (N): the friction band the stroke measured, if it did; ``note``:
+        keep the caveat of a share too small to check (the final check, not the stroke's)."""
+        cfg = self.config
+        self.startup_note = ""
         force, status, message = self._share_at_file_weight(m)
+        who = self.who()
         if status is ShareStatus.SINGULAR:
-            return "float refused: singular grasp layout: %s" % message
+            return "float refused: %s: singular grasp layout: %s" % (who, message)
         file_weight = self._share.weight  # type: ignore[union-attr]
         capacity = self._vertical_capacity()
         if force[2] > capacity:
-            return ("float refused: this robot's share of the payload, %.1f N (%.2f kg), is beyond "
-                    "its capacity of %.1f N (%.2f kg) here (the %.0f Nm joint limit less the arm's "
-                    "own weight)" % (force[2], force[2] / 9.81, capacity, capacity / 9.81,
-                                     self.config.limits.torque_limit))
-        fraction = force[2] / file_weight
-        if abs(fraction) < 1e-3:
-            return "float refused: this robot's share of the weight is ~0; cannot measure it"
-        measured = f_meas[2] / fraction
-        error = (measured - file_weight) / file_weight
-        if abs(error) > self.config.mass_tolerance:
-            return ("float refused: measured payload weight %.1f N (%.2f kg) disagrees with the "
-                    "payload file's %.1f N (%.2f kg) by %+.1f %% (tolerance %.0f %%)"
-                    % (measured, measured / 9.81, file_weight, file_weight / 9.81, 100 * error,
-                       100 * self.config.mass_tolerance))
+            return ("float refused: %s: this robot's share of the payload, %.1f N (%.2f kg), is "
+                    "beyond its capacity of %.1f N (%.2f kg) here (the %.0f Nm joint limit less "
+                    "the arm's own weight)" % (who, force[2], force[2] / 9.81, capacity,
+                                               capacity / 9.81, cfg.limits.torque_limit))
+        share = force[2]
+        if abs(share / file_weight) < 1e-3:
+            return ("float refused: %s: this robot's share of the weight is ~0; cannot measure it"
+                    % who)
+        # forces, not weights: the load measured against the share, within what the sensing and
+        # the friction can hide (dividing by the share fraction would amplify them)
+        friction = cfg.weight_friction if band is None else band
+        allowed = cfg.mass_tolerance * abs(share) + cfg.weight_sensing + friction
+        off = f_meas[2] - share
+        if abs(off) > allowed:
+            return ("float refused: %s carries %.1f N against its share of %.1f N of the payload "
+                    "file's %.1f N (%.2f kg) here: %+.1f N, beyond the %.1f N allowed (%.0f %% "
+                    "of the share + %.1f N force sensing + %.1f N friction%s): the file's mass "
+                    "or COM is off, or something else bears on the payload"
+                    % (who, f_meas[2], share, file_weight, file_weight / 9.81, off, allowed,
+                       100 * cfg.mass_tolerance, cfg.weight_sensing, friction,
+                       ", measured" if band is not None else ""))
+        if note and cfg.weight_sensing + friction > cfg.mass_tolerance * abs(share):
+            self.startup_note = (
+                "%s's share, %.1f N, is too small to check the payload's weight to %.0f %%: "
+                "checked to +-%.0f %% (%.1f N force sensing + %.1f N friction)"
+                % (who, share, 100 * cfg.mass_tolerance, 100 * allowed / abs(share),
+                   cfg.weight_sensing, friction))
+        measured = f_meas[2] * file_weight / share  # the file's weight as this robot sees it
         self.weight = measured
         predicted = _scale(force, measured / file_weight)
         self.f_const = _add(f_meas, _scale(predicted, -1.0))
@@ -742,6 +782,7 @@ class ArmController:
             "last_f_com": snapshot_vector(self._last_f_com),
             "settle": self.settle.snapshot(),
             "boundary_since": snapshot_number(self._boundary_since),
+            "startup_note": self.startup_note,
         }
 
     def restore(self, state: dict) -> None:
@@ -752,7 +793,8 @@ class ArmController:
         value is checked, the parts restored into scratch copies first, before any is taken."""
         owner = "ArmController.restore"
         r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation", "speed", "base_twist", "drift", "drift_held",
-                                      "last_f_com", "settle", "boundary_since"))
+                                      "last_f_com", "settle", "boundary_since",
+                                      "startup_note"))
         modes = tuple(m.value for m in Mode)
         mode = Mode(r.text("mode", modes))
         pending = r.text("pending", modes, optional=True)
@@ -815,6 +857,7 @@ class ArmController:
         last_f_com = r.vector("last_f_com", optional=True) if "last_f_com" in state else None
         boundary_since = (r.number("boundary_since", optional=True) if "boundary_since" in state
                           else None)
+        startup_note = r.text("startup_note") if "startup_note" in state else ""
         settle = Settle(self.config.settle)  # (absent in older bags: at rest)
         if "settle" in state:
             try:
@@ -825,6 +868,7 @@ class ArmController:
         self.trip, self.verdict, self.drift_estimate = None, None, None  # (per-step outputs)
         self.oscillation, self.settle = oscillation, settle
         self._boundary_since = boundary_since
+        self.startup_note = startup_note
         self.drift, self._drift_held = drift, drift_held
         self._last_f_com = last_f_com  # type: ignore[assignment]
         self._base_twist = tuple(base_twist)  # type: ignore[assignment]

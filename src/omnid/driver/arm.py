@@ -597,15 +597,18 @@ class ArmDriver:
 
 
 def robot_arm_controller(cfg: RobotConfig, payload=None, grasp: int = 0,
-                         control=None) -> ArmController:
+                         control=None, robot: str = "") -> ArmController:
     """The ArmController of a robot: its kinematics, its control config (or ``control``), the
     payload and grasp, the tunable gains' ranges scaled to its safety bound on K_i, and the
-    safety section's stiffness bounds (checked at every mode start and retune)."""
+    safety section's stiffness bounds (checked at every mode start and retune); ``robot``: its
+    name in the refusals (with its grasp's number)."""
     sf = cfg.safety
-    return ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control, payload,
-                         grasp, arm_gains(sf.max_wrist_stiffness),
-                         (sf.max_wrist_stiffness, sf.max_payload_stiffness,
-                          sf.max_payload_rotational_stiffness))
+    ctl = ArmController(ArmKinematics(cfg.delta, cfg.masses), control or cfg.control, payload,
+                        grasp, arm_gains(sf.max_wrist_stiffness),
+                        (sf.max_wrist_stiffness, sf.max_payload_stiffness,
+                         sf.max_payload_rotational_stiffness))
+    ctl.robot = robot
+    return ctl
 
 
 _STOP_KINDS = ("estop", "team_stop", "resume", "enable", "heartbeat")

@@ -109,7 +109,7 @@ class DeltaNode:
             if self.grasp >= len(payload.grasps):
                 fatal("%s: parameter ~grasp: expected < %d (the grasps of %s), got %d"
                       % (rospy.get_name(), len(payload.grasps), payload.name, self.grasp))
-        self.controller = robot_arm_controller(self.cfg, payload, self.grasp)
+        self.controller = robot_arm_controller(self.cfg, payload, self.grasp, robot=self.robot)
         self.queue = queue.Queue(QUEUE_SIZE)  # type: queue.Queue
         self.dropped = 0
         # a snapshot every second of ticks: a replay can start at any of them

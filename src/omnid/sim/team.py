@@ -311,7 +311,7 @@ class TeamSim:
             section = calibrations[i] if calibrations is not None else None
             if section is not None:  # what omnid calibrate robot fitted for this robot
                 host = robot_config_with_calibration(cfg, section)
-            ctrl = robot_arm_controller(host, payload, i, control)
+            ctrl = robot_arm_controller(host, payload, i, control, robot="omnid%d" % (i + 1))
             self.links.append(RobotLink(host, fw, ctrl, Recenterer(recenter or cfg.recenter)))
         lag = physics.base_lag if base_lag is None else base_lag
         self.bases = []  # type: List[BaseLink]
