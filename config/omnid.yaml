@@ -94,6 +94,7 @@ control:
   boundary_hold_force: 1.0   # N of f_rest counted as leaning (1 mm into the band at 1000 N/m)
   weight_sensing: 1.8        # N: the start-up weight check allows mass_tolerance of the share + this
   weight_friction: 1.0       # N + this friction band (the start-up stroke measures it when it runs)
+  weight_indeterminate: 3.0  # N + this over three grasps: the springs share the load by compliance
   impedance:
     stiffness: [300.0, 300.0, 300.0]   # N/m
     damping: [30.0, 30.0, 30.0]        # N s/m

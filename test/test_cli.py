@@ -167,6 +167,14 @@ def test_sim_sea_step_json():
     (("--scenario", "sea_freq", "--payload", "config/payloads/pvc_pipes.yaml"),
      "--payload: the SEA scenarios"),
     (("--scenario", "no_such_scenario"), "unknown scenario"),
+    (("--scenario", "pvc_float", "--seed", "3"), "--seed: only random_payload"),
+    (("--scenario", "sea_step", "--seed", "3"), "--seed: the SEA scenarios"),
+    (("--scenario", "random_payload", "--robots", "3"), "--robots: random_payload draws"),
+    (("--scenario", "random_payload", "--payload", "config/payloads/pvc_pipes.yaml"),
+     "--payload: random_payload draws"),
+    (("--scenario", "random_payload", "--seed", "-1"), "--seed: expected a whole number"),
+    (("--scenario", "random_payload", "--duration", "2"), "--duration: random_payload"),
+    (("--scenario", "release_each", "--duration", "3"), "--duration: release_each"),
 ])
 def test_every_sim_argument_that_cannot_run_is_one_line_and_exit_2(args, names):
     r = omnid("sim", *args)
@@ -174,6 +182,15 @@ def test_every_sim_argument_that_cannot_run_is_one_line_and_exit_2(args, names):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
     assert names in lines[0], lines[0]
+
+
+def test_sim_runs_any_random_payload_seed_and_reports_the_verdicts():
+    # seed 4: five robots under 26.4 kg, the model refuses it (robot 1's 112.5 N beyond its
+    # 73.2 N) and the team does: a second's run
+    d = ok_json("sim", "--scenario", "random_payload", "--seed", "4")
+    assert d["seed"] == 4 and d["robots"] == 5 and d["refused"]
+    assert d["predicted"].startswith("refused: robot 1: share 112.5 N beyond its capacity")
+    assert "omnid2 (grasp 2)" in d["reason"] and d["claims"]["verdict_as_predicted"]
 
 
 def test_shares_reports_each_robot_against_its_capacity_and_exits_1_over_it(tmp_path):

@@ -202,7 +202,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in batch (virtual time) and print its metrics."""
     if args.scenario in SEA_SCENARIOS:
         for flag, value in (("--bag", args.bag), ("--payload", args.payload),
-                            ("--robots", args.robots), ("--duration", args.duration)):
+                            ("--robots", args.robots), ("--duration", args.duration),
+                            ("--seed", args.seed)):
             if value is not None:
                 raise OmnidError("%s: the SEA scenarios run one actuator on its bench (no team, "
                                  "no payload, their own duration)" % flag)
@@ -214,8 +215,12 @@ def cmd_sim(args: argparse.Namespace) -> int:
         except ImportError as e:
             raise OmnidError("--scenario: %r needs the team simulator (%s)" % (args.scenario, e))
         try:
+            if args.seed is not None and args.scenario != "random_payload":
+                raise OmnidError("--seed: only random_payload draws its case from a seed; %s "
+                                 "takes none" % args.scenario)
             metrics = run_scenario(args.scenario, duration=args.duration, robots=args.robots,
-                                   payload=args.payload, bag=args.bag)
+                                   payload=args.payload, bag=args.bag,
+                                   overrides=None if args.seed is None else {"seed": args.seed})
         except KeyError as e:
             raise OmnidError("--scenario: unknown scenario %s" % e)
     if args.json:
@@ -340,6 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--payload", help="payload file (default: the scenario's)")
     p.add_argument("--robots", type=int, help="number of robots (default: the scenario's)")
     p.add_argument("--duration", type=float, help="s of virtual time (default: the scenario's)")
+    p.add_argument("--seed", type=int, help="random_payload: the case to draw (default: its file's)")
     p.add_argument("--bag", help="record the session to this ROS 1 bag")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_sim)

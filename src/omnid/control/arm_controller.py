@@ -86,7 +86,9 @@ class ArmControlConfig:
     mass_tolerance (fraction), weight_sensing (N) and weight_friction (N): the float's start-up
     weight check, |measured load - the file's share| <= mass_tolerance x share + the force
     sensing's accuracy (the paper's +-2 % of 90 N) + the wrist's friction band (the stroke's
-    measurement of it when it ran, else weight_friction);
+    measurement of it when it ran, else weight_friction), + weight_indeterminate (N) with more
+    than three grasps (the statics is indeterminate there: the springs share the load by their
+    compliance and the set-down, not by the file's minimum-norm shares);
     wrist_damping (N s/m); velocity_filter (s) time constant of the wrist velocity estimate;
     approx_spring c (N/m) and approx_epsilon (m) of approximate float; share_warn_below and
     share_hold_below: conditioning thresholds of the statics share (warn and keep the last
@@ -114,6 +116,7 @@ class ArmControlConfig:
     boundary_hold_force: float = 1.0
     weight_sensing: float = 1.8
     weight_friction: float = 1.0
+    weight_indeterminate: float = 0.0
     impedance: ImpedanceConfig = ImpedanceConfig()
     motion: MotionConfig = MotionConfig()
     speed: SpeedLimits = SpeedLimits()
@@ -122,7 +125,8 @@ class ArmControlConfig:
     settle: SettleConfig = SettleConfig()
 
     def __post_init__(self) -> None:
-        for name in ("boundary_stiffness", "wrist_damping", "boundary_hold_after"):
+        for name in ("boundary_stiffness", "wrist_damping", "boundary_hold_after",
+                     "weight_indeterminate"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ControlError("control.%s: expected a non-negative number, got %r" % (name, v))
@@ -711,16 +715,19 @@ class ArmController:
         # forces, not weights: the load measured against the share, within what the sensing and
         # the friction can hide (dividing by the share fraction would amplify them)
         friction = cfg.weight_friction if band is None else band
-        allowed = cfg.mass_tolerance * abs(share) + cfg.weight_sensing + friction
+        spread = cfg.weight_indeterminate if len(self.payload.grasps) > 3 else 0.0  # type: ignore
+        allowed = cfg.mass_tolerance * abs(share) + cfg.weight_sensing + friction + spread
         off = f_meas[2] - share
         if abs(off) > allowed:
             return ("float refused: %s carries %.1f N against its share of %.1f N of the payload "
                     "file's %.1f N (%.2f kg) here: %+.1f N, beyond the %.1f N allowed (%.0f %% "
-                    "of the share + %.1f N force sensing + %.1f N friction%s): the file's mass "
+                    "of the share + %.1f N force sensing + %.1f N friction%s%s): the file's mass "
                     "or COM is off, or something else bears on the payload"
                     % (who, f_meas[2], share, file_weight, file_weight / 9.81, off, allowed,
                        100 * cfg.mass_tolerance, cfg.weight_sensing, friction,
-                       ", measured" if band is not None else ""))
+                       ", measured" if band is not None else "",
+                       " + %.1f N for %d grasps' indeterminate shares"
+                       % (spread, len(self.payload.grasps)) if spread else ""))  # type: ignore
         if note and cfg.weight_sensing + friction > cfg.mass_tolerance * abs(share):
             self.startup_note = (
                 "%s's share, %.1f N, is too small to check the payload's weight to %.0f %%: "

@@ -19,6 +19,8 @@ import math
 import os
 from typing import Callable, Dict, List, Optional
 
+import numpy as np
+
 from omnid.config import default_config_dir, load_payload, load_robot_config, payload_from_dict
 from omnid.control.arm_controller import Mode
 from omnid.control.types import ArmMode
@@ -250,21 +252,87 @@ def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
     m = rec.metrics()
     m.update({"refused": bool(reason), "reason": reason, "releases": releases})
 
-    def stays(r: Dict[str, object]) -> bool:
-        ok = all(r[k] < bound for k, bound in RELEASE_BOUNDS.items()) and bool(r["release_floats"])
-        if "force_n" in r:  # a shove: at rest within 1 s, never 2 cm below where it began (up)
-            # or where it was let go (down), the support >= 0.9 m g while it descends
-            floor = min(0.0, r["released_m"])  # type: ignore[type-var]
-            ok = ok and r["rest_after_s"] is not None and r["rest_after_s"] < 1.0 \
-                and r["lowest_m"] > floor - 0.02 \
-                and (r["support_min_mg"] is None or r["support_min_mg"] >= 0.9)
-        return ok
-
     m["claims"] = {"floats": not reason,
                    "every_action": not reason and len(releases) == len(actions),
-                   "stays_after_each": not reason and bool(releases) and all(map(stays, releases)),
+                   "stays_after_each": not reason and bool(releases) and all(map(_stays, releases)),
                    "no_boundary_contacts": m["boundary_contacts"] == 0}
     return m
+
+
+def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
+                   payload: Optional[str]) -> Dict[str, object]:
+    """The payload and plant profile of ``seed`` (omnid.sim.random_payload.draw) on one Omnid
+    per grasp: the model's verdict (predicted), then the team's.  A feasible case floats, a hand
+    guides it 0.3 m (a direction from the seed) turning it 10 deg and lets go, ``hands_off`` s
+    (or ``duration``) with nobody touching it, then a 20 N shove up for 0.5 s and hands off
+    again: each release's checks (release_each's).  A predicted refusal must be the team's, from
+    the robot the model named."""
+    from omnid.sim.random_payload import draw
+    seed = int(spec.get("seed", 1))
+    cfg = load_robot_config()
+    case = draw(seed, cfg)
+    p = case.payload
+    recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
+    sim = build_team(cfg, p, case.errors, None, recenter=recenter)
+    sim.taps.extend(_TAPS)
+    rec = Recorder(sim)
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
+    b = sim.physics.body
+    body = p.bodies[0]
+    watch = float(duration if duration is not None else spec.get("hands_off", 10.0))
+    releases = []  # type: List[Dict[str, object]]
+    runaway = ""
+    if not reason:
+        _run(sim, rec, spec.get("settle", 0.5))
+        start = list(b.p)
+        heading = float(np.random.RandomState(seed + 100).uniform(-math.pi, math.pi))
+        izz = body.inertia[8]  # kg m^2 about the vertical
+        hand = {"kp": 13.0 * body.mass, "kd": 6.0 * body.mass, "max_force": 40.0,
+                "ff_mass": body.mass, "kr": 16.0 * izz, "dr": 6.5 * izz, "settle": 1.0}
+        _path_action(sim, rec, {"displacement": [0.3 * math.cos(heading),
+                                                 0.3 * math.sin(heading), 0.0],
+                                "turn_deg": 10.0, "duration": 3.0}, hand)
+        left = list(b.p)
+        r = _hands_off(sim, rec, watch)
+        r.update({"action": "guide", "moved_m": math.dist(left, start)})
+        releases.append(r)
+        if r["release_floats"]:
+            r = vertical_shove(sim, rec, 20.0, 0.5, watch)
+            r["action"] = "shove_up_20N"
+            releases.append(r)
+        for r in releases:  # a runaway or a drop, without a stop, is the failure to catch
+            if r["release_floats"] and (r["release_drift_m"] > 0.05 or  # type: ignore
+                                        r["release_speed_m_s"] > 0.01):  # type: ignore
+                runaway = "%s: a runaway after the release" % r["action"]
+        if start[2] - b.p[2] > 0.02:
+            runaway = runaway or "a drop: %.0f mm below the start" % (1e3 * (start[2] - b.p[2]))
+    m = rec.metrics()
+    pr = case.prediction
+    named = any("omnid%d (grasp %d)" % (i + 1, i + 1) in reason for i in pr.over)
+    m.update({"refused": bool(reason), "reason": reason, "seed": seed,
+              "robots": len(p.grasps), "mass_kg": body.mass, "com_m": list(body.com),
+              "shares_N": list(case.shares), "capacities_N": list(case.capacities),
+              "predicted": "feasible" if pr.feasible else "refused: robot %d: %s" % (
+                  pr.robot, pr.why), "redraws": case.redraws, "releases": releases,
+              "runaway": runaway})
+    m["claims"] = {
+        "verdict_as_predicted": (not reason) if pr.feasible else (bool(reason) and named),
+        "stays_after_each": (not pr.feasible) or (
+            len(releases) == 2 and all(_stays(r) for r in releases)),
+        "no_runaway_or_drop": not runaway}
+    return m
+
+
+def _stays(r: Dict[str, object]) -> bool:
+    """Issue 16's release checks on one release (release_each's)."""
+    ok = all(r[k] < bound for k, bound in RELEASE_BOUNDS.items()) and bool(r["release_floats"])
+    if "force_n" in r:  # a shove: at rest within 1 s, never 2 cm below where it began (up)
+        # or where it was let go (down), the support >= 0.9 m g while it descends
+        floor = min(0.0, r["released_m"])  # type: ignore[type-var]
+        ok = ok and r["rest_after_s"] is not None and r["rest_after_s"] < 1.0 \
+            and r["lowest_m"] > floor - 0.02 \
+            and (r["support_min_mg"] is None or r["support_min_mg"] >= 0.9)
+    return ok
 
 
 def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
@@ -812,6 +880,7 @@ SCENARIOS = {
     "pvc_float": float_carry,
     "pvc_release": float_carry,
     "release_each": release_each,
+    "random_payload": random_payload,
     "four_robot_float": quiet_float,
     "single_overload": overload,
     "deadband": deadband,
@@ -844,6 +913,19 @@ def check_arguments(name: str, duration: Optional[float], robots: Optional[int],
         if name == "robot_calibration" and duration is not None:
             raise ScenarioError("--duration: robot_calibration runs its routine to its end; it "
                                 "takes no duration")
+        return
+    if name == "random_payload":
+        for flag, value in (("--payload", payload), ("--robots", robots)):
+            if value is not None:
+                raise ScenarioError("%s: random_payload draws its payload and its robots from "
+                                    "its seed (--seed); it takes no %s" % (flag, flag))
+        seed = (spec or {}).get("seed", 1)
+        if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2 ** 31):
+            raise ScenarioError("--seed: expected a whole number in 0..2^31-1, got %r" % (seed,))
+        if duration is not None and duration < HANDS_OFF_MIN:
+            raise ScenarioError("--duration: random_payload watches each release from 1 s on "
+                                "and its speed over the last 5 s: at least %g s, got %r"
+                                % (HANDS_OFF_MIN, duration))
         return
     if name == "release_each" and duration is not None and duration < HANDS_OFF_MIN:
         raise ScenarioError("--duration: release_each watches the last release from 1 s on and "
