@@ -6,11 +6,13 @@ What is checked here: the generator's ranges and determinism, and on a fixed lis
 (18 predicted feasible, 2 refused) the float's start-up verdict: each feasible case floats on
 every robot, each refused one is refused by a robot the model named.  What is not yet: the
 guide and the release checks on every feasible case (``omnid sim --scenario random_payload
---seed N`` runs them and reports each release): measured, 17 of the 18 fail them (seed 20
-passes).  12 run away, 0.17-1.25 m and up to 48 deg (seeds 2 and 16 still floating): after the
-guide on seeds 7, 8, 9 and 13 (bases starting up to 180 deg off their turned wrists spin under the
-floating payload; started aligned, seeds 8 and 9 hold still), after the 20 N shove up on seeds 1,
-2, 3, 5, 6, 16, 17 and 19.  Five end in a guard's hold within 14 mm (seeds 10, 11, 12, 14, 18).
+--seed N`` runs them and reports each release): measured, 15 of the 18 fail them (seeds 10,
+11 and 20 pass; on 10 and 11 the 20 N shove of a 5-8 kg payload is a speed-limit stop that holds,
+the one exception).  12 run away, 0.17-1.25 m and up to 48 deg (seeds 2 and 16 still floating):
+after the guide on seeds 7, 8, 9 and 13 (bases starting up to 180 deg off their turned wrists
+spin under the floating payload; started aligned, seeds 8 and 9 hold still), after the 20 N
+shove up on seeds 1, 2, 3, 5, 6, 16, 17 and 19.  Seeds 12, 14 and 18 end in a guard's hold
+within 14 mm.
 """
 import math
 

@@ -76,3 +76,19 @@ def test_a_shove_past_the_stops_bound_is_a_stop_that_holds(force, every):
     # (not at rest within 1 s: the held payload rings on the series-elastic springs at ~1.7 Hz,
     # 100 N down measured 26 mm below where it was let go at the ring's first trough, at rest
     # after 8.7 s; the firmware's hold has no damping the host can add)
+
+
+def test_the_release_check_excepts_only_a_speed_limit_stop_that_holds():
+    from omnid.sim.scenarios import _stays
+    ok = {"release_drift_m": 0.0, "release_yaw_deg": 0.0, "release_tilt_deg": 0.0,
+          "release_speed_m_s": 0.0, "release_floats": True, "force_n": 20.0,
+          "released_m": 0.07, "lowest_m": 0.07, "rest_after_s": 0.2, "support_min_mg": None,
+          "stopped": []}
+    assert _stays(ok)
+    held = dict(ok, release_floats=False, rest_after_s=2.3, release_tilt_deg=0.9,
+                stopped=[(3, "speed limit: payload speed 0.35 m/s beyond 0.30 m/s")])
+    assert _stays(held)  # the one exception: the stop holds the payload where it was
+    assert not _stays(dict(held, lowest_m=-0.03))  # a drop under the held stop
+    assert not _stays(dict(held, release_drift_m=0.2))  # a runaway before the stop
+    assert not _stays(dict(held, stopped=[(1, "drift guard: the payload crept 3 s")]))
+    assert not _stays(dict(ok, rest_after_s=1.2))  # not at rest within 1 s

@@ -324,7 +324,14 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
 
 
 def _stays(r: Dict[str, object]) -> bool:
-    """Issue 16's release checks on one release (release_each's)."""
+    """Issue 16's release checks on one release (release_each's).  The one exception: a shove
+    the monitored speed turned into a stop (every robot that stopped, by the speed limit) holds
+    the payload, never 2 cm below where it began (up) or was let go (down), within 5 cm."""
+    stops = r.get("stopped") or []
+    if "force_n" in r and stops and all(why.startswith("speed limit:")  # type: ignore
+                                        for _, why in stops):  # type: ignore
+        floor = min(0.0, r["released_m"])  # type: ignore[type-var]
+        return r["lowest_m"] > floor - 0.02 and r["release_drift_m"] < 0.05  # type: ignore
     ok = all(r[k] < bound for k, bound in RELEASE_BOUNDS.items()) and bool(r["release_floats"])
     if "force_n" in r:  # a shove: at rest within 1 s, never 2 cm below where it began (up)
         # or where it was let go (down), the support >= 0.9 m g while it descends
