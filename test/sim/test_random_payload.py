@@ -58,7 +58,8 @@ def test_the_generator_draws_within_its_ranges_and_the_same_every_time(cases):
 
 def test_at_least_15_of_the_20_seeds_are_feasible_and_each_verdict_is_decided(cases):
     feasible = [s for s, c in cases.items() if c.prediction.feasible]
-    assert len(feasible) >= 15, feasible  # 18
+    assert len(feasible) >= 15, feasible
+    assert sorted(set(SEEDS) - set(feasible)) == [4, 15]  # the README's "18 feasible"
     for c in cases.values():
         assert c.prediction.feasible or c.prediction.robot in c.prediction.over
 
