@@ -360,19 +360,8 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
         start, x0 = list(b.p), [b.R[0][0], b.R[1][0]]
         rec.track_forces = True
         for i, seg in enumerate(segments):  # one hand per segment, each from where the last left
-            get = lambda k, d=None: seg.get(k, mv.get(k, d))  # noqa: E731
-            last = i == len(segments) - 1
-            t0 = sim.t + 0.01
-            human = PathTracker(t0, get("duration"), get("displacement", (0.0, 0.0, 0.0)),
-                                get("handle", (0.0, 0.0, 0.0)), get("kp", 150.0),
-                                get("kd", 40.0), get("max_force", 40.0),
-                                release=t0 + get("duration") + (mv.get("settle", 1.0) if last
-                                                                 else 0.0),
-                                kr=get("kr", 0.0), dr=get("dr", 0.0),
-                                ff_mass=get("ff_mass", 0.0),
-                                turn=math.radians(get("turn_deg", 0.0)))
-            sim.physics.humans[:] = [human]
-            _run(sim, rec, human.release - sim.t)
+            last = i == len(segments) - 1  # (the hand holds the end point after the last only)
+            _path_action(sim, rec, dict(seg, settle=mv.get("settle", 1.0) if last else 0.0), mv)
         rec.track_forces = False
         sim.physics.humans[:] = []
         moved = [b.p[k] - start[k] for k in range(3)]
