@@ -169,6 +169,12 @@ recenter:
   # friction: measured 51.8 mm and 4.7 deg after pvc_release's hands let go, every robot held)
   rest_radius: 0.03          # m
   rest_radius_yaw: 0.0872665 # rad (5 deg)
+  # The yaw channel keeps the gimbal yaw the base was docked with (taken when the arm turns
+  # compliant) instead of turning the base to alpha_z = 0 under the floating payload (false,
+  # the schema's default, is the paper's law): measured on omnid.sim.random_payload, bases
+  # docked up to 180 deg off their wrists turned at omega_max and dragged the weightless payload
+  # 0.4-1.0 m away through the joints' friction.
+  keep_start_yaw: true
 
 base_trajectory:
   # The mobile base's trajectory tracking on odometry: feed-forward plus feedback.

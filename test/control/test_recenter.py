@@ -651,3 +651,64 @@ def test_the_rest_radii_are_validated():
                        ("rest_radius_yaw", math.pi)):
         with pytest.raises(ControlConfigError, match=field):
             RecenterConfig(**{field: bad})
+
+
+# -- keep_start_yaw: the base keeps the yaw it was docked with ------------------------------------
+
+KEEP = dataclasses.replace(CFG, keep_start_yaw=True)
+
+
+def _turns(config: RecenterConfig, a0: float, turn: float = 0.0, seconds: float = 6.0):
+    """A wrist at the workspace centre docked ``a0`` rad of gimbal yaw from its base, held by
+    the human; at 1 s the human turns the payload by ``turn`` rad.  The base's total turn
+    (rad) and the last alpha_z."""
+    scene = Scene(0.0, 0.0, a0, pose=Pose2D(0.0, 0.0, 0.0))
+    ctl, turned = Recenterer(config), 0.0
+    for k in range(int(round(seconds / DT)) + 1):
+        if k == 100:
+            scene.wrist_yaw += turn
+        x, y, a = scene.measure()
+        cmd = ctl.step(k * DT, x, y, a)
+        before = scene.pose.yaw
+        scene.pose = advance(scene.pose, cmd, DT)
+        turned += wrap_angle(scene.pose.yaw - before)
+    return turned, scene.measure()[2]
+
+
+def test_the_papers_law_turns_a_base_docked_149_deg_off_its_wrist_to_face_it():
+    turned, a = _turns(CFG, math.radians(149.0), seconds=10.0)
+    assert turned == pytest.approx(math.radians(148.0), abs=math.radians(0.2))  # to the dead zone
+    assert abs(a) == pytest.approx(CFG.dead_zone_yaw, abs=math.radians(0.2))
+
+
+def test_keep_start_yaw_leaves_the_docked_yaw_and_follows_the_payload_as_it_turns():
+    turned, a = _turns(KEEP, math.radians(149.0))
+    assert turned == 0.0 and a == pytest.approx(math.radians(149.0))
+    # the person turns the payload 20 deg: the base follows it to within the dead zone
+    turned, a = _turns(KEEP, math.radians(149.0), math.radians(20.0))
+    assert turned == pytest.approx(math.radians(19.0), abs=math.radians(0.2))
+    assert wrap_angle(a - math.radians(149.0)) == pytest.approx(KEEP.dead_zone_yaw,
+                                                                abs=math.radians(0.2))
+    # across the wrap (-170 deg docked, turned -20 deg: through +-180) the same
+    turned, a = _turns(KEEP, math.radians(-170.0), math.radians(-20.0))
+    assert turned == pytest.approx(math.radians(-19.0), abs=math.radians(0.2))
+
+
+def test_keep_start_yaw_takes_the_offset_again_after_a_reset_and_snapshots_it():
+    ctl = Recenterer(KEEP)
+    assert ctl.step(0.0, 0.0, 0.0, 1.0).omega_z == 0.0 and ctl.yaw_start == 1.0
+    assert ctl.step(0.01, 0.0, 0.0, 1.2).omega_z > 0.0  # turned from it: the base follows
+    twin = Recenterer(KEEP)
+    twin.restore(json.loads(json.dumps(ctl.snapshot())))
+    assert twin.yaw_start == 1.0
+    assert twin.step(0.02, 0.0, 0.0, 1.2) == ctl.step(0.02, 0.0, 0.0, 1.2)
+    ctl.reset()  # the arm stopped and turned compliant again: the offset is that of now
+    assert ctl.yaw_start is None
+    ctl.step(1.0, 0.0, 0.0, -0.5)
+    assert ctl.yaw_start == -0.5
+    old = {k: v for k, v in ctl.snapshot().items() if k != "yaw_start"}  # a bag before it
+    twin.restore(old)
+    assert twin.yaw_start is None
+    paper = Recenterer(CFG)
+    paper.step(0.0, 0.0, 0.0, 1.0)
+    assert paper.yaw_start is None

@@ -45,6 +45,21 @@ carried wrist does not), so a carry under way when the hands let go stops too: w
 75 mm; 108 mm without the rest radius).  ``rest_radius`` 0 is the target closed down to the dead
 zone (the behaviour before it).
 
+The start yaw (``keep_start_yaw``; a departure from the paper's law, which drives alpha_z to
+zero).  A base docked under a wrist turned from it (the payload file's grasp yaw is not the
+base's) has alpha_z far from zero when the float begins; the paper's law then turns the base
+toward it at omega_max, up to 180 deg, under a payload that floats.  Measured on the random
+payloads of omnid.sim.random_payload (bases docked at yaw 0, wrists at any yaw): the turning
+base drags its wrist through the Delta's joint friction and its gimbal's, 0.5-1.5 N sideways
+on the weightless payload, which then coasts off at 0.1 m/s and turns (seed 1: 0.9 m and 39 deg
+after a 20 N shove, held by the guards; seeds 7, 8, 9, 13: 0.4-1.0 m after a guide; 11 of the
+18 feasible seeds failed issue 16's release checks on it).  With it the base keeps the yaw
+offset it was docked with and turns only as the payload turns from then on (the paper's
+purpose, the base following the payload, is kept; what is given up is squaring the base to the
+wrist, which the Delta's range of motion does not need: its workspace is about the base's z
+axis).  The offset is taken on the first tick after a reset, that is each time the arm turns
+compliant.
+
 Smooth dead zone: the dead-zone radius is subtracted from the error's magnitude and its direction
 kept, dz(e) = e (|e| - r0) / |e| for |e| > r0 and 0 inside; likewise for the yaw with the
 dead-zone angle.  The output is therefore continuous at the edge and no chatter comes from
@@ -321,7 +336,9 @@ class RecenterConfig:
     rest_relative: a wrist still against a moving base engages it too; rest_radius (m, >= 0),
     rest_radius_yaw (rad, >= 0, < pi): at rest, the dead zones widened to these, so the base
     stays put unless the wrist is that far off (0: the target is closed down to the dead zone;
-    see the module docstring).
+    see the module docstring).  keep_start_yaw (False, the default: the paper's law): the yaw
+    channel drives alpha_z to the gimbal yaw it had when the recentering engaged (its first tick
+    after a reset), not to zero (see the module docstring).
     """
 
     kp_xy: float = 1.5
@@ -345,6 +362,7 @@ class RecenterConfig:
     rest_relative: bool = False
     rest_radius: float = 0.0
     rest_radius_yaw: float = 0.0
+    keep_start_yaw: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self, positive=("kp_xy", "kp_yaw", "v_max", "omega_max", "a_max",
@@ -372,8 +390,10 @@ class Recenterer:
 
     State (all of it): ``t_prev`` (s, None before the first tick), ``error_prev`` (the dead-zoned
     (e_x, e_y, alpha_z) of the previous tick), ``rate`` (their filtered derivatives), ``command``
-    (the last output), and the PD gains in ``config`` (``retune`` changes them; the filter, dead
-    zones and ``limits`` are constant).
+    (the last output), the rest targets' (``raw_prev``, ``raw_rate``, ``rest_target``,
+    ``rest_yaw``, ``rest_timer``), ``yaw_start`` (keep_start_yaw's offset, None until taken), and
+    the PD gains in ``config`` (``retune`` changes them; the filter, dead zones and ``limits`` are
+    constant).
     """
 
     def __init__(self, config: Optional[RecenterConfig] = None) -> None:
@@ -392,6 +412,7 @@ class Recenterer:
         self.rest_target = None  # type: Optional[Tuple[float, float]]
         self.rest_yaw = None  # type: Optional[float]
         self.rest_timer = (0.0, 0.0)  # type: Tuple[float, float]
+        self.yaw_start = None  # type: Optional[float]
         self.reset()
 
     def reset(self, command: Twist2D = Twist2D()) -> None:
@@ -403,6 +424,7 @@ class Recenterer:
         self.t_prev = None
         self.error_prev = (0.0, 0.0, 0.0)
         self.rate = (0.0, 0.0, 0.0)
+        self.yaw_start = None
         self.raw_prev = None
         self.raw_rate = (0.0, 0.0, 0.0)
         self.rest_target = None
@@ -435,6 +457,10 @@ class Recenterer:
                                               base_velocity[k])
                                   for k in range(min(3, len(base_velocity))))
         cfg = self.config
+        if cfg.keep_start_yaw:  # the yaw the base was docked with is its zero (docstring)
+            if self.yaw_start is None:
+                self.yaw_start = wrap_angle(alpha_z)
+            alpha_z = wrap_angle(alpha_z - self.yaw_start)
 
         # The offset in base_link axes, through the smooth dead zones.
         c, s = math.cos(mount_yaw), math.sin(mount_yaw)
@@ -563,7 +589,7 @@ class Recenterer:
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
     _STATE_KEYS = ("t_prev", "error_prev", "rate", "command", "gains")
-    _REST_KEYS = ("raw_prev", "raw_rate", "rest_target", "rest_yaw", "rest_timer")
+    _REST_KEYS = ("raw_prev", "raw_rate", "rest_target", "rest_yaw", "rest_timer", "yaw_start")
 
     def retune(self, changes) -> Tuple[bool, str]:
         """Change the PD gains (omnid.control.gains.BASE_GAINS) from the next step on; all or
@@ -591,7 +617,8 @@ class Recenterer:
                 "raw_rate": snapshot_vector(self.raw_rate),
                 "rest_target": snapshot_vector(self.rest_target),
                 "rest_yaw": snapshot_number(self.rest_yaw),
-                "rest_timer": snapshot_vector(self.rest_timer)}
+                "rest_timer": snapshot_vector(self.rest_timer),
+                "yaw_start": snapshot_number(self.yaw_start)}
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
@@ -606,6 +633,7 @@ class Recenterer:
             else None
         rest_yaw = r.number("rest_yaw", optional=True) if "rest_yaw" in state else None
         timer = r.vector("rest_timer", n=2) if "rest_timer" in state else (0.0, 0.0)
+        yaw_start = r.number("yaw_start", optional=True) if "yaw_start" in state else None
         if min(timer) < 0:  # type: ignore[type-var]
             raise r.fail("rest_timer", "two numbers >= 0")
         try:
@@ -621,3 +649,4 @@ class Recenterer:
         self.raw_prev, self.raw_rate = raw_prev, raw_rate  # type: ignore[assignment]
         self.rest_target, self.rest_yaw = target, rest_yaw  # type: ignore[assignment]
         self.rest_timer = timer  # type: ignore[assignment]
+        self.yaw_start = yaw_start
