@@ -10,8 +10,9 @@ seed: 1
 startup_timeout: 4.0      # s
 settle: 0.5               # s after every robot floats
 hands_off: 10.0           # s after each release
-recenter:                 # pvc_float's bases
-  kp_xy: 8.0
-  kd_xy: 0.2
-  feedforward: 0.9
+team: true                # team coupling (the launch's team:=true): one robot's stop holds all
+recenter:                 # pvc_float's bases, without their feedforward (omnid.yaml's 0):
+  kp_xy: 8.0              # measured on seed 13 (4.4 kg on five), feedforward 0.9 kept the
+  kd_xy: 0.2              # bases chasing their friction-carried wrists after the guide's
+  feedforward: 0.0        # release, 108 mm until the drift guards held; with 0, 0.00 mm
   a_max: 3.0

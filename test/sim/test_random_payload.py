@@ -1,18 +1,18 @@
 """Payloads nobody wrote a test for (issue 16 item 2): omnid.sim.random_payload draws a payload
 file and a plant profile from a seed and predicts the verdict from the model; the batch team
-must reach the same one.
+must reach the same one, and each feasible case must float, be guided, and pass issue 16's
+release checks after the guide and after a 20 N shove up (``omnid sim --scenario
+random_payload --seed N``, config/scenarios/random_payload.yaml).
 
-What is checked here: the generator's ranges and determinism, and on a fixed list of 20 seeds
-(18 predicted feasible, 2 refused) the float's start-up verdict: each feasible case floats on
-every robot, each refused one is refused by a robot the model named.  What is not yet: the
-guide and the release checks on every feasible case (``omnid sim --scenario random_payload
---seed N`` runs them and reports each release): measured, 15 of the 18 fail them (seeds 10,
-11 and 20 pass; on 10 and 11 the 20 N shove of a 5-8 kg payload is a speed-limit stop that holds,
-the one exception).  12 run away, 0.17-1.25 m and up to 48 deg (seeds 2 and 16 still floating):
-after the guide on seeds 7, 8, 9 and 13 (bases starting up to 180 deg off their turned wrists
-spin under the floating payload; started aligned, seeds 8 and 9 hold still), after the 20 N
-shove up on seeds 1, 2, 3, 5, 6, 16, 17 and 19.  Seeds 12, 14 and 18 end in a guard's hold
-within 14 mm.
+On the fixed list of 20 seeds (18 predicted feasible, 2 refused), measured: 15 of the 18 pass.
+What made the others fail before, and what mended it (omnid.control.recenter's docstring):
+bases docked up to 180 deg off their wrists, turned by the paper's yaw law under the floating
+payload (recenter.keep_start_yaw), pvc_float's recentering feedforward keeping the bases
+chasing their friction-carried wrists (the scenario's bases run without it, as omnid.yaml's),
+and a speed-limit stop of one robot of a light payload's team that left the others floating
+around it until an oscillation guard tripped (the scenario runs with team coupling, so the stop
+holds all).  The three that still fail are KNOWN below, each asserted to fail the way it was
+measured, so that the one that gets fixed shows here.
 """
 import math
 
@@ -64,8 +64,44 @@ def test_at_least_15_of_the_20_seeds_are_feasible_and_each_verdict_is_decided(ca
         assert c.prediction.feasible or c.prediction.robot in c.prediction.over
 
 
-@pytest.mark.parametrize("seed", SEEDS)
-def test_the_team_reaches_the_verdict_the_model_predicts(cases, seed):
+KNOWN = {
+    # 5.5 kg on four: at rest 1.19 s after the 20 N shove (at most 1 s), the support 0.84 m g
+    1: ("shove_up_20N", "rest_after_s"),
+    # 4.0 kg on six: the guide itself (0.3 m in 3 s) is held by omnid5's drift guard; the
+    # guiding hand's force per robot is within the guard's error bound (issue 16 item 4 open)
+    12: ("guide", "release_floats"),
+    # 3.3 kg on six: after the guide's release it creeps 117 mm, held by the drift guards
+    14: ("guide", "release_drift_m"),
+}
+
+
+@pytest.mark.parametrize("seed", [s for s in SEEDS if s not in (4, 15)])
+def test_each_feasible_case_floats_is_guided_and_stays_where_it_is_let_go(seed):
+    from omnid.sim.scenarios import run_scenario
+    m = run_scenario("random_payload", overrides={"seed": seed})
+    assert m["predicted"] == "feasible" and not m["refused"], m["reason"]
+    assert m["claims"]["verdict_as_predicted"] and m["claims"]["no_runaway_or_drop"], m["runaway"]
+    releases = {r["action"]: r for r in m["releases"]}
+    if seed not in KNOWN:
+        assert m["claims"]["stays_after_each"], m["releases"]
+        assert set(releases) == {"guide", "shove_up_20N"}
+        assert releases["guide"]["moved_m"] > 0.25  # the 0.3 m guide (at the frame origin)
+        for r in releases.values():  # a stop is only the speed limit's, and then it holds
+            assert r["release_floats"] or all("speed limit:" in why for _, why in r["stopped"])
+        return
+    action, failed = KNOWN[seed]  # fails, and the way it was measured
+    assert not m["claims"]["stays_after_each"]
+    r = releases[action]
+    if failed == "rest_after_s":
+        assert r["release_floats"] and r["rest_after_s"] > 1.0
+    elif failed == "release_floats":
+        assert not r["release_floats"] and r["release_drift_m"] < 0.005
+    else:
+        assert not r["release_floats"] and 0.05 < r["release_drift_m"] < 0.2
+
+
+@pytest.mark.parametrize("seed", [4, 15])
+def test_the_team_refuses_where_the_model_predicts(cases, seed):
     from omnid.config import load_robot_config
     c = cases[seed]
     sim = build_team(load_robot_config(), c.payload, c.errors)

@@ -17,6 +17,7 @@ saturation_events, real_time_factor, virtual_time_s; plus ``scenario``, ``refuse
 import dataclasses
 import math
 import os
+import re
 from typing import Callable, Dict, List, Optional
 
 import numpy as np
@@ -272,6 +273,8 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
     cfg = load_robot_config()
     case = draw(seed, cfg)
     p = case.payload
+    if spec.get("team", False):  # team coupling (the launch's team:=true): one stop holds all
+        cfg = dataclasses.replace(cfg, stop=dataclasses.replace(cfg.stop, team=True))
     recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
     sim = build_team(cfg, p, case.errors, None, recenter=recenter)
     sim.taps.extend(_TAPS)
@@ -323,12 +326,17 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
     return m
 
 
+_SPEED_STOP = re.compile(r"(stopped: omnid\d+ stopped: )?speed limit:")
+"""A robot's own speed-limit stop, or (team coupling) another's, propagated to it."""
+
+
 def _stays(r: Dict[str, object]) -> bool:
     """Issue 16's release checks on one release (release_each's).  The one exception: a shove
-    the monitored speed turned into a stop (every robot that stopped, by the speed limit) holds
+    the monitored speed turned into a stop (every robot that stopped, by the speed limit: its own
+    or, with team coupling, another's) holds
     the payload, never 2 cm below where it began (up) or was let go (down), within 5 cm."""
     stops = r.get("stopped") or []
-    if "force_n" in r and stops and all(why.startswith("speed limit:")  # type: ignore
+    if "force_n" in r and stops and all(_SPEED_STOP.match(why)  # type: ignore
                                         for _, why in stops):  # type: ignore
         floor = min(0.0, r["released_m"])  # type: ignore[type-var]
         return r["lowest_m"] > floor - 0.02 and r["release_drift_m"] < 0.05  # type: ignore

@@ -357,12 +357,22 @@ class TeamSim:
         and the base's (poll, odometry, the recentering twist or stop)."""
         t = self.t
         for link, base, robot in zip(self.links, self.bases, self.physics.robots):
+            if link.cfg.stop.team:  # team_monitor's /team/heartbeat, heard every tick
+                link.driver.heartbeat()
+            was = link.driver.stop.stopped
             link.driver.base_twist(base.odometry.twist)  # as delta_node hears base_node's odom
             link.control(self.tick)
             # what delta_node publishes on delta/state and base_node takes from it
             base.driver.set_stopped(link.driver.stop.stopped)
             base.driver.set_wrist(*link.wrist_input(t))
             robot.twist_cmd = base.tick(self.tick, t)
+            stop = link.driver.stop
+            if link.cfg.stop.team and stop.stopped and not was and stop.source != "team":
+                # delta_node's /team/stop: its own stop, heard by the others for their next tick
+                for other in self.links:
+                    if other is not link and other.cfg.stop.team:
+                        other.driver.team_stop("%s stopped: %s" % (link.controller.robot,
+                                                                   stop.reason))
 
     def control_step(self, on_tick: Optional[Callable[["TeamSim"], None]] = None) -> None:
         """One control tick (host_tick, the taps), then TICKS_PER_CONTROL firmware+physics

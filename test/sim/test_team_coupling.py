@@ -1,0 +1,45 @@
+"""Team coupling in the batch team (TeamSim; the launch's ``team:=true``, stop.team): one robot's
+own stop is heard by the others as delta_node's /team/stop and holds them, with the stopped
+robot named; team_monitor's heartbeat is heard every tick, so coupling alone stops nothing.
+Without coupling a stop is the robot's own."""
+import dataclasses
+import os
+
+import pytest
+
+from omnid.config import default_config_dir, load_payload, load_robot_config
+from omnid.control.arm_controller import Mode
+from omnid.sim import plant_errors
+from omnid.sim.batch import Recorder, build_team
+from omnid.sim.scenarios import _run, _start_float
+
+
+def _team(coupled: bool):
+    cfg = load_robot_config()
+    cfg = dataclasses.replace(cfg, stop=dataclasses.replace(cfg.stop, team=coupled))
+    d = default_config_dir()
+    sim = build_team(cfg, load_payload(os.path.join(d, "payloads", "pvc_pipes.yaml")),
+                     plant_errors.load(os.path.join(d, "sim", "paper_plant.yaml")))
+    rec = Recorder(sim)
+    assert _start_float(sim, rec, 4.0) == ""
+    return sim, rec
+
+
+@pytest.mark.parametrize("coupled", [True, False])
+def test_one_robots_stop_holds_the_team_only_when_coupled(coupled):
+    sim, rec = _team(coupled)
+    _run(sim, rec, 1.0)  # coupled: the heartbeat keeps every robot floating
+    assert all(l.controller.mode is Mode.FLOAT for l in sim.links)
+    sim.links[1].driver.estop(True, "a test's e-stop")
+    _run(sim, rec, 0.05)  # five ticks: the press, then the others hear it on their next tick
+    modes = [l.controller.mode for l in sim.links]
+    assert modes[1] is Mode.HOLD and sim.links[1].driver.stop.source != "team"
+    if coupled:
+        assert all(m is Mode.HOLD for m in modes)
+        for i in (0, 2):
+            stop = sim.links[i].driver.stop
+            assert stop.stopped and stop.source == "team"
+            assert stop.reason.startswith("omnid2 stopped: "), stop.reason
+    else:
+        assert modes[0] is Mode.FLOAT and modes[2] is Mode.FLOAT
+        assert not sim.links[0].driver.stop.stopped
