@@ -175,6 +175,7 @@ def test_sim_sea_step_json():
     (("--scenario", "random_payload", "--seed", "-1"), "--seed: expected a whole number"),
     (("--scenario", "random_payload", "--duration", "2"), "--duration: random_payload"),
     (("--scenario", "release_each", "--duration", "3"), "--duration: release_each"),
+    (("--scenario", "table_float", "--duration", "3"), "--duration: table_float"),
 ])
 def test_every_sim_argument_that_cannot_run_is_one_line_and_exit_2(args, names):
     r = omnid("sim", *args)

@@ -58,7 +58,7 @@ _TAPS = []  # type: List[Callable[[TeamSim], None]]
 
 def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand: bool = False,
            preload: bool = True):
-    cfg = load_robot_config()
+    cfg = _coupled(load_robot_config(), spec)
     errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
         "plant", "sim/paper_plant.yaml")))
     recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
@@ -67,6 +67,14 @@ def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand
                      recenter=recenter)
     sim.taps.extend(_TAPS)
     return sim
+
+
+def _coupled(cfg, spec: dict):
+    """``cfg`` with team coupling (stop.team, the launch's team:=true) when the scenario asks for
+    it (``team: true``): one robot's stop then holds all."""
+    if spec.get("team", False):
+        cfg = dataclasses.replace(cfg, stop=dataclasses.replace(cfg.stop, team=True))
+    return cfg
 
 
 def _running(sim: TeamSim, mode: Mode) -> bool:
@@ -228,7 +236,9 @@ def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
     """Float; then each of ``actions`` in turn (a path: move, lift, turn, tilt; or a vertical
     ``shove`` of ``force`` N), after each the hands let go for ``hands_off`` s (the last for
     ``last_hands_off``, or ``duration``).  ``releases``: per action its name and the release checks
-    (_hands_off's; for a shove vertical_shove's as well).  A stop ends the sequence."""
+    (_hands_off's; for a shove vertical_shove's as well).  A stop ends the sequence.  Also a
+    claim of no boundary contacts, unless ``boundary_contacts_allowed`` (release_each's PVC team,
+    table_float's table)."""
     sim = _setup(spec, payload, robots)
     rec = Recorder(sim)
     reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
@@ -255,8 +265,9 @@ def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
 
     m["claims"] = {"floats": not reason,
                    "every_action": not reason and len(releases) == len(actions),
-                   "stays_after_each": not reason and bool(releases) and all(map(_stays, releases)),
-                   "no_boundary_contacts": m["boundary_contacts"] == 0}
+                   "stays_after_each": not reason and bool(releases) and all(map(_stays, releases))}
+    if not spec.get("boundary_contacts_allowed", False):  # (a shove that reaches the band may)
+        m["claims"]["no_boundary_contacts"] = m["boundary_contacts"] == 0
     return m
 
 
@@ -273,8 +284,7 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
     cfg = load_robot_config()
     case = draw(seed, cfg)
     p = case.payload
-    if spec.get("team", False):  # team coupling (the launch's team:=true): one stop holds all
-        cfg = dataclasses.replace(cfg, stop=dataclasses.replace(cfg.stop, team=True))
+    cfg = _coupled(cfg, spec)
     recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
     sim = build_team(cfg, p, case.errors, None, recenter=recenter)
     sim.taps.extend(_TAPS)
@@ -503,7 +513,7 @@ def walk_the_dog(spec: dict, duration: Optional[float], robots: Optional[int],
                  payload: Optional[str]) -> Dict[str, object]:
     """One Omnid, nothing on its wrist, gravity compensation with recentering: a light touch on
     the wrist leads it along a path and the base follows under it."""
-    cfg = load_robot_config()
+    cfg = _coupled(load_robot_config(), spec)
     errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
         "plant", "sim/paper_plant.yaml")))
     recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
@@ -884,6 +894,7 @@ SCENARIOS = {
     "pvc_float": float_carry,
     "pvc_release": float_carry,
     "release_each": release_each,
+    "table_float": release_each,
     "random_payload": random_payload,
     "four_robot_float": quiet_float,
     "single_overload": overload,
@@ -931,10 +942,11 @@ def check_arguments(name: str, duration: Optional[float], robots: Optional[int],
                                 "and its speed over the last 5 s: at least %g s, got %r"
                                 % (HANDS_OFF_MIN, duration))
         return
-    if name == "release_each" and duration is not None and duration < HANDS_OFF_MIN:
-        raise ScenarioError("--duration: release_each watches the last release from 1 s on and "
+    if SCENARIOS.get(name) is release_each and duration is not None \
+            and duration < HANDS_OFF_MIN:
+        raise ScenarioError("--duration: %s watches the last release from 1 s on and "
                             "its speed over the last 5 s: at least %g s, got %r"
-                            % (HANDS_OFF_MIN, duration))
+                            % (name, HANDS_OFF_MIN, duration))
     p = _payload(spec if spec is not None else load_spec(name), payload)
     if robots is not None and robots > len(p.grasps):
         raise ScenarioError("--robots: %s's payload %s has %d grasps (one robot each), got %d"

@@ -45,7 +45,9 @@ ROWS = [
                                m["boundary_contacts"], m["saturation_events"],
                                _pct(min(v for v in m["support_share_min"] if v is not None)))),
     ("pvc_release", lambda m: _release_row(m)),
-    ("release_each", lambda m: _release_each_row(m)),
+    ("release_each", lambda m: _release_each_row(m, "the PVC team")),
+    ("table_float", lambda m: _release_each_row(m, "five Omnids under the 24 kg table (COM 24 cm "
+                                                   "off, two wrists turned)")),
     ("four_robot_float", lambda m: "four Omnids float a 20 kg panel: drift %.2f mm, tilt %.3f deg "
                                    "in 10 s; support %s N"
                                    % (1e3 * m["payload_drift_m"], m["payload_tilt_deg"],
@@ -84,15 +86,15 @@ def _release_row(m: dict) -> str:
                RELEASE_BOUNDS["release_tilt_deg"], 1e3 * RELEASE_BOUNDS["release_speed_m_s"]))
 
 
-def _release_each_row(m: dict) -> str:
+def _release_each_row(m: dict, team: str) -> str:
     rs = m["releases"]
     shoves = [r for r in rs if "force_n" in r]
     worst = lambda k: max(r[k] for r in rs)  # noqa: E731
     support = [r["support_min_mg"] for r in shoves if r["support_min_mg"] is not None]
-    return ("the PVC team let go after each of %s: from 1 s to 10 s after (the last %.0f s), "
+    return ("%s let go after each of %s: from 1 s to 10 s after (the last %.0f s), "
             "drift %.2f mm, yaw %.2f deg, tilt %.2f deg, last 5 s %.3f mm/s at worst; the "
             "shoves (%s N for 0.5 s) at rest %s s after, support >= %s %% of m g descending"
-            % (", ".join(r["action"] for r in rs), rs[-1]["watched_s"] if rs else 0.0,
+            % (team, ", ".join(r["action"] for r in rs), rs[-1]["watched_s"] if rs else 0.0,
                1e3 * worst("release_drift_m"), worst("release_yaw_deg"), worst("release_tilt_deg"),
                1e3 * worst("release_speed_m_s"),
                ", ".join("%+.0f" % r["force_n"] for r in shoves),
