@@ -4,15 +4,18 @@ must reach the same one, and each feasible case must float, be guided, and pass 
 release checks after the guide and after a 20 N shove up (``omnid sim --scenario
 random_payload --seed N``, config/scenarios/random_payload.yaml).
 
-On the fixed list of 20 seeds (18 predicted feasible, 2 refused), measured: 15 of the 18 pass.
-What made the others fail before, and what mended it (omnid.control.recenter's docstring):
-bases docked up to 180 deg off their wrists, turned by the paper's yaw law under the floating
-payload (recenter.keep_start_yaw), pvc_float's recentering feedforward keeping the bases
-chasing their friction-carried wrists (the scenario's bases run without it, as omnid.yaml's),
-and a speed-limit stop of one robot of a light payload's team that left the others floating
-around it until an oscillation guard tripped (the scenario runs with team coupling, so the stop
-holds all).  The three that still fail are KNOWN below, each asserted to fail the way it was
-measured, so that the one that gets fixed shows here.
+On the fixed list of 20 seeds (18 predicted feasible, 2 refused), measured: 17 of the 18 pass
+(on the eight of 3.3-8.1 kg the 20 N shove is a speed-limit stop of the coupled team that holds,
+the one exception).  What made them fail before (3 of 18 passed), and what mended it: bases
+docked up to 180 deg off their wrists, turned by the paper's yaw law under the floating payload
+(recenter.keep_start_yaw; omnid.control.recenter's docstring); pvc_float's recentering
+feedforward keeping the bases chasing their friction-carried wrists (the scenario's bases run
+without it, as omnid.yaml's); a speed-limit stop of one robot of a light payload's team that
+left the others floating round it until an oscillation guard tripped (the scenario runs with
+team coupling, so the stop holds all); and a guiding hand scaled down with the payload to
+43 N/m, which held a 3.3 kg payload still only to 5 cm against the bases' drag (the hand is now
+never softer than pvc_float's, 200 N/m).  The one that still fails is KNOWN below, asserted to
+fail the way it was measured, so that its fix shows here.
 """
 import math
 
@@ -65,13 +68,10 @@ def test_at_least_15_of_the_20_seeds_are_feasible_and_each_verdict_is_decided(ca
 
 
 KNOWN = {
-    # 5.5 kg on four: at rest 1.19 s after the 20 N shove (at most 1 s), the support 0.84 m g
+    # 5.5 kg on four: the 20 N shove lifts it 0.1 m into the top of the arms' workspace; it
+    # bounces off the boundary band's spring (f_rest, undamped as in the paper) and is at rest
+    # 1.24 s after the release (at most 1 s)
     1: ("shove_up_20N", "rest_after_s"),
-    # 4.0 kg on six: the guide itself (0.3 m in 3 s) is held by omnid5's drift guard; the
-    # guiding hand's force per robot is within the guard's error bound (issue 16 item 4 open)
-    12: ("guide", "release_floats"),
-    # 3.3 kg on six: after the guide's release it creeps 117 mm, held by the drift guards
-    14: ("guide", "release_drift_m"),
 }
 
 
@@ -92,12 +92,13 @@ def test_each_feasible_case_floats_is_guided_and_stays_where_it_is_let_go(seed):
     action, failed = KNOWN[seed]  # fails, and the way it was measured
     assert not m["claims"]["stays_after_each"]
     r = releases[action]
-    if failed == "rest_after_s":
-        assert r["release_floats"] and r["rest_after_s"] > 1.0
-    elif failed == "release_floats":
-        assert not r["release_floats"] and r["release_drift_m"] < 0.005
-    else:
-        assert not r["release_floats"] and 0.05 < r["release_drift_m"] < 0.2
+    assert failed == "rest_after_s"
+    assert r["release_floats"] and 1.0 < r["rest_after_s"] < 1.5  # floats on, held still later
+    assert r["release_drift_m"] < 0.005 and r["lowest_m"] > 0.05  # (high, not dropped)
+
+
+def test_every_feasible_seed_but_the_known_one_passes():
+    assert len([s for s in SEEDS if s not in (4, 15)]) - len(KNOWN) >= 15
 
 
 @pytest.mark.parametrize("seed", [4, 15])

@@ -300,8 +300,11 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
         start = list(b.p)
         heading = float(np.random.RandomState(seed + 100).uniform(-math.pi, math.pi))
         izz = body.inertia[8]  # kg m^2 about the vertical
-        hand = {"kp": 13.0 * body.mass, "kd": 6.0 * body.mass, "max_force": 40.0,
-                "ff_mass": body.mass, "kr": 16.0 * izz, "dr": 6.5 * izz, "settle": 1.0}
+        # pvc_float's hand scaled to the payload, never softer than on the PVC (scaled down to
+        # 43 N/m on 3.3 kg, it held the payload still only to 5 cm against the bases' drag)
+        hand = {"kp": max(13.0 * body.mass, 200.0), "kd": max(6.0 * body.mass, 90.0),
+                "max_force": 40.0, "ff_mass": body.mass, "kr": max(16.0 * izz, 100.0),
+                "dr": max(6.5 * izz, 40.0), "settle": 1.0}
         _path_action(sim, rec, {"displacement": [0.3 * math.cos(heading),
                                                  0.3 * math.sin(heading), 0.0],
                                 "turn_deg": 10.0, "duration": 3.0}, hand)
