@@ -40,15 +40,19 @@ def test_the_shipped_task_modes_are_accepted():
     assert np.allclose(np.diag(K), [800.0, 800.0, 1000.0]) and stiffness_refusal(K, BOUNDS) == ""
 
 
-def test_the_gains_top_of_range_on_every_shipped_payload_but_the_large_panel():
+def test_the_gains_top_of_range_on_every_shipped_payload_but_the_panel_and_the_table():
     # approximate float at c = 1250 N/m with a 1250 N/m boundary: exactly the 2500 N/m wrist
-    # bound; 4 robots 1 m out give the large panel 3200 Nm/rad, over the 2000 Nm/rad bound
+    # bound; 4 robots 1 m out give the large panel 3200 Nm/rad, and 5 robots 0.8-0.9 m out the
+    # 24 kg table 4000 Nm/rad, over the 2000 Nm/rad bound
     K = mode_stiffness("approx_float", dataclasses.replace(CFG.control, approx_spring=1250.0))
+    over = {"large_panel.yaml": "4 robots with it give large_panel a payload stiffness of "
+                                "3200 Nm/rad",
+            "table_24kg.yaml": "5 robots with it give table_24kg a payload stiffness of "
+                               "4000 Nm/rad"}
     for name in PAYLOADS:
         why = stiffness_refusal(K, BOUNDS, _payload(name), 1250.0)
-        if name == "large_panel.yaml":
-            assert why.startswith("4 robots with it give large_panel a payload stiffness of "
-                                  "3200 Nm/rad") and "max_payload_rotational_stiffness" in why
+        if name in over:
+            assert why.startswith(over[name]) and "max_payload_rotational_stiffness" in why
         else:
             assert why == "", name
 
