@@ -237,8 +237,8 @@ def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
     ``shove`` of ``force`` N), after each the hands let go for ``hands_off`` s (the last for
     ``last_hands_off``, or ``duration``).  ``releases``: per action its name and the release checks
     (_hands_off's; for a shove vertical_shove's as well).  A stop ends the sequence.  Also a
-    claim of no boundary contacts, unless ``boundary_contacts_allowed`` (release_each's PVC team,
-    table_float's table)."""
+    claim of no boundary contacts, unless the scenario allows them (``boundary_contacts_allowed``:
+    table_float's 60 N shove down sinks the table into the band)."""
     sim = _setup(spec, payload, robots)
     rec = Recorder(sim)
     reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
@@ -346,8 +346,8 @@ _SPEED_STOP = re.compile(r"(stopped: omnid\d+ stopped: )?speed limit:")
 def _stays(r: Dict[str, object]) -> bool:
     """Issue 16's release checks on one release (release_each's).  The one exception: a shove
     the monitored speed turned into a stop (every robot that stopped, by the speed limit: its own
-    or, with team coupling, another's) holds
-    the payload, never 2 cm below where it began (up) or was let go (down), within 5 cm."""
+    or, with team coupling, another's) holds the payload, never 2 cm below where it began (up)
+    or was let go (down), within 5 cm."""
     stops = r.get("stopped") or []
     if "force_n" in r and stops and all(_SPEED_STOP.match(why)  # type: ignore
                                         for _, why in stops):  # type: ignore
