@@ -25,7 +25,7 @@ import pytest
 from omnid.control.arm_controller import Mode
 from omnid.sim import random_payload
 from omnid.sim.batch import Recorder, build_team
-from omnid.sim.scenarios import _start_float
+from omnid.sim.scenarios import _SPEED_STOP, _start_float
 
 SEEDS = list(range(1, 21))
 
@@ -71,7 +71,7 @@ KNOWN = {
     # 5.5 kg on four: the 20 N shove lifts it 0.1 m into the top of the arms' workspace; it
     # bounces off the boundary band's spring (f_rest, undamped as in the paper) and is at rest
     # 1.24 s after the release (at most 1 s)
-    1: ("shove_up_20N", "rest_after_s"),
+    1: "shove_up_20N",
 }
 
 
@@ -87,12 +87,10 @@ def test_each_feasible_case_floats_is_guided_and_stays_where_it_is_let_go(seed):
         assert set(releases) == {"guide", "shove_up_20N"}
         assert releases["guide"]["moved_m"] > 0.25  # the 0.3 m guide (at the frame origin)
         for r in releases.values():  # a stop is only the speed limit's, and then it holds
-            assert r["release_floats"] or all("speed limit:" in why for _, why in r["stopped"])
+            assert r["release_floats"] or all(_SPEED_STOP.match(why) for _, why in r["stopped"])
         return
-    action, failed = KNOWN[seed]  # fails, and the way it was measured
-    assert not m["claims"]["stays_after_each"]
-    r = releases[action]
-    assert failed == "rest_after_s"
+    assert not m["claims"]["stays_after_each"]  # fails, and the way it was measured
+    r = releases[KNOWN[seed]]
     assert r["release_floats"] and 1.0 < r["rest_after_s"] < 1.5  # floats on, held still later
     assert r["release_drift_m"] < 0.005 and r["lowest_m"] > 0.05  # (high, not dropped)
 
