@@ -129,6 +129,13 @@ control:
     force_tolerance: 3.0     # N between the springs' force and the one commanded
     persist: 3.0             # s of all of it without a break
     settle: 0.5              # s in hold before the held springs' load is read as the error
+  spin:                      # the spin guard (src/omnid/safety/spin.py), float modes
+    enabled: true            # the base turning the payload (leading it, not following) is a stop
+    min_rate: 0.0087         # rad/s (0.5 deg/s): the payload turns at least this, over the ground
+    min_lead: 0.0349         # rad/s (2 deg/s): the base turns faster than it, its way, by this
+    persist: 1.5             # s of both without a break
+    keep: 0.8                # never slower than this fraction of its fastest since (not slowing)
+    smoothing: 0.3           # s, the rates' low-pass time constant
   settle:                    # the float's vertical settle damping (src/omnid/control/settle.py)
     enabled: true            # a payload let go moving up or down comes to rest (not the paper's law)
     rate_low: 0.5            # 1/s per kg carried while guided: 0.95 N for 19 kg lifted at 0.1 m/s

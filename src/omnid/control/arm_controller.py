@@ -43,6 +43,7 @@ from omnid.model.dynamics import GRAVITY
 from omnid.model.payload import Payload, ShareStatus
 from omnid.safety.constraints import ConstraintStack, SpeedLimits, Verdict
 from omnid.safety.drift import DriftConfig, DriftGuard, estimate as drift_estimate
+from omnid.safety.spin import SpinConfig, SpinGuard
 from omnid.safety.guards import OscillationConfig, OscillationObserver
 from omnid.safety.stiffness import mode_stiffness, stiffness_refusal
 
@@ -122,6 +123,7 @@ class ArmControlConfig:
     speed: SpeedLimits = SpeedLimits()
     oscillation: OscillationConfig = OscillationConfig()
     drift: DriftConfig = DriftConfig()
+    spin: SpinConfig = SpinConfig()
     settle: SettleConfig = SettleConfig()
 
     def __post_init__(self) -> None:
@@ -199,6 +201,7 @@ class ArmController:
             if config.speed.enabled else None
         self.verdict = None  # type: Optional[Verdict]  # the stack's, this mode's last tick
         self.drift = DriftGuard(config.drift)
+        self.spin = SpinGuard(config.spin)  # the base turning the payload: a hold
         self.settle = Settle(config.settle)  # the float's vertical settle damping (enabled: on)
         self._drift_held = None  # type: Optional[float]  # when a drift's hold began (estimate)
         self._boundary_since = None  # type: Optional[float]  # float leaning on f_rest since
@@ -343,6 +346,7 @@ class ArmController:
             self._releasing = 0 if mode is Mode.BRAKE else self._releasing
         else:  # a new mode is watched from its own start; a drift's estimate is of its hold
             self.drift.reset()
+            self.spin.reset()
             self._drift_held = None
         self._boundary_since = None
 
@@ -483,6 +487,10 @@ class ArmController:
             if drift is not None:
                 self._drift_held = m.t
                 return self._trip(drift.reason())
+        if cfg.spin.enabled and self.mode in FLOAT_MODES:
+            spin = self.spin.step(m.t, self._base_twist[2], al[2])
+            if spin is not None:
+                return self._trip(spin.reason())
         if self.speed is not None and self.mode in FLOAT_MODES:
             limited = self._speed_damping(m.t, snap, _add(support, other), v_payload,
                                           max(0.0, extra[2]) / -GRAVITY)
@@ -786,6 +794,7 @@ class ArmController:
             "speed": None if self.speed is None else self.speed.snapshot(),
             "base_twist": snapshot_vector(self._base_twist),
             "drift": self.drift.snapshot(), "drift_held": snapshot_number(self._drift_held),
+            "spin": self.spin.snapshot(),
             "last_f_com": snapshot_vector(self._last_f_com),
             "settle": self.settle.snapshot(),
             "boundary_since": snapshot_number(self._boundary_since),
@@ -800,7 +809,7 @@ class ArmController:
         value is checked, the parts restored into scratch copies first, before any is taken."""
         owner = "ArmController.restore"
         r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation", "speed", "base_twist", "drift", "drift_held",
-                                      "last_f_com", "settle", "boundary_since",
+                                      "spin", "last_f_com", "settle", "boundary_since",
                                       "startup_note"))
         modes = tuple(m.value for m in Mode)
         mode = Mode(r.text("mode", modes))
@@ -861,6 +870,12 @@ class ArmController:
             except ValueError as e:
                 raise SnapshotError("%s: key 'drift': %s" % (owner, e))
         drift_held = r.number("drift_held", optional=True) if "drift_held" in state else None
+        spin = SpinGuard(self.config.spin)  # (absent in older bags: watching from scratch)
+        if "spin" in state:
+            try:
+                spin.restore(state["spin"])
+            except ValueError as e:
+                raise SnapshotError("%s: key 'spin': %s" % (owner, e))
         last_f_com = r.vector("last_f_com", optional=True) if "last_f_com" in state else None
         boundary_since = (r.number("boundary_since", optional=True) if "boundary_since" in state
                           else None)
@@ -876,7 +891,7 @@ class ArmController:
         self.oscillation, self.settle = oscillation, settle
         self._boundary_since = boundary_since
         self.startup_note = startup_note
-        self.drift, self._drift_held = drift, drift_held
+        self.drift, self._drift_held, self.spin = drift, drift_held, spin
         self._last_f_com = last_f_com  # type: ignore[assignment]
         self._base_twist = tuple(base_twist)  # type: ignore[assignment]
         if self.speed is not None:
