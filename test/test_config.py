@@ -137,7 +137,8 @@ def test_control_sections_load_and_are_validated(robot):
     assert cfg.control.impedance.stiffness == (300.0, 300.0, 300.0)
     assert cfg.recenter.kp_xy == 1.5 and cfg.base_trajectory.kp_xy == 1.0
     bad = copy.deepcopy(robot)
-    bad["control"]["limits"]["torque_limit"] = 12.0
+    bad["sea"]["torque_limit"] = 6.0  # a robot whose SEAs are lowered: the control's follow
+    bad["control"]["limits"]["torque_limit"] = 8.0
     with pytest.raises(ConfigError, match=r"control.limits.torque_limit: expected at most the "
                                           r"SEA's continuous limit"):
         robot_config_from_dict(bad, source="t.yaml")
@@ -165,6 +166,7 @@ def test_the_guards_sections_load_and_are_validated(robot):
     assert cfg.control.speed.max_speed == 0.25 and cfg.control.speed.enabled
     assert cfg.control.speed.stop_after == 0.1 and cfg.control.oscillation.periods == 3
     assert cfg.control.drift.persist == 3.0 and cfg.control.drift.max_speed == 0.05
+    assert cfg.control.spin.enabled and cfg.control.spin.persist == 1.5
     assert cfg.recenter.feedforward == 0.0
     for path, value, message in (
             (("control", "speed", "onset"), 1.5, r"control.speed: onset: expected a fraction"),
@@ -173,6 +175,9 @@ def test_the_guards_sections_load_and_are_validated(robot):
                                                          r"an integer"),
             (("control", "drift", "min_speed"), 0.1, r"control.drift: min_speed: expected less "
                                                      r"than max_speed"),
+            (("control", "spin", "min_lead"), 0.0, r"control.spin: min_lead: expected a "
+                                                   r"positive number"),
+            (("control", "spin", "keep"), 1.5, r"control.spin: keep: expected a fraction"),
             (("recenter", "feedforward"), 1.0, r"recenter: RecenterConfig.feedforward: expected "
                                                r"a fraction in \[0, 1\)"),
             (("recenter", "v_max"), 0.2, r"recenter.v_max: expected more than the payload's "
@@ -188,3 +193,36 @@ def test_the_guards_sections_load_and_are_validated(robot):
     off["control"]["speed"]["enabled"] = False
     off["recenter"]["v_max"] = 0.2
     assert robot_config_from_dict(off).control.speed.enabled is False
+
+
+@pytest.mark.parametrize("path, value, message", [
+    (("sea", "torque_limit"), 20.0, r"^t.yaml: sea.torque_limit: expected at most 9.0, got 20.0$"),
+    (("sea", "torque_limit"), 9.01, r"sea.torque_limit: expected at most 9.0"),
+    (("control", "limits", "torque_limit"), 15.7, r"control.limits: LimitsConfig.torque_limit: "
+                                                  r"expected at most the SEAs' rated 9.0 Nm"),
+])
+def test_the_seas_rated_torque_is_a_ceiling_no_file_raises(robot, path, value, message):
+    """Issue 17: a robot file with 20 Nm limits put 15.7 Nm on the wire; the SEA's rated 9 Nm
+    (Table I) is a ceiling in code that configuration may lower, never raise."""
+    bad = copy.deepcopy(robot)
+    section = bad
+    for key in path[:-1]:
+        section = section.setdefault(key, {})
+    section[path[-1]] = value
+    with pytest.raises(ConfigError, match=message):
+        robot_config_from_dict(bad, source="t.yaml")
+    lower = copy.deepcopy(robot)
+    lower["sea"]["torque_limit"] = 6.0
+    lower.setdefault("control", {}).setdefault("limits", {})["torque_limit"] = 6.0
+    assert robot_config_from_dict(lower).sea.torque_limit == 6.0
+
+
+def test_the_ceiling_holds_in_the_dataclasses_too():
+    from omnid.control.limits import LimitsConfig, LimitsError
+    from omnid.model.sea import RATED_TORQUE, EncoderError, SeaParameters
+    assert RATED_TORQUE == 9.0
+    with pytest.raises(EncoderError, match="at most the SEAs' rated 9.0 Nm, got 50.0"):
+        SeaParameters(torque_limit=50.0)
+    with pytest.raises(LimitsError, match="at most the SEAs' rated 9.0 Nm, got 9.5"):
+        LimitsConfig(torque_limit=9.5)
+    assert LimitsConfig(torque_limit=9.0).torque_limit == 9.0

@@ -26,7 +26,7 @@ from omnid.model.delta import DeltaGeometry, KinematicsError, gimbal_offset_from
 from omnid.model.dynamics import ArmMasses
 from omnid.model.mecanum import MecanumGeometry
 from omnid.model.payload import Body, Grasp, Hinge, Payload
-from omnid.model.sea import GIMBAL_ENCODER_BITS, SeaParameters
+from omnid.model.sea import GIMBAL_ENCODER_BITS, RATED_TORQUE, SeaParameters
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 """The package root when running from the source tree (config/ lives there)."""
@@ -100,7 +100,9 @@ class _Section:
         if non_negative and v < 0:
             raise self.error(name, "expected a non-negative number, got %r" % (v,))
         if low is not None and v < low or high is not None and v > high:
-            raise self.error(name, "expected within [%r, %r], got %r" % (low, high, v))
+            bound = ("within [%r, %r]" % (low, high) if low is not None and high is not None
+                     else "at least %r" % low if low is not None else "at most %r" % high)
+            raise self.error(name, "expected %s, got %r" % (bound, v))
         return v
 
     def integer(self, name: str, default: Optional[int] = None, low: int = 1,
@@ -314,7 +316,7 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
     s = top.section("sea")
     s.unknown_keys(("stiffness", "torque_limit", "encoder_bits"))
     sea = SeaParameters(stiffness=s.number("stiffness", positive=True),
-                        torque_limit=s.number("torque_limit", positive=True),
+                        torque_limit=s.number("torque_limit", positive=True, high=RATED_TORQUE),
                         encoder_bits=s.integer("encoder_bits", low=8, high=32))
 
     gm = top.section("gimbal", required=False)

@@ -124,18 +124,18 @@ def test_never_clips_joint_by_joint():
 
 def test_force_limit_binds_when_it_is_the_tighter():
     J = jacobian_at((0.0, 0.0, 0.0))
-    config = LimitsConfig(torque_limit=1e3, max_force=100.0)
-    out = shape_torques(J, (0.0, 0.0, 60.0), (0.0, 0.0, 100.0), config)
+    config = LimitsConfig(torque_limit=9.0, max_force=10.0)  # (the forces far inside 9 Nm)
+    out = shape_torques(J, (0.0, 0.0, 6.0), (0.0, 0.0, 10.0), config)
     assert out.other_scale == pytest.approx(0.4)
-    assert out.f_com == pytest.approx((0.0, 0.0, 100.0))
+    assert out.f_com == pytest.approx((0.0, 0.0, 10.0))
     assert "force limit" in out.reason
-    out = shape_torques(J, (0.0, 0.0, 60.0), (0.0, 100.0, 0.0), config)
-    assert out.other_scale == pytest.approx(0.8)   # |(0, 80, 60)| = 100
-    assert out.f_com[2] == 60.0
+    out = shape_torques(J, (0.0, 0.0, 6.0), (0.0, 10.0, 0.0), config)
+    assert out.other_scale == pytest.approx(0.8)   # |(0, 8, 6)| = 10
+    assert out.f_com[2] == 6.0
     out = shape_torques(J, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), config)
     assert not out.limited
-    out = shape_torques(J, (120.0, 0.0, 0.0), (5.0, 0.0, 0.0), config)
-    assert out.support_scale == pytest.approx(100.0 / 120.0) and out.other_scale == 0.0
+    out = shape_torques(J, (12.0, 0.0, 0.0), (0.5, 0.0, 0.0), config)
+    assert out.support_scale == pytest.approx(10.0 / 12.0) and out.other_scale == 0.0
     assert out.reason == "support exceeds the force limit: scaled to 0.833"
 
 

@@ -51,6 +51,7 @@ from typing import Dict, Tuple
 import numpy as np
 
 from omnid.errors import OmnidError
+from omnid.model.sea import RATED_TORQUE
 
 Vector3 = Tuple[float, float, float]
 _Matrix3 = Tuple[float, float, float, float, float, float, float, float, float]
@@ -91,6 +92,9 @@ class LimitsConfig:
     def __post_init__(self) -> None:
         for name in ("torque_limit", "max_force", "max_torque_step"):
             object.__setattr__(self, name, _positive(getattr(self, name), "LimitsConfig." + name))
+        if self.torque_limit > RATED_TORQUE:  # a ceiling in code, not a default
+            raise LimitsError("LimitsConfig.torque_limit: expected at most the SEAs' rated %r Nm, "
+                             "got %r" % (RATED_TORQUE, self.torque_limit))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,9 @@ from omnid.errors import OmnidError
 
 PROXIMAL_ENCODER_BITS = 23
 GIMBAL_ENCODER_BITS = 12
+RATED_TORQUE = 9.0
+"""Nm: the SEAs' rated continuous torque (the paper's Table I), a ceiling in code: configuration
+may lower a torque limit, never raise it past this."""
 
 
 class EncoderError(OmnidError):
@@ -37,9 +40,9 @@ class SeaParameters:
         if not (math.isfinite(self.stiffness) and self.stiffness > 0):
             raise EncoderError("SeaParameters.stiffness: expected a positive number, got %r"
                                % self.stiffness)
-        if not (math.isfinite(self.torque_limit) and self.torque_limit > 0):
-            raise EncoderError("SeaParameters.torque_limit: expected a positive number, got %r"
-                               % self.torque_limit)
+        if not (math.isfinite(self.torque_limit) and 0 < self.torque_limit <= RATED_TORQUE):
+            raise EncoderError("SeaParameters.torque_limit: expected a positive number at most "
+                               "the SEAs' rated %r Nm, got %r" % (RATED_TORQUE, self.torque_limit))
         _check_bits(self.encoder_bits)
 
     @property
