@@ -403,3 +403,24 @@ def test_a_restored_controller_keeps_its_configured_oscillation_observer():
     b = ArmController(ArmKinematics(CFG.delta, CFG.masses), config, PVC, 0)
     b.restore(a.snapshot())
     assert b.oscillation.config == config.oscillation
+
+
+def test_the_drivers_check_refuses_a_crc_valid_reply_they_cannot_convert():
+    """Issue 17: an out-of-range encoder reading in a CRC-valid frame raised through the poller;
+    each driver's check (DevicePoller's ``check``) now refuses it, and the poller counts it as a
+    lost reply (test/link/test_poller.py)."""
+    import dataclasses
+    from omnid.model.sea import EncoderError
+    drv = ArmDriver(CFG, ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0))
+    good = braked_telemetry()
+    state = drv.check(good)
+    assert np.allclose(state.proximal_angles, good.to_state(drv.calibration).proximal_angles)
+    for bad, error in ((dataclasses.replace(good, proximal_ticks=(1 << 23, 0, 0)), EncoderError),
+                       (dataclasses.replace(good, gimbal_ticks=(0, 4096, 0)), EncoderError),
+                       (dataclasses.replace(good, actuator_ticks=(0, 0, -1)), EncoderError)):
+        with pytest.raises(error):
+            drv.check(bad)
+    base = BaseDriver(CFG.base, Recenterer(CFG.recenter))
+    base.check(base_telemetry())
+    with pytest.raises(ValueError, match="non-finite"):
+        base.check(base_telemetry(speeds=(0.0, math.nan, 0.0, 0.0)))

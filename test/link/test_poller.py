@@ -1,4 +1,5 @@
 """The tick engine's tiers, driven tick by tick with a scripted link (no port, no threads)."""
+import dataclasses
 from typing import List, Optional
 
 import pytest
@@ -163,5 +164,90 @@ def test_bad_poller_config_is_refused():
         PollerConfig(max_attempts=0)
     with pytest.raises(OmnidError, match="rate_hz > 0"):
         PollerConfig(rate_hz=0)
-    with pytest.raises(OmnidError, match="lost_after > 0"):
+    with pytest.raises(OmnidError, match="lost_after, reconnect_interval and foreign_brake > 0"):
         PollerConfig(lost_after=-1)
+
+
+class OutOfRangeLink(ScriptedLink):
+    """Replies CRC-valid telemetry whose first proximal reading is 2^23 (beyond the 23-bit
+    encoder) while ``bad`` is set: issue 17's 19 of 118 hostile frames."""
+
+    bad = False
+
+    def request(self, message, reply_type, timeout=None):
+        packet = super().request(message, reply_type, timeout)
+        if packet is None or not self.bad:
+            return packet
+        t = packet.message
+        return Packet(0x10, 0, dataclasses.replace(t, proximal_ticks=(1 << 23, 0, 0)))
+
+
+def test_a_reply_that_cannot_be_converted_is_a_lost_reply_never_an_exception():
+    link = OutOfRangeLink()
+    told = []
+
+    def command(inp):
+        told.append(inp)
+        if inp.telemetry is not None:
+            inp.telemetry.to_state()  # the owner's conversion: raises on the bad reading
+        return hold_when_stale(inp)
+
+    poller = DevicePoller(link, DELTA, command, PollerConfig(rate_hz=100.0),
+                          check=lambda t: t.to_state())
+    run(poller, link, 5)
+    link.bad = True
+    bad = run(poller, link, 5)
+    assert [r.fresh for r in bad] == [False] * 5
+    assert [r.state for r in bad] == [LinkState.OK, LinkState.OK] + [LinkState.STALE] * 3
+    assert all(r.command.mode == DeltaMode.HOLD for r in bad[2:])  # the stale tier's hold
+    assert link.stats.unconvertible == sum(r.attempts for r in bad) >= 5
+    assert "reply not convertible (counted as lost): encoder ticks" in poller.last_error
+    assert link.stats.snapshot()["unconvertible"] == link.stats.unconvertible
+    # the command function only ever saw the last good telemetry, and never raised
+    assert all(inp.telemetry is None or inp.telemetry.proximal_ticks[0] == 0 for inp in told)
+    link.bad = False
+    back = run(poller, link, 1)[0]
+    assert back.fresh and back.state is LinkState.OK and back.command.mode == DeltaMode.TORQUE
+
+
+def test_a_command_this_host_never_sent_is_a_lost_link_that_brakes_every_tick():
+    """Issue 17: root bypasses the port's locks, so another process can write commands; the
+    firmware's applied_sequence then reports one this host never sent.  The link is LOST at once
+    naming it, the brake goes out every tick for foreign_brake s (here while the other writer
+    goes on, and 1 s after), and the replies count as missing meanwhile."""
+    link = ScriptedLink()
+    poller = DevicePoller(link, DELTA, hold_when_stale, PollerConfig(rate_hz=100.0))
+    run(poller, link, 5)
+    assert poller.foreign == 0
+    real_request = link.request
+    writing = {"on": True}
+
+    def request(message, reply_type, timeout=None):
+        packet = real_request(message, reply_type, timeout)
+        if writing["on"]:
+            link.applied = 40000  # the other process's command, applied last
+            packet = Packet(0x10, 0, dataclasses.replace(packet.message, applied_sequence=40000))
+        return packet
+
+    link.request = request
+    during = run(poller, link, 20)
+    assert all(r.state is LinkState.LOST and not r.fresh for r in during)
+    assert all(r.command == DeltaCommand(DeltaMode.BRAKE) for r in during)
+    assert poller.foreign == 20
+    assert "/dev/scripted: the firmware applied command 40000, which this host never sent" \
+        in poller.last_error
+    writing["on"] = False
+    after = run(poller, link, 100)  # 1 s more of braking after the last foreign reply
+    assert all(r.command == DeltaCommand(DeltaMode.BRAKE) for r in after[:99])
+    assert all(r.state is LinkState.LOST for r in after[:99])
+    back = run(poller, link, 2)
+    assert back[-1].state is LinkState.OK and back[-1].fresh
+    assert back[-1].command.mode == DeltaMode.TORQUE  # (the controller's own choice again)
+
+
+def test_after_a_reconnect_what_the_firmware_applied_before_is_not_foreign(setup):
+    link, poller = setup
+    poller.connect()
+    link.applied = 12345  # a previous session's command
+    r = run(poller, link, 3)
+    assert all(x.state is LinkState.OK for x in r) and poller.foreign == 0

@@ -88,7 +88,8 @@ def node_loop_latency(timing: Timing) -> Results:
                 return seq
 
             link.request, link.send = timed_request, timed_send  # type: ignore[assignment]
-            poller = DevicePoller(link, DELTA, driver.command, PollerConfig(rate_hz=100.0))
+            poller = DevicePoller(link, DELTA, driver.command, PollerConfig(rate_hz=100.0),
+                                  check=driver.check)
             switch = sys.getswitchinterval()
             sys.setswitchinterval(0.0005)  # as the nodes set it (omnid.nodes.common)
             gc_watch = GcWatch()

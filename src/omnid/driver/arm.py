@@ -149,6 +149,7 @@ class ArmDriver:
         self.controller = controller
         self.on_tick = on_tick
         self.calibration = cfg.delta_calibration()
+        self._checked = None  # type: Optional[Tuple[DeltaTelemetry, DeltaState]]  # check()'s
         self.kin = ArmKinematics(cfg.delta, cfg.masses)
         self.home = tuple(float(v) for v in cfg.delta.home_position)
         self.last = None  # type: Optional[ArmTick]
@@ -511,6 +512,18 @@ class ArmDriver:
                               state.gimbal_angles, state.spring_torques, inp.fresh,
                               bool(int(state.status) & _BRAKES_ENGAGED))
 
+    def check(self, telemetry: DeltaTelemetry) -> DeltaState:
+        """The DevicePoller's check: this reply converted as a tick will convert it; raises
+        (EncoderError, ValueError) on ticks beyond the encoders' range or a non-finite value,
+        which the poller counts as a lost reply."""
+        state = telemetry.to_state(self.calibration)
+        if not all(math.isfinite(float(v)) for v in (
+                list(state.proximal_angles) + list(state.gimbal_angles)
+                + list(state.spring_torques) + [state.firmware_time])):
+            raise ValueError("a non-finite value")
+        self._checked = (telemetry, state)  # (the tick's command converts it once)
+        return state
+
     def command(self, inp: TickInput) -> DeltaCommand:
         """The DevicePoller's command function (see the module docstring)."""
         telemetry = inp.telemetry
@@ -523,7 +536,9 @@ class ArmDriver:
             self._next_snapshot = inp.tick + self.snapshot_every
         state = m = wrist = None
         if telemetry is not None and not self._shutdown:
-            state = telemetry.to_state(self.calibration)
+            checked = self._checked
+            state = checked[1] if checked is not None and checked[0] is telemetry \
+                else telemetry.to_state(self.calibration)
             m = self.measurement(inp, state)
         with self._lock:
             pending = bool(self._requests)

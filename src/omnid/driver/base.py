@@ -212,6 +212,12 @@ class BaseDriver:
         self.recenter.reset()
         return (0.0, 0.0, 0.0), "stopped" if self._stopped else "source is stop"
 
+    def check(self, telemetry: BaseTelemetry) -> None:
+        """The DevicePoller's check: raises (ValueError) on a reply a tick cannot use, a
+        non-finite wheel speed, which the poller counts as lost."""
+        if not all(math.isfinite(float(v)) for v in telemetry.wheel_speeds):
+            raise ValueError("a non-finite wheel speed")
+
     def command(self, inp: TickInput) -> BaseCommand:
         """The DevicePoller's command function (see the module docstring)."""
         snapshot = None

@@ -10,6 +10,9 @@ Tiers, so a scheduling hiccup on a busy PC is not a fault:
 - ``stale_after_ticks`` consecutive ticks without telemetry make the link STALE: the command
   function is told so (controllers answer with hold) and the link leaves STALE by itself on the
   next fresh telemetry;
+- a reply whose ``applied_sequence`` is a command this host never sent (another process
+  writes to the port: root bypasses the port's locks) makes it LOST at once, and for
+  ``foreign_brake`` s after the last such reply the poller sends the brake command every tick;
 - STALE for longer than ``lost_after`` seconds, or the port failing, makes it LOST: the poller
   sends the device's brake command once if the port still works, then stops commanding, so the
   firmware's watchdog brakes in any case.  The command function is still called every tick (so
@@ -17,13 +20,14 @@ Tiers, so a scheduling hiccup on a busy PC is not a fault:
   poller keeps polling (and reopening the port) and returns to OK by itself; the firmware stays
   braked until a command explicitly releases it.
 """
+import collections
 import enum
 import logging
 import os
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, List, Optional, Type
+from typing import Callable, Deque, List, Optional, Type
 
 from omnid.link.messages import (BaseCommand, BaseCommandKind, BasePoll, BaseTelemetry,
                                  DeltaCommand, DeltaMode, DeltaPoll, DeltaTelemetry)
@@ -31,6 +35,11 @@ from omnid.link.serial_link import LinkDown, LinkError, SerialLink
 from omnid.errors import OmnidError
 
 _log = logging.getLogger(__name__)
+
+
+SENT_WINDOW = 256
+"""The command sequences a poller remembers sending: a reply may report any of them (a command
+lost on the wire leaves the firmware applying an older one)."""
 
 
 class LinkState(enum.Enum):
@@ -52,6 +61,7 @@ class PollerConfig:
     stale_after_ticks: int = 3
     lost_after: float = 0.5
     reconnect_interval: float = 0.25
+    foreign_brake: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.rate_hz > 0 or not 0 < self.attempt_budget <= 1:
@@ -60,9 +70,10 @@ class PollerConfig:
         if self.max_attempts < 1 or self.stale_after_ticks < 1:
             raise OmnidError("poller: expected max_attempts >= 1 and stale_after_ticks >= 1, "
                              "got %r, %r" % (self.max_attempts, self.stale_after_ticks))
-        if not self.lost_after > 0 or not self.reconnect_interval > 0:
-            raise OmnidError("poller: expected lost_after > 0 and reconnect_interval > 0, got "
-                             "%r, %r" % (self.lost_after, self.reconnect_interval))
+        if not self.lost_after > 0 or not self.reconnect_interval > 0 or not self.foreign_brake > 0:
+            raise OmnidError("poller: expected lost_after, reconnect_interval and foreign_brake "
+                             "> 0, got %r, %r, %r" % (self.lost_after, self.reconnect_interval,
+                                                       self.foreign_brake))
 
     @property
     def period(self) -> float:
@@ -112,14 +123,18 @@ class TickReport:
 
 
 CommandFn = Callable[[TickInput], Optional[object]]
+CheckFn = Callable[[object], object]
 
 
 class DevicePoller:
     """Runs ticks on a SerialLink; owns the link (call it from one thread only)."""
 
     def __init__(self, link: SerialLink, profile: DeviceProfile, command_fn: CommandFn,
-                 config: PollerConfig = PollerConfig()) -> None:
+                 config: PollerConfig = PollerConfig(), check: Optional[CheckFn] = None) -> None:
         self.link = link
+        # check(telemetry): converts a reply as its owner will (e.g. ticks to radians), raising
+        # on one that cannot be; such a reply counts as lost (LinkStats.unconvertible)
+        self.check = check
         self.profile = profile
         self.command_fn = command_fn
         self.config = config
@@ -135,6 +150,10 @@ class DevicePoller:
         self._next_reconnect = 0.0
         self._brake_sent = False
         self._last_command_sequence = None  # type: Optional[int]
+        self._sent = collections.deque(maxlen=SENT_WINDOW)  # type: Deque[int]  # since connect
+        self._own_applied = False  # the firmware has applied a command of ours since connect
+        self.foreign = 0  # replies reporting a command this host never sent
+        self._foreign_until = None  # type: Optional[float]
 
     def connect(self) -> None:
         """Open and handshake now; raises LinkError (naming the port) on failure."""
@@ -145,6 +164,8 @@ class DevicePoller:
             self.link.close()
             raise
         self._last_command_sequence = None
+        self._sent.clear()
+        self._own_applied = False
 
     def _reconnect(self, now: float) -> bool:
         if now < self._next_reconnect:
@@ -157,6 +178,39 @@ class DevicePoller:
             return False
         if self.state is not LinkState.CONNECTING:
             self.link.stats.update(reconnects=1)
+        return True
+
+    def _foreign_writer(self, now: float, telemetry: object) -> bool:
+        """Whether to discard this reply: it reports a command this host never sent since it
+        connected (once the firmware has applied one of ours), so another process writes to the
+        port, or one did within the last foreign_brake s.  Then the link is LOST with the error
+        and the brake goes out every tick; the replies count as missing, so the controller's
+        stale tiers brake it too, and it stays braked until a mode is requested again."""
+        applied = getattr(telemetry, "applied_sequence", None)
+        if applied is not None and self._sent:
+            if applied in self._sent:
+                self._own_applied = True
+            elif self._own_applied:  # (before one of ours: what it applied before we connected)
+                self.foreign += 1
+                self.link.stats.update(foreign=1)
+                self._foreign_until = now + self.config.foreign_brake
+                self._lose("%s: the firmware applied command %d, which this host never sent: "
+                           "another process writes to the port (braking)"
+                           % (self.link.config.port, applied))
+        return self._foreign_until is not None and now < self._foreign_until
+
+    def _convertible(self, telemetry: object) -> bool:
+        """Whether the owner can convert this CRC-valid reply (an encoder reading beyond its
+        range, a status no firmware sends, a non-finite value): one it cannot is a lost reply,
+        counted and named in last_error, never an exception in the link thread."""
+        if self.check is None:
+            return True
+        try:
+            self.check(telemetry)
+        except Exception as e:  # noqa: BLE001 - whatever the values, the link thread lives
+            self.link.stats.update(unconvertible=1)
+            self.last_error = "reply not convertible (counted as lost): %s" % (e,)
+            return False
         return True
 
     def _lose(self, error: str) -> None:
@@ -182,7 +236,7 @@ class DevicePoller:
                 attempts += 1
                 timeout = max(min(self.link.config.reply_timeout, remaining), 1e-4)
                 packet = self.link.request(self.profile.poll, self.profile.telemetry_type, timeout)
-                if packet is not None:
+                if packet is not None and self._convertible(packet.message):
                     telemetry = packet.message
                     break
         except LinkDown as e:
@@ -191,6 +245,8 @@ class DevicePoller:
             return self._report(now, None, False, attempts, None, None, None)
 
         acknowledged = None  # type: Optional[bool]
+        if telemetry is not None and self._foreign_writer(now, telemetry):
+            telemetry = None  # (what another process commanded is not this host's telemetry)
         if telemetry is not None:
             if self._last_command_sequence is not None:
                 acknowledged = telemetry.applied_sequence == self._last_command_sequence
@@ -218,7 +274,11 @@ class DevicePoller:
         try:
             asked = self._tell(now, telemetry is not None)
             if self.state is LinkState.LOST:
-                if not self._brake_sent and self.link.is_open:
+                if self._foreign_until is not None and now < self._foreign_until \
+                        and self.link.is_open:
+                    command = self.profile.brake_command  # every tick, against the other writer
+                    sequence = self.link.send(command)
+                elif not self._brake_sent and self.link.is_open:
                     command = self.profile.brake_command
                     sequence = self.link.send(command)
                     self._brake_sent = True
@@ -231,6 +291,7 @@ class DevicePoller:
             self._next_reconnect = now + cfg.reconnect_interval
         if sequence is not None:
             self._last_command_sequence = sequence
+            self._sent.append(sequence)
         return self._report(now, telemetry, telemetry is not None, attempts, command, sequence,
                             acknowledged)
 

@@ -8,14 +8,23 @@ The port may be anything pyserial opens: ``/dev/ttyUSB0``, a pty slave from the 
 emulators (through its stable link such as ``/tmp/omnid/omnid1/delta``), or an URL such as
 ``loop://``.  Losing the device (USB unplugged, pty closed) raises :class:`LinkDown` from the call
 that noticed; the owner closes the link and calls :meth:`open` again later.
+
+One owner per port: a device path is opened with an exclusive lock (pyserial's ``exclusive``, an
+flock that any other process opening it this way is refused) and put in the kernel's exclusive
+mode (``TIOCEXCL``: a later open() by anyone but root fails with EBUSY).  A port held this way is
+refused naming the holders' PIDs (from /proc).  Root bypasses TIOCEXCL, and a plain open()
+ignores the flock: the poller catches a foreign writer by the firmware's ``applied_sequence``.
 """
 import collections
+import errno
+import fcntl
 import os
 import select
+import termios
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, Deque, Dict, Optional, Type
+from typing import Callable, Deque, Dict, List, Optional, Tuple, Type
 
 import serial
 import serial.rs485
@@ -85,6 +94,8 @@ class LinkStats:
         self.late = 0
         self.other_address = 0
         self.unexpected = 0
+        self.unconvertible = 0  # CRC-valid replies whose values cannot be converted (lost)
+        self.foreign = 0  # replies reporting a command this host never sent (another writer)
         self.disconnects = 0
         self.reconnects = 0
         self.last_rx = None  # type: Optional[float]
@@ -121,7 +132,9 @@ class LinkStats:
                 "bytes_out": self.bytes_out, "bytes_in": self.bytes_in,
                 "timeouts": self.timeouts, "late": self.late,
                 "other_address": self.other_address,
-                "unexpected": self.unexpected, "disconnects": self.disconnects,
+                "unexpected": self.unexpected, "unconvertible": self.unconvertible,
+                "foreign": self.foreign,
+                "disconnects": self.disconnects,
                 "reconnects": self.reconnects, "errors": dict(self.decoder_errors),
                 "last_telemetry_age_s": age,
                 "roundtrip_p50_s": rts[len(rts) // 2] if rts else None,
@@ -130,11 +143,57 @@ class LinkStats:
             }
 
 
+def _is_device(port: str) -> bool:
+    return "://" not in port  # (a pyserial URL such as loop:// has no owner to check)
+
+
 def _open_serial(config: LinkConfig) -> serial.SerialBase:
+    extra = {"exclusive": True} if _is_device(config.port) else {}
     return serial.serial_for_url(config.port, baudrate=config.baudrate, bytesize=serial.EIGHTBITS,
                                  parity=serial.PARITY_NONE, stopbits=serial.STOPBITS_ONE,
                                  timeout=config.reply_timeout, write_timeout=config.write_timeout,
-                                 do_not_open=True)
+                                 do_not_open=True, **extra)
+
+
+def port_holders(path: str) -> List[Tuple[int, str]]:
+    """The other processes that have ``path`` (a symlink is followed) open: (pid, command
+    line), from /proc; [] where neither can be read."""
+    try:
+        st = os.stat(path)
+        pids = os.listdir("/proc")
+    except OSError:
+        return []
+    found = []
+    for pid in pids:
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        fd_dir = "/proc/%s/fd" % pid
+        try:
+            fds = os.listdir(fd_dir)
+        except OSError:
+            continue
+        for fd in fds:
+            try:
+                s = os.stat(os.path.join(fd_dir, fd))
+            except OSError:
+                continue
+            if (s.st_dev, s.st_ino) == (st.st_dev, st.st_ino):
+                try:
+                    with open("/proc/%s/cmdline" % pid, "rb") as f:
+                        cmd = f.read(400).replace(b"\0", b" ").decode("utf-8", "replace")
+                    cmd = " ".join(cmd.split())[:80]  # one line, whatever the arguments hold
+                except OSError:
+                    cmd = "?"
+                found.append((int(pid), cmd))
+                break
+    return found
+
+
+def _held(path: str, error: Exception) -> LinkError:
+    holders = port_holders(path)
+    who = ", ".join("pid %d (%s)" % h for h in holders) if holders else "its pid not readable"
+    return LinkError("%s: held by another process, %s: one owner per port; stop it first (%s)"
+                     % (path, who, error))
 
 
 class SerialLink:
@@ -154,6 +213,7 @@ class SerialLink:
         self._sequence = 0
         self._pending = collections.deque()  # type: Deque[Packet]
         self.low_latency = False
+        self.exclusive = False  # TIOCEXCL set on the open port
 
     # -- port -----------------------------------------------------------------------------------
     @property
@@ -169,7 +229,16 @@ class SerialLink:
                 port.rs485_mode = serial.rs485.RS485Settings()
             port.open()
         except (serial.SerialException, OSError, ValueError) as e:
+            if getattr(e, "errno", None) in (errno.EBUSY, errno.EAGAIN, errno.EWOULDBLOCK):
+                raise _held(self.config.port, e)  # TIOCEXCL (EBUSY) or the flock (EAGAIN)
             raise LinkError("%s: cannot open: %s" % (self.config.port, e))
+        self.exclusive = False
+        if _is_device(self.config.port):
+            try:  # the kernel's exclusive mode: another open() (not root's) fails with EBUSY
+                fcntl.ioctl(port.fileno(), termios.TIOCEXCL)
+                self.exclusive = True
+            except (AttributeError, OSError, ValueError, serial.SerialException):
+                pass  # not a tty (a test's fake port): the flock is still held
         self.low_latency = False
         if self.config.low_latency:
             try:
@@ -189,6 +258,12 @@ class SerialLink:
     def close(self) -> None:
         port, self._port = self._port, None
         if port is not None:
+            if self.exclusive:  # (a pty's emulator keeps the slave open: leave it reopenable)
+                try:
+                    fcntl.ioctl(port.fileno(), termios.TIOCNXCL)
+                except (AttributeError, OSError, ValueError, serial.SerialException):
+                    pass
+                self.exclusive = False
             try:
                 port.close()
             except (serial.SerialException, OSError):

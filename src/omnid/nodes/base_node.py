@@ -69,7 +69,7 @@ class BaseNode:
                                  snapshot_every=max(1, int(round(float(self.rate)))))
         link = SerialLink(LinkConfig(port=self.port, address=0x20, kind=DeviceKind.BASE))
         self.poller = DevicePoller(link, BASE, self.driver.command,
-                                   PollerConfig(rate_hz=float(self.rate)))
+                                   PollerConfig(rate_hz=float(self.rate)), check=self.driver.check)
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
                                  name="%s-base-link" % self.robot,
                                  realtime_priority=self.rt_priority)
@@ -175,6 +175,8 @@ class BaseNode:
         msg = "link %s, source %s" % (state, self.source)
         if r is not None and r.reason:
             msg += ", stopped: " + r.reason
+        if state != "ok" and self.poller.last_error:
+            msg += " (%s)" % self.poller.last_error
         publish_diagnostics(self.pub_diag, [diagnostic(
             "%s/base" % self.robot, level_for(state), msg,
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),

@@ -88,6 +88,9 @@ def link_values(port: str, poller: Any, runner: Any, dropped: int,
               "frames_out": s.get("frames_out"), "frames_in": s.get("frames_in"),
               "timeouts": s.get("timeouts"), "corrupt_frames": sum(s.get("errors", {}).values()),
               "disconnects": s.get("disconnects"), "reconnects": s.get("reconnects"),
+              "late_replies": s.get("late"), "unconvertible_replies": s.get("unconvertible"),
+              "foreign_commands": s.get("foreign"), "exclusive": getattr(poller.link, "exclusive", False),
+              "last_error": poller.last_error,
               "roundtrip_p99_s": s.get("roundtrip_p99_s")}
     values.update(gc_watch.values())
     return values

@@ -119,7 +119,7 @@ class DeltaNode:
         self.home = tuple(float(v) for v in self.cfg.delta.home_position)
         link = SerialLink(LinkConfig(port=self.port, address=0x10, kind=DeviceKind.DELTA))
         self.poller = DevicePoller(link, DELTA, self.driver.command,
-                                   PollerConfig(rate_hz=float(self.rate)))
+                                   PollerConfig(rate_hz=float(self.rate)), check=self.driver.check)
         # the tick's record is queued once the tick is done (its command written): the queue's
         # wake-up of the publisher thread is not on the path from telemetry to command
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
@@ -413,6 +413,8 @@ class DeltaNode:
         msg = "mode %s, link %s" % (self.controller.mode.value, state)
         if self.controller.reason:
             msg += ": " + self.controller.reason
+        if state != "ok" and self.poller.last_error:
+            msg += " (link: %s)" % self.poller.last_error
         publish_diagnostics(self.pub_diag, [diagnostic(
             "%s/delta" % self.robot, level_for(state), msg,
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),

@@ -1,0 +1,128 @@
+"""One owner per port (issue 17, item 1), on the firmware emulator's real pseudo-terminal.
+
+A second host process is refused naming the holder's PID; a plain open() of the device that
+writes commands (what root can always do, past both locks) is caught by the firmware's
+applied_sequence: the link goes LOST naming it, and the host brakes every tick.  Every wait is
+bounded."""
+import os
+import select
+import subprocess
+import sys
+import time
+
+import pytest
+
+from omnid.link.codec import CobsCrcCodec
+from omnid.link.messages import CommandFlags, DeltaCommand, DeltaMode, DeviceKind
+from omnid.link.poller import DELTA, DevicePoller, LinkRunner, LinkState, PollerConfig, ReportLog
+from omnid.link.serial_link import LinkConfig, LinkError, SerialLink, port_holders
+from omnid.sim.firmware.runner import DeltaEmulator
+from support import wait_until
+
+SRC = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                   "src")
+HOLDER = """
+import sys
+sys.path.insert(0, sys.argv[2])
+from omnid.link.messages import DeviceKind
+from omnid.link.serial_link import LinkConfig, SerialLink
+link = SerialLink(LinkConfig(port=sys.argv[1], address=0x10, kind=DeviceKind.DELTA))
+link.open()
+print("open", flush=True)
+sys.stdin.read()
+"""
+
+
+def delta_link(path):
+    return SerialLink(LinkConfig(port=path, address=0x10, kind=DeviceKind.DELTA))
+
+
+def _line(proc, timeout=30.0):
+    ready, _, _ = select.select([proc.stdout], [], [], timeout)
+    assert ready, "the holder process did not report within %g s" % timeout
+    return proc.stdout.readline().strip()
+
+
+def test_a_port_another_host_process_holds_is_refused_naming_its_pid(tmp_path):
+    path = str(tmp_path / "omnid1" / "delta")
+    with DeltaEmulator(path, serial_number=101):
+        proc = subprocess.Popen([sys.executable, "-c", HOLDER, path, SRC], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, universal_newlines=True)
+        try:
+            assert _line(proc) == "open"
+            assert proc.pid in [pid for pid, _ in port_holders(path)]
+            link = delta_link(path)
+            with pytest.raises(LinkError) as e:
+                link.open()
+            message = str(e.value)
+            assert "\n" not in message
+            assert message.startswith("%s: held by another process, " % path)
+            assert "pid %d (" % proc.pid in message and "one owner per port" in message
+            assert not link.is_open
+        finally:
+            proc.stdin.close()
+            proc.wait(timeout=30)
+        link.open()  # the holder gone, its lock went with it
+        assert link.is_open
+        link.close()
+
+
+def test_the_kernel_exclusive_mode_is_set_while_open_and_cleared_on_close(tmp_path):
+    import fcntl
+    import struct
+    tiocgexcl = 0x80045440  # Linux's TIOCGEXCL (_IOR('T', 0x40, int))
+    path = str(tmp_path / "omnid1" / "delta")
+    with DeltaEmulator(path, serial_number=101):
+        probe = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY)
+        try:
+            def excl():
+                return struct.unpack("i", fcntl.ioctl(probe, tiocgexcl, b"\0" * 4))[0]
+            assert excl() == 0
+            link = delta_link(path)
+            link.open()
+            assert link.exclusive and excl() == 1
+            link.close()
+            assert excl() == 0  # the emulator keeps the pty: the next host may open it
+        finally:
+            os.close(probe)
+
+
+def torque(inp):
+    if inp.state is not LinkState.OK:
+        return DeltaCommand(DeltaMode.HOLD)
+    return DeltaCommand(DeltaMode.TORQUE, (1.0, -1.0, 0.5), CommandFlags.RELEASE_BRAKES)
+
+
+def test_a_foreign_writer_on_the_port_is_an_error_that_brakes(tmp_path):
+    path = str(tmp_path / "omnid1" / "delta")
+    with DeltaEmulator(path, serial_number=101):
+        log = ReportLog()
+        poller = DevicePoller(delta_link(path), DELTA, torque, PollerConfig())
+        poller.connect()
+        with LinkRunner(poller, on_report=log):
+            wait_until(lambda: len([r for r in log.items() if r.fresh]) >= 50, 30.0, "50 ticks")
+            codec = CobsCrcCodec()
+            frame = codec.encode(0x10, 40000, DeltaCommand(DeltaMode.TORQUE, (8.0, 8.0, 8.0),
+                                                           CommandFlags.RELEASE_BRAKES))
+            # the other process: a plain open() of the device, writing torque commands
+            with open(path, "wb", buffering=0) as other:
+                started = time.monotonic()
+                n = len(log.items())
+                for k in range(100):
+                    other.write(frame)
+                    wait_until(lambda: len(log.items()) > n + k, 10.0, "the host's next tick")
+                    if poller.foreign:
+                        break
+                detected = time.monotonic() - started
+            assert poller.foreign >= 1, "no foreign command seen in 100 ticks"
+            lost = wait_until(lambda: [r for r in log.items() if r.state is LinkState.LOST],
+                              10.0, "a LOST tick")
+            assert "the firmware applied command 40000, which this host never sent" \
+                in lost[0].error
+            m = len(log.items())
+            wait_until(lambda: len(log.items()) >= m + 20, 10.0, "20 more ticks")
+            after = log.items()[m:m + 20]
+            # while it lasts (1 s after the last foreign reply) the host sends the brake each tick
+            assert all(r.command == DeltaCommand(DeltaMode.BRAKE) for r in after)
+            assert all(r.state is LinkState.LOST and not r.fresh for r in after)
+        print("foreign writer detected %.0f ms after its first frame" % (1e3 * detected))
