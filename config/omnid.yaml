@@ -87,6 +87,8 @@ control:
   share_warn_below: 0.05     # conditioning of the statics share: keep the last good share, warn
   share_hold_below: 0.001    # conditioning below which float goes to hold
   stale_brake_after: 0.5     # s of stale telemetry before hold gives way to brake
+  keep_on_missed_reply: true # a missed reply inside the link's stale tier (3 ticks) sends nothing:
+                             # the firmware keeps the last command (false: hold at once, as before)
   release_ticks: 20          # ticks for the brakes to report released after a request
   task_max_load: 15.0        # N: impedance and motion refused with more than this on the wrist
                              # (they support the arm's own weight, not a payload's)

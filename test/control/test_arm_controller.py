@@ -505,3 +505,37 @@ def test_leaning_lightly_or_by_moments_never_holds():
     # and off by default (the paper's law): the same lean for 5 s floats on
     _, out = _float_at_depth([(0.133, 5.0)], ArmControlConfig())
     assert all(mode is ArmMode.TORQUE for _, mode, _ in out)
+
+
+def test_a_missed_reply_inside_the_stale_tier_sends_nothing_and_the_float_goes_on():
+    """Issue 17: every single missed tick commanded hold, below the link's 3-tick stale tier (a
+    15 ms stall already held; 20 % of ticks lost put a wrist on its hard stop 5 times).  With
+    keep_on_missed_reply (omnid.yaml's) the controller answers a missed reply with nothing sent,
+    so the firmware keeps applying the last torques, and holds only once the link is stale."""
+    config = ArmControlConfig(keep_on_missed_reply=True)
+    ctl, last, t = started(Mode.GRAVITY_COMP, config=config)
+    assert last.mode is ArmMode.TORQUE and last.sent
+    m = measure(HOME, (0, 0, 0), t=t)
+
+    def missed(t, link_stale):
+        return ArmMeasurement(t, m.proximal_angles, m.actuator_angles, m.gimbal_angles,
+                              m.spring_torques, fresh=False, link_stale=link_stale)
+    for k in range(2):  # two missed replies: the link is still OK
+        cmd = ctl.step(missed(t + k * DT, False))
+        assert not cmd.sent and cmd.mode is ArmMode.TORQUE
+        assert cmd.torques == last.torques and "nothing sent" in cmd.reason
+    assert ctl.mode is Mode.GRAVITY_COMP
+    after = ctl.step(measure(HOME, (0, 0, 0), t=t + 2 * DT))
+    assert after.sent and after.mode is ArmMode.TORQUE
+    assert np.allclose(after.torques, last.torques, atol=1e-9)  # nothing moved meanwhile
+    # the third: the link is stale, the hold is sent
+    cmd = ctl.step(missed(t + 3 * DT, True))
+    assert cmd.sent and cmd.mode is ArmMode.HOLD and cmd.reason == "stale telemetry"
+    # and past stale_brake_after, the brake, whatever the link says
+    cmds = [ctl.step(missed(t + (k + 4) * DT, False)) for k in range(60)]
+    braked = [c for c in cmds if c.mode is ArmMode.BRAKE]
+    assert braked and braked[0].sent and "stale for" in ctl.reason  # (sent once, then kept)
+    # the schema's default is the old behaviour (bags recorded before replay as they ran)
+    old, _, t = started(Mode.GRAVITY_COMP)
+    cmd = old.step(missed(t, False))
+    assert cmd.sent and cmd.mode is ArmMode.HOLD and cmd.reason == "stale telemetry"

@@ -11,6 +11,7 @@ from omnid.config import default_config_dir, load_payload, load_robot_config
 from omnid.control.arm import ArmKinematics
 from omnid.control.arm_controller import ArmController, Mode
 from omnid.control.recenter import Recenterer
+from omnid.control.types import ArmMode
 from omnid.driver.arm import ArmDriver
 from omnid.driver.base import STOP, BaseDriver
 from omnid.link.messages import (BaseCommandKind, BasePoll, BaseTelemetry, DeltaMode, DeltaPoll,
@@ -424,3 +425,21 @@ def test_the_drivers_check_refuses_a_crc_valid_reply_they_cannot_convert():
     base.check(base_telemetry())
     with pytest.raises(ValueError, match="non-finite"):
         base.check(base_telemetry(speeds=(0.0, math.nan, 0.0, 0.0)))
+
+
+def test_a_missed_reply_inside_the_stale_tier_puts_nothing_on_the_wire():
+    """The driver's answer to a missed reply while the link is OK (omnid.yaml's
+    keep_on_missed_reply): None, which the poller sends nothing for; once stale, the hold."""
+    from omnid.sim import scenarios as S
+    from omnid.sim.batch import Recorder
+    assert CFG.control.keep_on_missed_reply
+    sim = build_team(CFG, PVC, PAPER)
+    assert S._start_float(sim, Recorder(sim), 4.0) == ""
+    link = sim.links[0]
+    drv, tel = link.driver, link.last_telemetry
+    assert drv.last.command.mode is ArmMode.TORQUE
+    n = drv.last.tick + 1
+    assert drv.command(TickInput(n, n / 100.0, LinkState.OK, tel, False, 0.01, 1)) is None
+    assert not drv.last.command.sent and "nothing sent" in drv.last.command.reason
+    held = drv.command(TickInput(n + 1, (n + 1) / 100.0, LinkState.STALE, tel, False, 0.02, 3))
+    assert held is not None and held.mode == int(DeltaMode.HOLD)

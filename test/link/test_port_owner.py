@@ -126,3 +126,56 @@ def test_a_foreign_writer_on_the_port_is_an_error_that_brakes(tmp_path):
             assert all(r.command == DeltaCommand(DeltaMode.BRAKE) for r in after)
             assert all(r.state is LinkState.LOST and not r.fresh for r in after)
         print("foreign writer detected %.0f ms after its first frame" % (1e3 * detected))
+
+
+# --- time-outs from the link's physics (issue 17, item 5) ---------------------------------------
+
+def test_the_reply_deadline_is_derived_from_the_baud_rate_and_the_latency():
+    from omnid.link.serial_link import POLL_WIRE_BYTES, REPLY_WIRE_BYTES
+    c = LinkConfig(port="/dev/x", address=0x10, kind=DeviceKind.DELTA)
+    wire = 10.0 * (POLL_WIRE_BYTES + REPLY_WIRE_BYTES) / 1e6
+    assert c.reply_deadline == pytest.approx(wire + 0.003)  # about the old fixed 4 ms
+    slow = LinkConfig(port="/dev/x", address=0x10, kind=DeviceKind.DELTA, baudrate=115200,
+                      latency=0.006)
+    assert slow.reply_deadline == pytest.approx(10.0 * 96 / 115200 + 0.006)
+    assert LinkConfig(port="/dev/x", address=0x10, kind=DeviceKind.DELTA,
+                      reply_timeout=0.05).reply_deadline == 0.05  # an explicit one wins
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(LinkError, match="link latency: expected a positive number"):
+            LinkConfig(port="/dev/x", address=0x10, kind=DeviceKind.DELTA, latency=bad)
+
+
+def test_a_latency_that_cannot_fit_the_tick_is_refused_at_connect_naming_the_fix(tmp_path):
+    path = str(tmp_path / "omnid1" / "delta")
+    link = SerialLink(LinkConfig(port=path, address=0x10, kind=DeviceKind.DELTA, latency=0.016))
+    poller = DevicePoller(link, DELTA, torque, PollerConfig(rate_hz=100.0))
+    with pytest.raises(LinkError) as e:
+        poller.connect()
+    text = str(e.value)
+    assert "\n" not in text and text.startswith(path + ": a tick needs 17.")
+    assert "more than the 10.0 ms period at 100 Hz" in text and "latency_timer to 1 ms" in text
+    assert not link.is_open  # refused before the port is touched
+
+
+def test_6_ms_of_latency_holds_100_hz_with_the_latency_allowed(tmp_path):
+    from omnid.sim.firmware.faults import FaultConfig, FaultInjector
+    path = str(tmp_path / "omnid1" / "delta")
+    with DeltaEmulator(path, serial_number=101, faults=FaultInjector(FaultConfig(delay_s=0.006))):
+        link = SerialLink(LinkConfig(port=path, address=0x10, kind=DeviceKind.DELTA,
+                                     latency=0.0075))
+        log = ReportLog()
+        poller = DevicePoller(link, DELTA, torque, PollerConfig(rate_hz=100.0))
+        poller.connect()
+        with LinkRunner(poller, on_report=log):
+            wait_until(lambda: len(log.items()) >= 300, 60.0, "300 ticks")
+        reports = log.items()[:300]
+        stats = link.stats.snapshot()
+    fresh = [r for r in reports if r.fresh]
+    assert all(r.state is LinkState.OK for r in reports), [
+        (r.tick, r.state.value, r.error) for r in reports if r.state is not LinkState.OK][:3]
+    assert len(fresh) >= 270  # (a loaded machine makes a few late; the tiers absorb them)
+    rt = stats["roundtrip_p99_s"]
+    assert 0.006 <= stats["roundtrip_p50_s"] <= rt
+    print("6 ms latency: %d of 300 ticks fresh, round trip p50 %.2f ms p99 %.2f ms, deadline "
+          "%.2f ms" % (len(fresh), 1e3 * stats["roundtrip_p50_s"], 1e3 * rt,
+                       1e3 * link.config.reply_deadline))

@@ -64,6 +64,7 @@ class Mode(enum.Enum):
 STARTUP_MODES = (Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT)
 TORQUE_MODES = STARTUP_MODES + (Mode.IMPEDANCE, Mode.MOTION)
 FLOAT_MODES = (Mode.FLOAT, Mode.APPROX_FLOAT)  # the payload's: the speed limit applies
+MISSED_REPLY = "a missed reply inside the stale tier: nothing sent (the firmware keeps the last command)"
 
 TERMS = ("f_manip", "f_support", "f_spring", "f_boundary", "f_damping", "f_task")
 """The terms of the wrist force the controller asks for (N, delta_base; ``ArmController.terms``),
@@ -94,7 +95,10 @@ class ArmControlConfig:
     approx_spring c (N/m) and approx_epsilon (m) of approximate float; share_warn_below and
     share_hold_below: conditioning thresholds of the statics share (warn and keep the last
     well-conditioned share; go to hold); stale_brake_after (s) of stale telemetry before hold
-    gives way to brake; release_ticks: ticks allowed for the brakes to report released;
+    gives way to brake; keep_on_missed_reply: a missed reply while the link is not yet stale
+    (ArmMeasurement.link_stale False) sends nothing, so the firmware keeps applying the last
+    command (False, the schema's: hold at once, as bags recorded before it did); release_ticks:
+    ticks allowed for the brakes to report released;
     boundary_hold_after (s, 0: never) and boundary_hold_force (N): a float whose wrist leans on
     the workspace boundary with at least that force for that long holds (a share the payload does
     not have here: a wrong file tipping the payload onto the arms' limits).
@@ -111,6 +115,7 @@ class ArmControlConfig:
     share_warn_below: float = 0.05
     share_hold_below: float = 1e-3
     stale_brake_after: float = 0.5
+    keep_on_missed_reply: bool = False
     release_ticks: int = 20
     task_max_load: float = 15.0
     boundary_hold_after: float = 0.0
@@ -380,6 +385,13 @@ class ArmController:
                 self._stale_since = m.t
             if m.t - self._stale_since >= cfg.stale_brake_after and self.mode is not Mode.BRAKE:
                 return self._safe(Mode.BRAKE, "telemetry stale for %.2f s" % (m.t - self._stale_since))
+            if cfg.keep_on_missed_reply and not m.link_stale:  # the firmware keeps the last
+                prev = self._previous_torques
+                if self.mode in TORQUE_MODES and prev is not None:
+                    return ArmCommand(ArmMode.TORQUE, tuple(prev),  # type: ignore[arg-type]
+                                      self._last_f_com or ZERO, MISSED_REPLY, sent=False)
+                return ArmCommand(ArmMode.BRAKE if self.mode is Mode.BRAKE else ArmMode.HOLD,
+                                  reason=MISSED_REPLY, sent=False)
             self._previous_torques = None  # resume bumplessly from what the springs carry
             return ArmCommand(ArmMode.BRAKE if self.mode is Mode.BRAKE else ArmMode.HOLD, ZERO,
                               ZERO, "stale telemetry")

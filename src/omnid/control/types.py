@@ -27,7 +27,10 @@ class ArmMeasurement:
     t: time (s, the caller's clock, e.g. the firmware's or the bag's); proximal_angles theta (3,),
     actuator_angles phi (3,), gimbal_angles alpha (3,) (x, y, z) rad; spring_torques tau (3,) Nm
     (k (phi - theta)); fresh: False when the link had no new telemetry this tick (stale data);
-    firmware_braked: the firmware reports its brakes engaged (status BRAKES_ENGAGED).
+    firmware_braked: the firmware reports its brakes engaged (status BRAKES_ENGAGED);
+    link_stale: with fresh False, whether the link is past its stale tier (3 missed ticks): a
+    missed reply inside the tier is answered with nothing sent (the firmware keeps applying the
+    last command), one past it with hold.
     """
 
     t: float
@@ -37,6 +40,7 @@ class ArmMeasurement:
     spring_torques: np.ndarray
     fresh: bool = True
     firmware_braked: bool = False
+    link_stale: bool = True
 
 
 STARTUP_STROKE = "start-up stroke"
@@ -56,6 +60,7 @@ class ArmCommand:
     f_com: Tuple[float, float, float] = (0.0, 0.0, 0.0)
     reason: str = ""
     release_brakes: bool = False
+    sent: bool = True  # False: nothing goes on the wire this tick (a missed reply in the tier)
 
 
 @dataclass(frozen=True)

@@ -510,7 +510,8 @@ class ArmDriver:
             t += inp.telemetry_age
         return ArmMeasurement(t, state.proximal_angles, state.actuator_angles,
                               state.gimbal_angles, state.spring_torques, inp.fresh,
-                              bool(int(state.status) & _BRAKES_ENGAGED))
+                              bool(int(state.status) & _BRAKES_ENGAGED),
+                              inp.state is not LinkState.OK)
 
     def check(self, telemetry: DeltaTelemetry) -> DeltaState:
         """The DevicePoller's check: this reply converted as a tick will convert it; raises
@@ -524,7 +525,7 @@ class ArmDriver:
         self._checked = (telemetry, state)  # (the tick's command converts it once)
         return state
 
-    def command(self, inp: TickInput) -> DeltaCommand:
+    def command(self, inp: TickInput) -> Optional[DeltaCommand]:
         """The DevicePoller's command function (see the module docstring)."""
         telemetry = inp.telemetry
         snapshot = None
@@ -589,6 +590,8 @@ class ArmDriver:
         self.last = record
         if self.on_tick is not None:
             self.on_tick(record)
+        if not cmd.sent:  # a missed reply inside the stale tier: the firmware keeps the last
+            return None
         return to_delta_command(cmd, self.calibration)
 
 

@@ -7,6 +7,9 @@ no topic hop); it must be fast and must not block.
 
 Tiers, so a scheduling hiccup on a busy PC is not a fault:
 - a missed reply is polled again within the same tick, while the tick's budget lasts;
+- a tick that ends without a reply is still the command function's; the arm's answers None while
+  the link is not yet stale (control.keep_on_missed_reply), and nothing is sent: the firmware
+  keeps applying the last command, so one lost reply never moves the arm;
 - ``stale_after_ticks`` consecutive ticks without telemetry make the link STALE: the command
   function is told so (controllers answer with hold) and the link leaves STALE by itself on the
   next fresh telemetry;
@@ -156,7 +159,9 @@ class DevicePoller:
         self._foreign_until = None  # type: Optional[float]
 
     def connect(self) -> None:
-        """Open and handshake now; raises LinkError (naming the port) on failure."""
+        """Open and handshake now; raises LinkError (naming the port) on failure, and on a link
+        whose poll, reply and command cannot fit the tick (check_fit)."""
+        self.check_fit()
         self.link.open()
         try:
             self.link.handshake()
@@ -166,6 +171,20 @@ class DevicePoller:
         self._last_command_sequence = None
         self._sent.clear()
         self._own_applied = False
+
+    def check_fit(self) -> None:
+        """LinkError in one line naming the fix unless a tick's poll, reply (within the derived
+        deadline) and command fit the period: a latency that cannot is refused at connect."""
+        lc = self.link.config
+        need = lc.tick_time
+        if need > self.config.period:
+            raise LinkError(
+                "%s: a tick needs %.1f ms (a reply deadline of %.1f ms: %.1f ms of latency at %d "
+                "baud, and the command), more than the %.1f ms period at %g Hz: lower the "
+                "latency (set the USB adapter's latency_timer to 1 ms: config/udev/99-omnid.rules)"
+                ", raise the baud rate or lower the rate"
+                % (lc.port, 1e3 * need, 1e3 * lc.reply_deadline, 1e3 * lc.latency, lc.baudrate,
+                   1e3 * self.config.period, self.config.rate_hz))
 
     def _reconnect(self, now: float) -> bool:
         if now < self._next_reconnect:
@@ -227,14 +246,15 @@ class DevicePoller:
             self._tell(now, False)  # nothing can be sent: the command function only learns it
             return self._report(now, None, False, 0, None, None, None)
         telemetry, attempts = None, 0
-        budget_end = now + cfg.attempt_budget * cfg.period
+        # the attempts' budget: at least one whole reply deadline (check_fit: it fits the tick)
+        budget_end = now + max(cfg.attempt_budget * cfg.period, self.link.config.reply_deadline)
         try:
             while attempts < cfg.max_attempts:
                 remaining = budget_end - self.link.clock()
                 if remaining <= 0 and attempts > 0:
                     break
                 attempts += 1
-                timeout = max(min(self.link.config.reply_timeout, remaining), 1e-4)
+                timeout = max(min(self.link.config.reply_deadline, remaining), 1e-4)
                 packet = self.link.request(self.profile.poll, self.profile.telemetry_type, timeout)
                 if packet is not None and self._convertible(packet.message):
                     telemetry = packet.message

@@ -18,6 +18,7 @@ ignores the flock: the poller catches a foreign writer by the firmware's ``appli
 import collections
 import errno
 import fcntl
+import math
 import os
 import select
 import termios
@@ -35,6 +36,14 @@ from omnid.link.frames import BROADCAST, PROTOCOL_VERSION
 from omnid.link.messages import DeviceKind, Identify, Identity
 
 DEFAULT_BAUDRATE = 1000000
+POLL_WIRE_BYTES = 16
+REPLY_WIRE_BYTES = 80
+COMMAND_WIRE_BYTES = 40
+"""Upper bounds of one frame on the wire (header, payload, CRC, COBS and the delimiter) of a poll,
+of the largest reply (the Delta's 52-byte telemetry) and of a command: with 10 bits per byte
+(8N1) and the baud rate, a tick's wire time."""
+BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000,
+             1152000, 1500000, 2000000, 2500000, 3000000, 3500000, 4000000)
 
 
 class LinkError(OmnidError):
@@ -54,8 +63,11 @@ class LinkConfig:
     """How to reach one device.
 
     port: device path or pyserial URL; baudrate (8N1); address: the device's bus address;
-    kind: the device kind expected in the handshake; reply_timeout (s): deadline of one poll
-    attempt; write_timeout (s); handshake_timeout (s); rs485: put the port in the kernel's RS-485
+    kind: the device kind expected in the handshake; latency (s): the round trip's allowance
+    beyond the wire time (a USB adapter's latency timer, the OS, the firmware's turnaround);
+    reply_timeout (s): the deadline of one poll attempt, None to derive it (``reply_deadline``:
+    the poll's and the reply's wire time at ``baudrate`` plus ``latency``); write_timeout (s);
+    handshake_timeout (s); rs485: put the port in the kernel's RS-485
     mode (for adapters that need the driver to switch the transceiver); low_latency: ask the
     driver for ASYNC_LOW_LATENCY (ignored where the port has no such setting, e.g. a pty).
     """
@@ -64,7 +76,8 @@ class LinkConfig:
     address: int
     kind: DeviceKind
     baudrate: int = DEFAULT_BAUDRATE
-    reply_timeout: float = 0.004
+    reply_timeout: Optional[float] = None
+    latency: float = 0.003
     write_timeout: float = 0.005
     handshake_timeout: float = 0.25
     rs485: bool = False
@@ -75,10 +88,31 @@ class LinkConfig:
             raise LinkError("link port: expected a device path, got %r" % (self.port,))
         if not 0 <= self.address <= 255:
             raise LinkError("link address: expected 0..255, got %r" % (self.address,))
-        for name in ("baudrate", "reply_timeout", "write_timeout", "handshake_timeout"):
+        for name in ("baudrate", "reply_timeout", "latency", "write_timeout",
+                     "handshake_timeout"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+            if v is None and name == "reply_timeout":
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v > 0):
                 raise LinkError("link %s: expected a positive number, got %r" % (name, v))
+
+    def wire_time(self, n_bytes: int) -> float:
+        """s: ``n_bytes`` on the wire at the baud rate (8N1: 10 bits a byte)."""
+        return 10.0 * n_bytes / self.baudrate
+
+    @property
+    def reply_deadline(self) -> float:
+        """s: how long a poll waits for its reply (reply_timeout, or derived from the link's
+        physics: the poll's and the reply's wire time plus the latency allowance)."""
+        if self.reply_timeout is not None:
+            return float(self.reply_timeout)
+        return self.wire_time(POLL_WIRE_BYTES + REPLY_WIRE_BYTES) + self.latency
+
+    @property
+    def tick_time(self) -> float:
+        """s: one tick's poll, reply (within its deadline) and command."""
+        return self.reply_deadline + self.wire_time(COMMAND_WIRE_BYTES)
 
 
 class LinkStats:
@@ -151,7 +185,7 @@ def _open_serial(config: LinkConfig) -> serial.SerialBase:
     extra = {"exclusive": True} if _is_device(config.port) else {}
     return serial.serial_for_url(config.port, baudrate=config.baudrate, bytesize=serial.EIGHTBITS,
                                  parity=serial.PARITY_NONE, stopbits=serial.STOPBITS_ONE,
-                                 timeout=config.reply_timeout, write_timeout=config.write_timeout,
+                                 timeout=config.reply_deadline, write_timeout=config.write_timeout,
                                  do_not_open=True, **extra)
 
 
@@ -385,7 +419,7 @@ class SerialLink:
         self._pending.clear()
         sent_at = self.clock()
         seq = self.send(message)
-        deadline = sent_at + (self.config.reply_timeout if timeout is None else timeout)
+        deadline = sent_at + (self.config.reply_deadline if timeout is None else timeout)
         packet = self.receive(reply_type, deadline, sent_at, reply_to=seq)
         if packet is None:
             self.stats.update(timeouts=1)
