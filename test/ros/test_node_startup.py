@@ -99,3 +99,25 @@ def test_a_bad_calibration_file_stops_the_delta_node_naming_its_key(tmp_path):
                for f in fatal), fatal
     assert "exit code 1" in out and "Traceback" not in out
 
+
+
+@pytest.mark.parametrize("edit, key", [
+    # issue 17: a misspelt section silently dropped the dead-man requirement
+    (lambda text: text + "\nstpo:\n  require_enable: true\n",
+     "parameter ~stpo/require_enable: unknown to this node (did you mean ~stop?)"),
+    (lambda text: text + "\nbaudrate: 115200\n", "parameter ~baudrate: unknown to this node"),
+    # the SEAs' rated 9 Nm is a ceiling no file raises
+    (lambda text: text.replace("  torque_limit: 9.0 ", "  torque_limit: 50.0 ", 1),
+     "sea.torque_limit: expected at most 9.0, got 50.0"),
+])
+def test_an_unknown_or_over_the_ceiling_parameter_stops_the_node_naming_it(tmp_path, edit, key):
+    text = open(os.path.join(ROOT, "config", "omnid.yaml")).read()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(edit(text))
+    assert bad.read_text() != text
+    _, out = launch(str(bad))
+    fatal = [line for line in out.splitlines() if "[FATAL]" in line]
+    assert len(fatal) == 1, out
+    assert key in fatal[0], fatal[0]
+    assert "exit code 1" in out and "Traceback" not in out
+

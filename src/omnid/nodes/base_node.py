@@ -42,17 +42,18 @@ from omnid.control.recenter import Recenterer
 from omnid.driver.base import SOURCES, BaseDriver, BaseTick, path_points
 from omnid.errors import OmnidError
 from omnid.link.messages import DeviceKind
-from omnid.link.poller import BASE, DevicePoller, LinkRunner, PollerConfig
-from omnid.link.serial_link import LinkConfig, SerialLink
+from omnid.link.poller import BASE, LinkRunner
 from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecord
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
-                                gains_server, level_for, link_values, param,
-                                publish_config, publish_diagnostics, publish_retunes,
+                                gains_server, is_number, level_for, link_values, param,
+                                driver_poller, refuse_unknown_params, publish_config, publish_diagnostics, publish_retunes,
                                 robot_config, start_driver, stop_driver)
 
 
 class BaseNode:
     def __init__(self) -> None:
+        refuse_unknown_params(("robot", "port", "source", "rate", "rt_priority",
+                               "baudrate", "latency", "retries"))
         self.cfg = robot_config()
         self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
@@ -60,16 +61,15 @@ class BaseNode:
         self.port = param("port", "/dev/ttyUSB1", lambda v: isinstance(v, str) and v, "a port")
         self.source = param("source", "recenter", lambda v: v in SOURCES,
                             "one of " + ", ".join(SOURCES))
-        self.rate = param("rate", 100.0, lambda v: 10.0 <= float(v) <= 1000.0,
+        self.rate = param("rate", 100.0, lambda v: is_number(v) and 10.0 <= v <= 1000.0,
                           "a rate in Hz within 10..1000")
         self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
                                  "a SCHED_FIFO priority 1..99, or 0 for none")
         self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source,
                                  tracker=BaseTrajectoryTracker(self.cfg.base_trajectory),
                                  snapshot_every=max(1, int(round(float(self.rate)))))
-        link = SerialLink(LinkConfig(port=self.port, address=0x20, kind=DeviceKind.BASE))
-        self.poller = DevicePoller(link, BASE, self.driver.command,
-                                   PollerConfig(rate_hz=float(self.rate)), check=self.driver.check)
+        self.poller = driver_poller(self.port, 0x20, DeviceKind.BASE, BASE, self.driver.command,
+                                    self.driver.check, float(self.rate))
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
                                  name="%s-base-link" % self.robot,
                                  realtime_priority=self.rt_priority)

@@ -1,6 +1,7 @@
 """What every omnid node does the same way: parameters read once into the validated config (a bad
 one is one fatal line naming it, exit 1), its resolved configuration on a latched topic, and the
 diagnostics helpers."""
+import difflib
 import json
 import queue
 import sys
@@ -27,6 +28,79 @@ def fatal(message: str) -> None:
     """One fatal line, exit status 1 (a bad parameter stops the node at start-up)."""
     rospy.logfatal(message)
     sys.exit(1)
+
+
+def unknown_param(names: Sequence[str], prefix: str, own: Sequence[str],
+                  robot_tree: bool) -> Optional[str]:
+    """The first private parameter under ``prefix`` (the node's name and '/') that the node does
+    not know, with the nearest known name, as the fatal line's text; None when every one is
+    known.  Known: ``own``, the robot tree's sections where the node reads it (their keys are the
+    loader's to check), and dynamic_reconfigure's ``gains``."""
+    known = set(own) | {"gains"} | (set(SCHEMA_KEYS) if robot_tree else set())
+    for full in sorted(names):
+        if not full.startswith(prefix):
+            continue
+        key = full[len(prefix):].split("/")[0]
+        if key in known:
+            continue
+        near = difflib.get_close_matches(key, sorted(known), 1, 0.6)
+        hint = ("did you mean ~%s?" % near[0]) if near else (
+            "known: %s" % ", ".join("~" + k for k in sorted(known)))
+        return "parameter ~%s: unknown to this node (%s)" % (full[len(prefix):], hint)
+    return None
+
+
+def refuse_unknown_params(own: Sequence[str], robot_tree: bool = True) -> None:
+    """At start-up: any private parameter the node does not know is a fatal line naming it and
+    the nearest known name (a misspelt ~stpo/require_enable would drop the dead-man)."""
+    name = rospy.get_name()
+    found = unknown_param(rospy.get_param_names(), name.rstrip("/") + "/", own, robot_tree)
+    if found:
+        fatal("%s: %s" % (name, found))
+
+
+class LinkParams:
+    """A driver's link parameters: ~baudrate (one of serial_link.BAUDRATES, the firmware's),
+    ~latency (s, the round trip's allowance beyond the wire time: a USB adapter's latency timer,
+    0 < latency <= 0.1) and ~retries (polls again within a tick, 0..5)."""
+
+    def __init__(self, baudrate: int, latency: float, retries: int) -> None:
+        self.baudrate, self.latency, self.retries = baudrate, latency, retries
+
+
+def driver_poller(port: str, address: int, kind: Any, profile: Any, command_fn: Any, check: Any,
+                  rate: float) -> Any:
+    """A driver's DevicePoller on its port with the node's link parameters (read_link_params); a
+    latency, baud rate and rate whose tick cannot fit its period is the fatal line naming the
+    fix (DevicePoller.check_fit), before the port is touched."""
+    from omnid.link.poller import DevicePoller, PollerConfig
+    from omnid.link.serial_link import LinkConfig, LinkError, SerialLink
+    lp = read_link_params()
+    link = SerialLink(LinkConfig(port=port, address=address, kind=kind, baudrate=lp.baudrate,
+                                 latency=lp.latency))
+    poller = DevicePoller(link, profile, command_fn,
+                          PollerConfig(rate_hz=rate, max_attempts=lp.retries + 1), check=check)
+    try:
+        poller.check_fit()
+    except LinkError as e:
+        fatal("%s: parameter ~latency: %s" % (rospy.get_name(), e))
+    return poller
+
+
+def read_link_params() -> LinkParams:
+    from omnid.link.serial_link import BAUDRATES, DEFAULT_BAUDRATE
+    baudrate = param("baudrate", DEFAULT_BAUDRATE, lambda v: v in BAUDRATES and is_number(v),
+                     "one of the baud rates %s" % ", ".join(str(b) for b in BAUDRATES))
+    latency = param("latency", 0.003, lambda v: is_number(v) and 0.0 < v <= 0.1,
+                    "seconds within (0, 0.1]")
+    retries = param("retries", 2, lambda v: isinstance(v, int) and not isinstance(v, bool)
+                    and 0 <= v <= 5, "an integer 0..5")
+    return LinkParams(int(baudrate), float(latency), int(retries))
+
+
+def is_number(v: Any) -> bool:
+    """A parameter that is a number (YAML's int or float), not a bool or a numeric string."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def robot_config(namespace: str = "~") -> RobotConfig:

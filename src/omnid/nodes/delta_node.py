@@ -60,19 +60,20 @@ from std_msgs.msg import Bool, Header, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
+from omnid import yamlfile
 from omnid.config import ConfigError, default_config_dir, load_payload
 from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
 from omnid.cfg import DeltaGainsConfig
 from omnid.control.gains import ARM_GAINS
 from omnid.driver.arm import ArmDriver, ArmTick, robot_arm_controller
 from omnid.link.messages import DeviceKind
-from omnid.link.poller import DELTA, DevicePoller, LinkRunner, PollerConfig
-from omnid.link.serial_link import LinkConfig, SerialLink
+from omnid.link.poller import DELTA, LinkRunner
 from omnid.model.delta import link_segments
 from omnid.msg import (ArmInputRecord, CalibrationStep, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
                        DeltaState, GainsRecord, LinkRecord, ModeRequestRecord)
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
-                                fatal, gains_server, level_for, link_values, param,
+                                fatal, gains_server, is_number, level_for, link_values, param,
+                                driver_poller, refuse_unknown_params,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
 from omnid.safety.status import ERROR, OK, WARN, safety_status
@@ -85,6 +86,8 @@ QUEUE_SIZE = 200  # 2 s of ticks
 
 class DeltaNode:
     def __init__(self) -> None:
+        refuse_unknown_params(("robot", "port", "payload", "grasp", "mode", "rate", "rt_priority",
+                               "baudrate", "latency", "retries"))
         self.cfg = robot_config()
         self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
@@ -94,7 +97,7 @@ class DeltaNode:
         self.grasp = param("grasp", 0, lambda v: isinstance(v, int) and v >= 0,
                            "a grasp index >= 0")
         self.mode = param("mode", "hold", lambda v: v in MODES, "one of " + ", ".join(MODES))
-        self.rate = param("rate", 100.0, lambda v: 10.0 <= float(v) <= 1000.0,
+        self.rate = param("rate", 100.0, lambda v: is_number(v) and 10.0 <= v <= 1000.0,
                           "a rate in Hz within 10..1000")
         self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
                                  "a SCHED_FIFO priority 1..99, or 0 for none")
@@ -117,9 +120,8 @@ class DeltaNode:
                                 snapshot_every=max(1, int(round(float(self.rate)))),
                                 rate=float(self.rate))
         self.home = tuple(float(v) for v in self.cfg.delta.home_position)
-        link = SerialLink(LinkConfig(port=self.port, address=0x10, kind=DeviceKind.DELTA))
-        self.poller = DevicePoller(link, DELTA, self.driver.command,
-                                   PollerConfig(rate_hz=float(self.rate)), check=self.driver.check)
+        self.poller = driver_poller(self.port, 0x10, DeviceKind.DELTA, DELTA, self.driver.command,
+                                    self.driver.check, float(self.rate))
         # the tick's record is queued once the tick is done (its command written): the queue's
         # wake-up of the publisher thread is not on the path from telemetry to command
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
@@ -156,8 +158,7 @@ class DeltaNode:
         self.static_tf.sendTransform(mount)
         payload_data = None
         if payload is not None:  # the file's contents: a replay must not read today's file
-            with open(path) as f:
-                payload_data = yaml.safe_load(f)
+            payload_data = yamlfile.read(path)  # (load_payload read it the same way just now)
         publish_config({"robot": self.robot, "port": self.port, "payload": payload_path,
                         "payload_data": payload_data,
                         "grasp": self.grasp, "mode": self.mode, "rate": self.rate,

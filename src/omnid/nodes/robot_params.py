@@ -9,11 +9,12 @@ import rospy
 
 from omnid.config import ConfigError
 from omnid.model.derived import home_properties
-from omnid.nodes.common import fatal, robot_config
+from omnid.nodes.common import fatal, refuse_unknown_params, robot_config
 
 
 def main() -> None:
     rospy.init_node("robot_params")
+    refuse_unknown_params(("derived",))
     cfg = robot_config()
     try:
         props = home_properties(cfg.delta, cfg.sea)

@@ -32,6 +32,7 @@ from omnid.bag.topics import robot_names
 from omnid.config import load_robot_config
 from omnid.driver.gc_watch import GcWatch
 from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal, param,
+                                refuse_unknown_params,
                                  publish_diagnostics)
 from omnid.sim import scenarios
 from omnid.sim.humans import LET_GO, PathTracker
@@ -50,6 +51,8 @@ drivers wait 4 ms for a reply)."""
 
 class SimNode:
     def __init__(self) -> None:
+        refuse_unknown_params(("scenario", "robots", "link_dir", "push_at", "human_hold",
+                               "rt_priority"), robot_tree=False)
         name = param("scenario", "pvc_float", lambda v: v in scenarios.SCENARIOS,
                      "one of " + ", ".join(sorted(scenarios.SCENARIOS)))
         self.spec = scenarios.load_spec(name)

@@ -29,8 +29,8 @@ from std_msgs.msg import Header
 from omnid.config import ConfigError, default_config_dir, load_payload
 from omnid.model.delta import KinematicsError, inverse_kinematics
 from omnid.msg import TeamState
-from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, param,
-                                publish_diagnostics, robot_config)
+from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, is_number, param,
+                                publish_diagnostics, refuse_unknown_params, robot_config)
 from omnid.safety.status import ERROR, OK, WARN, team_status
 from omnid.sim.rigid import quaternion_xyzw
 from omnid.team.monitor import TeamMonitor
@@ -45,6 +45,7 @@ _LEVEL_NAMES = {DiagnosticStatus.OK: OK, DiagnosticStatus.WARN: WARN,
 
 class TeamMonitorNode:
     def __init__(self) -> None:
+        refuse_unknown_params(("payload", "robots", "rate"))
         self.cfg = robot_config()
         path = param("payload", "payloads/pvc_pipes.yaml", lambda v: isinstance(v, str) and v,
                      "a payload file")
@@ -58,7 +59,8 @@ class TeamMonitorNode:
                             lambda v: isinstance(v, list) and len(v) == n
                             and all(isinstance(r, str) for r in v),
                             "a list of %d robot namespaces (one per grasp)" % n)
-        self.rate = float(param("rate", 10.0, lambda v: 0.5 <= float(v) <= 100.0, "0.5..100 Hz"))
+        self.rate = float(param("rate", 10.0, lambda v: is_number(v) and 0.5 <= v <= 100.0,
+                                "0.5..100 Hz"))
         self.monitor = TeamMonitor(self.cfg, self.payload)
         self.tf = tf2_ros.Buffer()
         self.listener = tf2_ros.TransformListener(self.tf)
