@@ -210,3 +210,19 @@ def test_shares_reports_each_robot_against_its_capacity_and_exits_1_over_it(tmp_
     assert "robot 0's share 109.0 N is beyond its capacity of 74.4 N" in r.stderr
     ok = omnid("shares", "--payload", os.path.join(ROOT, "config", "payloads", "pvc_pipes.yaml"))
     assert ok.returncode == 0 and "76.2 % of its capacity" in ok.stdout, ok.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    # issue 17's tracebacks
+    (["sim", "--scenario", "pvc_float", "--duration", "1", "--bag", "/nonexistent/dir/x.bag"],
+     "--bag: the folder /nonexistent/dir does not exist"),
+    (["emulate", "--watchdog", "nan"], "--watchdog: expected seconds within"),
+    (["emulate", "--watchdog", "-1"], "--watchdog: expected seconds within"),
+    (["manipulability", "--grasp", "1e308,0,0", "--grasp", "-1e308,0,0"],
+     "--grasp: expected coordinates within +-100 m"),
+])
+def test_arguments_that_cannot_run_are_one_line_and_exit_2(args, message):
+    r = omnid(*args, timeout=60)
+    assert r.returncode == 2, (r.returncode, r.stderr[-300:])
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr

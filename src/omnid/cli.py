@@ -7,6 +7,7 @@ traceback for bad input.
 import argparse
 import json
 import math
+import os
 import sys
 from typing import List, Optional, Sequence
 
@@ -38,8 +39,16 @@ def _floats(text: str, n: int, what: str) -> List[float]:
     return values
 
 
+GRASP_RANGE = 100.0
+"""m: a grasp coordinate beyond this is no payload an Omnid team carries."""
+
+
 def _vec3(text: str) -> List[float]:
-    return _floats(text, 3, "--grasp")
+    values = _floats(text, 3, "--grasp")
+    if any(abs(v) > GRASP_RANGE for v in values):
+        raise argparse.ArgumentTypeError("--grasp: expected coordinates within +-%g m, got %r"
+                                         % (GRASP_RANGE, text))
+    return values
 
 
 def _hinge(text: str) -> List[float]:
@@ -165,12 +174,14 @@ def cmd_shares(args: argparse.Namespace) -> int:
 
 def cmd_emulate(args: argparse.Namespace) -> int:
     """Serve emulated controllers on ptys until SIGINT/SIGTERM (hardware-free driver runs)."""
-    import os
     import signal
     import threading
 
     from omnid.sim.firmware.runner import BaseEmulator, DeltaEmulator
 
+    if not (math.isfinite(args.watchdog) and 0.00125 <= args.watchdog <= 10.0):
+        raise OmnidError("--watchdog: expected seconds within 0.00125..10 (one 800 Hz tick to "
+                         "10 s), got %r" % args.watchdog)
     devices = [d for d in args.devices.split(",") if d]
     unknown = [d for d in devices if d not in ("delta", "base")]
     if unknown or not devices:
@@ -214,6 +225,10 @@ def cmd_sim(args: argparse.Namespace) -> int:
             from omnid.sim.scenarios import run_scenario
         except ImportError as e:
             raise OmnidError("--scenario: %r needs the team simulator (%s)" % (args.scenario, e))
+        if args.bag is not None:
+            folder = os.path.dirname(os.path.abspath(args.bag))
+            if not os.path.isdir(folder):
+                raise OmnidError("--bag: the folder %s does not exist" % folder)
         try:
             if args.seed is not None and args.scenario != "random_payload":
                 raise OmnidError("--seed: only random_payload draws its case from a seed; %s "

@@ -14,11 +14,11 @@ import os
 from dataclasses import dataclass
 from typing import Any, List, Mapping, Optional, Tuple
 
-import yaml
 
 from omnid.control.arm_controller import ArmControlConfig
 from omnid.control.base_trajectory import BaseTrajectoryConfig
 from omnid.control.recenter import RecenterConfig
+from omnid import yamlfile
 from omnid.errors import OmnidError
 from omnid.link.messages import DeltaCalibration
 from omnid.safety.stop import StopConfig
@@ -58,6 +58,14 @@ def default_robot_file() -> str:
     return os.path.join(default_config_dir(), "omnid.yaml")
 
 
+def _short(v: Any) -> Any:
+    """A value for an error message: a long text or a huge integer cut to one short line."""
+    if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 64:
+        return "<an integer of %d bits>" % v.bit_length()
+    text = repr(v)
+    return v if len(text) <= 80 and "\n" not in text else " ".join(text.split())[:77] + "..."
+
+
 class _Section:
     """A mapping being read, which knows its dotted path and the file it came from."""
 
@@ -91,8 +99,12 @@ class _Section:
             return float(default)
         v = self.data[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(name, "expected a number, got %r" % (v,))
-        v = float(v)
+            raise self.error(name, "expected a number, got %r" % (_short(v),))
+        try:
+            v = float(v)
+        except OverflowError:  # an integer past a double's range (repr would be huge too)
+            raise self.error(name, "expected a finite number, got an integer of %d bits"
+                             % v.bit_length())
         if not math.isfinite(v):
             raise self.error(name, "expected a finite number, got %r" % (v,))
         if positive and v <= 0:
@@ -113,9 +125,10 @@ class _Section:
             return int(default)
         v = self.data[name]
         if isinstance(v, bool) or not isinstance(v, int):
-            raise self.error(name, "expected an integer, got %r" % (v,))
+            raise self.error(name, "expected an integer, got %r" % (_short(v),))
         if not low <= v <= high:
-            raise self.error(name, "expected an integer within [%d, %d], got %r" % (low, high, v))
+            raise self.error(name, "expected an integer within [%d, %d], got %r"
+                             % (low, high, _short(v)))
         return v
 
     def vector(self, name: str, length: int = 3, default: Optional[Tuple[float, ...]] = None
@@ -126,11 +139,16 @@ class _Section:
             return tuple(float(x) for x in default)
         v = self.data[name]
         if not isinstance(v, (list, tuple)) or len(v) != length:
-            raise self.error(name, "expected a list of %d numbers, got %r" % (length, v))
+            raise self.error(name, "expected a list of %d numbers, got %r" % (length, _short(v)))
         out = []
         for x in v:
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-                raise self.error(name, "expected a list of %d finite numbers, got %r" % (length, v))
+            try:
+                ok = not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x)
+            except OverflowError:  # an integer past a double's range
+                ok = False
+            if not ok:
+                raise self.error(name, "expected a list of %d finite numbers, got %r"
+                                 % (length, _short(v)))
             out.append(float(x))
         return tuple(out)
 
@@ -139,7 +157,7 @@ class _Section:
             raise self.error(name, "missing")
         v = self.data[name]
         if not isinstance(v, (list, tuple)) or not v:
-            raise self.error(name, "expected a non-empty list, got %r" % (v,))
+            raise self.error(name, "expected a non-empty list, got %r" % (_short(v),))
         return [_Section(x, "%s[%d]" % (self.key(name), i), self.source) for i, x in enumerate(v)]
 
     def unknown_keys(self, known: Tuple[str, ...]) -> None:
@@ -264,14 +282,9 @@ def _calibration(sec: "_Section", sea: SeaParameters, gimbal_bits: int) -> Delta
 
 def _read_yaml(path: str) -> Any:
     try:
-        with open(path) as f:
-            return yaml.safe_load(f)
-    except OSError as e:
-        raise ConfigError("%s: cannot read: %s" % (path, e.strerror or e))
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = " line %d" % (mark.line + 1) if mark is not None else ""
-        raise ConfigError("%s:%s: not valid YAML: %s" % (path, where, getattr(e, "problem", e)))
+        return yamlfile.read(path)  # bounded, UTF-8, no aliases, no deep nesting
+    except yamlfile.YamlFileError as e:
+        raise ConfigError(str(e))
 
 
 def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConfig:

@@ -252,8 +252,8 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
 
 def write_payload(payload_path: str, result: Dict[str, Any], out: str, bag: str) -> None:
     """The payload file with the estimated mass and COM, the estimate's numbers as comments."""
-    with open(payload_path) as f:
-        data = yaml.safe_load(f)
+    from omnid.yamlfile import read
+    data = read(payload_path)
     if not isinstance(data, dict) or "mass" not in data or "com" not in data:
         raise CalibrationError("%s: expected a one-body payload file with mass and com keys"
                                % payload_path)

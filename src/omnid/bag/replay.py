@@ -32,7 +32,6 @@ import math
 import os
 from typing import Any, Dict, Iterator, List, Optional, Tuple
 
-import yaml
 
 from omnid.bag import topics as T
 from omnid.control.arm_controller import TERMS, ZERO_TERMS
@@ -186,10 +185,11 @@ def _one_line(e: BaseException) -> str:
 
 
 def _yaml(text: str, topic: str) -> dict:
+    from omnid.yamlfile import YamlFileError, loads
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ReplayError("%s: not YAML: %s" % (topic, _one_line(e)))
+        data = loads(text, topic)  # (a bag is input too: no aliases, bounded nesting)
+    except YamlFileError as e:
+        raise ReplayError(_one_line(e))
     if not isinstance(data, dict):
         raise ReplayError("%s: expected a mapping, got %r" % (topic, data))
     return data

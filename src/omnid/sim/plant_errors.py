@@ -39,12 +39,17 @@ from typing import List, Optional, Tuple
 import numpy as np
 import yaml
 
+from omnid.errors import OmnidError
 from omnid.model.dynamics import ArmMasses
 
 FULL_SCALE = 9.0
 """Nm, the SEA's continuous torque, the full scale of the torque-sensing errors."""
 MASS_FIELDS = ("proximal_mass", "proximal_com_fraction", "proximal_inertia", "distal_mass",
                "platform_mass", "gimbal_mass")
+
+
+class PlantProfileError(OmnidError):
+    """A plant profile file that cannot be read as one (naming the file)."""
 
 
 @dataclass(frozen=True)
@@ -156,14 +161,18 @@ def calibration_path(path: str, i: int) -> str:
 
 def load(path: str) -> PlantErrors:
     """Read a profile YAML (config/sim/paper_plant.yaml) and its robots' calibrations, if any."""
-    with open(path) as f:
-        errors = from_dict(yaml.safe_load(f))
+    from omnid.yamlfile import read
+    data = read(path)
+    try:
+        errors = from_dict(data)
+    except (KeyError, TypeError, ValueError, OverflowError, AttributeError) as e:
+        raise PlantProfileError("%s: not a plant profile: %s %s" % (
+            path, type(e).__name__, " ".join(str(e).split())[:120]))
     found = []  # type: List[Optional[dict]]
     for i in range(len(errors.robots)):
         p = calibration_path(path, i)
         if os.path.exists(p):
-            with open(p) as f:
-                found.append(yaml.safe_load(f))
+            found.append(read(p))
         else:
             found.append(None)
     if any(c is not None for c in found):

@@ -67,8 +67,8 @@ def run(spec: dict, bag: Optional[str] = None) -> Dict[str, object]:
     if bag is not None:
         from omnid.bag.record import BagRecorder
         recorder = BagRecorder(bag, [ROBOT])
-        with open(default_robot_file()) as f:
-            tree = yaml.safe_load(f)
+        from omnid.yamlfile import read
+        tree = read(default_robot_file())
         tree["name"] = ROBOT
         recorder.config(0.0, yaml.safe_dump({"scenario": "robot_calibration", "spec": spec,
                                              "robot": tree}))

@@ -38,9 +38,11 @@ def scenario_file(name: str) -> str:
 
 
 def load_spec(name: str) -> dict:
-    import yaml
-    with open(scenario_file(name)) as f:
-        return yaml.safe_load(f)
+    from omnid.yamlfile import read
+    spec = read(scenario_file(name))
+    if not isinstance(spec, dict):
+        raise ScenarioError("%s: expected a mapping, got %r" % (scenario_file(name), spec))
+    return spec
 
 
 def _payload(spec: dict, override: Optional[str]):
@@ -981,8 +983,8 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
         n = robots or (len(_payload(spec, payload).grasps)
                        if "payload" in spec or payload is not None else 1)
         from omnid.config import default_robot_file
-        with open(default_robot_file()) as f:  # the robot tree the team is built from
-            robot_tree = yaml.safe_load(f)
+        from omnid.yamlfile import read
+        robot_tree = read(default_robot_file())  # the robot tree the team is built from
         # each robot's calibration, as its Delta node records it under its ~config
         profile = plant_errors.load(os.path.join(default_config_dir(), spec.get(
             "plant", "sim/paper_plant.yaml")))

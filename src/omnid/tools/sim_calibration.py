@@ -22,6 +22,7 @@ import yaml
 
 from omnid.config import default_config_dir
 from omnid.sim import plant_errors
+from omnid.yamlfile import read
 
 PROFILE = "sim/paper_plant.yaml"
 
@@ -41,8 +42,7 @@ def fit(profile: str, i: int) -> dict:
             raise RuntimeError("robot %d's routine did not finish: %s" % (i + 1, m["reason"]))
         out = os.path.join(tmp, "cal.yaml")
         write_calibration(calibrate_robot(bag), out, bag)
-        with open(out) as f:
-            data = yaml.safe_load(f)
+        data = read(out)
     data["robot"] = "omnid%d" % (i + 1)
     return data
 
@@ -70,8 +70,7 @@ def check(profile: str = PROFILE, robot: int = 0) -> List[str]:
     path = plant_errors.calibration_path(os.path.join(default_config_dir(), profile), robot)
     if not os.path.exists(path):
         return ["%s: missing (python3 -m omnid sim-calibrate)" % path]
-    with open(path) as f:
-        have = yaml.safe_load(f)
+    have = read(path)
     want = fit(profile, robot)
     return ["%s: %s is %r, a fresh fit gives %r" % (path, k, have.get(k), want[k])
             for k in ("proximal_zero", "spring_zero", "gimbal_zero", "stiffness")
