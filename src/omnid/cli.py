@@ -247,7 +247,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    """Replay a bag through the controllers: 0 within the tolerance, 1 beyond it, 2 unusable."""
+    """Replay a bag through the controllers: 0 within the tolerance, 1 beyond it, 2 unusable,
+    3 a corrupt record (a non-finite command, state or input: never judged a match)."""
     from omnid.bag.replay import ReplayError, format_result, replay
     try:
         gains = {}
@@ -265,6 +266,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(json.dumps(result, indent=2, sort_keys=True))
     else:
         print(format_result(result))
+    if result.get("corrupt"):
+        return 3
     return 0 if result["ok"] else 1
 
 

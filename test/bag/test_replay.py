@@ -4,6 +4,8 @@ names the term; unusable bags exit 2 with one line; the batch simulator's bags r
 import json
 import os
 
+import numpy as np
+
 import pytest
 
 from omnid.bag.replay import ReplayError, read_records, robot_setup, replay, replay_robot
@@ -165,3 +167,62 @@ def test_a_different_recentering_gain_makes_the_base_replay_differ():
         state["gains"]["kp_xy"] = 6.0
     out = replay_robot(r, robot_setup(r, 0, session), 1e-9)
     assert out["first_base_divergence_tick"] is not None and out["max_twist_diff"] > 1e-4
+
+
+def _with_a_nan_command(src, out, robot="omnid2", nth=250):
+    """A copy of the fixture ``src`` whose ``nth`` recorded command of ``robot`` has a NaN
+    torque (a bag is input too: a corrupt one must not replay as a match)."""
+    import dataclasses
+    from rosbags.rosbag1 import Reader, Writer
+
+    from omnid.bag.record import make_typestore
+    store = make_typestore()
+    topic = "/%s/delta/command" % robot
+    count = 0
+    with Reader(src) as reader, Writer(out) as writer:
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=store)
+                 for c in reader.connections}
+        for c, ns, raw in reader.messages():
+            if c.topic == topic:
+                count += 1
+                if count == nth:
+                    m = store.deserialize_ros1(raw, c.msgtype)
+                    torques = np.array(m.torques, dtype=np.float64)  # (read-only as read)
+                    torques[1] = float("nan")
+                    raw = store.serialize_ros1(dataclasses.replace(m, torques=torques),
+                                               c.msgtype)
+            writer.write(conns[c.id], ns, raw)
+    assert count >= nth
+
+
+def test_a_non_finite_recorded_command_is_a_corrupt_record_exit_3(tmp_path, capsys):
+    """Issue 17, item 8: a NaN in a recorded command compared as a match (NaN > tolerance is
+    False).  Now it is a corrupt record: its own JSON field, exit 3."""
+    bad = str(tmp_path / "nan.bag")
+    _with_a_nan_command(fixture("float"), bad)
+    assert main(["replay", bad, "--json", "--robot", "omnid2"]) == 3
+    result = json.loads(capsys.readouterr().out)
+    assert not result["ok"]
+    assert "omnid2" in result["corrupt"]
+    assert "the recorded command is not finite" in result["corrupt"]["omnid2"]
+    assert main(["replay", bad, "--robot", "omnid2"]) == 3
+    assert "CORRUPT" in capsys.readouterr().out
+    assert main(["replay", fixture("float"), "--robot", "omnid2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["corrupt"] == {}
+
+
+@pytest.mark.parametrize("command", [["report"], ["replay"], ["plot", "--out", None]])
+def test_a_bag_without_the_packages_topics_is_exit_2_saying_so(tmp_path, capsys, command):
+    from rosbags.rosbag1 import Writer
+
+    from omnid.bag.record import make_typestore
+    store = make_typestore()
+    path = str(tmp_path / "chatter.bag")
+    with Writer(path) as w:
+        c = w.add_connection("/chatter", "std_msgs/msg/String", typestore=store)
+        w.write(c, 1, store.serialize_ros1(store.types["std_msgs/msg/String"](data="hi"),
+                                           "std_msgs/msg/String"))
+    args = [a if a is not None else str(tmp_path / "plots") for a in command]
+    assert main([args[0], path] + args[1:]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no robot's commands (/<robot>/delta/command) in the bag" in err[0]

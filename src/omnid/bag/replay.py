@@ -266,7 +266,34 @@ def telemetry_of(raw: Any) -> Any:
 
 
 def _diff(a: Any, b: Any) -> float:
-    return max(abs(float(x) - float(y)) for x, y in zip(a, b))
+    d = max(abs(float(x) - float(y)) for x, y in zip(a, b))
+    return d if d == d else math.inf  # (a NaN on either side is never a match)
+
+
+def _finite(values: Any) -> bool:
+    """Every number in ``values`` (nested lists, tuples and dicts of them) finite."""
+    if isinstance(values, dict):
+        return all(_finite(v) for v in values.values())
+    if isinstance(values, (list, tuple)):
+        return all(_finite(v) for v in values)
+    if isinstance(values, bool) or not isinstance(values, (int, float)):
+        return True  # (text, flags: not numbers)
+    return math.isfinite(values)
+
+
+def _corrupt(n: int, want: Any, twist: Any, link: Any, inputs: Any) -> str:
+    """Why tick ``n``'s records cannot be judged ('' when they can): a recorded command, twist,
+    tick time or input that is not finite is a corrupt record, never a match."""
+    if not _finite(list(want.torques) + list(want.f_com)):
+        return "tick %d: the recorded command is not finite" % n
+    if twist is not None and not _finite(list(twist)):
+        return "tick %d: the recorded base twist is not finite" % n
+    if not _finite([float(link.tick_time)]):
+        return "tick %d: the recorded tick time is not finite" % n
+    for kind, data in inputs:
+        if not _finite(data):
+            return "tick %d: the recorded input %s is not finite" % (n, kind)
+    return ""
 
 
 def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
@@ -277,7 +304,8 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
     from omnid.driver.arm import ArmDriver, robot_arm_controller
 
     out = {"ticks": 0, "max_torque_diff_Nm": 0.0, "max_twist_diff": None,
-           "first_divergence_tick": None, "term": None, "start_tick": None, "ended": ""}
+           "first_divergence_tick": None, "term": None, "start_tick": None, "ended": "",
+           "corrupt": ""}
     starts = sorted(t for t, s in robot.snapshots.items() if "arm" in s)
     if not starts:
         raise ReplayError("%s: no controller snapshot (delta/snapshot) to start from" % robot.name)
@@ -356,6 +384,10 @@ def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any],
         if rec is None:
             out["ended"] = out["ended"] or "the record has no base tick %d (a gap)" % n
             return
+        if not _finite([list(rec.wrist), list(rec.pose), list(rec.odom_twist), list(rec.twist),
+                        list(rec.cmd_vel), float(rec.tick_time)]):
+            out["corrupt"] = out.get("corrupt") or "base tick %d: a recorded value is not finite" % n
+            return
         for changes in robot.base_retunes.get(n, ()):
             driver.retune(changes)
         driver.set_inputs((rec.wrist_time,) + tuple(rec.wrist) + (rec.compliant,)
@@ -393,6 +425,15 @@ def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, ho
         want = robot.command.get(n)
         if want is None:
             out["ended"] = "the record has no command for tick %d (a gap in the bag)" % n
+            break
+        bad = _corrupt(n, want, robot.twist.get(n), link, robot.inputs.get(n, ()))
+        if not bad and link.fresh:
+            try:
+                driver.check(telemetry)
+            except (ValueError, TypeError, OverflowError) as e:  # (EncoderError is a ValueError)
+                bad = "tick %d: the recorded telemetry cannot be converted: %s" % (n, e)
+        if bad:
+            out["corrupt"] = bad
             break
         for kind, data in robot.inputs.get(n, ()):
             if kind == "set_point":
@@ -521,9 +562,11 @@ def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TO
     else:
         done = [_replay_one(path, n, float(tolerance), gains) for n in names]
     results = dict(zip(names, done))
-    ok = all(r["first_divergence_tick"] is None and not r["ended"]
-             and r.get("first_base_divergence_tick") is None for r in results.values())
-    return {"robots": results, "ok": ok, "tolerance": float(tolerance)}
+    corrupt = {n: r["corrupt"] for n, r in results.items() if r.get("corrupt")}
+    ok = not corrupt and all(r["first_divergence_tick"] is None and not r["ended"]
+                             and r.get("first_base_divergence_tick") is None
+                             for r in results.values())
+    return {"robots": results, "ok": ok, "tolerance": float(tolerance), "corrupt": corrupt}
 
 
 def format_result(result: Dict[str, Any]) -> str:
@@ -539,6 +582,8 @@ def format_result(result: Dict[str, Any]) -> str:
                                                            r["term"]))
         if r["ended"]:
             lines.append("  ended early: %s" % r["ended"])
-    lines.append("replay %s (tolerance %g)" % ("matches" if result["ok"] else "DIFFERS",
-                                               result["tolerance"]))
+        if r.get("corrupt"):
+            lines.append("  CORRUPT RECORD: %s" % r["corrupt"])
+    verdict = "CORRUPT" if result.get("corrupt") else "matches" if result["ok"] else "DIFFERS"
+    lines.append("replay %s (tolerance %g)" % (verdict, result["tolerance"]))
     return "\n".join(lines)

@@ -44,9 +44,14 @@ def session_series(bag: str) -> Dict[str, Any]:
     import numpy as np
 
     from omnid.bag.record import read_bag
-    from omnid.bag.replay import robot_index, read_records, robot_setup, telemetry_of, tick_rate
+    from omnid.bag.replay import (ReplayError, robot_index, read_records, robot_setup,
+                                  telemetry_of, tick_rate)
     from omnid.control.arm import ArmKinematics
+    from omnid.bag import topics as T
     robots, session = read_records(bag)
+    if not any(r.command for r in robots.values()):  # (report and plot of no session at all)
+        raise ReplayError("%s: no robot's commands (/<robot>/%s) in the bag: not a session "
+                          "this package recorded" % (bag, T.DELTA_COMMAND))
     out = {"robots": {}, "truth": [], "human": []}  # type: Dict[str, Any]
     for name in sorted(n for n, r in robots.items() if r.command):
         r = robots[name]
