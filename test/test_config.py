@@ -101,7 +101,9 @@ def test_payload_files_load():
 
 
 @pytest.mark.parametrize("change, message", [
-    (lambda d: d.update(mass=-1.0), "mass: expected a positive number, got -1.0"),
+    (lambda d: d.update(mass=-1.0), r"mass: expected within \[0.01, 1000.0\], got -1.0"),
+    (lambda d: d.update(mass=1e-300), r"mass: expected within \[0.01, 1000.0\], got 1e-300"),
+    (lambda d: d.update(com=[0.0, 0.0, 1e9]), "com: expected each within \\+-20 m"),
     (lambda d: d.update(com=[0, 0]), "com: expected a list of 3 numbers"),
     (lambda d: d.pop("grasps"), "grasps: missing"),
     (lambda d: d.update(grasps=[]), "grasps: expected a non-empty list"),
@@ -226,3 +228,14 @@ def test_the_ceiling_holds_in_the_dataclasses_too():
     with pytest.raises(LimitsError, match="at most the SEAs' rated 9.0 Nm, got 9.5"):
         LimitsConfig(torque_limit=9.5)
     assert LimitsConfig(torque_limit=9.0).torque_limit == 9.0
+
+
+def test_a_calibration_names_the_serial_it_was_measured_on():
+    from omnid.config import robot_config_with_calibration
+    cfg = load_robot_config()
+    cal = robot_config_with_calibration(cfg, {"serial": 101, "proximal_zero": [1, 2, 3]})
+    assert cal.delta_calibration().serial_number == 101
+    assert robot_config_with_calibration(cfg, {}).delta_calibration().serial_number is None
+    for bad in (-1, 2 ** 32, "101", 1.5):
+        with pytest.raises(ConfigError, match=r"calibration.serial: expected an integer"):
+            robot_config_with_calibration(cfg, {"serial": bad}, source="cal.yaml")

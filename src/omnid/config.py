@@ -131,8 +131,8 @@ class _Section:
                              % (low, high, _short(v)))
         return v
 
-    def vector(self, name: str, length: int = 3, default: Optional[Tuple[float, ...]] = None
-               ) -> Tuple[float, ...]:
+    def vector(self, name: str, length: int = 3, default: Optional[Tuple[float, ...]] = None,
+               limit: Optional[float] = None, unit: str = "") -> Tuple[float, ...]:
         if name not in self.data:
             if default is None:
                 raise self.error(name, "missing")
@@ -150,6 +150,9 @@ class _Section:
                 raise self.error(name, "expected a list of %d finite numbers, got %r"
                                  % (length, _short(v)))
             out.append(float(x))
+        if limit is not None and any(abs(x) > limit for x in out):
+            raise self.error(name, "expected each within +-%g %s (a physical range), got %r"
+                             % (limit, unit, _short(v)))
         return tuple(out)
 
     def items(self, name: str) -> List["_Section"]:
@@ -241,7 +244,8 @@ class RobotConfig:
         return DeltaCalibration(spring=self.sea, gimbal_bits=self.gimbal_encoder_bits)
 
 
-CALIBRATION_KEYS = ("robot", "proximal_zero", "spring_zero", "gimbal_zero", "stiffness", "fit")
+CALIBRATION_KEYS = ("robot", "serial", "proximal_zero", "spring_zero", "gimbal_zero", "stiffness",
+                    "fit")
 STIFFNESS_TOLERANCE = 0.25
 """A calibrated k more than this fraction from sea.stiffness is refused: a broken spring or a
 failed fit, not a calibration."""
@@ -276,8 +280,10 @@ def _calibration(sec: "_Section", sea: SeaParameters, gimbal_bits: int) -> Delta
         raise sec.error("fit", "expected a mapping (the fit's record), got %r"
                         % (sec.data["fit"],))
     az = tuple((p + z) % modulus for p, z in zip(pz, sz))
+    serial = sec.integer("serial", low=0, high=0xFFFFFFFF) if "serial" in sec.data else None
     return DeltaCalibration(pz, az, gz, sea, gimbal_bits,  # type: ignore[arg-type]
-                            None if all(v == sea.stiffness for v in k) else k)  # type: ignore
+                            None if all(v == sea.stiffness for v in k) else k,  # type: ignore
+                            serial)
 
 
 def _read_yaml(path: str) -> Any:
@@ -412,6 +418,14 @@ def load_robot_config(path: Optional[str] = None,
     return robot_config_from_dict(data, source=source)
 
 
+PAYLOAD_MASS = (0.01, 1000.0)
+"""kg: a payload body's physical range (10 g to a tonne: beyond any Omnid team's capacity)."""
+PAYLOAD_EXTENT = 20.0
+"""m: a payload coordinate (COM, grasp, hinge point) within this of the payload frame."""
+PAYLOAD_INERTIA = 1.0e4
+"""kg m^2: an inertia entry within this."""
+
+
 def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
     """Validate a payload tree: mass properties of each body, each robot's grasp, the hinges.
 
@@ -423,8 +437,10 @@ def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
 
     def body(sec: _Section) -> Body:
         sec.unknown_keys(("mass", "com", "inertia", "name"))
-        return Body(mass=sec.number("mass", positive=True), com=sec.vector("com"),
-                    inertia=sec.vector("inertia", 9, default=(0.0,) * 9))
+        return Body(mass=sec.number("mass", low=PAYLOAD_MASS[0], high=PAYLOAD_MASS[1]),
+                    com=sec.vector("com", limit=PAYLOAD_EXTENT, unit="m"),
+                    inertia=sec.vector("inertia", 9, default=(0.0,) * 9, limit=PAYLOAD_INERTIA,
+                                       unit="kg m^2"))
 
     if "bodies" in top.data:
         if "mass" in top.data:
@@ -437,7 +453,8 @@ def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
     for sec in top.items("grasps"):
         sec.unknown_keys(("position", "body", "rpy", "robot"))
         g_body = sec.integer("body", default=0, low=0, high=len(bodies) - 1)
-        grasps.append(Grasp(position=sec.vector("position"), body=g_body,
+        grasps.append(Grasp(position=sec.vector("position", limit=PAYLOAD_EXTENT, unit="m"),
+                            body=g_body,
                             rpy=sec.vector("rpy", default=(0.0, 0.0, 0.0))))
     hinges = []
     if "hinges" in top.data:
@@ -446,7 +463,8 @@ def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
             axis = sec.vector("axis")
             if math.sqrt(sum(a * a for a in axis)) < 1e-9:
                 raise sec.error("axis", "expected a non-zero vector, got %r" % (list(axis),))
-            hinges.append(Hinge(point=sec.vector("point"), axis=axis,
+            hinges.append(Hinge(point=sec.vector("point", limit=PAYLOAD_EXTENT, unit="m"),
+                                axis=axis,
                                 parent=sec.integer("parent", default=0, low=0, high=len(bodies) - 1),
                                 child=sec.integer("child", default=1, low=0, high=len(bodies) - 1)))
     if len(hinges) != len(bodies) - 1:

@@ -179,3 +179,50 @@ def test_6_ms_of_latency_holds_100_hz_with_the_latency_allowed(tmp_path):
     print("6 ms latency: %d of 300 ticks fresh, round trip p50 %.2f ms p99 %.2f ms, deadline "
           "%.2f ms" % (len(fresh), 1e3 * stats["roundtrip_p50_s"], 1e3 * rt,
                        1e3 * link.config.reply_deadline))
+
+
+# --- devices pinned by identity (issue 17, item 2) -----------------------------------------------
+
+def test_a_device_with_another_serial_is_refused_naming_both(tmp_path):
+    from omnid.link.serial_link import HandshakeError
+    path = str(tmp_path / "omnid1" / "delta")
+    with DeltaEmulator(path, serial_number=101):
+        link = SerialLink(LinkConfig(port=path, address=0x10, kind=DeviceKind.DELTA,
+                                     serial_number=202))
+        link.open()
+        try:
+            with pytest.raises(HandshakeError) as e:
+                link.handshake()
+        finally:
+            link.close()
+    text = str(e.value)
+    assert "\n" not in text
+    assert text.startswith("%s: expected the delta with serial 202, found delta controller" % path)
+    assert "serial 101" in text
+
+
+def test_after_a_reconnect_another_delta_is_refused_and_the_link_stays_down(tmp_path):
+    """Another Delta swapped in behind the same port while the host reconnects: the link pins
+    the first device that answered, so the second is refused at every reconnect, naming both,
+    and the arm's link stays lost (its controller brakes) instead of running another arm with
+    this one's calibration."""
+    path = str(tmp_path / "omnid1" / "delta")
+    log = ReportLog()
+    link = delta_link(path)
+    poller = DevicePoller(link, DELTA, torque, PollerConfig(reconnect_interval=0.05))
+    with DeltaEmulator(path, serial_number=101):
+        poller.connect()
+        with LinkRunner(poller, on_report=log):
+            wait_until(lambda: len([r for r in log.items() if r.fresh]) >= 20, 30.0, "20 ticks")
+            assert link.pinned_serial == 101
+        n = len(log.items())
+    # the first Delta gone (its pty closed), another behind the same link path
+    with DeltaEmulator(path, serial_number=303):
+        with LinkRunner(poller, on_report=log):
+            wait_until(lambda: "expected the delta with serial 101" in poller.last_error, 30.0,
+                       "the swapped device refused")
+            wait_until(lambda: len(log.items()) >= n + 50, 30.0, "50 more ticks")
+        after = log.items()[n + 10:]
+    assert not any(r.fresh for r in after)
+    assert all(r.state is LinkState.LOST for r in after)
+    assert "found delta controller" in poller.last_error and "serial 303" in poller.last_error

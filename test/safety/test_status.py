@@ -63,3 +63,19 @@ def test_the_teams_collaborative_status_names_who_stopped_and_why():
     assert team_status(robots, {"omnid1": (WARN, "payload at 0.26 m/s over the 0.25 m/s limit"),
                                 "omnid2": ok, "omnid3": ok})[1].startswith(
         "collaborative, with warnings: omnid1 payload at 0.26 m/s")
+
+
+def test_a_link_that_is_not_up_is_not_ok_whatever_the_guards_say():
+    """Issue 17/19: <robot>/safety said "collaborative: every guard watching" with the link lost.
+    The guards watch telemetry: a stale link is a warning, a lost one an error."""
+    from omnid.link.poller import LinkState, TickInput
+    sim = _team()
+    link = sim.links[0]
+    drv, tel = link.driver, link.last_telemetry
+    n = drv.last.tick
+    for k, (state, level) in enumerate(((LinkState.STALE, WARN), (LinkState.LOST, ERROR))):
+        drv.command(TickInput(n + 1 + k, (n + 1 + k) / 100.0, state, tel, False, 0.05, 3))
+        got, message, values = safety_status(drv)
+        assert got == level and message.startswith("link %s: the guards cannot watch"
+                                                    % state.value), message
+        assert values["link"] == state.value

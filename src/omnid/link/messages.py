@@ -232,6 +232,7 @@ class DeltaCalibration:
     spring: sea.SeaParameters = sea.SeaParameters()
     gimbal_bits: int = sea.GIMBAL_ENCODER_BITS
     joint_stiffness: Optional[Tuple[float, float, float]] = None
+    serial_number: Optional[int] = None  # the Delta's it was measured on (None: not named)
 
     def __post_init__(self) -> None:
         ks = self.joint_stiffness

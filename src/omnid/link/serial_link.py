@@ -67,7 +67,9 @@ class LinkConfig:
     beyond the wire time (a USB adapter's latency timer, the OS, the firmware's turnaround);
     reply_timeout (s): the deadline of one poll attempt, None to derive it (``reply_deadline``:
     the poll's and the reply's wire time at ``baudrate`` plus ``latency``); write_timeout (s);
-    handshake_timeout (s); rs485: put the port in the kernel's RS-485
+    handshake_timeout (s); serial_number: the device's, when pinned (None: the first device that
+    answers is, for this link's life: a reconnect to another is refused); rs485: put the port in
+    the kernel's RS-485
     mode (for adapters that need the driver to switch the transceiver); low_latency: ask the
     driver for ASYNC_LOW_LATENCY (ignored where the port has no such setting, e.g. a pty).
     """
@@ -82,12 +84,18 @@ class LinkConfig:
     handshake_timeout: float = 0.25
     rs485: bool = False
     low_latency: bool = True
+    serial_number: Optional[int] = None
 
     def __post_init__(self) -> None:
         if not self.port:
             raise LinkError("link port: expected a device path, got %r" % (self.port,))
         if not 0 <= self.address <= 255:
             raise LinkError("link address: expected 0..255, got %r" % (self.address,))
+        if self.serial_number is not None and not (
+                isinstance(self.serial_number, int) and not isinstance(self.serial_number, bool)
+                and 0 <= self.serial_number <= 0xFFFFFFFF):
+            raise LinkError("link serial_number: expected 0..2^32-1, got %r"
+                            % (self.serial_number,))
         for name in ("baudrate", "reply_timeout", "latency", "write_timeout",
                      "handshake_timeout"):
             v = getattr(self, name)
@@ -248,6 +256,7 @@ class SerialLink:
         self._pending = collections.deque()  # type: Deque[Packet]
         self.low_latency = False
         self.exclusive = False  # TIOCEXCL set on the open port
+        self.pinned_serial = None  # type: Optional[int]  # the device's, once it answered
 
     # -- port -----------------------------------------------------------------------------------
     @property
@@ -476,6 +485,14 @@ class SerialLink:
             raise HandshakeError("%s: the %s speaks protocol version %d, this host speaks %d"
                                  % (self.config.port, identity.describe(),
                                     identity.protocol_version, PROTOCOL_VERSION))
+        pinned = self.config.serial_number if self.config.serial_number is not None \
+            else self.pinned_serial
+        if pinned is not None and identity.serial_number != pinned:
+            raise HandshakeError("%s: expected the %s with serial %d, found %s: another device "
+                                 "on the port (its calibration is not this one's)"
+                                 % (self.config.port, self.config.kind.name.lower(), pinned,
+                                    identity.describe()))
+        self.pinned_serial = identity.serial_number  # (a reconnect must find this one again)
         self.identity = identity
         self._decoder.reset_sequences()
         return identity

@@ -45,15 +45,15 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import BASE, LinkRunner
 from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecord
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
-                                gains_server, is_number, level_for, link_values, param,
-                                driver_poller, refuse_unknown_params, publish_config, publish_diagnostics, publish_retunes,
+                                gains_server, is_number, link_values, param,
+                                driver_poller, link_level, LinkErrorLog, refuse_unknown_params, publish_config, publish_diagnostics, publish_retunes,
                                 robot_config, start_driver, stop_driver)
 
 
 class BaseNode:
     def __init__(self) -> None:
         refuse_unknown_params(("robot", "port", "source", "rate", "rt_priority",
-                               "baudrate", "latency", "retries"))
+                               "baudrate", "latency", "retries", "serial"))
         self.cfg = robot_config()
         self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
@@ -68,6 +68,7 @@ class BaseNode:
         self.driver = BaseDriver(self.cfg.base, Recenterer(self.cfg.recenter), self.source,
                                  tracker=BaseTrajectoryTracker(self.cfg.base_trajectory),
                                  snapshot_every=max(1, int(round(float(self.rate)))))
+        self._link_log = LinkErrorLog()
         self.poller = driver_poller(self.port, 0x20, DeviceKind.BASE, BASE, self.driver.command,
                                     self.driver.check, float(self.rate))
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
@@ -170,6 +171,7 @@ class BaseNode:
         self.tf.sendTransform(t)
 
     def _diagnostics(self, _event) -> None:
+        self._link_log(self.poller)
         r = self.driver.last
         state = self.poller.state.value
         msg = "link %s, source %s" % (state, self.source)
@@ -178,7 +180,7 @@ class BaseNode:
         if state != "ok" and self.poller.last_error:
             msg += " (%s)" % self.poller.last_error
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "%s/base" % self.robot, level_for(state), msg,
+            "%s/base" % self.robot, link_level(self.poller), msg,
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
                  source=self.source, watchdog_trips=self.driver.watchdog_trips,
                  watchdog_latched=self.driver.latched),

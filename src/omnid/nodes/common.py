@@ -69,15 +69,23 @@ class LinkParams:
 
 
 def driver_poller(port: str, address: int, kind: Any, profile: Any, command_fn: Any, check: Any,
-                  rate: float) -> Any:
+                  rate: float, calibrated_serial: Optional[int] = None) -> Any:
     """A driver's DevicePoller on its port with the node's link parameters (read_link_params); a
     latency, baud rate and rate whose tick cannot fit its period is the fatal line naming the
-    fix (DevicePoller.check_fit), before the port is touched."""
+    fix (DevicePoller.check_fit), before the port is touched.  The device is pinned by ~serial
+    (0: the first that answers), or by the serial its calibration names: another device on the
+    port is refused at the handshake and at every reconnect, naming both."""
     from omnid.link.poller import DevicePoller, PollerConfig
     from omnid.link.serial_link import LinkConfig, LinkError, SerialLink
     lp = read_link_params()
+    serial = param("serial", 0, lambda v: isinstance(v, int) and not isinstance(v, bool)
+                   and 0 <= v <= 0xFFFFFFFF, "the device's serial number, 0 for the first")
+    if serial and calibrated_serial is not None and serial != calibrated_serial:
+        fatal("%s: parameter ~serial: %d, but the calibration was measured on serial %d"
+              % (rospy.get_name(), serial, calibrated_serial))
+    pinned = serial or calibrated_serial
     link = SerialLink(LinkConfig(port=port, address=address, kind=kind, baudrate=lp.baudrate,
-                                 latency=lp.latency))
+                                 latency=lp.latency, serial_number=pinned or None))
     poller = DevicePoller(link, profile, command_fn,
                           PollerConfig(rate_hz=rate, max_attempts=lp.retries + 1), check=check)
     try:
@@ -176,6 +184,28 @@ def level_for(link_state: str, fault: Optional[str] = None) -> int:
     if link_state in ("stale", "connecting"):
         return DiagnosticStatus.WARN
     return DiagnosticStatus.OK
+
+
+def link_level(poller: Any) -> int:
+    """A driver's link on /diagnostics: ERROR when lost, or when it never came up and its last
+    attempt failed (a missing port, a port another process holds, another device), WARN while
+    stale or still connecting, else OK."""
+    state = poller.state.value
+    return level_for(state, poller.last_error if state == "connecting" else None)
+
+
+class LinkErrorLog:
+    """Logs each new link error once, at ERROR (called from the 1 Hz diagnostics): a missing
+    port or another device is said on the console, not only on /diagnostics."""
+
+    def __init__(self) -> None:
+        self.last = ""
+
+    def __call__(self, poller: Any) -> None:
+        error = poller.last_error if poller.state.value != "ok" else ""
+        if error and error != self.last:
+            rospy.logerr("%s: link %s: %s", rospy.get_name(), poller.state.value, error)
+        self.last = error
 
 
 def gains_server(config_type: Any, gains: Sequence[Any], current: Callable[[], Dict[str, float]],

@@ -72,8 +72,8 @@ from omnid.model.delta import link_segments
 from omnid.msg import (ArmInputRecord, CalibrationStep, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
                        DeltaState, GainsRecord, LinkRecord, ModeRequestRecord)
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
-                                fatal, gains_server, is_number, level_for, link_values, param,
-                                driver_poller, refuse_unknown_params,
+                                fatal, gains_server, is_number, link_values, param,
+                                driver_poller, link_level, LinkErrorLog, refuse_unknown_params,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
                                 start_driver, stop_driver)
 from omnid.safety.status import ERROR, OK, WARN, safety_status
@@ -87,7 +87,7 @@ QUEUE_SIZE = 200  # 2 s of ticks
 class DeltaNode:
     def __init__(self) -> None:
         refuse_unknown_params(("robot", "port", "payload", "grasp", "mode", "rate", "rt_priority",
-                               "baudrate", "latency", "retries"))
+                               "baudrate", "latency", "retries", "serial"))
         self.cfg = robot_config()
         self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
@@ -120,8 +120,10 @@ class DeltaNode:
                                 snapshot_every=max(1, int(round(float(self.rate)))),
                                 rate=float(self.rate))
         self.home = tuple(float(v) for v in self.cfg.delta.home_position)
+        self._link_log = LinkErrorLog()
         self.poller = driver_poller(self.port, 0x10, DeviceKind.DELTA, DELTA, self.driver.command,
-                                    self.driver.check, float(self.rate))
+                                    self.driver.check, float(self.rate),
+                                    calibrated_serial=self.cfg.delta_calibration().serial_number)
         # the tick's record is queued once the tick is done (its command written): the queue's
         # wake-up of the publisher thread is not on the path from telemetry to command
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
@@ -409,6 +411,7 @@ class DeltaNode:
         self._publish(r, report)
 
     def _diagnostics(self, _event) -> None:
+        self._link_log(self.poller)
         r = self.driver.last
         state = self.poller.state.value
         msg = "mode %s, link %s" % (self.controller.mode.value, state)
@@ -417,7 +420,7 @@ class DeltaNode:
         if state != "ok" and self.poller.last_error:
             msg += " (link: %s)" % self.poller.last_error
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "%s/delta" % self.robot, level_for(state), msg,
+            "%s/delta" % self.robot, link_level(self.poller), msg,
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
                  mode=self.controller.mode.value, reason=self.controller.reason,
                  last_tick=r.tick if r is not None else None),

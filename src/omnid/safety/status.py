@@ -2,8 +2,8 @@
 (delta_node publishes it on /diagnostics as ``<robot>/safety``; pure, so it is tested without ROS).
 
 Levels: ``error`` while stopped by the robot's own fault (a guard's trip: the speed limit, the
-oscillation observer), ``warn`` while stopped by anything else (an e-stop, the dead-man, the team)
-or while a guard warns (the payload over its speed limit, an ill-conditioned grasp), else ``ok``.
+oscillation observer) or while its link is lost, ``warn`` while stopped by anything else (an
+e-stop, the dead-man, the team), while the link is stale or not up yet, or while a guard warns (the payload over its speed limit, an ill-conditioned grasp), else ``ok``.
 The values: the stop (whether, its source and reason, the inputs still asserting one), each of the
 constraint stack's constraints with its value, bound and scaling, the damping it adds, the drift
 guard's state and estimate, the springs' passive stiffness at the wrist's pose against its bound
@@ -54,9 +54,17 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
     warning = c.warnings()
     if warning:
         values["warning"] = warning
+    last = getattr(driver, "last", None)
+    link = getattr(last, "link_state", None)
+    link = getattr(link, "value", link)  # (a LinkState, or its value in a test's stand-in)
+    values["link"] = link or "no tick yet"
     if stop.stopped:
         level = ERROR if stop.source == "fault" else WARN
         return level, "stopped (%s): %s" % (stop.source, stop.reason), values
+    if link != "ok":  # the guards watch telemetry: without it nothing is watched
+        level = ERROR if link == "lost" else WARN
+        return level, "link %s: the guards cannot watch (%s)" % (
+            link or "not up yet", c.reason or "no telemetry"), values
     if warning:
         return WARN, warning, values
     active = [a.name for a in verdict.active()] if verdict is not None else []
