@@ -2,9 +2,10 @@
 one-line error naming the file, exit 2 from a CLI, never a traceback and never a hang (every run
 bounded by a subprocess timeout).
 
-The corpus (``corpus(dir)``): a file that is not UTF-8, a YAML alias bomb, 10 000 levels of
-nesting, a FIFO, a directory, a file over the 4 MiB bound, an integer past a double's range, a
-YAML that does not parse, and a file that is a list instead of a mapping."""
+The corpus is the package's (omnid.tools.hostile.corpus): a file that is not UTF-8, a YAML alias
+bomb, 10 000 levels of nesting, a FIFO, a directory, a file over the 4 MiB bound, an integer past
+a double's range, a mass of 1e-300 kg, a COM a kilometre off, YAML that does not parse, and a list
+where a mapping belongs."""
 import os
 import subprocess
 import sys
@@ -15,43 +16,14 @@ from omnid import yamlfile
 from omnid.config import ConfigError, load_payload, load_robot_config
 from omnid.errors import OmnidError
 from omnid.sim import plant_errors
+from omnid.tools.hostile import corpus
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PAYLOAD = open(os.path.join(ROOT, "config", "payloads", "pvc_pipes.yaml")).read()
-
-
-def corpus(d):
-    """{name: (path, what its error says)} of hostile files written under ``d``."""
-    files = {}
-
-    def put(name, data, says):
-        p = os.path.join(d, name + ".yaml")
-        with open(p, "wb") as f:
-            f.write(data)
-        files[name] = (p, says)
-    put("latin1", PAYLOAD.replace("name:", "# caf\xe9\nname:").encode("latin-1"),
-        "not UTF-8 text (byte")
-    put("alias_bomb", b"a: &a [x, x, x, x, x, x, x, x, x]\nb: &b [*a, *a, *a, *a, *a, *a]\n"
-        b"c: &c [*b, *b, *b, *b, *b, *b]\nd: [*c, *c, *c, *c, *c, *c]\n",
-        "aliases and anchors are refused")
-    put("deep", b"[" * 10000 + b"]" * 10000, "nested deeper than 32 levels")
-    put("huge", b"x" * (yamlfile.MAX_BYTES + 1), "more than the")
-    put("big_integer", PAYLOAD.replace("mass: 15.6", "mass: 1" + "0" * 400).encode(),
-        "expected a finite number, got an integer of")
-    put("broken", b"mass: [1, 2\n", "not valid YAML")
-    put("a_list", b"- 1\n- 2\n", "expected")
-    fifo = os.path.join(d, "fifo.yaml")
-    os.mkfifo(fifo)
-    files["fifo"] = (fifo, "a FIFO, not a YAML file")
-    folder = os.path.join(d, "folder.yaml")
-    os.mkdir(folder)
-    files["folder"] = (folder, "a directory, not a YAML file")
-    return files
 
 
 @pytest.fixture(scope="module")
 def hostile(tmp_path_factory):
-    return corpus(str(tmp_path_factory.mktemp("hostile")))
+    return corpus(str(tmp_path_factory.mktemp("hostile")))  # (the package's own generator)
 
 
 def _one_line(e):
@@ -64,14 +36,15 @@ def _one_line(e):
                                     yamlfile.read])
 def test_every_loader_refuses_every_hostile_file_in_one_line(hostile, loader):
     for name, (path, says) in hostile.items():
-        if loader is yamlfile.read and name in ("big_integer", "a_list"):
+        if loader is yamlfile.read and name in ("big_integer", "a_list", "tiny_mass", "far_com"):
             assert yamlfile.read(path) is not None  # (valid YAML: the schema's to refuse)
             continue
         with pytest.raises(OmnidError) as e:
             loader(path)
         text = _one_line(e.value)
         assert path in text, (name, text)
-        if loader in (load_payload, yamlfile.read) or name not in ("big_integer", "a_list"):
+        if loader in (load_payload, yamlfile.read) or name not in (
+                "big_integer", "a_list", "tiny_mass", "far_com"):
             assert says in text, (name, text)
 
 
