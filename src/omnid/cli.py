@@ -306,7 +306,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     2 with the reason when refused."""
     if args.what == "robot":
         from omnid.bag.robot_calibration import main_robot
-        return main_robot(args.bag, args.out, args.json, args.robot)
+        if args.serial is not None and not 0 <= args.serial <= 0xFFFFFFFF:
+            raise OmnidError("--serial: expected the Delta's serial number, 0..2^32-1, got %d"
+                             % args.serial)
+        return main_robot(args.bag, args.out, args.json, args.robot, args.serial)
     from omnid.bag.calibrate import main_payload
     return main_payload(args.bag, args.payload, args.out, args.json)
 
@@ -424,6 +427,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "omnid sim robot_calibration --bag)")
     q.add_argument("--out", help="write the robot's calibration file here")
     q.add_argument("--robot", help="the robot (namespace), when the bag holds several routines")
+    q.add_argument("--serial", type=int, help="the Delta's serial number (its <robot>/delta "
+                   "diagnostics' device): the file names it, and the node then refuses another")
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_calibrate)
 

@@ -117,11 +117,15 @@ def test_the_cli_writes_the_file_and_refuses_a_bag_without_a_routine(routine, tm
     _, bag, r, _ = routine
     env = dict(os.environ, PYTHONPATH=SRC)
     out = str(tmp_path / "cal.yaml")
-    p = subprocess.run([sys.executable, "-m", "omnid", "calibrate", "robot", bag, "--out", out],
-                       capture_output=True, text=True, env=env, timeout=120)
+    p = subprocess.run([sys.executable, "-m", "omnid", "calibrate", "robot", bag, "--out", out,
+                        "--serial", "101"], capture_output=True, text=True, env=env, timeout=120)
     assert p.returncode == 0, p.stderr
     assert "joint 2: k %.3f" % r["stiffness"][1] in p.stdout
-    assert yaml.safe_load(open(out))["spring_zero"] == r["spring_zero"]
+    written = yaml.safe_load(open(out))
+    assert written["spring_zero"] == r["spring_zero"]
+    # the Delta it was measured on: the node pins it (issue 17)
+    assert written["serial"] == 101
+    assert load_robot_config(calibration=out).delta_calibration().serial_number == 101
     p = subprocess.run([sys.executable, "-m", "omnid", "calibrate", "robot",
                         os.path.join(DATA, "float.bag")], capture_output=True, text=True, env=env,
                        timeout=120)

@@ -218,8 +218,10 @@ def calibrate_robot(bag: str, only: Optional[str] = None) -> Dict[str, Any]:
 def write_calibration(result: Dict[str, Any], out: str, bag: str) -> None:
     """The robot's calibration file: omnid.config's ``calibration`` section, the fit's record
     under ``fit``."""
-    data = {
-        "robot": result["robot"],
+    data = {"robot": result["robot"]}  # type: Dict[str, Any]
+    if result.get("serial") is not None:  # the Delta it was measured on: the node pins it
+        data["serial"] = int(result["serial"])
+    data.update({
         "proximal_zero": [int(v) for v in result["proximal_zero"]],
         "spring_zero": [int(v) for v in result["spring_zero"]],
         "gimbal_zero": [int(v) for v in result["gimbal_zero"]],
@@ -230,7 +232,7 @@ def write_calibration(result: Dict[str, Any], out: str, bag: str) -> None:
                 "friction_band_Nm": [round(v, 5) for v in result["friction_band_Nm"]],
                 "joint_friction_Nm": [round(v, 5) for v in result["joint_friction_Nm"]],
                 "arm_weight_offset_Nm": [round(v, 5) for v in result["arm_weight_offset_Nm"]],
-                "loads_kg": [round(v, 4) for v in result["loads_kg"]]}}
+                "loads_kg": [round(v, 4) for v in result["loads_kg"]]}})
     head = ("# Robot calibration of %s by `omnid calibrate robot` from %s.\n"
             "# Raw encoder counts: proximal_zero is each proximal encoder's reading at theta = 0,\n"
             "# spring_zero the (actuator - proximal) reading of each relaxed spring; stiffness in\n"
@@ -256,11 +258,14 @@ def format_result(r: Dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def main_robot(bag: str, out: Optional[str], as_json: bool, robot: Optional[str] = None) -> int:
+def main_robot(bag: str, out: Optional[str], as_json: bool, robot: Optional[str] = None,
+               serial: Optional[int] = None) -> int:
     import json
     import sys
     try:
         result = calibrate_robot(bag, robot)
+        if serial is not None:
+            result["serial"] = int(serial)
         if out:
             write_calibration(result, out, bag)
     except (CalibrationError, OSError) as e:

@@ -173,6 +173,8 @@ def link_values(port: str, poller: Any, runner: Any, dropped: int,
               "late_replies": s.get("late"), "unconvertible_replies": s.get("unconvertible"),
               "foreign_commands": s.get("foreign"), "exclusive": getattr(poller.link, "exclusive", False),
               "last_error": poller.last_error,
+              "device": poller.link.identity.describe()
+              if getattr(poller.link, "identity", None) is not None else "-",
               "roundtrip_p99_s": s.get("roundtrip_p99_s")}
     values.update(gc_watch.values())
     return values
