@@ -242,7 +242,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         print(json.dumps(metrics, indent=2, sort_keys=True, default=float))
     else:
         print("scenario %s:" % args.scenario)
-        _print_table([(k, _short(v)) for k, v in sorted(metrics.items())])
+        _print_table([(k, _shown(v)) for k, v in sorted(metrics.items())])
     return 0
 
 
@@ -314,11 +314,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return main_payload(args.bag, args.payload, args.out, args.json)
 
 
-def _short(value: object) -> str:
+def _shown(value: object) -> str:
     if isinstance(value, float):
         return "%.6g" % value
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_short(v) for v in value) + "]"
+        return "[" + ", ".join(_shown(v) for v in value) + "]"
     return str(value)
 
 

@@ -19,7 +19,7 @@ from typing import Any
 
 import yaml
 
-from omnid.errors import OmnidError
+from omnid.errors import OmnidError, one_line
 
 MAX_BYTES = 4 * 1024 * 1024
 MAX_DEPTH = 32
@@ -54,10 +54,6 @@ class _Loader(yaml.SafeLoader):
             self._depth -= 1
 
 
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
-
-
 def loads(text: str, source: str) -> Any:
     """The YAML ``text`` (from ``source``, for the message) as Python data; YamlFileError."""
     loader = _Loader(text)
@@ -69,7 +65,7 @@ def loads(text: str, source: str) -> Any:
         mark = getattr(e, "problem_mark", None)
         where = " line %d:" % (mark.line + 1) if mark is not None else ""
         raise YamlFileError("%s:%s not valid YAML: %s"
-                            % (source, where, _one_line(getattr(e, "problem", None) or e)))
+                            % (source, where, one_line(getattr(e, "problem", None) or e)))
     except RecursionError:  # (the depth bound comes first; this is the last fence)
         raise YamlFileError("%s: nested too deeply" % source)
     finally:

@@ -418,13 +418,17 @@ def test_the_drivers_check_refuses_a_crc_valid_reply_they_cannot_convert():
     assert np.allclose(state.proximal_angles, good.to_state(drv.calibration).proximal_angles)
     for bad, error in ((dataclasses.replace(good, proximal_ticks=(1 << 23, 0, 0)), EncoderError),
                        (dataclasses.replace(good, gimbal_ticks=(0, 4096, 0)), EncoderError),
-                       (dataclasses.replace(good, actuator_ticks=(0, 0, -1)), EncoderError)):
+                       (dataclasses.replace(good, actuator_ticks=(0, 0, -1)), EncoderError),
+                       (dataclasses.replace(good, status=0x0100), ValueError)):
         with pytest.raises(error):
             drv.check(bad)
+    drv.check(dataclasses.replace(good, status=0xFF))  # (every bit the protocol names)
     base = BaseDriver(CFG.base, Recenterer(CFG.recenter))
     base.check(base_telemetry())
     with pytest.raises(ValueError, match="non-finite"):
         base.check(base_telemetry(speeds=(0.0, math.nan, 0.0, 0.0)))
+    with pytest.raises(ValueError, match="0x0020: bits no firmware"):
+        base.check(dataclasses.replace(base_telemetry(), status=0x20))
 
 
 def test_a_missed_reply_inside_the_stale_tier_puts_nothing_on_the_wire():

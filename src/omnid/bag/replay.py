@@ -35,7 +35,7 @@ from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 from omnid.bag import topics as T
 from omnid.control.arm_controller import TERMS, ZERO_TERMS
-from omnid.errors import OmnidError
+from omnid.errors import OmnidError, one_line
 
 __all__ = ["ReplayError", "replay", "replay_robot", "format_result", "read_records",
            "robot_setup", "robot_index", "telemetry_of", "tick_rate"]
@@ -132,7 +132,7 @@ def read_records(path: str, only: Optional[str] = None
     except ReplayError:
         raise
     except Exception as e:  # rosbags' reader errors, a truncated chunk, a bad definition
-        raise ReplayError("%s: cannot read the bag: %s" % (path, _one_line(e)))
+        raise ReplayError("%s: cannot read the bag: %s" % (path, one_line(e)))
     return robots, session
 
 
@@ -179,17 +179,12 @@ def _messages(path: str, only: Optional[str] = None) -> Iterator[Tuple[str, int,
                 yield c.topic, ns, decode(c, raw)
 
 
-def _one_line(e: BaseException) -> str:
-    text = str(e).strip().splitlines()
-    return (text[0] if text else type(e).__name__)[:300]
-
-
 def _yaml(text: str, topic: str) -> dict:
     from omnid.yamlfile import YamlFileError, loads
     try:
         data = loads(text, topic)  # (a bag is input too: no aliases, bounded nesting)
     except YamlFileError as e:
-        raise ReplayError(_one_line(e))
+        raise ReplayError(one_line(e))
     if not isinstance(data, dict):
         raise ReplayError("%s: expected a mapping, got %r" % (topic, data))
     return data
@@ -242,7 +237,7 @@ def robot_setup(robot: _Robot, index: int, session: Optional[dict]) -> _Setup:
         recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
         return _Setup(cfg, payload, index, recenter, True)
     except (ConfigError, OSError, TypeError, ValueError) as e:
-        raise ReplayError("%s: its configuration does not load: %s" % (robot.name, _one_line(e)))
+        raise ReplayError("%s: its configuration does not load: %s" % (robot.name, one_line(e)))
 
 
 def tick_rate(robot: _Robot, default: float = 100.0) -> float:
@@ -350,7 +345,7 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
         raise
     except (KeyError, TypeError, ValueError, OmnidError) as e:
         raise ReplayError("%s: a record the replay cannot use, after tick %d: %s"
-                          % (robot.name, start + out["ticks"], _one_line(e)))
+                          % (robot.name, start + out["ticks"], one_line(e)))
     return out
 
 
@@ -521,7 +516,7 @@ def _robot_names(path: str) -> List[str]:
         with Reader(path) as reader:
             return names(reader.connections)
     except Exception as e:  # rosbags' reader errors: not a bag, a truncated index
-        raise ReplayError("%s: cannot read the bag: %s" % (path, _one_line(e)))
+        raise ReplayError("%s: cannot read the bag: %s" % (path, one_line(e)))
 
 
 def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TOLERANCE,

@@ -28,8 +28,9 @@ from omnid.control.gains import arm_gains
 from omnid.control.motion import CartesianTrajectory
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
 from omnid.driver.robot_calibration import CalibrationRoutine, RoutineConfig, Step
-from omnid.link.messages import (CommandFlags, DeltaCalibration, DeltaCommand, DeltaMode,
-                                 DeltaState, DeltaStatus, DeltaTelemetry)
+from omnid.link.messages import (DELTA_STATUS_BITS, CommandFlags, DeltaCalibration,
+                                 DeltaCommand, DeltaMode, DeltaState, DeltaStatus,
+                                 DeltaTelemetry)
 from omnid.errors import OmnidError
 from omnid.safety.stop import StopLatch
 from omnid.link.poller import LinkState, TickInput
@@ -149,7 +150,6 @@ class ArmDriver:
         self.controller = controller
         self.on_tick = on_tick
         self.calibration = cfg.delta_calibration()
-        self._checked = None  # type: Optional[Tuple[DeltaTelemetry, DeltaState]]  # check()'s
         self.kin = ArmKinematics(cfg.delta, cfg.masses)
         self.home = tuple(float(v) for v in cfg.delta.home_position)
         self.last = None  # type: Optional[ArmTick]
@@ -514,16 +514,16 @@ class ArmDriver:
                               inp.state is not LinkState.OK)
 
     def check(self, telemetry: DeltaTelemetry) -> DeltaState:
-        """The DevicePoller's check: this reply converted as a tick will convert it; raises
-        (EncoderError, ValueError) on ticks beyond the encoders' range or a non-finite value,
-        which the poller counts as a lost reply."""
-        state = telemetry.to_state(self.calibration)
-        if not all(math.isfinite(float(v)) for v in (
-                list(state.proximal_angles) + list(state.gimbal_angles)
-                + list(state.spring_torques) + [state.firmware_time])):
-            raise ValueError("a non-finite value")
-        self._checked = (telemetry, state)  # (the tick's command converts it once)
-        return state
+        """The DevicePoller's check: this reply converted as a tick converts it (the poller hands
+        the result to command() in TickInput.converted); raises EncoderError on ticks beyond
+        the encoders' range, which the poller counts as a lost reply.  (The ticks are integers
+        and the calibration is finite, so the angles are; the controller brakes on a non-finite
+        measurement all the same.)  A status with a bit this protocol does not name raises
+        ValueError: no firmware of this protocol sends one."""
+        if telemetry.status & ~DELTA_STATUS_BITS:
+            raise ValueError("status 0x%04x: bits no firmware of this protocol sets"
+                             % (telemetry.status,))
+        return telemetry.to_state(self.calibration)
 
     def command(self, inp: TickInput) -> Optional[DeltaCommand]:
         """The DevicePoller's command function (see the module docstring)."""
@@ -537,8 +537,7 @@ class ArmDriver:
             self._next_snapshot = inp.tick + self.snapshot_every
         state = m = wrist = None
         if telemetry is not None and not self._shutdown:
-            checked = self._checked
-            state = checked[1] if checked is not None and checked[0] is telemetry \
+            state = inp.converted if isinstance(inp.converted, DeltaState) \
                 else telemetry.to_state(self.calibration)
             m = self.measurement(inp, state)
         with self._lock:

@@ -31,8 +31,8 @@ from omnid.control.base_trajectory import BaseTrajectoryTracker, TrajectoryPoint
 from omnid.control.recenter import Recenterer
 from omnid.driver.arm import ModeRequest, Retune
 from omnid.errors import OmnidError
-from omnid.link.messages import (BaseCommand, BaseCommandKind, BaseStatus, BaseTelemetry,
-                                 CommandFlags)
+from omnid.link.messages import (BASE_STATUS_BITS, BaseCommand, BaseCommandKind, BaseStatus,
+                                 BaseTelemetry, CommandFlags)
 from omnid.link.poller import LinkState, TickInput
 from omnid.model import mecanum
 from omnid.model.mecanum import MecanumGeometry, Pose2D, wrap_angle
@@ -214,9 +214,13 @@ class BaseDriver:
 
     def check(self, telemetry: BaseTelemetry) -> None:
         """The DevicePoller's check: raises (ValueError) on a reply a tick cannot use, a
-        non-finite wheel speed, which the poller counts as lost."""
+        non-finite wheel speed or a status bit this protocol does not name, which the poller
+        counts as lost."""
         if not all(math.isfinite(float(v)) for v in telemetry.wheel_speeds):
             raise ValueError("a non-finite wheel speed")
+        if telemetry.status & ~BASE_STATUS_BITS:
+            raise ValueError("status 0x%04x: bits no firmware of this protocol sets"
+                             % (telemetry.status,))
 
     def command(self, inp: TickInput) -> BaseCommand:
         """The DevicePoller's command function (see the module docstring)."""

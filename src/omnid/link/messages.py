@@ -84,6 +84,11 @@ class BaseStatus(enum.IntFlag):
     COMMAND_REJECTED = 0x40
 
 
+# the status bits this protocol names: a reply with any other bit set comes from no firmware of
+# this protocol version (the handshake checked it), and its owner counts it as a lost reply
+DELTA_STATUS_BITS = sum(int(m) for m in DeltaStatus)
+BASE_STATUS_BITS = sum(int(m) for m in BaseStatus)
+
 _F32_MAX = 3.4028234663852886e38
 
 

@@ -30,7 +30,7 @@ import os
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, Deque, List, Optional, Type
+from typing import Callable, Deque, List, Optional, Set, Tuple, Type
 
 from omnid.link.messages import (BaseCommand, BaseCommandKind, BasePoll, BaseTelemetry,
                                  DeltaCommand, DeltaMode, DeltaPoll, DeltaTelemetry)
@@ -107,6 +107,7 @@ class TickInput:
     fresh: bool
     telemetry_age: Optional[float]
     missed_ticks: int = 0  # consecutive ticks without fresh telemetry, this one included
+    converted: Optional[object] = None  # the check's result for ``telemetry`` (None: no check)
 
 
 @dataclass(frozen=True)
@@ -154,6 +155,8 @@ class DevicePoller:
         self._brake_sent = False
         self._last_command_sequence = None  # type: Optional[int]
         self._sent = collections.deque(maxlen=SENT_WINDOW)  # type: Deque[int]  # since connect
+        self._sent_set = set()  # type: Set[int]  # the same sequences, for the per-tick lookup
+        self._converted = None  # type: Optional[object]  # check(self._telemetry)
         self._own_applied = False  # the firmware has applied a command of ours since connect
         self.foreign = 0  # replies reporting a command this host never sent
         self._foreign_until = None  # type: Optional[float]
@@ -170,6 +173,7 @@ class DevicePoller:
             raise
         self._last_command_sequence = None
         self._sent.clear()
+        self._sent_set.clear()
         self._own_applied = False
 
     def check_fit(self) -> None:
@@ -207,7 +211,7 @@ class DevicePoller:
         stale tiers brake it too, and it stays braked until a mode is requested again."""
         applied = getattr(telemetry, "applied_sequence", None)
         if applied is not None and self._sent:
-            if applied in self._sent:
+            if applied in self._sent_set:
                 self._own_applied = True
             elif self._own_applied:  # (before one of ours: what it applied before we connected)
                 self.foreign += 1
@@ -218,19 +222,19 @@ class DevicePoller:
                            % (self.link.config.port, applied))
         return self._foreign_until is not None and now < self._foreign_until
 
-    def _convertible(self, telemetry: object) -> bool:
-        """Whether the owner can convert this CRC-valid reply (an encoder reading beyond its
-        range, a status no firmware sends, a non-finite value): one it cannot is a lost reply,
-        counted and named in last_error, never an exception in the link thread."""
+    def _convert(self, telemetry: object) -> Tuple[bool, Optional[object]]:
+        """(whether the owner can convert this CRC-valid reply, the conversion): one it cannot
+        (an encoder reading beyond its range, a non-finite value) is a lost reply, counted and
+        named in last_error, never an exception in the link thread.  The conversion reaches the
+        command function in TickInput.converted, so a tick converts its reply once."""
         if self.check is None:
-            return True
+            return True, None
         try:
-            self.check(telemetry)
+            return True, self.check(telemetry)
         except Exception as e:  # noqa: BLE001 - whatever the values, the link thread lives
             self.link.stats.update(unconvertible=1)
             self.last_error = "reply not convertible (counted as lost): %s" % (e,)
-            return False
-        return True
+            return False, None
 
     def _lose(self, error: str) -> None:
         self.state = LinkState.LOST
@@ -245,7 +249,7 @@ class DevicePoller:
                 self._lose(self.last_error)
             self._tell(now, False)  # nothing can be sent: the command function only learns it
             return self._report(now, None, False, 0, None, None, None)
-        telemetry, attempts = None, 0
+        telemetry, converted, attempts = None, None, 0
         # the attempts' budget: at least one whole reply deadline (check_fit: it fits the tick)
         budget_end = now + max(cfg.attempt_budget * cfg.period, self.link.config.reply_deadline)
         try:
@@ -256,9 +260,11 @@ class DevicePoller:
                 attempts += 1
                 timeout = max(min(self.link.config.reply_deadline, remaining), 1e-4)
                 packet = self.link.request(self.profile.poll, self.profile.telemetry_type, timeout)
-                if packet is not None and self._convertible(packet.message):
-                    telemetry = packet.message
-                    break
+                if packet is not None:
+                    ok, converted = self._convert(packet.message)
+                    if ok:
+                        telemetry = packet.message
+                        break
         except LinkDown as e:
             self._lose(str(e))
             self._next_reconnect = now + cfg.reconnect_interval
@@ -275,6 +281,7 @@ class DevicePoller:
                 else:
                     self.unacknowledged += 1
             self._telemetry, self._telemetry_time = telemetry, now
+            self._converted = converted
             self.missed_ticks = 0
             self._stale_since = None
             self._brake_sent = False
@@ -311,7 +318,10 @@ class DevicePoller:
             self._next_reconnect = now + cfg.reconnect_interval
         if sequence is not None:
             self._last_command_sequence = sequence
+            if len(self._sent) == SENT_WINDOW:
+                self._sent_set.discard(self._sent[0])  # (the deque drops it on the append)
             self._sent.append(sequence)
+            self._sent_set.add(sequence)
         return self._report(now, telemetry, telemetry is not None, attempts, command, sequence,
                             acknowledged)
 
@@ -320,7 +330,7 @@ class DevicePoller:
         age = None if self._telemetry_time is None else now - self._telemetry_time
         try:
             return self.command_fn(TickInput(self.tick_count, now, self.state, self._telemetry,
-                                             fresh, age, self.missed_ticks))
+                                             fresh, age, self.missed_ticks, self._converted))
         except Exception as e:  # noqa: BLE001 - a controller bug must not kill the link
             _log.exception("command function failed; sending the brake command")
             self.last_error = "command function failed: %r" % (e,)
