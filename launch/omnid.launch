@@ -15,7 +15,13 @@
   <arg name="delta_port" default="$(eval (arg('link_dir') + '/' + arg('robot') + '/delta') if arg('sim') else '/dev/omnid_delta')"/>
   <arg name="base_port" default="$(eval (arg('link_dir') + '/' + arg('robot') + '/base') if arg('sim') else '/dev/omnid_base')"/>
   <arg name="config" default="$(find omnid)/config/omnid.yaml"/>
-  <arg name="calibration" default=""/>     <!-- the robot's calibration file (omnid calibrate robot); '' for the nominal constants -->
+  <!-- each robot's own files (config/robots/README.md): robot.yaml, its devices' serial numbers
+       and any value of its own, loaded over config; calibration.yaml, what omnid calibrate
+       robot measured on its Delta.  A lab keeps them outside the install space:
+       robots_dir:=$HOME/omnid_robots -->
+  <arg name="robots_dir" default="$(find omnid)/config/robots"/>
+  <arg name="robot_dir" default="$(arg robots_dir)/$(arg robot)"/>
+  <arg name="calibration" default=""/>     <!-- a calibration file over robot_dir's calibration.yaml; '' for that one -->
   <arg name="payload" default=""/>         <!-- a payload file (config-relative or absolute); '' for none -->
   <arg name="grasp" default="0"/>          <!-- this robot's grasp in the payload file -->
   <arg name="mode" default="hold"/>        <!-- asked for once the link is up -->
@@ -35,8 +41,10 @@
   <group ns="$(arg robot)">
     <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)">
       <rosparam command="load" file="$(arg config)"/>
+      <rosparam command="load" file="$(arg robot_dir)/robot.yaml"/>
       <rosparam if="$(eval arg('calibration') != '')" command="load" file="$(arg calibration)" ns="calibration"/>
       <param name="robot" value="$(arg robot)"/>
+      <param name="robot_dir" value="$(arg robot_dir)"/>
       <param name="port" value="$(arg delta_port)"/>
       <param name="payload" value="$(arg payload)"/>
       <param name="grasp" value="$(arg grasp)"/>
@@ -47,6 +55,8 @@
     </node>
     <node pkg="omnid" type="base_node" name="base_node" output="$(arg output)" required="$(arg required)">
       <rosparam command="load" file="$(arg config)"/>
+      <rosparam command="load" file="$(arg robot_dir)/robot.yaml"/>
+      <param name="robot_dir" value="$(arg robot_dir)"/>
       <param name="recenter/kp_xy" value="$(arg kp_xy)"/>
       <param name="recenter/kd_xy" value="$(arg kd_xy)"/>
       <param name="robot" value="$(arg robot)"/>

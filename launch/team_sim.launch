@@ -19,10 +19,11 @@
   <!-- Hz, the bases' links: the team's seven processes share this one PC's two cores (on the
        robots each has its NUC), and the bases at 100 Hz drew a third of them -->
   <arg name="base_rate" default="50"/>
-  <!-- each simulated robot's calibration, fitted from its own simulated routine (omnid
-       sim-calibrate): the emulated encoders carry the profile's mount offsets, as a real
-       robot's do, and the nodes read them through what the routine measured -->
-  <arg name="calibration_dir" default="$(find omnid)/config/sim/paper_plant_calibration"/>
+  <!-- each simulated robot's directory (config/robots/'s layout): robot.yaml, the serial
+       numbers its emulated devices report, and calibration.yaml, fitted from its own simulated
+       routine (omnid sim-calibrate): the emulated encoders carry the profile's mount offsets,
+       as a real robot's do, and the nodes read them through what the routine measured -->
+  <arg name="robots_dir" default="$(find omnid)/config/sim/paper_plant_robots"/>
 
   <include file="$(find omnid)/launch/sim.launch">
     <arg name="scenario" value="$(arg scenario)"/>
@@ -30,21 +31,21 @@
     <arg name="push_at" value="$(arg push_at)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
-    <arg name="robot" value="omnid1"/> <arg name="calibration" value="$(arg calibration_dir)/omnid1.yaml"/> <arg name="grasp" value="0"/>
+    <arg name="robot" value="omnid1"/> <arg name="robots_dir" value="$(arg robots_dir)"/> <arg name="grasp" value="0"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
     <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
-    <arg name="robot" value="omnid2"/> <arg name="calibration" value="$(arg calibration_dir)/omnid2.yaml"/> <arg name="grasp" value="1"/>
+    <arg name="robot" value="omnid2"/> <arg name="robots_dir" value="$(arg robots_dir)"/> <arg name="grasp" value="1"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
     <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
-    <arg name="robot" value="omnid3"/> <arg name="calibration" value="$(arg calibration_dir)/omnid3.yaml"/> <arg name="grasp" value="2"/>
+    <arg name="robot" value="omnid3"/> <arg name="robots_dir" value="$(arg robots_dir)"/> <arg name="grasp" value="2"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>

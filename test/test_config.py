@@ -239,3 +239,80 @@ def test_a_calibration_names_the_serial_it_was_measured_on():
     for bad in (-1, 2 ** 32, "101", 1.5):
         with pytest.raises(ConfigError, match=r"calibration.serial: expected an integer"):
             robot_config_with_calibration(cfg, {"serial": bad}, source="cal.yaml")
+
+
+def _robot_tree(**sections):
+    tree = copy.deepcopy(yaml.safe_load(open(default_robot_file())))
+    for key, value in sections.items():
+        section, _, name = key.partition("__")
+        if name:
+            tree[section][name] = value
+        else:
+            tree[section] = value
+    return tree
+
+
+def test_the_devices_pin_the_delta_and_the_base_and_refuse_another_arms_calibration(tmp_path):
+    """Issue 17: a robot directory's robot.yaml names its devices' serials; the Delta pinned is
+    its serial, else the one its calibration was measured on; the two differing is refused."""
+    from omnid.config import load_calibration_file, robot_config_from_dict
+    cfg = robot_config_from_dict(_robot_tree(devices={"delta_serial": 7, "base_serial": 8}))
+    assert (cfg.devices.delta_serial, cfg.devices.base_serial, cfg.delta_serial()) == (7, 8, 7)
+    assert load_robot_config().delta_serial() == 0  # config/omnid.yaml pins nothing
+    cal = tmp_path / "calibration.yaml"
+    cal.write_text("robot: omnid1\nserial: 5\nproximal_zero: [1, 2, 3]\n")
+    assert load_calibration_file(load_robot_config(), str(cal)).delta_serial() == 5
+    with pytest.raises(ConfigError) as e:
+        load_calibration_file(cfg, str(cal))
+    assert str(e.value) == ("%s: calibration.serial: the calibration was measured on the Delta "
+                            "with serial 5, but devices.delta_serial is 7 (another arm's "
+                            "calibration?)" % cal)
+    for devices, key in (({"delta_serail": 1}, "devices.delta_serail: unknown key"),
+                         ({"base_serial": -1}, "devices.base_serial: expected an integer"),
+                         ({"delta_serial": 2 ** 32}, "devices.delta_serial: expected an integer")):
+        with pytest.raises(ConfigError, match=key):
+            robot_config_from_dict(_robot_tree(devices=devices))
+
+
+def test_every_shipped_robot_directory_loads_over_omnid_yaml():
+    """config/robots/<robot>/robot.yaml (and the simulated team's, with its calibrations) are
+    what omnid.launch loads over config/omnid.yaml: each validates, and each simulated robot's
+    calibration names the serial its robot.yaml pins (omnid.sim.team's emulated Delta)."""
+    from omnid.config import load_calibration_file, robot_config_from_dict
+    from omnid.sim.team import BASE_SERIAL, DELTA_SERIAL
+    base = yaml.safe_load(open(default_robot_file()))
+    found = 0
+    for robots in ("robots", os.path.join("sim", "paper_plant_robots")):
+        top = os.path.join(ROOT, "config", robots)
+        for name in sorted(os.listdir(top)):
+            d = os.path.join(top, name)
+            if not os.path.isdir(d):
+                continue
+            tree = copy.deepcopy(base)
+            tree.update(yaml.safe_load(open(os.path.join(d, "robot.yaml"))))
+            cfg = robot_config_from_dict(tree, source=d)
+            cal = os.path.join(d, "calibration.yaml")
+            if robots != "robots":
+                i = int(name[len("omnid"):]) - 1
+                assert (cfg.devices.delta_serial, cfg.devices.base_serial) == (
+                    DELTA_SERIAL + i, BASE_SERIAL + i)
+                assert load_calibration_file(cfg, cal).calibration.serial_number == DELTA_SERIAL + i
+            found += 1
+    assert found >= 7
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("delta__base_radius", 1e300, "delta.base_radius: expected at most 2.0, got 1e+300"),
+    ("sea__stiffness", 6.0e4, "sea.stiffness: expected at most 1000.0"),
+    ("masses__platform_mass", 450.0, "masses.platform_mass: expected at most 50.0"),
+    ("base__encoder_ticks_per_rev", 2 ** 40, "base.encoder_ticks_per_rev: expected an integer"),
+    ("safety__max_payload_stiffness", 1e12, "safety.max_payload_stiffness: expected at most"),
+    ("control__boundary_stiffness", 1e300, "control.boundary_stiffness: expected within "
+                                           "[-1000000.0, 1000000.0], got 1e+300"),
+    ("recenter__kp_xy", -1e9, "recenter.kp_xy: expected within"),
+])
+def test_every_number_of_the_robot_tree_has_a_physical_range(key, value, message):
+    """Issue 17: values such as 1e300 were accepted; each is refused naming its key."""
+    from omnid.config import robot_config_from_dict
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("+", r"\+")):
+        robot_config_from_dict(_robot_tree(**{key: value}))

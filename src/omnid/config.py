@@ -12,7 +12,7 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, List, Mapping, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 
 from omnid.control.arm_controller import ArmControlConfig
@@ -49,8 +49,8 @@ def default_config_dir() -> str:
                           "neither" % here)
 
 
-SCHEMA_KEYS = ("name", "delta", "sea", "gimbal", "masses", "base", "safety", "control",
-               "recenter", "base_trajectory", "calibration", "stop")
+SCHEMA_KEYS = ("name", "devices", "delta", "sea", "gimbal", "masses", "base", "safety",
+               "control", "recenter", "base_trajectory", "calibration", "stop")
 """The top-level sections of a robot tree (config/omnid.yaml, a node's private parameters)."""
 
 
@@ -170,6 +170,18 @@ class _Section:
                 raise self.error(str(k), "unknown key (expected one of: %s)" % ", ".join(known))
 
 
+MAGNITUDE_MAX = 1.0e6
+"""The physical range of a control, recentering, trajectory or stop value: no gain, time, speed,
+force or stiffness of an Omnid's configuration is larger in SI units (the largest shipped is
+7500 N/m); the dataclasses' own checks then bound each more tightly where it matters."""
+LENGTH_MAX = 2.0
+"""m: a link, radius or base dimension of an Omnid (the Delta's longest link is 0.368 m)."""
+PART_MASS_MAX = 50.0
+"""kg: one moving part of the arm (the platform weighs 0.45 kg)."""
+SPRING_MAX = 1000.0
+"""Nm/rad: a series-elastic spring's k (the Omnid's is 60.1)."""
+
+
 def dataclass_from_section(cls: Any, sec: _Section) -> Any:
     """Build a frozen config dataclass from a section, field by field, typed by its defaults.
 
@@ -195,9 +207,9 @@ def dataclass_from_section(cls: Any, sec: _Section) -> Any:
         elif isinstance(default, int):
             kwargs[name] = sec.integer(name, low=0)
         elif isinstance(default, tuple):
-            kwargs[name] = sec.vector(name, len(default))
+            kwargs[name] = sec.vector(name, len(default), limit=MAGNITUDE_MAX)
         else:
-            kwargs[name] = sec.number(name)
+            kwargs[name] = sec.number(name, low=-MAGNITUDE_MAX, high=MAGNITUDE_MAX)
     try:
         return cls(**kwargs)
     except OmnidError as e:
@@ -218,6 +230,16 @@ class SafetyBounds:
 
 
 @dataclass(frozen=True)
+class DeviceIds:
+    """The serial numbers of the robot's two microcontrollers (its robot directory's robot.yaml,
+    ``devices``): the drivers refuse, at the handshake and at every reconnect, a device with
+    another.  0: the first device of the kind that answers (not pinned)."""
+
+    delta_serial: int = 0
+    base_serial: int = 0
+
+
+@dataclass(frozen=True)
 class RobotConfig:
     """Everything the model needs to know about one Omnid."""
 
@@ -235,6 +257,13 @@ class RobotConfig:
     base_trajectory: BaseTrajectoryConfig = BaseTrajectoryConfig()
     calibration: Optional[DeltaCalibration] = None
     stop: StopConfig = StopConfig()
+    devices: DeviceIds = DeviceIds()
+
+    def delta_serial(self) -> int:
+        """The Delta the driver pins: devices.delta_serial, else the serial its calibration was
+        measured on (robot_config_from_dict refuses the two differing), else 0 (none)."""
+        cal = self.calibration
+        return self.devices.delta_serial or (cal.serial_number or 0 if cal is not None else 0)
 
     def delta_calibration(self) -> DeltaCalibration:
         """The arm's encoder zeros and spring constants: its calibration file's (the
@@ -280,7 +309,7 @@ def _calibration(sec: "_Section", sea: SeaParameters, gimbal_bits: int) -> Delta
         raise sec.error("fit", "expected a mapping (the fit's record), got %r"
                         % (sec.data["fit"],))
     az = tuple((p + z) % modulus for p, z in zip(pz, sz))
-    serial = sec.integer("serial", low=0, high=0xFFFFFFFF) if "serial" in sec.data else None
+    serial = sec.integer("serial", low=0, high=SERIAL_MAX) if "serial" in sec.data else None
     return DeltaCalibration(pz, az, gz, sea, gimbal_bits,  # type: ignore[arg-type]
                             None if all(v == sea.stiffness for v in k) else k,  # type: ignore
                             serial)
@@ -303,14 +332,14 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
     d.unknown_keys(("base_radius", "platform_radius", "proximal_length", "distal_length",
                     "joint_min", "joint_max", "home_theta", "home_height", "gimbal_offset",
                     "workspace_radius", "boundary_band"))
-    R = d.number("base_radius", positive=True)
-    r = d.number("platform_radius", positive=True)
-    L = d.number("proximal_length", positive=True)
-    l = d.number("distal_length", positive=True)
+    R = d.number("base_radius", positive=True, high=LENGTH_MAX)
+    r = d.number("platform_radius", positive=True, high=LENGTH_MAX)
+    L = d.number("proximal_length", positive=True, high=LENGTH_MAX)
+    l = d.number("distal_length", positive=True, high=LENGTH_MAX)
     jmin = d.number("joint_min", low=-math.pi, high=math.pi)
     jmax = d.number("joint_max", low=-math.pi, high=math.pi)
     home = d.number("home_theta", low=-math.pi, high=math.pi)
-    home_height = d.number("home_height", positive=True)
+    home_height = d.number("home_height", positive=True, high=LENGTH_MAX)
     if r >= R:
         raise d.error("platform_radius", "expected less than base_radius (%r), got %r" % (R, r))
     if jmin >= jmax:
@@ -318,14 +347,14 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
     if not jmin <= home <= jmax:
         raise d.error("home_theta", "expected within [joint_min, joint_max], got %r" % home)
     if "gimbal_offset" in d.data:
-        offset = d.number("gimbal_offset")
+        offset = d.number("gimbal_offset", low=-LENGTH_MAX, high=LENGTH_MAX)
     else:
         try:
             offset = gimbal_offset_from_home(R, r, L, l, home, home_height)
         except KinematicsError as e:
             raise d.error("home_height", str(e))
-    ws = d.number("workspace_radius", positive=True)
-    band = d.number("boundary_band", non_negative=True)
+    ws = d.number("workspace_radius", positive=True, high=LENGTH_MAX)
+    band = d.number("boundary_band", non_negative=True, high=LENGTH_MAX)
     if band >= ws:
         raise d.error("boundary_band", "expected less than workspace_radius (%r), got %r" % (ws, band))
     delta = DeltaGeometry(base_radius=R, platform_radius=r, proximal_length=L, distal_length=l,
@@ -334,7 +363,7 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
 
     s = top.section("sea")
     s.unknown_keys(("stiffness", "torque_limit", "encoder_bits"))
-    sea = SeaParameters(stiffness=s.number("stiffness", positive=True),
+    sea = SeaParameters(stiffness=s.number("stiffness", positive=True, high=SPRING_MAX),
                         torque_limit=s.number("torque_limit", positive=True, high=RATED_TORQUE),
                         encoder_bits=s.integer("encoder_bits", low=8, high=32))
 
@@ -345,28 +374,31 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
     m = top.section("masses")
     m.unknown_keys(("proximal_mass", "proximal_com_fraction", "proximal_inertia", "distal_mass",
                     "platform_mass", "gimbal_mass"))
-    masses = ArmMasses(proximal_mass=m.number("proximal_mass", non_negative=True),
+    kg = dict(non_negative=True, high=PART_MASS_MAX)  # type: Dict[str, Any]
+    masses = ArmMasses(proximal_mass=m.number("proximal_mass", **kg),
                        proximal_com_fraction=m.number("proximal_com_fraction", low=0.0, high=1.0),
-                       proximal_inertia=m.number("proximal_inertia", non_negative=True),
-                       distal_mass=m.number("distal_mass", non_negative=True),
-                       platform_mass=m.number("platform_mass", non_negative=True),
-                       gimbal_mass=m.number("gimbal_mass", non_negative=True))
+                       proximal_inertia=m.number("proximal_inertia", non_negative=True, high=1.0),
+                       distal_mass=m.number("distal_mass", **kg),
+                       platform_mass=m.number("platform_mass", **kg),
+                       gimbal_mass=m.number("gimbal_mass", **kg))
 
     b = top.section("base")
     b.unknown_keys(("wheel_radius", "half_track", "half_wheelbase", "encoder_ticks_per_rev"))
-    base = MecanumGeometry(wheel_radius=b.number("wheel_radius", positive=True),
-                           half_track=b.number("half_track", positive=True),
-                           half_wheelbase=b.number("half_wheelbase", positive=True),
-                           encoder_ticks_per_rev=b.integer("encoder_ticks_per_rev", low=1))
+    m_ = dict(positive=True, high=LENGTH_MAX)  # type: Dict[str, Any]
+    base = MecanumGeometry(wheel_radius=b.number("wheel_radius", **m_),
+                           half_track=b.number("half_track", **m_),
+                           half_wheelbase=b.number("half_wheelbase", **m_),
+                           encoder_ticks_per_rev=b.integer("encoder_ticks_per_rev", low=1,
+                                                           high=1 << 24))
 
     sf = top.section("safety")
     sf.unknown_keys(("max_wrist_stiffness", "max_payload_stiffness",
                      "max_payload_rotational_stiffness"))
     safety = SafetyBounds(
-        max_wrist_stiffness=sf.number("max_wrist_stiffness", positive=True),
-        max_payload_stiffness=sf.number("max_payload_stiffness", positive=True),
+        max_wrist_stiffness=sf.number("max_wrist_stiffness", positive=True, high=MAGNITUDE_MAX),
+        max_payload_stiffness=sf.number("max_payload_stiffness", positive=True, high=MAGNITUDE_MAX),
         max_payload_rotational_stiffness=sf.number("max_payload_rotational_stiffness",
-                                                   positive=True))
+                                                   positive=True, high=MAGNITUDE_MAX))
     control = dataclass_from_section(ArmControlConfig, top.section("control", required=False))
     if control.limits.torque_limit > sea.torque_limit:
         raise top.error("control.limits.torque_limit", "expected at most the SEA's continuous "
@@ -384,13 +416,39 @@ def robot_config_from_dict(data: Any, source: str = "<parameters>") -> RobotConf
         if not getattr(stop, name) > 0:
             raise top.error("stop.%s" % name, "expected a positive number of seconds, got %r"
                             % (getattr(stop, name),))
+    dv = top.section("devices", required=False)
+    dv.unknown_keys(("delta_serial", "base_serial"))
+    devices = DeviceIds(dv.integer("delta_serial", default=0, low=0, high=SERIAL_MAX),
+                        dv.integer("base_serial", default=0, low=0, high=SERIAL_MAX))
     calibration = None
     if "calibration" in top.data:
         calibration = _calibration(top.section("calibration"), sea, gimbal_bits)
-    return RobotConfig(name=name, delta=delta, sea=sea, masses=masses, base=base,
-                       gimbal_encoder_bits=gimbal_bits, safety=safety, home_height=home_height,
-                       source=source, control=control, recenter=recenter,
-                       base_trajectory=trajectory, calibration=calibration, stop=stop)
+    return _checked_serials(RobotConfig(
+        name=name, delta=delta, sea=sea, masses=masses, base=base,
+        gimbal_encoder_bits=gimbal_bits, safety=safety, home_height=home_height, source=source,
+        control=control, recenter=recenter, base_trajectory=trajectory, calibration=calibration,
+        stop=stop, devices=devices))
+
+
+SERIAL_MAX = 0xFFFFFFFF
+"""The largest serial number (the handshake's 32-bit field)."""
+ROBOT_FILE = "robot.yaml"
+"""A robot directory's (config/robots/<robot>/) parameters over config/omnid.yaml: its devices'
+serial numbers and any value of its own."""
+CALIBRATION_FILE = "calibration.yaml"
+"""A robot directory's calibration, the file omnid calibrate robot writes."""
+
+
+def _checked_serials(cfg: RobotConfig, source: Optional[str] = None) -> RobotConfig:
+    """``cfg``, or ConfigError when its calibration names another Delta than devices.delta_serial:
+    the calibration of one arm must never run on another."""
+    cal = cfg.calibration
+    if cal is not None and cal.serial_number and cfg.devices.delta_serial \
+            and cal.serial_number != cfg.devices.delta_serial:
+        raise ConfigError("%s: calibration.serial: the calibration was measured on the Delta with "
+                          "serial %d, but devices.delta_serial is %d (another arm's calibration?)"
+                          % (source or cfg.source, cal.serial_number, cfg.devices.delta_serial))
+    return cfg
 
 
 def robot_config_with_calibration(cfg: RobotConfig, section: Any,
@@ -398,8 +456,14 @@ def robot_config_with_calibration(cfg: RobotConfig, section: Any,
     """``cfg`` with ``section`` (a calibration file's contents, what omnid calibrate robot
     wrote) as its calibration; ConfigError naming the key when it is not one."""
     top = _Section({"calibration": section}, "", source)
-    return dataclasses.replace(cfg, calibration=_calibration(
-        top.section("calibration"), cfg.sea, cfg.gimbal_encoder_bits))
+    return _checked_serials(dataclasses.replace(cfg, calibration=_calibration(
+        top.section("calibration"), cfg.sea, cfg.gimbal_encoder_bits)), source)
+
+
+def load_calibration_file(cfg: RobotConfig, path: str) -> RobotConfig:
+    """``cfg`` with the calibration file at ``path`` (read bounded, UTF-8, no aliases) as its
+    calibration; ConfigError in one line naming the file and the key."""
+    return robot_config_with_calibration(cfg, _read_yaml(path), source=path)
 
 
 def load_robot_config(path: Optional[str] = None,

@@ -156,3 +156,83 @@ def test_a_missing_port_is_an_error_on_the_console_within_seconds(tmp_path):
     errors = [line for line in seen if "[ERROR]" in line and port in line]
     assert errors, "".join(seen[-20:])
     assert "delta_node: link connecting: %s: cannot open" % port in errors[0]
+
+
+def _robot_dir(tmp_path, robot, devices, calibration=None):
+    """A robots_dir with one robot's directory (config/robots/README.md's layout)."""
+    d = tmp_path / "robots" / robot
+    d.mkdir(parents=True)
+    (d / "robot.yaml").write_text("devices:\n" + "".join(
+        "  %s: %d\n" % kv for kv in sorted(devices.items())))
+    if calibration is not None:
+        (d / "calibration.yaml").write_text(calibration)
+    return str(tmp_path / "robots")
+
+
+def test_a_calibration_of_another_delta_stops_the_delta_node_naming_both_serials(tmp_path):
+    """Issue 17: the robot directory pins its Delta; its calibration names the Delta it was
+    measured on.  The two differing is another arm's calibration: refused at start-up."""
+    robots = _robot_dir(tmp_path, "omnid1", {"delta_serial": 7, "base_serial": 8},
+                        "robot: omnid1\nserial: 5\nproximal_zero: [1, 2, 3]\n")
+    _, out = launch_robot(["sim:=true", "link_dir:=%s" % (tmp_path / "links"),
+                           "robots_dir:=%s" % robots])
+    fatal = [line for line in out.splitlines() if "[FATAL]" in line]
+    assert len(fatal) == 1, out
+    assert "calibration.yaml: calibration.serial: the calibration was measured on the Delta " \
+           "with serial 5, but devices.delta_serial is 7" in fatal[0], fatal[0]
+    assert "exit code 1" in out and "Traceback" not in out
+
+
+def _console_until(args, stop, timeout=60.0):
+    """roslaunch ``args`` until a console line satisfies ``stop``; the lines seen. Bounded."""
+    import select
+    import signal
+    import time
+    env = dict(os.environ, ROS_HOME=os.environ.get("ROS_HOME", "/tmp/omnid-ros-home"))
+    proc = subprocess.Popen(["roslaunch", "-p", str(free_port()), "omnid", "omnid.launch"]
+                            + args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            universal_newlines=True)
+    seen, deadline = [], time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([proc.stdout], [], [], 1.0)
+            if ready:
+                line = proc.stdout.readline()
+                if not line:
+                    break
+                seen.append(line)
+                if stop(line):
+                    break
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+    return seen
+
+
+def test_another_delta_on_the_port_is_an_error_naming_the_port_and_both_serials(tmp_path):
+    """Issue 17: the robot directory's devices pin the Delta (serial 7); the emulated Delta on
+    the port reports serial 5.  delta_node refuses it at the handshake with an ERROR naming the
+    port and both serials, and its safety status is not OK (tested in test/link and
+    test_team_sim: the link not up is an ERROR)."""
+    import sys
+    links = tmp_path / "links"
+    robots = _robot_dir(tmp_path, "omnid1", {"delta_serial": 7, "base_serial": 0})
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
+    emu = subprocess.Popen([sys.executable, "-m", "omnid", "emulate", "--dir", str(links),
+                            "--robot", "omnid1", "--devices", "delta", "--serial", "5"],
+                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        port = str(links / "omnid1" / "delta")
+        seen = _console_until(["sim:=true", "link_dir:=%s" % links, "robots_dir:=%s" % robots],
+                              lambda line: "[ERROR]" in line and "serial 7" in line)
+    finally:
+        emu.terminate()
+        emu.wait(timeout=10)
+    errors = [line for line in seen if "[ERROR]" in line and "serial 7" in line]
+    assert errors, "".join(seen[-20:])
+    assert "%s: expected the delta with serial 7, found delta" % port in errors[0]
+    assert "serial 5" in errors[0]

@@ -36,6 +36,7 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from nav_msgs.msg import Path
 
 from omnid.cfg import BaseGainsConfig
+from omnid.config import ROBOT_FILE
 from omnid.control.base_trajectory import BaseTrajectoryTracker
 from omnid.control.gains import BASE_GAINS
 from omnid.control.recenter import Recenterer
@@ -47,13 +48,14 @@ from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecor
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 gains_server, is_number, link_values, param,
                                 driver_poller, link_level, LinkErrorLog, refuse_unknown_params, publish_config, publish_diagnostics, publish_retunes,
-                                robot_config, start_driver, stop_driver)
+                                robot_config, robot_dir, start_driver, stop_driver)
 
 
 class BaseNode:
     def __init__(self) -> None:
         refuse_unknown_params(("robot", "port", "source", "rate", "rt_priority",
-                               "baudrate", "latency", "retries", "serial"))
+                               "baudrate", "latency", "retries", "robot_dir"))
+        self.robot_dir = robot_dir()
         self.cfg = robot_config()
         self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
@@ -70,7 +72,8 @@ class BaseNode:
                                  snapshot_every=max(1, int(round(float(self.rate)))))
         self._link_log = LinkErrorLog()
         self.poller = driver_poller(self.port, 0x20, DeviceKind.BASE, BASE, self.driver.command,
-                                    self.driver.check, float(self.rate))
+                                    self.driver.check, float(self.rate),
+                                    serial=self.cfg.devices.base_serial)
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
                                  name="%s-base-link" % self.robot,
                                  realtime_priority=self.rt_priority)
@@ -189,6 +192,10 @@ class BaseNode:
     def run(self) -> None:
         rospy.loginfo("%s: base on %s at %.0f Hz, twist from %s", self.robot, self.port,
                       float(self.rate), self.source)
+        if not self.cfg.devices.base_serial:
+            rospy.logwarn("%s: the base is not pinned: any base on %s is accepted (set "
+                          "devices/base_serial in %s)", self.robot, self.port,
+                          os.path.join(self.robot_dir or "<robot_dir>", ROBOT_FILE))
         start_driver(self.runner, self.queue, self._publish, "%s-base-pub" % self.robot,
                      self._diagnostics,
                      lambda: stop_driver(self.driver, self.runner, self.rate), self.gc)

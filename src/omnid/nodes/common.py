@@ -3,6 +3,7 @@ one is one fatal line naming it, exit 1), its resolved configuration on a latche
 diagnostics helpers."""
 import difflib
 import json
+import os
 import queue
 import sys
 import threading
@@ -14,7 +15,8 @@ import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import String
 
-from omnid.config import SCHEMA_KEYS, ConfigError, RobotConfig, robot_config_from_dict
+from omnid.config import (CALIBRATION_FILE, SCHEMA_KEYS, ConfigError, RobotConfig,
+                          load_calibration_file, robot_config_from_dict)
 from omnid.driver.gc_watch import GcWatch
 
 SWITCH_INTERVAL = 0.0005
@@ -69,21 +71,17 @@ class LinkParams:
 
 
 def driver_poller(port: str, address: int, kind: Any, profile: Any, command_fn: Any, check: Any,
-                  rate: float, calibrated_serial: Optional[int] = None) -> Any:
+                  rate: float, serial: int = 0) -> Any:
     """A driver's DevicePoller on its port with the node's link parameters (read_link_params); a
     latency, baud rate and rate whose tick cannot fit its period is the fatal line naming the
-    fix (DevicePoller.check_fit), before the port is touched.  The device is pinned by ~serial
-    (0: the first that answers), or by the serial its calibration names: another device on the
-    port is refused at the handshake and at every reconnect, naming both."""
+    fix (DevicePoller.check_fit), before the port is touched.  The device is pinned by
+    ``serial`` (the robot directory's devices, or the serial the calibration names; 0: the first
+    that answers): another device on the port is refused at the handshake and at every
+    reconnect, naming both."""
     from omnid.link.poller import DevicePoller, PollerConfig
     from omnid.link.serial_link import LinkConfig, LinkError, SerialLink
     lp = read_link_params()
-    serial = param("serial", 0, lambda v: isinstance(v, int) and not isinstance(v, bool)
-                   and 0 <= v <= 0xFFFFFFFF, "the device's serial number, 0 for the first")
-    if serial and calibrated_serial is not None and serial != calibrated_serial:
-        fatal("%s: parameter ~serial: %d, but the calibration was measured on serial %d"
-              % (rospy.get_name(), serial, calibrated_serial))
-    pinned = serial or calibrated_serial
+    pinned = serial
     link = SerialLink(LinkConfig(port=port, address=address, kind=kind, baudrate=lp.baudrate,
                                  latency=lp.latency, serial_number=pinned or None))
     poller = DevicePoller(link, profile, command_fn,
@@ -111,12 +109,31 @@ def is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def robot_config(namespace: str = "~") -> RobotConfig:
-    """The robot's validated configuration from the parameter tree under ``namespace``."""
+ROBOT_DIR_HELP = "each robot's files live in config/robots/<robot>/ (config/robots/README.md)"
+
+
+def robot_dir() -> str:
+    """~robot_dir: this robot's directory (omnid.launch: robots_dir/robot, whose robot.yaml it
+    loads over config/omnid.yaml), '' for none; a directory that is not is the fatal line."""
+    d = param("robot_dir", "", lambda v: isinstance(v, str), "a directory, or ''")
+    if d and not os.path.isdir(d):
+        fatal("%s: parameter ~robot_dir: %s: no such directory (%s)"
+              % (rospy.get_name(), d, ROBOT_DIR_HELP))
+    return d
+
+
+def robot_config(namespace: str = "~", calibration_dir: str = "") -> RobotConfig:
+    """The robot's validated configuration from the parameter tree under ``namespace``; with
+    ``calibration_dir`` (the robot's directory) and no ``calibration`` parameters, the
+    directory's calibration.yaml (omnid calibrate robot's file), if it has one."""
     tree = {k: rospy.get_param(namespace + k) for k in SCHEMA_KEYS
             if rospy.has_param(namespace + k)}
     try:
-        return robot_config_from_dict(tree, source="rosparam %s" % rospy.get_name())
+        cfg = robot_config_from_dict(tree, source="rosparam %s" % rospy.get_name())
+        path = os.path.join(calibration_dir, CALIBRATION_FILE) if calibration_dir else ""
+        if path and "calibration" not in tree and os.path.lexists(path):
+            cfg = load_calibration_file(cfg, path)
+        return cfg
     except ConfigError as e:
         fatal(str(e))
         raise  # not reached
@@ -170,6 +187,7 @@ def link_values(port: str, poller: Any, runner: Any, dropped: int,
               "frames_out": s.get("frames_out"), "frames_in": s.get("frames_in"),
               "timeouts": s.get("timeouts"), "corrupt_frames": sum(s.get("errors", {}).values()),
               "disconnects": s.get("disconnects"), "reconnects": s.get("reconnects"),
+              "failed_connects": getattr(poller, "failed_connects", 0),
               "late_replies": s.get("late"), "unconvertible_replies": s.get("unconvertible"),
               "foreign_commands": s.get("foreign"), "exclusive": getattr(poller.link, "exclusive", False),
               "last_error": poller.last_error,
@@ -198,16 +216,24 @@ def link_level(poller: Any) -> int:
 
 class LinkErrorLog:
     """Logs each new link error once, at ERROR (called from the 1 Hz diagnostics): a missing
-    port or another device is said on the console, not only on /diagnostics."""
+    port or another device is said on the console, not only on /diagnostics; and, at INFO, the
+    device each time the link comes up with one (its serial, for the robot directory's pin)."""
 
     def __init__(self) -> None:
         self.last = ""
+        self.device = ""
 
     def __call__(self, poller: Any) -> None:
         error = poller.last_error if poller.state.value != "ok" else ""
         if error and error != self.last:
             rospy.logerr("%s: link %s: %s", rospy.get_name(), poller.state.value, error)
         self.last = error
+        identity = getattr(poller.link, "identity", None)
+        device = identity.describe() if poller.state.value == "ok" and identity else ""
+        if device and device != self.device:
+            rospy.loginfo("%s: link up on %s: %s", rospy.get_name(), poller.link.config.port,
+                          device)
+            self.device = device
 
 
 def gains_server(config_type: Any, gains: Sequence[Any], current: Callable[[], Dict[str, float]],

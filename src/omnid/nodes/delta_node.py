@@ -61,7 +61,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
 from omnid import yamlfile
-from omnid.config import ConfigError, default_config_dir, load_payload
+from omnid.config import (CALIBRATION_FILE, ROBOT_FILE, ConfigError, default_config_dir,
+                          load_payload)
 from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
 from omnid.cfg import DeltaGainsConfig
 from omnid.control.gains import ARM_GAINS
@@ -75,7 +76,7 @@ from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostic
                                 fatal, gains_server, is_number, link_values, param,
                                 driver_poller, link_level, LinkErrorLog, refuse_unknown_params,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
-                                start_driver, stop_driver)
+                                robot_dir, start_driver, stop_driver)
 from omnid.safety.status import ERROR, OK, WARN, safety_status
 from omnid.srv import (Calibrate, CalibrateResponse, SetMode, SetModeResponse, Stop,
                        StopResponse)
@@ -87,8 +88,9 @@ QUEUE_SIZE = 200  # 2 s of ticks
 class DeltaNode:
     def __init__(self) -> None:
         refuse_unknown_params(("robot", "port", "payload", "grasp", "mode", "rate", "rt_priority",
-                               "baudrate", "latency", "retries", "serial"))
-        self.cfg = robot_config()
+                               "baudrate", "latency", "retries", "robot_dir"))
+        self.robot_dir = robot_dir()
+        self.cfg = robot_config(calibration_dir=self.robot_dir)
         self.gc = GcWatch()
         self.robot = param("robot", os.environ.get("OMNID_ROBOT", "omnid1"),
                            lambda v: isinstance(v, str) and v.isidentifier(), "a robot name")
@@ -123,7 +125,7 @@ class DeltaNode:
         self._link_log = LinkErrorLog()
         self.poller = driver_poller(self.port, 0x10, DeviceKind.DELTA, DELTA, self.driver.command,
                                     self.driver.check, float(self.rate),
-                                    calibrated_serial=self.cfg.delta_calibration().serial_number)
+                                    serial=self.cfg.delta_serial())
         # the tick's record is queued once the tick is done (its command written): the queue's
         # wake-up of the publisher thread is not on the path from telemetry to command
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,
@@ -434,6 +436,18 @@ class DeltaNode:
     def run(self) -> None:
         rospy.loginfo("%s: Delta on %s at %.0f Hz, asking for %s", self.robot, self.port,
                       float(self.rate), self.mode)
+        cal, serial = self.cfg.calibration, self.cfg.delta_serial()
+        if cal is None:
+            rospy.logwarn("%s: uncalibrated: the nominal encoder zeros and spring constants "
+                          "(omnid calibrate robot writes %s)", self.robot,
+                          os.path.join(self.robot_dir or "<robot_dir>", CALIBRATION_FILE))
+        if not serial:
+            rospy.logwarn("%s: the Delta is not pinned: any Delta on %s is accepted (set "
+                          "devices/delta_serial in %s)", self.robot, self.port,
+                          os.path.join(self.robot_dir or "<robot_dir>", ROBOT_FILE))
+        else:
+            rospy.loginfo("%s: the Delta pinned to serial %d%s", self.robot, serial,
+                          "" if cal is None else ", its calibration's")
         # on shutdown: brake (the springs keep the load), then stop the link
         start_driver(self.runner, self.queue, self._handle, "%s-delta-pub" % self.robot,
                      self._diagnostics,

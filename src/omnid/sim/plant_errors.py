@@ -21,9 +21,11 @@ A profile (config/sim/*.yaml) gives, per robot (cycled when a scenario has more 
 and for the team: ``com_error`` (3,) m, the true payload COM minus the payload file's (|e| = 1 cm),
 and ``base_lag`` s, the bases' first-order time constant.
 
-A profile may have its robots' calibrations beside it: ``<profile>_calibration/omnidN.yaml``, what
-``omnid calibrate robot`` fitted from each robot's own simulated routine (``omnid sim-calibrate``
-writes them).  ``load`` reads them into ``calibrations``; the batch team's hosts then convert
+A profile may have its robots' directories beside it, the layout of config/robots/:
+``<profile>_robots/omnidN/calibration.yaml``, what ``omnid calibrate robot`` fitted from each
+robot's own simulated routine (``omnid sim-calibrate`` writes them), with the serial number of
+the emulated Delta it was measured on, and ``robot.yaml``, the emulated devices' serial numbers
+(team_sim.launch's ``robots_dir``).  ``load`` reads them into ``calibrations``; the batch team's hosts then convert
 their telemetry with them, never with the plant's truth.
 
 ``generate(seed)`` draws a profile from a fixed seed (numpy.random.RandomState, identical on
@@ -154,9 +156,14 @@ def from_dict(data: dict) -> PlantErrors:
                        int(data.get("seed", -1)))
 
 
+def robots_dir(path: str) -> str:
+    """The robots' directories of the profile at ``path`` (see the module docstring)."""
+    return os.path.splitext(path)[0] + "_robots"
+
+
 def calibration_path(path: str, i: int) -> str:
     """Where robot i's calibration of the profile at ``path`` lives (see the module docstring)."""
-    return os.path.join(os.path.splitext(path)[0] + "_calibration", "omnid%d.yaml" % (i + 1))
+    return os.path.join(robots_dir(path), "omnid%d" % (i + 1), "calibration.yaml")
 
 
 def load(path: str) -> PlantErrors:

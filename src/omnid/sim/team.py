@@ -19,6 +19,7 @@ profile's base lag) whose kinematic chassis twist, reduced by the robot's wheel 
 base in the physics, so odometry over-reports the travel by the slip, as on a real floor.
 """
 import math
+import random
 from typing import Any, Callable, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig, robot_config_with_calibration
@@ -29,7 +30,7 @@ from omnid.link.codec import CobsCrcCodec
 from omnid.link.messages import (BaseCommand, BasePoll, BaseTelemetry,
                                  DeltaPoll, DeltaStatus, DeltaTelemetry)
 from omnid.driver.arm import COMPLIANT_MODES, ArmDriver, robot_arm_controller
-from omnid.link.poller import LinkState, TickInput
+from omnid.link.poller import LinkState, PollerConfig, TickInput
 from omnid.driver.base import STOP, BaseDriver, Odometry, wrist_offset
 from omnid.model.mecanum import MecanumGeometry, Pose2D
 from omnid.model.payload import Payload
@@ -42,6 +43,9 @@ TICKS_PER_CONTROL = 8
 """Firmware (and physics) ticks per control tick: 800 Hz / 100 Hz."""
 _TORQUE_LIMIT = int(DeltaStatus.TORQUE_LIMIT)
 
+
+DELTA_SERIAL = 1   # robot i's emulated Delta reports serial DELTA_SERIAL + i (its robot.yaml's)
+BASE_SERIAL = 101  # and its base BASE_SERIAL + i
 
 class ArmPlant:
     """The firmware's plant for robot ``index``: angles from the physics, torques stored into it.
@@ -232,14 +236,39 @@ class RobotLink:
         self.last_state = None
         self.wrist = None  # measured gimbal centre (m, delta_base)
         self._was_unbraked = False
+        # a lossy link (a test's fault): each tick's reply lost with this probability, drawn
+        # from reply_loss_rng; the tick then runs as the DevicePoller runs one without a reply
+        self.reply_loss = 0.0
+        self.reply_loss_rng = None  # type: Optional[random.Random]
+        self.missed_ticks = 0
+        self.lost_replies = 0
 
     def _send(self, message: object, tick: int) -> bytes:
         wire = self.codec.encode(DELTA_ADDRESS, self.sequence, message)
         self.sequence = (self.sequence + 1) & 0xFFFF
         return self.firmware.receive(wire, tick)
 
+    def _missed(self, tick: int) -> None:
+        """A tick whose reply was lost, as the DevicePoller runs it: the last telemetry, not
+        fresh; OK inside the stale tier (stale_after_ticks), STALE beyond; the command the
+        driver gives, if any, sent (None: nothing on the wire)."""
+        self.missed_ticks += 1
+        self.lost_replies += 1
+        m = self.missed_ticks
+        state = LinkState.OK if m < PollerConfig().stale_after_ticks else LinkState.STALE
+        command = self.driver.command(TickInput(tick, tick / 800.0, state, self.last_telemetry,
+                                                False, 0.01 * m, m))
+        if command is not None:
+            self._send(command, tick)
+
     def control(self, tick: int) -> None:
         """Poll, step the controller, command; set the base's twist command target."""
+        if self.reply_loss and self.last_telemetry is not None \
+                and self.reply_loss_rng is not None \
+                and self.reply_loss_rng.random() < self.reply_loss:
+            self._missed(tick)
+            return
+        self.missed_ticks = 0
         reply = self._send(DeltaPoll(), tick)
         packets = [p for p in self.decoder.feed(reply) if isinstance(p.message, DeltaTelemetry)]
         if not packets:
@@ -303,7 +332,7 @@ class TeamSim:
             # each encoder's mount offset shifts both its readings (the spring's unchanged)
             zero = [radians_to_ticks(float(z), bits)
                     for z in (encoder_zero[i] if encoder_zero is not None else (0.0,) * 3)]
-            fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=i + 1,
+            fw = DeltaFirmware(plant=ArmPlant(physics, i, phi), serial_number=DELTA_SERIAL + i,
                                params=cfg.sea, gimbal_bits=cfg.gimbal_encoder_bits,
                                spring_gain_error=r.torque_gain_error, spring_bias=r.torque_bias,
                                proximal_zero=zero, actuator_zero=zero)
@@ -319,7 +348,7 @@ class TeamSim:
             slip = wheel_slip[i] if wheel_slip is not None else 0.0
             plant = BasePlant(physics, i, cfg.base, lag, slip)
             self.bases.append(BaseLink(cfg.base, BaseFirmware(cfg.base, plant,
-                                                              serial_number=101 + i),
+                                                              serial_number=BASE_SERIAL + i),
                                        self.links[i].recenter))  # the same Recenterer
 
     @property

@@ -6,7 +6,8 @@ robot's emulated firmware and plant (omnid.sim.robot_calibration: its springs' t
 its arm's masses and friction, and its proximal encoders' mount offsets, the profile's
 ``encoder_zero``), recorded to a bag; ``omnid calibrate robot`` fits the bag (omnid.bag.
 robot_calibration) and the fit is written beside the profile, where omnid.sim.plant_errors.load
-finds it (``<profile>_calibration/omnidN.yaml``, the launch files' ``calibration:=`` format).
+finds it (``<profile>_robots/omnidN/calibration.yaml``, a robot directory's, naming the serial
+number of the emulated Delta it was measured on).
 The batch team's hosts, and team_sim.launch's nodes, then read their telemetry through it: a
 robot's calibration is what its routine measured, never the plant's truth.
 
@@ -31,6 +32,7 @@ def fit(profile: str, i: int) -> dict:
     """Robot i's calibration file contents (a dict), from its routine on the simulator."""
     from omnid.bag.robot_calibration import calibrate_robot, write_calibration
     from omnid.sim.scenarios import run_scenario
+    from omnid.sim.team import DELTA_SERIAL
     path = os.path.join(default_config_dir(), profile)
     e = plant_errors.load(path).robot(i)
     with tempfile.TemporaryDirectory(prefix="omnid-sim-cal-") as tmp:
@@ -44,6 +46,7 @@ def fit(profile: str, i: int) -> dict:
         write_calibration(calibrate_robot(bag), out, bag)
         data = read(out)
     data["robot"] = "omnid%d" % (i + 1)
+    data["serial"] = DELTA_SERIAL + i  # the emulated Delta it was measured on
     return data
 
 
@@ -73,7 +76,7 @@ def check(profile: str = PROFILE, robot: int = 0) -> List[str]:
     have = read(path)
     want = fit(profile, robot)
     return ["%s: %s is %r, a fresh fit gives %r" % (path, k, have.get(k), want[k])
-            for k in ("proximal_zero", "spring_zero", "gimbal_zero", "stiffness")
+            for k in ("serial", "proximal_zero", "spring_zero", "gimbal_zero", "stiffness")
             if have.get(k) != want[k]]
 
 

@@ -1,6 +1,7 @@
 # omnid2 of sim/paper_plant.yaml: its calibration, fitted by `omnid calibrate robot` from its
 # own simulated routine (`python3 -m omnid sim-calibrate`; do not edit).
 robot: omnid2
+serial: 2
 proximal_zero: [3495, 315, 8384973]
 spring_zero: [3693, 1314, 853]
 gimbal_zero: [0, 0, 0]

@@ -1,6 +1,7 @@
 # omnid1 of sim/paper_plant.yaml: its calibration, fitted by `omnid calibrate robot` from its
 # own simulated routine (`python3 -m omnid sim-calibrate`; do not edit).
 robot: omnid1
+serial: 1
 proximal_zero: [2811, 3765, 2616]
 spring_zero: [704, 1592, -2494]
 gimbal_zero: [0, 0, 0]

@@ -1,6 +1,7 @@
 # omnid3 of sim/paper_plant.yaml: its calibration, fitted by `omnid calibrate robot` from its
 # own simulated routine (`python3 -m omnid sim-calibrate`; do not edit).
 robot: omnid3
+serial: 3
 proximal_zero: [3186, 8386104, 3225]
 spring_zero: [2382, 352, -938]
 gimbal_zero: [0, 0, 0]

@@ -1,6 +1,7 @@
 # omnid4 of sim/paper_plant.yaml: its calibration, fitted by `omnid calibrate robot` from its
 # own simulated routine (`python3 -m omnid sim-calibrate`; do not edit).
 robot: omnid4
+serial: 4
 proximal_zero: [3373, 8387412, 3648]
 spring_zero: [-2193, -639, -3484]
 gimbal_zero: [0, 0, 0]

@@ -1,0 +1,5 @@
+# omnid1 of sim/paper_plant.yaml: its own parameters over config/omnid.yaml (team_sim.launch's
+# robots_dir).  Its emulated microcontrollers report these serial numbers (omnid.sim.team).
+devices:
+  delta_serial: 1
+  base_serial: 101
