@@ -226,3 +226,47 @@ def test_after_a_reconnect_another_delta_is_refused_and_the_link_stays_down(tmp_
     assert not any(r.fresh for r in after)
     assert all(r.state is LinkState.LOST for r in after)
     assert "found delta controller" in poller.last_error and "serial 303" in poller.last_error
+
+
+def test_a_silent_device_is_retried_with_backoff_while_the_ticks_go_on():
+    """Issue 17: each failed handshake blocked the link thread for about 1 s (three 0.25 s
+    identity requests and a broadcast), so the stop and the command function stood still with
+    it.  Now an attempt is bounded by the handshake's derived deadline (a poll's: 3.3 ms at
+    1 Mbaud), the attempts back off from reconnect_interval to reconnect_max, and the command
+    function hears every tick meanwhile."""
+    master, slave = os.openpty()  # a port whose device never answers
+    try:
+        link = delta_link(os.ttyname(slave))
+        assert link.config.handshake_deadline == pytest.approx(link.config.reply_deadline)
+        assert link.config.handshake_deadline == pytest.approx(0.00396)  # 96 bytes + 3 ms
+        told, spans = [], []
+        config = PollerConfig(reconnect_interval=0.05, reconnect_max=0.4)
+        poller = DevicePoller(link, DELTA, lambda inp: told.append(inp.state) or None, config)
+        connect = poller.connect
+
+        def timed_connect():
+            t0 = time.monotonic()
+            try:
+                connect()
+            finally:
+                spans.append(time.monotonic() - t0)
+        poller.connect = timed_connect
+        log = ReportLog()
+        with LinkRunner(poller, on_report=log):
+            wait_until(lambda: poller.failed_connects >= 8, 30.0, "8 failed attempts")
+        reports = log.items()
+    finally:
+        os.close(master)
+        os.close(slave)
+    # the attempts' spacing doubled up to 0.4 s: 8 failures take at least
+    # 0.05 + 0.1 + 0.2 + 0.4 * 4 s after the first, where a fixed 0.05 s would take 0.35 s
+    span = reports[-1].started - reports[0].started
+    assert span >= 0.05 + 0.1 + 0.2 + 0.4 * 4 - 0.05, span
+    # each attempt: three identity requests and the broadcast, each within the derived
+    # deadline (+ scheduling), far below the 1 s of before
+    assert max(spans) < 4 * link.config.handshake_deadline + 0.05, spans
+    assert "no identity reply from address 0x10 within 0.004 s (3 attempts)" in poller.last_error
+    # the command function heard every tick, not one per attempt
+    assert len(told) == len(reports) and len(told) >= 0.5 * span * config.rate_hz, (
+        len(told), span)
+    assert all(state is LinkState.CONNECTING for state in told)

@@ -56,7 +56,10 @@ class LinkState(enum.Enum):
 class PollerConfig:
     """rate_hz: ticks per second; max_attempts: polls per tick (first try + retries);
     attempt_budget: fraction of the tick period the attempts may use; stale_after_ticks;
-    lost_after (s); reconnect_interval (s) between attempts to reopen a lost port."""
+    lost_after (s); reconnect_interval (s) between attempts to reopen a lost port, doubling
+    after each failed attempt up to reconnect_max (s), back to reconnect_interval once one
+    succeeds.  An attempt (open and handshake) is bounded by the handshake's derived deadline,
+    a few ms: the ticks, and with them the stop and the diagnostics, go on between attempts."""
 
     rate_hz: float = 100.0
     max_attempts: int = 3
@@ -64,6 +67,7 @@ class PollerConfig:
     stale_after_ticks: int = 3
     lost_after: float = 0.5
     reconnect_interval: float = 0.25
+    reconnect_max: float = 2.0
     foreign_brake: float = 1.0
 
     def __post_init__(self) -> None:
@@ -77,6 +81,9 @@ class PollerConfig:
             raise OmnidError("poller: expected lost_after, reconnect_interval and foreign_brake "
                              "> 0, got %r, %r, %r" % (self.lost_after, self.reconnect_interval,
                                                        self.foreign_brake))
+        if not self.reconnect_max >= self.reconnect_interval:
+            raise OmnidError("poller: expected reconnect_max >= reconnect_interval, got %r"
+                             % (self.reconnect_max,))
 
     @property
     def period(self) -> float:
@@ -152,6 +159,8 @@ class DevicePoller:
         self._telemetry_time = None  # type: Optional[float]
         self._stale_since = None  # type: Optional[float]
         self._next_reconnect = 0.0
+        self._reconnect_delay = config.reconnect_interval  # doubles per failure (backoff)
+        self.failed_connects = 0  # attempts to open and handshake that failed
         self._brake_sent = False
         self._last_command_sequence = None  # type: Optional[int]
         self._sent = collections.deque(maxlen=SENT_WINDOW)  # type: Deque[int]  # since connect
@@ -193,12 +202,15 @@ class DevicePoller:
     def _reconnect(self, now: float) -> bool:
         if now < self._next_reconnect:
             return False
-        self._next_reconnect = now + self.config.reconnect_interval
         try:
             self.connect()
         except LinkError as e:
             self.last_error = str(e)
+            self.failed_connects += 1
+            self._next_reconnect = now + self._reconnect_delay
+            self._reconnect_delay = min(2.0 * self._reconnect_delay, self.config.reconnect_max)
             return False
+        self._reconnect_delay = self.config.reconnect_interval
         if self.state is not LinkState.CONNECTING:
             self.link.stats.update(reconnects=1)
         return True

@@ -67,7 +67,8 @@ class LinkConfig:
     beyond the wire time (a USB adapter's latency timer, the OS, the firmware's turnaround);
     reply_timeout (s): the deadline of one poll attempt, None to derive it (``reply_deadline``:
     the poll's and the reply's wire time at ``baudrate`` plus ``latency``); write_timeout (s);
-    handshake_timeout (s); serial_number: the device's, when pinned (None: the first device that
+    handshake_timeout (s): the deadline of one identity request, None to derive it (a poll's,
+    ``reply_deadline``: the identity frame is no longer than a telemetry reply); serial_number: the device's, when pinned (None: the first device that
     answers is, for this link's life: a reconnect to another is refused); rs485: put the port in
     the kernel's RS-485
     mode (for adapters that need the driver to switch the transceiver); low_latency: ask the
@@ -81,7 +82,7 @@ class LinkConfig:
     reply_timeout: Optional[float] = None
     latency: float = 0.003
     write_timeout: float = 0.005
-    handshake_timeout: float = 0.25
+    handshake_timeout: Optional[float] = None
     rs485: bool = False
     low_latency: bool = True
     serial_number: Optional[int] = None
@@ -99,7 +100,7 @@ class LinkConfig:
         for name in ("baudrate", "reply_timeout", "latency", "write_timeout",
                      "handshake_timeout"):
             v = getattr(self, name)
-            if v is None and name == "reply_timeout":
+            if v is None and name in ("reply_timeout", "handshake_timeout"):
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
                     math.isfinite(v) and v > 0):
@@ -116,6 +117,15 @@ class LinkConfig:
         if self.reply_timeout is not None:
             return float(self.reply_timeout)
         return self.wire_time(POLL_WIRE_BYTES + REPLY_WIRE_BYTES) + self.latency
+
+    @property
+    def handshake_deadline(self) -> float:
+        """s: how long one identity request waits for its reply (handshake_timeout, or a poll's
+        reply_deadline); a handshake of ``attempts`` requests and the broadcast that names what
+        is there instead is bounded by (attempts + 1) of it."""
+        if self.handshake_timeout is not None:
+            return float(self.handshake_timeout)
+        return self.reply_deadline
 
     @property
     def tick_time(self) -> float:
@@ -445,7 +455,7 @@ class SerialLink:
             self._write(self.codec.encode(BROADCAST, seq, Identify()))
         except (serial.SerialException, OSError) as e:
             raise self._lost("write", e)
-        deadline = sent_at + self.config.handshake_timeout
+        deadline = sent_at + self.config.handshake_deadline
         while self.clock() < deadline:
             while self._pending:
                 packet = self._pending.popleft()
@@ -457,7 +467,7 @@ class SerialLink:
     def handshake(self, attempts: int = 3) -> Identity:
         """Ask for identity; HandshakeError naming the port for a wrong device or version."""
         for _ in range(attempts):
-            packet = self.request(Identify(), Identity, self.config.handshake_timeout)
+            packet = self.request(Identify(), Identity, self.config.handshake_deadline)
             if packet is not None:
                 break
         else:
@@ -476,7 +486,7 @@ class SerialLink:
                        PROTOCOL_VERSION))
             raise HandshakeError("%s: no identity reply from address 0x%02x within %.3f s "
                                  "(%d attempts)" % (self.config.port, self.config.address,
-                                                    self.config.handshake_timeout, attempts))
+                                                    self.config.handshake_deadline, attempts))
         identity = packet.message
         if identity.device_kind != int(self.config.kind):
             raise HandshakeError("%s: expected a %s controller, found %s" % (
