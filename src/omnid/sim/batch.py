@@ -298,6 +298,7 @@ class Recorder:
             "support_share_min": [v if math.isfinite(v) else None for v in self.share_min],
             "max_joint_torque_Nm": max(r.max_torque for r in sim.physics.robots),
             "boundary_contacts": sum(r.contacts for r in sim.physics.robots),
+            "lost_replies": [l.lost_replies for l in links],  # (a lossy link's: reply_loss)
             "brake_events": sum(l.brake_commands + sum(1 for e in l.firmware.events()
                                                        if e.name == "brake") for l in links),
             "saturation_events": sat,

@@ -67,8 +67,27 @@ def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand
     payload = _payload(spec, payload_path)
     sim = build_team(cfg, payload, errors, robots, preload=preload, stand=stand,
                      recenter=recenter)
+    _lossy(sim, spec.get("reply_loss"))
     sim.taps.extend(_TAPS)
     return sim
+
+
+def _lossy(sim: TeamSim, loss: Optional[dict]) -> None:
+    """The spec's ``reply_loss: {robot: i, fraction: f, seed: s}`` (a variant's key, none
+    shipped): robot i's Delta link loses each tick's reply with probability f, seeded, and the
+    tick runs as the driver's poller runs a missed one (omnid.sim.team.RobotLink._missed)."""
+    if not loss:
+        return
+    import random
+    if not isinstance(loss, dict) or set(loss) - {"robot", "fraction", "seed"}:
+        raise ScenarioError("reply_loss: expected {robot, fraction, seed}, got %r" % (loss,))
+    i, f = loss.get("robot", 0), loss.get("fraction")
+    if not isinstance(i, int) or not 0 <= i < len(sim.links) or not isinstance(
+            f, (int, float)) or not 0.0 <= f < 1.0:
+        raise ScenarioError("reply_loss: expected a robot index < %d and a fraction in [0, 1), "
+                            "got %r" % (len(sim.links), loss))
+    sim.links[i].reply_loss = float(f)
+    sim.links[i].reply_loss_rng = random.Random(int(loss.get("seed", 1)))
 
 
 def _coupled(cfg, spec: dict):
