@@ -71,3 +71,20 @@ def test_every_cli_that_reads_a_file_answers_a_hostile_one_with_exit_2_in_one_li
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and "Traceback" not in r.stderr, (name, r.stderr[-500:])
         assert path in lines[0], (name, lines[0])
+
+
+def test_the_attack_on_every_cli_finds_no_traceback_hang_multi_line_error_or_silent_accept(
+        tmp_path):
+    """Issue 17's measure, re-run by ``omnid hostile``: every CLI on the corpus and on the worst
+    case of every number, count, vector and folder argument (156 runs), each bounded."""
+    from omnid.tools.hostile import attack
+    result = attack(str(tmp_path), os.path.join(ROOT, "test", "data"), timeout=60.0)
+    assert result["failures"] == [], result["failures"]
+    assert result["runs"] >= 150
+    answers = result["answers"]
+    # each refusal names what it refused
+    assert "--duration: expected seconds within (0, 3600]" in answers["sim --duration inf"]
+    assert "--robot: expected a robot name" in answers["emulate --robot a path"]
+    assert "--tolerance: expected a number within [0, 1]" in answers["replay --tolerance nan"]
+    assert "--mass: expected kg within [0.01, 1000]" in answers["plot --mass 0"]
+    assert "does not exist" in answers["plot --out a missing folder"]

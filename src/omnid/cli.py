@@ -1,13 +1,14 @@
 """``python3 -m omnid <command>``: the robot model from the command line.
 
-Commands: params, manipulability, shares, sim, emulate, bench, scenario-table, sim-calibrate.  A bad argument or
-file prints one line on stderr naming the problem and exits with status 2; nothing prints a
-traceback for bad input.
+Commands: params, manipulability, shares, sim, emulate, bench, scenario-table, sim-calibrate,
+hostile.  A bad argument or file prints one line on stderr naming the problem and exits with
+status 2; nothing prints a traceback for bad input.
 """
 import argparse
 import json
 import math
 import os
+import re
 import sys
 from typing import List, Optional, Sequence
 
@@ -182,6 +183,9 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.watchdog) and 0.00125 <= args.watchdog <= 10.0):
         raise OmnidError("--watchdog: expected seconds within 0.00125..10 (one 800 Hz tick to "
                          "10 s), got %r" % args.watchdog)
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", args.robot):
+        raise OmnidError("--robot: expected a robot name (a ROS namespace: letters, digits, _), "
+                         "got %r" % args.robot)
     devices = [d for d in args.devices.split(",") if d]
     unknown = [d for d in devices if d not in ("delta", "base")]
     if unknown or not devices:
@@ -251,6 +255,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     3 a corrupt record (a non-finite command, state or input: never judged a match)."""
     from omnid.bag.replay import ReplayError, format_result, replay
     try:
+        if not (math.isfinite(args.tolerance) and 0.0 <= args.tolerance <= 1.0):
+            raise ReplayError("--tolerance: expected a number within [0, 1] (N, Nm, m/s: the "
+                              "largest difference judged a match), got %r" % (args.tolerance,))
         gains = {}
         for item in args.gain or ():
             name, _, value = item.partition("=")
@@ -277,6 +284,14 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from omnid.tools import plots
     if not args.sea and not args.bag:
         raise OmnidError("plot: give a BAG, or --sea")
+    from omnid.config import PAYLOAD_MASS
+    if args.mass is not None and not (math.isfinite(args.mass) and
+                                      PAYLOAD_MASS[0] <= args.mass <= PAYLOAD_MASS[1]):
+        raise OmnidError("--mass: expected kg within [%g, %g], got %r"
+                         % (PAYLOAD_MASS[0], PAYLOAD_MASS[1], args.mass))
+    parent = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(parent):
+        raise OmnidError("--out: the folder %s does not exist" % parent)
     try:
         figs = plots.plot_sea(args.out) if args.sea else plots.plot_bag(args.bag, args.out,
                                                                          args.mass)
@@ -434,6 +449,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("bench", help="the benchmarks, p50/p99 on this machine: bench [NAME ...] "
                    "[--json] [--quick] [--list]")
+    sub.add_parser("hostile", help="every CLI on every hostile input, each to exit 2 with one "
+                   "line within a time bound: hostile [--json] (the counts; exit 1 on a failure)")
     sub.add_parser("sim-calibrate", help="fit each simulated robot's calibration from its own "
                    "routine, beside its plant profile: sim-calibrate [--plant FILE] [--check N]")
     sub.add_parser("scenario-table", help="run every scenario and print the README's table: "
@@ -481,6 +498,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if argv[:1] == ["sim-calibrate"]:  # each simulated robot's calibration, from its routine
         from omnid.tools.sim_calibration import main as cal_main
         return cal_main(argv[1:])
+    if argv[:1] == ["hostile"]:  # every CLI on every hostile input (issue 17)
+        from omnid.tools.hostile import main as hostile_main
+        return hostile_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(_join_negative_vectors(argv))
     if not getattr(args, "command", None):

@@ -932,14 +932,18 @@ BARE_ARM = ("walk_the_dog", "robot_calibration")
 """The scenarios of one Omnid with nothing on its wrist: no payload file, one robot."""
 
 
+MAX_DURATION = 3600.0
+"""s: the longest scenario run (an hour of virtual time, about half an hour on this PC)."""
+
+
 def check_arguments(name: str, duration: Optional[float], robots: Optional[int],
                     payload: Optional[str], spec: Optional[dict] = None) -> None:
     """ScenarioError (one line naming the argument) unless scenario ``name`` can run with these
     arguments; the payload file is loaded (ConfigError naming it when it cannot be)."""
     if duration is not None and not (isinstance(duration, (int, float)) and math.isfinite(duration)
-                                     and duration > 0):
-        raise ScenarioError("--duration: expected a positive number of seconds, got %r"
-                            % (duration,))
+                                     and 0 < duration <= MAX_DURATION):
+        raise ScenarioError("--duration: expected seconds within (0, %g] of virtual time, got %r"
+                            % (MAX_DURATION, duration))
     if robots is not None and not (isinstance(robots, int) and robots >= 1):
         raise ScenarioError("--robots: expected a whole number of robots, at least 1, got %r"
                             % (robots,))
