@@ -270,3 +270,47 @@ def test_a_silent_device_is_retried_with_backoff_while_the_ticks_go_on():
     assert len(told) == len(reports) and len(told) >= 0.5 * span * config.rate_hz, (
         len(told), span)
     assert all(state is LinkState.CONNECTING for state in told)
+
+
+def test_an_out_of_range_reading_over_the_pty_is_a_lost_reply_and_the_link_goes_on():
+    """Issue 17: one encoder reading beyond its range in a CRC-valid frame raised through the
+    poller (a traceback, and a brake that stayed).  Over the emulator's pty: the reply is
+    counted as unconvertible and lost, the tick runs as a missed one, and the next good reply
+    is fresh again."""
+    import struct
+    import tempfile
+    from omnid.link import frames
+    from omnid.link.messages import DeltaTelemetry
+    from omnid.sim.firmware.faults import FaultInjector
+    codec = CobsCrcCodec()
+
+    def beyond_the_encoder(frame):
+        # the reply as a misbehaving firmware would send it: the first proximal reading 2^23,
+        # packed past the message's own range check, under a valid CRC
+        (packet,) = codec.decoder().feed(frame)
+        payload = bytearray(packet.message.pack())
+        struct.pack_into("<I", payload, 0, 1 << 23)
+        return frames.encode_frame(packet.address, int(DeltaTelemetry.TYPE), packet.sequence,
+                                   bytes(payload), frames.PROTOCOL_VERSION)
+    faults = FaultInjector()
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "delta")
+        log = ReportLog()
+        with DeltaEmulator(path, serial_number=101, faults=faults):
+            poller = DevicePoller(delta_link(path), DELTA, torque, PollerConfig(),
+                                  check=lambda t: t.to_state())
+            poller.connect()
+            with LinkRunner(poller, on_report=log):
+                wait_until(lambda: len([r for r in log.items() if r.fresh]) >= 20, 30.0,
+                           "20 fresh ticks")
+                n = len(log.items())
+                faults.rewrite_next(beyond_the_encoder, 3)  # a whole tick's attempts
+                wait_until(lambda: poller.link.stats.unconvertible >= 3, 30.0,
+                           "the bad replies counted")
+                wait_until(lambda: len(log.items()) >= n + 30, 30.0, "30 more ticks")
+            reports = log.items()[n:]
+    assert poller.link.stats.unconvertible == 3
+    assert "reply not convertible (counted as lost): encoder ticks" in poller.last_error
+    assert any(not r.fresh for r in reports)  # the tick whose replies were bad
+    assert all(r.state is not LinkState.LOST for r in reports)
+    assert all(r.fresh for r in reports[-10:])  # and the link went on

@@ -32,7 +32,8 @@ def test_bad_fault_configs_raise(kwargs):
 def test_bad_requests_raise():
     faults = FaultInjector()
     for call in (lambda: faults.stall(-1), lambda: faults.garble(0), lambda: faults.drop_next(-1),
-                 lambda: faults.close_port(float("inf")), lambda: FaultInjector("x")):
+                 lambda: faults.close_port(float("inf")), lambda: FaultInjector("x"),
+                 lambda: faults.rewrite_next(None), lambda: faults.rewrite_next(bytes, 0)):
         with pytest.raises(FaultError):
             call()
 

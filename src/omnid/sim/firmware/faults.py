@@ -22,7 +22,7 @@ import random
 import threading
 import time
 from dataclasses import dataclass
-from typing import List, NamedTuple, Optional, Tuple
+from typing import Callable, List, NamedTuple, Optional, Tuple
 
 from omnid.errors import OmnidError
 
@@ -81,6 +81,7 @@ class FaultInjector:
         self._stall_until = -math.inf
         self._garble = []  # type: List[int]
         self._drop_next = 0
+        self._rewrite = []  # type: List[Callable[[bytes], bytes]]
         self._close = None  # type: Optional[CloseRequest]
         self.frames_seen = 0
         self.frames_dropped = 0
@@ -115,6 +116,15 @@ class FaultInjector:
         with self._lock:
             self._drop_next += count
 
+    def rewrite_next(self, rewrite: Callable[[bytes], bytes], n: int = 1) -> None:
+        """Send each of the next ``n`` replies as ``rewrite(frame)`` made it: a test's
+        CRC-valid frame that the firmware would never send (a reading beyond its encoder)."""
+        if not callable(rewrite):
+            raise FaultError("rewrite: expected a function of the frame, got %r" % (rewrite,))
+        count = _count(n, "n", 1, 1 << 20)
+        with self._lock:
+            self._rewrite.extend([rewrite] * count)
+
     # -- the runner's side ----------------------------------------------------------------------
     @property
     def stall_until(self) -> float:
@@ -146,6 +156,8 @@ class FaultInjector:
                 self._drop_next = max(0, self._drop_next - 1)
                 self.frames_dropped += 1
                 return out
+            if self._rewrite:
+                frame = self._rewrite.pop(0)(frame)
             if r_corrupt < self.config.corrupt_probability and len(frame) > 1:
                 data = bytearray(frame)
                 data[bit // 8] ^= 1 << (bit % 8)
