@@ -218,14 +218,17 @@ def test_after_a_reconnect_another_delta_is_refused_and_the_link_stays_down(tmp_
         n = len(log.items())
     # the first Delta gone (its pty closed), another behind the same link path
     with DeltaEmulator(path, serial_number=303):
+        swapped = time.monotonic()
         with LinkRunner(poller, on_report=log):
             wait_until(lambda: "expected the delta with serial 101" in poller.last_error, 30.0,
                        "the swapped device refused")
+            refused = time.monotonic() - swapped
             wait_until(lambda: len(log.items()) >= n + 50, 30.0, "50 more ticks")
         after = log.items()[n + 10:]
     assert not any(r.fresh for r in after)
     assert all(r.state is LinkState.LOST for r in after)
     assert "found delta controller" in poller.last_error and "serial 303" in poller.last_error
+    print("the swapped Delta refused %.0f ms after it appeared" % (1e3 * refused))
 
 
 def test_a_silent_device_is_retried_with_backoff_while_the_ticks_go_on():
