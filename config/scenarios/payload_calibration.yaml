@@ -1,14 +1,18 @@
-# Three Omnids float the PVC assembly while people hold it still in a few orientations, each
-# robot switching to hold for `hold` s at each (omnid.sim.scenarios.calibration_holds): the
-# recording `omnid calibrate payload` estimates the mass and COM from.  The plant's COM is the
-# payload file's plus the profile's com_error (about 1 cm), which the estimate should find.
+# The payload calibration routine (omnid.sim.scenarios.calibration_holds): three Omnids carry
+# the PVC assembly in gravity_comp (each supports what it measured: no file's share to check,
+# so a payload far off its file calibrates too); people turn it to a few orientations, the
+# robots hold before they let go, and start gravity_comp again there: each start-up's
+# friction-cancelling stroke is a segment `omnid calibrate payload` estimates the mass and COM
+# from.  The plant's COM is the payload file's plus the profile's com_error (about 1 cm), which
+# the estimate should find.  `seed: N` (an override) calibrates a random payload instead.
 # SI units; tilts are rotation vectors in degrees about the world axes, each from the last.
 name: payload_calibration
 payload: payloads/pvc_pipes.yaml
 plant: sim/paper_plant.yaml
+mode: gravity_comp        # the robots' mode between the holds (float: the file's shares)
 startup_timeout: 4.0      # s
-settle: 0.5               # s after each float start-up
-hold: 1.5                 # s in hold at each orientation (the last 1 s is the segment)
+settle: 0.5               # s after each start-up
+hold: 1.0                 # s in hold at each orientation (a hold of 1 s: the old estimator's)
 rest: 0.8                 # s after the people let go, before the robots hold
 extra_mass_kg: 0.4        # kg: the real payload is heavier than its file (2.6 %), at its COM
 tilts_deg:

@@ -496,8 +496,11 @@ def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
     A rigid payload may give ``mass``/``com``/``inertia`` at the top level instead of ``bodies``.
     """
     top = _Section(data, "", source)
-    top.unknown_keys(("name", "mass", "com", "inertia", "bodies", "grasps", "hinges"))
+    top.unknown_keys(("name", "mass", "com", "inertia", "bodies", "grasps", "hinges",
+                      "calibration"))
     name = str(top.data.get("name", os.path.splitext(os.path.basename(source))[0]))
+    if "calibration" in top.data:
+        _payload_calibration_record(top.section("calibration"))
 
     def body(sec: _Section) -> Body:
         sec.unknown_keys(("mass", "com", "inertia", "name"))
@@ -538,6 +541,40 @@ def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
         return Payload(name=name, bodies=bodies, grasps=tuple(grasps), hinges=tuple(hinges))
     except OmnidError as e:
         raise ConfigError("%s: %s" % (source, e))
+
+
+PAYLOAD_CALIBRATION_KEYS = ("bag", "date", "source", "segments", "mass_sigma", "com_sigma",
+                            "com_observed", "tilt_spread_deg")
+
+
+def _payload_calibration_record(sec: "_Section") -> None:
+    """A payload file's ``calibration``: the record omnid calibrate payload wrote with its
+    estimate (its sigmas, which COM components the recording observed, the bag, the date);
+    validated, and not used by the controllers."""
+    if not isinstance(sec.data, Mapping):
+        raise sec.error("", "expected a mapping (omnid calibrate payload's record), got %r"
+                        % (_short(sec.data),))
+    sec.unknown_keys(PAYLOAD_CALIBRATION_KEYS)
+    for key in ("bag", "date", "source"):
+        v = sec.data.get(key, "")
+        if not isinstance(v, str) or len(v) > 300:
+            raise sec.error(key, "expected a text of at most 300 characters, got %r" % (_short(v),))
+    if "segments" in sec.data:
+        sec.integer("segments", low=0, high=10000)
+    if "mass_sigma" in sec.data:
+        sec.number("mass_sigma", non_negative=True, high=PAYLOAD_MASS[1])
+    if "tilt_spread_deg" in sec.data:
+        sec.number("tilt_spread_deg", low=0.0, high=180.0)
+    sigma = sec.data.get("com_sigma", [None] * 3)
+    if not isinstance(sigma, list) or len(sigma) != 3 or not all(
+            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)
+                          and math.isfinite(v) and 0 <= v <= PAYLOAD_EXTENT) for v in sigma):
+        raise sec.error("com_sigma", "expected 3 sigmas (m, null where not observed), got %r"
+                        % (_short(sigma),))
+    observed = sec.data.get("com_observed", [False] * 3)
+    if not isinstance(observed, list) or len(observed) != 3 or not all(
+            isinstance(v, bool) for v in observed):
+        raise sec.error("com_observed", "expected 3 booleans, got %r" % (_short(observed),))
 
 
 def load_payload(path: str) -> Payload:

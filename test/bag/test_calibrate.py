@@ -1,5 +1,6 @@
-"""omnid calibrate payload: statics exact on synthetic holds; on the simulator's recording (with
-the paper-plant errors) the mass within 2 % and the COM within 1 cm; refusals with reasons."""
+"""omnid calibrate payload: statics exact on synthetic segments; on the simulator's recording
+(the paper-plant errors, each robot with its own calibration) the mass within 0.1 % and each COM
+component within 1 mm; a touched segment left out, saying why; refusals with reasons."""
 import json
 import math
 import re
@@ -48,14 +49,34 @@ def test_the_statics_recover_mass_and_com_exactly_from_consistent_holds():
     assert r["force_residual_N"] < 1e-9 and r["moment_residual_Nm"] < 1e-9
 
 
-@pytest.mark.parametrize("tilts, why", [
-    ([(0.0, 0.0)], "at least 2 orientations"),
-    ([(0.0, 0.0), (0.0, 0.0), (0.01, 0.0)], "too similar"),
-])
-def test_too_few_or_too_similar_orientations_are_refused(tilts, why):
-    f, R = holds(15.6, (0.05, 0.0, -0.02), tilts)
-    with pytest.raises(CalibrationError, match=why):
-        estimate(f, R, GRASPS)
+def test_one_orientation_fixes_the_mass_and_the_com_across_gravity_only():
+    com = (0.06, 0.002, -0.018)
+    f, R = holds(15.6, com, [(0.0, 0.0)])
+    r = estimate(f, R, GRASPS, reference=(0.05, 0.0, -0.02))
+    assert r["mass_kg"] == pytest.approx(15.6, abs=1e-9)
+    assert r["com_observed"] == [True, True, False]
+    np.testing.assert_allclose(r["com_m"][:2], com[:2], atol=1e-9)
+    assert r["com_m"][2] == -0.02 and r["com_sigma_m"][2] is None  # the file's height, kept
+    # orientations 0.6 deg apart do not see it either
+    f, R = holds(15.6, com, [(0.0, 0.0), (0.0, 0.0), (0.01, 0.0)])
+    assert estimate(f, R, GRASPS, reference=(0.05, 0.0, -0.02))["com_observed"][2] is False
+    with pytest.raises(CalibrationError, match="no segment"):
+        estimate([], [], GRASPS)
+
+
+def test_the_sigmas_are_the_error_sources_propagated():
+    """Each source's share of the sigma is what a 1-sigma error of it does to the estimate:
+    a gain error of every robot moves the mass by its fraction, an arm weight error by its
+    force over g."""
+    from omnid.bag.calibrate import ErrorModel
+    f, R = holds(15.6, (0.06, 0.002, -0.018), [(0.0, 0.0), (0.12, 0.0), (0.0, 0.13)])
+    r = estimate(f, R, GRASPS, errors=ErrorModel(gain=0.01, arm_weight=0.2, friction=0.0,
+                                                 grasp=0.0))
+    by = r["sigma_by_source"]
+    # three robots, each its own gain error: sqrt(sum (0.01 m_i)^2) over their shares
+    assert 0.01 * 15.6 / math.sqrt(3) <= by["gain"][0] <= 0.01 * 15.6
+    assert by["arm_weight"][0] == pytest.approx(math.sqrt(3) * 0.2 / 9.81, rel=0.02)
+    assert by["friction"] == [0.0] * 4 and by["grasp"] == [0.0] * 4
 
 
 @pytest.fixture(scope="module")
@@ -68,45 +89,56 @@ def recording(tmp_path_factory):
 
 
 def test_a_simulated_recording_gives_the_plants_mass_and_com(recording, tmp_path, capsys):
+    """Issue 18: the hold-based estimate found the mass but returned the file's COM (9.8 mm off
+    the truth, with a 2.3 mm sigma): stiction held the moment the true COM adds.  The start-up
+    strokes cancel it: the mass within 0.1 %, each COM component within 1 mm, each within 2
+    sigma, on the paper plant's robots with their own calibrations."""
     bag, m = recording
     out = tmp_path / "pvc_calibrated.yaml"
     assert main(["calibrate", "payload", bag, "--payload", PVC, "--out", str(out),
                  "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
-    assert r["segments"] == 4 and r["tilt_spread_deg"] > 10.0
-    # the real payload is 0.4 kg heavier than its file: the estimate finds most of that
+    assert r["source"] == "stroke" and r["segments"] == 5 and r["rejected"] == []
+    assert r["tilt_spread_deg"] > 10.0
+    # the real payload is 0.4 kg heavier than its file and its COM 9.8 mm off the file's
     true_mass, file_mass = m["true_mass_kg"], r["file_mass_kg"]
     assert true_mass == 16.0 and file_mass == 15.6
-    assert abs(r["mass_kg"] - true_mass) < 0.01 * true_mass  # measured: 15.871 kg, 0.8 %
-    # (15.887 kg before the speed limit's damping slowed the people's 14 deg tilt, where the
-    # grasps 0.75 m out move at up to 0.17 m/s: the holds are at slightly different poses)
-    assert abs(r["mass_kg"] - true_mass) < 0.35 * abs(file_mass - true_mass)
-    # the COM: its height and y (what stiction does not hold) within 5 mm of the plant's; its
-    # x within what the joints' stiction can hold (n F_s L / (m g), module docstring): 14 mm
-    err = [a - b for a, b in zip(r["com_m"], m["true_com_m"])]
-    assert abs(err[1]) < 0.005 and abs(err[2]) < 0.005, err
-    assert math.dist(r["com_m"], m["true_com_m"]) < 3 * 0.8 * 0.9 / (16.0 * 9.81), err
+    assert abs(r["mass_kg"] - true_mass) < 0.001 * true_mass  # measured: 16.009 kg
+    assert abs(r["mass_kg"] - true_mass) < 2 * r["mass_sigma_kg"]
+    assert math.dist(m["true_com_m"], m["file_com_m"]) > 0.009
+    assert r["com_observed"] == [True, True, True]
+    for c, t, sigma in zip(r["com_m"], m["true_com_m"], r["com_sigma_m"]):
+        assert abs(c - t) < 0.001 and abs(c - t) < 2 * sigma, (c, t, sigma)
     written = load_payload(str(out))  # the controllers load the updated file
     assert written.bodies[0].mass == pytest.approx(r["mass_kg"], abs=1e-4)
     np.testing.assert_allclose(written.bodies[0].com, r["com_m"], atol=1e-5)
     assert [g.position for g in written.grasps] == GRASPS
+    import yaml
+    record = yaml.safe_load(out.read_text())["calibration"]
+    assert record["bag"] == bag and record["source"] == "stroke" and record["segments"] == 5
+    assert record["com_observed"] == [True, True, True]
+    assert record["mass_sigma"] == pytest.approx(r["mass_sigma_kg"], abs=1e-5)
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", record["date"])
 
 
-def test_a_hand_on_the_payload_during_a_hold_is_refused(tmp_path, capsys):
+@pytest.mark.parametrize("direction, says", [
+    ((0.0, 0.0, 1.0), "segment 3: it weighs 152.1 N, the others 157.0 N (someone touching it?)"),
+    ((1.0, 0.0, 0.0), "segment 3: 5.0 N across gravity on the payload (someone touching it?)"),
+])
+def test_a_hand_on_the_payload_during_a_stroke_leaves_that_segment_out(tmp_path, direction,
+                                                                       says):
+    """A 5 N hand resting on the payload through the third start-up: up, that segment weighs
+    0.5 kg less; sideways, its forces do not balance.  It is left out, saying why, and the
+    estimate from the other four stands."""
     from omnid.sim.scenarios import run_scenario
     bag = str(tmp_path / "touched.bag")
-    run_scenario("payload_calibration", bag=bag,
-                 overrides={"touch": {"hold": 1, "force_N": 10.0, "rate": 20.0}})
-    assert main(["calibrate", "payload", bag, "--payload", PVC]) == 2
-    err = capsys.readouterr().err  # a 10 N push on the held payload deflects the springs
-    assert "segment 2" in err and "hold the payload still" in err
-    moved = float(re.search(r"wrist moved ([0-9.]+) mm", err).group(1))
-    assert 2.0 < moved < 3.5, err  # 2.5-2.6 mm measured
-    # and with a looser motion bound, the forces it changed give it away
-    with pytest.raises(CalibrationError, match="segment 2 .* force changed by .* nobody may"):
-        calibrate_payload(bag, PVC, max_motion=0.01)
+    m = run_scenario("payload_calibration", bag=bag, overrides={"touch": {
+        "hold": 1, "during": "stroke", "force_N": 5.0, "direction": list(direction)}})
+    r = calibrate_payload(bag, PVC)
+    assert r["rejected"] == [says] and r["segments"] == 4
+    assert abs(r["mass_kg"] - m["true_mass_kg"]) < 0.002 * m["true_mass_kg"]
+    assert max(abs(c - t) for c, t in zip(r["com_m"], m["true_com_m"])) < 0.0015
     assert main(["calibrate", "payload", bag, "--payload", PVC + ".missing"]) == 2
-    assert "--payload" in capsys.readouterr().err
 
 
 def _as_the_nodes_record_it(batch_bag, out):
@@ -156,7 +188,7 @@ def test_a_recording_of_the_nodes_matches_the_robots_holds_in_time(recording, tm
     _as_the_nodes_record_it(bag, nodes)
     batch = calibrate_payload(bag, PVC)
     r = calibrate_payload(nodes, PVC)
-    assert r["segments"] == batch["segments"] == 4
+    assert r["segments"] == batch["segments"] == 5
     # the same holds found on the bag's clock: the same estimate, within what a tick or two of
     # a 100-tick window changes
     assert r["mass_kg"] == pytest.approx(batch["mass_kg"], abs=0.005)
@@ -169,4 +201,5 @@ def test_a_recording_of_the_nodes_without_holds_is_refused_with_the_reason(capsy
     node_bag = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data",
                             "float.bag")
     assert main(["calibrate", "payload", node_bag, "--payload", PVC]) == 2
-    assert "0 segment(s) held still in hold" in capsys.readouterr().err
+    assert "0 segment(s): no start-up stroke all the robots made together" \
+        in capsys.readouterr().err

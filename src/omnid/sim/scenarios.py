@@ -14,11 +14,12 @@ vertical force on the payload, N), max_joint_torque_Nm, boundary_contacts, brake
 saturation_events, real_time_factor, virtual_time_s; plus ``scenario``, ``refused``, ``reason``,
 ``claims`` (each claim of the scenario -> bool) and scenario-specific keys.
 """
+import copy
 import dataclasses
 import math
 import os
 import re
-from typing import Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -849,67 +850,135 @@ def _collinear(sim: TeamSim, payload_manipulability) -> Dict[str, object]:
             "rank_nominal": payload_manipulability([g.position for g in pay.grasps], **kw).rank}
 
 
+def _calibration_case(spec: dict, payload: Optional[str]) -> Tuple[Any, Any]:
+    """(payload file, plant profile) of a calibration run: the spec's (or ``payload``), or with
+    ``seed`` a random payload (omnid.sim.random_payload.draw: 3-6 grasps, 3-30 kg) whose true
+    COM is off its file's by up to ``com_offset_m`` (a seeded direction, 40-100 % of it),
+    carried by the profile's robots (cycled past its four), each with the calibration its own
+    routine gave: a payload nobody measured, on robots a lab has calibrated."""
+    errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
+        "plant", "sim/paper_plant.yaml")))
+    seed = spec.get("seed")
+    if seed is None:
+        return _payload(spec, payload), errors
+    from omnid.sim.random_payload import draw
+    case = draw(int(seed), load_robot_config())
+    rng = np.random.RandomState(int(seed) + 2000)
+    d = rng.normal(size=3)
+    d[2] *= 0.3  # (a payload's COM is off its drawing mostly sideways)
+    d *= float(spec.get("com_offset_m", 0.05)) * rng.uniform(0.4, 1.0) / np.linalg.norm(d)
+    return case.payload, dataclasses.replace(errors, com_error=tuple(float(v) for v in d))
+
+
 def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[int],
                       payload: Optional[str]) -> Dict[str, object]:
-    """Float; then for each of ``tilts_deg``: people turn the payload by that rotation vector
-    (from where it is), let go, the robots hold for ``hold`` s (nobody touching), then float
-    again.  The recording is what ``omnid calibrate payload`` reads.  Metrics: the orientations
-    reached, and the plant's true mass and COM (the file's plus com_error) to compare with."""
-    sim = _setup(spec, payload, robots)
+    """Float (or ``mode: gravity_comp``: the robots support what each measured, no file's share
+    to check, so a payload far off its file calibrates); then for each of ``tilts_deg``: people
+    turn the payload by that rotation vector (from where it is), the robots hold (before the
+    people let go with gravity_comp, which does not balance a turned payload; after with
+    float), ``hold`` s, then start their mode again: its start-up, with its friction-cancelling
+    stroke, at each orientation.  The recording is what ``omnid calibrate payload`` reads.
+    Metrics: the orientations reached, and the plant's true mass and COM to compare with; with
+    ``seed`` (a random payload, _calibration_case) its file as ``payload_file``."""
+    p, errors = _calibration_case(spec, payload)
+    mode = Mode(spec.get("mode", "float"))
+    cfg = _coupled(load_robot_config(), spec)
+    recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
+    sim = build_team(cfg, p, errors, robots, recenter=recenter)
+    _lossy(sim, spec.get("reply_loss"))
+    sim.taps.extend(_TAPS)
     extra = float(spec.get("extra_mass_kg", 0.0))  # the payload heavier than its file says
     if extra:  # at its COM (a tool left on it)
         sim.physics.add_mass(extra)
     rec = Recorder(sim)
-    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0))
-    hand = spec.get("hand", {})
+    reason = _start_float(sim, rec, spec.get("startup_timeout", 4.0), mode)
+    hand = dict(spec.get("hand", {}))
+    if spec.get("seed") is not None:  # random_payload's hand, scaled to the payload
+        body = p.bodies[0]
+        izz = body.inertia[8]
+        hand.update({"kp": max(13.0 * body.mass, 200.0), "kd": max(6.0 * body.mass, 90.0),
+                     "ff_mass": body.mass, "kr": max(16.0 * izz, 100.0),
+                     "dr": max(6.5 * izz, 40.0)})
+    early = mode is Mode.GRAVITY_COMP
     reached = []
     for tilt in spec.get("tilts_deg", ()):
         if reason:
             break
         _run(sim, rec, spec.get("settle", 0.5))
+        held = False
         if any(tilt):
             t0 = sim.t + 0.01
-            human = PathTracker(t0, hand.get("duration", 2.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+            turn = hand.get("duration", 2.0)
+            human = PathTracker(t0, turn, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
                                 hand.get("kp", 200.0), hand.get("kd", 90.0),
                                 hand.get("max_force", 40.0),
-                                release=t0 + hand.get("duration", 2.0) + 0.3,
+                                release=t0 + turn + 0.3,
                                 kr=hand.get("kr", 100.0), dr=hand.get("dr", 40.0),
                                 ff_mass=hand.get("ff_mass", 0.0),
                                 turn=[math.radians(a) for a in tilt])
             sim.physics.humans[:] = [human]
+            if early:  # the robots hold while the hands still hold it still
+                _run(sim, rec, t0 + turn + 0.1 - sim.t)
+                refusals = [r for r in sim.request(Mode.HOLD) if r]
+                if refusals:
+                    reason = refusals[0]
+                    break
+                held = True
             _run(sim, rec, human.release - sim.t)
             sim.physics.humans[:] = []
         _run(sim, rec, spec.get("rest", 0.8))
-        refusals = [r for r in sim.request(Mode.HOLD) if r]
-        if refusals:
-            reason = refusals[0]
-            break
-        touch = spec.get("touch")  # a variant: a hand pushes during one of the holds
-        if touch and touch.get("hold") == len(reached):
+        if not held:
+            refusals = [r for r in sim.request(Mode.HOLD) if r]
+            if refusals:
+                reason = refusals[0]
+                break
+        # a variant: a hand pushes during one of the holds, or (during: stroke) during the
+        # start-up after it
+        touch = spec.get("touch")
+        touching = touch and touch.get("hold") == len(reached)
+
+        def push() -> None:
             sim.physics.humans[:] = [RampPush(sim.t + touch.get("after", 0.6),
                                               touch.get("direction", (1.0, 0.0, 0.0)),
                                               rate=touch.get("rate", 20.0), threshold=1.0,
                                               max_force=touch.get("force_N", 10.0),
                                               handle=touch.get("handle", (0.0, 0.0, 0.0)))]
+        if touching and touch.get("during", "hold") == "hold":
+            push()
         _run(sim, rec, spec.get("hold", 1.5))
         sim.physics.humans[:] = []
         R = sim.physics.body.R
         reached.append([math.degrees(math.atan2(R[2][1], R[2][2])),
                         math.degrees(-math.asin(max(-1.0, min(1.0, R[2][0]))))])
+        if touching and touch.get("during") == "stroke":  # a hand resting on it throughout
+            d = touch.get("direction", (1.0, 0.0, 0.0))
+            sim.physics.humans[:] = [SteadyPush(sim.t + touch.get("after", 0.0), 10.0, [
+                touch.get("force_N", 10.0) * v / math.sqrt(sum(x * x for x in d)) for v in d],
+                handle=touch.get("handle", (0.0, 0.0, 0.0)))]
         # _start_float's timeout is a time on the sim's clock
-        reason = _start_float(sim, rec, sim.t + spec.get("startup_timeout", 4.0))
+        reason = _start_float(sim, rec, sim.t + spec.get("startup_timeout", 4.0), mode)
+        sim.physics.humans[:] = []
+    if not reason:
+        _run(sim, rec, spec.get("settle", 0.5))  # the last start-up's stroke done and recorded
     m = rec.metrics()
-    p = _payload(spec, payload)
-    errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
-        "plant", "sim/paper_plant.yaml")))
     com = p.bodies[0].com
+    e = errors.com_error if len(p.grasps) > 1 else (0.0, 0.0, 0.0)
     m.update({"refused": bool(reason), "reason": reason, "orientations_deg": reached,
               "true_mass_kg": sum(b.mass for b in p.bodies) + extra,
-              "true_com_m": [c + e for c, e in zip(com, errors.com_error)],
-              "file_com_m": list(com)})
+              "true_com_m": [c + v for c, v in zip(com, e)],
+              "file_com_m": list(com), "robots": len(p.grasps)})
+    if spec.get("seed") is not None:
+        m["payload_file"] = _payload_dict(p)
     m["claims"] = {"held_every_orientation": not reason
                    and len(reached) == len(spec.get("tilts_deg", ()))}
     return m
+
+
+def _payload_dict(p: Any) -> dict:
+    """A one-body payload as its file's YAML tree (config/payloads/'s keys)."""
+    b = p.bodies[0]
+    return {"name": p.name, "mass": b.mass, "com": list(b.com), "inertia": list(b.inertia),
+            "grasps": [{"position": list(g.position), "rpy": list(g.rpy)} for g in p.grasps]}
 
 
 SCENARIOS = {
@@ -1003,16 +1072,24 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
     if bag is not None:
         import yaml
         from omnid.sim.bagtap import BagTap
-        n = robots or (len(_payload(spec, payload).grasps)
-                       if "payload" in spec or payload is not None else 1)
         from omnid.config import default_robot_file
         from omnid.yamlfile import read
         robot_tree = read(default_robot_file())  # the robot tree the team is built from
-        # each robot's calibration, as its Delta node records it under its ~config
-        profile = plant_errors.load(os.path.join(default_config_dir(), spec.get(
-            "plant", "sim/paper_plant.yaml")))
-        cals = {"omnid%d" % (i + 1): profile.calibration(i) for i in range(n)
-                if profile.calibration(i) is not None}
+        seeded = name in ("random_payload", "payload_calibration") and "seed" in spec
+        if seeded:  # a random payload: one robot per grasp
+            from omnid.sim.random_payload import draw
+            n = robots or len(draw(int(spec["seed"]), load_robot_config()).payload.grasps)
+        else:
+            n = robots or (len(_payload(spec, payload).grasps)
+                           if "payload" in spec or payload is not None else 1)
+        cals = {}  # type: Dict[str, object]
+        if not (seeded and name == "random_payload"):  # (its robots: a generated profile)
+            # each robot's calibration, as its Delta node records it under its ~config
+            profile = plant_errors.load(os.path.join(default_config_dir(), spec.get(
+                "plant", "sim/paper_plant.yaml")))
+            # (copies: a robot past the profile's four shares one's, and YAML would alias it)
+            cals = {"omnid%d" % (i + 1): copy.deepcopy(profile.calibration(i)) for i in range(n)
+                    if profile.calibration(i) is not None}
         tap = BagTap(bag, n, yaml.safe_dump({"scenario": name, "spec": spec,
                                               "robot": robot_tree, "calibrations": cals}))
         _TAPS.append(tap)

@@ -68,9 +68,11 @@ ROWS = [
                               % m["human_force_peak_N"]),
     ("single_overload", lambda m: "one Omnid asked to float 15.6 kg: %s"
                                   % ("refused" if m["refused"] else "NOT refused")),
-    ("payload_calibration", lambda m: "people tilt the floating PVC assembly 7, 7 and -14 deg, the "
-                                      "robots hold at each (the recording `omnid calibrate "
-                                      "payload` reads)"),
+    ("payload_calibration", lambda m: "three Omnids in gravity_comp under the PVC assembly; "
+                                      "people tilt it 7, 7 and -14 deg, the robots hold and "
+                                      "start again at each: %d start-up strokes (the recording "
+                                      "`omnid calibrate payload` reads)"
+                                      % (len(m["orientations_deg"]) + 1)),
 ]  # type: List[Row]
 
 
