@@ -203,3 +203,52 @@ def test_a_recording_of_the_nodes_without_holds_is_refused_with_the_reason(capsy
     assert main(["calibrate", "payload", node_bag, "--payload", PVC]) == 2
     assert "0 segment(s): no start-up stroke all the robots made together" \
         in capsys.readouterr().err
+
+
+def test_the_calibrated_file_closes_the_loop_on_the_float(recording, tmp_path):
+    """Issue 18, item 5: the float on the calibrated file against the float on the drawing's,
+    the same payload (the drawing's plus the profile's 9.8 mm COM error and 0.4 kg): the
+    start-up's weight check, each robot's load less its share of the file's weight, shrinks
+    from 2.7, 0.6 and 0.8 N to under 0.3 N.  The release drift does not: this float measures
+    the load at its start-up and scales its shares to it (ArmController._float_startup), and
+    with either file it stays under 0.01 mm after a tilt, a turn back and a lift, let go."""
+    import dataclasses
+    import os
+    from omnid.bag.calibrate import write_payload
+    from omnid.config import load_robot_config
+    from omnid.sim import plant_errors
+    from omnid.sim import scenarios as S
+    from omnid.sim.batch import Recorder, build_team
+    bag, _ = recording
+    out = str(tmp_path / "pvc_calibrated.yaml")
+    write_payload(PVC, calibrate_payload(bag, PVC), out, bag)
+    cfg = load_robot_config()
+    paper = plant_errors.load(os.path.join(default_config_dir(), "sim", "paper_plant.yaml"))
+    drawing = load_payload(PVC)
+    hand = {"kp": 200.0, "kd": 90.0, "max_force": 40.0, "ff_mass": 15.6, "kr": 100.0,
+            "dr": 40.0, "settle": 1.0}
+    found = {}
+    for name, p in (("drawing", drawing), ("calibrated", load_payload(out))):
+        # the truth whatever the file: the drawing's COM + com_error, its mass + 0.4 kg
+        e = tuple(d + c - q for d, c, q in zip(drawing.bodies[0].com, paper.com_error,
+                                              p.bodies[0].com))
+        sim = build_team(cfg, p, dataclasses.replace(paper, com_error=e))
+        sim.physics.add_mass(0.4 + drawing.bodies[0].mass - p.bodies[0].mass)
+        rec = Recorder(sim)
+        assert S._start_float(sim, rec, 4.0) == ""
+        residual = [link.controller.weight_check_residual() for link in sim.links]
+        drifts = []
+        for act in ({"turn_deg": [8.0, 0.0, 0.0], "duration": 2.0},
+                    {"turn_deg": [-8.0, 8.0, 0.0], "duration": 2.0},
+                    {"displacement": [0.0, 0.0, 0.08], "duration": 2.0}):
+            S._path_action(sim, rec, act, hand)
+            drifts.append(S._hands_off(sim, rec, 6.0)["release_drift_m"])
+        found[name] = (residual, drifts)
+    (before, drift_before), (after, drift_after) = found["drawing"], found["calibrated"]
+    print("weight check residual N: drawing %s, calibrated %s; release drift mm: %s, %s"
+          % (np.round(before, 2), np.round(after, 2), np.round(1e3 * np.array(drift_before), 4),
+             np.round(1e3 * np.array(drift_after), 4)))
+    assert max(abs(v) for v in before) > 2.0
+    assert max(abs(v) for v in after) < 0.35
+    assert sum(v * v for v in after) < 0.05 * sum(v * v for v in before)
+    assert max(drift_before + drift_after) < 1e-5

@@ -693,6 +693,15 @@ class ArmController:
         self._previous_torques = None
         return self._hold_or_brake()
 
+    def weight_check_residual(self) -> Optional[float]:
+        """N: the float start-up's weight check, the load this robot measured less its share of
+        the payload file's weight (None before a float start-up): what the file's mass and COM
+        got wrong here, with the sensing and the friction (a calibrated file shrinks it)."""
+        if self.mode is not Mode.FLOAT or not self._running or self._share is None \
+                or self._last_share is None or not self.weight:
+            return None
+        return self._last_share[2] * (1.0 - self._share.weight / self.weight)
+
     @property
     def running(self) -> bool:
         """Past the start-up of the current mode (its measurements taken, its law running)."""
