@@ -57,6 +57,7 @@ def test_one_orientation_fixes_the_mass_and_the_com_across_gravity_only():
     assert r["com_observed"] == [True, True, False]
     np.testing.assert_allclose(r["com_m"][:2], com[:2], atol=1e-9)
     assert r["com_m"][2] == -0.02 and r["com_sigma_m"][2] is None  # the file's height, kept
+    assert r["com_estimate_sigma_m"][2] is None  # (not a near-zero sigma on a guess)
     # orientations 0.6 deg apart do not see it either
     f, R = holds(15.6, com, [(0.0, 0.0), (0.0, 0.0), (0.01, 0.0)])
     assert estimate(f, R, GRASPS, reference=(0.05, 0.0, -0.02))["com_observed"][2] is False

@@ -89,5 +89,5 @@ def test_twenty_random_payloads_calibrate_within_their_sigmas(tmp_path):
     assert within >= 18
     # and the recordings determine something: x and y across gravity on most payloads
     assert sum(c["com_observed"][0] and c["com_observed"][1] for c in cases) >= 12
-    assert json.dumps(cases)  # (every number finite: json refuses nothing here, but NaN shows)
+    assert json.dumps(cases, allow_nan=False)  # (every number finite: NaN or inf raises)
     assert all(math.isfinite(c["mass_kg"]) for c in cases)

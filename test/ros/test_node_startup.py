@@ -126,33 +126,9 @@ def test_an_unknown_or_over_the_ceiling_parameter_stops_the_node_naming_it(tmp_p
 def test_a_missing_port_is_an_error_on_the_console_within_seconds(tmp_path):
     """Issue 17: with no device at its port delta_node said only "Delta on ... at 100 Hz" and
     /diagnostics "link connecting".  The first failed open is now an ERROR naming the port."""
-    import select
-    import signal
-    import time
-    env = dict(os.environ, ROS_HOME=os.environ.get("ROS_HOME", "/tmp/omnid-ros-home"))
     port = str(tmp_path / "no_such_delta")
-    proc = subprocess.Popen(["roslaunch", "-p", str(free_port()), "omnid", "omnid.launch",
-                             "delta_port:=%s" % port, "base_port:=%s" % (tmp_path / "no_base")],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            universal_newlines=True)
-    seen, deadline = [], time.monotonic() + 60.0
-    try:
-        while time.monotonic() < deadline:
-            ready, _, _ = select.select([proc.stdout], [], [], 1.0)
-            if ready:
-                line = proc.stdout.readline()
-                if not line:
-                    break
-                seen.append(line)
-                if "[ERROR]" in line and port in line:
-                    break
-    finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
+    seen = _console_until(["delta_port:=%s" % port, "base_port:=%s" % (tmp_path / "no_base")],
+                          lambda line: "[ERROR]" in line and port in line)
     errors = [line for line in seen if "[ERROR]" in line and port in line]
     assert errors, "".join(seen[-20:])
     assert "delta_node: link connecting: %s: cannot open" % port in errors[0]

@@ -258,14 +258,11 @@ def screen(forces: Sequence[Sequence[Any]], rotations: Sequence[Sequence[Any]]
     """(the segments to keep, why each other one is not): a segment is a static equilibrium of
     the weight and the arms' forces; a force across gravity, or a weight off the others', is
     something else on the payload (a hand resting on it, a contact)."""
-    down = np.array([0.0, 0.0, -G])
     weights, across = [], []
     for fk, Rk in zip(forces, rotations):
-        total = np.sum([np.asarray(R).T @ np.asarray(f) for f, R in zip(fk, Rk)], axis=0)
-        gP = np.mean([np.asarray(R).T @ down for R in Rk], axis=0)
-        w = -float(total @ gP) / float(np.linalg.norm(gP))
-        weights.append(w)
-        across.append(float(np.linalg.norm(total + w * gP / np.linalg.norm(gP))))
+        _, gP, m, residual = _statics(fk, Rk)
+        weights.append(m * float(np.linalg.norm(gP)))
+        across.append(residual)
     median = float(np.median(weights))
     keep, why = [], []
     for k, (w, a) in enumerate(zip(weights, across)):
@@ -280,22 +277,28 @@ def screen(forces: Sequence[Sequence[Any]], rotations: Sequence[Sequence[Any]]
     return keep, why
 
 
+def _statics(fk: Sequence[Any], Rk: Sequence[Any]) -> Tuple[np.ndarray, np.ndarray, float, float]:
+    """One segment's statics: (the forces in the payload frame, gravity there, the mass the
+    forces carry, the force left across gravity)."""
+    fP = np.array([np.asarray(R).T @ np.asarray(f) for f, R in zip(fk, Rk)])
+    gP = np.mean([np.asarray(R).T @ np.array([0.0, 0.0, -G]) for R in Rk], axis=0)
+    total = fP.sum(axis=0)
+    m = -float(total @ gP) / float(gP @ gP)
+    return fP, gP, m, float(np.linalg.norm(total + m * gP))
+
+
 def _solve(forces: Sequence[Sequence[Any]], rotations: Sequence[Sequence[Any]],
            p: np.ndarray, reference: np.ndarray, min_sv: float
            ) -> Tuple[float, np.ndarray, np.ndarray, Dict[str, Any]]:
     """(mass, COM, the observable directions' projector, details): the statics of the
     segments; the COM's part along directions the orientations do not observe (a singular
     value under ``min_sv``) is the reference's."""
-    down = np.array([0.0, 0.0, -G])
     gs, masses, rows, rhs, force_res = [], [], [], [], []
     for fk, Rk in zip(forces, rotations):
-        fP = np.array([np.asarray(R).T @ np.asarray(f) for f, R in zip(fk, Rk)])
-        gP = np.mean([np.asarray(R).T @ down for R in Rk], axis=0)
-        total = fP.sum(axis=0)
-        m = -float(total @ gP) / float(gP @ gP)
+        fP, gP, m, residual = _statics(fk, Rk)
         masses.append(m)
         gs.append(gP)
-        force_res.append(float(np.linalg.norm(total + m * gP)))
+        force_res.append(residual)
         moment = np.cross(p, fP).sum(axis=0)
         gx = np.array([[0.0, -gP[2], gP[1]], [gP[2], 0.0, -gP[0]], [-gP[1], gP[0], 0.0]])
         rows.append(-gx)
@@ -382,12 +385,14 @@ def estimate(forces: Sequence[Sequence[Any]], rotations: Sequence[Sequence[Any]]
         AV = A @ V
         c_var = c_var + np.diag(V @ ((float(r @ r) / dof) * np.linalg.inv(AV.T @ AV)) @ V.T)
     c_sigma = np.sqrt(c_var)
-    observed = [bool(proj[k, k] > 0.9 and c_sigma[k] <= OBSERVABLE) for k in range(3)]
+    in_view = [bool(proj[k, k] > 0.9) for k in range(3)]  # (else: the file's, no sigma)
+    observed = [bool(v and c_sigma[k] <= OBSERVABLE) for k, v in enumerate(in_view)]
     return {"mass_kg": mass, "mass_sigma_kg": m_sigma,
             "com_m": [float(c) if ok else float(rf) for c, rf, ok in zip(com, ref, observed)],
             "com_sigma_m": [float(s) if ok else None for s, ok in zip(c_sigma, observed)],
             "com_observed": observed,
-            "com_estimate_m": com.tolist(), "com_estimate_sigma_m": c_sigma.tolist(),
+            "com_estimate_m": com.tolist(),
+            "com_estimate_sigma_m": [float(v) if ok else None for v, ok in zip(c_sigma, in_view)],
             "segments": K, "tilt_spread_deg": spread,
             "force_residual_N": max(d["force_res"]),
             "moment_residual_Nm": float(np.sqrt(float(r @ r) / len(r))) * mass,

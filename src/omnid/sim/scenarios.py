@@ -60,12 +60,17 @@ _TAPS = []  # type: List[Callable[[TeamSim], None]]
 
 
 def _setup(spec: dict, payload_path: Optional[str], robots: Optional[int], stand: bool = False,
-           preload: bool = True):
+           preload: bool = True, case: Optional[Tuple[Any, Any]] = None):
+    """The scenario's team: its payload file (or ``payload_path``) on its plant profile, or
+    ``case``'s (payload, plant errors)."""
     cfg = _coupled(load_robot_config(), spec)
-    errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
-        "plant", "sim/paper_plant.yaml")))
+    if case is not None:
+        payload, errors = case
+    else:
+        errors = plant_errors.load(os.path.join(default_config_dir(), spec.get(
+            "plant", "sim/paper_plant.yaml")))
+        payload = _payload(spec, payload_path)
     recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
-    payload = _payload(spec, payload_path)
     sim = build_team(cfg, payload, errors, robots, preload=preload, stand=stand,
                      recenter=recenter)
     _lossy(sim, spec.get("reply_loss"))
@@ -882,11 +887,7 @@ def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[in
     ``seed`` (a random payload, _calibration_case) its file as ``payload_file``."""
     p, errors = _calibration_case(spec, payload)
     mode = Mode(spec.get("mode", "float"))
-    cfg = _coupled(load_robot_config(), spec)
-    recenter = dataclasses.replace(cfg.recenter, **spec.get("recenter", {}))
-    sim = build_team(cfg, p, errors, robots, recenter=recenter)
-    _lossy(sim, spec.get("reply_loss"))
-    sim.taps.extend(_TAPS)
+    sim = _setup(spec, payload, robots, case=(p, errors))
     extra = float(spec.get("extra_mass_kg", 0.0))  # the payload heavier than its file says
     if extra:  # at its COM (a tool left on it)
         sim.physics.add_mass(extra)
