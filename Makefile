@@ -117,7 +117,8 @@ test: build lint $(WS)/.py38
 	@rm -rf $(WS)/build/test_results
 	@# -j1: each rostest brings up a whole simulated team; two at once starve a two-core machine
 	@$(DEVEL) catkin_make -C $(WS) run_tests -j1 > $(WS)/run_tests.log 2>&1 || { tail -n 60 $(WS)/run_tests.log; exit 1; }
-	@$(DEVEL) catkin_test_results --verbose $(WS)/build/test_results || { tail -n 60 $(WS)/run_tests.log; exit 1; }
+	@# on a failure the results come last, so the end of CI's output names the failing test
+	@$(DEVEL) catkin_test_results $(WS)/build/test_results > /dev/null 2>&1 || { tail -n 60 $(WS)/run_tests.log; $(DEVEL) catkin_test_results --verbose $(WS)/build/test_results 2>&1 | tail -n 80; exit 1; }
 	@echo "all tests passed"
 
 clean:
