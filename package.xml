@@ -24,6 +24,7 @@
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>rosbag</exec_depend>  <!-- the live payload calibration records its bag -->
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

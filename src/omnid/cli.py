@@ -325,6 +325,19 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             raise OmnidError("--serial: expected the Delta's serial number, 0..2^32-1, got %d"
                              % args.serial)
         return main_robot(args.bag, args.out, args.json, args.robot, args.serial)
+    if args.live:  # the routine on the running team (a ROS node: ROS's Python)
+        if not args.out:
+            raise OmnidError("--live: --out FILE is where the calibrated payload file goes")
+        try:
+            from omnid.nodes import payload_calibration
+        except ImportError as e:
+            raise OmnidError("--live runs on the robots' ROS: source the workspace's "
+                             "devel/setup.bash and run it with ROS's Python (%s)" % e)
+        steps = [s for s in args.steps.split(",") if s] if args.steps else None
+        robots = [r for r in args.robots.split(",") if r] if args.robots else None
+        return payload_calibration.run(args.bag, args.payload, args.out, robots, steps)
+    if args.robots or args.steps:
+        raise OmnidError("--robots and --steps are --live's")
     from omnid.bag.calibrate import main_payload
     return main_payload(args.bag, args.payload, args.out, args.json)
 
@@ -429,12 +442,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("calibrate", help="calibrations from a recorded session: calibrate "
                        "payload BAG --payload FILE --out FILE, calibrate robot BAG --out FILE")
     csub = p.add_subparsers(dest="what", required=True)
-    q = csub.add_parser("payload", help="the payload's mass and COM from hold segments in a few "
-                        "orientations (the grasp geometry from --payload)")
-    q.add_argument("bag", help="a ROS 1 bag (rosbag record of the nodes, or omnid sim --bag)")
+    q = csub.add_parser("payload", help="the payload's mass and COM from the start-up strokes "
+                        "(or holds) in a few orientations (the grasp geometry from --payload); "
+                        "--live: the routine on the running team, step by step")
+    q.add_argument("bag", help="a ROS 1 bag (rosbag record of the nodes, or omnid sim --bag); "
+                   "with --live, the bag the routine records (a new file)")
     q.add_argument("--payload", required=True, help="the payload file (its grasps, its drawing)")
     q.add_argument("--out", help="write the updated payload file here")
     q.add_argument("--json", action="store_true", help="print JSON")
+    q.add_argument("--live", action="store_true", help="run the routine on the team (prompts on "
+                   "the terminal; answer with Enter, end or abort)")
+    q.add_argument("--robots", help="--live: the robots' namespaces, comma-separated (default "
+                   "omnid1..N for the payload's grasps)")
+    q.add_argument("--steps", help="--live: the steps, comma-separated, of set_down, tilt_x, "
+                   "tilt_y, tilt_y_back (default all four)")
     q.set_defaults(func=cmd_calibrate)
     q = csub.add_parser("robot", help="an arm's encoder zeros, spring zeros and spring "
                         "stiffnesses from its recorded calibration routine")

@@ -123,22 +123,32 @@ def test_a_simulated_recording_gives_the_plants_mass_and_com(recording, tmp_path
 
 
 @pytest.mark.parametrize("direction, says", [
-    ((0.0, 0.0, 1.0), "segment 3: it weighs 152.1 N, the others 157.0 N (someone touching it?)"),
-    ((1.0, 0.0, 0.0), "segment 3: 5.0 N across gravity on the payload (someone touching it?)"),
+    ((0.0, 0.0, 1.0), r"it weighs 152\.1 N, the others 157\.[01] N \(someone touching it\?\)"),
+    ((1.0, 0.0, 0.0), r"5\.0 N across gravity on the payload \(someone touching it\?\)"),
 ])
 def test_a_hand_on_the_payload_during_a_stroke_leaves_that_segment_out(tmp_path, direction,
                                                                        says):
     """A 5 N hand resting on the payload through the third start-up: up, that segment weighs
-    0.5 kg less; sideways, its forces do not balance.  It is left out, saying why, and the
-    estimate from the other four stands."""
+    0.5 kg less; sideways, its forces do not balance.  The routine leaves it out as it ends,
+    saying why, and asks for the step again; the recording's estimate leaves it out too, and
+    the other five stand."""
     from omnid.sim.scenarios import run_scenario
     bag = str(tmp_path / "touched.bag")
     m = run_scenario("payload_calibration", bag=bag, overrides={"touch": {
         "hold": 1, "during": "stroke", "force_N": 5.0, "direction": list(direction)}})
+    live = m["routine"]
+    # (the others: the median of the segments so far, live; of all six, from the recording)
+    assert len(live["rejected"]) == 1
+    assert re.fullmatch(r"step 3 \(turn \(7, 0, 0\) deg\): " + says, live["rejected"][0])
+    assert live["state"] == "done" and live["segments"] == 5 and live["determined"]
+    assert any(re.fullmatch("step 3: segment left out: %s; the step again" % says, line)
+               for line in live["log"])
     r = calibrate_payload(bag, PVC)
-    assert r["rejected"] == [says] and r["segments"] == 4
+    assert len(r["rejected"]) == 1 and re.fullmatch("segment 3: " + says, r["rejected"][0])
+    assert r["segments"] == 5
     assert abs(r["mass_kg"] - m["true_mass_kg"]) < 0.002 * m["true_mass_kg"]
     assert max(abs(c - t) for c, t in zip(r["com_m"], m["true_com_m"])) < 0.0015
+    assert r["mass_kg"] == pytest.approx(live["result"]["mass_kg"], abs=1e-9)  # the same segments
     assert main(["calibrate", "payload", bag, "--payload", PVC + ".missing"]) == 2
 
 

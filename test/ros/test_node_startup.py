@@ -162,7 +162,6 @@ def test_a_calibration_of_another_delta_stops_the_delta_node_naming_both_serials
 def _console_until(args, stop, timeout=60.0):
     """roslaunch ``args`` until a console line satisfies ``stop``; the lines seen. Bounded."""
     import select
-    import signal
     import time
     env = dict(os.environ, ROS_HOME=os.environ.get("ROS_HOME", "/tmp/omnid-ros-home"))
     proc = subprocess.Popen(["roslaunch", "-p", str(free_port()), "omnid", "omnid.launch"]
@@ -180,13 +179,19 @@ def _console_until(args, stop, timeout=60.0):
                 if stop(line):
                     break
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
+        interrupt(proc)
     return seen
+
+
+def interrupt(proc):
+    """Ctrl-C to a roslaunch, as a user stops it; killed if it has not ended in 30 s."""
+    import signal
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(timeout=10)
 
 
 def test_another_delta_on_the_port_is_an_error_naming_the_port_and_both_serials(tmp_path):

@@ -76,6 +76,11 @@ def arm_weight_offset(robot: Any, session: Optional[dict]) -> Optional[Tuple[flo
         cal = (robot.config.get("config") or {}).get("calibration")
     elif isinstance(session, dict):
         cal = (session.get("calibrations") or {}).get(robot.name)
+    return offset_of(cal, robot.name)
+
+
+def offset_of(cal: Any, name: str) -> Optional[Tuple[float, ...]]:
+    """A calibration section's fit.arm_weight_offset_Nm (arm_weight_offset), None without one."""
     fit = cal.get("fit") if isinstance(cal, dict) else None
     c = fit.get("arm_weight_offset_Nm") if isinstance(fit, dict) else None
     if c is None:
@@ -84,47 +89,68 @@ def arm_weight_offset(robot: Any, session: Optional[dict]) -> Optional[Tuple[flo
             isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
             and abs(v) <= 1.0 for v in c)):
         raise CalibrationError("%s: its calibration's fit.arm_weight_offset_Nm: expected 3 "
-                               "numbers within +-1 Nm, got %r" % (robot.name, c))
+                               "numbers within +-1 Nm, got %r" % (name, c))
     return tuple(float(v) for v in c)
+
+
+class Sampler:
+    """One robot's samples, tick by tick: ``kind`` says what a tick is to the estimate (HOLD: it
+    held with fresh telemetry; STROKE: a start-up stroke's tick -- the controller's
+    friction-cancelling servo, omnid.control.startup, whose command's reason is STARTUP_STROKE;
+    a stroke scaled by the torque limit or abandoned is not one; None: neither), ``sample`` what
+    it measured: (f (3,) N in delta_base, R (3, 3) payload in delta_base, wrist (3,) m).  The
+    recording's reader (``_samples``) and the live routine (omnid.team.payload_routine) use the
+    same one.  ``offset`` (Nm, arm_weight_offset): added to the springs' torques, so the force is
+    what the payload gets from an arm whose weight the model has right."""
+
+    def __init__(self, cfg: Any, grasp_rpy: Sequence[float],
+                 offset: Optional[Sequence[float]] = None) -> None:
+        from omnid.control.arm import ArmKinematics
+        from omnid.model.gimbal import rotation_from_rpy
+        self.kin = ArmKinematics(cfg.delta, cfg.masses)
+        self.cal = cfg.delta_calibration()
+        self.Rg = np.asarray(rotation_from_rpy(*grasp_rpy), dtype=float)
+        self.offset = None if offset is None else tuple(float(c) for c in offset)
+
+    @staticmethod
+    def kind(command_mode: str, reason: str, fresh: bool) -> Optional[str]:
+        from omnid.control.types import STARTUP_STROKE
+        if not fresh:
+            return None
+        if command_mode == "hold":
+            return HOLD
+        if command_mode == "torque" and reason == STARTUP_STROKE:  # (not a saturated one)
+            return STROKE
+        return None
+
+    def sample(self, telemetry: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(f, R, wrist) from one tick's raw telemetry (omnid.link.messages.DeltaTelemetry)."""
+        from omnid.control.float_share import _wrist_rotation
+        state = telemetry.to_state(self.cal)
+        snap = self.kin.evaluate(state.proximal_angles.tolist())
+        tau = state.spring_torques.tolist()
+        if self.offset is not None:
+            tau = [t + c for t, c in zip(tau, self.offset)]
+        f = np.asarray(self.kin.carried(snap, tau), dtype=float)
+        R = np.asarray(_wrist_rotation(state.gimbal_angles.tolist()), dtype=float) @ self.Rg.T
+        return f, R, np.asarray(snap.x, dtype=float)
 
 
 def _samples(robot: Any, setup: Any, payload: Any, grasp: int,
              offset: Optional[Sequence[float]] = None
              ) -> Tuple[Dict[int, Tuple[Any, ...]], Dict[int, Tuple[Any, ...]]]:
-    """(hold, stroke): tick -> (f (3,) N in delta_base, R (3, 3) payload in delta_base, wrist
-    (3,) m) for every tick this robot held with fresh telemetry, and for every tick of a
-    start-up stroke (the controller's friction-cancelling servo, omnid.control.startup: the
-    command's reason is STARTUP_STROKE; a stroke scaled by the torque limit or abandoned is
-    not one).  ``offset`` (Nm, arm_weight_offset): added to the springs' torques, so the force
-    is what the payload gets from an arm whose weight the model has right."""
+    """(hold, stroke): tick -> Sampler.sample for every tick of the recorded robot of that kind
+    (Sampler)."""
     from omnid.bag.replay import telemetry_of
-    from omnid.control.arm import ArmKinematics
-    from omnid.control.float_share import _wrist_rotation
-    from omnid.control.types import STARTUP_STROKE
-    from omnid.model.gimbal import rotation_from_rpy
-    cfg = setup.cfg
-    kin = ArmKinematics(cfg.delta, cfg.masses)
-    cal = cfg.delta_calibration()
-    Rg = np.asarray(rotation_from_rpy(*payload.grasps[grasp].rpy), dtype=float)
+    sampler = Sampler(setup.cfg, payload.grasps[grasp].rpy, offset)
     hold, stroke = {}, {}  # type: Dict[int, Tuple[Any, ...]], Dict[int, Tuple[Any, ...]]
     for tick, cmd in robot.command.items():
         link, raw = robot.link.get(tick), robot.raw.get(tick)
-        if link is None or not link.fresh or raw is None:
+        if link is None or raw is None:
             continue
-        if cmd.mode == "hold":
-            into = hold
-        elif cmd.mode == "torque" and cmd.reason == STARTUP_STROKE:  # (not a saturated one)
-            into = stroke
-        else:
-            continue
-        state = telemetry_of(raw).to_state(cal)
-        snap = kin.evaluate(state.proximal_angles.tolist())
-        tau = state.spring_torques.tolist()
-        if offset is not None:
-            tau = [t + c for t, c in zip(tau, offset)]
-        f = np.asarray(kin.carried(snap, tau), dtype=float)
-        R = np.asarray(_wrist_rotation(state.gimbal_angles.tolist()), dtype=float) @ Rg.T
-        into[tick] = (f, R, np.asarray(snap.x, dtype=float))
+        kind = Sampler.kind(cmd.mode, cmd.reason, bool(link.fresh))
+        if kind is not None:
+            (hold if kind == HOLD else stroke)[tick] = sampler.sample(telemetry_of(raw))
     return hold, stroke
 
 
@@ -246,6 +272,15 @@ still, friction carries whatever the springs do not, and nothing cancels it."""
 OBSERVABLE = 0.005
 """m: a COM component whose sigma is larger than this is not determined by the recording: it is
 not reported, and the file's value is kept."""
+
+
+def error_model(cfgs: Sequence[Any], offsets: Sequence[Optional[Sequence[float]]]) -> ErrorModel:
+    """The force sensing's and arm weights' sigmas for robots with these configurations and
+    arm weight offsets: the calibrated ones where every robot has its calibration."""
+    calibrated = all(c.calibration is not None for c in cfgs)
+    return ErrorModel(gain=GAIN_CALIBRATED if calibrated else GAIN_NOMINAL,
+                      arm_weight=ARM_WEIGHT_CALIBRATED if all(
+                          o is not None for o in offsets) else ARM_WEIGHT_NOMINAL)
 
 
 SEGMENT_FORCE = 1.0
@@ -445,10 +480,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
     rate = min(tick_rate(robots[n]) for n in names)  # the node's ~rate, whatever it was
     times = None if batch else [{k: ns * 1e-9 for k, ns in robots[n].command_ns.items()}
                                 for n in names]
-    calibrated = all(c.calibration is not None for c in cfgs)
-    errors = ErrorModel(gain=GAIN_CALIBRATED if calibrated else GAIN_NOMINAL,
-                        arm_weight=ARM_WEIGHT_CALIBRATED if all(
-                            o is not None for o in offsets) else ARM_WEIGHT_NOMINAL)
+    errors = error_model(cfgs, offsets)
     period = min(c.control.startup.stroke_period for c in cfgs)
     segs = team_windows([stroke_windows(st, int(round(period * rate))) for st in strokes], times)
     source = STROKE

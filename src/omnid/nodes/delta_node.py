@@ -163,10 +163,16 @@ class DeltaNode:
         payload_data = None
         if payload is not None:  # the file's contents: a replay must not read today's file
             payload_data = yamlfile.read(path)  # (load_payload read it the same way just now)
+        tree = yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))
+        cal_path = os.path.join(self.robot_dir, CALIBRATION_FILE) if self.robot_dir else ""
+        if "calibration" not in tree and cal_path and os.path.lexists(cal_path):
+            # the calibration the node converts with (robot_config read the same file just
+            # now): a recording of this node replays and calibrates with it, not without it
+            tree["calibration"] = yamlfile.read(cal_path)
         publish_config({"robot": self.robot, "port": self.port, "payload": payload_path,
                         "payload_data": payload_data,
                         "grasp": self.grasp, "mode": self.mode, "rate": self.rate,
-                        "config": yaml.safe_load(yaml.safe_dump(rospy.get_param("~")))})
+                        "config": tree})
         rospy.Service("set_mode", SetMode, self._set_mode)
         rospy.Service("calibrate", Calibrate, self._calibrate)
         rospy.Service("stop", Stop, self._stop)

@@ -68,11 +68,13 @@ ROWS = [
                               % m["human_force_peak_N"]),
     ("single_overload", lambda m: "one Omnid asked to float 15.6 kg: %s"
                                   % ("refused" if m["refused"] else "NOT refused")),
-    ("payload_calibration", lambda m: "three Omnids in gravity_comp under the PVC assembly; "
-                                      "people tilt it 7, 7 and -14 deg, the robots hold and "
-                                      "start again at each: %d start-up strokes (the recording "
+    ("payload_calibration", lambda m: "three Omnids under the PVC assembly; people follow the "
+                                      "calibration routine's prompts (set down, again, tilted "
+                                      "7, 7 and -14 deg; the robots hold, then gravity_comp's "
+                                      "start-up at each): %d segments kept, %s (the recording "
                                       "`omnid calibrate payload` reads)"
-                                      % (len(m["orientations_deg"]) + 1)),
+                                      % (m["routine"]["segments"], "determined"
+                                         if m["routine"]["determined"] else "NOT determined")),
 ]  # type: List[Row]
 
 
