@@ -35,14 +35,14 @@ class Team:
         self.asked = []
 
     def ticks(self, n, command_mode, reason, mode, f=None, R=None, x=(0.0, 0.0, 0.3),
-              moving=0.0, skip=()):
+              moving=0.0, skip=(), lost=()):
         f = f if f is not None else [np.zeros(3)] * 3
         R = R if R is not None else [np.eye(3)] * 3
         for k in range(n):
             self.tick += 1
             self.t += 0.01
             for i in range(3):
-                if i in skip:
+                if i in skip or k in lost:
                     continue
                 xi = np.asarray(x) + np.array([moving * math.sin(0.3 * self.tick), 0.0, 0.0])
                 self.r.observe(i, Observation(self.tick, True, command_mode, reason, mode,
@@ -162,3 +162,28 @@ def test_end_abort_and_refusal_leave_the_robots_holding():
         RoutineConfig(still_window=0.0)
     with pytest.raises(ValueError, match="mode"):
         RoutineConfig(mode="brake")
+
+
+def test_a_few_lost_records_do_not_break_a_stroke_a_longer_gap_does():
+    """Live, a tick's records can be lost on the way (a subscriber's queue): a stroke missing
+    STROKE_GAP ticks is still one, its window the ticks heard in its last period."""
+    from omnid.bag.calibrate import STROKE_GAP
+    r = routine()
+    team = Team(r)
+    team.ticks(2, "brake", "", "brake")
+    r.proceed()
+    forces, rotations = holds(MASS, COM, [TILTS[0]])
+    team.ticks(2 * PERIOD, "torque", STARTUP_STROKE, "gravity_comp", forces[0], rotations[0],
+               lost=range(10, 10 + STROKE_GAP))
+    team.ticks(3, "torque", "", "gravity_comp", forces[0], rotations[0])
+    assert r.state == "wait" and r.stage == 1 and len(r.forces) == 1
+    r2 = routine()
+    team = Team(r2)
+    team.ticks(2, "brake", "", "brake")
+    r2.proceed()
+    team.ticks(2 * PERIOD, "torque", STARTUP_STROKE, "gravity_comp", forces[0], rotations[0],
+               lost=range(10, 11 + STROKE_GAP))
+    team.ticks(3, "torque", "", "gravity_comp", forces[0], rotations[0])
+    assert r2.state == "wait" and r2.stage == 0
+    assert "its stroke stopped after %d of %d ticks" % (2 * PERIOD - 11 - STROKE_GAP,
+                                                          2 * PERIOD) in r2.message

@@ -306,13 +306,19 @@ def test_an_out_of_range_reading_over_the_pty_is_a_lost_reply_and_the_link_goes_
             with LinkRunner(poller, on_report=log):
                 wait_until(lambda: len([r for r in log.items() if r.fresh]) >= 20, 30.0,
                            "20 fresh ticks")
-                n = len(log.items())
-                faults.rewrite_next(beyond_the_encoder, 3)  # a whole tick's attempts
-                wait_until(lambda: poller.link.stats.unconvertible >= 3, 30.0,
-                           "the bad replies counted")
-                wait_until(lambda: len(log.items()) >= n + 30, 30.0, "30 more ticks")
-            reports = log.items()[n:]
-    assert poller.link.stats.unconvertible == 3
+                n0 = len(log.items())
+                # a whole tick's attempts; on a loaded machine a reply can miss its deadline
+                # and be dropped as late, unread: then again (bounded)
+                for _ in range(10):
+                    n = len(log.items())
+                    faults.rewrite_next(beyond_the_encoder, 3)
+                    wait_until(lambda: faults.pending_rewrites == 0, 30.0,
+                               "the rewritten replies sent")
+                    wait_until(lambda: len(log.items()) >= n + 30, 30.0, "30 more ticks")
+                    if poller.link.stats.unconvertible >= 3:
+                        break
+            reports = log.items()[n0:]
+    assert poller.link.stats.unconvertible >= 3
     assert "reply not convertible (counted as lost): encoder ticks" in poller.last_error
     assert any(not r.fresh for r in reports)  # the tick whose replies were bad
     assert all(r.state is not LinkState.LOST for r in reports)

@@ -157,14 +157,35 @@ def _samples(robot: Any, setup: Any, payload: Any, grasp: int,
 def stroke_windows(stroke: Dict[int, Tuple[Any, ...]], period_ticks: int) -> List[List[int]]:
     """Each start-up stroke's second period (its last ``period_ticks`` ticks), the window the
     controller itself averages (omnid.control.startup): strokes that ran both periods only."""
-    return [r[-period_ticks:] for r in _runs(sorted(stroke)) if len(r) >= int(1.9 * period_ticks)]
+    out = []
+    for r in _runs(sorted(stroke), STROKE_GAP):
+        w = stroke_window(r, period_ticks)
+        if w is not None:
+            out.append(w)
+    return out
 
 
-def _runs(ticks: Sequence[int]) -> List[List[int]]:
-    """The runs of consecutive ticks in sorted ``ticks``."""
+STROKE_GAP = 3
+"""Ticks: a stroke's records may miss this many ticks in a row (a record lost on its way to the
+recorder or the live routine) and still be one stroke; a longer gap ends it."""
+
+
+def stroke_window(ticks: Sequence[int], period_ticks: int) -> Optional[List[int]]:
+    """A stroke's second period: its ticks within ``period_ticks`` of its last, if it ran both
+    periods (its ticks span 1.9 of them) and at least 0.8 of that window's ticks are there;
+    None otherwise."""
+    if not ticks or ticks[-1] - ticks[0] + 1 < int(1.9 * period_ticks):
+        return None
+    w = [t for t in ticks if t > ticks[-1] - period_ticks]
+    return w if len(w) >= max(3, int(0.8 * period_ticks)) else None
+
+
+def _runs(ticks: Sequence[int], gap: int = 0) -> List[List[int]]:
+    """The runs of sorted ``ticks`` with at most ``gap`` ticks missing between neighbours
+    (0: consecutive)."""
     runs, run = [], []  # type: List[List[int]], List[int]
     for t in ticks:
-        if run and t != run[-1] + 1:
+        if run and t > run[-1] + 1 + gap:
             runs.append(run)
             run = []
         run.append(t)

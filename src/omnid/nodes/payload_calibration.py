@@ -36,6 +36,8 @@ from omnid.team import payload_routine as pr
 
 CONFIG_WAIT = 10.0
 """s: how long each robot's Delta node has to be heard (its latched configuration)."""
+TICK_WAIT = 5.0
+"""s: how long each robot then has for its first whole tick (before the first prompt)."""
 
 TOPICS = (("delta/command", DeltaCommandRecord), ("delta/raw", DeltaRawTelemetry),
           ("delta/link", LinkRecord), ("delta/state", DeltaState))
@@ -183,6 +185,17 @@ def run(bag_path: str, payload_path: str, out: str, robots: Optional[Sequence[st
 
 def _operate(live: _Live, routine: pr.PayloadRoutine, names: Sequence[str], rate: float,
              payload_path: str, out: str, bag_path: str) -> int:
+    deadline = time.monotonic() + TICK_WAIT
+    while routine.unheard and time.monotonic() < deadline:  # before the first prompt
+        try:
+            routine.observe(*live.ticks.get(timeout=0.05))
+        except queue.Empty:
+            pass
+    if routine.unheard:
+        sys.stderr.write("omnid calibrate payload --live: no tick from %s within %.0f s (their "
+                         "delta/command, delta/raw, delta/link and delta/state, joined by tick)"
+                         "\n" % (", ".join(names[i] for i in routine.unheard), TICK_WAIT))
+        return 2
     lines = queue.Queue()  # type: queue.Queue
     threading.Thread(target=_stdin_lines, args=(lines,), daemon=True).start()
     shown, said = "", 0

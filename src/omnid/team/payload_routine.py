@@ -33,8 +33,8 @@ from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
-from omnid.bag.calibrate import (HOLD, OBSERVABLE, STROKE, CalibrationError, ErrorModel, Sampler,
-                                 estimate, screen)
+from omnid.bag.calibrate import (HOLD, OBSERVABLE, STROKE, STROKE_GAP, CalibrationError,
+                                 ErrorModel, Sampler, estimate, screen, stroke_window)
 
 STATES = ("wait", "let_go", "still", "start", "done", "aborted")
 """wait: for the operator to do the step's prompt; let_go: for the operator to take their hands
@@ -195,6 +195,11 @@ class PayloadRoutine:
         return "aborted: %s" % self.message
 
     @property
+    def unheard(self) -> List[int]:
+        """The robots (0-based) no tick has been observed from yet."""
+        return [i for i, m in enumerate(self._modes) if not m]
+
+    @property
     def determined(self) -> bool:
         return self.current is not None and all(self.current["com_observed"])
 
@@ -214,9 +219,9 @@ class PayloadRoutine:
         """The operator has done what the prompt asked: (accepted, why not)."""
         if self.state == "wait":
             st = self.stages[self.stage]
-            unheard = [i + 1 for i, m in enumerate(self._modes) if not m]
-            if unheard:
-                return False, "no tick heard from robot(s) %s yet" % ", ".join(map(str, unheard))
+            if self.unheard:
+                return False, "no tick heard from robot(s) %s yet" % ", ".join(
+                    str(i + 1) for i in self.unheard)
             if not st.turns and all(m == "brake" for m in self._modes):
                 # braked (at power-on, after a stop): nothing moves; the start-up's own window
                 # checks that the payload is still before it strokes
@@ -272,27 +277,30 @@ class PayloadRoutine:
             if self._mode_seen[robot] and obs.controller_mode != self.cfg.mode:
                 self._failed[robot] = "%s (it left %s)" % (obs.reason or obs.controller_mode,
                                                           self.cfg.mode)
+            run = self._run[robot]
             if kind == STROKE and obs.telemetry is not None:
-                run = self._run[robot]
-                if run and obs.tick != run[-1][0] + 1:
-                    run.clear()  # a gap: a stroke is consecutive ticks
+                if run and obs.tick > run[-1][0] + 1 + STROKE_GAP:
+                    run.clear()  # a longer gap than lost records make: not one stroke
                 if not self._done[robot]:
                     run.append((obs.tick,) + self.samplers[robot].sample(obs.telemetry))
-            elif self._run[robot] and not self._done[robot]:
-                if len(self._run[robot]) >= int(1.9 * self.period):
-                    self._done[robot] = True  # the stroke ended after both periods
+            elif run and not self._done[robot]:
+                window = stroke_window([s[0] for s in run], self.period)
+                if window is not None:  # the stroke ended after both periods
+                    self._done[robot] = True
+                    del run[:len(run) - len(window)]
                 else:  # cut short (a limit scaled it, the start-up gave up)
                     self._failed[robot] = self._failed[robot] or (
                         "its stroke stopped after %d of %d ticks%s" % (
-                            len(self._run[robot]), 2 * self.period,
+                            run[-1][0] - run[0][0] + 1, 2 * self.period,
                             " (%s)" % obs.reason if obs.reason else ""))
         elif kind == HOLD and obs.telemetry is not None:
             held = self._held[robot]
-            if held and obs.tick != held[-1][0] + 1:
-                held.clear()
+            if held and obs.tick > held[-1][0] + 1 + STROKE_GAP:
+                held.clear()  # (a few lost records are not a break in the hold)
             held.append((obs.tick,) + self.samplers[robot].sample(obs.telemetry))
             window = int(round(self.cfg.still_window * self._rate))
-            del held[:-window]
+            while held[0][0] <= obs.tick - window:
+                del held[0]
 
     def update(self, t: float, rate: float = 100.0) -> Optional[str]:
         """The routine's transitions at time ``t`` (s, the adapter's clock); the mode every
@@ -330,9 +338,10 @@ class PayloadRoutine:
         window = int(round(self.cfg.still_window * self._rate))
         why = ""
         for i, held in enumerate(self._held):
-            if len(held) < max(3, int(0.9 * window)):
+            span = held[-1][0] - held[0][0] + 1 if held else 0
+            if span < int(0.9 * window) or len(held) < max(3, int(0.8 * window)):
                 why = "robot %d has held for %.2f s (of %.1f s)" % (
-                    i + 1, len(held) / self._rate, self.cfg.still_window)
+                    i + 1, span / self._rate, self.cfg.still_window)
                 break
             x = np.array([h[3] for h in held])
             f = np.array([h[1] for h in held])
@@ -378,8 +387,7 @@ class PayloadRoutine:
 
     def _check_segment(self) -> None:
         fs, Rs, ticks = [], [], []
-        for run in self._run:
-            w = run[-self.period:]
+        for w in self._run:  # (each cut to its second period as it ended)
             fs.append(np.mean([s[1] for s in w], axis=0))
             Rs.append(np.mean([s[2] for s in w], axis=0))
             ticks.append((w[0][0], w[-1][0]))

@@ -125,6 +125,12 @@ class FaultInjector:
         with self._lock:
             self._rewrite.extend([rewrite] * count)
 
+    @property
+    def pending_rewrites(self) -> int:
+        """How many of the rewrites asked for are still to be sent."""
+        with self._lock:
+            return len(self._rewrite)
+
     # -- the runner's side ----------------------------------------------------------------------
     @property
     def stall_until(self) -> float:
