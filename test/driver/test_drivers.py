@@ -342,6 +342,30 @@ def test_the_real_time_team_serves_every_firmware_and_injects_faults(tmp_path):
         team.stop_device(3, "delta")
 
 
+def test_the_real_time_team_counts_a_watchdog_trip_and_when_it_came(tmp_path):
+    """A Delta commanded once and then left: its watchdog trips 50 ms (40 loop ticks) after the
+    command on its own clock, recorded with the wall clock's gap (sim_node's sim/realtime)."""
+    from omnid.link.messages import DeltaCommand
+    from support import wait_until
+    team = RealTimeTeam(build_team(CFG, PVC, PAPER), str(tmp_path))
+    with team:
+        delta = SerialLink(LinkConfig(port=team.link_path(0, "delta"), address=0x10,
+                                      kind=DeviceKind.DELTA, reply_timeout=0.05))
+        delta.open()
+        try:
+            delta.handshake()
+            assert team.trips == [] and team.timing()["watchdog_trips"] == 0
+            delta.send(DeltaCommand(int(DeltaMode.HOLD)))
+            wait_until(lambda: team.trips, 5.0, "the watchdog's trip")
+        finally:
+            delta.close()
+    (trip,) = team.trips
+    assert (trip.robot, trip.device) == (0, "delta")
+    assert trip.firmware_s == pytest.approx(0.05, abs=1e-9)
+    assert trip.wall_s >= 0.045  # (more when the loop fell behind meanwhile)
+    assert team.timing()["watchdog_trips"] == 1
+
+
 def test_the_robots_stop_stops_the_base_whatever_its_source():
     drv = BaseDriver(CFG.base, Recenterer(CFG.recenter), source="cmd_vel")
     tel = base_telemetry()

@@ -16,6 +16,8 @@ base_link pose, in the robots' order), ``/sim/support`` (std_msgs/Float64MultiAr
 ``~human_hold`` s after each message), and ``~push_at`` (s of sim time, < 0: none): the
 scenario's scripted human move (its ``move`` segments) starting then.
 Services: ``~fault`` (omnid/SimFault: stop or start one robot's device, or garble its replies).
+Diagnostics: ``sim/realtime`` once a second (the loop's lag, slips, real-time factor, and every
+emulated firmware's watchdog trip: which device, how long after its last command).
 """
 import math
 import os
@@ -73,6 +75,7 @@ class SimNode:
                    "a SCHED_FIFO priority 1..99, or 0 for none")
         self.team = RealTimeTeam(sim, self.link_dir, self.names, realtime_priority=rt)
         self.pushed = False
+        self._trips_reported = 0
         self.release_t = None  # type: Optional[float]
         self.pub_truth = rospy.Publisher("/payload/truth", PoseStamped, queue_size=10)
         self.pub_bases = rospy.Publisher("/sim/robots", PoseArray, queue_size=10)
@@ -169,9 +172,22 @@ class SimNode:
         late = slipped or t["lag_max_s"] > LAG_WARN
         msg = ("behind the wall clock (the machine is short of CPU): worst lag %.1f ms%s"
                % (1e3 * t["lag_max_s"], ", slipped" if slipped else "")) if late else "real time"
+        trips = self.team.trips[self._trips_reported:]
+        self._trips_reported += len(trips)
+        if trips:  # an emulated device's watchdog: its host left it without a command
+            msg += "; watchdog tripped: %s" % ", ".join(
+                "%s/%s %.0f ms after its last command (%.0f ms on the wall clock)"
+                % (self.names[tr.robot], tr.device, 1e3 * tr.firmware_s, 1e3 * tr.wall_s)
+                for tr in trips)
+        values = dict(t, scheduling=self.team.realtime, sim_time_s=round(self.team.t, 3))
+        if self.team.trips:  # the last trip: which device, how long after its last command
+            tr = self.team.trips[-1]
+            values.update(last_trip="%s/%s" % (self.names[tr.robot], tr.device),
+                          last_trip_after_command_ms=round(1e3 * tr.firmware_s, 1),
+                          last_trip_after_command_wall_ms=round(1e3 * tr.wall_s, 1))
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "sim/realtime", DiagnosticStatus.WARN if late else DiagnosticStatus.OK, msg,
-            dict(t, scheduling=self.team.realtime, sim_time_s=round(self.team.t, 3)))])
+            "sim/realtime", DiagnosticStatus.WARN if late or trips else DiagnosticStatus.OK, msg,
+            values)])
 
     def run(self) -> None:
         self.t0, self.sim_t0 = rospy.Time.now(), self.team.t

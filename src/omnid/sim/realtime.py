@@ -26,7 +26,7 @@ import os
 import select
 import threading
 import time
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 from omnid.bag.topics import robot_names
 from omnid.link.poller import sched_fifo
@@ -36,6 +36,17 @@ from omnid.sim.team import TeamSim
 
 DEVICES = ("delta", "base")
 LOOP_HZ = 800.0
+
+
+class Trip(NamedTuple):
+    """An emulated device's watchdog trip: robot index, device, and how long after the last
+    valid command it came, on the firmware's clock (s: its watchdog, 50 ms) and on the wall
+    clock (s: more by whatever the loop fell behind meanwhile)."""
+
+    robot: int
+    device: str
+    firmware_s: float
+    wall_s: float
 
 
 class ExternalWrench:
@@ -96,6 +107,11 @@ class RealTimeTeam:
         self.slipped = 0.0  # s of simulated time the slips gave up
         self.lag_max = 0.0  # s: the loop's worst lag behind the wall clock since timing()
         self.tick = sim.tick
+        # each device's watchdog trips (Trip), and when its last valid command arrived (wall,
+        # monotonic s)
+        self._last_command_wall = {}  # type: Dict[Tuple[int, str], float]
+        self._latched = {(i, d): False for i, d, _, _ in self.devices}
+        self.trips = []  # type: List[Trip]
         self._wall0, self._sim0 = None, self.tick  # type: Optional[float], int
         self._t0 = 0.0
         self._stop = threading.Event()
@@ -176,6 +192,15 @@ class RealTimeTeam:
                     fw.advance_to(self.tick)
                 physics.step()
             self.sim.tick = self.tick
+            for i, device, fw, _ in self.devices:  # a watchdog that tripped just now
+                latched = bool(fw.watchdog_latched)
+                if latched and not self._latched[(i, device)]:
+                    since = self._last_command_wall.get((i, device))
+                    last = fw.last_valid_tick
+                    self.trips.append(Trip(i, device, (self.tick - last) / self.loop_hz
+                                           if last is not None else math.nan,
+                                           now - since if since is not None else math.nan))
+                self._latched[(i, device)] = latched
         return self.tick < target
 
     def _run(self) -> None:
@@ -207,7 +232,11 @@ class RealTimeTeam:
                     with self.lock:
                         if (i, device) in self.stopped:
                             continue
-                        replies = fw_of[(i, device)].receive_frames(data, tick)
+                        fw = fw_of[(i, device)]
+                        before = fw.last_valid_tick
+                        replies = fw.receive_frames(data, tick)
+                        if fw.last_valid_tick != before:  # a valid command came in
+                            self._last_command_wall[(i, device)] = time.monotonic()
                         for frame in replies:
                             if self._garble.get((i, device), 0) > 0:  # flip one byte
                                 frame = frame[:2] + bytes([frame[2] ^ 0x55]) + frame[3:]
@@ -222,6 +251,7 @@ class RealTimeTeam:
         real-time factor since start (simulated s per wall s; 1 when it kept up)."""
         wall = time.monotonic() - self._wall0 if self._wall0 is not None else 0.0
         out = {"slips": self.slips, "slipped_s": self.slipped, "lag_max_s": self.lag_max,
+               "watchdog_trips": len(self.trips),
                "real_time_factor": (self.tick - self._sim0) / self.loop_hz / wall
                if wall > 0 else 1.0}
         self.lag_max = 0.0

@@ -112,6 +112,11 @@ class FirmwareCore(abc.ABC):
         return self._tick
 
     @property
+    def last_valid_tick(self) -> Optional[int]:
+        """The loop tick of the last valid command (None before the first): the watchdog's."""
+        return self._last_valid_tick
+
+    @property
     def firmware_time_us(self) -> int:
         """The firmware clock, us: tick * 1250, wrapping at 2^32."""
         return (self._tick * US_PER_TICK) & 0xFFFFFFFF
