@@ -79,3 +79,27 @@ def test_a_link_that_is_not_up_is_not_ok_whatever_the_guards_say():
         assert got == level and message.startswith("link %s: the guards cannot watch"
                                                     % state.value), message
         assert values["link"] == state.value
+
+
+def test_a_braked_or_holding_robot_is_not_collaborative_and_says_how_to_resume():
+    """Issue 19: a robot braked by its firmware's watchdog said "collaborative: every guard
+    watching", and the team "collaborative: 3 robots".  A robot not floating (braked, holding,
+    starting up) is a WARN naming its mode and why; braked, how to resume; the team is then not
+    collaborative."""
+    from omnid.control.arm_controller import Mode
+    from omnid.safety.status import team_status
+    sim = _team()
+    sim.request(Mode.HOLD)
+    sim.control_step()
+    level, message, _ = safety_status(sim.links[1].driver)
+    assert (level, message) == (WARN, "not collaborative: hold (requested)")
+    for _ in range(48):  # 60 ms of firmware ticks without a host tick: every watchdog trips
+        sim.advance()
+    sim.control_step()
+    level, message, _ = safety_status(sim.links[0].driver)
+    assert level == WARN and message.startswith("not collaborative: brake (the firmware braked")
+    assert message.endswith("; ask for a mode to resume (set_mode)")
+    statuses = {"omnid%d" % (i + 1): safety_status(l.driver)[:2] for i, l in enumerate(sim.links)}
+    level, line = team_status(sorted(statuses), statuses)
+    assert level == WARN and line.startswith("not collaborative: omnid1 brake (the firmware")
+    assert line.count("; ask for a mode to resume") == 3  # (every watchdog: no host ticked)

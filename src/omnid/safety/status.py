@@ -16,6 +16,7 @@ import numpy as np
 from omnid.model.stiffness import wrist_stiffness
 
 OK, WARN, ERROR = "ok", "warn", "error"
+NOT = "not collaborative: "
 
 
 def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
@@ -65,6 +66,12 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
         level = ERROR if link == "lost" else WARN
         return level, "link %s: the guards cannot watch (%s)" % (
             link or "not up yet", c.reason or "no telemetry"), values
+    if last is not None and not last.compliant:  # braked, held, starting: nobody floats it
+        from omnid.driver.arm import COMPLIANT_MODES
+        mode = c.mode.value
+        why = c.reason or ("starting up" if mode in COMPLIANT_MODES else "as asked")
+        remedy = "; ask for a mode to resume (set_mode)" if c.mode.value == "brake" else ""
+        return WARN, "not collaborative: %s (%s)%s" % (mode, why, remedy), values
     if warning:
         return WARN, warning, values
     active = [a.name for a in verdict.active()] if verdict is not None else []
@@ -77,11 +84,12 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
 def team_status(robots, statuses) -> Tuple[str, str]:
     """The team's collaborative-mode status from its robots' ``<robot>/safety`` statuses
     (robot -> (level, message), the latest heard; a robot missing is unheard): (level, line)."""
-    stopped = ["%s %s" % (r, statuses[r][1]) for r in robots
-               if r in statuses and statuses[r][1].startswith("stopped")]
+    stopped = ["%s %s" % (r, statuses[r][1][len(NOT):] if statuses[r][1].startswith(NOT)
+                          else statuses[r][1]) for r in robots
+               if r in statuses and statuses[r][1].startswith(("stopped", NOT))]
     unheard = [r for r in robots if r not in statuses]
     warned = [r for r in robots if r in statuses and statuses[r][0] != OK
-              and not statuses[r][1].startswith("stopped")]
+              and not statuses[r][1].startswith(("stopped", NOT))]
     if stopped:
         level = ERROR if any(statuses[r][0] == ERROR for r in robots if r in statuses) else WARN
         return level, "not collaborative: " + "; ".join(stopped)
