@@ -39,7 +39,7 @@ catkin_package(CATKIN_DEPENDS dynamic_reconfigure message_runtime std_msgs)
 
 catkin_install_python(
   PROGRAMS nodes/robot_params nodes/delta_node nodes/base_node nodes/sim_node
-          nodes/team_monitor
+          nodes/team_monitor scripts/${PROJECT_NAME}
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

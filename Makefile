@@ -96,7 +96,7 @@ lint: build
 	@echo "== catkin_lint"
 	@$(ROSENV) catkin_lint -W2 --strict --explain $(WS)/src/omnid
 	@echo "== vermin (Python 3.8 syntax and library use)"
-	@$(VENV)/bin/vermin --no-tips --violations --eval-annotations -t=3.8- src nodes test setup.py
+	@$(VENV)/bin/vermin --no-tips --violations --eval-annotations -t=3.8- src nodes scripts test setup.py
 
 test-fast: deps
 	@echo "== ROS-free tests, ROS Python ($$($(VPY) --version))"

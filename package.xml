@@ -25,6 +25,8 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>rosbag</exec_depend>  <!-- the live payload calibration records its bag -->
+  <!-- replay, calibrate, plot, report and sim's bags read and write with rosbags -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -42,7 +44,6 @@
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
   </export>

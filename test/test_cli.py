@@ -226,3 +226,18 @@ def test_arguments_that_cannot_run_are_one_line_and_exit_2(args, message):
     assert r.returncode == 2, (r.returncode, r.stderr[-300:])
     assert message in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_a_python_without_rosbags_is_told_so_not_a_traceback_nor_exit_1(monkeypatch, capsys):
+    """Issue 19: /usr/bin/python3 -m omnid replay (no rosbags there) ended in a traceback and
+    exit 1, which is replay's "the commands differ".  Now exit 2, naming the module and the
+    remedy."""
+    for name in [m for m in sys.modules if m == "rosbags" or m.startswith("rosbags.")] + [
+            "rosbags", "rosbags.rosbag1", "rosbags.typesys"]:
+        monkeypatch.setitem(sys.modules, name, None)  # (importing it now fails)
+    from omnid.cli import main
+    bag = os.path.join(os.path.dirname(__file__), "data", "float.bag")
+    assert main(["replay", bag]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("omnid replay: needs the Python module rosbags, which ")
+    assert "pip install 'rosbags>=0.9.23,<0.12'" in err

@@ -532,3 +532,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except OmnidError as e:
         sys.stderr.write("omnid %s: %s\n" % (args.command, e))
         return EXIT_USAGE
+    except ModuleNotFoundError as e:  # (not a command's own answer: replay's 1 is "differs")
+        top = (e.name or "").split(".")[0]
+        hint = {"rosbags": "pip install 'rosbags>=0.9.23,<0.12' (rosdep: python3-rosbags-pip), "
+                           "or run the workspace's .ws/venv/bin/python -m omnid"}.get(
+            top, "install it, or run the workspace's .ws/venv/bin/python -m omnid")
+        sys.stderr.write("omnid %s: needs the Python module %s, which %s lacks: %s\n"
+                         % (args.command, top or e, sys.executable, hint))
+        return EXIT_USAGE
