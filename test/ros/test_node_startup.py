@@ -217,3 +217,14 @@ def test_another_delta_on_the_port_is_an_error_naming_the_port_and_both_serials(
     assert errors, "".join(seen[-20:])
     assert "%s: expected the delta with serial 7, found delta" % port in errors[0]
     assert "serial 5" in errors[0]
+
+
+def test_the_build_installs_the_omnid_command_line_as_an_executable():
+    """Issue 19: there was no `omnid` executable; catkin now installs scripts/omnid."""
+    import json
+    exe = os.path.join(ROOT, ".ws", "devel", "lib", "omnid", "omnid")
+    r = subprocess.run([exe, "params", "--json"], stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE, universal_newlines=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    k = json.loads(r.stdout)["stiffness_home_N_per_m"]
+    assert abs(k[2] - 2021.0) < 1.0  # Table I's K_z at home (2021 N/m from the geometry)
