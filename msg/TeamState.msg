@@ -9,4 +9,5 @@ float64 collinearity          # its smallest / largest singular value: toward 0 
 float64[] wrist_stiffness     # N/m, largest eigenvalue of each wrist's K_i
 float64 payload_translational_stiffness  # N/m, largest eigenvalue
 float64 payload_rotational_stiffness     # Nm/rad, largest eigenvalue
-string[] warnings             # collinearity, stiffness over a bound, robots missing
+string[] warnings             # what is wrong now: wrists nearly collinear, robots missing
+string[] advice               # the passive stiffness over a safety bound (the hardware's, at this pose)

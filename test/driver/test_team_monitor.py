@@ -38,10 +38,11 @@ def test_the_team_at_home_is_fully_manipulable_and_within_its_stiffness_bounds()
     assert v.payload_stiffness[0] == pytest.approx(3 * 2021, rel=0.01)
     # about z each wrist adds k_xy r^2 (1356 N/m at home): 1356 (0.9^2 + 2 (0.45^2 + 0.75^2))
     # = 3173 Nm/rad for the PVC layout, over config/omnid.yaml's 2000 Nm/rad bound: the monitor
-    # says so (the bound itself is issue 8's to settle)
+    # says so, as advice (the hardware's passive stiffness: not a warning that something is wrong)
     rz = sum(g.position[0] ** 2 + g.position[1] ** 2 for g in PVC.grasps)
     assert v.payload_stiffness[1] == pytest.approx(1356 * rz, rel=0.01)
-    assert [w for w in v.warnings if "rotational" in w and "exceeds the bound 2000" in w]
+    assert [w for w in v.advice if "rotational" in w and "exceeds the bound 2000" in w]
+    assert not [w for w in v.warnings if "stiffness" in w]
 
 
 def test_wrists_in_a_line_warn_and_drop_the_rank():

@@ -164,6 +164,13 @@ class TeamSimTest(unittest.TestCase):
         # the 2021 N/m of the home pose
         self.assertEqual(len(st.wrist_stiffness), 3)
         self.assertTrue(all(1900.0 < k < 2200.0 for k in st.wrist_stiffness), st.wrist_stiffness)
+        # the PVC layout's passive rotational stiffness (3173 Nm/rad) over its 2000 bound is
+        # advice, not a standing warning: the team status is OK while every robot floats
+        self.assertTrue(any("rotational" in a for a in st.advice), st.advice)
+        self.assertEqual(list(st.warnings), [])
+        self.w.wait("the team status OK while every robot floats", lambda:
+                    self.w.diag.get("team") is not None
+                    and self.w.diag["team"].level == DiagnosticStatus.OK, 5.0)
         # the fitted frame's origin is the payload file's origin; the truth reports the COM of the
         # payload with the arms' moving masses on it, some centimetres from that origin
         with self.w.lock:
@@ -251,6 +258,14 @@ class TeamSimTest(unittest.TestCase):
         self.w.wait("omnid2's link is back", lambda: self.w.last("omnid2").link_state == "ok",
                     5.0)
         self.assertEqual(self.w.last("omnid2").mode, "brake")  # resumes only on command
+        # and says so: not collaborative, braked, how to resume; the team not collaborative
+        self.w.wait("omnid2's safety status: not collaborative, braked", lambda:
+                    self.w.diag["omnid2/safety"].message.startswith("not collaborative: brake")
+                    and self.w.diag["omnid2/safety"].message.endswith(
+                        "ask for a mode to resume (set_mode)"), 5.0)
+        self.w.wait("the team status: not collaborative, naming omnid2", lambda:
+                    self.w.diag["team"].message.startswith("not collaborative: omnid2 brake"),
+                    5.0)
         r = rospy.ServiceProxy("/omnid2/set_mode", SetMode)("float")
         self.assertTrue(r.accepted, r.reason)
         self.w.wait("omnid2 floats again", lambda: self.w.last("omnid2").compliant, 15.0)

@@ -130,7 +130,7 @@ class TeamMonitorNode:
                        wrist_stiffness=list(view.wrist_stiffness),
                        payload_translational_stiffness=view.payload_stiffness[0],
                        payload_rotational_stiffness=view.payload_stiffness[1],
-                       warnings=list(view.warnings))
+                       warnings=list(view.warnings), advice=list(view.advice))
         st.header.stamp, st.header.frame_id = stamp, "world"
         self.pub_state.publish(st)
         level = DiagnosticStatus.OK if not view.warnings else DiagnosticStatus.WARN
@@ -151,9 +151,15 @@ class TeamMonitorNode:
              "force_rank": view.force_rank, "collinearity": "%.4f" % view.collinearity,
              "pose_residual_m": "%.4f" % view.residual if not math.isnan(view.residual) else "-",
              "payload_translational_stiffness": "%.0f" % view.payload_stiffness[0],
-             "payload_rotational_stiffness": "%.0f" % view.payload_stiffness[1]})])
+             "payload_rotational_stiffness": "%.0f" % view.payload_stiffness[1],
+             "stiffness_advice": "; ".join(view.advice) or "-"})])
+        if view.advice != self._advised:  # said once as it changes (a value, not a warning)
+            self._advised = view.advice
+            if view.advice:
+                rospy.loginfo("team monitor: passive stiffness: %s", "; ".join(view.advice))
 
     def run(self) -> None:
+        self._advised = ()  # type: tuple
         rospy.Timer(rospy.Duration(1.0 / self.rate), self._tick)
         rospy.loginfo("team monitor: %s under %s", ", ".join(self.robots), self.payload.name)
         rospy.spin()

@@ -13,7 +13,9 @@ a robot not heard from) and its proximal angles (rad; for its wrist stiffness) a
   value ratio: it falls toward 0 as the wrists approach a line; below ``collinear_warn`` the view
   carries a warning (the torque about that line must come from the people);
 - the largest eigenvalue of each wrist's stiffness K_i and of the payload's translational and
-  rotational stiffness, each against its bound (config safety), with a warning when exceeded.
+  rotational stiffness, each against its bound (config safety), with advice when exceeded (the
+  springs' passive stiffness at this pose: a property of the hardware and the layout, reported
+  as a value, not a standing warning).
 """
 import math
 from dataclasses import dataclass
@@ -40,7 +42,8 @@ class TeamView:
     collinearity: float              # sigma_min / sigma_max of the grasp force map
     wrist_stiffness: Tuple[float, ...]   # N/m, largest eigenvalue of each K_i
     payload_stiffness: Tuple[float, float]  # N/m and Nm/rad, largest eigenvalues
-    warnings: Tuple[str, ...]
+    warnings: Tuple[str, ...]        # what is wrong now (collinear wrists, robots unheard)
+    advice: Tuple[str, ...] = ()     # the passive stiffness over its bounds: the hardware's
 
 
 def fit_pose(model: Sequence[Sequence[float]], measured: Sequence[Sequence[float]]
@@ -75,6 +78,7 @@ class TeamMonitor:
         grasps = self.payload.grasps
         have = [i for i, w in enumerate(wrists[:len(grasps)]) if w is not None]
         warnings = []  # type: List[str]
+        advice = []  # type: List[str]
         position = rotation = None
         residual = math.nan
         rank, force_rank, ratio = 0, 0, 0.0
@@ -108,13 +112,13 @@ class TeamMonitor:
             Ks.append((grasps[i].position, K))
             peaks.append(c.max_eigenvalue)
             if not c.ok:
-                warnings.append("robot %d: %s" % (i + 1, c.message))
+                advice.append("robot %d: %s" % (i + 1, c.message))
         pk = (math.nan, math.nan)
         if Ks:
             K6 = payload_stiffness([r for r, _ in Ks], [K for _, K in Ks])
             tv, tw = check_payload_stiffness(K6, safety.max_payload_stiffness,
                                              safety.max_payload_rotational_stiffness)
             pk = (tv.max_eigenvalue, tw.max_eigenvalue)
-            warnings.extend(c.message for c in (tv, tw) if not c.ok)
+            advice.extend(c.message for c in (tv, tw) if not c.ok)
         return TeamView(len(have), position, rotation, residual, rank, n_p, force_rank, ratio,
-                        tuple(peaks), pk, tuple(warnings))
+                        tuple(peaks), pk, tuple(warnings), tuple(advice))
