@@ -89,6 +89,11 @@ def test_an_operator_calibrates_the_payload_on_the_running_team(tmp_path):
                              "mode:=brake", "link_dir:=%s" % (tmp_path / "links")],
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
+        import rosgraph
+        deadline = time.monotonic() + 30.0  # the tool refuses at once without a master
+        while not rosgraph.is_master_online(env["ROS_MASTER_URI"]):
+            assert time.monotonic() < deadline, "no master within 30 s"
+            time.sleep(0.2)  # polling the launch's master; bounded by the deadline
         # an abort at the first prompt: exit 2, the robots asked to hold
         op = Operator([str(tmp_path / "aborted.bag"), "--payload", PVC,
                        "--out", str(tmp_path / "never.yaml")], env)
@@ -136,3 +141,14 @@ def test_an_operator_calibrates_the_payload_on_the_running_team(tmp_path):
     again = calibrate_payload(bag, PVC)
     assert again["segments"] == 1 and again["error_model"]["gain"] == GAIN_CALIBRATED
     assert abs(again["mass_kg"] - written["mass"]) < 1e-4
+
+
+def test_without_a_team_it_says_so_at_once_not_waits_for_a_master(tmp_path):
+    env = dict(os.environ, ROS_MASTER_URI="http://localhost:%d" % free_port())
+    r = subprocess.run([sys.executable, "-m", "omnid", "calibrate", "payload", "--live",
+                        str(tmp_path / "x.bag"), "--payload", PVC, "--out",
+                        str(tmp_path / "x.yaml")], env=env, cwd=ROOT, stdin=subprocess.DEVNULL,
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True,
+                       timeout=30)
+    assert r.returncode == 2
+    assert r.stderr.strip().endswith(": is the team up?") and "no ROS master at" in r.stderr

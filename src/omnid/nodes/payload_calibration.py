@@ -147,6 +147,9 @@ def run(bag_path: str, payload_path: str, out: str, robots: Optional[Sequence[st
         if bad:
             return fail("--steps: unknown %s (known: %s)" % (", ".join(bad), ", ".join(known)))
         stages = [known[s] for s in steps]
+    import rosgraph
+    if not rosgraph.is_master_online():  # (init_node would wait for one without end)
+        return fail("no ROS master at %s: is the team up?" % rosgraph.get_master_uri())
     rospy.init_node("payload_calibration", anonymous=True, disable_signals=True)
     live = _Live(names, bag_path)
     try:

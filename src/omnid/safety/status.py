@@ -70,8 +70,8 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
         from omnid.driver.arm import COMPLIANT_MODES
         mode = c.mode.value
         why = c.reason or ("starting up" if mode in COMPLIANT_MODES else "as asked")
-        remedy = "; ask for a mode to resume (set_mode)" if c.mode.value == "brake" else ""
-        return WARN, "not collaborative: %s (%s)%s" % (mode, why, remedy), values
+        remedy = "; ask for a mode to resume (set_mode)" if mode == "brake" else ""
+        return WARN, "%s%s (%s)%s" % (NOT, mode, why, remedy), values
     if warning:
         return WARN, warning, values
     active = [a.name for a in verdict.active()] if verdict is not None else []
@@ -84,15 +84,17 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
 def team_status(robots, statuses) -> Tuple[str, str]:
     """The team's collaborative-mode status from its robots' ``<robot>/safety`` statuses
     (robot -> (level, message), the latest heard; a robot missing is unheard): (level, line)."""
-    stopped = ["%s %s" % (r, statuses[r][1][len(NOT):] if statuses[r][1].startswith(NOT)
+    def out(message: str) -> bool:  # stopped, or not floating: out of the collaboration
+        return message.startswith(("stopped", NOT))
+    why_out = ["%s %s" % (r, statuses[r][1][len(NOT):] if statuses[r][1].startswith(NOT)
                           else statuses[r][1]) for r in robots
-               if r in statuses and statuses[r][1].startswith(("stopped", NOT))]
+               if r in statuses and out(statuses[r][1])]
     unheard = [r for r in robots if r not in statuses]
     warned = [r for r in robots if r in statuses and statuses[r][0] != OK
-              and not statuses[r][1].startswith(("stopped", NOT))]
-    if stopped:
+              and not out(statuses[r][1])]
+    if why_out:
         level = ERROR if any(statuses[r][0] == ERROR for r in robots if r in statuses) else WARN
-        return level, "not collaborative: " + "; ".join(stopped)
+        return level, NOT + "; ".join(why_out)
     if unheard:
         return WARN, "collaborative status unknown: no safety status from %s" % ", ".join(unheard)
     if warned:

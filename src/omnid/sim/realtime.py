@@ -107,11 +107,12 @@ class RealTimeTeam:
         self.slipped = 0.0  # s of simulated time the slips gave up
         self.lag_max = 0.0  # s: the loop's worst lag behind the wall clock since timing()
         self.tick = sim.tick
-        # each device's watchdog trips (Trip), and when its last valid command arrived (wall,
-        # monotonic s)
+        # each device's watchdog trips (Trip, told by its firmware as it trips), and when its
+        # last valid command arrived (wall, monotonic s)
         self._last_command_wall = {}  # type: Dict[Tuple[int, str], float]
-        self._latched = {(i, d): False for i, d, _, _ in self.devices}
         self.trips = []  # type: List[Trip]
+        for i, device, fw, _ in self.devices:
+            fw.on_watchdog_trip = self._tripped(i, device)
         self._wall0, self._sim0 = None, self.tick  # type: Optional[float], int
         self._t0 = 0.0
         self._stop = threading.Event()
@@ -192,16 +193,16 @@ class RealTimeTeam:
                     fw.advance_to(self.tick)
                 physics.step()
             self.sim.tick = self.tick
-            for i, device, fw, _ in self.devices:  # a watchdog that tripped just now
-                latched = bool(fw.watchdog_latched)
-                if latched and not self._latched[(i, device)]:
-                    since = self._last_command_wall.get((i, device))
-                    last = fw.last_valid_tick
-                    self.trips.append(Trip(i, device, (self.tick - last) / self.loop_hz
-                                           if last is not None else math.nan,
-                                           now - since if since is not None else math.nan))
-                self._latched[(i, device)] = latched
         return self.tick < target
+
+    def _tripped(self, i: int, device: str):
+        """Device (i, device)'s watchdog listener: records its Trip (under ``lock``, from the
+        loop's firmware step)."""
+        def trip(tick: int, last_valid: int) -> None:
+            since = self._last_command_wall.get((i, device))
+            self.trips.append(Trip(i, device, (tick - last_valid) / self.loop_hz,
+                                   time.monotonic() - since if since is not None else math.nan))
+        return trip
 
     def _run(self) -> None:
         # SCHED_FIFO where asked and allowed: the simulator stands in for microcontrollers,

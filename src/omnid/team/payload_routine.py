@@ -28,7 +28,7 @@ aborts, asking every robot to hold).  Every wait is bounded (``still_timeout``,
 ``startup_timeout``): a step that does not complete goes back to the operator, saying why.
 """
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
@@ -108,23 +108,6 @@ class Observation(NamedTuple):
     reason: str
     controller_mode: str
     telemetry: Any
-
-
-@dataclass
-class Status:
-    """What the routine is doing: its stage (index and name), state (STATES), what it asks of
-    the operator (prompt), what just happened (message), the segments kept, whether the answer
-    is determined (every COM component observed), and the estimate so far (or None)."""
-
-    stage: int
-    stage_name: str
-    state: str
-    prompt: str
-    message: str = ""
-    segments: int = 0
-    determined: bool = False
-    estimate: Optional[Dict[str, Any]] = None
-    log: List[str] = field(default_factory=list)
 
 
 def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
@@ -209,11 +192,6 @@ class PayloadRoutine:
         return "COM %s not observed (sigma over %.0f mm): the file's kept" % (
             ", ".join(a for a, ok in zip("xyz", self.current["com_observed"]) if not ok),
             1e3 * OBSERVABLE)
-
-    def status(self) -> Status:
-        st = self.stages[min(self.stage, len(self.stages) - 1)]
-        return Status(self.stage, st.name, self.state, self.prompt, self.message,
-                      len(self.forces), self.determined, self.current, list(self.log))
 
     def proceed(self) -> Tuple[bool, str]:
         """The operator has done what the prompt asked: (accepted, why not)."""
@@ -332,7 +310,6 @@ class PayloadRoutine:
         self._done = [False] * self.n
         self._failed = [""] * self.n
         self._mode_seen = [False] * self.n
-        self._why_not_still = ""
 
     def _check_still(self, t: float) -> None:
         window = int(round(self.cfg.still_window * self._rate))
@@ -361,7 +338,6 @@ class PayloadRoutine:
             self._pending = self.cfg.mode
             self._go("start", t)
             return
-        self._why_not_still = why
         if t - self._since > self.cfg.still_timeout:
             self._retry("the payload did not come to rest in %.0f s: %s"
                         % (self.cfg.still_timeout, why), "let_go")

@@ -17,7 +17,7 @@ what a command and a watchdog trip do.
 import abc
 import collections
 import dataclasses
-from typing import Deque, Dict, List, NamedTuple, Optional, Type
+from typing import Callable, Deque, Dict, List, NamedTuple, Optional, Type
 
 from omnid.errors import OmnidError
 from omnid.link import frames
@@ -101,6 +101,9 @@ class FirmwareCore(abc.ABC):
         self.watchdog_latched = False
         self._last_valid_tick = None  # type: Optional[int]
         self._watchdog_tripped = False
+        # called with (trip tick, last valid command's tick) as the watchdog trips (a simulator
+        # counting the trips: omnid.sim.realtime), None for nobody
+        self.on_watchdog_trip = None  # type: Optional[Callable[[int, int], None]]
         self._poll_sequence = 0  # the sequence number of the poll being answered
         self.frames_received = 0
         self.ignored_frames = 0  # intact frames for another address or of a type not ours
@@ -145,6 +148,8 @@ class FirmwareCore(abc.ABC):
                 self.watchdog_latched = True
                 self._on_watchdog()
                 self._event(self.WATCHDOG_EVENT, "watchdog")
+                if self.on_watchdog_trip is not None:
+                    self.on_watchdog_trip(t, last)
             step(DT)
 
     # -- the UART -----------------------------------------------------------------------------
