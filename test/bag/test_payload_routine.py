@@ -187,3 +187,45 @@ def test_a_few_lost_records_do_not_break_a_stroke_a_longer_gap_does():
     assert r2.state == "wait" and r2.stage == 0
     assert "its stroke stopped after %d of %d ticks" % (2 * PERIOD - 11 - STROKE_GAP,
                                                           2 * PERIOD) in r2.message
+
+
+def test_a_start_up_that_leaves_a_robot_braked_starts_the_mode_before_the_turn():
+    """A failed start-up leaves the arms holding or braked: neither lets the payload be turned by
+    hand, and a braked arm gives no hold ticks to wait on.  The prompt says so, next starts the
+    mode again (hands off), and the step then runs as usual."""
+    r = routine()
+    team = Team(r)
+    team.ticks(2, "brake", "", "brake")
+    r.proceed()
+    team.segment(0)
+    r.proceed()
+    team.ticks(2, "torque", "", "gravity_comp")
+    r.proceed()  # let go
+    team.hold_still(1)
+    assert r.state == "start"
+    team.ticks(1, "hold", "", "gravity_comp")  # releasing the brakes
+    team.ticks(3, "brake", "the brakes did not release", "brake")  # and braked again
+    assert r.state == "wait" and r.stage == 1 and "start-up" in r.message
+    assert r.prompt.startswith("step 2 of 4 (tilt_x): the payload cannot be turned by hand "
+                               "(robot 1 in brake: the brakes did not release;")
+    assert r.prompt.endswith("hands off and say next to start gravity_comp again")
+    assert r.proceed() == (True, "") and r.state == "wait"
+    team.ticks(1, "brake", "", "brake")
+    assert team.asked[-1] == "gravity_comp"
+    team.ticks(2 * PERIOD + 3, "torque", "", "gravity_comp")  # the start-up, unused
+    assert r.prompt.startswith("step 2 of 4 (tilt_x): hold the payload and tilt it about x")
+    r.proceed()
+    team.ticks(1, "torque", "", "gravity_comp")
+    assert team.asked[-1] == "hold" and r.state == "let_go"
+    r.proceed()
+    team.hold_still(1)
+    team.segment(1)
+    assert r.state == "wait" and r.stage == 2 and len(r.forces) == 2
+    # braked at a set-down with another robot holding: straight to the start-up from brake
+    r = routine()
+    team = Team(r)
+    team.ticks(2, "hold", "", "hold")
+    r.observe(1, Observation(team.tick, True, "brake", "the firmware braked", "brake", None))
+    r.proceed()
+    team.ticks(1, "hold", "", "hold")
+    assert team.asked == ["gravity_comp"] and r.state == "start"

@@ -22,6 +22,12 @@ components the segments determine.  A segment that fails says why, and the step 
 After the last step (or ``end`` once it is determined) the routine is done: ``result`` is the
 estimate in ``calibrate_payload``'s form, which omnid.bag.calibrate.write_payload writes.
 
+A failed start-up leaves the arms holding, or braked (the brakes did not release, the firmware
+braked): neither lets the payload be turned by hand, and a braked arm gives no hold ticks to
+wait on.  So a turning step's prompt then says which robots are stiff and why, and ``next``
+starts the mode again (hands off) before the turn; a set-down with any arm braked goes straight
+to the start-up, as from power-on.
+
 Pure: the adapter feeds every robot's ticks (``observe``), calls ``update`` with its clock, sends
 the mode ``update`` returns to every robot and reports a refusal (``refused``: the routine
 aborts, asking every robot to hold).  Every wait is bounded (``still_timeout``,
@@ -145,6 +151,7 @@ class PayloadRoutine:
         self.file_mass = float(file_mass)
         self.n = len(self.samplers)
         self._modes = [""] * self.n  # each robot's controller mode, as last observed
+        self._reasons = [""] * self.n  # and the reason its command gave
         self.stage = 0
         self.state = "wait"
         self.message = ""
@@ -164,6 +171,14 @@ class PayloadRoutine:
     def prompt(self) -> str:
         st = self.stages[self.stage] if self.stage < len(self.stages) else None
         if self.state == "wait" and st is not None:
+            stiff = self._not_compliant() if st.turns else []
+            if stiff:  # held or braked arms do not let the payload turn: start the mode first
+                return "step %d of %d (%s): %s cannot be turned by hand (%s): hands off and " \
+                    "say next to start %s again" % (
+                        self.stage + 1, len(self.stages), st.name,
+                        "the payload" if len(stiff) == self.n else "robot(s) %s" % ", ".join(
+                            str(i + 1) for i in stiff),
+                        "; ".join(self._state_of(i) for i in stiff), self.cfg.mode)
             return "step %d of %d (%s): %s; then next" % (self.stage + 1, len(self.stages),
                                                           st.name, st.prompt)
         if self.state == "let_go":
@@ -200,13 +215,20 @@ class PayloadRoutine:
             if self.unheard:
                 return False, "no tick heard from robot(s) %s yet" % ", ".join(
                     str(i + 1) for i in self.unheard)
-            if not st.turns and all(m == "brake" for m in self._modes):
-                # braked (at power-on, after a stop): nothing moves; the start-up's own window
-                # checks that the payload is still before it strokes
+            if not st.turns and any(m == "brake" for m in self._modes):
+                # braked (at power-on, after a stop or a failed start-up): nothing moves, and a
+                # braked arm gives no hold ticks to wait on; the start-up's own window checks
+                # that the payload is still before it strokes
                 self._say("step %d: the robots start %s from brake" % (self.stage + 1,
                                                                        self.cfg.mode))
                 self._pending = self.cfg.mode
                 self._go("start", None)
+                return True, ""
+            stiff = self._not_compliant() if st.turns else []
+            if stiff:  # (the prompt said so): the mode again, hands off, then the turn
+                self._say("step %d: %s; the robots start %s again" % (
+                    self.stage + 1, "; ".join(self._state_of(i) for i in stiff), self.cfg.mode))
+                self._pending = self.cfg.mode
                 return True, ""
             self._pending = "hold"  # the robots hold while the hands let go
             self._go("let_go" if st.turns else "still", None)
@@ -246,6 +268,7 @@ class PayloadRoutine:
     def observe(self, robot: int, obs: Observation) -> None:
         """One of robot ``robot``'s control ticks (each robot its own tick numbering)."""
         self._modes[robot] = obs.controller_mode
+        self._reasons[robot] = obs.reason
         if self.state not in ("still", "start"):
             return
         kind = Sampler.kind(obs.command_mode, obs.reason, bool(obs.fresh))
@@ -295,6 +318,14 @@ class PayloadRoutine:
 
     # --- internals ----------------------------------------------------------------------------
     _rate = 100.0
+
+    def _not_compliant(self) -> List[int]:
+        """The robots (0-based) whose arm holds or brakes, not in the routine's mode."""
+        return [i for i, m in enumerate(self._modes) if m in ("brake", "hold")]
+
+    def _state_of(self, robot: int) -> str:
+        m, why = self._modes[robot], self._reasons[robot]
+        return "robot %d in %s%s" % (robot + 1, m, ": " + why if why else "")
 
     def _say(self, line: str) -> None:
         self.log.append(line)
