@@ -1,7 +1,8 @@
 cmake_minimum_required(VERSION 3.0.2)
 project(omnid)
 
-find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure message_generation std_msgs)
+find_package(catkin REQUIRED COMPONENTS diagnostic_msgs dynamic_reconfigure message_generation
+             std_msgs)
 
 # The pure-Python library in src/omnid (see setup.py).
 catkin_python_setup()
@@ -18,7 +19,9 @@ add_message_files(
   GainsRecord.msg
   LinkRecord.msg
   ModeRequestRecord.msg
+  SafetyState.msg
   TeamState.msg
+  TeamStop.msg
 )
 add_service_files(
   FILES
@@ -27,7 +30,7 @@ add_service_files(
   SimFault.srv
   Stop.srv
 )
-generate_messages(DEPENDENCIES std_msgs)
+generate_messages(DEPENDENCIES diagnostic_msgs std_msgs)
 
 # The live-tunable gains (their table: src/omnid/control/gains.py).
 generate_dynamic_reconfigure_options(
@@ -35,7 +38,7 @@ generate_dynamic_reconfigure_options(
   cfg/DeltaGains.cfg
 )
 
-catkin_package(CATKIN_DEPENDS dynamic_reconfigure message_runtime std_msgs)
+catkin_package(CATKIN_DEPENDS diagnostic_msgs dynamic_reconfigure message_runtime std_msgs)
 
 catkin_install_python(
   PROGRAMS nodes/robot_params nodes/delta_node nodes/base_node nodes/sim_node

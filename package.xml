@@ -20,6 +20,8 @@
   <depend>dynamic_reconfigure</depend>
   <build_depend>std_msgs</build_depend>
   <build_export_depend>std_msgs</build_export_depend>
+  <build_depend>diagnostic_msgs</build_depend>  <!-- SafetyState's values -->
+  <build_export_depend>diagnostic_msgs</build_export_depend>
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -17,6 +17,7 @@ import numpy as np
 from omnid.errors import OmnidError
 
 EXIT_USAGE = 2
+EXIT_GAPS = 4  # replay: every command matched, but the record has a gap or a truncated tail
 
 
 class _Parser(argparse.ArgumentParser):
@@ -252,7 +253,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a bag through the controllers: 0 within the tolerance, 1 beyond it, 2 unusable,
-    3 a corrupt record (a non-finite command, state or input: never judged a match)."""
+    3 a corrupt record (a non-finite command, state or input: never judged a match), 4 every
+    command replayed matched but the record has a gap or a truncated tail (``gaps``)."""
     from omnid.bag.replay import ReplayError, format_result, replay
     try:
         if not (math.isfinite(args.tolerance) and 0.0 <= args.tolerance <= 1.0):
@@ -275,7 +277,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(format_result(result))
     if result.get("corrupt"):
         return 3
-    return 0 if result["ok"] else 1
+    if not result["ok"]:
+        return 1  # a command that differs (only that)
+    return EXIT_GAPS if result.get("gaps") else 0
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
@@ -413,7 +417,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("replay", help="replay a recorded bag through the controllers and compare "
-                       "the commands: exit 0 within the tolerance, 1 beyond it, 2 unusable bag")
+                       "the commands: exit 0 within the tolerance, 1 beyond it, 2 unusable bag, "
+                       "3 a corrupt record, 4 every command matched but the record has a gap "
+                       "or a truncated tail")
     p.add_argument("bag", help="a ROS 1 bag (rosbag record of the nodes, or omnid sim --bag)")
     p.add_argument("--robot", help="only this robot (omnid1, ...)")
     p.add_argument("--tolerance", type=float, default=1e-9,
@@ -474,6 +480,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "line within a time bound: hostile [--json] (the counts; exit 1 on a failure)")
     sub.add_parser("sim-calibrate", help="fit each simulated robot's calibration from its own "
                    "routine, beside its plant profile: sim-calibrate [--plant FILE] [--check N]")
+    sub.add_parser("diagnostics-config", help="diagnostic_aggregator's groups (one per robot, "
+                   "the team, the simulator) for a team: diagnostics-config [--robots a,b,c] "
+                   "[--out FILE]")
     sub.add_parser("scenario-table", help="run every scenario and print the README's table: "
                    "scenario-table [--write README.md] [--check README.md]")
 
@@ -519,6 +528,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if argv[:1] == ["sim-calibrate"]:  # each simulated robot's calibration, from its routine
         from omnid.tools.sim_calibration import main as cal_main
         return cal_main(argv[1:])
+    if argv[:1] == ["diagnostics-config"]:  # diagnostic_aggregator's groups for a team
+        from omnid.tools.diagnostics_config import main as diag_main
+        return diag_main(argv[1:])
     if argv[:1] == ["hostile"]:  # every CLI on every hostile input (issue 17)
         from omnid.tools.hostile import main as hostile_main
         return hostile_main(argv[1:])

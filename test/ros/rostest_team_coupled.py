@@ -13,9 +13,9 @@ import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool
 
-from omnid.msg import DeltaState
+from omnid.msg import DeltaState, SafetyState, TeamStop
 from omnid.srv import Stop
 
 ROBOTS = ("omnid1", "omnid2", "omnid3")
@@ -30,14 +30,18 @@ class CoupledTest(unittest.TestCase):
         cls.z = collections.deque(maxlen=5000)
         cls.diag = {}
         cls.team_stops = []
+        cls.safety = {}
         for r in ROBOTS:
             rospy.Subscriber("/%s/delta/state" % r, DeltaState, cls._state, r, queue_size=100)
         rospy.Subscriber("/payload/truth", PoseStamped,
                          lambda m: cls.z.append((time.monotonic(), m.pose.position.z)),
                          queue_size=100)
         rospy.Subscriber("/diagnostics", DiagnosticArray, cls._diag, queue_size=100)
-        rospy.Subscriber("/team/stop", String, lambda m: cls.team_stops.append(m.data),
+        rospy.Subscriber("/team/stop", TeamStop, lambda m: cls.team_stops.append(m),
                          queue_size=10)
+        for r in ROBOTS:  # the typed, latched safety state
+            rospy.Subscriber("/%s/safety" % r, SafetyState,
+                             lambda m, r=r: cls.safety.__setitem__(r, m), queue_size=10)
         cls.wait("every robot floats", lambda: all(
             s is not None and s.mode == "float" and s.compliant for s in cls.states.values()),
             90.0)
@@ -75,7 +79,19 @@ class CoupledTest(unittest.TestCase):
         for r in ("omnid1", "omnid3"):  # told by the team layer
             self.assertEqual(self.states[r].reason,
                              "stopped: omnid2 stopped: estop topic pressed")
-        self.assertEqual(self.team_stops[:1], ["omnid2: estop topic pressed"])
+        first = self.team_stops[0]  # typed, stamped with omnid2's tick
+        self.assertEqual((first.robot, first.source, first.reason),
+                         ("omnid2", "estop", "estop topic pressed"))
+        self.assertEqual(len(self.team_stops), 1)  # the others' (team) stops are not re-told
+        self.assertLess(abs((rospy.Time.now() - first.header.stamp).to_sec()), 5.0)
+        self.assertGreaterEqual(first.header.stamp.to_sec(), rospy.Time.now().to_sec() - 5.0)
+        # the typed safety state says the same, as it changed (not at the next second)
+        self.wait("every robot's SafetyState stopped", lambda: all(
+            self.safety.get(r) is not None and self.safety[r].stopped for r in ROBOTS), 2.0)
+        s2 = self.safety["omnid2"]
+        self.assertEqual((s2.level, s2.collaborative, s2.stop_source, s2.stop_reason, s2.mode),
+                         (SafetyState.WARN, False, "estop", "estop topic pressed", "hold"))
+        self.assertEqual(self.safety["omnid1"].stop_source, "team")
         rospy.rostime.wallsleep(2.0)  # held, with the payload's weight on the springs
         with self.lock:
             since = [z for t, z in self.z if t >= t_press]
@@ -110,6 +126,8 @@ class CoupledTest(unittest.TestCase):
             and not self.states[r].stopped for r in ROBOTS), 20.0)
         self.wait("the team collaborative again", lambda: self.diag["team"].message.startswith(
             "collaborative: 3 robots, every guard watching"), 5.0)
+        self.assertTrue(all(self.safety[r].collaborative and self.safety[r].level == SafetyState.OK
+                            for r in ROBOTS))
 
 
 if __name__ == "__main__":

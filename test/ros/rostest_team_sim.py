@@ -6,6 +6,7 @@ snapshots.  Waits are bounded; rates come from the controllers' own
 tick times in delta/state, not from delivery times."""
 import collections
 import math
+import os
 import threading
 import time
 import unittest
@@ -196,6 +197,36 @@ class TeamSimTest(unittest.TestCase):
                          ("arm", "arm", "float"))
         self.assertAlmostEqual(state["gains"]["boundary_stiffness"], 1000.0)
 
+    def test_2e_statuses_fall_in_one_group_and_the_safety_state_is_typed_and_latched(self):
+        """Issue 19: every status on /diagnostics in exactly one of config/diagnostics.yaml's
+        groups; <robot>/safety a latched omnid/SafetyState (a late subscriber hears it at once);
+        each tick's messages stamped with the tick's time, not the publisher thread's."""
+        import yaml
+        from omnid.msg import SafetyState
+        from omnid.tools.diagnostics_config import group_of, status_names
+        with open(os.path.join(default_config_dir(), "diagnostics.yaml")) as f:
+            tree = yaml.safe_load(f)
+        want = set(status_names(ROBOTS))
+        self.w.wait("every status on /diagnostics", lambda: want <= set(self.w.diag), 5.0)
+        with self.w.lock:
+            seen = sorted(self.w.diag)
+        for name in seen:
+            self.assertEqual(len(group_of(tree, name)), 1, "%s: %s" % (name, group_of(tree, name)))
+        for r in ROBOTS:  # latched: one message at once, without waiting for a change
+            got = self.w.collect("/%s/safety" % r, SafetyState, lambda got: len(got) >= 1, 2.0)
+            m = got[0]
+            self.assertEqual((m.robot, m.mode, m.collaborative, m.stopped, m.link),
+                             (r, "float", True, False, "ok"))
+            self.assertEqual(m.level, SafetyState.OK, m.message)
+        # the stamp minus the tick's own (monotonic) time: the clocks' offset, the same for every
+        # tick when stamped at the tick; publish-time stamps would spread by the queue's delay
+        with self.w.lock:
+            msgs = list(self.w.states["omnid1"])[-300:]
+        offsets = sorted(m.header.stamp.to_sec() - m.tick_time for m in msgs)
+        self.assertGreater(len(offsets), 200)
+        self.assertLess(offsets[-1] - offsets[0], 0.002, "stamps spread %.2f ms around their ticks"
+                        % (1e3 * (offsets[-1] - offsets[0])))
+
     def test_2d_the_simulator_publishes_the_bases_true_poses(self):
         truth = self.w.collect("/sim/robots", PoseArray, lambda got: len(got) >= 1, 5.0)[0]
         self.assertEqual(len(truth.poses), 3)
@@ -233,11 +264,17 @@ class TeamSimTest(unittest.TestCase):
                                    "wrist), not float")
         r = calibrate("next")
         self.assertEqual((r.accepted, r.reason), (False, "no calibration routine is running"))
-        r = set_mode("float")  # already floating: accepted, float start-up again from hold
+        before = self.w.last("omnid1").tick
+        r = set_mode("float")  # already floating: float's start-up again, from hold
         self.assertTrue(r.accepted, r.reason)
-        self.w.wait("omnid1's float start-up (hold)",
-                    lambda: self.w.last("omnid1").command_mode == "hold", 5.0)
-        self.w.wait("omnid1 floats again", lambda: self.w.last("omnid1").compliant, 10.0)
+        # answered once the start-up decided (issue 19), not when the request was taken: the
+        # start-up's hold ticks came before the answer, and the mode runs by then
+        with self.w.lock:
+            during = [m for m in self.w.states["omnid1"] if m.tick > before]
+        self.assertTrue(any(m.command_mode == "hold" for m in during))
+        self.assertGreater(during[-1].tick - before, 50)  # (the still window: half a second)
+        self.w.wait("omnid1 floats (its next ticks)", lambda: self.w.last("omnid1").compliant,
+                    1.0)
 
     def test_5_a_stopped_delta_brakes_reports_and_resumes_on_command(self):
         fault = rospy.ServiceProxy("/sim_node/fault", SimFault)
@@ -265,6 +302,11 @@ class TeamSimTest(unittest.TestCase):
                         "ask for a mode to resume (set_mode)"), 5.0)
         self.w.wait("the team status: not collaborative, naming omnid2", lambda:
                     self.w.diag["team"].message.startswith("not collaborative: omnid2 brake"),
+                    5.0)
+        # the device status too: the link back up, the arm braked by the loss, a WARN with why
+        self.w.wait("omnid2/delta: WARN, braked", lambda:
+                    self.w.diag["omnid2/delta"].level == DiagnosticStatus.WARN
+                    and self.w.diag["omnid2/delta"].message.startswith("mode brake, link ok: "),
                     5.0)
         r = rospy.ServiceProxy("/omnid2/set_mode", SetMode)("float")
         self.assertTrue(r.accepted, r.reason)

@@ -47,20 +47,20 @@ def test_a_guard_trip_is_an_error_with_its_reason_an_estop_a_warning():
 def test_the_teams_collaborative_status_names_who_stopped_and_why():
     from omnid.safety.status import team_status
     robots = ("omnid1", "omnid2", "omnid3")
-    ok = (OK, "collaborative: every guard watching")
+    ok = (OK, "collaborative: every guard watching", True)
     assert team_status(robots, {r: ok for r in robots}) == (
         OK, "collaborative: 3 robots, every guard watching")
     assert team_status(robots, {"omnid1": ok, "omnid2": ok}) == (
         WARN, "collaborative status unknown: no safety status from omnid3")
-    level, line = team_status(robots, {"omnid1": (WARN, "stopped (team): omnid2 stopped: e-stop"),
-                                       "omnid2": (WARN, "stopped (estop): e-stop pressed"),
+    level, line = team_status(robots, {"omnid1": (WARN, "stopped (team): omnid2 stopped: e-stop", False),
+                                       "omnid2": (WARN, "stopped (estop): e-stop pressed", False),
                                        "omnid3": ok})
     assert (level, line) == (WARN, "not collaborative: omnid1 stopped (team): omnid2 stopped: "
                                    "e-stop; omnid2 stopped (estop): e-stop pressed")
-    level, _ = team_status(robots, {"omnid1": (ERROR, "stopped (fault): speed limit: ..."),
+    level, _ = team_status(robots, {"omnid1": (ERROR, "stopped (fault): speed limit: ...", False),
                                     "omnid2": ok, "omnid3": ok})
     assert level == ERROR
-    assert team_status(robots, {"omnid1": (WARN, "payload at 0.26 m/s over the 0.25 m/s limit"),
+    assert team_status(robots, {"omnid1": (WARN, "payload at 0.26 m/s over the 0.25 m/s limit", True),
                                 "omnid2": ok, "omnid3": ok})[1].startswith(
         "collaborative, with warnings: omnid1 payload at 0.26 m/s")
 
@@ -99,7 +99,11 @@ def test_a_braked_or_holding_robot_is_not_collaborative_and_says_how_to_resume()
     level, message, _ = safety_status(sim.links[0].driver)
     assert level == WARN and message.startswith("not collaborative: brake (the firmware braked")
     assert message.endswith("; ask for a mode to resume (set_mode)")
-    statuses = {"omnid%d" % (i + 1): safety_status(l.driver)[:2] for i, l in enumerate(sim.links)}
+    statuses = {}
+    for i, l in enumerate(sim.links):
+        level, message, values = safety_status(l.driver)
+        assert values["collaborative"] == "false"
+        statuses["omnid%d" % (i + 1)] = (level, message, values["collaborative"] == "true")
     level, line = team_status(sorted(statuses), statuses)
     assert level == WARN and line.startswith("not collaborative: omnid1 brake (the firmware")
     assert line.count("; ask for a mode to resume") == 3  # (every watchdog: no host ticked)

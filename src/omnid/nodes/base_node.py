@@ -48,7 +48,7 @@ from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecor
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 gains_server, is_number, link_values, param,
                                 driver_poller, link_level, LinkErrorLog, refuse_unknown_params, publish_config, publish_diagnostics, publish_retunes,
-                                robot_config, robot_dir, start_driver, stop_driver)
+                                robot_config, robot_dir, start_driver, stop_driver, tick_stamp)
 
 
 class BaseNode:
@@ -101,7 +101,7 @@ class BaseNode:
         if self.driver.last is None:
             return
         try:
-            self.queue.put_nowait(self.driver.last)
+            self.queue.put_nowait((self.driver.last, tick_stamp(self.driver.last.time)))
         except queue.Full:
             self.dropped += 1
 
@@ -132,8 +132,9 @@ class BaseNode:
             return
         self.driver.follow(points)
 
-    def _publish(self, r: BaseTick) -> None:
-        stamp = rospy.Time.now()
+    def _publish(self, item) -> None:
+        """Every message of one tick, each stamped with the tick's time."""
+        r, stamp = item  # (BaseTick, its tick stamp)
         half = r.pose.yaw / 2.0
         odom = OdometryMsg()
         odom.header.stamp, odom.header.frame_id = stamp, self.odom_frame

@@ -165,6 +165,19 @@ def diagnostic(name: str, level: int, message: str, values: Dict[str, Any],
                             values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
 
 
+STARTUP_ENDED = "its start-up ended in "
+"""How set_mode's refusal of a compliant mode by its start-up begins (then the mode it left
+for and why): a tool that watches the ticks itself (the payload routine) tells it from a
+request refused outright."""
+
+
+def tick_stamp(tick_time: float, clock: Callable[[], float] = time.monotonic) -> rospy.Time:
+    """The ROS time of a control tick that started at ``tick_time`` (s, on the link's monotonic
+    clock), taken in the link thread just after the tick: every message of the tick carries it,
+    not the time its publisher thread got round to it."""
+    return rospy.Time.from_sec(rospy.get_time() - max(0.0, clock() - tick_time))
+
+
 def diagnostics_publisher() -> rospy.Publisher:
     return rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=10)
 

@@ -22,15 +22,18 @@ replay records ``delta/raw``, ``delta/command``, ``delta/link``, ``delta/mode_re
 with telemetry and then every second), ``delta/gains`` (omnid/GainsRecord: each retune, with the
 tick it was applied before),
 ``delta/markers`` (visualization_msgs/MarkerArray, 10 Hz: the links, the gimbal, the wrist force,
-the workspace sphere), ``~config`` (latched YAML), /diagnostics (1 Hz). Service ``set_mode``
+the workspace sphere), ``~config`` (latched YAML), ``safety`` (omnid/SafetyState, latched: as
+it changes and every second), /diagnostics (1 Hz: ``<robot>/delta``, WARN when braked or held
+by a fault, and ``<robot>/safety``).  Every message of a tick is stamped with the tick's time
+(taken in the link thread), not its publish time. Service ``set_mode``
 (omnid/SetMode); service ``calibrate`` (omnid/Calibrate: start, next, end) runs the robot
 calibration routine in place of the controller (omnid.driver.robot_calibration), its ticks on
 ``delta/calibration`` (omnid/CalibrationStep); service ``stop`` (omnid/Stop: press, release,
 resume) and topic ``estop`` (std_msgs/Bool): the stop that holds (omnid.safety.stop: the arm
 held where it is with its load until an explicit resume); ``enable`` (std_msgs/Bool), the
 dead-man input when ``stop/require_enable``; with ``stop/team`` (team coupling) ``/team/stop``
-(std_msgs/String "<robot>: <reason>", published on this robot's own stop, taken from the
-others'), ``/team/estop`` (std_msgs/Bool) and ``/team/heartbeat`` (std_msgs/Header, from
+(omnid/TeamStop: robot, source, reason, stamped with the tick; published on this robot's
+own stop, taken from the others'), ``/team/estop`` (std_msgs/Bool) and ``/team/heartbeat`` (std_msgs/Header, from
 team_monitor): a lost heartbeat holds the arm.  Subscribes ``delta/set_point`` (geometry_msgs/PointStamped, <robot>/delta_base:
 the impedance mode's set point) and ``delta/trajectory`` (nav_msgs/Path, <robot>/delta_base: the
 motion mode's waypoints, each pose's stamp minus the path's the waypoint's time from when the
@@ -48,15 +51,18 @@ import math
 import os
 import queue
 import sys
+import threading
+import time
+from typing import Optional, Tuple
 
 import rospy
 import tf2_ros
 import yaml
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Header, String
+from std_msgs.msg import Bool, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid.bag.topics import JOINTS
@@ -66,17 +72,18 @@ from omnid.config import (CALIBRATION_FILE, ROBOT_FILE, ConfigError, default_con
 from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
 from omnid.cfg import DeltaGainsConfig
 from omnid.control.gains import ARM_GAINS
-from omnid.driver.arm import ArmDriver, ArmTick, robot_arm_controller
+from omnid.driver.arm import COMPLIANT_MODES, ArmDriver, ArmTick, robot_arm_controller
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, LinkRunner
 from omnid.model.delta import link_segments
 from omnid.msg import (ArmInputRecord, CalibrationStep, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
-                       DeltaState, GainsRecord, LinkRecord, ModeRequestRecord)
+                       DeltaState, GainsRecord, LinkRecord, ModeRequestRecord, SafetyState,
+                       TeamStop)
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 fatal, gains_server, is_number, link_values, param,
                                 driver_poller, link_level, LinkErrorLog, refuse_unknown_params,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
-                                robot_dir, start_driver, stop_driver)
+                                robot_dir, start_driver, stop_driver, tick_stamp, STARTUP_ENDED)
 from omnid.safety.status import ERROR, OK, WARN, safety_status
 from omnid.srv import (Calibrate, CalibrateResponse, SetMode, SetModeResponse, Stop,
                        StopResponse)
@@ -116,6 +123,8 @@ class DeltaNode:
                       % (rospy.get_name(), len(payload.grasps), payload.name, self.grasp))
         self.controller = robot_arm_controller(self.cfg, payload, self.grasp, robot=self.robot)
         self.queue = queue.Queue(QUEUE_SIZE)  # type: queue.Queue
+        self._tick_seen = threading.Condition()
+        self._last_tick = None  # type: Optional[ArmTick]
         self.dropped = 0
         # a snapshot every second of ticks: a replay can start at any of them
         self.driver = ArmDriver(self.cfg, self.controller,
@@ -152,6 +161,9 @@ class DeltaNode:
         self.pub_calibration = rospy.Publisher("delta/calibration", CalibrationStep,
                                                queue_size=50)
         self.pub_diag = diagnostics_publisher()
+        # the safety state, latched: a late subscriber (team_monitor) hears it at once
+        self.pub_safety = rospy.Publisher("safety", SafetyState, queue_size=10, latch=True)
+        self._safety_seen = None  # type: object  # (mode, reason, link, stopped, warning) last
         self.frame_platform, self.frame_wrist = frame("platform"), frame("gimbal")
         self.tf = tf2_ros.TransformBroadcaster()
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
@@ -182,8 +194,8 @@ class DeltaNode:
         self._stopped_seen = False
         self.pub_team_stop = None
         if self.cfg.stop.team:  # team coupling: the team layer's stop, e-stop and heartbeat
-            self.pub_team_stop = rospy.Publisher("/team/stop", String, queue_size=10)
-            rospy.Subscriber("/team/stop", String, self._team_stop, queue_size=10)
+            self.pub_team_stop = rospy.Publisher("/team/stop", TeamStop, queue_size=10)
+            rospy.Subscriber("/team/stop", TeamStop, self._team_stop, queue_size=10)
             rospy.Subscriber("/team/estop", Bool, lambda m: m.data and self.driver.team_stop(
                 "team e-stop pressed"), queue_size=10)
             rospy.Subscriber("/team/heartbeat", Header, lambda m: self.driver.heartbeat(),
@@ -201,7 +213,7 @@ class DeltaNode:
         if record is None:
             return
         try:  # with the link's view of the tick: the command's sequence number, the attempts
-            self.queue.put_nowait((record, report))
+            self.queue.put_nowait((record, report, tick_stamp(record.time)))
         except queue.Full:
             self.dropped += 1
 
@@ -212,7 +224,32 @@ class DeltaNode:
             return SetModeResponse(False, "unknown mode %r; known: %s" % (
                 req.mode, ", ".join(MODES)), self.controller.mode.value)
         accepted, reason = self.driver.request(mode).wait(1.0)
+        if accepted and mode.value in COMPLIANT_MODES:  # its start-up decides: wait for it
+            last = self.driver.last  # a tick at or after the one that took the request
+            accepted, reason = self._entered(mode.value, last.tick if last is not None else 0)
         return SetModeResponse(accepted, reason, self.controller.mode.value)
+
+    def _entered(self, mode: str, applied: int) -> Tuple[bool, str]:
+        """After a start-up mode's request was taken: (True, '') once a tick shows it running
+        past its start-up, (False, why) once a tick shows it left (the start-up refused it, a
+        stop, a fault), bounded by the start-up's own limits."""
+        cfg = self.controller.config.startup
+        bound = cfg.timeout + 2 * cfg.stroke_period + 2.0  # the still window, the strokes, margin
+        deadline = time.monotonic() + bound
+        with self._tick_seen:
+            while True:
+                r = self._last_tick
+                if r is not None and r.tick >= applied:  # (the request in force at that tick)
+                    if r.mode == mode and r.running:
+                        return True, ""
+                    if r.mode != mode:  # the start-up refused it, a stop, a fault
+                        return False, "%s%s%s" % (STARTUP_ENDED, r.mode,
+                                                  ": " + r.reason if r.reason else "")
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False, ("%s: its start-up not done within %.1f s (still %s): ask "
+                                   "again or for hold" % (mode, bound, r.mode if r else "no tick"))
+                self._tick_seen.wait(min(left, 0.1))
 
     def _stop(self, req) -> StopResponse:
         if req.action in ("press", "release"):
@@ -227,10 +264,9 @@ class DeltaNode:
                       "accepted" if accepted else "refused: ", reason)
         return StopResponse(accepted, reason, self.driver.stop.stopped)
 
-    def _team_stop(self, msg: String) -> None:
-        who, _, reason = msg.data.partition(": ")
-        if who != self.robot:  # another robot's stop, propagated
-            self.driver.team_stop("%s stopped: %s" % (who, reason))
+    def _team_stop(self, msg: TeamStop) -> None:
+        if msg.robot != self.robot:  # another robot's stop, propagated
+            self.driver.team_stop("%s stopped: %s" % (msg.robot, msg.reason))
 
     def _estop(self, msg: Bool) -> None:
         self.driver.estop(bool(msg.data), "estop topic")
@@ -265,13 +301,15 @@ class DeltaNode:
                              (p.pose.position.x, p.pose.position.y, p.pose.position.z))
                             for p in msg.poses])
 
-    def _publish(self, r: ArmTick, report) -> None:
-        stamp = rospy.Time.now()
-        stopped = self.driver.stop.stopped
+    def _publish(self, r: ArmTick, report, stamp: rospy.Time) -> None:
+        """Every message of tick ``r``, each stamped with the tick's time (``stamp``)."""
+        stop = self.driver.stop
+        stopped = stop.stopped
         if stopped and not self._stopped_seen and self.pub_team_stop is not None:
-            if self.driver.stop.source != "team":  # our own stop, not one propagated to us
-                self.pub_team_stop.publish(String("%s: %s" % (self.robot,
-                                                           self.driver.stop.reason)))
+            if stop.source != "team":  # our own stop, not one propagated to us
+                msg = TeamStop(robot=self.robot, source=stop.source or "", reason=stop.reason)
+                msg.header.stamp = stamp
+                self.pub_team_stop.publish(msg)
         self._stopped_seen = stopped
         if r.calibration is not None:
             c = r.calibration
@@ -408,7 +446,10 @@ class DeltaNode:
     def _handle(self, item) -> None:
         """One queued tick: ask for ``~mode`` once the link has brought fresh telemetry (the
         request is resolved inside the next tick), then publish the tick."""
-        r, report = item
+        r, report, stamp = item
+        with self._tick_seen:  # for a set_mode waiting on its start-up's verdict
+            self._last_tick = r
+            self._tick_seen.notify_all()
         if not self._asked and r.telemetry is not None and r.fresh and self.mode != "brake":
             self._asked = True
             self.driver.request(MODES[self.mode])
@@ -416,28 +457,51 @@ class DeltaNode:
             self._logged = (r.mode, r.reason)
             log = rospy.logwarn if r.reason and r.mode in ("hold", "brake") else rospy.loginfo
             log("%s: %s%s", self.robot, r.mode, ": " + r.reason if r.reason else "")
-        self._publish(r, report)
+        safety = (r.mode, r.reason, r.link_state, self.driver.stop.stopped, r.warning)
+        if safety != self._safety_seen:  # the latched safety state, as it changes
+            self._safety_seen = safety
+            self._publish_safety(stamp)
+        self._publish(r, report, stamp)
 
     def _diagnostics(self, _event) -> None:
         self._link_log(self.poller)
         r = self.driver.last
         state = self.poller.state.value
-        msg = "mode %s, link %s" % (self.controller.mode.value, state)
-        if self.controller.reason:
-            msg += ": " + self.controller.reason
+        c = self.controller
+        msg = "mode %s, link %s" % (c.mode.value, state)
+        if c.reason:
+            msg += ": " + c.reason
         if state != "ok" and self.poller.last_error:
             msg += " (link: %s)" % self.poller.last_error
+        level = link_level(self.poller)
+        if c.mode.value in ("brake", "hold") and c.reason not in ("", "requested"):
+            level = max(level, DiagnosticStatus.WARN)  # braked or held by a fault, not asked
+        safety = self._publish_safety(rospy.Time.now())
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "%s/delta" % self.robot, link_level(self.poller), msg,
+            "%s/delta" % self.robot, level, msg,
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
                  mode=self.controller.mode.value, reason=self.controller.reason,
                  last_tick=r.tick if r is not None else None),
-            hardware_id=self.port), self._safety_diagnostic()])
+            hardware_id=self.port), diagnostic("%s/safety" % self.robot, safety.level,
+                                               safety.message, {kv.key: kv.value for kv in
+                                                                safety.values},
+                                               hardware_id=self.port)])
 
-    def _safety_diagnostic(self):
+    def _publish_safety(self, stamp: rospy.Time) -> SafetyState:
+        """The latched ``safety`` (omnid/SafetyState): on every change of mode, reason, link or
+        stop, and with the 1 Hz diagnostics; returned for the <robot>/safety status."""
         level, message, values = safety_status(self.driver)
-        return diagnostic("%s/safety" % self.robot, _LEVELS[level], message, values,
-                          hardware_id=self.port)
+        stop, c = self.driver.stop, self.controller
+        link = self.driver.last.link_state.value if self.driver.last is not None else ""
+        msg = SafetyState(robot=self.robot, level=_LEVELS[level],
+                          collaborative=values.get("collaborative") == "true",
+                          mode=c.mode.value, reason=c.reason, message=message,
+                          stopped=bool(stop.stopped), stop_source=stop.source or "",
+                          stop_reason=stop.reason or "", link=link,
+                          values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
+        msg.header.stamp = stamp
+        self.pub_safety.publish(msg)
+        return msg
 
     def run(self) -> None:
         rospy.loginfo("%s: Delta on %s at %.0f Hz, asking for %s", self.robot, self.port,

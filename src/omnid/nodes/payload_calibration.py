@@ -31,6 +31,7 @@ from omnid.bag.calibrate import CalibrationError, format_result, write_payload
 from omnid.bag.replay import ReplayError, _Robot, robot_setup, telemetry_of
 from omnid.config import ConfigError, load_payload
 from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
+from omnid.nodes.common import STARTUP_ENDED
 from omnid.srv import SetMode
 from omnid.team import payload_routine as pr
 
@@ -110,17 +111,38 @@ def _stdin_lines(into: "queue.Queue") -> None:
 
 
 def _ask(robots: Sequence[str], mode: str) -> str:
-    """Every robot asked for ``mode``; the first refusal, '' when every robot accepted."""
-    for r in robots:
+    """Every robot asked for ``mode`` at once (each set_mode answers once its start-up has
+    decided); the first refusal, '' when every robot accepted.  A start-up's own refusal is
+    not one here: the routine sees it in the ticks and asks for the step again."""
+    answers = [""] * len(robots)
+
+    def one(i: int, r: str) -> None:
         name = "/%s/set_mode" % r
         try:
             rospy.wait_for_service(name, timeout=2.0)
             answer = rospy.ServiceProxy(name, SetMode)(mode)
         except (rospy.ROSException, rospy.ServiceException) as e:
-            return "%s: %s" % (name, e)
-        if not answer.accepted:
-            return "%s: %s" % (r, answer.reason)
-    return ""
+            answers[i] = "%s: %s" % (name, e)
+            return
+        if not answer.accepted and not answer.reason.startswith(STARTUP_ENDED):
+            answers[i] = "%s: %s" % (r, answer.reason)
+    threads = [threading.Thread(target=one, args=(i, r), daemon=True)
+               for i, r in enumerate(robots)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(30.0)  # (each set_mode is bounded by its start-up's limits, seconds)
+    return next((a for a in answers if a), "")
+
+
+def _ask_soon(robots: Sequence[str], mode: str, refusals: "queue.Queue") -> None:
+    """``_ask`` on its own thread, its refusal (if any) put on ``refusals``: the loop keeps
+    reading ticks while the robots start up."""
+    def run() -> None:
+        refusal = _ask(robots, mode)
+        if refusal:
+            refusals.put(refusal)
+    threading.Thread(target=run, daemon=True).start()
 
 
 def run(bag_path: str, payload_path: str, out: str, robots: Optional[Sequence[str]],
@@ -200,6 +222,7 @@ def _operate(live: _Live, routine: pr.PayloadRoutine, names: Sequence[str], rate
                          "\n" % (", ".join(names[i] for i in routine.unheard), TICK_WAIT))
         return 2
     lines = queue.Queue()  # type: queue.Queue
+    refusals = queue.Queue()  # type: queue.Queue  # from the robots' set_mode answers
     threading.Thread(target=_stdin_lines, args=(lines,), daemon=True).start()
     shown, said = "", 0
     try:
@@ -211,9 +234,11 @@ def _operate(live: _Live, routine: pr.PayloadRoutine, names: Sequence[str], rate
                 pass
             asked = routine.update(time.monotonic(), rate)
             if asked is not None:
-                refusal = _ask(names, asked)
-                if refusal:
-                    routine.refused(refusal)
+                _ask_soon(names, asked, refusals)
+            try:
+                routine.refused(refusals.get_nowait())
+            except queue.Empty:
+                pass
             for line in routine.log[said:]:
                 print("  " + line, flush=True)
             said = len(routine.log)

@@ -9,7 +9,8 @@ omnid.team.monitor's view: ``/team/payload_pose`` (geometry_msgs/PoseStamped, wo
 frame fitted to the wrists, the team's payload frame, also as TF ``world -> team/payload``),
 ``/team/state`` (omnid/TeamState: manipulability rank, collinearity, stiffness against the
 bounds, warnings) and a "team" status on /diagnostics, led by the team's collaborative-mode
-status from the robots' ``<robot>/safety`` statuses (omnid.safety.status.team_status: every
+status from the robots' latched ``<robot>/safety`` states (omnid/SafetyState;
+omnid.safety.status.team_status: every
 guard watching, or who is stopped and why).  It is an observer: nothing in the robots'
 float loops depends on it.
 
@@ -22,13 +23,13 @@ import time
 
 import rospy
 import tf2_ros
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from std_msgs.msg import Header
 
 from omnid.config import ConfigError, default_config_dir, load_payload
 from omnid.model.delta import KinematicsError, inverse_kinematics
-from omnid.msg import TeamState
+from omnid.msg import SafetyState, TeamState
 from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, is_number, param,
                                 publish_diagnostics, refuse_unknown_params, robot_config)
 from omnid.safety.status import ERROR, OK, WARN, team_status
@@ -37,7 +38,8 @@ from omnid.team.monitor import TeamMonitor
 
 
 SAFETY_STALE = 3.0
-"""s: a robot's <robot>/safety status (1 Hz) older than this counts as not heard."""
+"""s: a robot's <robot>/safety state (sent at least every second) older than this counts as
+not heard."""
 
 _LEVEL_NAMES = {DiagnosticStatus.OK: OK, DiagnosticStatus.WARN: WARN,
                 DiagnosticStatus.ERROR: ERROR}
@@ -70,12 +72,16 @@ class TeamMonitorNode:
         # the team layer's heartbeat: robots with team coupling hold when it falls silent
         self.pub_heartbeat = rospy.Publisher("/team/heartbeat", Header, queue_size=10)
         self.pub_diag = diagnostics_publisher()
-        # the robots' <robot>/safety statuses (1 Hz each): the team's collaborative-mode status
+        # the robots' latched <robot>/safety states (each as it changes and every second): the
+        # team's collaborative-mode status
         self.safety = {}  # type: dict
-        names = {"%s/safety" % r: r for r in self.robots}
-        rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: self.safety.update(
-            (names[s.name], (_LEVEL_NAMES.get(s.level, WARN), s.message, time.monotonic()))
-            for s in m.status if s.name in names), queue_size=20)
+        for r in self.robots:
+            rospy.Subscriber("/%s/safety" % r, SafetyState, self._safety, queue_size=10)
+
+    def _safety(self, m: SafetyState) -> None:
+        if m.robot in self.robots:
+            self.safety[m.robot] = (_LEVEL_NAMES.get(m.level, WARN), m.message,
+                                    bool(m.collaborative), time.monotonic())
 
     def _theta(self, robot: str):
         """The proximal angles (rad) that put the gimbal where TF says it is in delta_base."""
@@ -138,8 +144,8 @@ class TeamMonitorNode:
             level = DiagnosticStatus.WARN
         now = time.monotonic()  # a status older than SAFETY_STALE s is a robot unheard
         collab_level, collab = team_status(self.robots, {
-            r: (level, message) for r, (level, message, heard) in list(self.safety.items())
-            if now - heard <= SAFETY_STALE})
+            r: (level, message, collaborative) for r, (level, message, collaborative, heard)
+            in list(self.safety.items()) if now - heard <= SAFETY_STALE})
         level = max(level, {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
                             ERROR: DiagnosticStatus.ERROR}[collab_level])
         publish_diagnostics(self.pub_diag, [diagnostic(

@@ -7,7 +7,8 @@ e-stop, the dead-man, the team), while the link is stale or not up yet, or while
 The values: the stop (whether, its source and reason, the inputs still asserting one), each of the
 constraint stack's constraints with its value, bound and scaling, the damping it adds, the drift
 guard's state and estimate, the springs' passive stiffness at the wrist's pose against its bound
-(reported, not a level: it is the hardware's), and the oscillation observer's state.
+(reported, not a level: it is the hardware's), the oscillation observer's state, and
+``collaborative`` ("true" in a compliant mode, not stopped, with the link up: the guards watch).
 """
 from typing import Any, Dict, Tuple
 
@@ -59,39 +60,41 @@ def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:
     link = getattr(last, "link_state", None)
     link = getattr(link, "value", link)  # (a LinkState, or its value in a test's stand-in)
     values["link"] = link or "no tick yet"
+    def said(level: str, message: str, collaborative: bool) -> Tuple[str, str, Dict[str, str]]:
+        values["collaborative"] = "true" if collaborative else "false"
+        return level, message, values
     if stop.stopped:
         level = ERROR if stop.source == "fault" else WARN
-        return level, "stopped (%s): %s" % (stop.source, stop.reason), values
+        return said(level, "stopped (%s): %s" % (stop.source, stop.reason), False)
     if link != "ok":  # the guards watch telemetry: without it nothing is watched
         level = ERROR if link == "lost" else WARN
-        return level, "link %s: the guards cannot watch (%s)" % (
-            link or "not up yet", c.reason or "no telemetry"), values
+        return said(level, "link %s: the guards cannot watch (%s)" % (
+            link or "not up yet", c.reason or "no telemetry"), False)
     if last is not None and not last.compliant:  # braked, held, starting: nobody floats it
         from omnid.driver.arm import COMPLIANT_MODES
         mode = c.mode.value
         why = c.reason or ("starting up" if mode in COMPLIANT_MODES else "as asked")
         remedy = "; ask for a mode to resume (set_mode)" if mode == "brake" else ""
-        return WARN, "%s%s (%s)%s" % (NOT, mode, why, remedy), values
+        return said(WARN, "%s%s (%s)%s" % (NOT, mode, why, remedy), False)
     if warning:
-        return WARN, warning, values
+        return said(WARN, warning, True)
     active = [a.name for a in verdict.active()] if verdict is not None else []
     if active:
-        return OK, "damping the payload (%s): scaling %.2f" % (", ".join(active),
-                                                               verdict.scaling), values
-    return OK, "collaborative: every guard watching", values
+        return said(OK, "damping the payload (%s): scaling %.2f" % (", ".join(active),
+                                                                    verdict.scaling), True)
+    return said(OK, "collaborative: every guard watching", True)
 
 
 def team_status(robots, statuses) -> Tuple[str, str]:
-    """The team's collaborative-mode status from its robots' ``<robot>/safety`` statuses
-    (robot -> (level, message), the latest heard; a robot missing is unheard): (level, line)."""
-    def out(message: str) -> bool:  # stopped, or not floating: out of the collaboration
-        return message.startswith(("stopped", NOT))
-    why_out = ["%s %s" % (r, statuses[r][1][len(NOT):] if statuses[r][1].startswith(NOT)
-                          else statuses[r][1]) for r in robots
-               if r in statuses and out(statuses[r][1])]
+    """The team's collaborative-mode status from its robots' safety states (robot -> (level,
+    message, collaborative), the latest heard, as <robot>/safety's omnid/SafetyState carries
+    them; a robot missing is unheard): (level, line)."""
+    def why(message: str) -> str:
+        return message[len(NOT):] if message.startswith(NOT) else message
+    why_out = ["%s %s" % (r, why(statuses[r][1])) for r in robots
+               if r in statuses and not statuses[r][2]]
     unheard = [r for r in robots if r not in statuses]
-    warned = [r for r in robots if r in statuses and statuses[r][0] != OK
-              and not out(statuses[r][1])]
+    warned = [r for r in robots if r in statuses and statuses[r][0] != OK and statuses[r][2]]
     if why_out:
         level = ERROR if any(statuses[r][0] == ERROR for r in robots if r in statuses) else WARN
         return level, NOT + "; ".join(why_out)
