@@ -37,6 +37,10 @@
        limits.conf); 0 for none.  The simulated team runs with 0: on one PC the FIFO threads of
        six links would preempt the simulator, which stands in for the hardware -->
   <arg name="rt_priority" default="10"/>
+  <!-- record:=PREFIX records what omnid replay, calibrate, plot and report read of this robot
+       (omnid.bag.topics.TO_RECORD) to PREFIX_<date>.bag with rosbag record (resolved names:
+       rosbag keeps a relative name as given, and the tools look for /<robot>/...) -->
+  <arg name="record" default=""/>
 
   <group ns="$(arg robot)">
     <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)">
@@ -65,5 +69,8 @@
       <param name="rate" value="$(arg base_rate)"/>
       <param name="rt_priority" value="$(arg rt_priority)"/>
     </node>
+    <node if="$(eval arg('record') != '')" pkg="rosbag" type="record" name="record"
+          output="$(arg output)"
+          args="-o $(arg record) /$(arg robot)/delta/raw /$(arg robot)/delta/command /$(arg robot)/delta/link /$(arg robot)/delta/mode_request /$(arg robot)/delta/snapshot /$(arg robot)/delta/input /$(arg robot)/delta/gains /$(arg robot)/delta/calibration /$(arg robot)/delta/state /$(arg robot)/base/tick /$(arg robot)/base/snapshot /$(arg robot)/base/gains /$(arg robot)/base/cmd_vel /$(arg robot)/odom /$(arg robot)/delta_node/config /$(arg robot)/base_node/config /$(arg robot)/safety"/>
   </group>
 </launch>

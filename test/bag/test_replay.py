@@ -119,15 +119,97 @@ def test_not_a_bag_missing_topics_and_an_unknown_robot_exit_2(tmp_path, capsys):
         ["replay", fixture("float"), "--robot", "omnid7"], capsys)
 
 
-def test_a_gap_in_the_record_ends_that_robots_replay_with_the_reason():
+def test_a_gap_in_the_record_is_a_gap_not_a_difference_and_the_replay_resumes_after_it():
+    """Issue 19, item 8: a lost tick ended the replay and said DIFFERS with every difference 0.
+    Now it is listed as a gap with the ticks replayed either side, and the replay resumes at the
+    next snapshot."""
     robots, session = read_records(fixture("mode_change"))
     r = robots["omnid2"]
-    start = min(t for t, s in r.snapshots.items() if "arm" in s)
-    del r.link[start + 50]
+    starts = sorted(t for t, s in r.snapshots.items() if "arm" in s)
+    full = replay_robot(r, robot_setup(r, 1, session), 1e-9)
+    del r.link[starts[0] + 50]
     out = replay_robot(r, robot_setup(r, 1, session), 1e-9)
-    assert out["ticks"] == 50 and out["ended"] == "the record has no tick %d (a gap in the bag)" \
-        % (start + 50)
     assert out["first_divergence_tick"] is None  # what was replayed matched
+    gap, = out["gaps"]
+    assert gap["kind"] == "gap" and gap["tick"] == starts[0] + 50
+    assert gap["why"] == "no record of the tick (delta/link)"
+    assert gap["replayed_to_tick"] == starts[0] + 49
+    resumed = [t for t in starts if t > starts[0] + 50][0]
+    assert gap["resumed_at_tick"] == resumed and gap["lost_ticks"] == resumed - starts[0] - 50
+    assert out["ticks"] == full["ticks"] - gap["lost_ticks"]
+    assert [seg["ticks"] for seg in out["segments"]] == [50, full["ticks"] - resumed + starts[0]]
+    # with no snapshot after it, the rest of the run is a truncated tail
+    last = max(r.command)
+    for t in [t for t in r.raw if t > starts[-1]]:
+        del r.raw[t]
+    out = replay_robot(r, robot_setup(r, 1, session), 1e-9)
+    tail = out["gaps"][-1]
+    assert tail["kind"] == "tail" and tail["resumed_at_tick"] is None
+    assert tail["lost_ticks"] == last + 1 - tail["tick"]
+
+
+def _rewritten(src, out, drop=lambda topic, ns: False, again=None):
+    """A copy of the fixture ``src`` without the messages ``drop`` names; ``again`` (a robot):
+    that robot's messages recorded a second time after the first, as a restarted node numbers
+    its ticks from the start again."""
+    from rosbags.rosbag1 import Reader, Writer
+
+    from omnid.bag.record import make_typestore
+    store = make_typestore()
+    with Reader(src) as reader, Writer(out) as writer:
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=store)
+                 for c in reader.connections}
+        shift = reader.end_time - reader.start_time + 2 * 10 ** 9
+        later = []
+        for c, ns, raw in reader.messages():
+            if not drop(c.topic, ns):
+                writer.write(conns[c.id], ns, raw)
+            if again and c.topic.startswith("/%s/" % again):
+                later.append((conns[c.id], ns + shift, raw))
+        for conn, ns, raw in later:
+            writer.write(conn, ns, raw)
+        return reader.start_time, reader.end_time
+
+
+def test_gaps_a_truncated_tail_and_a_restart_exit_4_or_0_saying_which(tmp_path, capsys):
+    src = fixture("float")
+    t0, t1 = _rewritten(src, str(tmp_path / "probe.bag"))
+    mid = t0 + (t1 - t0) // 2
+    gap = str(tmp_path / "gap.bag")  # 30 ms of one robot's link records lost
+    _rewritten(src, gap, lambda topic, ns: topic == "/omnid2/delta/link" and mid <= ns < mid + 3e7)
+    assert main(["replay", gap, "--json"]) == 4
+    result = json.loads(capsys.readouterr().out)
+    assert result["ok"] and not result["complete"] and sorted(result["gaps"]) == ["omnid2"]
+    g = result["gaps"]["omnid2"][0]
+    assert g["kind"] == "gap" and g["resumed_at_tick"] > g["tick"] > g["replayed_to_tick"]
+    assert result["robots"]["omnid2"]["first_divergence_tick"] is None
+    assert main(["replay", gap]) == 4
+    text = capsys.readouterr().out
+    assert "GAP at tick %d: no record of the tick (delta/link); replayed to tick %d, resumed " \
+        "at the snapshot before tick %d" % (g["tick"], g["replayed_to_tick"],
+                                            g["resumed_at_tick"]) in text
+    assert text.strip().endswith("replay matches, with gaps in the record (tolerance 1e-09)")
+    tail = str(tmp_path / "tail.bag")  # a recorder killed: the raw replies end first
+    _rewritten(src, tail, lambda topic, ns: ns > t1 - 4e8 and (
+        topic == "/omnid1/delta/raw" or ns > t1 - 3e8))
+    assert main(["replay", tail, "--json", "--robot", "omnid1"]) == 4
+    g = json.loads(capsys.readouterr().out)["gaps"]["omnid1"][-1]
+    assert g["kind"] == "tail" and g["why"].startswith("fresh, but its telemetry")
+    restarted = str(tmp_path / "restart.bag")
+    _rewritten(src, restarted, again="omnid3")
+    assert main(["replay", restarted, "--json", "--robot", "omnid3"]) == 0
+    r = json.loads(capsys.readouterr().out)["robots"]["omnid3"]
+    once = replay(src, robot="omnid3")["robots"]["omnid3"]
+    assert r["runs"] == 2 and r["gaps"] == [] and r["ticks"] == 2 * once["ticks"]
+    assert [seg["from_tick"] for seg in r["segments"]] == [once["start_tick"],
+                                                         10 ** 9 + once["start_tick"]]
+    assert main(["replay", restarted, "--robot", "omnid3"]) == 0
+    assert "2 runs of the node (restarted): each replayed" in capsys.readouterr().out
+    # and the plots draw the second run at its own time in the bag, not over the first
+    from omnid.tools.plots import session_series
+    t = session_series(restarted)["robots"]["omnid3"]["t_s"]
+    assert all(b >= a for a, b in zip(t, t[1:]))
+    assert t[-1] > (t1 - t0) * 1e-9 + 2.0
 
 
 def test_a_bag_of_the_batch_simulator_replays_arms_and_twists(tmp_path):

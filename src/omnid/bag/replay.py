@@ -67,13 +67,15 @@ class _Robot:
         self.base_snapshots = {}  # type: Dict[int, dict]
         self.base_retunes = {}  # type: Dict[int, List[dict]]
         self.calibration = {}  # type: Dict[int, Any]  # the robot calibration routine's ticks
+        self.runs = 1  # the node's runs in the bag (a restart starts another: RUN_STRIDE)
+        self.pending = []  # type: List[Tuple[str, int, Any]]  # (rel, ns, record) while read
 
 
 def read_records(path: str, only: Optional[str] = None
                  ) -> Tuple[Dict[str, _Robot], Optional[dict]]:
     """Every robot's records by tick (or only robot ``only``'s) and the session's configuration,
-    from a bag (calibrate and plot read bags through this too)."""
-    from omnid.bag.record import snapshot_state
+    from a bag (calibrate and plot read bags through this too); a restarted node's runs apart
+    (RUN_STRIDE)."""
     if not os.path.isfile(path):
         raise ReplayError("%s: no such file" % path)
     robots = {}  # type: Dict[str, _Robot]
@@ -99,41 +101,83 @@ def read_records(path: str, only: Optional[str] = None
             if found is None:
                 continue
             r, rel = found
-            if rel == T.DELTA_RAW:
-                r.raw[m.tick] = m
-            elif rel == T.DELTA_COMMAND:
-                r.command[m.tick] = m
-                r.command_ns[m.tick] = ns
-            elif rel == T.DELTA_LINK:
-                r.link[m.tick] = m
-            elif rel == "delta_node/config":
+            if rel == "delta_node/config":
                 r.config = _yaml(m.data, topic)
             elif rel == "base_node/config":
                 r.base_config = _yaml(m.data, topic)
-            elif rel == T.BASE_TICK:
-                r.base_tick[m.tick] = m
-            elif rel == T.BASE_SNAPSHOT:
-                r.base_snapshots[m.tick] = snapshot_state(m)
-            elif rel == T.BASE_GAINS:
-                r.base_retunes.setdefault(m.tick, []).append(json.loads(m.changes_json))
-            elif rel == T.MODE_REQUEST:
-                r.requests.setdefault(m.tick, []).append(m.mode)
-            elif rel == T.DELTA_INPUT:
-                r.inputs.setdefault(m.tick, []).append((m.kind, json.loads(m.data_json)))
-            elif rel == T.DELTA_GAINS:
-                r.retunes.setdefault(m.tick, []).append(json.loads(m.changes_json))
-            elif rel == T.SNAPSHOT:
-                r.snapshots.setdefault(m.tick, {})[m.controller] = snapshot_state(m)
-            elif rel == T.DELTA_CALIBRATION:
-                r.calibration[m.tick] = m
             elif rel == T.BASE_CMD_VEL:
                 # the batch simulator's records are at t = tick / 100 s exactly
                 r.twist[int(round(ns * 1e-7))] = (m.linear.x, m.linear.y, m.angular.z)
+            else:
+                r.pending.append((rel, ns, m))
+        for r in robots.values():
+            _file_runs(r)
     except ReplayError:
         raise
     except Exception as e:  # rosbags' reader errors, a truncated chunk, a bad definition
         raise ReplayError("%s: cannot read the bag: %s" % (path, one_line(e)))
     return robots, session
+
+
+RUN_STRIDE = 10 ** 9
+"""A restarted node numbers its ticks from the start again: the records of its run k (0-based,
+in the order recorded) are keyed ``k * RUN_STRIDE + tick`` (run 1's tick 153 is 1000000153), so
+no run's records overwrite another's and a replay sees each run apart."""
+
+
+def run_tick(key: int) -> Tuple[int, int]:
+    """(run, tick) of a record key."""
+    return key // RUN_STRIDE, key % RUN_STRIDE
+
+
+def tick_name(key: int) -> str:
+    """A record key as a person reads it: "tick 153", or "run 2 tick 153" after a restart."""
+    run, tick = run_tick(key)
+    return "tick %d" % tick if run == 0 else "run %d tick %d" % (run + 1, tick)
+
+
+def _file_runs(r: _Robot) -> None:
+    """File a robot's per-tick records by run and tick.  The runs come from its link records
+    (every tick has one), in the order recorded: a tick number lower than the one before starts
+    a new run; a record of any topic belongs to the run its record time falls in (between one
+    run's last link record and the next run's first)."""
+    import bisect
+    from omnid.bag.record import snapshot_state
+    last_tick, last_ns = -1, 0
+    bounds = []  # type: List[float]
+    for rel, ns, m in r.pending:
+        if rel != T.DELTA_LINK:
+            continue
+        if m.tick < last_tick:
+            bounds.append(0.5 * (last_ns + ns))
+        last_tick, last_ns = m.tick, ns
+    r.runs = len(bounds) + 1
+    for rel, ns, m in r.pending:
+        key = m.tick + RUN_STRIDE * bisect.bisect_right(bounds, ns) if bounds else m.tick
+        if rel == T.DELTA_RAW:
+            r.raw[key] = m
+        elif rel == T.DELTA_COMMAND:
+            r.command[key] = m
+            r.command_ns[key] = ns
+        elif rel == T.DELTA_LINK:
+            r.link[key] = m
+        elif rel == T.BASE_TICK:
+            r.base_tick[key] = m
+        elif rel == T.BASE_SNAPSHOT:
+            r.base_snapshots[key] = snapshot_state(m)
+        elif rel == T.BASE_GAINS:
+            r.base_retunes.setdefault(key, []).append(json.loads(m.changes_json))
+        elif rel == T.MODE_REQUEST:
+            r.requests.setdefault(key, []).append(m.mode)
+        elif rel == T.DELTA_INPUT:
+            r.inputs.setdefault(key, []).append((m.kind, json.loads(m.data_json)))
+        elif rel == T.DELTA_GAINS:
+            r.retunes.setdefault(key, []).append(json.loads(m.changes_json))
+        elif rel == T.SNAPSHOT:
+            r.snapshots.setdefault(key, {})[m.controller] = snapshot_state(m)
+        elif rel == T.DELTA_CALIBRATION:
+            r.calibration[key] = m
+    r.pending = []
 
 
 _REPLAYED = ("delta_node/config", T.DELTA_LINK, T.DELTA_RAW, T.DELTA_COMMAND, T.MODE_REQUEST,
@@ -294,29 +338,81 @@ def _corrupt(n: int, want: Any, twist: Any, link: Any, inputs: Any) -> str:
 def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
                  gains: Optional[Dict[str, float]] = None) -> Dict[str, Any]:
     """One robot's replay (module docstring); its result dict.  ``gains``: retune the arm's
-    controller right after the restore (what would it have done with these gains?)."""
-    from omnid.control.recenter import Recenterer, SnapshotError
-    from omnid.driver.arm import ArmDriver, robot_arm_controller
+    controller right after the restore (what would it have done with these gains?).
 
+    Each run of the node (a restart starts another: RUN_STRIDE) replays from its first arm
+    snapshot.  A gap in the record (a tick with no link record or command, a fresh tick without
+    its telemetry) is not a difference: it is listed in ``gaps`` with the ticks replayed either
+    side, and the replay resumes at the next snapshot after it ("gap"), or, with none left in
+    that run, the run's tail is not replayed ("tail": a recorder killed mid-write)."""
     out = {"ticks": 0, "max_torque_diff_Nm": 0.0, "max_twist_diff": None,
            "first_divergence_tick": None, "term": None, "start_tick": None, "ended": "",
-           "corrupt": ""}
+           "corrupt": "", "gaps": [], "runs": robot.runs,
+           "segments": []}  # type: Dict[str, Any]
     starts = sorted(t for t, s in robot.snapshots.items() if "arm" in s)
     if not starts:
         raise ReplayError("%s: no controller snapshot (delta/snapshot) to start from" % robot.name)
     if not robot.command:
         raise ReplayError("%s: no commands (delta/command) to compare with" % robot.name)
-    start = starts[0]
-    last = max(robot.command)
-    out["start_tick"] = start
+    out["start_tick"] = starts[0]
+    runs = sorted({run_tick(k)[0] for k in starts})
+    run_last = {}  # type: Dict[int, int]  # each run's last command
+    for k in robot.command:
+        run = run_tick(k)[0]
+        run_last[run] = max(run_last.get(run, k), k)
+    base_ticks = bool(robot.base_tick and robot.base_snapshots)
+    at = starts[0]
+    try:
+        for run in runs:
+            first = [k for k in starts if run_tick(k)[0] == run]
+            at = first[0]
+            last = run_last.get(run)
+            while last is not None and at <= last:
+                kit = _restart(robot, setup, at, gains, out)
+                n0 = out["ticks"]
+                stop, why = _replay_ticks(robot, *kit, at, last, tolerance, out)
+                out["segments"].append({"from_tick": at, "ticks": out["ticks"] - n0})
+                if out["corrupt"] or stop is None:
+                    break
+                later = [k for k in first if k > stop]
+                out["gaps"].append({
+                    "kind": "gap" if later else "tail", "tick": stop, "why": why,
+                    "replayed_to_tick": stop - 1 if out["ticks"] > n0 else None,
+                    "resumed_at_tick": later[0] if later else None,
+                    "lost_ticks": (later[0] if later else last + 1) - stop})
+                if not later:
+                    break
+                at = later[0]
+            if out["corrupt"]:
+                break
+        if base_ticks and not out["corrupt"]:
+            _replay_base(robot, tolerance, out, setup if setup.batch else None)
+    except ReplayError:
+        raise
+    except (KeyError, TypeError, ValueError, OmnidError) as e:
+        raise ReplayError("%s: a record the replay cannot use, after %s: %s"
+                          % (robot.name, tick_name(at), one_line(e)))
+    if out["gaps"]:
+        g = out["gaps"][0]
+        out["ended"] = "%s %s" % ("a gap at" if g["kind"] == "gap" else "the tail lost from",
+                                  tick_name(g["tick"]))
+    return out
+
+
+def _restart(robot: _Robot, setup: _Setup, at: int, gains: Optional[Dict[str, float]],
+             out: Dict[str, Any]) -> Tuple[Any, Any, Any, List[float], Any]:
+    """The Delta node's driver and controller as the snapshot before tick ``at`` left them:
+    (driver, controller, recenter, home, the last fresh telemetry before it)."""
+    from omnid.control.recenter import Recenterer, SnapshotError
+    from omnid.driver.arm import ArmDriver, robot_arm_controller
     controller = robot_arm_controller(setup.cfg, setup.payload, setup.grasp, robot=robot.name)
-    state = dict(robot.snapshots[start]["arm"])
+    state = dict(robot.snapshots[at]["arm"])
     driver_state = state.pop("driver", None)  # the inputs the driver kept (newer bags)
     try:
         controller.restore(state)
     except SnapshotError as e:
-        raise ReplayError("%s: the snapshot before tick %d does not restore: %s"
-                          % (robot.name, start, e))
+        raise ReplayError("%s: the snapshot before %s does not restore: %s"
+                          % (robot.name, tick_name(at), e))
     if gains:
         accepted, reason = controller.retune(gains)
         if not accepted:
@@ -327,26 +423,18 @@ def replay_robot(robot: _Robot, setup: _Setup, tolerance: float,
         driver.restore_driver(driver_state)
     recenter = None
     base_ticks = bool(robot.base_tick and robot.base_snapshots)
-    if setup.batch and not base_ticks and "recenter" in robot.snapshots[start] and robot.twist:
+    if setup.batch and not base_ticks and "recenter" in robot.snapshots[at] and robot.twist:
         # a batch bag from before its bases ran the base node's driver: their twists replay here
         recenter = Recenterer(setup.recenter)
-        recenter.restore(robot.snapshots[start]["recenter"])
-        out["max_twist_diff"] = 0.0
+        recenter.restore(robot.snapshots[at]["recenter"])
+        if out["max_twist_diff"] is None:
+            out["max_twist_diff"] = 0.0
     home = [float(v) for v in setup.cfg.delta.home_position]
-    # the telemetry a stale first tick would use: the last fresh reply before it
-    before = [t for t in robot.raw if t <= start]
+    # the telemetry a stale first tick would use: the last fresh reply before it, in its run
+    run = run_tick(at)[0]
+    before = [t for t in robot.raw if t <= at and run_tick(t)[0] == run]
     telemetry = telemetry_of(robot.raw[max(before)]) if before else None
-    try:
-        _replay_ticks(robot, driver, controller, recenter, home, telemetry, start, last,
-                      tolerance, out)
-        if base_ticks:
-            _replay_base(robot, tolerance, out, setup if setup.batch else None)
-    except ReplayError:
-        raise
-    except (KeyError, TypeError, ValueError, OmnidError) as e:
-        raise ReplayError("%s: a record the replay cannot use, after tick %d: %s"
-                          % (robot.name, start + out["ticks"], one_line(e)))
-    return out
+    return driver, controller, recenter, home, telemetry
 
 
 def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any],
@@ -402,25 +490,24 @@ def _replay_base(robot: _Robot, tolerance: float, out: Dict[str, Any],
 
 def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, home: List[float],
                   telemetry: Any, start: int, last: int, tolerance: float,
-                  out: Dict[str, Any]) -> None:
+                  out: Dict[str, Any]) -> Tuple[Optional[int], str]:
+    """Ticks ``start``..``last`` (record keys); (the tick of a gap in the record and why, or
+    (None, '') replayed to the end or stopped at a corrupt record)."""
     from omnid.control.arm_controller import Mode
     from omnid.link.poller import LinkState, TickInput
     from omnid.sim.team import recenter_twist
     for n in range(start, last + 1):
         link = robot.link.get(n)
         if link is None:
-            out["ended"] = "the record has no tick %d (a gap in the bag)" % n
-            break
+            return n, "no record of the tick (delta/link)"
         if link.fresh:
             raw = robot.raw.get(n)
             if raw is None:
-                out["ended"] = "tick %d was fresh but its telemetry is not in the bag" % n
-                break
+                return n, "fresh, but its telemetry (delta/raw) is not in the bag"
             telemetry = telemetry_of(raw)
         want = robot.command.get(n)
         if want is None:
-            out["ended"] = "the record has no command for tick %d (a gap in the bag)" % n
-            break
+            return n, "no command recorded (delta/command)"
         bad = _corrupt(n, want, robot.twist.get(n), link, robot.inputs.get(n, ()))
         if not bad and link.fresh:
             try:
@@ -429,7 +516,7 @@ def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, ho
                 bad = "tick %d: the recorded telemetry cannot be converted: %s" % (n, e)
         if bad:
             out["corrupt"] = bad
-            break
+            return None, ""
         for kind, data in robot.inputs.get(n, ()):
             if kind == "set_point":
                 driver.set_point(data["point"])
@@ -471,6 +558,7 @@ def _replay_ticks(robot: _Robot, driver: Any, controller: Any, recenter: Any, ho
         if diverged and out["first_divergence_tick"] is None:
             out["first_divergence_tick"] = n
             out["term"] = _term(cmd, got.terms, want, tolerance)
+    return None, ""
 
 
 def _term(cmd: Any, terms: Any, want: Any, tolerance: float) -> str:
@@ -558,10 +646,12 @@ def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TO
         done = [_replay_one(path, n, float(tolerance), gains) for n in names]
     results = dict(zip(names, done))
     corrupt = {n: r["corrupt"] for n, r in results.items() if r.get("corrupt")}
-    ok = not corrupt and all(r["first_divergence_tick"] is None and not r["ended"]
+    ok = not corrupt and all(r["first_divergence_tick"] is None
                              and r.get("first_base_divergence_tick") is None
                              for r in results.values())
-    return {"robots": results, "ok": ok, "tolerance": float(tolerance), "corrupt": corrupt}
+    gaps = {n: r["gaps"] for n, r in results.items() if r["gaps"]}
+    return {"robots": results, "ok": ok, "tolerance": float(tolerance), "corrupt": corrupt,
+            "gaps": gaps, "complete": not gaps}
 
 
 def format_result(result: Dict[str, Any]) -> str:
@@ -569,16 +659,26 @@ def format_result(result: Dict[str, Any]) -> str:
     for name, r in sorted(result["robots"].items()):
         twist = ("%.3g" % r["max_twist_diff"]) if r["max_twist_diff"] is not None \
             else "not replayed (no base inputs in the bag)"
-        lines.append("%s: %d ticks from the snapshot before tick %d; largest torque difference "
-                     "%.3g Nm, twist %s" % (name, r["ticks"], r["start_tick"],
+        lines.append("%s: %d ticks from the snapshot before %s; largest torque difference "
+                     "%.3g Nm, twist %s" % (name, r["ticks"], tick_name(r["start_tick"]),
                                              r["max_torque_diff_Nm"], twist))
+        if r.get("runs", 1) > 1:
+            lines.append("  %d runs of the node (restarted): each replayed from its first "
+                         "snapshot" % r["runs"])
         if r["first_divergence_tick"] is not None:
-            lines.append("  first differs at tick %d: %s" % (r["first_divergence_tick"],
-                                                           r["term"]))
-        if r["ended"]:
-            lines.append("  ended early: %s" % r["ended"])
+            lines.append("  first differs at %s: %s" % (tick_name(r["first_divergence_tick"]),
+                                                       r["term"]))
+        for g in r.get("gaps", ()):
+            lines.append("  %s at %s: %s; replayed %s, %s" % (
+                "GAP" if g["kind"] == "gap" else "TRUNCATED TAIL", tick_name(g["tick"]),
+                g["why"], "to " + tick_name(g["replayed_to_tick"])
+                if g["replayed_to_tick"] is not None else "nothing before it",
+                "resumed at the snapshot before " + tick_name(g["resumed_at_tick"])
+                if g["resumed_at_tick"] is not None else
+                "the %d ticks after it not replayed" % g["lost_ticks"]))
         if r.get("corrupt"):
             lines.append("  CORRUPT RECORD: %s" % r["corrupt"])
-    verdict = "CORRUPT" if result.get("corrupt") else "matches" if result["ok"] else "DIFFERS"
+    verdict = ("CORRUPT" if result.get("corrupt") else "DIFFERS" if not result["ok"]
+               else "matches, with gaps in the record" if result.get("gaps") else "matches")
     lines.append("replay %s (tolerance %g)" % (verdict, result["tolerance"]))
     return "\n".join(lines)

@@ -71,6 +71,15 @@ ROBOT_TOPICS = (
      "the robot calibration routine's tick: stage, mass on the wrist, state, operator prompt"),
 )  # type: Tuple[Tuple[str, str, str], ...]
 
+TO_RECORD = (DELTA_RAW, DELTA_COMMAND, DELTA_LINK, MODE_REQUEST, SNAPSHOT, DELTA_INPUT,
+             DELTA_GAINS, DELTA_CALIBRATION, DELTA_STATE, BASE_TICK, BASE_SNAPSHOT, BASE_GAINS,
+             BASE_CMD_VEL, ODOM, "delta_node/config", "base_node/config", "safety")
+"""What to record of each robot (relative to its namespace) for ``omnid replay``, ``calibrate``,
+``plot`` and ``report``: every replay input and command, its snapshots and configuration, the
+state and the safety state; ``omnid.launch record:=PREFIX`` records exactly these (a test checks
+the launch file against this list).  joint_states, delta/wrench, delta/markers and TF are not
+needed: they are derived from these."""
+
 PAYLOAD_TRUTH = "/payload/truth"
 HUMAN_WRENCH = "/human/wrench"
 CONFIG = "/omnid/config"

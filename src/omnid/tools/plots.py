@@ -45,7 +45,7 @@ def session_series(bag: str) -> Dict[str, Any]:
 
     from omnid.bag.record import read_bag
     from omnid.bag.replay import (ReplayError, robot_index, read_records, robot_setup,
-                                  telemetry_of, tick_rate)
+                                  telemetry_of)
     from omnid.control.arm import ArmKinematics
     from omnid.bag import topics as T
     robots, session = read_records(bag)
@@ -53,6 +53,8 @@ def session_series(bag: str) -> Dict[str, Any]:
         raise ReplayError("%s: no robot's commands (/<robot>/%s) in the bag: not a session "
                           "this package recorded" % (bag, T.DELTA_COMMAND))
     out = {"robots": {}, "truth": [], "human": []}  # type: Dict[str, Any]
+    # seconds from the first command recorded of any robot
+    ns0 = min((min(r.command_ns.values()) for r in robots.values() if r.command_ns), default=0)
     for name in sorted(n for n, r in robots.items() if r.command):
         r = robots[name]
         setup = robot_setup(r, robot_index(name), session)
@@ -61,8 +63,6 @@ def session_series(bag: str) -> Dict[str, Any]:
         cal = cfg.delta_calibration()
         home = np.asarray(cfg.delta.home_position, dtype=float)
         ticks = sorted(r.command)
-        t0 = ticks[0]
-        rate = tick_rate(r)  # Hz, from the link's own clock (the node's ~rate)
         margin, support = [], []
         for t in ticks:
             raw = r.raw.get(t)
@@ -77,7 +77,8 @@ def session_series(bag: str) -> Dict[str, Any]:
             # what the springs carry beyond the arm's own weight: the support in every mode
             support.append(float(kin.carried(snap, state.spring_torques.tolist())[2]))
         out["robots"][name] = {
-            "tick": ticks, "t_s": [(t - t0) / rate for t in ticks],
+            # the bag's own time (a restarted node's second run where it was, not from 0)
+            "tick": ticks, "t_s": [(r.command_ns[t] - ns0) * 1e-9 for t in ticks],
             "support_N": support,
             "margin_m": margin,
             # NaN: no link record of that tick in the bag (the recorder joined later)
