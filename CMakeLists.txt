@@ -52,7 +52,9 @@ install(DIRECTORY config launch
 
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
+  # every launch file, and team.launch on the PC that also runs team_monitor
   roslaunch_add_file_check(launch)
+  roslaunch_add_file_check(launch/team.launch monitor:=true)
   find_package(rostest REQUIRED)
   add_rostest(test/ros/robot_params.test)
   add_rostest(test/ros/team_sim.test)

@@ -21,6 +21,9 @@
        robots_dir:=$HOME/omnid_robots -->
   <arg name="robots_dir" default="$(find omnid)/config/robots"/>
   <arg name="robot_dir" default="$(arg robots_dir)/$(arg robot)"/>
+  <!-- without a calibration every torque mode is refused on a real port (an emulator's pty is
+       exempt); true allows them on the nominal zeros, with a WARN, for bench testing -->
+  <arg name="allow_uncalibrated" default="false"/>
   <arg name="calibration" default=""/>     <!-- a calibration file over robot_dir's calibration.yaml; '' for that one -->
   <arg name="payload" default=""/>         <!-- a payload file (config-relative or absolute); '' for none -->
   <arg name="grasp" default="0"/>          <!-- this robot's grasp in the payload file -->
@@ -41,9 +44,11 @@
        (omnid.bag.topics.TO_RECORD) to PREFIX_<date>.bag with rosbag record (resolved names:
        rosbag keeps a relative name as given, and the tools look for /<robot>/...) -->
   <arg name="record" default=""/>
+  <!-- machine:=NAME runs the nodes on a <machine> declared by the including launch ('': here) -->
+  <arg name="machine" default=""/>
 
   <group ns="$(arg robot)">
-    <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)">
+    <node pkg="omnid" type="delta_node" name="delta_node" output="$(arg output)" required="$(arg required)" machine="$(arg machine)">
       <rosparam command="load" file="$(arg config)"/>
       <rosparam command="load" file="$(arg robot_dir)/robot.yaml"/>
       <rosparam if="$(eval arg('calibration') != '')" command="load" file="$(arg calibration)" ns="calibration"/>
@@ -56,8 +61,9 @@
       <param name="rate" value="$(arg rate)"/>
       <param name="stop/team" value="$(arg team)"/>
       <param name="rt_priority" value="$(arg rt_priority)"/>
+      <param name="allow_uncalibrated" value="$(arg allow_uncalibrated)"/>
     </node>
-    <node pkg="omnid" type="base_node" name="base_node" output="$(arg output)" required="$(arg required)">
+    <node pkg="omnid" type="base_node" name="base_node" output="$(arg output)" required="$(arg required)" machine="$(arg machine)">
       <rosparam command="load" file="$(arg config)"/>
       <rosparam command="load" file="$(arg robot_dir)/robot.yaml"/>
       <param name="robot_dir" value="$(arg robot_dir)"/>

@@ -14,7 +14,7 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from omnid.errors import OmnidError
+from omnid.errors import OmnidError, one_line
 
 EXIT_USAGE = 2
 EXIT_GAPS = 4  # replay: every command matched, but the record has a gap or a truncated tail
@@ -480,6 +480,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "line within a time bound: hostile [--json] (the counts; exit 1 on a failure)")
     sub.add_parser("sim-calibrate", help="fit each simulated robot's calibration from its own "
                    "routine, beside its plant profile: sim-calibrate [--plant FILE] [--check N]")
+    sub.add_parser("team-mode", help="every robot of the running team one mode at once, or "
+                   "all back to hold: team-mode MODE [--robots a,b,c] [--timeout S]")
     sub.add_parser("diagnostics-config", help="diagnostic_aggregator's groups (one per robot, "
                    "the team, the simulator) for a team: diagnostics-config [--robots a,b,c] "
                    "[--out FILE]")
@@ -496,6 +498,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_shares)
     return parser
+
+
+def _team_mode(argv: Sequence[str]) -> int:
+    p = argparse.ArgumentParser(prog="omnid team-mode", description="every robot of the running "
+                                "team asked for one mode at once; every verdict waited for; any "
+                                "refusal returns them all to hold (exit 0 entered, 1 refused, "
+                                "2 no team)")
+    p.add_argument("mode", choices=("brake", "hold", "gravity_comp", "float", "approx_float"))
+    p.add_argument("--robots", help="the robots' namespaces, comma-separated (default: every "
+                   "delta_node's set_mode on the master)")
+    p.add_argument("--timeout", type=float, default=15.0, help="s to wait for each verdict "
+                   "(default 15: a start-up's still window and strokes)")
+    args = p.parse_args(list(argv))
+    if not (math.isfinite(args.timeout) and 0.5 <= args.timeout <= 120.0):
+        sys.stderr.write("omnid team-mode: --timeout: expected 0.5..120 s, got %r\n"
+                         % args.timeout)
+        return EXIT_USAGE
+    try:
+        from omnid.nodes.team_mode import run
+    except ImportError as e:  # rospy and the built messages: the workspace's Python
+        sys.stderr.write("omnid team-mode: runs on the robots' ROS (%s): source the "
+                         "workspace's devel/setup.bash\n" % one_line(e))
+        return EXIT_USAGE
+    return run(args.mode, [r for r in args.robots.split(",") if r] if args.robots else None,
+               args.timeout)
 
 
 _VECTOR_OPTIONS = ("--grasp", "--hinge", "--rpy", "--body-of-grasp")
@@ -528,6 +555,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if argv[:1] == ["sim-calibrate"]:  # each simulated robot's calibration, from its routine
         from omnid.tools.sim_calibration import main as cal_main
         return cal_main(argv[1:])
+    if argv[:1] == ["team-mode"]:  # every robot one mode, or all back to hold (a ROS node)
+        return _team_mode(argv[1:])
     if argv[:1] == ["diagnostics-config"]:  # diagnostic_aggregator's groups for a team
         from omnid.tools.diagnostics_config import main as diag_main
         return diag_main(argv[1:])

@@ -33,7 +33,7 @@ CHUNK = 1 << 16  # bytes: the session's bag has several chunks
 ROOT = Path(__file__).resolve().parents[2]
 CUSTOM = ("ControllerSnapshot", "DeltaRawTelemetry", "DeltaCommandRecord", "DeltaState",
           "GainsRecord", "LinkRecord", "ModeRequestRecord", "TeamState", "ArmInputRecord",
-          "BaseTickRecord", "CalibrationStep")
+          "BaseTickRecord", "CalibrationStep", "SafetyState", "TeamStop")
 
 # --- a session: every record as (topic, ns, the call that writes it, the fields expected) ------
 

@@ -471,3 +471,39 @@ def test_a_missed_reply_inside_the_stale_tier_puts_nothing_on_the_wire():
     assert not drv.last.command.sent and "nothing sent" in drv.last.command.reason
     held = drv.command(TickInput(n + 1, (n + 1) / 100.0, LinkState.STALE, tel, False, 0.02, 3))
     assert held is not None and held.mode == int(DeltaMode.HOLD)
+
+
+def test_an_uncalibrated_arm_refuses_every_torque_mode_and_holds():
+    """Issue 19, item 4: without a calibration a real arm ran its torque modes on the nominal
+    zeros.  delta_node sets the driver's torque_refusal then (unless the port is an emulator's
+    pty or ~allow_uncalibrated): every torque mode is refused with it, hold and brake are not."""
+    ctrl = ArmController(ArmKinematics(CFG.delta, CFG.masses), CFG.control, PVC, 0)
+    drv = ArmDriver(CFG, ctrl)
+    drv.torque_refusal = "omnid1 has no calibration (x)"
+    t = braked_telemetry()
+    drv.command(tick(1, t))
+    for n, mode in enumerate((Mode.GRAVITY_COMP, Mode.FLOAT, Mode.APPROX_FLOAT,
+                              Mode.IMPEDANCE, Mode.MOTION)):
+        r = drv.request(mode)
+        drv.command(tick(2 + n, t))
+        assert r.wait(0.0) == (False, "refused %s: omnid1 has no calibration (x)" % mode.value)
+    r = drv.request(Mode.HOLD)
+    drv.command(tick(10, t))
+    assert r.wait(0.0) == (True, "")  # (a braked arm stays braked until a mode releases it)
+    drv.torque_refusal = ""
+    r = drv.request(Mode.GRAVITY_COMP)
+    drv.command(tick(11, t))
+    assert r.wait(0.0) == (True, "")
+
+
+def test_an_emulators_port_is_a_pty_and_an_adapter_is_not(tmp_path):
+    from omnid.link.serial_link import emulated_port
+    master, slave = os.openpty()
+    try:
+        link = tmp_path / "delta"
+        link.symlink_to(os.ttyname(slave))  # the emulators' stable names are links to ptys
+        assert emulated_port(os.ttyname(slave)) and emulated_port(str(link))
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert not emulated_port("/dev/null") and not emulated_port(str(tmp_path / "absent"))

@@ -1,6 +1,8 @@
 """A team across machines: the master and the simulator in one network namespace, each robot's
 nodes in its own (veth pairs on a bridge, the project's own test subnet 10.77.0.0/24), with
-ROS_MASTER_URI and ROS_IP set as on real NUCs.  The team comes up and floats the payload.
+ROS_MASTER_URI and ROS_IP set as on real NUCs, each robot's PC running launch/team.launch (team
+coupling on; the first PC also team_monitor).  The team comes up, floats the payload once the
+heartbeat is heard, and its team status says so.
 Needs root (ip netns) and the built workspace sourced (``make test`` does both)."""
 import json
 import os
@@ -34,11 +36,16 @@ while not (len(last) == 3 and all(m.mode == "float" and m.compliant for m in las
         print(json.dumps({"floating": False, "modes": {r: (m.mode, m.reason, m.link_state, m.command_mode) for r, m in last.items()}}))
         sys.exit(0)
     time.sleep(0.1)
+from diagnostic_msgs.msg import DiagnosticArray
+team = []
+rospy.Subscriber("/diagnostics", DiagnosticArray,
+                 lambda m: team.extend(s.message for s in m.status if s.name == "team"))
 start = len(truth)
 time.sleep(5.0)
 window = truth[start:]
 drift = max(math.dist(p, window[0]) for p in window) if window else None
 print(json.dumps({"floating": True, "drift_m": drift, "samples": len(window),
+                  "team": team[-1] if team else "",
                   "hosts": sorted(set(m._connection_header.get("callerid", "") for m in last.values()))}))
 '''
 
@@ -97,10 +104,12 @@ def test_a_team_on_four_machines_comes_up_and_floats(netns, tmp_path):
             time.sleep(0.2)  # polling the master; bounded by the deadline
         procs.append(in_ns("omnid_master", ["roslaunch", "omnid", "sim.launch",
                                             "link_dir:=" + links], env("omnid_master"), log))
-        for i, ns in enumerate(NETS[1:]):
-            procs.append(in_ns(ns, ["roslaunch", "omnid", "omnid.launch", "robot:=omnid%d" % (i + 1),
+        for i, ns in enumerate(NETS[1:]):  # each robot's PC runs team.launch (coupled), and
+            # the first also team_monitor (the simulator publishes the world frames)
+            procs.append(in_ns(ns, ["roslaunch", "omnid", "team.launch", "robot:=omnid%d" % (i + 1),
                                     "grasp:=%d" % i, "sim:=true", "link_dir:=" + links,
-                                    "payload:=payloads/pvc_pipes.yaml", "mode:=float",
+                                    "monitor:=%s" % ("true" if i == 0 else "false"),
+                                    "world_frames:=false", "rt_priority:=0",
                                     "kp_xy:=8.0", "kd_xy:=0.2", "output:=log"], env(ns), log))
         r = subprocess.run(["ip", "netns", "exec", "omnid_master", sys.executable, "-c", CHECK],
                            env=env("omnid_master"), stdout=subprocess.PIPE,
@@ -120,3 +129,4 @@ def test_a_team_on_four_machines_comes_up_and_floats(netns, tmp_path):
     assert result["floating"], (result, open(str(tmp_path / "multi.log")).read()[-3000:])
     assert result["samples"] > 200
     assert result["drift_m"] < 0.005
+    assert result["team"].startswith("collaborative: 3 robots, every guard watching"), result

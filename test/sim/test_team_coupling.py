@@ -43,3 +43,29 @@ def test_one_robots_stop_holds_the_team_only_when_coupled(coupled):
     else:
         assert modes[0] is Mode.FLOAT and modes[2] is Mode.FLOAT
         assert not sim.links[0].driver.stop.stopped
+
+
+def test_float_is_refused_until_the_teams_heartbeat_is_heard():
+    """Issue 19, item 3: the heartbeat guard watches only once a beat was heard, so a robot
+    coupled to a team whose monitor never came up would float unwatched.  Coupled, the float
+    modes are refused until the heartbeat has been heard."""
+    from omnid.safety.stop import StopLatch
+    sim, rec = _team(True)
+    link = sim.links[0]
+    link.driver.stop = StopLatch(link.cfg.stop)  # a node just started: no beat heard yet
+    for mode in (Mode.FLOAT, Mode.APPROX_FLOAT):
+        r = link.driver.request(mode)
+        sim.advance()
+        link.control(sim.tick)  # its tick alone: no heartbeat
+        assert r.result == (False, "refused %s: team coupling is on (stop.team) and the team's "
+                                   "heartbeat (/team/heartbeat, from team_monitor) has not been "
+                                   "heard" % mode.value)
+    r = link.driver.request(Mode.HOLD)  # holding needs no team
+    sim.advance()
+    link.control(sim.tick)
+    assert r.result == (True, "")
+    link.driver.heartbeat()
+    r = link.driver.request(Mode.FLOAT)
+    sim.advance()
+    link.control(sim.tick)
+    assert r.result == (True, "") and link.controller.mode is Mode.FLOAT

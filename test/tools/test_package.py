@@ -80,3 +80,16 @@ def test_checker_rejects_a_wrong_key(resolvers):
     assert not resolves_on_focal("python3-rosbags", released, rules)  # the pip key is -pip
     assert not resolves_on_focal("numpy", released, rules)
     assert resolves_on_focal("python3-numpy", released, rules)
+
+
+def test_every_launch_file_is_checked_by_roslaunch_check():
+    """CMakeLists.txt checks the launch directory: every arg needs a default for that (a
+    required arg fails roslaunch-check), and team.launch is checked with monitor:=true too."""
+    import re
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    cmake = open(os.path.join(here, "CMakeLists.txt")).read()
+    assert "roslaunch_add_file_check(launch)" in cmake
+    assert "roslaunch_add_file_check(launch/team.launch monitor:=true)" in cmake
+    for f in os.listdir(os.path.join(here, "launch")):
+        text = open(os.path.join(here, "launch", f)).read()
+        assert not re.findall(r'<arg name="(\w+)"\s*/>', text), f

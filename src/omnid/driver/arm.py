@@ -23,7 +23,7 @@ from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig
 from omnid.control.arm import ArmKinematics, ArmKinematicsError
-from omnid.control.arm_controller import ArmController, Mode
+from omnid.control.arm_controller import FLOAT_MODES, TORQUE_MODES, ArmController, Mode
 from omnid.control.gains import arm_gains
 from omnid.control.motion import CartesianTrajectory
 from omnid.control.types import ArmCommand, ArmMeasurement, ArmMode
@@ -164,6 +164,7 @@ class ArmDriver:
         self._trajectory = None  # type: Optional[dict]
         self.routine = None  # type: Optional[CalibrationRoutine]  # while calibrating
         self.stop = StopLatch(cfg.stop)  # omnid.safety.stop: a stop holds until a resume
+        self.torque_refusal = ""  # why every torque mode is refused ('' none: the node sets it)
         self._resume_mode = None  # type: Optional[Mode]  # the mode a stop interrupted
         self._twist = None  # type: Optional[List[float]]  # the base's latest odometry twist
         self._twist_age = 0  # ticks since a twist last arrived
@@ -461,6 +462,14 @@ class ArmDriver:
         if self.stop.stopped and mode not in (Mode.BRAKE, Mode.HOLD):
             return False, "refused %s: stopped (%s); resume first" % (mode.value,
                                                                      self.stop.reason)
+        if self.torque_refusal and mode in TORQUE_MODES:
+            return False, "refused %s: %s" % (mode.value, self.torque_refusal)
+        if mode in FLOAT_MODES and self.stop.config.team and not self.stop.heartbeat_heard:
+            # the heartbeat guard watches only once a beat was heard: floating before it, a
+            # team monitor that never came up would go unnoticed
+            return False, ("refused %s: team coupling is on (stop.team) and the team's "
+                           "heartbeat (/team/heartbeat, from team_monitor) has not been heard"
+                           % mode.value)
         if mode is Mode.MOTION:
             if self._trajectory is None:
                 return c.request(mode)  # refused: no trajectory

@@ -506,3 +506,12 @@ class SerialLink:
         self.identity = identity
         self._decoder.reset_sequences()
         return identity
+
+
+def emulated_port(port: str) -> bool:
+    """The port is a pseudo-terminal (the firmware emulators': omnid emulate, the simulator),
+    not a serial adapter: the rules for real hardware (a calibration) need not hold for it."""
+    try:
+        return os.path.realpath(port).startswith("/dev/pts/")
+    except (OSError, ValueError):
+        return False

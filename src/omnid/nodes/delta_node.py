@@ -11,7 +11,10 @@ Parameters (private): the robot tree (config/omnid.yaml, validated; a bad one is
 naming it), ``~robot`` (the namespace's name, frames ``<robot>/...``), ``~port`` (the Delta's
 serial port; it may appear later: the node waits for it), ``~payload`` (a payload file, '' for
 none), ``~grasp`` (this robot's grasp index in it), ``~mode`` (the mode asked for once the link is
-up: hold, gravity_comp, float, approx_float), ``~rate`` (Hz, 100).
+up: hold, gravity_comp, float, approx_float; with team coupling a float mode once the team's
+heartbeat is heard), ``~rate`` (Hz, 100), ``~allow_uncalibrated`` (false: without the robot's
+calibration.yaml every torque mode is refused, unless the port is an emulator's pty; true: they
+run on the nominal zeros with a WARN, for bench testing).
 
 Publishes (relative to the robot's namespace): ``joint_states`` (sensor_msgs/JointState),
 ``delta/wrench`` (geometry_msgs/WrenchStamped, f_com in <robot>/delta_base), ``delta/state``
@@ -69,12 +72,13 @@ from omnid.bag.topics import JOINTS
 from omnid import yamlfile
 from omnid.config import (CALIBRATION_FILE, ROBOT_FILE, ConfigError, default_config_dir,
                           load_payload)
-from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
+from omnid.control.arm_controller import FLOAT_MODES, TERMS, ZERO_TERMS, Mode
 from omnid.cfg import DeltaGainsConfig
 from omnid.control.gains import ARM_GAINS
 from omnid.driver.arm import COMPLIANT_MODES, ArmDriver, ArmTick, robot_arm_controller
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, LinkRunner
+from omnid.link.serial_link import emulated_port
 from omnid.model.delta import link_segments
 from omnid.msg import (ArmInputRecord, CalibrationStep, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
                        DeltaState, GainsRecord, LinkRecord, ModeRequestRecord, SafetyState,
@@ -95,7 +99,8 @@ QUEUE_SIZE = 200  # 2 s of ticks
 class DeltaNode:
     def __init__(self) -> None:
         refuse_unknown_params(("robot", "port", "payload", "grasp", "mode", "rate", "rt_priority",
-                               "baudrate", "latency", "retries", "robot_dir"))
+                               "baudrate", "latency", "retries", "robot_dir",
+                               "allow_uncalibrated"))
         self.robot_dir = robot_dir()
         self.cfg = robot_config(calibration_dir=self.robot_dir)
         self.gc = GcWatch()
@@ -108,6 +113,8 @@ class DeltaNode:
         self.mode = param("mode", "hold", lambda v: v in MODES, "one of " + ", ".join(MODES))
         self.rate = param("rate", 100.0, lambda v: is_number(v) and 10.0 <= v <= 1000.0,
                           "a rate in Hz within 10..1000")
+        self.allow_uncalibrated = param("allow_uncalibrated", False,
+                                        lambda v: isinstance(v, bool), "true or false")
         self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
                                  "a SCHED_FIFO priority 1..99, or 0 for none")
         payload = None
@@ -141,6 +148,8 @@ class DeltaNode:
                                  name="%s-delta-link" % self.robot,
                                  realtime_priority=self.rt_priority)
         self._asked = False
+        self._waited = False  # said that ~mode waits for the team's heartbeat
+        self._port_checked = False  # whether the port (once up) is an emulator's pty
         self._logged = ("", "")  # the (mode, reason) last logged
 
         frame = lambda name: "%s/%s" % (self.robot, name)  # noqa: E731
@@ -450,9 +459,22 @@ class DeltaNode:
         with self._tick_seen:  # for a set_mode waiting on its start-up's verdict
             self._last_tick = r
             self._tick_seen.notify_all()
+        if not self._port_checked and r.telemetry is not None and r.fresh:
+            self._port_checked = True  # (the port is there now: a pty is an emulator's)
+            if self.driver.torque_refusal and emulated_port(self.port):
+                self.driver.torque_refusal = ""
+                rospy.logwarn("%s: uncalibrated, on an emulator's port (%s): torque modes on "
+                              "the nominal zeros", self.robot, os.path.realpath(self.port))
         if not self._asked and r.telemetry is not None and r.fresh and self.mode != "brake":
-            self._asked = True
-            self.driver.request(MODES[self.mode])
+            if (self.cfg.stop.team and MODES[self.mode] in FLOAT_MODES
+                    and not self.driver.stop.heartbeat_heard):
+                if not self._waited:  # (float is refused until the team's heartbeat is heard)
+                    self._waited = True
+                    rospy.loginfo("%s: team coupling on: %s once /team/heartbeat is heard "
+                                  "(team_monitor)", self.robot, self.mode)
+            else:
+                self._asked = True
+                self.driver.request(MODES[self.mode])
         if (r.mode, r.reason) != self._logged:  # every change of mode or reason, once
             self._logged = (r.mode, r.reason)
             log = rospy.logwarn if r.reason and r.mode in ("hold", "brake") else rospy.loginfo
@@ -507,10 +529,21 @@ class DeltaNode:
         rospy.loginfo("%s: Delta on %s at %.0f Hz, asking for %s", self.robot, self.port,
                       float(self.rate), self.mode)
         cal, serial = self.cfg.calibration, self.cfg.delta_serial()
+        if not os.path.exists(self.port):
+            rospy.logwarn("%s: %s is not there (yet): waiting for it", self.robot, self.port)
         if cal is None:
-            rospy.logwarn("%s: uncalibrated: the nominal encoder zeros and spring constants "
-                          "(omnid calibrate robot writes %s)", self.robot,
-                          os.path.join(self.robot_dir or "<robot_dir>", CALIBRATION_FILE))
+            where = os.path.join(self.robot_dir or "<robot_dir>", CALIBRATION_FILE)
+            if self.allow_uncalibrated:
+                rospy.logwarn("%s: uncalibrated: torque modes on the nominal encoder zeros and "
+                              "spring constants (~allow_uncalibrated, for bench testing; omnid "
+                              "calibrate robot writes %s)", self.robot, where)
+            else:  # a real arm on nominal zeros would float a payload on wrong forces
+                self.driver.torque_refusal = (
+                    "%s has no calibration (%s: omnid calibrate robot writes it; "
+                    "allow_uncalibrated:=true for bench testing)" % (self.robot, where))
+                rospy.logwarn("%s: uncalibrated: every torque mode is refused unless %s is an "
+                              "emulator's (%s)", self.robot, self.port,
+                              self.driver.torque_refusal)
         if not serial:
             rospy.logwarn("%s: the Delta is not pinned: any Delta on %s is accepted (set "
                           "devices/delta_serial in %s)", self.robot, self.port,

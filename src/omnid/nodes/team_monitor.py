@@ -14,8 +14,12 @@ omnid.safety.status.team_status: every
 guard watching, or who is stopped and why).  It is an observer: nothing in the robots'
 float loops depends on it.
 
-Parameters (private): the robot tree (validated), ``~payload`` (file, config-relative),
-``~robots`` (namespaces, default omnid1..N for the payload's grasps), ``~rate``.
+Parameters (private): the robot tree (validated), ``~team_file`` (a team file, config-relative:
+config/teams/; its robots by grasp and its payload are the defaults of ``~robots`` and
+``~payload``), ``~world_frames`` (true: publish the static ``world -> <robot>/odom`` from the
+team file's start poses; false: the simulator or an external localisation does), ``~payload``
+(file, config-relative), ``~robots`` (namespaces, default omnid1..N for the payload's grasps),
+``~rate``.
 """
 import math
 import os
@@ -28,6 +32,7 @@ from geometry_msgs.msg import PoseStamped, TransformStamped
 from std_msgs.msg import Header
 
 from omnid.config import ConfigError, default_config_dir, load_payload
+from omnid.team.team_file import load_team
 from omnid.model.delta import KinematicsError, inverse_kinematics
 from omnid.msg import SafetyState, TeamState
 from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, is_number, param,
@@ -41,23 +46,49 @@ SAFETY_STALE = 3.0
 """s: a robot's <robot>/safety state (sent at least every second) older than this counts as
 not heard."""
 
+HEARTBEAT_RATE = 10.0
+"""Hz: /team/heartbeat (the robots hold when it is not heard for stop.heartbeat_timeout, 0.5 s)."""
+HEARTBEAT_STALL = 2.0
+"""s: the heartbeat stops when the team's view has not been updated for this long."""
+
 _LEVEL_NAMES = {DiagnosticStatus.OK: OK, DiagnosticStatus.WARN: WARN,
                 DiagnosticStatus.ERROR: ERROR}
 
 
 class TeamMonitorNode:
     def __init__(self) -> None:
-        refuse_unknown_params(("payload", "robots", "rate"))
+        refuse_unknown_params(("payload", "robots", "rate", "team_file", "world_frames"))
         self.cfg = robot_config()
-        path = param("payload", "payloads/pvc_pipes.yaml", lambda v: isinstance(v, str) and v,
-                     "a payload file")
+        team_path = param("team_file", "", lambda v: isinstance(v, str), "a team file or ''")
+        self.team = None
+        if team_path:
+            try:
+                self.team = load_team(team_path if os.path.isabs(team_path)
+                                      else os.path.join(default_config_dir(), team_path))
+            except (ConfigError, OSError) as e:
+                fatal("%s: parameter ~team_file: %s" % (rospy.get_name(), e))
+        self.world_frames = param("world_frames", False, lambda v: isinstance(v, bool),
+                                  "true or false")
+        if self.world_frames and self.team is None:
+            fatal("%s: parameter ~world_frames: true needs ~team_file (the start poses)"
+                  % rospy.get_name())
+        path = param("payload", self.team.payload if self.team else "payloads/pvc_pipes.yaml",
+                     lambda v: isinstance(v, str) and v, "a payload file")
         try:
             self.payload = load_payload(path if os.path.isabs(path)
                                         else os.path.join(default_config_dir(), path))
         except (ConfigError, OSError) as e:
             fatal("%s: parameter ~payload: %s" % (rospy.get_name(), e))
         n = len(self.payload.grasps)
-        self.robots = param("robots", ["omnid%d" % (i + 1) for i in range(n)],
+        if self.team is not None:
+            bad = [r.name for r in self.team.robots if r.grasp >= n]
+            if bad or len(self.team.robots) != n:
+                fatal("%s: parameter ~team_file: %s" % (rospy.get_name(), (
+                    "robot %s's grasp is not in %s (%d grasps)" % (bad[0], path, n)) if bad
+                    else "%d robots for the %d grasps of %s" % (len(self.team.robots), n, path)))
+        by_grasp = sorted(self.team.robots, key=lambda r: r.grasp) if self.team else None
+        self.robots = param("robots", [r.name for r in by_grasp] if by_grasp else
+                            ["omnid%d" % (i + 1) for i in range(n)],
                             lambda v: isinstance(v, list) and len(v) == n
                             and all(isinstance(r, str) for r in v),
                             "a list of %d robot namespaces (one per grasp)" % n)
@@ -109,9 +140,20 @@ class TeamMonitorNode:
         v = t.transform.translation
         return [v.x, v.y, v.z]
 
+    def _beat(self, _event) -> None:
+        """The team layer's heartbeat, on its own timer (thread): a slow view (the first
+        statics, a loaded CPU) does not starve it; a view stalled for HEARTBEAT_STALL s does,
+        and the coupled robots hold."""
+        if time.monotonic() - self._view_done <= HEARTBEAT_STALL:
+            self.pub_heartbeat.publish(Header(stamp=rospy.Time.now(), frame_id="world"))
+
     def _tick(self, _event) -> None:
-        beat = Header(stamp=rospy.Time.now(), frame_id="world")
-        self.pub_heartbeat.publish(beat)  # first: the robots' coupling watches only this
+        try:
+            self._view()
+        finally:
+            self._view_done = time.monotonic()
+
+    def _view(self) -> None:
         wrists = [self._wrist(r) for r in self.robots]
         thetas = [self._theta(r) if w is not None else None for r, w in zip(self.robots, wrists)]
         view = self.monitor.update(wrists, thetas)
@@ -159,13 +201,33 @@ class TeamMonitorNode:
              "payload_translational_stiffness": "%.0f" % view.payload_stiffness[0],
              "payload_rotational_stiffness": "%.0f" % view.payload_stiffness[1],
              "stiffness_advice": "; ".join(view.advice) or "-"})])
-        if view.advice != self._advised:  # said once as it changes (a value, not a warning)
-            self._advised = view.advice
+        kinds = tuple(a.split(":")[0] for a in view.advice)  # what is over, not by how much
+        if kinds != self._advised:  # said once as it changes (a value, not a warning)
+            self._advised = kinds
             if view.advice:
                 rospy.loginfo("team monitor: passive stiffness: %s", "; ".join(view.advice))
 
+    def _world_frames(self) -> None:
+        """world -> <robot>/odom for every robot, static, from the team file's start poses:
+        each base's odometry starts at zero where it was placed."""
+        transforms = []
+        for r in self.team.robots:
+            x, y, yaw = r.start
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id = rospy.Time.now(), "world"
+            t.child_frame_id = "%s/odom" % r.name
+            t.transform.translation.x, t.transform.translation.y = x, y
+            t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+            transforms.append(t)
+        self.static_tf = tf2_ros.StaticTransformBroadcaster()
+        self.static_tf.sendTransform(transforms)
+
     def run(self) -> None:
         self._advised = ()  # type: tuple
+        if self.world_frames:
+            self._world_frames()
+        self._view_done = time.monotonic()
+        rospy.Timer(rospy.Duration(1.0 / HEARTBEAT_RATE), self._beat)
         rospy.Timer(rospy.Duration(1.0 / self.rate), self._tick)
         rospy.loginfo("team monitor: %s under %s", ", ".join(self.robots), self.payload.name)
         rospy.spin()

@@ -73,6 +73,11 @@ class StopLatch:
     def heartbeat(self, t: float) -> None:
         self._heartbeat_t = t
 
+    @property
+    def heartbeat_heard(self) -> bool:
+        """The team's heartbeat has been heard (the guard watches it from then on)."""
+        return self._heartbeat_t is not None
+
     def _set(self, source: str, on: bool, reason: str, t: float) -> None:
         if on:
             self._asserted[source] = reason
