@@ -41,7 +41,9 @@ def test_team_stops_and_a_lost_heartbeat_only_with_coupling_on():
     off.team_stop(0.0, "omnid2 stopped: e-stop pressed")
     assert off.update(0.1)[0] is False  # each robot is safe on its own: no coupling, no stop
     on = StopLatch(StopConfig(team=True, heartbeat_timeout=0.5))
-    on.heartbeat(0.0)
+    for k in range(11):  # a second of steady beats arms the guard (ARM_SPAN)
+        on.heartbeat(-1.0 + 0.1 * k)
+    assert on.heartbeat_armed
     assert on.update(0.4)[0] is False
     assert on.update(0.6) == (True, "the team's heartbeat not heard for 0.60 s")
     assert on.source == "heartbeat"

@@ -18,6 +18,8 @@ def _team(coupling=False):
     sim = _setup(load_spec("pvc_float"), None, None)
     for link in sim.links:
         link.driver.stop = StopLatch(StopConfig(team=coupling))
+        if coupling:  # coupled, float waits for the team's heartbeat: one beat heard
+            link.driver.heartbeat()
     assert _start_float(sim, Recorder(sim), 4.0) == ""
     return sim
 
@@ -127,8 +129,9 @@ def test_a_lost_team_heartbeat_holds_every_coupled_robot():
     for link in sim.links:
         link.driver.heartbeat()
     beating = _keep_sending(sim, "heartbeat", [0, 1, 2])
-    _run(sim, 1.0, beating)
-    assert all(l.controller.mode is Mode.FLOAT for l in sim.links)
+    _run(sim, 1.2, beating)  # a second of steady beats arms the guard (omnid.safety.stop)
+    assert all(l.controller.mode is Mode.FLOAT and l.driver.stop.heartbeat_armed
+               for l in sim.links)
     z0 = sim.physics.body.p[2]
     _run(sim, 0.7)  # the team layer falls silent
     for l in sim.links:

@@ -69,3 +69,20 @@ def test_float_is_refused_until_the_teams_heartbeat_is_heard():
     sim.advance()
     link.control(sim.tick)
     assert r.result == (True, "") and link.controller.mode is Mode.FLOAT
+    # the guard arms after a second of steady beats; before that a gap does not hold the arm
+    assert not link.driver.stop.heartbeat_armed
+
+
+def test_the_heartbeat_guard_arms_after_a_second_of_steady_beats():
+    """A team layer still starting beats once, then computes its first view: on the netns team
+    a 0.6 s gap after the first beat held every robot.  The guard arms once the beats came
+    without a gap for two timeouts (1 s); from then a gap holds."""
+    from omnid.safety.stop import StopConfig, StopLatch
+    latch = StopLatch(StopConfig(team=True, heartbeat_timeout=0.5))
+    latch.heartbeat(0.0)
+    assert latch.update(0.7) == (False, "")  # a 0.7 s gap before arming: nothing held
+    for k in range(11):  # beats every 0.1 s from 0.7: steady from 0.7 (the gap restarted it)
+        latch.heartbeat(0.7 + 0.1 * k)
+        assert latch.update(0.7 + 0.1 * k) == (False, "")
+    assert latch.heartbeat_armed
+    assert latch.update(2.3) == (True, "the team's heartbeat not heard for 0.60 s")

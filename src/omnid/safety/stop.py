@@ -39,6 +39,10 @@ class StopConfig:
     hold_within: float = 0.1
 
 
+ARM_SPAN = 2.0
+"""The heartbeat guard arms after beats without a gap over the timeout for this many timeouts."""
+
+
 class StopLatch:
     """One robot's stop state; ``update(t)`` each tick returns (stopped, reason)."""
 
@@ -52,6 +56,8 @@ class StopLatch:
         self._enable_t = None  # type: Optional[float]
         self._enabled = False
         self._heartbeat_t = None  # type: Optional[float]
+        self._steady_since = None  # type: Optional[float]  # beats without a gap since
+        self._armed = False  # the heartbeat guard watches (beats steady for ARM_SPAN timeouts)
         self.history = []  # type: List[Tuple[float, str]]
 
     # -- inputs ---------------------------------------------------------------------------------
@@ -71,12 +77,28 @@ class StopLatch:
             self._set("team", True, reason, t)
 
     def heartbeat(self, t: float) -> None:
+        """A beat of the team's heartbeat.  The float modes are refused until one is heard
+        (omnid.driver.arm); the guard arms once the beats have come without a gap over the
+        timeout for ARM_SPAN timeouts (1 s): a team layer still starting (its first beat, then
+        its first view, on a loaded PC) is not yet a heartbeat to hold on; armed, a gap holds
+        the arm."""
+        timeout = self.config.heartbeat_timeout
+        if self._heartbeat_t is None or (not self._armed and t - self._heartbeat_t > timeout):
+            self._steady_since = t
         self._heartbeat_t = t
+        if not self._armed and self._steady_since is not None \
+                and t - self._steady_since >= ARM_SPAN * timeout:
+            self._armed = True
 
     @property
     def heartbeat_heard(self) -> bool:
-        """The team's heartbeat has been heard (the guard watches it from then on)."""
+        """The team's heartbeat has been heard."""
         return self._heartbeat_t is not None
+
+    @property
+    def heartbeat_armed(self) -> bool:
+        """The heartbeat guard watches: the beats came steadily for ARM_SPAN timeouts."""
+        return self._armed
 
     def _set(self, source: str, on: bool, reason: str, t: float) -> None:
         if on:
@@ -104,7 +126,7 @@ class StopLatch:
                 self._asserted.pop("enable", None)
             if "enable" in self._asserted:
                 self._trip(t, self._asserted["enable"], "enable")
-        if c.team and self._heartbeat_t is not None:
+        if c.team and self._armed and self._heartbeat_t is not None:
             if t - self._heartbeat_t > c.heartbeat_timeout:
                 self._asserted["heartbeat"] = ("the team's heartbeat not heard for %.2f s"
                                                % (t - self._heartbeat_t))
@@ -137,7 +159,8 @@ class StopLatch:
         return {"stopped": self.stopped, "reason": self.reason, "since": self.since,
                 "source": self.source,
                 "asserted": dict(self._asserted), "enable_t": self._enable_t,
-                "enabled": self._enabled, "heartbeat_t": self._heartbeat_t}
+                "enabled": self._enabled, "heartbeat_t": self._heartbeat_t,
+                "heartbeat_steady_since": self._steady_since, "heartbeat_armed": self._armed}
 
     def restore(self, state: dict) -> None:
         self.stopped, self.reason = bool(state["stopped"]), str(state["reason"])
@@ -147,4 +170,7 @@ class StopLatch:
         self._enable_t = state.get("enable_t")
         self._enabled = bool(state.get("enabled", False))
         self._heartbeat_t = state.get("heartbeat_t")
+        self._steady_since = state.get("heartbeat_steady_since", self._heartbeat_t)
+        # (a snapshot from before the arming: the guard watched from the first beat)
+        self._armed = bool(state.get("heartbeat_armed", self._heartbeat_t is not None))
 
