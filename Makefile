@@ -20,7 +20,7 @@ ROSENV  := if [ -f $(NOETIC)/setup.bash ]; then set +u; . $(NOETIC)/setup.bash; 
            export ROS_PYTHON_VERSION=3 PATH=/usr/bin:$$PATH;
 DEVEL   := $(ROSENV) set +u; . $(WS)/devel/setup.bash; set -u;
 
-.PHONY: help deps build demo test test-fast lint bench clean rviz-shot fixtures
+.PHONY: help deps build demo test test-fast lint bench clean rviz-shot fixtures ws-src
 help:
 	@echo "make demo   install what is missing, build, run the simulated team through ROS, summarise"
 	@echo "make test   install what is missing, build, run the whole suite"
@@ -57,11 +57,17 @@ $(WS)/.py38: deps/requirements-py38.txt
 deps: $(WS)/.apt $(WS)/.venv
 
 # --- build ------------------------------------------------------------------------------------
-$(WS)/src/omnid:
+# the package in the workspace: a link to each top-level entry of the repository, not one link to
+# the repository itself (it holds .ws: a loop that rosrun's find walked, offering 9 delta_nodes)
+ws-src:
 	@mkdir -p $(WS)/src
-	@ln -sfn $(ROOT) $@
+	@if [ -L $(WS)/src/omnid ]; then rm $(WS)/src/omnid; fi
+	@mkdir -p $(WS)/src/omnid
+	@for f in $(ROOT)/*; do ln -sfn "$$f" "$(WS)/src/omnid/$$(basename "$$f")"; done
+	@find $(WS)/src/omnid -maxdepth 1 -xtype l -delete
+	@touch $(WS)/CATKIN_IGNORE  # (rosdep and catkin_pkg from the repository: not this copy)
 
-build: deps $(WS)/src/omnid
+build: deps ws-src
 	@# cfg/*.cfg build the reconfigure servers from the gains table: a changed table rebuilds them
 	@for c in cfg/*.cfg; do [ $$c -nt src/omnid/control/gains.py ] || touch $$c; done
 	@$(ROSENV) catkin_make -C $(WS) -DPYTHON_EXECUTABLE=$(ROS_PY) -DCATKIN_ENABLE_TESTING=ON \

@@ -35,7 +35,8 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>rviz</exec_depend>
+  <!-- rviz is not a dependency: a robot's PC runs no display.  team_sim.launch rviz:=true and
+       make rviz-shot use it where it is installed (make rviz-shot installs it) -->
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-rospkg</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
