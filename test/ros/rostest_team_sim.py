@@ -466,18 +466,23 @@ class TeamSimTest(unittest.TestCase):
             self.assertEqual(client.get_configuration(5.0)["wrist_damping"], 0.0)
             got = client.update_configuration({"wrist_damping": 8.0})
             self.assertEqual(got["wrist_damping"], 8.0)
-            # beyond the range: the server clamps to its bound (30 N s/m), never past it
+            # beyond the range: refused naming the gain and its range (issue 19: it was clamped
+            # to 30 N s/m silently), recorded as refused, the 8 N s/m kept
             got = client.update_configuration({"wrist_damping": 500.0})
-            self.assertEqual(got["wrist_damping"], 30.0)
+            self.assertEqual(got["wrist_damping"], 8.0)
             client.update_configuration({"wrist_damping": 0.0})
             self.w.wait("three retunes recorded", lambda: len(records) >= 3, 5.0)
         finally:
             sub.unregister()
             client.close()
         self.assertEqual([json.loads(r.changes_json) for r in records[:3]],
-                         [{"wrist_damping": 8.0}, {"wrist_damping": 30.0},
+                         [{"wrist_damping": 8.0}, {"wrist_damping": 500.0},
                           {"wrist_damping": 0.0}])
-        self.assertTrue(all(r.accepted and r.controller == "arm" for r in records[:3]))
+        self.assertEqual([r.accepted for r in records[:3]], [True, False, True])
+        self.assertIn("wrist_damping", records[1].reason)
+        self.assertIn("30", records[1].reason)  # its range's bound
+        self.assertEqual(json.loads(records[1].gains_json)["wrist_damping"], 8.0)
+        self.assertTrue(all(r.controller == "arm" for r in records[:3]))
         self.assertLess(records[0].tick, records[1].tick)
         self.assertEqual(json.loads(records[2].gains_json)["wrist_damping"], 0.0)
         # the base's recentering gains, likewise

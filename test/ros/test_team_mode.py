@@ -21,8 +21,8 @@ def team_mode(args, env, timeout=90):
 
 def test_the_team_enters_a_mode_together_or_returns_to_hold(tmp_path):
     port = free_port()
-    env = dict(os.environ, ROS_HOME=os.environ.get("ROS_HOME", "/tmp/omnid-ros-home"),
-               ROS_MASTER_URI="http://localhost:%d" % port)
+    home = tmp_path / "ros_home"
+    env = dict(os.environ, ROS_HOME=str(home), ROS_MASTER_URI="http://localhost:%d" % port)
     status, _, err = team_mode(["float"], env)  # no team yet: one line, at once
     assert status == 2 and err.strip().endswith("is the team up?"), err
     team = subprocess.Popen(["roslaunch", "-p", str(port), "omnid", "team_sim.launch",
@@ -41,6 +41,15 @@ def test_the_team_enters_a_mode_together_or_returns_to_hold(tmp_path):
                 break
             assert time.monotonic() < deadline, "no team within 60 s"
             time.sleep(0.5)
+        for i in (1, 2, 3):  # and every link up (its latched safety state says so)
+            while True:
+                r = subprocess.run(["rostopic", "echo", "-n", "1", "/omnid%d/safety/link" % i],
+                                   env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                   universal_newlines=True, timeout=30)
+                if r.stdout.startswith('"ok"'):
+                    break
+                assert time.monotonic() < deadline + 30.0, "omnid%d's link: %r" % (i, r.stdout)
+                time.sleep(0.2)  # polling the latched state; bounded by the deadline
         status, out, err = team_mode(["float"], env)
         assert status == 0, (out, err)
         assert out.splitlines()[-1] == "every robot (3) in float", out
@@ -59,3 +68,10 @@ def test_the_team_enters_a_mode_together_or_returns_to_hold(tmp_path):
         assert status == 2 and "no set_mode service for omnid9" in err, err
     finally:
         interrupt(team)
+    # and Ctrl-C ends every node cleanly (team_monitor printed a traceback): no node's output
+    # (output="log": its stdout and stderr in <node>-N-stdout.log) has one
+    logs = [p for p in home.rglob("*-stdout.log") if p.is_file()]
+    assert any("team_monitor" in p.name for p in logs), sorted(p.name for p in logs)
+    for p in logs:
+        text = p.read_text(errors="replace")
+        assert "Traceback" not in text, (p.name, text[-2000:])

@@ -260,6 +260,15 @@ def gains_server(config_type: Any, gains: Sequence[Any], current: Callable[[], D
     driver's queue: applied in the link thread before the next tick, recorded with that tick),
     and the server reports back the gains in force, so a refused change shows as not taken."""
     from dynamic_reconfigure.server import Server
+
+    class Unclamped(Server):
+        """dynamic_reconfigure clamps a value outside the .cfg range to its bound before the
+        callback sees it (500 N s/m became 30, silently).  Here nothing is clamped: the
+        driver's own range check refuses it, naming the gain and its range, and records the
+        refusal (delta/gains); the server then reports the gains still in force."""
+
+        def _clamp(self, config: Any) -> None:
+            return None
     start = current()
     for g in gains:
         v = start[g.name]
@@ -282,7 +291,7 @@ def gains_server(config_type: Any, gains: Sequence[Any], current: Callable[[], D
             config[name] = v
         return config
 
-    return Server(config_type, callback, namespace="~gains")
+    return Unclamped(config_type, callback, namespace="~gains")
 
 
 def publish_retunes(pub: rospy.Publisher, controller: str, tick: int, stamp: Any,

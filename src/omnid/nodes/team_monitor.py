@@ -145,11 +145,18 @@ class TeamMonitorNode:
         statics, a loaded CPU) does not starve it; a view stalled for HEARTBEAT_STALL s does,
         and the coupled robots hold."""
         if time.monotonic() - self._view_done <= HEARTBEAT_STALL:
-            self.pub_heartbeat.publish(Header(stamp=rospy.Time.now(), frame_id="world"))
+            try:
+                self.pub_heartbeat.publish(Header(stamp=rospy.Time.now(), frame_id="world"))
+            except rospy.ROSException:  # (shut down between the check and the publish)
+                if not rospy.is_shutdown():
+                    raise
 
     def _tick(self, _event) -> None:
         try:
             self._view()
+        except (rospy.ROSException, tf2_ros.TransformException):
+            if not rospy.is_shutdown():  # Ctrl-C mid-view: a clean exit, not a traceback
+                raise
         finally:
             self._view_done = time.monotonic()
 
@@ -235,4 +242,7 @@ class TeamMonitorNode:
 
 def main() -> None:
     rospy.init_node("team_monitor")
-    TeamMonitorNode().run()
+    try:
+        TeamMonitorNode().run()
+    except (rospy.ROSInterruptException, KeyboardInterrupt):
+        pass  # Ctrl-C: nothing to say

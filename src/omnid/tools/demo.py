@@ -15,7 +15,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from omnid.control.types import STARTUP_STROKE
 from omnid.sim.humans import LET_GO
@@ -374,18 +374,44 @@ OVERWHELMED = 0.03
 here: under 1 %)."""
 
 
-def rviz_shot(png: str, wait: float = 12.0, display: str = ":99", out=sys.stdout) -> int:
-    """The simulated team in rviz under Xvfb, screenshotted to ``png`` (ImageMagick's import)."""
+def _xvfb(logf: Any, timeout: float = 10.0) -> Tuple[subprocess.Popen, str]:
+    """An Xvfb on a free display (it picks one and tells it on -displayfd): (its process, the
+    display), not a fixed :99 another X server may hold."""
+    import select
+    rfd, wfd = os.pipe()
+    try:
+        proc = subprocess.Popen(["Xvfb", "-displayfd", str(wfd), "-screen", "0", "1024x720x24"],
+                                stdout=logf, stderr=subprocess.STDOUT, pass_fds=(wfd,))
+        os.close(wfd)
+        wfd = -1
+        ready, _, _ = select.select([rfd], [], [], timeout)
+        number = os.read(rfd, 64).decode().strip() if ready else ""
+    finally:
+        os.close(rfd)
+        if wfd >= 0:
+            os.close(wfd)
+    if not number.isdigit():
+        _stop(proc)
+        raise OSError("Xvfb did not start within %.0f s" % timeout)
+    return proc, ":" + number
+
+
+def rviz_shot(png: str, wait: float = 12.0, out=sys.stdout) -> int:
+    """The simulated team in rviz under Xvfb, screenshotted to ``png`` (ImageMagick's import);
+    its temporary folder removed unless the screenshot failed (the log is there)."""
+    import shutil
     work = tempfile.mkdtemp(prefix="omnid-rviz-")
     env = dict(os.environ)
     port = _free_port()
     env.update(ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_HOSTNAME="127.0.0.1",
-               ROS_HOME=work, ROS_LOG_DIR=os.path.join(work, "log"), DISPLAY=display)
+               ROS_HOME=work, ROS_LOG_DIR=os.path.join(work, "log"))
     procs = []  # type: List[subprocess.Popen]
     logf = open(os.path.join(work, "rviz.log"), "w")
+    ok = False
     try:
-        procs.append(subprocess.Popen(["Xvfb", display, "-screen", "0", "1024x720x24"],
-                                      stdout=logf, stderr=subprocess.STDOUT))
+        xvfb, display = _xvfb(logf)
+        procs.append(xvfb)
+        env["DISPLAY"] = display
         procs.append(subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=logf,
                                       stderr=subprocess.STDOUT))
         _wait_master(env, 20.0)
@@ -399,8 +425,11 @@ def rviz_shot(png: str, wait: float = 12.0, display: str = ":99", out=sys.stdout
             out.write("the screenshot failed; see %s\n" % os.path.join(work, "rviz.log"))
             return 1
         out.write("rviz screenshot of the simulated team: %s\n" % png)
+        ok = True
         return 0
     finally:
         for p in reversed(procs):
             _stop(p)
         logf.close()
+        if ok:
+            shutil.rmtree(work, ignore_errors=True)
