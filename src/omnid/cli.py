@@ -480,6 +480,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "line within a time bound: hostile [--json] (the counts; exit 1 on a failure)")
     sub.add_parser("sim-calibrate", help="fit each simulated robot's calibration from its own "
                    "routine, beside its plant profile: sim-calibrate [--plant FILE] [--check N]")
+    sub.add_parser("find-ports", help="which Omnid controller answers on which serial port, and "
+                   "the udev rule naming them: find-ports [--port PATH ...] [--json]")
     sub.add_parser("team-mode", help="every robot of the running team one mode at once, or "
                    "all back to hold: team-mode MODE [--robots a,b,c] [--timeout S]")
     sub.add_parser("diagnostics-config", help="diagnostic_aggregator's groups (one per robot, "
@@ -555,6 +557,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if argv[:1] == ["sim-calibrate"]:  # each simulated robot's calibration, from its routine
         from omnid.tools.sim_calibration import main as cal_main
         return cal_main(argv[1:])
+    if argv[:1] == ["find-ports"]:  # which controller answers on which port; the udev rule
+        from omnid.link.find_ports import main as ports_main
+        return ports_main(argv[1:])
     if argv[:1] == ["team-mode"]:  # every robot one mode, or all back to hold (a ROS node)
         return _team_mode(argv[1:])
     if argv[:1] == ["diagnostics-config"]:  # diagnostic_aggregator's groups for a team

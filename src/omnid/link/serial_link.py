@@ -445,6 +445,12 @@ class SerialLink:
         return packet
 
     # -- handshake ------------------------------------------------------------------------------
+    def identify_any(self) -> Optional[Tuple[int, Identity]]:
+        """Whoever is on the port (a broadcast IDENTIFY): (its address, its identity), or None
+        within the handshake deadline (omnid find-ports)."""
+        packet = self._identify_any()
+        return None if packet is None else (packet.address, packet.message)
+
     def _identify_any(self) -> Optional[Packet]:
         """Ask whoever is on the port (broadcast IDENTIFY), to say what is there instead."""
         self._pending.clear()
