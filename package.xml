@@ -34,6 +34,8 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>  <!-- draws omnid urdf from joint_states -->
+  <exec_depend>rosbash</exec_depend>  <!-- omnid.launch's robot_description: rosrun omnid omnid urdf -->
   <exec_depend>visualization_msgs</exec_depend>
   <!-- rviz is not a dependency: a robot's PC runs no display.  team_sim.launch rviz:=true and
        make rviz-shot use it where it is installed (make rviz-shot installs it) -->

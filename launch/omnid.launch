@@ -44,6 +44,10 @@
        (omnid.bag.topics.TO_RECORD) to PREFIX_<date>.bag with rosbag record (resolved names:
        rosbag keeps a relative name as given, and the tools look for /<robot>/...) -->
   <arg name="record" default=""/>
+  <!-- the robot description (omnid urdf, from the robot's parameters) drawn by
+       robot_state_publisher from joint_states: base, wheels, the Delta's base and proximal
+       links, the platform, the gimbal; false: delta_node publishes its frames itself -->
+  <arg name="description" default="true"/>
   <!-- machine:=NAME runs the nodes on a <machine> declared by the including launch ('': here) -->
   <arg name="machine" default=""/>
 
@@ -62,6 +66,13 @@
       <param name="stop/team" value="$(arg team)"/>
       <param name="rt_priority" value="$(arg rt_priority)"/>
       <param name="allow_uncalibrated" value="$(arg allow_uncalibrated)"/>
+      <param name="publish_tf" value="$(eval not arg('description'))"/>
+    </node>
+    <param if="$(arg description)" name="robot_description"
+           command="rosrun omnid omnid urdf --robot $(arg robot) --config $(arg config) --robot-dir $(arg robot_dir)"/>
+    <node if="$(arg description)" pkg="robot_state_publisher" type="robot_state_publisher"
+          name="robot_state_publisher" output="$(arg output)" machine="$(arg machine)">
+      <param name="publish_frequency" value="20.0"/>  <!-- Hz: as delta_node's own TF was -->
     </node>
     <node pkg="omnid" type="base_node" name="base_node" output="$(arg output)" required="$(arg required)" machine="$(arg machine)">
       <rosparam command="load" file="$(arg config)"/>

@@ -10,7 +10,7 @@ import math
 import os
 import re
 import sys
-from typing import List, Optional, Sequence
+from typing import Any, List, Optional, Sequence
 
 import numpy as np
 
@@ -73,6 +73,45 @@ def _print_table(rows: Sequence[Sequence[str]]) -> None:
     width = max(len(r[0]) for r in rows)
     for name, value in rows:
         print("%-*s  %s" % (width, name, value))
+
+
+def cmd_urdf(args: argparse.Namespace) -> int:
+    """The robot's URDF on stdout (or --out), from its parameters (omnid.model.urdf)."""
+    from omnid import yamlfile
+    from omnid.config import ConfigError, default_robot_file, robot_config_from_dict
+    from omnid.model.urdf import robot_urdf
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", args.robot):
+        raise OmnidError("--robot: expected a robot name (a ROS namespace), got %r" % args.robot)
+    path = args.config or default_robot_file()
+
+    def merged(a: Any, b: Any) -> Any:  # the robot file over the robot tree, as rosparam loads
+        if isinstance(a, dict) and isinstance(b, dict):
+            out = dict(a)
+            for k, v in b.items():
+                out[k] = merged(a.get(k), v)
+            return out
+        return b
+    try:
+        data = yamlfile.read(path)
+        source = path
+        if args.robot_dir:
+            robot_file = os.path.join(args.robot_dir, "robot.yaml")
+            if os.path.exists(robot_file):
+                data = merged(data, yamlfile.read(robot_file))
+                source = "%s + %s" % (path, robot_file)
+        cfg = robot_config_from_dict(data, source=source)
+    except (yamlfile.YamlFileError, ConfigError) as e:
+        raise OmnidError(str(e))
+    text = robot_urdf(cfg, args.robot)
+    if args.out:
+        try:
+            with open(args.out, "w") as f:
+                f.write(text)
+        except OSError as e:
+            raise OmnidError("--out: %s" % e)
+    else:
+        sys.stdout.write(text)
+    return 0
 
 
 def cmd_params(args: argparse.Namespace) -> int:
@@ -371,6 +410,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_params)
 
+    p = sub.add_parser("urdf", help="the robot's URDF from its parameters (robot_state_publisher "
+                       "draws it; omnid.launch loads it as robot_description)")
+    p.add_argument("--robot", default="omnid1", help="its namespace: every link and joint "
+                   "prefixed (default omnid1)")
+    p.add_argument("--config", help="robot file (default config/omnid.yaml)")
+    p.add_argument("--robot-dir", help="the robot's directory: its robot.yaml over the config")
+    p.add_argument("--out", help="write here (default: stdout)")
+    p.set_defaults(func=cmd_urdf)
     p = sub.add_parser("manipulability", help="rank of F_p for a grasp layout (Table II)")
     p.add_argument("--grasp", type=_vec3, action="append", metavar="X,Y,Z",
                    help="a gimbal centre in the payload frame (m); repeat per robot")

@@ -125,7 +125,15 @@ class TeamSimTest(unittest.TestCase):
             self.assertLess(p99, 0.015, "%s: p99 period %.1f ms" % (r, 1e3 * p99))
 
     def test_2_the_tf_tree_is_complete_under_world(self):
+        import xml.etree.ElementTree as ET
         for r in ROBOTS:
+            # every link of the robot's description (robot_state_publisher draws it from
+            # delta_node's joint_states) has a transform from world
+            urdf = ET.fromstring(rospy.get_param("/%s/robot_description" % r))
+            links = [l.get("name") for l in urdf.findall("link")]
+            self.assertEqual(len(links), 15)
+            for link in links:
+                self.tf.lookup_transform("world", link, rospy.Time(0), rospy.Duration(5.0))
             for leaf in ("base_link", "delta_base", "platform", "gimbal"):
                 t = self.tf.lookup_transform("world", "%s/%s" % (r, leaf), rospy.Time(0),
                                              rospy.Duration(5.0))

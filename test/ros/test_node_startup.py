@@ -77,8 +77,17 @@ def test_bad_robot_parameter_stops_both_drivers(tmp_path):
     text = open(os.path.join(ROOT, "config", "omnid.yaml")).read()
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace("stiffness: 60.1 ", "stiffness: -60.1 "))
+    # the robot description is made from the same tree before any node starts: the launch
+    # stops there, its one line naming the key
+    status, out = launch_robot(["sim:=true", "link_dir:=%s" % (tmp_path / "links"),
+                                "config:=%s" % bad])
+    said = [line for line in out.splitlines() if line.startswith("omnid urdf: ")]
+    assert status != 0 and len(said) == 1, out
+    assert said[0].endswith("sea.stiffness: expected a positive number, got -60.1"), said
+    assert "Traceback" not in out
+    # without the description, each driver stops with its fatal line
     _, out = launch_robot(["sim:=true", "link_dir:=%s" % (tmp_path / "links"),
-                           "config:=%s" % bad])
+                           "config:=%s" % bad, "description:=false"])
     fatal = [line for line in out.splitlines() if "[FATAL]" in line]
     assert 1 <= len(fatal) <= 2, out  # delta_node and base_node, one line each (the first ends it)
     assert all("sea.stiffness: expected a positive number, got -60.1" in f for f in fatal)

@@ -80,6 +80,7 @@ from omnid.link.messages import DeviceKind
 from omnid.link.poller import DELTA, LinkRunner
 from omnid.link.serial_link import emulated_port
 from omnid.model.delta import link_segments
+from omnid.model.urdf import PLATFORM_JOINTS
 from omnid.msg import (ArmInputRecord, CalibrationStep, ControllerSnapshot, DeltaCommandRecord, DeltaRawTelemetry,
                        DeltaState, GainsRecord, LinkRecord, ModeRequestRecord, SafetyState,
                        TeamStop)
@@ -100,7 +101,7 @@ class DeltaNode:
     def __init__(self) -> None:
         refuse_unknown_params(("robot", "port", "payload", "grasp", "mode", "rate", "rt_priority",
                                "baudrate", "latency", "retries", "robot_dir",
-                               "allow_uncalibrated"))
+                               "allow_uncalibrated", "publish_tf"))
         self.robot_dir = robot_dir()
         self.cfg = robot_config(calibration_dir=self.robot_dir)
         self.gc = GcWatch()
@@ -113,6 +114,9 @@ class DeltaNode:
         self.mode = param("mode", "hold", lambda v: v in MODES, "one of " + ", ".join(MODES))
         self.rate = param("rate", 100.0, lambda v: is_number(v) and 10.0 <= v <= 1000.0,
                           "a rate in Hz within 10..1000")
+        # false where robot_state_publisher draws the robot description (omnid urdf) from
+        # joint_states: the mount, platform and gimbal frames are then its
+        self.publish_tf = param("publish_tf", True, lambda v: isinstance(v, bool), "true or false")
         self.allow_uncalibrated = param("allow_uncalibrated", False,
                                         lambda v: isinstance(v, bool), "true or false")
         self.rt_priority = param("rt_priority", 10, lambda v: isinstance(v, int) and 0 <= v <= 99,
@@ -154,7 +158,9 @@ class DeltaNode:
 
         frame = lambda name: "%s/%s" % (self.robot, name)  # noqa: E731
         self.frame_delta = frame("delta_base")
-        self.joint_names = [frame(j) for j in JOINTS]
+        # and the platform's virtual prismatic joints (omnid.model.urdf: the closed chain is not
+        # a URDF tree), from forward kinematics
+        self.joint_names = [frame(j) for j in JOINTS + PLATFORM_JOINTS]
         self.pub_joints = rospy.Publisher("joint_states", JointState, queue_size=10)
         self.pub_wrench = rospy.Publisher("delta/wrench", WrenchStamped, queue_size=10)
         self.pub_state = rospy.Publisher("delta/state", DeltaState, queue_size=10)
@@ -180,7 +186,8 @@ class DeltaNode:
         mount.header.stamp, mount.header.frame_id = rospy.Time.now(), frame("base_link")
         mount.child_frame_id = self.frame_delta
         mount.transform.rotation.w = 1.0
-        self.static_tf.sendTransform(mount)
+        if self.publish_tf:
+            self.static_tf.sendTransform(mount)
         payload_data = None
         if payload is not None:  # the file's contents: a replay must not read today's file
             payload_data = yamlfile.read(path)  # (load_payload read it the same way just now)
@@ -373,12 +380,13 @@ class DeltaNode:
                           else r.telemetry_age)
         link.header.stamp = stamp
         self.pub_link.publish(link)
-        if r.state is not None:
+        if r.state is not None and r.wrist is not None:  # (no platform without kinematics)
             s = r.state
+            centre = [r.wrist[0], r.wrist[1], r.wrist[2] - self.cfg.delta.gimbal_offset]
             js = JointState(name=self.joint_names,
                             position=list(s.proximal_angles) + list(s.actuator_angles)
-                            + list(s.gimbal_angles),
-                            effort=list(s.spring_torques) * 2 + [0.0, 0.0, 0.0])
+                            + list(s.gimbal_angles) + centre,
+                            effort=list(s.spring_torques) * 2 + [0.0] * 6)
             js.header.stamp = stamp
             self.pub_joints.publish(js)
         w = WrenchStamped()
@@ -403,7 +411,8 @@ class DeltaNode:
         self.pub_state.publish(st)
         if r.state is not None and r.wrist is not None and r.tick % 10 == 0:  # markers at 10 Hz
             self.pub_markers.publish(self._markers(stamp, r))
-        if r.state is not None and r.wrist is not None and r.tick % 5 == 0:  # TF at 20 Hz
+        if self.publish_tf and r.state is not None and r.wrist is not None \
+                and r.tick % 5 == 0:  # TF at 20 Hz
             goff = self.cfg.delta.gimbal_offset
             plat = TransformStamped()
             plat.header.stamp, plat.header.frame_id, plat.child_frame_id = stamp, \
