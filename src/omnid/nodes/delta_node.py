@@ -241,8 +241,10 @@ class DeltaNode:
                 req.mode, ", ".join(MODES)), self.controller.mode.value)
         accepted, reason = self.driver.request(mode).wait(1.0)
         if accepted and mode.value in COMPLIANT_MODES:  # its start-up decides: wait for it
-            last = self.driver.last  # a tick at or after the one that took the request
-            accepted, reason = self._entered(mode.value, last.tick if last is not None else 0)
+            # the tick after the last one recorded: the request is in force there (wait() can
+            # return inside the tick that took it, before that tick's record is driver.last)
+            last = self.driver.last
+            accepted, reason = self._entered(mode.value, last.tick + 1 if last is not None else 0)
         return SetModeResponse(accepted, reason, self.controller.mode.value)
 
     def _entered(self, mode: str, applied: int) -> Tuple[bool, str]:
