@@ -16,6 +16,10 @@
   <arg name="kd_xy" default="0.2"/>
   <arg name="rviz" default="false"/>
   <arg name="team" default="false"/>       <!-- team coupling on every robot (stop/team) -->
+  <!-- robot_state_publisher for each robot's description (omnid urdf): off on this one PC by
+       default: three more processes beside the simulator tipped a firmware watchdog under the
+       load test's two CPU hogs (1 run in 4); each robot's own PC runs it (omnid.launch) -->
+  <arg name="description" default="false"/>
   <!-- Hz, the bases' links: the team's seven processes share this one PC's two cores (on the
        robots each has its NUC), and the bases at 100 Hz drew a third of them -->
   <arg name="base_rate" default="50"/>
@@ -35,21 +39,21 @@
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
-    <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
+    <arg name="team" value="$(arg team)"/> <arg name="description" value="$(arg description)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid2"/> <arg name="robots_dir" value="$(arg robots_dir)"/> <arg name="grasp" value="1"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
-    <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
+    <arg name="team" value="$(arg team)"/> <arg name="description" value="$(arg description)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <include file="$(find omnid)/launch/omnid.launch">
     <arg name="robot" value="omnid3"/> <arg name="robots_dir" value="$(arg robots_dir)"/> <arg name="grasp" value="2"/>
     <arg name="sim" value="true"/> <arg name="link_dir" value="$(arg link_dir)"/>
     <arg name="payload" value="$(arg payload)"/> <arg name="mode" value="$(arg mode)"/>
     <arg name="kp_xy" value="$(arg kp_xy)"/> <arg name="kd_xy" value="$(arg kd_xy)"/> <arg name="output" value="log"/>
-    <arg name="team" value="$(arg team)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
+    <arg name="team" value="$(arg team)"/> <arg name="description" value="$(arg description)"/> <arg name="rt_priority" value="0"/> <arg name="base_rate" value="$(arg base_rate)"/>
   </include>
   <node pkg="omnid" type="team_monitor" name="team_monitor" output="log">
     <rosparam command="load" file="$(find omnid)/config/omnid.yaml"/>

@@ -95,7 +95,7 @@ def test_every_name_is_the_robots_and_the_joints_are_delta_nodes():
     assert all(n.startswith("omnid3/") for n in names)
     moving = {j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"}
     from omnid.bag.topics import JOINTS  # what delta_node's joint_states names (and phi_i)
-    want = {"omnid3/" + j for j in JOINTS if not j.startswith("phi")}
+    want = {"omnid3/" + j for j in JOINTS}  # every one (robot_state_publisher warns of others)
     want |= {"omnid3/" + j for j in PLATFORM_JOINTS}
     assert moving == want
     limit = root.find("joint[@name='omnid3/theta1']/limit")

@@ -131,7 +131,7 @@ class TeamSimTest(unittest.TestCase):
             # delta_node's joint_states) has a transform from world
             urdf = ET.fromstring(rospy.get_param("/%s/robot_description" % r))
             links = [l.get("name") for l in urdf.findall("link")]
-            self.assertEqual(len(links), 15)
+            self.assertEqual(len(links), 18)
             for link in links:
                 self.tf.lookup_transform("world", link, rospy.Time(0), rospy.Duration(5.0))
             for leaf in ("base_link", "delta_base", "platform", "gimbal"):

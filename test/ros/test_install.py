@@ -52,3 +52,4 @@ def test_the_install_space_launches_and_runs(tmp_path):
     finally:  # the workspace's build stays the devel one: reset the prefix
         run("catkin_make -C %s -DCMAKE_INSTALL_PREFIX=%s > /dev/null 2>&1" % (
             WS, os.path.join(WS, "install")), shell=True, timeout=600)
+        os.sync()  # the install's writes flushed now, not in the next test's timing window

@@ -9,7 +9,8 @@ A tree of ``<robot>/``-prefixed links (robot_state_publisher in Noetic has no tf
   plate a disc of ``delta.base_radius``;
 - ``proximal_i`` on the revolute joint ``theta_i`` at R u_i (docs/conventions.md: the link along
   u_i at theta = 0, theta lifting it toward z), a bar of ``proximal_length``, limits
-  ``joint_min..joint_max``;
+  ``joint_min..joint_max``; ``actuator_i`` on ``phi_i``, the SEA's motor side on the same axis
+  (a frame: every joint_states name is the description's);
 - the platform: a closed chain is not a URDF tree, so it rides three virtual prismatic joints
   ``platform_x``, ``platform_y``, ``platform_z`` in ``delta_base`` axes (delta_node puts the
   platform centre from forward kinematics in joint_states); the distal links are delta_node's
@@ -87,6 +88,11 @@ def robot_urdf(cfg: Any, robot: str) -> str:
         joint("theta%d" % (i + 1), "revolute", "delta_base", "proximal%d" % (i + 1),
               xyz=(d.base_radius * math.cos(phi), d.base_radius * math.sin(phi), 0),
               rpy=(0, 0, phi), axis=(0, -1, 0), limits=(d.joint_min, d.joint_max, 9.0, 10.0))
+        # the SEA's motor side on the same axis (phi_i in joint_states): a frame, no drawing
+        link("actuator%d" % (i + 1))
+        joint("phi%d" % (i + 1), "revolute", "delta_base", "actuator%d" % (i + 1),
+              xyz=(d.base_radius * math.cos(phi), d.base_radius * math.sin(phi), 0),
+              rpy=(0, 0, phi), axis=(0, -1, 0), limits=(-math.pi, math.pi, 9.0, 10.0))
     reach = d.proximal_length + d.distal_length
     link("platform_px")
     link("platform_py")
