@@ -257,7 +257,7 @@ class TeamSimTest(unittest.TestCase):
         set_mode = rospy.ServiceProxy("/omnid1/set_mode", SetMode)
         set_mode.wait_for_service(10.0)
         r = set_mode("fly")
-        self.assertFalse(r.accepted)
+        self.assertFalse(r.accepted or r.started)  # refused outright: no start-up ran
         self.assertIn("unknown mode", r.reason)
         self.assertEqual(r.mode, "float")
         r = set_mode("motion")
@@ -274,7 +274,7 @@ class TeamSimTest(unittest.TestCase):
         self.assertEqual((r.accepted, r.reason), (False, "no calibration routine is running"))
         before = self.w.last("omnid1").tick
         r = set_mode("float")  # already floating: float's start-up again, from hold
-        self.assertTrue(r.accepted, r.reason)
+        self.assertTrue(r.accepted and r.started, r.reason)
         # answered once the start-up decided (issue 19), not when the request was taken: the
         # start-up's hold ticks came before the answer, and the mode runs by then
         with self.w.lock:

@@ -142,3 +142,42 @@ def test_a_lost_team_heartbeat_holds_every_coupled_robot():
     r = sim.links[0].driver.resume()
     sim.control_step()
     assert r.result[0] is False and "heartbeat" in r.result[1]  # still silent: no resume
+
+
+def test_a_mode_request_is_decided_by_its_start_up_not_by_being_taken():
+    """Issue 19: set_mode float answered "accepted" and the start-up refused 0.5 s later.  The
+    driver now decides each request's entry in its ticks (ModeRequest.wait_entered, which
+    delta_node's set_mode answers with): entered once the mode runs past its start-up; refused
+    when it is refused outright, superseded, or left during its start-up, saying why."""
+    sim = _team()
+    link = sim.links[0]
+    r = link.driver.request(Mode.FLOAT)  # floating already: float's start-up again, from hold
+    sim.control_step()
+    assert r.wait(0.0) == (True, "")
+    assert r.wait_entered(0.0) == (False, "float: its start-up not decided within 0.0 s "
+                                          "(still starting)")
+    ticks = 0
+    while r.entered is None and ticks < 500:  # (the still window and both strokes: ~2.1 s)
+        sim.control_step()
+        ticks += 1
+    assert r.wait_entered(0.0) == (True, "") and link.controller.running
+    assert 50 <= ticks <= 400, ticks
+    # left during its start-up: an e-stop holds the arm, the request says so
+    r = link.driver.request(Mode.GRAVITY_COMP)
+    sim.control_step()
+    link.driver.estop(True)
+    _run(sim, 0.05)
+    assert r.wait_entered(0.0) == (False, "gravity_comp ended in hold: stopped: e-stop pressed")
+    # refused outright while stopped; superseded by a later request
+    r = link.driver.request(Mode.FLOAT)
+    sim.control_step()
+    assert r.wait_entered(0.0) == (False, "refused float: stopped (e-stop pressed); resume first")
+    link.driver.estop(False)
+    link.driver.resume()
+    sim.control_step()
+    r = link.driver.request(Mode.GRAVITY_COMP)
+    sim.control_step()
+    later = link.driver.request(Mode.HOLD)
+    sim.control_step()
+    assert r.wait_entered(0.0) == (False, "superseded by a request for hold")
+    assert later.wait_entered(0.0) == (True, "")  # hold has no start-up

@@ -50,7 +50,7 @@ Input = Tuple[str, dict, bool, str]
 class ModeRequest:
     """A request waiting for the link thread: a mode; with ``changes`` a retune of the gains;
     with ``kind`` an input ('set_point' or 'trajectory', its ``data``).  ``wait`` returns
-    (accepted, reason)."""
+    (accepted, reason); for a mode, ``wait_entered`` returns the verdict of its start-up too."""
 
     def __init__(self, mode: Optional[Mode], changes: Optional[Dict[str, float]] = None,
                  kind: str = "", data: Optional[dict] = None) -> None:
@@ -62,10 +62,26 @@ class ModeRequest:
         self.cancelled = False
         self._done = threading.Event()
         self._lock = threading.Lock()
+        self.entered = None  # type: Optional[Tuple[bool, str]]  # the mode's start-up verdict
+        self._entered = threading.Event()
 
     def resolve(self, accepted: bool, reason: str) -> None:
         self.result = (accepted, reason)
         self._done.set()
+
+    def resolve_entered(self, entered: bool, reason: str) -> None:
+        """The mode runs past its start-up (True), or it was refused or left (False, why)."""
+        self.entered = (entered, reason)
+        self._entered.set()
+
+    def wait_entered(self, timeout: float) -> Tuple[bool, str]:
+        """(True, '') once the mode runs past its start-up (the driver's tick sees it), (False,
+        why) when it was refused, its start-up refused it, or anything left it before; bounded
+        by ``timeout`` (s) after which the request stays in force and is reported undecided."""
+        if not self._entered.wait(timeout):
+            return False, "%s: its start-up not decided within %.1f s (still starting)" % (
+                self.mode.value if self.mode is not None else "request", timeout)
+        return self.entered  # type: ignore[return-value]
 
     def take(self) -> bool:
         """The link thread's claim on the request: False when its asker gave up waiting (it was
@@ -166,6 +182,7 @@ class ArmDriver:
         self.stop = StopLatch(cfg.stop)  # omnid.safety.stop: a stop holds until a resume
         self.torque_refusal = ""  # why every torque mode is refused ('' none: the node sets it)
         self._resume_mode = None  # type: Optional[Mode]  # the mode a stop interrupted
+        self._entering = None  # type: Optional[ModeRequest]  # taken, its start-up running
         self._twist = None  # type: Optional[List[float]]  # the base's latest odometry twist
         self._twist_age = 0  # ticks since a twist last arrived
         self.twist_timeout = True  # (a replay turns it off: the zero it gave is recorded)
@@ -406,6 +423,11 @@ class ArmDriver:
         self._trajectory = dict(data)
         return True, ""
 
+    def waits_for_heartbeat(self, mode: Mode) -> bool:
+        """``mode`` is refused until the team's heartbeat is heard: a float mode with team
+        coupling on (the guard watches only once a beat was heard)."""
+        return mode in FLOAT_MODES and self.stop.config.team and not self.stop.heartbeat_heard
+
     def shut_down(self) -> None:
         """From now on every tick brakes (the node is stopping): the load stays on the springs."""
         self._shutdown = True
@@ -442,11 +464,20 @@ class ArmDriver:
         for r in pending:
             if r.mode is not None and self.routine is not None:
                 r.resolve(False, "the calibration routine is running (end it first)")
+                r.resolve_entered(*r.result)  # type: ignore[misc]
                 continue
             if r.mode is not None:
                 accepted, reason = self._request(r.mode, t, wrist)
                 modes.append((r.mode.value, accepted, reason))
                 r.resolve(accepted, reason)
+                if self._entering is not None:  # a later request supersedes its wait
+                    self._entering.resolve_entered(False, "superseded by a request for %s"
+                                                   % r.mode.value)
+                    self._entering = None
+                if not accepted:
+                    r.resolve_entered(False, reason)
+                else:
+                    self._entering = r  # decided by the ticks that follow (_check_entered)
         for r in pending:
             if r.mode is None and not r.kind:
                 accepted, reason = self.controller.retune(r.changes)
@@ -464,7 +495,7 @@ class ArmDriver:
                                                                      self.stop.reason)
         if self.torque_refusal and mode in TORQUE_MODES:
             return False, "refused %s: %s" % (mode.value, self.torque_refusal)
-        if mode in FLOAT_MODES and self.stop.config.team and not self.stop.heartbeat_heard:
+        if self.waits_for_heartbeat(mode):
             # the heartbeat guard watches only once a beat was heard: floating before it, a
             # team monitor that never came up would go unnoticed
             return False, ("refused %s: team coupling is on (stop.team) and the team's "
@@ -591,6 +622,8 @@ class ArmDriver:
             wrist = tuple(snap.x) if snap is not None and list(snap.theta) == theta \
                 else self._wrist(state)
         c = self.controller
+        if self._entering is not None:
+            self._check_entered()
         record = ArmTick(inp.tick, inp.now, inp.state, inp.fresh, telemetry, state, requests, cmd,
                          wrist, c.mode.value, c.reason, c.warnings(),
                          tuple(retunes), snapshot, c.terms, c.share_condition,
@@ -602,6 +635,17 @@ class ArmDriver:
             return None
         return to_delta_command(cmd, self.calibration)
 
+
+    def _check_entered(self) -> None:
+        """After the step: the pending request's mode runs past its start-up, or was left."""
+        r, c = self._entering, self.controller
+        if c.mode is not r.mode:  # the start-up refused it (hold), a stop, a fault, the link
+            r.resolve_entered(False, "%s ended in %s%s" % (
+                r.mode.value, c.mode.value, ": " + c.reason if c.reason else ""))
+            self._entering = None
+        elif c.running:
+            r.resolve_entered(True, "")
+            self._entering = None
 
     def _routine_tick(self, inp: TickInput, telemetry: Optional[DeltaTelemetry],
                       state: Optional[DeltaState], routine: CalibrationRoutine,

@@ -45,6 +45,7 @@ from omnid.errors import OmnidError
 from omnid.link.messages import DeviceKind
 from omnid.link.poller import BASE, LinkRunner
 from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecord
+from omnid.safety.status import robot_status
 from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostics_publisher,
                                 gains_server, is_number, link_values, param,
                                 driver_poller, link_level, LinkErrorLog, refuse_unknown_params, publish_config, publish_diagnostics, publish_retunes,
@@ -101,7 +102,7 @@ class BaseNode:
         if self.driver.last is None:
             return
         try:
-            self.queue.put_nowait((self.driver.last, tick_stamp(self.driver.last.time)))
+            self.queue.put_nowait(self.driver.last)
         except queue.Full:
             self.dropped += 1
 
@@ -132,9 +133,9 @@ class BaseNode:
             return
         self.driver.follow(points)
 
-    def _publish(self, item) -> None:
+    def _publish(self, r: BaseTick) -> None:
         """Every message of one tick, each stamped with the tick's time."""
-        r, stamp = item  # (BaseTick, its tick stamp)
+        stamp = tick_stamp(r.time)
         half = r.pose.yaw / 2.0
         odom = OdometryMsg()
         odom.header.stamp, odom.header.frame_id = stamp, self.odom_frame
@@ -184,7 +185,7 @@ class BaseNode:
         if state != "ok" and self.poller.last_error:
             msg += " (%s)" % self.poller.last_error
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "%s/base" % self.robot, link_level(self.poller), msg,
+            robot_status(self.robot, "base"), link_level(self.poller), msg,
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
                  source=self.source, watchdog_trips=self.driver.watchdog_trips,
                  watchdog_latched=self.driver.latched),

@@ -165,16 +165,27 @@ def diagnostic(name: str, level: int, message: str, values: Dict[str, Any],
                             values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
 
 
-STARTUP_ENDED = "its start-up ended in "
-"""How set_mode's refusal of a compliant mode by its start-up begins (then the mode it left
-for and why): a tool that watches the ticks itself (the payload routine) tells it from a
-request refused outright."""
+def odom_frames(starts: Sequence[Any]) -> list:
+    """The static ``world -> <robot>/odom`` transforms (geometry_msgs/TransformStamped) for
+    ``starts``: (robot, (x, y, yaw)) pairs, each base's odometry zero where it started (sim_node
+    from the simulator's truth, team_monitor from a team file)."""
+    import math
+    from geometry_msgs.msg import TransformStamped
+    out = []
+    for robot, (x, y, yaw) in starts:
+        t = TransformStamped()
+        t.header.stamp, t.header.frame_id = rospy.Time.now(), "world"
+        t.child_frame_id = "%s/odom" % robot
+        t.transform.translation.x, t.transform.translation.y = x, y
+        t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        out.append(t)
+    return out
 
 
 def tick_stamp(tick_time: float, clock: Callable[[], float] = time.monotonic) -> rospy.Time:
     """The ROS time of a control tick that started at ``tick_time`` (s, on the link's monotonic
-    clock), taken in the link thread just after the tick: every message of the tick carries it,
-    not the time its publisher thread got round to it."""
+    clock): now less the time since, so the publisher thread computes it off the control loop,
+    whenever it gets round to the tick, and every message of the tick carries the same stamp."""
     return rospy.Time.from_sec(rospy.get_time() - max(0.0, clock() - tick_time))
 
 

@@ -28,7 +28,7 @@ tick it was applied before),
 the workspace sphere), ``~config`` (latched YAML), ``safety`` (omnid/SafetyState, latched: as
 it changes and every second), /diagnostics (1 Hz: ``<robot>/delta``, WARN when braked or held
 by a fault, and ``<robot>/safety``).  Every message of a tick is stamped with the tick's time
-(taken in the link thread), not its publish time. Service ``set_mode``
+(omnid.nodes.common.tick_stamp), not its publish time. Service ``set_mode``
 (omnid/SetMode); service ``calibrate`` (omnid/Calibrate: start, next, end) runs the robot
 calibration routine in place of the controller (omnid.driver.robot_calibration), its ticks on
 ``delta/calibration`` (omnid/CalibrationStep); service ``stop`` (omnid/Stop: press, release,
@@ -54,9 +54,6 @@ import math
 import os
 import queue
 import sys
-import threading
-import time
-from typing import Optional, Tuple
 
 import rospy
 import tf2_ros
@@ -72,7 +69,7 @@ from omnid.bag.topics import JOINTS
 from omnid import yamlfile
 from omnid.config import (CALIBRATION_FILE, ROBOT_FILE, ConfigError, default_config_dir,
                           load_payload)
-from omnid.control.arm_controller import FLOAT_MODES, TERMS, ZERO_TERMS, Mode
+from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
 from omnid.cfg import DeltaGainsConfig
 from omnid.control.gains import ARM_GAINS
 from omnid.driver.arm import COMPLIANT_MODES, ArmDriver, ArmTick, robot_arm_controller
@@ -88,8 +85,8 @@ from omnid.nodes.common import (SWITCH_INTERVAL, GcWatch, diagnostic, diagnostic
                                 fatal, gains_server, is_number, link_values, param,
                                 driver_poller, link_level, LinkErrorLog, refuse_unknown_params,
                                 publish_config, publish_diagnostics, publish_retunes, robot_config,
-                                robot_dir, start_driver, stop_driver, tick_stamp, STARTUP_ENDED)
-from omnid.safety.status import ERROR, OK, WARN, safety_status
+                                robot_dir, start_driver, stop_driver, tick_stamp)
+from omnid.safety.status import ERROR, OK, WARN, robot_status, safety_status
 from omnid.srv import (Calibrate, CalibrateResponse, SetMode, SetModeResponse, Stop,
                        StopResponse)
 
@@ -134,8 +131,6 @@ class DeltaNode:
                       % (rospy.get_name(), len(payload.grasps), payload.name, self.grasp))
         self.controller = robot_arm_controller(self.cfg, payload, self.grasp, robot=self.robot)
         self.queue = queue.Queue(QUEUE_SIZE)  # type: queue.Queue
-        self._tick_seen = threading.Condition()
-        self._last_tick = None  # type: Optional[ArmTick]
         self.dropped = 0
         # a snapshot every second of ticks: a replay can start at any of them
         self.driver = ArmDriver(self.cfg, self.controller,
@@ -229,7 +224,7 @@ class DeltaNode:
         if record is None:
             return
         try:  # with the link's view of the tick: the command's sequence number, the attempts
-            self.queue.put_nowait((record, report, tick_stamp(record.time)))
+            self.queue.put_nowait((record, report))
         except queue.Full:
             self.dropped += 1
 
@@ -237,37 +232,17 @@ class DeltaNode:
     def _set_mode(self, req) -> SetModeResponse:
         mode = MODES.get(req.mode)
         if mode is None:
-            return SetModeResponse(False, "unknown mode %r; known: %s" % (
-                req.mode, ", ".join(MODES)), self.controller.mode.value)
-        accepted, reason = self.driver.request(mode).wait(1.0)
-        if accepted and mode.value in COMPLIANT_MODES:  # its start-up decides: wait for it
-            # the tick after the last one recorded: the request is in force there (wait() can
-            # return inside the tick that took it, before that tick's record is driver.last)
-            last = self.driver.last
-            accepted, reason = self._entered(mode.value, last.tick + 1 if last is not None else 0)
-        return SetModeResponse(accepted, reason, self.controller.mode.value)
-
-    def _entered(self, mode: str, applied: int) -> Tuple[bool, str]:
-        """After a start-up mode's request was taken: (True, '') once a tick shows it running
-        past its start-up, (False, why) once a tick shows it left (the start-up refused it, a
-        stop, a fault), bounded by the start-up's own limits."""
-        cfg = self.controller.config.startup
-        bound = cfg.timeout + 2 * cfg.stroke_period + 2.0  # the still window, the strokes, margin
-        deadline = time.monotonic() + bound
-        with self._tick_seen:
-            while True:
-                r = self._last_tick
-                if r is not None and r.tick >= applied:  # (the request in force at that tick)
-                    if r.mode == mode and r.running:
-                        return True, ""
-                    if r.mode != mode:  # the start-up refused it, a stop, a fault
-                        return False, "%s%s%s" % (STARTUP_ENDED, r.mode,
-                                                  ": " + r.reason if r.reason else "")
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False, ("%s: its start-up not done within %.1f s (still %s): ask "
-                                   "again or for hold" % (mode, bound, r.mode if r else "no tick"))
-                self._tick_seen.wait(min(left, 0.1))
+            return SetModeResponse(accepted=False, reason="unknown mode %r; known: %s" % (
+                req.mode, ", ".join(MODES)), mode=self.controller.mode.value, started=False)
+        request = self.driver.request(mode)
+        accepted, reason = request.wait(1.0)
+        started = accepted and mode.value in COMPLIANT_MODES
+        if started:  # its start-up decides (the driver's ticks): answered once it has
+            cfg = self.controller.config.startup
+            accepted, reason = request.wait_entered(
+                cfg.timeout + 2 * cfg.stroke_period + 2.0)  # the still window, strokes, margin
+        return SetModeResponse(accepted=accepted, reason=reason, mode=self.controller.mode.value,
+                               started=started)
 
     def _stop(self, req) -> StopResponse:
         if req.action in ("press", "release"):
@@ -466,10 +441,8 @@ class DeltaNode:
     def _handle(self, item) -> None:
         """One queued tick: ask for ``~mode`` once the link has brought fresh telemetry (the
         request is resolved inside the next tick), then publish the tick."""
-        r, report, stamp = item
-        with self._tick_seen:  # for a set_mode waiting on its start-up's verdict
-            self._last_tick = r
-            self._tick_seen.notify_all()
+        r, report = item
+        stamp = tick_stamp(r.time)  # the tick's ROS time, from its own clock (not this thread's)
         if not self._port_checked and r.telemetry is not None and r.fresh:
             self._port_checked = True  # (the port is there now: a pty is an emulator's)
             if self.driver.torque_refusal and emulated_port(self.port):
@@ -477,8 +450,7 @@ class DeltaNode:
                 rospy.logwarn("%s: uncalibrated, on an emulator's port (%s): torque modes on "
                               "the nominal zeros", self.robot, os.path.realpath(self.port))
         if not self._asked and r.telemetry is not None and r.fresh and self.mode != "brake":
-            if (self.cfg.stop.team and MODES[self.mode] in FLOAT_MODES
-                    and not self.driver.stop.heartbeat_heard):
+            if self.driver.waits_for_heartbeat(MODES[self.mode]):
                 if not self._waited:  # (float is refused until the team's heartbeat is heard)
                     self._waited = True
                     rospy.loginfo("%s: team coupling on: %s once /team/heartbeat is heard "
@@ -511,14 +483,13 @@ class DeltaNode:
             level = max(level, DiagnosticStatus.WARN)  # braked or held by a fault, not asked
         safety = self._publish_safety(rospy.Time.now())
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "%s/delta" % self.robot, level, msg,
+            robot_status(self.robot, "delta"), level, msg,
             dict(link_values(self.port, self.poller, self.runner, self.dropped, self.gc),
                  mode=self.controller.mode.value, reason=self.controller.reason,
                  last_tick=r.tick if r is not None else None),
-            hardware_id=self.port), diagnostic("%s/safety" % self.robot, safety.level,
-                                               safety.message, {kv.key: kv.value for kv in
-                                                                safety.values},
-                                               hardware_id=self.port)])
+            hardware_id=self.port), DiagnosticStatus(
+                level=safety.level, name=robot_status(self.robot, "safety"),
+                message=safety.message, hardware_id=self.port, values=safety.values)])
 
     def _publish_safety(self, stamp: rospy.Time) -> SafetyState:
         """The latched ``safety`` (omnid/SafetyState): on every change of mode, reason, link or

@@ -31,8 +31,7 @@ from omnid.bag.calibrate import CalibrationError, format_result, write_payload
 from omnid.bag.replay import ReplayError, _Robot, robot_setup, telemetry_of
 from omnid.config import ConfigError, load_payload
 from omnid.msg import DeltaCommandRecord, DeltaRawTelemetry, DeltaState, LinkRecord
-from omnid.nodes.common import STARTUP_ENDED
-from omnid.srv import SetMode
+from omnid.nodes.team_mode import ask
 from omnid.team import payload_routine as pr
 
 CONFIG_WAIT = 10.0
@@ -111,28 +110,11 @@ def _stdin_lines(into: "queue.Queue") -> None:
 
 
 def _ask(robots: Sequence[str], mode: str) -> str:
-    """Every robot asked for ``mode`` at once (each set_mode answers once its start-up has
-    decided); the first refusal, '' when every robot accepted.  A start-up's own refusal is
-    not one here: the routine sees it in the ticks and asks for the step again."""
-    answers = [""] * len(robots)
-
-    def one(i: int, r: str) -> None:
-        name = "/%s/set_mode" % r
-        try:
-            rospy.wait_for_service(name, timeout=2.0)
-            answer = rospy.ServiceProxy(name, SetMode)(mode)
-        except (rospy.ROSException, rospy.ServiceException) as e:
-            answers[i] = "%s: %s" % (name, e)
-            return
-        if not answer.accepted and not answer.reason.startswith(STARTUP_ENDED):
-            answers[i] = "%s: %s" % (r, answer.reason)
-    threads = [threading.Thread(target=one, args=(i, r), daemon=True)
-               for i, r in enumerate(robots)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(30.0)  # (each set_mode is bounded by its start-up's limits, seconds)
-    return next((a for a in answers if a), "")
+    """Every robot asked for ``mode`` at once (omnid.nodes.team_mode.ask); the first refusal,
+    '' when every robot accepted.  A start-up's own refusal is not one here: the routine sees
+    it in the ticks and asks for the step again."""
+    return next(("%s: %s" % (a.robot, a.reason) for a in ask(robots, mode)
+                 if not a.accepted and not a.started), "")
 
 
 def _ask_soon(robots: Sequence[str], mode: str, refusals: "queue.Queue") -> None:

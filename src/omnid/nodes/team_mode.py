@@ -8,7 +8,7 @@ asked to hold); 2: no master, no such robot, a service that did not answer.
 """
 import sys
 import threading
-from typing import List, Optional, Sequence, Tuple
+from typing import List, NamedTuple, Optional, Sequence
 
 import rospy
 
@@ -26,18 +26,28 @@ def robots_of_master() -> List[str]:
                   if name.endswith("/set_mode") and name.count("/") == 2)
 
 
-def ask(robots: Sequence[str], mode: str, timeout: float) -> List[Tuple[str, bool, str]]:
-    """Every robot asked at once: [(robot, entered, why not)] in ``robots``' order."""
-    answers = [(r, False, "no answer within %.0f s" % timeout) for r in robots]
+class Answer(NamedTuple):
+    """A robot's set_mode verdict; ``started``: the request was taken and its start-up ran (a
+    refusal is then the start-up's)."""
+    robot: str
+    accepted: bool
+    reason: str
+    started: bool = False
+
+
+def ask(robots: Sequence[str], mode: str, timeout: float = ANSWER_WAIT) -> List[Answer]:
+    """Every robot asked at once, each on its own thread (a set_mode of a compliant mode
+    answers once its start-up decided): the answers in ``robots``' order."""
+    answers = [Answer(r, False, "no answer within %.0f s" % timeout) for r in robots]
 
     def one(i: int, r: str) -> None:
         name = "/%s/set_mode" % r
         try:
             rospy.wait_for_service(name, timeout=min(timeout, 5.0))
             a = rospy.ServiceProxy(name, SetMode)(mode)
-            answers[i] = (r, bool(a.accepted), a.reason)
+            answers[i] = Answer(r, bool(a.accepted), a.reason, bool(a.started))
         except (rospy.ROSException, rospy.ServiceException) as e:
-            answers[i] = (r, False, "%s: %s" % (name, e))
+            answers[i] = Answer(r, False, "%s: %s" % (name, e))
     threads = [threading.Thread(target=one, args=(i, r), daemon=True)
                for i, r in enumerate(robots)]
     for t in threads:
@@ -67,16 +77,17 @@ def run(mode: str, robots: Optional[Sequence[str]], timeout: float = ANSWER_WAIT
             ", ".join(missing), ", ".join(found) or "none"))
     rospy.init_node("omnid_team_mode", anonymous=True, disable_signals=True)
     answers = ask(names, mode, timeout)
-    for r, ok, why in answers:
-        out.write("%s: %s\n" % (r, "%s entered" % mode if ok else "refused: " + why))
-    refused = [r for r, ok, _ in answers if not ok]
+    for a in answers:
+        out.write("%s: %s\n" % (a.robot, "%s entered" % mode if a.accepted
+                                 else "refused: " + a.reason))
+    refused = [a.robot for a in answers if not a.accepted]
     if not refused:
         out.write("every robot (%d) in %s\n" % (len(names), mode))
         return 0
     if mode != "hold":
         back = ask(names, "hold", timeout)
         out.write("%s refused %s: every robot asked to hold (%s)\n" % (
-            ", ".join(refused), mode, "; ".join("%s %s" % (r, "holds" if ok else
-                                                          "did not answer hold: " + why)
-                                               for r, ok, why in back)))
+            ", ".join(refused), mode, "; ".join("%s %s" % (a.robot, "holds" if a.accepted else
+                                                          "did not answer hold: " + a.reason)
+                                               for a in back)))
     return 1
