@@ -80,8 +80,8 @@ def cmd_urdf(args: argparse.Namespace) -> int:
     from omnid import yamlfile
     from omnid.config import ConfigError, default_robot_file, robot_config_from_dict
     from omnid.model.urdf import robot_urdf
-    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", args.robot):
-        raise OmnidError("--robot: expected a robot name (a ROS namespace), got %r" % args.robot)
+    from omnid.bag.topics import check_robot
+    check_robot(args.robot)  # (a TopicError: one line, exit 2)
     path = args.config or default_robot_file()
 
     def merged(a: Any, b: Any) -> Any:  # the robot file over the robot tree, as rosparam loads

@@ -67,6 +67,16 @@ def routine(**kw):
                           config=RoutineConfig(**kw), file_mass=15.6)
 
 
+def set_down():
+    """A routine past its set-down (its segment kept) and the team feeding it, at step 2."""
+    r = routine()
+    team = Team(r)
+    team.ticks(2, "brake", "", "brake")
+    r.proceed()
+    team.segment(0)
+    return r, team
+
+
 def test_the_steps_in_order_give_the_mass_and_com_and_say_determined():
     r = routine()
     team = Team(r)
@@ -98,11 +108,7 @@ def test_the_steps_in_order_give_the_mass_and_com_and_say_determined():
 
 
 def test_a_step_not_turned_enough_or_touched_is_asked_again_saying_why():
-    r = routine()
-    team = Team(r)
-    team.ticks(2, "brake", "", "brake")
-    r.proceed()
-    team.segment(0)
+    r, team = set_down()
     r.proceed()
     r.proceed()
     team.hold_still(0)  # still level: not turned
@@ -193,11 +199,7 @@ def test_a_start_up_that_leaves_a_robot_braked_starts_the_mode_before_the_turn()
     """A failed start-up leaves the arms holding or braked: neither lets the payload be turned by
     hand, and a braked arm gives no hold ticks to wait on.  The prompt says so, next starts the
     mode again (hands off), and the step then runs as usual."""
-    r = routine()
-    team = Team(r)
-    team.ticks(2, "brake", "", "brake")
-    r.proceed()
-    team.segment(0)
+    r, team = set_down()
     r.proceed()
     team.ticks(2, "torque", "", "gravity_comp")
     r.proceed()  # let go

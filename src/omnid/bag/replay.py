@@ -68,7 +68,6 @@ class _Robot:
         self.base_retunes = {}  # type: Dict[int, List[dict]]
         self.calibration = {}  # type: Dict[int, Any]  # the robot calibration routine's ticks
         self.runs = 1  # the node's runs in the bag (a restart starts another: RUN_STRIDE)
-        self.pending = []  # type: List[Tuple[str, int, Any]]  # (rel, ns, record) while read
 
 
 def read_records(path: str, only: Optional[str] = None
@@ -82,6 +81,7 @@ def read_records(path: str, only: Optional[str] = None
     session = None
     try:
         where = {}  # type: Dict[str, Optional[Tuple[_Robot, str]]]  # topic -> (robot, rel)
+        pending = {}  # type: Dict[str, List[Tuple[str, int, Any]]]  # by robot
         for topic, ns, m in _messages(path, only):
             if topic == T.CONFIG:
                 session = _yaml(m.data, topic)
@@ -108,10 +108,10 @@ def read_records(path: str, only: Optional[str] = None
             elif rel == T.BASE_CMD_VEL:
                 # the batch simulator's records are at t = tick / 100 s exactly
                 r.twist[int(round(ns * 1e-7))] = (m.linear.x, m.linear.y, m.angular.z)
-            else:
-                r.pending.append((rel, ns, m))
+            else:  # filed by run once every link record is read (_file_runs)
+                pending.setdefault(r.name, []).append((rel, ns, m))
         for r in robots.values():
-            _file_runs(r)
+            _file_runs(r, pending.get(r.name, []))
     except ReplayError:
         raise
     except Exception as e:  # rosbags' reader errors, a truncated chunk, a bad definition
@@ -136,7 +136,7 @@ def tick_name(key: int) -> str:
     return "tick %d" % tick if run == 0 else "run %d tick %d" % (run + 1, tick)
 
 
-def _file_runs(r: _Robot) -> None:
+def _file_runs(r: _Robot, records: List[Tuple[str, int, Any]]) -> None:
     """File a robot's per-tick records by run and tick.  The runs come from its link records
     (every tick has one), in the order recorded: a tick number lower than the one before starts
     a new run; a record of any topic belongs to the run its record time falls in (between one
@@ -145,14 +145,14 @@ def _file_runs(r: _Robot) -> None:
     from omnid.bag.record import snapshot_state
     last_tick, last_ns = -1, 0
     bounds = []  # type: List[float]
-    for rel, ns, m in r.pending:
+    for rel, ns, m in records:
         if rel != T.DELTA_LINK:
             continue
         if m.tick < last_tick:
             bounds.append(0.5 * (last_ns + ns))
         last_tick, last_ns = m.tick, ns
     r.runs = len(bounds) + 1
-    for rel, ns, m in r.pending:
+    for rel, ns, m in records:
         key = m.tick + RUN_STRIDE * bisect.bisect_right(bounds, ns) if bounds else m.tick
         if rel == T.DELTA_RAW:
             r.raw[key] = m
@@ -177,7 +177,6 @@ def _file_runs(r: _Robot) -> None:
             r.snapshots.setdefault(key, {})[m.controller] = snapshot_state(m)
         elif rel == T.DELTA_CALIBRATION:
             r.calibration[key] = m
-    r.pending = []
 
 
 _REPLAYED = ("delta_node/config", T.DELTA_LINK, T.DELTA_RAW, T.DELTA_COMMAND, T.MODE_REQUEST,

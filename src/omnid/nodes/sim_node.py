@@ -27,18 +27,18 @@ from typing import Optional
 import rospy
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped, WrenchStamped
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, WrenchStamped
 from std_msgs.msg import Float64MultiArray
 
 from omnid.bag.topics import robot_names
 from omnid.config import load_robot_config
 from omnid.driver.gc_watch import GcWatch
 from omnid.nodes.common import (SWITCH_INTERVAL, diagnostic, diagnostics_publisher, fatal, param,
-                                refuse_unknown_params,
-                                 publish_diagnostics)
+                                odom_frames, refuse_unknown_params, publish_diagnostics)
 from omnid.sim import scenarios
 from omnid.sim.humans import LET_GO, PathTracker
 from omnid.sim.realtime import RealTimeTeam
+from omnid.safety.status import SIM_STATUS
 from omnid.sim.rigid import quaternion_xyzw
 from omnid.srv import SimFault, SimFaultResponse
 
@@ -186,22 +186,14 @@ class SimNode:
                           last_trip_after_command_ms=round(1e3 * tr.firmware_s, 1),
                           last_trip_after_command_wall_ms=round(1e3 * tr.wall_s, 1))
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "sim/realtime", DiagnosticStatus.WARN if late or trips else DiagnosticStatus.OK, msg,
+            SIM_STATUS, DiagnosticStatus.WARN if late or trips else DiagnosticStatus.OK, msg,
             values)])
 
     def run(self) -> None:
         self.t0, self.sim_t0 = rospy.Time.now(), self.team.t
         GcWatch().settle()  # the emulators' loop must not stop for a full collection either
         self.team.start()
-        transforms = []
-        for name, (x, y, yaw) in zip(self.names, self.team.truth()["bases"]):
-            t = TransformStamped()
-            t.header.stamp, t.header.frame_id = rospy.Time.now(), "world"
-            t.child_frame_id = "%s/odom" % name
-            t.transform.translation.x, t.transform.translation.y = x, y
-            t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-            transforms.append(t)
-        self.static_tf.sendTransform(transforms)
+        self.static_tf.sendTransform(odom_frames(zip(self.names, self.team.truth()["bases"])))
         rospy.Timer(rospy.Duration(0.02), self._publish)
         rospy.Timer(rospy.Duration(1.0), self._diagnostics)
         rospy.on_shutdown(self.team.stop)

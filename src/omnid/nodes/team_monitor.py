@@ -36,8 +36,9 @@ from omnid.team.team_file import load_team
 from omnid.model.delta import KinematicsError, inverse_kinematics
 from omnid.msg import SafetyState, TeamState
 from omnid.nodes.common import (diagnostic, diagnostics_publisher, fatal, is_number, param,
-                                publish_diagnostics, refuse_unknown_params, robot_config)
-from omnid.safety.status import ERROR, OK, WARN, team_status
+                                odom_frames, publish_diagnostics, refuse_unknown_params,
+                                robot_config)
+from omnid.safety.status import ERROR, OK, TEAM_STATUS, WARN, team_status
 from omnid.sim.rigid import quaternion_xyzw
 from omnid.team.monitor import TeamMonitor
 
@@ -198,7 +199,7 @@ class TeamMonitorNode:
         level = max(level, {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
                             ERROR: DiagnosticStatus.ERROR}[collab_level])
         publish_diagnostics(self.pub_diag, [diagnostic(
-            "team", level, "; ".join([collab] + list(view.warnings)) if collab_level != OK
+            TEAM_STATUS, level, "; ".join([collab] + list(view.warnings)) if collab_level != OK
             or view.warnings else "%s; %d robots, rank %d of %d" % (
                 collab, view.robots, view.rank, view.n_p),
             {"robots": view.robots, "rank": view.rank, "n_p": view.n_p,
@@ -217,17 +218,8 @@ class TeamMonitorNode:
     def _world_frames(self) -> None:
         """world -> <robot>/odom for every robot, static, from the team file's start poses:
         each base's odometry starts at zero where it was placed."""
-        transforms = []
-        for r in self.team.robots:
-            x, y, yaw = r.start
-            t = TransformStamped()
-            t.header.stamp, t.header.frame_id = rospy.Time.now(), "world"
-            t.child_frame_id = "%s/odom" % r.name
-            t.transform.translation.x, t.transform.translation.y = x, y
-            t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-            transforms.append(t)
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
-        self.static_tf.sendTransform(transforms)
+        self.static_tf.sendTransform(odom_frames((r.name, r.start) for r in self.team.robots))
 
     def run(self) -> None:
         self._advised = ()  # type: tuple

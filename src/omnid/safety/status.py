@@ -10,7 +10,7 @@ guard's state and estimate, the springs' passive stiffness at the wrist's pose a
 (reported, not a level: it is the hardware's), the oscillation observer's state, and
 ``collaborative`` ("true" in a compliant mode, not stopped, with the link up: the guards watch).
 """
-from typing import Any, Dict, Tuple
+from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
@@ -18,6 +18,25 @@ from omnid.model.stiffness import wrist_stiffness
 
 OK, WARN, ERROR = "ok", "warn", "error"
 NOT = "not collaborative: "
+
+# The names of the statuses the nodes publish on /diagnostics (config/diagnostics.yaml groups
+# them: omnid.tools.diagnostics_config)
+ROBOT_STATUSES = ("delta", "base", "safety")
+"""Each robot's: ``<robot>/delta`` and ``<robot>/safety`` (delta_node), ``<robot>/base``."""
+TEAM_STATUS = "team"  # team_monitor's
+SIM_PREFIX = "sim/"
+SIM_STATUS = SIM_PREFIX + "realtime"  # sim_node's
+
+
+def robot_status(robot: str, which: str) -> str:
+    """A robot's status name on /diagnostics: ``omnid2/delta``."""
+    return "%s/%s" % (robot, which)
+
+
+def status_names(robots) -> List[str]:
+    """Every status name a team's nodes publish (the simulator's included)."""
+    return ([robot_status(r, s) for r in robots for s in ROBOT_STATUSES]
+            + [TEAM_STATUS, SIM_STATUS])
 
 
 def safety_status(driver: Any) -> Tuple[str, str, Dict[str, str]]:

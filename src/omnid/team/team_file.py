@@ -10,14 +10,13 @@ localisation publishes them instead with world_frames:=false).
 Every key is checked; a bad one is a ConfigError naming it (the node's one fatal line).
 """
 import math
-import re
 from dataclasses import dataclass
 from typing import Any, List, Tuple
 
 from omnid import yamlfile
+from omnid.bag.topics import TopicError, check_robot
 from omnid.config import ConfigError
 
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _EXTENT = 100.0  # m: a start pose farther from the world origin is a typing error
 
 
@@ -58,7 +57,9 @@ def team_from_dict(data: Any, source: str = "<team>") -> Team:
     out = []  # type: List[TeamRobot]
     for name, r in robots.items():
         key = "robots.%s" % name
-        if not isinstance(name, str) or not _NAME.match(name):
+        try:
+            check_robot(name)
+        except TopicError:
             raise bad("robots", "ROS names (a letter, then letters, digits or _)", name)
         if not isinstance(r, dict):
             raise bad(key, "a mapping with grasp and start", r)

@@ -19,34 +19,28 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import yaml
 
+from omnid.bag.topics import TopicError, check_robot
+from omnid.safety.status import SIM_PREFIX, TEAM_STATUS, robot_status, status_names  # noqa: F401
+
 GENERIC = "diagnostic_aggregator/GenericAnalyzer"
-ROBOT_STATUSES = ("delta", "base", "safety")
-"""The statuses each robot's nodes publish, ``<robot>/<these>``."""
-TEAM_STATUSES = ("team",)
-SIM_PREFIX = "sim/"
 DEFAULT_ROBOTS = ("omnid1", "omnid2", "omnid3")
-_ROBOT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")  # a ROS graph name's one segment
-
-
-def status_names(robots: Sequence[str]) -> List[str]:
-    """Every status name the team's nodes publish (the simulator's one included)."""
-    return (["%s/%s" % (r, s) for r in robots for s in ROBOT_STATUSES]
-            + list(TEAM_STATUSES) + [SIM_PREFIX + "realtime"])
 
 
 def analyzers(robots: Sequence[str]) -> Dict[str, Any]:
     """The aggregator's parameter tree (``pub_rate``, ``analyzers``) for ``robots``."""
-    bad = [r for r in robots if not _ROBOT.match(str(r))]
-    if bad or not robots or len(set(robots)) != len(robots):
-        raise ValueError("robots: distinct ROS names (a letter, then letters, digits or _), "
-                         "got %s" % ", ".join(map(repr, robots)))
+    try:
+        for r in robots:
+            check_robot(r)
+    except TopicError as e:
+        raise ValueError("robots: %s" % e)
+    if not robots or len(set(robots)) != len(robots):
+        raise ValueError("robots: distinct ROS names, got %s" % ", ".join(map(repr, robots)))
     tree = {}  # type: Dict[str, Any]
     for r in robots:
-        tree[r] = {"type": GENERIC, "path": r, "startswith": ["%s/" % r],
-                   "expected": ["%s/delta" % r, "%s/safety" % r],
+        tree[r] = {"type": GENERIC, "path": r, "startswith": [robot_status(r, "")],
+                   "expected": [robot_status(r, "delta"), robot_status(r, "safety")],
                    "timeout": 5.0}
-    tree["team"] = {"type": GENERIC, "path": "Team", "name": list(TEAM_STATUSES),
-                    "timeout": 5.0}
+    tree["team"] = {"type": GENERIC, "path": "Team", "name": [TEAM_STATUS], "timeout": 5.0}
     tree["simulator"] = {"type": GENERIC, "path": "Simulator", "startswith": [SIM_PREFIX],
                          "timeout": 5.0}
     return {"pub_rate": 1.0, "analyzers": tree}
