@@ -469,7 +469,7 @@ def test_a_controller_snapshot_read_back_restores_the_controller_exactly(tmp_pat
     fresh.restore(snapshot_state(msg.message))
     assert fresh.snapshot() == ctl.snapshot()
     assert [fresh.step(m(k)) for k in range(40, 200)] == [ctl.step(m(k)) for k in range(40, 200)]
-    assert ctl.mode is Mode.GRAVITY_COMP and ctl._running
+    assert ctl.mode is Mode.GRAVITY_COMP and ctl.running
 
 
 def test_an_existing_file_is_never_overwritten(tmp_path):

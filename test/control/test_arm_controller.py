@@ -37,7 +37,7 @@ def test_float_forces_of_a_team_balance_the_payload(n, seed):
     robots = []
     for i in range(n):
         ctl, cmd, t = started(Mode.FLOAT, payload, i, truth[i], alpha0)
-        assert ctl.mode is Mode.FLOAT and ctl._running, ctl.reason
+        assert ctl.mode is Mode.FLOAT and ctl.running, ctl.reason
         robots.append((ctl, t))
     for trial in range(5):
         R = rotation_from_rpy(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-3, 3))

@@ -62,7 +62,7 @@ def test_a_push_along_the_motion_keeps_the_low_damping():
     settles = Settle(ON)
     for k in range(50):  # accelerating upward at 0.5 m/s^2
         settles.step(0.01 * k, 0.005 * k + 0.01, 6.0)
-    assert settles.scaling == 0.0 and settles.accel == pytest.approx(0.5, rel=0.05)
+    assert settles.scaling == 0.0 and settles.state.accel == pytest.approx(0.5, rel=0.05)
 
 
 def test_slowing_on_its_own_engages_the_high_damping():

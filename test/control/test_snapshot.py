@@ -24,7 +24,6 @@ from omnid.control.arm_controller import ArmControlConfig, ArmController, Mode
 from omnid.control.impedance import ImpedanceController
 from omnid.control.motion import CartesianTrajectory, MotionController
 from omnid.control.recenter import Recenterer
-from omnid.control.snapshot import SnapshotError
 from omnid.control.startup import StartupAverager
 from omnid.control.types import ArmMeasurement, ArmMode, Twist2D
 from omnid.errors import OmnidError
@@ -32,6 +31,7 @@ from omnid.model.delta import inverse_kinematics
 from omnid.sim import plant_errors
 from omnid.sim.batch import build_team
 from omnid.sim.humans import PathTracker
+from omnid.snapshot import SnapshotError
 
 CFG = load_robot_config()
 KIN = ArmKinematics(CFG.delta, CFG.masses)
@@ -111,7 +111,7 @@ class Session:
                 s.firmware_time, s.proximal_angles, s.actuator_angles, s.gimbal_angles,
                 s.spring_torques, True, bool(int(s.status) & BRAKES_ENGAGED)))
             self.commands[i].append(link.last_command)
-            self.twists[i].append(link.controller._base_twist)
+            self.twists[i].append(link.controller.base_twist)
             self.recenter_calls[i].append(list(logs[i]))
             logs[i][:] = []
         if tick + 1 in SNAPSHOT_TICKS:

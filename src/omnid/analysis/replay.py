@@ -51,7 +51,6 @@ from omnid.config import (
 from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
 from omnid.control.base_trajectory import BaseTrajectoryTracker
 from omnid.control.recenter import Recenterer
-from omnid.control.snapshot import SnapshotError
 from omnid.driver.arm import ArmDriver, robot_arm_controller
 from omnid.driver.base import BaseDriver
 from omnid.errors import OmnidError, one_line
@@ -59,6 +58,7 @@ from omnid.link.messages import DeltaTelemetry
 from omnid.link.poller import LinkState, TickInput
 from omnid.model.mecanum import Pose2D
 from omnid.sim.team import recenter_twist
+from omnid.snapshot import SnapshotError
 from omnid.yamlfile import YamlFileError, loads
 
 __all__ = ["ReplayError", "replay", "replay_robot", "format_result", "read_records",
@@ -456,7 +456,11 @@ def _restart(robot: RecordedRobot, setup: _Setup, at: int, gains: Optional[Dict[
     driver.twist_timeout = False  # (a zero it gave for an unheard base is in the records)
     driver.torque_refusal = torque_refusal(robot, run_tick(at)[0])  # (as the node's driver)
     if isinstance(driver_state, dict):
-        driver.restore_driver(driver_state)
+        try:
+            driver.restore_driver(driver_state)
+        except SnapshotError as e:
+            raise ReplayError("%s: the driver's snapshot before %s does not restore: %s"
+                              % (robot.name, tick_name(at), e))
     recenter = None
     base_ticks = bool(robot.base_tick and robot.base_snapshots)
     if setup.batch and not base_ticks and "recenter" in robot.snapshots[at] and robot.twist:

@@ -20,8 +20,8 @@ can start in the middle of a recording (the simulator's bags carry one every sec
 import dataclasses
 import enum
 import math
-from dataclasses import dataclass
-from typing import Any, Dict, Optional, Sequence, Tuple, cast
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Tuple, cast
 
 from omnid.control.arm import ArmKinematics, ArmKinematicsError, ArmSnapshot
 from omnid.control.boundary import BoundaryConfig, boundary_force
@@ -38,13 +38,6 @@ from omnid.control.limits import (
 )
 from omnid.control.motion import CartesianTrajectory, MotionConfig, MotionController
 from omnid.control.settle import Settle, SettleConfig
-from omnid.control.snapshot import (
-    SNAPSHOT_VERSION,
-    SnapshotError,
-    SnapshotReader,
-    snapshot_number,
-    snapshot_vector,
-)
 from omnid.control.startup import StartupAverager, StartupConfig
 from omnid.control.types import STARTUP_STROKE, ArmCommand, ArmMeasurement, ArmMode
 from omnid.errors import OmnidError
@@ -58,6 +51,7 @@ from omnid.safety.drift import estimate as drift_estimate
 from omnid.safety.guards import OscillationConfig, OscillationObserver
 from omnid.safety.spin import SpinConfig, SpinGuard
 from omnid.safety.stiffness import mode_stiffness, stiffness_refusal
+from omnid.snapshot import SnapshotError, decode, decode_snapshot, encode, encode_snapshot, older
 
 Vec3 = Tuple[float, float, float]
 ZERO = (0.0, 0.0, 0.0)
@@ -163,6 +157,54 @@ class ArmControlConfig:
                                % (self.release_ticks,))
 
 
+@dataclass
+class ArmState:
+    """The controller's own state, mutable in the loop (the parts hold theirs; the snapshot
+    carries both): the mode, its reasons and start-up note, past its start-up (``running``), the
+    ticks left for the brakes to report released, the wrist velocity filter (last t, x, xdot),
+    the torque ramp's last command, since when telemetry is stale, the start-up results
+    (gravity_comp's f_res; float's weight, f_const and last share; approximate float's f_pay' and
+    z0), the last fresh spring torques, the base's twist, when a drift's hold began, since when a
+    float has leaned on the boundary, the last f_com.  The fields marked older are absent from
+    bags recorded before them; ``pending`` (saved by those bags, never set) is dropped."""
+
+    RETIRED = ("pending",)
+
+    mode: Mode = Mode.BRAKE
+    reason: str = "start-up: braked until a mode is requested"
+    warning: str = ""
+    running: bool = False           # past the start-up phase of the current mode
+    releasing: int = 0              # ticks left for the brakes to report released
+    last_t: Optional[float] = None
+    last_x: Optional[Vec3] = None
+    xdot: Vec3 = ZERO
+    previous_torques: Optional[Vec3] = None
+    stale_since: Optional[float] = None
+    f_res: Vec3 = ZERO              # gravity_comp residual
+    weight: float = 0.0             # float: the payload weight from the start-up (N)
+    f_const: Vec3 = ZERO            # float: what the model does not predict, kept constant
+    f_pay_prime: Vec3 = ZERO        # approx float: the constant nominal force
+    z0: float = 0.0                 # approx float: the set height
+    last_share: Optional[Vec3] = None
+    spring_torques: Optional[List[float]] = field(default=None, metadata={"n": 3})  # Nm
+    # (v_x, v_y m/s, omega_z rad/s) base_link: the wheel odometry's
+    base_twist: Vec3 = field(default=ZERO, metadata=older())
+    drift_held: Optional[float] = field(default=None, metadata=older())
+    last_f_com: Optional[Vec3] = field(default=None, metadata=older())
+    boundary_since: Optional[float] = field(default=None, metadata=older())
+    startup_note: str = field(default="", metadata=older())  # the start-up's caveat
+
+
+@dataclass
+class CounterState:
+    """The torque counter's counts as a snapshot carries them (TorqueCounter.as_dict)."""
+
+    ticks: int
+    other_scaled: int
+    support_scaled: int
+    nonfinite: int
+
+
 def _add(a: Sequence[float], b: Sequence[float]) -> Vec3:
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
@@ -221,44 +263,62 @@ class ArmController:
         self.drift = DriftGuard(config.drift)
         self.spin = SpinGuard(config.spin)  # the base turning the payload: a hold
         self.settle = Settle(config.settle)  # the float's vertical settle damping (enabled: on)
-        self._drift_held = None  # type: Optional[float]  # when a drift's hold began (estimate)
-        self._boundary_since = None  # type: Optional[float]  # float leaning on f_rest since
         self.drift_estimate = None  # type: Optional[Tuple[float, float, float]]  # drift.estimate
-        self._last_f_com = None  # type: Optional[Vec3]  # the last torque command's
         self.trip = None  # type: Optional[Tuple[Mode, str]]  # a guard's stop: the mode it ended
-        self._base_twist = ZERO  # (v_x, v_y m/s, omega_z rad/s) base_link: the wheel odometry's
         self.impedance = ImpedanceController(config.impedance)
         self.motion = MotionController(config.motion)
-        self.mode = Mode.BRAKE
-        self.reason = "start-up: braked until a mode is requested"
-        self.warning = ""
-        self.startup_note = ""  # the start-up's caveat, kept while its mode runs
         self.robot = ""  # this robot's name in messages (who()), set by the driver's owner
         self._startup = StartupAverager(config.startup)
-        self._running = False          # past the start-up phase of the current mode
-        self._pending = None  # type: Optional[Mode]
-        self._releasing = 0            # ticks left for the brakes to report released
-        self._last_t = None  # type: Optional[float]
-        self._last_x = None  # type: Optional[Vec3]
-        self._xdot = ZERO
-        self._previous_torques = None  # type: Optional[Vec3]
-        self._stale_since = None  # type: Optional[float]
+        self.state = ArmState()  # the controller's own state (the parts hold theirs)
         self._snapshot = None  # type: Optional[ArmSnapshot]
-        self._spring_torques = None  # type: Optional[list]  # the last fresh measurement's (Nm)
-        # start-up results
-        self.f_res = ZERO              # gravity_comp residual
-        self.weight = 0.0              # float: the payload weight from the start-up (N)
-        self.f_const = ZERO            # float: what the model does not predict, kept constant
-        self.f_pay_prime = ZERO        # approx float: the constant nominal force
-        self.z0 = 0.0                  # approx float: the set height
-        self._last_share = None  # type: Optional[Vec3]
-        self._share = None  # type: Optional[FloatShare]
+        self._share = None  # type: Optional[FloatShare]  # (a cache of the payload file)
         self.terms = ZERO_TERMS  # the last step's, in TERMS order (not state: recomputed each step)
         self.guard_warning = ""  # the guards' warning, last step (recomputed each step)
         self.share_condition = math.nan  # float: the statics share's conditioning, last step
         # N, what the springs carried upward beyond the arm's own weight at the last step whose
         # kinematics held (a payload's share, a hand pressing down), in every mode; NaN before
         self.load = math.nan
+
+    # the state a reader names (ArmState's fields; the mode is set by request(), a test's too)
+    @property
+    def mode(self) -> Mode:
+        return self.state.mode
+
+    @mode.setter
+    def mode(self, mode: Mode) -> None:
+        self.state.mode = mode
+
+    @property
+    def reason(self) -> str:
+        return self.state.reason
+
+    @property
+    def warning(self) -> str:
+        return self.state.warning
+
+    @property
+    def startup_note(self) -> str:
+        return self.state.startup_note
+
+    @property
+    def weight(self) -> float:
+        return self.state.weight
+
+    @property
+    def f_res(self) -> Vec3:
+        return self.state.f_res
+
+    @property
+    def f_const(self) -> Vec3:
+        return self.state.f_const
+
+    @property
+    def f_pay_prime(self) -> Vec3:
+        return self.state.f_pay_prime
+
+    @property
+    def z0(self) -> float:
+        return self.state.z0
 
     @property
     def last_snapshot(self) -> Optional[ArmSnapshot]:
@@ -267,7 +327,7 @@ class ArmController:
 
     def warnings(self) -> str:
         """The last step's warnings (the statics share's, the guards'), '' when none."""
-        return "; ".join(w for w in (self.warning, self.guard_warning, self.startup_note) if w)
+        return "; ".join(w for w in (self.state.warning, self.guard_warning, self.state.startup_note) if w)
 
     # -- requests -------------------------------------------------------------------------------
     def request(self, mode: Mode, trajectory: Optional[CartesianTrajectory] = None,
@@ -291,10 +351,10 @@ class ArmController:
         if (mode is Mode.FLOAT and self.payload is not None
                 and not 0 <= self.grasp_index < len(self.payload.grasps)):
             return False, "refused float: grasp %d not in the payload file" % self.grasp_index
-        if mode in (Mode.IMPEDANCE, Mode.MOTION) and self._spring_torques is not None:
+        if mode in (Mode.IMPEDANCE, Mode.MOTION) and self.state.spring_torques is not None:
             # impedance and motion support the arm's own weight, not a payload's: entered with
             # one on the wrist they would let it sink by its weight over the spring
-            load = self.kin.carried(snap, self._spring_torques)
+            load = self.kin.carried(snap, self.state.spring_torques)
             size = math.sqrt(sum(v * v for v in load))
             if size > self.config.task_max_load:
                 return False, ("refused %s: the wrist carries %.1f N beyond the arm's own weight "
@@ -313,8 +373,8 @@ class ArmController:
             self.impedance.reset()
             if set_point is not None:
                 self.impedance.set_point(set_point)
-        if self.mode is Mode.BRAKE:
-            self._releasing = self.config.release_ticks
+        if self.state.mode is Mode.BRAKE:
+            self.state.releasing = self.config.release_ticks
         self._enter(mode, "")
         return True, ""
 
@@ -327,11 +387,11 @@ class ArmController:
             new = check_gains(changes, self.gain_table, "ArmController.retune")  # type: Dict[str, Any]
         except GainError as e:
             return False, str(e)
-        if self.mode in TORQUE_MODES:  # live: the mode's stiffness with the new gains
-            refusal = self._stiffness_refusal(self.mode, dataclasses.replace(self.config, **new),
+        if self.state.mode in TORQUE_MODES:  # live: the mode's stiffness with the new gains
+            refusal = self._stiffness_refusal(self.state.mode, dataclasses.replace(self.config, **new),
                                               self._snapshot)
             if refusal:
-                return False, "retune refused in %s: %s" % (self.mode.value, refusal)
+                return False, "retune refused in %s: %s" % (self.state.mode.value, refusal)
         self._set_gains(new)
         return True, ""
 
@@ -357,25 +417,25 @@ class ArmController:
 
     def _enter(self, mode: Mode, reason: str) -> None:
         self.oscillation.reset()  # each mode is watched from its own start
-        self.startup_note = ""
+        self.state.startup_note = ""
         self.settle.reset()
         self.verdict = None
         if self.speed is not None:
             self.speed.reset()
-        if mode is not self.mode or mode in STARTUP_MODES:
-            self._running = mode not in STARTUP_MODES
-            self._startup.reset(self._last_t or 0.0)
-        self.mode = mode
-        self.reason = reason
+        if mode is not self.state.mode or mode in STARTUP_MODES:
+            self.state.running = mode not in STARTUP_MODES
+            self._startup.reset(self.state.last_t or 0.0)
+        self.state.mode = mode
+        self.state.reason = reason
         if mode in (Mode.BRAKE, Mode.HOLD):
-            self._previous_torques = None
-            self._last_f_com = None
-            self._releasing = 0 if mode is Mode.BRAKE else self._releasing
+            self.state.previous_torques = None
+            self.state.last_f_com = None
+            self.state.releasing = 0 if mode is Mode.BRAKE else self.state.releasing
         else:  # a new mode is watched from its own start; a drift's estimate is of its hold
             self.drift.reset()
             self.spin.reset()
-            self._drift_held = None
-        self._boundary_since = None
+            self.state.drift_held = None
+        self.state.boundary_since = None
 
     def _safe(self, mode: Mode, reason: str) -> ArmCommand:
         """Go to hold or brake with the reason, and say so in this tick's command."""
@@ -383,16 +443,16 @@ class ArmController:
         return self._hold_or_brake()
 
     def _hold_or_brake(self, startup: bool = False) -> ArmCommand:
-        arm_mode = ArmMode.BRAKE if self.mode is Mode.BRAKE else ArmMode.HOLD
-        return ArmCommand(arm_mode, ZERO, ZERO, self.reason or ("start-up" if startup else ""),
-                          release_brakes=self._releasing > 0 and arm_mode is ArmMode.HOLD)
+        arm_mode = ArmMode.BRAKE if self.state.mode is Mode.BRAKE else ArmMode.HOLD
+        return ArmCommand(arm_mode, ZERO, ZERO, self.state.reason or ("start-up" if startup else ""),
+                          release_brakes=self.state.releasing > 0 and arm_mode is ArmMode.HOLD)
 
     # -- the tick -------------------------------------------------------------------------------
     def step(self, m: ArmMeasurement) -> ArmCommand:
         """One control tick; ``terms`` (and, in float, ``share_condition``) say what went in."""
         self.terms = ZERO_TERMS
         self.guard_warning = ""
-        if self.mode is not Mode.FLOAT:
+        if self.state.mode is not Mode.FLOAT:
             self.share_condition = math.nan
         return self._step(m)
 
@@ -404,21 +464,21 @@ class ArmController:
             self.load = math.nan
             return self._safe(Mode.BRAKE, "non-finite measurement")
         if not m.fresh:
-            if self._stale_since is None:
-                self._stale_since = m.t
-            if m.t - self._stale_since >= cfg.stale_brake_after and self.mode is not Mode.BRAKE:
-                return self._safe(Mode.BRAKE, "telemetry stale for %.2f s" % (m.t - self._stale_since))
+            if self.state.stale_since is None:
+                self.state.stale_since = m.t
+            if m.t - self.state.stale_since >= cfg.stale_brake_after and self.state.mode is not Mode.BRAKE:
+                return self._safe(Mode.BRAKE, "telemetry stale for %.2f s" % (m.t - self.state.stale_since))
             if cfg.keep_on_missed_reply and not m.link_stale:  # the firmware keeps the last
-                prev = self._previous_torques
-                if self.mode in TORQUE_MODES and prev is not None:
+                prev = self.state.previous_torques
+                if self.state.mode in TORQUE_MODES and prev is not None:
                     return ArmCommand(ArmMode.TORQUE, tuple(prev),  # type: ignore[arg-type]
-                                      self._last_f_com or ZERO, MISSED_REPLY, sent=False)
-                return ArmCommand(ArmMode.BRAKE if self.mode is Mode.BRAKE else ArmMode.HOLD,
+                                      self.state.last_f_com or ZERO, MISSED_REPLY, sent=False)
+                return ArmCommand(ArmMode.BRAKE if self.state.mode is Mode.BRAKE else ArmMode.HOLD,
                                   reason=MISSED_REPLY, sent=False)
-            self._previous_torques = None  # resume bumplessly from what the springs carry
-            return ArmCommand(ArmMode.BRAKE if self.mode is Mode.BRAKE else ArmMode.HOLD, ZERO,
+            self.state.previous_torques = None  # resume bumplessly from what the springs carry
+            return ArmCommand(ArmMode.BRAKE if self.state.mode is Mode.BRAKE else ArmMode.HOLD, ZERO,
                               ZERO, "stale telemetry")
-        self._stale_since = None
+        self.state.stale_since = None
         try:
             snap = self.kin.evaluate(th)
         except ArmKinematicsError as e:
@@ -426,23 +486,23 @@ class ArmController:
             self.load = math.nan
             return self._safe(Mode.BRAKE, "kinematics: %s" % e)
         self._snapshot = snap
-        self._spring_torques = tq
+        self.state.spring_torques = tq
         self._update_velocity(m.t, snap.x)
-        if self._releasing:
+        if self.state.releasing:
             if not m.firmware_braked:
-                self._releasing = 0
+                self.state.releasing = 0
             else:
-                self._releasing -= 1
-                if not self._releasing:
+                self.state.releasing -= 1
+                if not self.state.releasing:
                     return self._safe(Mode.BRAKE, "the brakes did not release")
-        elif m.firmware_braked and self.mode is not Mode.BRAKE:
+        elif m.firmware_braked and self.state.mode is not Mode.BRAKE:
             return self._safe(Mode.BRAKE, "the firmware braked (watchdog or fault)")
-        if self.mode not in TORQUE_MODES:
+        if self.state.mode not in TORQUE_MODES:
             self.load = self.kin.carried(snap, tq)[2]
-            if self._drift_held is not None and m.t - self._drift_held >= cfg.drift.settle:
+            if self.state.drift_held is not None and m.t - self.state.drift_held >= cfg.drift.settle:
                 self._estimate_drift(snap, tq, m.gimbal_angles)
             return self._hold_or_brake()
-        found = self.oscillation.step(m.t, self._xdot) if cfg.oscillation.enabled else None
+        found = self.oscillation.step(m.t, self.state.xdot) if cfg.oscillation.enabled else None
         if found is not None:  # a sustained swing: stop, keep the load
             return self._trip(found.reason())
 
@@ -450,86 +510,86 @@ class ArmController:
         f_springs = snap.wrist_force(tq)
         f_meas = _add(f_springs, _scale(f_manip, -1.0))
         self.load = f_meas[2]
-        if not self._running:
+        if not self.state.running:
             return self._startup_tick(m, snap, f_meas)
-        if self.mode in (Mode.IMPEDANCE, Mode.MOTION):
+        if self.state.mode in (Mode.IMPEDANCE, Mode.MOTION):
             # what the springs carry beyond the arm's weight and the law's own last force: a
             # payload (or a hand pressing down) that these modes would let sink; hold it
-            law = self.impedance.force if self.mode is Mode.IMPEDANCE else self.motion.force
+            law = self.impedance.force if self.state.mode is Mode.IMPEDANCE else self.motion.force
             carried = f_meas[2] - float(law[2])
             if carried > cfg.task_max_load:
                 return self._safe(Mode.HOLD, "%s: the wrist carries %.1f N beyond the arm's own "
                                   "weight and the %s force (at most %.0f N: "
                                   "control.task_max_load); holding" % (
-                                      self.mode.value, carried, self.mode.value,
+                                      self.state.mode.value, carried, self.state.mode.value,
                                       cfg.task_max_load))
 
         # the sums below in the order they always had: the terms are recorded beside them
         support, other = f_manip, ZERO
         extra = spring = boundary = damping = task = ZERO
-        if self.mode is Mode.GRAVITY_COMP:
-            extra = self.f_res
+        if self.state.mode is Mode.GRAVITY_COMP:
+            extra = self.state.f_res
             support = _add(f_manip, extra)
-        elif self.mode is Mode.FLOAT:
+        elif self.state.mode is Mode.FLOAT:
             f_pay = self._float_share(m)
             if f_pay is None:
                 return self._hold_or_brake()
             extra = f_pay
             support = _add(f_manip, f_pay)
-        elif self.mode is Mode.APPROX_FLOAT:
+        elif self.state.mode is Mode.APPROX_FLOAT:
             z = snap.x[2]
             eps = cfg.approx_epsilon
-            if self.z0 - z > eps:
-                self.z0 = z + eps
-            elif z - self.z0 > eps:
-                self.z0 = z - eps
-            extra = self.f_pay_prime
+            if self.state.z0 - z > eps:
+                self.state.z0 = z + eps
+            elif z - self.state.z0 > eps:
+                self.state.z0 = z - eps
+            extra = self.state.f_pay_prime
             support = _add(f_manip, extra)
-            other = spring = (0.0, 0.0, cfg.approx_spring * (self.z0 - z))
-        elif self.mode in (Mode.IMPEDANCE, Mode.MOTION):
+            other = spring = (0.0, 0.0, cfg.approx_spring * (self.state.z0 - z))
+        elif self.state.mode in (Mode.IMPEDANCE, Mode.MOTION):
             try:
-                if self.mode is Mode.IMPEDANCE:
-                    f = self.impedance.step(m.t, snap.x, self._xdot)
+                if self.state.mode is Mode.IMPEDANCE:
+                    f = self.impedance.step(m.t, snap.x, self.state.xdot)
                 else:
-                    f = self.motion.step(m.t, snap.x, self._xdot, self._task_inertia(snap))
+                    f = self.motion.step(m.t, snap.x, self.state.xdot, self._task_inertia(snap))
             except OmnidError as e:  # e.g. time going backwards: stop, keep the load
-                return self._safe(Mode.HOLD, "%s: %s" % (self.mode.value, e))
+                return self._safe(Mode.HOLD, "%s: %s" % (self.state.mode.value, e))
             other = task = (float(f[0]), float(f[1]), float(f[2]))
-        if self.mode in STARTUP_MODES:
+        if self.state.mode in STARTUP_MODES:
             boundary = boundary_force(self.boundary, snap.x)
             other = _add(other, boundary)
-            if self.mode is Mode.FLOAT and cfg.boundary_hold_after > 0:
+            if self.state.mode is Mode.FLOAT and cfg.boundary_hold_after > 0:
                 leaning = math.sqrt(sum(f * f for f in boundary))
                 if leaning < cfg.boundary_hold_force:
-                    self._boundary_since = None
-                elif self._boundary_since is None:
-                    self._boundary_since = m.t
-                elif m.t - self._boundary_since >= cfg.boundary_hold_after:
+                    self.state.boundary_since = None
+                elif self.state.boundary_since is None:
+                    self.state.boundary_since = m.t
+                elif m.t - self.state.boundary_since >= cfg.boundary_hold_after:
                     return self._trip(
                         "workspace boundary: the wrist has leaned on the workspace boundary with "
                         "%.1f N (at least %.1f N) for %.1f s in float: the payload's share here is "
                         "not the file's (a COM error tipping it) or a hand holds it at the edge"
-                        % (leaning, cfg.boundary_hold_force, m.t - self._boundary_since))
+                        % (leaning, cfg.boundary_hold_force, m.t - self.state.boundary_since))
         if cfg.wrist_damping:
-            damping = _scale(self._xdot, -cfg.wrist_damping)
+            damping = _scale(self.state.xdot, -cfg.wrist_damping)
             other = _add(other, damping)
-        v_payload = self.payload_velocity(snap.x) if self.mode in FLOAT_MODES else ZERO
-        if cfg.settle.enabled and self.mode in FLOAT_MODES:
+        v_payload = self.payload_velocity(snap.x) if self.state.mode in FLOAT_MODES else ZERO
+        if cfg.settle.enabled and self.state.mode in FLOAT_MODES:
             fz, _ = self.settle.step(m.t, v_payload[2], max(0.0, extra[2]) / -GRAVITY)
             damping, other = _add(damping, (0.0, 0.0, fz)), _add(other, (0.0, 0.0, fz))
-        if cfg.drift.enabled and self.mode in FLOAT_MODES and self.payload is not None:
-            last = self._last_f_com
+        if cfg.drift.enabled and self.state.mode in FLOAT_MODES and self.payload is not None:
+            last = self.state.last_f_com
             error = math.inf if last is None else math.sqrt(sum(
                 (a - b) ** 2 for a, b in zip(f_springs, last)))
             drift = self.drift.step(m.t, v_payload, error)
             if drift is not None:
-                self._drift_held = m.t
+                self.state.drift_held = m.t
                 return self._trip(drift.reason())
-        if cfg.spin.enabled and self.mode in FLOAT_MODES:
-            spin = self.spin.step(m.t, self._base_twist[2], al[2])
+        if cfg.spin.enabled and self.state.mode in FLOAT_MODES:
+            spin = self.spin.step(m.t, self.state.base_twist[2], al[2])
             if spin is not None:
                 return self._trip(spin.reason())
-        if self.speed is not None and self.mode in FLOAT_MODES:
+        if self.speed is not None and self.state.mode in FLOAT_MODES:
             limited = self._speed_damping(self.speed, m.t, snap, _add(support, other), v_payload,
                                           max(0.0, extra[2]) / -GRAVITY)
             if isinstance(limited, ArmCommand):
@@ -548,18 +608,18 @@ class ArmController:
         self.counter.record(shaped)
         if not is_finite_command(shaped):
             return self._safe(Mode.BRAKE, "non-finite command")
-        previous = self._previous_torques
+        previous = self.state.previous_torques
         if previous is None:  # from hold/brake: start from what the springs carry now
             previous = cast(Vec3, tuple(max(-limits.torque_limit, min(limits.torque_limit, t))
                                         for t in spring_torques))
         torques = cast(Vec3, tuple(float(t) for t in ramp_torques(previous, shaped.torques,
                                                                   limits.max_torque_step)))
-        self._previous_torques = torques
+        self.state.previous_torques = torques
         f_com = snap.wrist_force(torques)
-        self._last_f_com = f_com
+        self.state.last_f_com = f_com
         return ArmCommand(ArmMode.TORQUE, torques, f_com,
                           shaped.reason if shaped.limited else self.warnings(),
-                          release_brakes=self._releasing > 0)
+                          release_brakes=self.state.releasing > 0)
 
     # -- the guards (omnid.safety) --------------------------------------------------------------
     def set_base_twist(self, twist: Sequence[float]) -> None:
@@ -568,24 +628,24 @@ class ArmController:
         until the next (ArmDriver.base_twist records each on delta/input)."""
         vx, vy, wz = (float(v) for v in twist)
         if all(map(math.isfinite, (vx, vy, wz))):
-            self._base_twist = (vx, vy, wz)
+            self.state.base_twist = (vx, vy, wz)
 
     @property
     def base_twist(self) -> Vec3:
         """The base's twist last given (set_base_twist)."""
-        return self._base_twist
+        return self.state.base_twist
 
     def payload_velocity(self, x: Sequence[float]) -> Vec3:
         """The grasp point's velocity (m/s, base_link axes, over the ground): the base's twist
         at the wrist's position plus the wrist's velocity relative to the base."""
-        vx, vy, wz = self._base_twist
-        d = self._xdot
+        vx, vy, wz = self.state.base_twist
+        d = self.state.xdot
         return (vx - wz * x[1] + d[0], vy + wz * x[0] + d[1], d[2])
 
     def _trip(self, reason: str) -> ArmCommand:
         """A guard's stop: hold with the reason, and note it for the driver's stop latch (a fault:
         held until an explicit resume, propagated to the team when coupled)."""
-        self.trip = (self.mode, reason)
+        self.trip = (self.state.mode, reason)
         return self._safe(Mode.HOLD, reason)
 
     def take_trip(self) -> Optional[Tuple[Mode, str]]:
@@ -615,11 +675,11 @@ class ArmController:
     def _estimate_drift(self, snap: ArmSnapshot, tq: Floats, alpha: Floats) -> None:
         """Once the held springs have settled after a drift: the error the load they carry now
         points to (omnid.safety.drift.estimate), added to the hold's reason."""
-        self._drift_held = None
+        self.state.drift_held = None
         measured = snap.wrist_force(tq)[2] - self.kin.f_manip(snap)[2]
         share, com, mass = self.drift_estimate = drift_estimate(
             self.payload, self.grasp_index, _floats(alpha), measured)  # type: ignore[arg-type]
-        self.reason += ("; held, this robot carries %.1f N against its share of %.1f N of the "
+        self.state.reason += ("; held, this robot carries %.1f N against its share of %.1f N of the "
                         "file's weight here: as a COM error along the payload's normal %+.0f mm,"
                         " or as a mass error %+.2f kg" % (measured, share, 1e3 * com, mass))
 
@@ -630,12 +690,12 @@ class ArmController:
 
     # -- pieces ---------------------------------------------------------------------------------
     def _update_velocity(self, t: float, x: Vec3) -> None:
-        if self._last_t is not None and t > self._last_t and self._last_x is not None:
-            dt = t - self._last_t
+        if self.state.last_t is not None and t > self.state.last_t and self.state.last_x is not None:
+            dt = t - self.state.last_t
             a = dt / (self.config.velocity_filter + dt)
-            raw = tuple((x[i] - self._last_x[i]) / dt for i in range(3))
-            self._xdot = tuple(self._xdot[i] + a * (raw[i] - self._xdot[i]) for i in range(3))  # type: ignore
-        self._last_t, self._last_x = t, x
+            raw = tuple((x[i] - self.state.last_x[i]) / dt for i in range(3))
+            self.state.xdot = tuple(self.state.xdot[i] + a * (raw[i] - self.state.xdot[i]) for i in range(3))  # type: ignore
+        self.state.last_t, self.state.last_x = t, x
 
     def _task_inertia(self, snap: ArmSnapshot) -> Tuple[Vec3, Vec3, Vec3]:
         """Lambda = J^-T M J^-1 = I_j J^-T J^-1 + m_moving I (kg), from the snapshot."""
@@ -661,25 +721,25 @@ class ArmController:
         if status is ShareStatus.SINGULAR:
             self._enter(Mode.HOLD, "singular grasp layout: %s" % message)
             return None
-        if status is ShareStatus.ILL_CONDITIONED and self._last_share is not None:
-            self.warning = "ill-conditioned grasp layout: keeping the last well-conditioned share"
-            base = self._last_share
+        if status is ShareStatus.ILL_CONDITIONED and self.state.last_share is not None:
+            self.state.warning = "ill-conditioned grasp layout: keeping the last well-conditioned share"
+            base = self.state.last_share
         else:
-            self.warning = ""
-            base = _scale(force, self.weight / self._share.weight)  # type: ignore[union-attr]
-            self._last_share = base
-        return _add(base, self.f_const)
+            self.state.warning = ""
+            base = _scale(force, self.state.weight / self._share.weight)  # type: ignore[union-attr]
+            self.state.last_share = base
+        return _add(base, self.state.f_const)
 
     def _startup_tick(self, m: ArmMeasurement, snap: ArmSnapshot, f_meas: Vec3) -> ArmCommand:
         band = None  # type: Optional[float]  # N, the friction the stroke measured (this tick)
-        speed = math.sqrt(sum(v * v for v in self._xdot))
+        speed = math.sqrt(sum(v * v for v in self.state.xdot))
         if math.sqrt(sum(v * v for v in f_meas)) > self.config.limits.max_force:
             speed = math.inf  # an implausible reading: the window starts again
         self._startup.add(m.t, f_meas, snap.x[2], speed)
         if self._startup.refused:
-            return self._safe(Mode.HOLD, "%s: %s" % (self.mode.value, self._startup.refused))
+            return self._safe(Mode.HOLD, "%s: %s" % (self.state.mode.value, self._startup.refused))
         if self._startup.stroking:  # the friction-cancelling stroke (omnid.control.startup)
-            if not self._startup.stroke_begun and self.mode is Mode.FLOAT:
+            if not self._startup.stroke_begun and self.state.mode is Mode.FLOAT:
                 # the float's checks on the still window's reading first: a payload beyond the
                 # arm's capacity or far off its file is refused before the arm pushes on it
                 refusal = self._float_startup(m, self._startup.stroke_force, note=False)
@@ -687,7 +747,7 @@ class ArmController:
                     return self._safe(Mode.HOLD, refusal)
             still = self._startup.stroke_force
             moved = max(0.0, still[2]) / -GRAVITY + self.kin.masses.moving_mass
-            servo = self._startup.stroke(m.t, f_meas, snap.x, self._xdot, moved)
+            servo = self._startup.stroke(m.t, f_meas, snap.x, self.state.xdot, moved)
             if servo is None and not self._startup.stroke_note and self._startup.done:
                 # the stroke's reading against the still window's: what the friction held
                 band = abs(still[2] - self._startup.done.force[2])
@@ -700,36 +760,36 @@ class ArmController:
                                       release_brakes=command.release_brakes)
                 return command
             if self._startup.stroke_note:
-                self.warning = self._startup.stroke_note
+                self.state.warning = self._startup.stroke_note
         result = self._startup.done
         if result is None:
             return self._hold_or_brake(startup=True)
-        if self.mode is Mode.GRAVITY_COMP:
-            self.f_res = result.force
-        elif self.mode is Mode.APPROX_FLOAT:
-            self.f_pay_prime, self.z0 = result.force, result.height
-        elif self.mode is Mode.FLOAT:
+        if self.state.mode is Mode.GRAVITY_COMP:
+            self.state.f_res = result.force
+        elif self.state.mode is Mode.APPROX_FLOAT:
+            self.state.f_pay_prime, self.state.z0 = result.force, result.height
+        elif self.state.mode is Mode.FLOAT:
             refusal = self._float_startup(m, result.force, band)
             if refusal:
                 return self._safe(Mode.HOLD, refusal)
-        self._running = True
-        self.reason = ""
-        self._previous_torques = None
+        self.state.running = True
+        self.state.reason = ""
+        self.state.previous_torques = None
         return self._hold_or_brake()
 
     def weight_check_residual(self) -> Optional[float]:
         """N: the float start-up's weight check, the load this robot measured less its share of
         the payload file's weight (None before a float start-up): what the file's mass and COM
         got wrong here, with the sensing and the friction (a calibrated file shrinks it)."""
-        if self.mode is not Mode.FLOAT or not self._running or self._share is None \
-                or self._last_share is None or not self.weight:
+        if self.state.mode is not Mode.FLOAT or not self.state.running or self._share is None \
+                or self.state.last_share is None or not self.state.weight:
             return None
-        return self._last_share[2] * (1.0 - self._share.weight / self.weight)
+        return self.state.last_share[2] * (1.0 - self._share.weight / self.state.weight)
 
     @property
     def running(self) -> bool:
         """Past the start-up of the current mode (its measurements taken, its law running)."""
-        return bool(self._running)
+        return bool(self.state.running)
 
     def _vertical_capacity(self) -> float:
         """The largest upward force (N) the arm can add at this pose, on top of holding itself,
@@ -749,7 +809,7 @@ class ArmController:
         the refusal.  ``band`` (N): the friction band the stroke measured, if it did; ``note``:
         keep the caveat of a share too small to check (the final check, not the stroke's)."""
         cfg = self.config
-        self.startup_note = ""
+        self.state.startup_note = ""
         force, status, message = self._share_at_file_weight(m)
         who = self.who()
         if status is ShareStatus.SINGULAR:
@@ -782,69 +842,39 @@ class ArmController:
                        " + %.1f N for %d grasps' indeterminate shares"
                        % (spread, len(self.payload.grasps)) if spread else ""))  # type: ignore
         if note and cfg.weight_sensing + friction > cfg.mass_tolerance * abs(share):
-            self.startup_note = (
+            self.state.startup_note = (
                 "%s's share, %.1f N, is too small to check the payload's weight to %.0f %%: "
                 "checked to +-%.0f %% (%.1f N force sensing + %.1f N friction)"
                 % (who, share, 100 * cfg.mass_tolerance, 100 * allowed / abs(share),
                    cfg.weight_sensing, friction))
         measured = f_meas[2] * file_weight / share  # the file's weight as this robot sees it
-        self.weight = measured
+        self.state.weight = measured
         predicted = _scale(force, measured / file_weight)
-        self.f_const = _add(f_meas, _scale(predicted, -1.0))
-        self._last_share = predicted
+        self.state.f_const = _add(f_meas, _scale(predicted, -1.0))
+        self.state.last_share = predicted
         return ""
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
-    _STATE_KEYS = ("mode", "reason", "warning", "running", "pending", "releasing", "last_t",
-                   "last_x", "xdot", "previous_torques", "stale_since", "theta", "f_res",
-                   "weight", "f_const", "f_pay_prime", "z0", "last_share", "startup",
-                   "impedance", "motion", "counter", "gains", "spring_torques")
-    _COUNTS = ("ticks", "other_scaled", "support_scaled", "nonfinite")
-
     def snapshot(self) -> dict:
         """Everything ``step()`` and ``request()`` depend on besides the constructor's arguments,
-        as a JSON-serialisable dict (floats, ints, strings, booleans, lists, None; modes by
-        value): the mode and its start-up, the filters, the ramp, the start-up results, the
-        start-up averager, the impedance and motion controllers, the limit counters.  The last
-        kinematic evaluation is kept as its proximal angles (``theta``) and evaluated again on
-        restore; the statics share is a cache of the payload file, rebuilt when needed.
+        as a JSON-serialisable dict (omnid.snapshot's codec): ArmState's fields, the parts'
+        states (the start-up averager, the impedance and motion controllers, the guards, the
+        settle damping, the limit counters) under their keys, and the tunable gains in force
+        (``gains``: a retune may have changed them).  The last kinematic evaluation is kept as
+        its proximal angles (``theta``) and evaluated again on restore; the statics share is a
+        cache of the payload file, rebuilt when needed.
 
-        The tunable gains in force (``gains``: a retune may have changed them) come with it.
         A fresh controller of the same kinematics, config, payload and grasp that ``restore()``s
         this dict gives exactly (==) the commands this one would from here on, for the same
         requests and measurements."""
         snap = self._snapshot
-        return {
-            "controller": "arm", "version": SNAPSHOT_VERSION,
-            "mode": self.mode.value, "reason": self.reason, "warning": self.warning,
-            "running": bool(self._running),
-            "pending": None if self._pending is None else self._pending.value,
-            "releasing": int(self._releasing),
-            "last_t": snapshot_number(self._last_t), "last_x": snapshot_vector(self._last_x),
-            "xdot": snapshot_vector(self._xdot),
-            "previous_torques": snapshot_vector(self._previous_torques),
-            "stale_since": snapshot_number(self._stale_since),
-            "theta": None if snap is None else snapshot_vector(snap.theta),
-            "f_res": snapshot_vector(self.f_res), "weight": float(self.weight),
-            "f_const": snapshot_vector(self.f_const),
-            "f_pay_prime": snapshot_vector(self.f_pay_prime), "z0": float(self.z0),
-            "last_share": snapshot_vector(self._last_share),
-            "startup": self._startup.snapshot(),
-            "impedance": self.impedance.snapshot(),
-            "motion": self.motion.snapshot(),
-            "counter": self.counter.as_dict(),
-            "gains": self.gains(),
-            "spring_torques": snapshot_vector(self._spring_torques),
-            "oscillation": self.oscillation.snapshot(),
-            "speed": None if self.speed is None else self.speed.snapshot(),
-            "base_twist": snapshot_vector(self._base_twist),
-            "drift": self.drift.snapshot(), "drift_held": snapshot_number(self._drift_held),
-            "spin": self.spin.snapshot(),
-            "last_f_com": snapshot_vector(self._last_f_com),
-            "settle": self.settle.snapshot(),
-            "boundary_since": snapshot_number(self._boundary_since),
-            "startup_note": self.startup_note,
-        }
+        return encode_snapshot(
+            "arm", self.state, theta=None if snap is None else encode(snap.theta, Vec3),
+            startup=self._startup.snapshot(), impedance=self.impedance.snapshot(),
+            motion=self.motion.snapshot(), counter=self.counter.as_dict(), gains=self.gains(),
+            oscillation=self.oscillation.snapshot(),
+            speed=None if self.speed is None else self.speed.snapshot(),
+            drift=self.drift.snapshot(), spin=self.spin.snapshot(), settle=self.settle.snapshot())
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict (module docstring: the replay of a recorded
@@ -853,24 +883,8 @@ class ArmController:
         SnapshotError naming the key, and then nothing of this controller has changed: every
         value is checked, the parts restored into scratch copies first, before any is taken."""
         owner = "ArmController.restore"
-        r = SnapshotReader(owner, state, self._STATE_KEYS, "arm", optional=("oscillation", "speed", "base_twist", "drift", "drift_held",
-                                      "spin", "last_f_com", "settle", "boundary_since",
-                                      "startup_note"))
-        modes = tuple(m.value for m in Mode)
-        mode = Mode(r.text("mode", modes))
-        pending = r.text("pending", modes, optional=True)
-        reason, warning = r.text("reason"), r.text("warning")
-        running, releasing = r.flag("running"), r.integer("releasing")
-        last_t, stale_since = r.number("last_t", optional=True), r.number("stale_since",
-                                                                            optional=True)
-        last_x, xdot = r.vector("last_x", optional=True), r.vector("xdot")
-        previous = r.vector("previous_torques", optional=True)
-        theta = r.vector("theta", optional=True)
-        f_res, f_const = r.vector("f_res"), r.vector("f_const")
-        f_pay_prime = r.vector("f_pay_prime")
-        weight, z0 = r.number("weight"), r.number("z0")
-        last_share = r.vector("last_share", optional=True)
-        spring_torques = r.vector("spring_torques", optional=True)
+        new, raw = decode_snapshot(ArmState, state, owner, "arm", _PARTS, _OLDER_PARTS)
+        theta = decode(Optional[Vec3], raw["theta"], owner + ": key 'theta'")
         snap = None
         if theta is not None:
             try:
@@ -878,85 +892,44 @@ class ArmController:
             except ArmKinematicsError as e:
                 raise SnapshotError("%s: key 'theta': %s" % (owner, e))
         try:
-            gains = check_gains(r.part("gains"), self.gain_table, owner + ": key 'gains'",
+            gains = check_gains(raw["gains"], self.gain_table, owner + ": key 'gains'",
                                 complete=True)
         except GainError as e:
             raise SnapshotError(str(e))
-        counts = SnapshotReader(owner + ": key 'counter'", r.part("counter"), self._COUNTS)
-        counter = [counts.integer(k) for k in self._COUNTS]
-        parts = (("startup", self._startup, StartupAverager(self.config.startup)),
-                 ("impedance", self.impedance, ImpedanceController(self.config.impedance)),
-                 ("motion", self.motion, MotionController(self.config.motion)))
-        for key, _, scratch in parts:
+        counter = decode(CounterState, raw["counter"], owner + ": key 'counter'")
+        c = self.config
+        speed = None if self.speed is None else ConstraintStack(self.speed.mass,
+                                                                self.speed.limits)
+        parts = {"startup": StartupAverager(c.startup),
+                 "impedance": ImpedanceController(c.impedance),
+                 "motion": MotionController(c.motion), "oscillation": OscillationObserver(
+                     c.oscillation), "drift": DriftGuard(c.drift), "spin": SpinGuard(c.spin),
+                 "settle": Settle(c.settle), "speed": speed}  # type: Dict[str, Any]
+        for key, part in parts.items():  # (scratch parts: restore checks before anything is taken)
+            if raw.get(key) is None or part is None:  # (absent in older bags: from scratch)
+                continue
             try:
-                scratch.restore(r.part(key))
+                part.restore(raw[key])
             except OmnidError as e:
                 raise SnapshotError("%s: key %r: %s" % (owner, key, e))
-        oscillation = OscillationObserver(self.config.oscillation)  # (absent in older bags)
-        if "oscillation" in state:
-            try:
-                oscillation.restore(state["oscillation"])
-            except ValueError as e:
-                raise SnapshotError("%s: key 'oscillation': %s" % (owner, e))
-        base_twist = r.vector("base_twist") if "base_twist" in state else ZERO
-        speed_state = state.get("speed")
-        if speed_state is not None and not isinstance(speed_state, dict):
-            raise SnapshotError("%s: key 'speed': expected a dict or None, got %r"
-                                % (owner, speed_state))
-        if self.speed is not None and speed_state is not None:
-            try:  # (a scratch stack: restore checks before anything is taken)
-                ConstraintStack(self.speed.mass, self.speed.limits).restore(speed_state)
-            except ValueError as e:
-                raise SnapshotError("%s: key 'speed': %s" % (owner, e))
-        drift = DriftGuard(self.config.drift)
-        if "drift" in state:
-            try:
-                drift.restore(state["drift"])
-            except ValueError as e:
-                raise SnapshotError("%s: key 'drift': %s" % (owner, e))
-        drift_held = r.number("drift_held", optional=True) if "drift_held" in state else None
-        spin = SpinGuard(self.config.spin)  # (absent in older bags: watching from scratch)
-        if "spin" in state:
-            try:
-                spin.restore(state["spin"])
-            except ValueError as e:
-                raise SnapshotError("%s: key 'spin': %s" % (owner, e))
-        last_f_com = r.vector("last_f_com", optional=True) if "last_f_com" in state else None
-        boundary_since = (r.number("boundary_since", optional=True) if "boundary_since" in state
-                          else None)
-        startup_note = r.text("startup_note") if "startup_note" in state else ""
-        settle = Settle(self.config.settle)  # (absent in older bags: at rest)
-        if "settle" in state:
-            try:
-                settle.restore(state["settle"])
-            except ValueError as e:
-                raise SnapshotError("%s: key 'settle': %s" % (owner, e))
         # Every value checked: from here on nothing can fail.
         self.trip, self.verdict, self.drift_estimate = None, None, None  # (per-step outputs)
-        self.oscillation, self.settle = oscillation, settle
-        self._boundary_since = boundary_since
-        self.startup_note = startup_note
-        self.drift, self._drift_held, self.spin = drift, drift_held, spin
-        self._last_f_com = last_f_com  # type: ignore[assignment]
-        self._base_twist = tuple(base_twist)  # type: ignore[assignment]
-        if self.speed is not None:
-            if speed_state is not None:
-                self.speed.restore(speed_state)
-            else:
-                self.speed.reset()
         self._set_gains(gains)
-        for key, part, _ in parts:
-            part.restore(state[key])
+        self._startup, self.impedance, self.motion = (parts["startup"], parts["impedance"],
+                                                      parts["motion"])
+        self.oscillation, self.drift, self.spin = (parts["oscillation"], parts["drift"],
+                                                   parts["spin"])
+        self.settle = parts["settle"]
+        if speed is not None:
+            self.speed = speed
         (self.counter.ticks, self.counter.other_scaled, self.counter.support_scaled,
-         self.counter.nonfinite) = counter
-        self.mode, self.reason, self.warning = mode, reason, warning
-        self._pending = None if pending is None else Mode(pending)
-        self._running, self._releasing = running, releasing
-        self._last_t, self._last_x, self._xdot = last_t, last_x, xdot  # type: ignore[assignment]
-        self._previous_torques = previous  # type: ignore[assignment]
-        self._stale_since = stale_since
+         self.counter.nonfinite) = (counter.ticks, counter.other_scaled, counter.support_scaled,
+                                    counter.nonfinite)
+        self.state = new
         self._snapshot = snap
-        self.f_res, self.f_const, self.f_pay_prime = f_res, f_const, f_pay_prime  # type: ignore
-        self.weight, self.z0 = weight, z0
-        self._last_share = last_share  # type: ignore[assignment]
-        self._spring_torques = None if spring_torques is None else list(spring_torques)
+
+
+_PARTS = ("theta", "startup", "impedance", "motion", "counter", "gains")
+"""The arm snapshot's keys beside ArmState's: the kinematics' angles, the parts' own states."""
+_OLDER_PARTS = ("oscillation", "speed", "drift", "spin", "settle")
+"""The parts absent from bags recorded before them (restored fresh then)."""

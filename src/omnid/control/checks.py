@@ -4,9 +4,8 @@ ControlInputError naming it)."""
 import math
 from typing import Tuple
 
-import numpy as np
-
 from omnid.errors import OmnidError
+from omnid.snapshot import is_number
 
 
 class ControlConfigError(OmnidError):
@@ -15,11 +14,6 @@ class ControlConfigError(OmnidError):
 
 class ControlInputError(OmnidError):
     """A controller was handed a non-finite or mistyped measurement; the message names it."""
-
-
-def is_number(value) -> bool:
-    """A real number: int, float or numpy's, never a bool."""
-    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
 
 
 def check_number(owner: str, name: str, value, low: float = 0.0, strict: bool = True) -> float:

@@ -19,13 +19,13 @@ listed on ImpedanceController, and reset() returns it to how it was built.
 """
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional, Tuple
 
 import numpy as np
 
-from omnid.control.snapshot import SnapshotReader, snapshot_number, snapshot_vector
 from omnid.errors import OmnidError
+from omnid.snapshot import decode, encode
 
 Vector3 = Tuple[float, float, float]
 
@@ -106,6 +106,16 @@ class ImpedanceConfig:
         object.__setattr__(self, "max_force", _positive(owner, "max_force", self.max_force))
 
 
+@dataclass
+class ImpedanceState:
+    """The controller's state as a snapshot carries it (ImpedanceController's attributes)."""
+
+    x_d: Optional[np.ndarray] = field(metadata={"n": 3})
+    last_t: Optional[float]
+    force: np.ndarray = field(metadata={"n": 3})
+    saturated: bool
+
+
 class ImpedanceController:
     """f = K (x_d - x) - D xdot, limited to max_force (see the module docstring).
 
@@ -166,23 +176,14 @@ class ImpedanceController:
         return f
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
-    _STATE_KEYS = ("x_d", "last_t", "force", "saturated")
-
     def snapshot(self) -> dict:
         """The state (the class docstring's attributes) as a JSON-serialisable dict; ``restore()``
         on a controller of the same config makes it step exactly like this one."""
-        return {"x_d": snapshot_vector(self.x_d), "last_t": snapshot_number(self.last_t),
-                "force": snapshot_vector(self.force), "saturated": bool(self.saturated)}
+        return encode(ImpedanceState(self.x_d, self.last_t, self.force, self.saturated))
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
         is not one, and then nothing has changed."""
-        r = SnapshotReader("ImpedanceController.restore", state, self._STATE_KEYS)
-        x_d = r.vector("x_d", optional=True)
-        last_t = r.number("last_t", optional=True)
-        force = np.array(r.vector("force"), dtype=float)
-        saturated = r.flag("saturated")
-        self.x_d = None if x_d is None else self._frozen(np.array(x_d, dtype=float))
-        self.last_t = last_t
-        self.force = force
-        self.saturated = saturated
+        s = decode(ImpedanceState, state, "ImpedanceController.restore")  # type: ImpedanceState
+        self.x_d = None if s.x_d is None else self._frozen(s.x_d)
+        self.last_t, self.force, self.saturated = s.last_t, s.force, s.saturated

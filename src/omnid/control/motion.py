@@ -21,14 +21,14 @@ and reset() returns it to how it was built.
 """
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from omnid.control.impedance import limit_force
-from omnid.control.snapshot import SnapshotError, SnapshotReader, snapshot_number, snapshot_vector
 from omnid.errors import OmnidError
+from omnid.snapshot import SnapshotError, decode, encode
 
 Vector3 = Tuple[float, float, float]
 
@@ -260,6 +260,37 @@ def _inertia(value) -> np.ndarray:
     return L
 
 
+@dataclass
+class TrajectoryState:
+    """A trajectory as a snapshot carries it: its shape and waypoints (t s, x (3,) m)."""
+
+    shape: str
+    waypoints: List[Tuple[float, List[float]]]
+
+    def check(self) -> str:
+        if self.shape not in SHAPES:
+            return "key 'shape': expected one of %s, got %r" % (", ".join(SHAPES), self.shape)
+        return ""
+
+
+_V3 = {"n": 3}
+
+
+@dataclass
+class MotionState:
+    """The controller's state as a snapshot carries it (MotionController's attributes)."""
+
+    trajectory: Optional[TrajectoryState]
+    last_t: Optional[float]
+    x: Optional[np.ndarray] = field(metadata=_V3)
+    xdot: Optional[np.ndarray] = field(metadata=_V3)
+    x_d: Optional[np.ndarray] = field(metadata=_V3)
+    xdot_d: Optional[np.ndarray] = field(metadata=_V3)
+    xddot_d: Optional[np.ndarray] = field(metadata=_V3)
+    force: np.ndarray = field(metadata=_V3)
+    saturated: bool
+
+
 class MotionController:
     """f = Lambda (xddot_d + Kd (xdot_d - xdot) + Kp (x_d - x)), limited to max_force.
 
@@ -364,48 +395,29 @@ class MotionController:
         return True
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
-    _STATE_KEYS = ("trajectory", "last_t", "x", "xdot", "x_d", "xdot_d", "xddot_d", "force",
-                   "saturated")
-    _VECTORS = ("x", "xdot", "x_d", "xdot_d", "xddot_d")
-
     def snapshot(self) -> dict:
         """The state (the class docstring's attributes) as a JSON-serialisable dict, the
         trajectory as its shape and waypoints; ``restore()`` on a controller of the same config
         makes it step exactly like this one."""
         traj = self.trajectory
-        out = {"trajectory": None if traj is None else {
-            "shape": traj.shape,
-            "waypoints": [[float(t), p] for t, p in zip(traj.times.tolist(),
-                                                        traj.points.tolist())]},
-            "last_t": snapshot_number(self.last_t), "force": snapshot_vector(self.force),
-            "saturated": bool(self.saturated)}  # type: dict
-        for name in self._VECTORS:
-            out[name] = snapshot_vector(getattr(self, name))
-        return out
+        path = None if traj is None else TrajectoryState(
+            traj.shape, list(zip(traj.times.tolist(), traj.points.tolist())))
+        return encode(MotionState(path, self.last_t, self.x, self.xdot, self.x_d, self.xdot_d,
+                                  self.xddot_d, self.force, self.saturated))
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
         is not one, and then nothing has changed."""
         owner = "MotionController.restore"
-        r = SnapshotReader(owner, state, self._STATE_KEYS)
+        s = decode(MotionState, state, owner)  # type: MotionState
         trajectory = None
-        if state["trajectory"] is not None:
-            t = SnapshotReader(owner + ": key 'trajectory'", r.part("trajectory"),
-                               ("shape", "waypoints"))
+        if s.trajectory is not None:
             try:
-                trajectory = CartesianTrajectory(t.state["waypoints"], t.text("shape", SHAPES))
+                trajectory = CartesianTrajectory(s.trajectory.waypoints, s.trajectory.shape)
             except MotionError as e:
                 raise SnapshotError("%s: key 'trajectory': %s" % (owner, e))
-        last_t = r.number("last_t", optional=True)
-        vectors = {}
-        for name in self._VECTORS:
-            v = r.vector(name, optional=True)
-            vectors[name] = None if v is None else np.array(v, dtype=float)
-        force = np.array(r.vector("force"), dtype=float)
-        saturated = r.flag("saturated")
         self.trajectory = trajectory
-        self.last_t = last_t
-        for name, vec in vectors.items():
-            setattr(self, name, vec)
-        self.force = force
-        self.saturated = saturated
+        self.last_t = s.last_t
+        self.x, self.xdot, self.x_d = s.x, s.xdot, s.x_d
+        self.xdot_d, self.xddot_d = s.xdot_d, s.xddot_d
+        self.force, self.saturated = s.force, s.saturated

@@ -86,22 +86,16 @@ Pure and deterministic: ``step()`` uses the arguments and the attributes the obj
 """
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Dict, Optional, Sequence, Tuple
 
 from omnid.control.checks import ControlConfigError, ControlInputError, check_fields, check_input
 from omnid.control.gains import BASE_GAINS, GainError
 from omnid.control.gains import check as check_gains
 from omnid.control.gains import values as gain_values
-from omnid.control.snapshot import (
-    SNAPSHOT_VERSION,
-    SnapshotError,
-    SnapshotReader,
-    snapshot_number,
-    snapshot_vector,
-)
 from omnid.control.types import Twist2D
 from omnid.model.mecanum import wrap_angle
+from omnid.snapshot import SnapshotError, decode_snapshot, encode_snapshot, older
 
 # -- the shared limiter ---------------------------------------------------------------------------
 
@@ -232,6 +226,31 @@ class RecenterConfig:
     def limits(self) -> TwistLimits:
         """The speed and acceleration limits as a :class:`TwistLimits`."""
         return TwistLimits(self.v_max, self.omega_max, self.a_max, self.alpha_max)
+
+
+Vec3 = Tuple[float, float, float]
+
+
+@dataclass
+class RecenterState:
+    """The recenterer's state as a snapshot carries it (Recenterer's attributes, the command as
+    (v_x, v_y, omega_z); the fields marked older are absent from bags before the rest target)."""
+
+    t_prev: Optional[float]
+    error_prev: Vec3
+    rate: Vec3
+    command: Vec3
+    raw_prev: Optional[Vec3] = field(default=None, metadata=older())
+    raw_rate: Vec3 = field(default=(0.0, 0.0, 0.0), metadata=older())
+    rest_target: Optional[Tuple[float, float]] = field(default=None, metadata=older())
+    rest_yaw: Optional[float] = field(default=None, metadata=older())
+    rest_timer: Tuple[float, float] = field(default=(0.0, 0.0), metadata=older())
+    yaw_start: Optional[float] = field(default=None, metadata=older())
+
+    def check(self) -> str:
+        if min(self.rest_timer) < 0:
+            return "key 'rest_timer': expected two numbers >= 0, got %r" % (self.rest_timer,)
+        return ""
 
 
 class Recenterer:
@@ -437,8 +456,6 @@ class Recenterer:
         return self.rest_target is not None
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
-    _STATE_KEYS = ("t_prev", "error_prev", "rate", "command", "gains")
-    _REST_KEYS = ("raw_prev", "raw_rate", "rest_target", "rest_yaw", "rest_timer", "yaw_start")
 
     def retune(self, changes) -> Tuple[bool, str]:
         """Change the PD gains (omnid.control.gains.BASE_GAINS) from the next step on; all or
@@ -455,47 +472,28 @@ class Recenterer:
         return gain_values(self.config, BASE_GAINS)
 
     def snapshot(self) -> dict:
-        """The state (the class docstring's four attributes) as a JSON-serialisable dict;
-        ``restore()`` on a Recenterer of the same config makes it step exactly like this one."""
+        """The state (the class docstring's attributes) as a JSON-serialisable dict, with the
+        gains in force; ``restore()`` on a Recenterer of the same config makes it step exactly
+        like this one."""
         c = self.command
-        return {"controller": "recenter", "version": SNAPSHOT_VERSION,
-                "t_prev": snapshot_number(self.t_prev),
-                "error_prev": snapshot_vector(self.error_prev), "rate": snapshot_vector(self.rate),
-                "command": [float(c.v_x), float(c.v_y), float(c.omega_z)],
-                "gains": self.gains(), "raw_prev": snapshot_vector(self.raw_prev),
-                "raw_rate": snapshot_vector(self.raw_rate),
-                "rest_target": snapshot_vector(self.rest_target),
-                "rest_yaw": snapshot_number(self.rest_yaw),
-                "rest_timer": snapshot_vector(self.rest_timer),
-                "yaw_start": snapshot_number(self.yaw_start)}
+        return encode_snapshot("recenter", RecenterState(
+            self.t_prev, self.error_prev, self.rate, (c.v_x, c.v_y, c.omega_z), self.raw_prev,
+            self.raw_rate, self.rest_target, self.rest_yaw, self.rest_timer, self.yaw_start),
+            gains=self.gains())
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
         is not one, and then nothing has changed."""
-        r = SnapshotReader("Recenterer.restore", state, self._STATE_KEYS, "recenter",
-                           optional=self._REST_KEYS)  # (absent from bags before the rest target)
-        t_prev = r.number("t_prev", optional=True)
-        error_prev, rate, command = r.vector("error_prev"), r.vector("rate"), r.vector("command")
-        raw_prev = r.vector("raw_prev", optional=True) if "raw_prev" in state else None
-        raw_rate = r.vector("raw_rate") if "raw_rate" in state else (0.0, 0.0, 0.0)
-        target = r.vector("rest_target", optional=True, n=2) if "rest_target" in state \
-            else None
-        rest_yaw = r.number("rest_yaw", optional=True) if "rest_yaw" in state else None
-        timer = r.vector("rest_timer", n=2) if "rest_timer" in state else (0.0, 0.0)
-        yaw_start = r.number("yaw_start", optional=True) if "yaw_start" in state else None
-        if min(timer) < 0:
-            raise r.fail("rest_timer", "two numbers >= 0")
+        owner = "Recenterer.restore"
+        s, extra = decode_snapshot(RecenterState, state, owner, "recenter", ("gains",))
         try:
-            gains = check_gains(r.part("gains"), BASE_GAINS, "Recenterer.restore: key 'gains'",
+            gains = check_gains(extra["gains"], BASE_GAINS, owner + ": key 'gains'",
                                 complete=True)  # type: Dict[str, Any]
         except GainError as e:
             raise SnapshotError(str(e))
         self.config = dataclasses.replace(self.config, **gains)
-        self.t_prev = t_prev
-        self.error_prev = error_prev  # type: ignore[assignment]
-        self.rate = rate  # type: ignore[assignment]
-        self.command = Twist2D(*command)
-        self.raw_prev, self.raw_rate = raw_prev, raw_rate  # type: ignore[assignment]
-        self.rest_target, self.rest_yaw = target, rest_yaw  # type: ignore[assignment]
-        self.rest_timer = timer  # type: ignore[assignment]
-        self.yaw_start = yaw_start
+        self.t_prev, self.error_prev, self.rate = s.t_prev, s.error_prev, s.rate
+        self.command = Twist2D(*s.command)
+        self.raw_prev, self.raw_rate = s.raw_prev, s.raw_rate
+        self.rest_target, self.rest_yaw, self.rest_timer = s.rest_target, s.rest_yaw, s.rest_timer
+        self.yaw_start = s.yaw_start

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Optional, Tuple
 
 from omnid.errors import OmnidError
+from omnid.snapshot import decode, encode
 
 
 class SettleError(OmnidError):
@@ -61,58 +62,56 @@ class SettleConfig:
                               % (self.rate_low, self.rate_high))
 
 
+@dataclass
+class SettleState:
+    """The settle damping's state: the last time (s) and vertical velocity (m/s), the
+    acceleration estimate (m/s^2), whether the high damping is engaged."""
+
+    t: Optional[float] = None
+    v: float = 0.0
+    accel: float = 0.0
+    engaged: bool = False
+
+
 class Settle:
     """``step(t, v_z, mass) -> (force_z N, s)`` per tick of a float mode; ``reset()`` when one
-    starts.  State: the last time and velocity, the acceleration estimate."""
+    starts.  State: ``state`` (SettleState)."""
 
     def __init__(self, config: SettleConfig = SettleConfig()) -> None:
         self.config = config
         self.reset()
 
     def reset(self) -> None:
-        self._t = None  # type: Optional[float]
-        self._v = 0.0
-        self.accel = 0.0
-        self.engaged = False
+        self.state = SettleState()
         self.scaling = 0.0  # s of the last step
 
     def snapshot(self) -> dict:
-        return {"t": self._t, "v": self._v, "accel": self.accel, "engaged": self.engaged}
+        return encode(self.state)
 
     def restore(self, state: dict) -> None:
-        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
-        try:
-            t = state["t"]
-            t = None if t is None else float(t)
-            v, a = float(state["v"]), float(state["accel"])
-            engaged = state["engaged"]
-            if not all(math.isfinite(x) for x in (t or 0.0, v, a)):
-                raise ValueError("expected finite numbers")
-            if not isinstance(engaged, bool):
-                raise ValueError("engaged: expected a boolean, got %r" % (engaged,))
-        except (KeyError, TypeError, ValueError, AttributeError) as e:
-            raise ValueError("settle state: %s" % e)
-        self._t, self._v, self.accel, self.engaged = t, v, a, engaged
+        """snapshot()'s dict back; SnapshotError (naming the key; nothing changed) when it is not
+        one."""
+        self.state = decode(SettleState, state, "settle state")
 
     def step(self, t: float, v_z: float, mass: float) -> Tuple[float, float]:
-        cfg = self.config
-        if self._t is not None and t > self._t:
-            dt = t - self._t
+        cfg, st = self.config, self.state
+        if st.t is not None and t > st.t:
+            dt = t - st.t
             k = dt / (cfg.accel_filter + dt)
-            self.accel += k * ((v_z - self._v) / dt - self.accel)
-        self._t, self._v = t, v_z
+            st.accel += k * ((v_z - st.v) / dt - st.accel)
+        st.t, st.v = t, v_z
         m = max(0.0, mass)
         speed = abs(v_z)
         if speed < cfg.rest_speed:
-            self.engaged = False  # at rest
+            st.engaged = False  # at rest
         else:
             # 1/s: the rate the speed falls at (negative: something pushes it along its motion)
-            slowing = -self.accel * v_z / (speed * speed)
+            slowing = -st.accel * v_z / (speed * speed)
             if slowing < 0.0:
-                self.engaged = False  # a hand pushes it on: guided
+                st.engaged = False  # a hand pushes it on: guided
             elif speed >= cfg.trigger_speed and slowing >= 0.5 * cfg.rate_low:
-                self.engaged = True   # fast, and slowing as a coast does: let go
-        s = 1.0 if self.engaged else 0.0
+                st.engaged = True   # fast, and slowing as a coast does: let go
+        s = 1.0 if st.engaged else 0.0
         self.scaling = s
         c = m * (cfg.rate_low + (cfg.rate_high - cfg.rate_low) * s)
         return -c * v_z, s

@@ -20,11 +20,11 @@ either.  A wrist that falls
 the still window's reading, with a note (``stroke_note``).
 """
 import math
-from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from dataclasses import dataclass, field
+from typing import List, Optional, Sequence, Tuple
 
-from omnid.control.snapshot import SnapshotReader, snapshot_number, snapshot_vector
 from omnid.errors import OmnidError
+from omnid.snapshot import decode, encode, older
 
 Vec3 = Tuple[float, float, float]
 
@@ -67,190 +67,175 @@ class StartupConfig:
 class StartupResult:
     force: Vec3      # mean wrist force (N) the arm applies to the payload
     height: float    # mean wrist z (m)
-    samples: int
+    samples: int = field(metadata={"low": 1})
+
+
+@dataclass
+class StrokeState:
+    """The stroke once the still window is done: its start t (s) and wrist x0 (m) (None before
+    its first tick), the window's result, the sums of force (3, N) and height (m) over its
+    second period and their count."""
+
+    t0: Optional[float]
+    x0: Optional[List[float]] = field(metadata={"n": 3})
+    window: StartupResult
+    sum: List[float] = field(metadata={"n": 4})
+    n: int
+
+
+@dataclass
+class StartupState:
+    """The averager's state: when it started (s), the still window's start (s), sums of force
+    (3, N) and height (m) and their count, the windows restarted, the result or the refusal, the
+    stroke while it runs (None outside it), the stroke's note."""
+
+    started: float = 0.0
+    window_start: Optional[float] = None
+    sum: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0], metadata={"n": 4})
+    n: int = 0
+    restarts: int = 0
+    done: Optional[StartupResult] = None
+    refused: str = ""
+    stroke: Optional[StrokeState] = field(default=None, metadata=older())
+    stroke_note: str = field(default="", metadata=older())
 
 
 class StartupAverager:
-    """Feed one sample per tick; ``done`` holds the result, ``refused`` the reason."""
+    """Feed one sample per tick; ``done`` holds the result, ``refused`` the reason.  State:
+    ``state`` (StartupState)."""
 
     def __init__(self, config: StartupConfig) -> None:
         self.config = config
         self.reset(0.0)
 
     def reset(self, t: float) -> None:
-        self.started = t
-        self._window_start = None  # type: Optional[float]
-        self._sum = [0.0, 0.0, 0.0, 0.0]
-        self._n = 0
-        self.restarts = 0
-        self.done = None  # type: Optional[StartupResult]
-        self.refused = ""
-        # the stroke, once the still window is done: its start t, wrist x0, the window's result,
-        # the sums of force (3) and height and their count; None outside it
-        self._stroke = None  # type: Optional[dict]
-        self.stroke_note = ""
+        self.state = StartupState(started=t)
+
+    @property
+    def done(self) -> Optional[StartupResult]:
+        return self.state.done
+
+    @property
+    def refused(self) -> str:
+        return self.state.refused
+
+    @property
+    def restarts(self) -> int:
+        return self.state.restarts
+
+    @property
+    def stroke_note(self) -> str:
+        return self.state.stroke_note
 
     @property
     def stroking(self) -> bool:
         """The still window is done and the stroke runs: call ``stroke()`` each tick."""
-        return self._stroke is not None
+        return self.state.stroke is not None
 
     @property
     def stroke_begun(self) -> bool:
         """The stroke has had its first tick (``stroke()`` called)."""
-        return self._stroke is not None and self._stroke["x0"] is not None
+        return self.state.stroke is not None and self.state.stroke.x0 is not None
 
     @property
     def stroke_force(self) -> Vec3:
         """The still window's mean force (N): the stroke's feed-forward."""
-        assert self._stroke is not None
-        return self._stroke["window"].force
+        assert self.state.stroke is not None
+        return self.state.stroke.window.force
 
     def stroke(self, t: float, force: Sequence[float], x: Sequence[float],
                xdot: Sequence[float], mass: float) -> Optional[Vec3]:
         """One tick of the stroke with the measured force (N), the wrist's position (m) and
         velocity (m/s) and the mass it moves (kg): the servo force (N) to add to
         ``stroke_force``, or None when the stroke is over (``done`` holds the result then)."""
-        st = self._stroke
+        s = self.state
+        st = s.stroke
         if st is None:
             return None
         cfg = self.config
-        if st["x0"] is None:
-            st["t0"], st["x0"] = t, [float(v) for v in x]
-        phase = (t - st["t0"]) / cfg.stroke_period
+        t0 = st.t0
+        if st.x0 is None or t0 is None:  # (its first tick)
+            t0 = st.t0 = t
+            st.x0 = [float(v) for v in x]
+        phase = (t - t0) / cfg.stroke_period
         if phase >= 2.0:
-            n = st["n"]
-            sums = st["sum"]
-            self.done = StartupResult((sums[0] / n, sums[1] / n, sums[2] / n), sums[3] / n, n) \
-                if n >= 2 else st["window"]
-            self._stroke = None
+            n = st.n
+            sums = st.sum
+            s.done = StartupResult((sums[0] / n, sums[1] / n, sums[2] / n), sums[3] / n, n) \
+                if n >= 2 else st.window
+            s.stroke = None
             return None
         w = 2.0 * math.pi / cfg.stroke_period
-        x0 = st["x0"]
+        x0 = st.x0
         target = (x0[0], x0[1], x0[2] + 0.5 * cfg.stroke * (1.0 - math.cos(2.0 * math.pi * phase)))
         v_target = (0.0, 0.0, 0.5 * cfg.stroke * w * math.sin(2.0 * math.pi * phase))
         error = math.sqrt(sum((a - b) ** 2 for a, b in zip(target, x)))
         if error > cfg.stroke_max_error:
-            self.stroke_note = ("start-up stroke abandoned: the wrist %.1f mm off its path (a "
-                                "hand on the payload?); the still reading kept, with the "
-                                "friction it holds" % (1000.0 * error))
-            self.done = st["window"]
-            self._stroke = None
+            s.stroke_note = ("start-up stroke abandoned: the wrist %.1f mm off its path (a "
+                             "hand on the payload?); the still reading kept, with the "
+                             "friction it holds" % (1000.0 * error))
+            s.done = st.window
+            s.stroke = None
             return None
         if phase >= 1.0:
-            sums = st["sum"]
+            sums = st.sum
             for j in range(3):
                 sums[j] += float(force[j])
             sums[3] += float(x[2])
-            st["n"] += 1
+            st.n += 1
         wn = 2.0 * math.pi * cfg.stroke_bandwidth
         k, d = wn * wn * mass, 2.0 * cfg.stroke_damping_ratio * wn * mass
         return (k * (target[0] - x[0]) - d * xdot[0], k * (target[1] - x[1]) - d * xdot[1],
                 k * (target[2] - x[2]) + d * (v_target[2] - xdot[2]))
 
     def _restart(self, t: float) -> None:
-        self._window_start = t
-        self._sum = [0.0, 0.0, 0.0, 0.0]
-        self._n = 0
-        self.restarts += 1
+        st = self.state
+        st.window_start = t
+        st.sum = [0.0, 0.0, 0.0, 0.0]
+        st.n = 0
+        st.restarts += 1
 
     def add(self, t: float, force: Sequence[float], height: float, speed: float) -> None:
-        if self.done is not None or self.refused or self._stroke is not None:
+        st = self.state
+        if st.done is not None or st.refused or st.stroke is not None:
             return
         cfg = self.config
-        if t - self.started > cfg.timeout:
-            self.refused = ("start-up refused: no still, steady %.2f s window within %.1f s (arm "
-                            "moving or reading implausible; %d restarts)"
-                            % (cfg.window, cfg.timeout, self.restarts))
+        if t - st.started > cfg.timeout:
+            st.refused = ("start-up refused: no still, steady %.2f s window within %.1f s (arm "
+                          "moving or reading implausible; %d restarts)"
+                          % (cfg.window, cfg.timeout, st.restarts))
             return
-        if self._window_start is None:
-            self._window_start = t
+        if st.window_start is None:
+            st.window_start = t
         still = speed <= cfg.max_speed
         steady = True
-        if self._n:
-            mean = [s / self._n for s in self._sum[:3]]
+        if st.n:
+            mean = [v / st.n for v in st.sum[:3]]
             spread = math.sqrt(sum((f - m) ** 2 for f, m in zip(force, mean)))
             steady = spread <= cfg.max_spread
         if not (still and steady):
             self._restart(t)
             return
         for i in range(3):
-            self._sum[i] += force[i]
-        self._sum[3] += height
-        self._n += 1
-        if t - self._window_start >= cfg.window and self._n >= 2:
-            n = self._n
-            result = StartupResult((self._sum[0] / n, self._sum[1] / n, self._sum[2] / n),
-                                   self._sum[3] / n, n)
+            st.sum[i] += force[i]
+        st.sum[3] += height
+        st.n += 1
+        if t - st.window_start >= cfg.window and st.n >= 2:
+            n = st.n
+            result = StartupResult((st.sum[0] / n, st.sum[1] / n, st.sum[2] / n),
+                                   st.sum[3] / n, n)
             if cfg.stroke > 0.0:
-                self._stroke = {"t0": None, "x0": None, "window": result,
-                                "sum": [0.0, 0.0, 0.0, 0.0], "n": 0}
+                st.stroke = StrokeState(None, None, result, [0.0, 0.0, 0.0, 0.0], 0)
             else:
-                self.done = result
+                st.done = result
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
-    _STATE_KEYS = ("started", "window_start", "sum", "n", "restarts", "done", "refused")
-
     def snapshot(self) -> dict:
         """The whole state as a JSON-serialisable dict (``done``: None or its force, height and
         samples); ``restore()`` on an averager of the same config makes it continue exactly."""
-        done = self.done
-        return {"started": snapshot_number(self.started),
-                "window_start": snapshot_number(self._window_start),
-                "sum": snapshot_vector(self._sum), "n": int(self._n),
-                "restarts": int(self.restarts),
-                "done": None if done is None else _result_dict(done),
-                "refused": self.refused,
-                "stroke": None if self._stroke is None else {
-                    "t0": snapshot_number(self._stroke["t0"]),
-                    "x0": snapshot_vector(self._stroke["x0"]),
-                    "window": _result_dict(self._stroke["window"]),
-                    "sum": snapshot_vector(self._stroke["sum"]), "n": int(self._stroke["n"])},
-                "stroke_note": self.stroke_note}
+        return encode(self.state)
 
     def restore(self, state: dict) -> None:
         """Take the state of ``snapshot()``'s dict.  SnapshotError (naming the key) on a dict that
         is not one, and then nothing has changed."""
-        owner = "StartupAverager.restore"
-        r = SnapshotReader(owner, state, self._STATE_KEYS, optional=("stroke", "stroke_note"))
-        started = r.number("started")
-        window_start = r.number("window_start", optional=True)
-        sums = list(r.vector("sum", n=4))
-        n, restarts = r.integer("n"), r.integer("restarts")
-        refused = r.text("refused")
-        done = None
-        if state["done"] is not None:
-            done = _read_result(owner + ": key 'done'", r.part("done"))
-        stroke = None  # (absent in older bags)
-        if state.get("stroke") is not None:
-            sr = SnapshotReader(owner + ": key 'stroke'", r.part("stroke"),
-                                ("t0", "x0", "window", "sum", "n"))
-            stroke = {"t0": sr.number("t0", optional=True),
-                      "x0": sr.vector("x0", optional=True),
-                      "window": _read_result(owner + ": key 'stroke': key 'window'",
-                                             sr.part("window")),
-                      "sum": list(sr.vector("sum", n=4)),
-                      "n": sr.integer("n")}
-            if stroke["x0"] is not None:
-                stroke["x0"] = list(stroke["x0"])  # type: ignore[arg-type]
-        note = r.text("stroke_note") if "stroke_note" in state else ""
-        self.started = started
-        self._window_start = window_start
-        self._sum = sums
-        self._n = n
-        self.restarts = restarts
-        self.done = done
-        self.refused = refused
-        self._stroke = stroke
-        self.stroke_note = note
-
-
-def _result_dict(result: StartupResult) -> dict:
-    return {"force": snapshot_vector(result.force), "height": float(result.height),
-            "samples": int(result.samples)}
-
-
-def _read_result(owner: str, part) -> StartupResult:
-    d = SnapshotReader(owner, part, ("force", "height", "samples"))
-    return StartupResult(d.vector("force"), d.number("height"),  # type: ignore[arg-type]
-                         d.integer("samples", low=1))
+        self.state = decode(StartupState, state, "StartupAverager.restore")

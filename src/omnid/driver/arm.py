@@ -18,7 +18,7 @@ clock advanced by the telemetry's age, so the controller's stale-brake timer run
 import collections
 import math
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple, cast
 
 from omnid.config import RobotConfig
@@ -41,6 +41,7 @@ from omnid.link.messages import (
 )
 from omnid.link.poller import LinkState, TickInput
 from omnid.safety.stop import StopLatch
+from omnid.snapshot import decode, encode, older
 
 _MODES = {ArmMode.TORQUE: int(DeltaMode.TORQUE), ArmMode.HOLD: int(DeltaMode.HOLD),
           ArmMode.BRAKE: int(DeltaMode.BRAKE), ArmMode.RELAX: int(DeltaMode.RELAX)}
@@ -158,6 +159,23 @@ class ArmTick:
         under a compliant wrist (omnid.driver.base)."""
         return self.mode in COMPLIANT_MODES and self.command.mode is ArmMode.TORQUE \
             and self.running
+
+
+@dataclass
+class DriverState:
+    """The driver's inputs kept for a later request, as a snapshot carries them (under the arm
+    snapshot's ``driver`` key): the impedance set point (m), the trajectory request (its message's
+    dict), the stop latch's state, the mode a resume returns to."""
+
+    controller: str
+    set_point: Optional[Tuple[float, float, float]] = field(default=None, metadata=older())
+    trajectory: Any = field(default=None, metadata=older())
+    stop: Any = field(default=None, metadata=older())
+    resume_mode: Optional[Mode] = field(default=None, metadata=older())
+
+    def check(self) -> str:
+        return "" if self.controller == "driver" else (
+            "key 'controller': expected 'driver', got %r" % (self.controller,))
 
 
 class ArmDriver:
@@ -543,19 +561,17 @@ class ArmDriver:
     def driver_snapshot(self) -> dict:
         """The inputs kept for a later request (a replay restores them with the controller's
         snapshot)."""
-        return {"controller": "driver", "set_point": None if self._set_point is None
-                else list(self._set_point), "trajectory": self._trajectory,
-                "stop": self.stop.snapshot(),
-                "resume_mode": None if self._resume_mode is None else self._resume_mode.value}
+        return encode(DriverState("driver", self._set_point, self._trajectory,
+                                  self.stop.snapshot(), self._resume_mode))
 
     def restore_driver(self, state: dict) -> None:
-        if isinstance(state.get("stop"), dict):  # (older bags: not stopped)
-            self.stop.restore(state["stop"])
-        mode = state.get("resume_mode")
-        self._resume_mode = None if mode is None else Mode(mode)
-        p = state.get("set_point")
-        self._set_point = None if p is None else tuple(float(v) for v in p)  # type: ignore
-        self._trajectory = state.get("trajectory")
+        """``driver_snapshot()``'s dict back; SnapshotError naming the key (nothing changed) when
+        it is not one."""
+        s = decode(DriverState, state, "ArmDriver.restore_driver")  # type: DriverState
+        if s.stop is not None:  # (older bags: not stopped)
+            self.stop.restore(s.stop)
+        self._resume_mode, self._set_point, self._trajectory = (s.resume_mode, s.set_point,
+                                                                 s.trajectory)
 
     def measurement(self, inp: TickInput, state: DeltaState) -> ArmMeasurement:
         t = state.firmware_time

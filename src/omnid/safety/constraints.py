@@ -32,10 +32,11 @@ up with the payload, and then comes down: no stop.)  ``steady_speed`` says what 
 settles at: F = b(v) v, solved for v, for the test's stated margins.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
 
 from omnid.errors import OmnidError
+from omnid.snapshot import decode, encode, older
 
 FALLING = 0.01
 """m/s: a speed this far below its peak over the stop's bound is coming down."""
@@ -126,6 +127,23 @@ def _ramp(value: float, start: float, end: float) -> float:
     return (end - value) / (end - start)
 
 
+@dataclass
+class StackState:
+    """The stack's state: since when the payload has been over the bound it stops at (s), the
+    highest speed since the last time it came down (m/s), when it first went over (s)."""
+
+    over_since: Optional[float] = None
+    peak: float = field(default=0.0, metadata=older())
+    first_over: Optional[float] = field(default=None, metadata=older(lambda r: r["over_since"]))
+
+    def check(self) -> str:
+        if self.peak < 0:
+            return "peak: expected a speed >= 0, got %r" % self.peak
+        if (self.over_since is None) != (self.first_over is None):
+            return "over_since and first_over: both or neither"
+        return ""
+
+
 class ConstraintStack:
     """The stack for a payload of ``mass`` kg under ``limits``; ``step(t, v, headroom)`` per
     tick with the payload's velocity (3,) m/s (world or any fixed axes) at time t (s)."""
@@ -140,31 +158,18 @@ class ConstraintStack:
         # m/s: below this speed every scaling is 1 (no damping, no headroom needed)
         self.onset_speed = min(limits.onset * limits.max_speed,
                                math.sqrt(2.0 * limits.onset ** 2 * self.max_energy / self.mass))
-        self._over_since = None  # type: Optional[float]
-        self._peak = 0.0  # m/s: the highest speed since the last time it came down
-        self._first_over = None  # type: Optional[float]  # when it went over the bound
+        self.state = StackState()
 
     def snapshot(self) -> dict:
-        return {"over_since": self._over_since, "peak": self._peak,
-                "first_over": self._first_over}
+        return encode(self.state)
 
     def restore(self, state: dict) -> None:
-        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
-        try:
-            v, first = state["over_since"], state.get("first_over", state["over_since"])
-            v = None if v is None else float(v)
-            first = None if first is None else float(first)
-            peak = float(state.get("peak", 0.0))
-            if not all(math.isfinite(x) for x in (v or 0.0, first or 0.0, peak)) or peak < 0:
-                raise ValueError("expected finite times and a non-negative peak")
-            if (v is None) != (first is None):
-                raise ValueError("over_since and first_over: both or neither")
-        except (KeyError, TypeError, ValueError, AttributeError) as e:
-            raise ValueError("constraint stack state: %s" % e)
-        self._over_since, self._peak, self._first_over = v, peak, first
+        """snapshot()'s dict back; SnapshotError (naming the key; nothing changed) when it is not
+        one."""
+        self.state = decode(StackState, state, "constraint stack state")
 
     def reset(self) -> None:
-        self._over_since, self._peak, self._first_over = None, 0.0, None
+        self.state = StackState()
 
     def scalings(self, speed: float) -> Tuple[Active, Active]:
         lim = self.limits
@@ -189,24 +194,24 @@ class ConstraintStack:
         s = min(c.scaling for c in cs)
         b_max = self.b_max(headroom, carried)
         damping = (1.0 - s) * b_max
-        stop = ""
+        stop, st = "", self.state
         limit = self.limits.max_speed * (1.0 + self.limits.stop_margin)
         if speed > limit:
-            if self._over_since is None:
-                self._over_since, self._peak, self._first_over = t, speed, t
-            if speed < self._peak - FALLING:  # coming down: the damping is holding it off
-                self._over_since, self._peak = t, speed
-            self._peak = max(self._peak, speed)
-            assert self._first_over is not None  # (set with over_since: restore checks it too)
+            if st.over_since is None:
+                st.over_since, st.peak, st.first_over = t, speed, t
+            if speed < st.peak - FALLING:  # coming down: the damping is holding it off
+                st.over_since, st.peak = t, speed
+            st.peak = max(st.peak, speed)
+            assert st.first_over is not None  # (set with over_since: restore checks it too)
             # (and however it ripples, never over the bound for OVER_CAP stop_after in a row)
-            if t - self._over_since >= self.limits.stop_after \
-                    or t - self._first_over >= OVER_CAP * self.limits.stop_after:
+            if t - st.over_since >= self.limits.stop_after \
+                    or t - st.first_over >= OVER_CAP * self.limits.stop_after:
                 stop = ("payload speed %.2f m/s beyond %.2f m/s (the %.2f m/s limit + %.0f %%) "
                         "for %.2f s: more than the damping can hold off"
                         % (speed, limit, self.limits.max_speed, 100 * self.limits.stop_margin,
-                           t - self._over_since))
+                           t - st.over_since))
         else:
-            self._over_since, self._peak, self._first_over = None, 0.0, None
+            st.over_since, st.peak, st.first_over = None, 0.0, None
         return Verdict(s, damping, cs, stop)
 
     def steady_speed(self, force: float, headroom: float, carried: float = math.inf) -> float:

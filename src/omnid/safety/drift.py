@@ -23,12 +23,13 @@ centre-of-mass error along the payload's normal (the one re-orientation reveals:
 no share) or as a mass error.  One robot sees its own share only, so it gives both readings.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional, Sequence, Tuple, cast
 
 from omnid.errors import OmnidError
 from omnid.model.float_share import FloatShare
 from omnid.model.payload import Body, Payload
+from omnid.snapshot import decode, encode, older, positional
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,32 @@ class Drift:
                 % (1e3 * self.distance, 1e3 * self.speed, self.detected_at - self.since))
 
 
+positional(Drift)  # (a snapshot writes it as a list)
+
+Vec3 = Tuple[float, float, float]
+
+
+@dataclass
+class DriftState:
+    """The drift guard's state: when the creep under way began (s), its starting velocity (m/s)
+    and speed, the distance crept (m), the last tick's (t, filtered velocity), the acceleration's
+    reference sample (t, velocity), the drift once found, the filtered velocity."""
+
+    since: Optional[float] = None
+    v0: Vec3 = (0.0, 0.0, 0.0)
+    speed0: float = 0.0
+    distance: float = 0.0
+    last: Optional[Tuple[float, Vec3]] = None
+    accel_ref: Optional[Tuple[float, Vec3]] = None
+    found: Optional[Drift] = None
+    filtered: Optional[Vec3] = field(default=None, metadata=older())  # (absent before smoothing)
+
+    def check(self) -> str:
+        if self.since is not None and not self.speed0 > 0:
+            return "a creep under way needs its starting speed > 0"
+        return ""
+
+
 def _norm(v: Sequence[float]) -> float:
     return math.sqrt(sum(float(x) * float(x) for x in v))
 
@@ -92,105 +119,66 @@ class DriftGuard:
         self.reset()
 
     def reset(self) -> None:
-        self._since = None  # type: Optional[float]
-        self._v0 = (0.0, 0.0, 0.0)
-        self._speed0 = 0.0
-        self._distance = 0.0
-        self._last = None  # type: Optional[Tuple[float, Tuple[float, float, float]]]
-        self._accel_ref = None  # type: Optional[Tuple[float, Tuple[float, float, float]]]
-        self.found = None  # type: Optional[Drift]
-        self._filtered = None  # type: Optional[Tuple[float, float, float]]
+        self.state = DriftState()
+
+    @property
+    def found(self) -> Optional[Drift]:
+        return self.state.found
 
     def snapshot(self) -> dict:
-        f = self.found
-        return {"since": self._since, "v0": list(self._v0), "speed0": self._speed0,
-                "distance": self._distance,
-                "last": None if self._last is None else [self._last[0], list(self._last[1])],
-                "accel_ref": None if self._accel_ref is None
-                else [self._accel_ref[0], list(self._accel_ref[1])],
-                "found": None if f is None else [f.since, f.detected_at, f.distance, f.speed,
-                                                 list(f.direction)],
-                "filtered": None if self._filtered is None else list(self._filtered)}
+        return encode(self.state)
 
     def restore(self, state: dict) -> None:
-        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
-        def pair(p):
-            return None if p is None else (float(p[0]), tuple(float(x) for x in p[1]))
-        try:
-            since = state["since"]
-            since = None if since is None else float(since)
-            v0 = cast("Tuple[float, float, float]", tuple(float(x) for x in state["v0"]))
-            speed0, distance = float(state["speed0"]), float(state["distance"])
-            last, ref = pair(state["last"]), pair(state["accel_ref"])
-            f = state["found"]
-            found = None if f is None else Drift(
-                float(f[0]), float(f[1]), float(f[2]), float(f[3]),
-                cast("Tuple[float, float, float]", tuple(float(x) for x in f[4])))
-            filtered = state.get("filtered")  # (absent from bags before the smoothing)
-            filtered = None if filtered is None else tuple(float(x) for x in filtered)
-            vectors = [v0] + [x[1] for x in (last, ref) if x is not None] + (
-                [found.direction] if found is not None else []) + (
-                [filtered] if filtered is not None else [])
-            if any(len(x) != 3 for x in vectors):
-                raise ValueError("expected 3-vectors")
-            numbers = [x for vec in vectors for x in vec] + [speed0, distance] + [
-                x[0] for x in (last, ref) if x is not None] + ([since] if since is not None
-                                                              else [])
-            if not all(math.isfinite(x) for x in numbers):
-                raise ValueError("expected finite numbers")
-            if since is not None and not speed0 > 0:
-                raise ValueError("a creep under way needs its starting speed > 0")
-        except (KeyError, TypeError, ValueError, IndexError) as e:
-            raise ValueError("drift guard state: %s" % e)
-        self._since, self._v0, self._speed0, self._distance = since, v0, speed0, distance
-        self._last, self._accel_ref, self.found = last, ref, found
-        self._filtered = filtered
+        """snapshot()'s dict back; SnapshotError (naming the key; nothing changed) when it is not
+        one."""
+        self.state = decode(DriftState, state, "drift guard state")
 
     def step(self, t: float, velocity: Sequence[float], force_error: float) -> Optional[Drift]:
-        if self.found is not None:
-            return self.found
-        c = self.config
+        c, s = self.config, self.state
+        if s.found is not None:
+            return s.found
         raw = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
         # the creep is what remains of the velocity over a second: a bounce on the springs or
         # the boundary band averages out, a model error's creep does not
-        f = self._filtered
-        if f is None or self._last is None or not t > self._last[0]:
+        f = s.filtered
+        if f is None or s.last is None or not t > s.last[0]:
             v = raw
         else:
-            a = min(1.0, (t - self._last[0]) / c.smoothing)
+            a = min(1.0, (t - s.last[0]) / c.smoothing)
             v = (f[0] + a * (raw[0] - f[0]), f[1] + a * (raw[1] - f[1]), f[2] + a * (raw[2] - f[2]))
-        self._filtered = v
+        s.filtered = v
         speed = _norm(v)
-        if self._last is not None and t > self._last[0]:
-            if self._since is not None:
-                self._distance += _norm(raw) * (t - self._last[0])
-        self._last = (t, v)
+        if s.last is not None and t > s.last[0]:
+            if s.since is not None:
+                s.distance += _norm(raw) * (t - s.last[0])
+        s.last = (t, v)
         # the acceleration over the last 0.2 s (a reference sample kept at least that old)
-        ref = self._accel_ref
+        ref = s.accel_ref
         if ref is None or t - ref[0] > 0.4:
-            self._accel_ref = ref = (t, v)
+            s.accel_ref = ref = (t, v)
         accel = 0.0
         if t - ref[0] >= 0.2:
             accel = _norm([v[k] - ref[1][k] for k in range(3)]) / (t - ref[0])
-            self._accel_ref = (t, v)
+            s.accel_ref = (t, v)
         # max_speed bounds where a creep may begin (a person guiding moves faster); one under
         # way that keeps speeding up gently past it is still one (an unattended runaway)
-        if not (c.min_speed <= speed and (speed <= c.max_speed or self._since is not None)
+        if not (c.min_speed <= speed and (speed <= c.max_speed or s.since is not None)
                 and accel <= c.max_accel and force_error <= c.force_tolerance):
-            self._since = None
+            s.since = None
             return None
-        if self._since is None or speed < c.keep * self._speed0 or sum(
-                a * b for a, b in zip(v, self._v0)) < self._cos_turn * speed * self._speed0:
+        if s.since is None or speed < c.keep * s.speed0 or sum(
+                a * b for a, b in zip(v, s.v0)) < self._cos_turn * speed * s.speed0:
             self._start(t, v, speed)  # a creep begins here (or again: it turned or slowed)
             return None
-        if t - self._since >= c.persist:
-            self.found = Drift(self._since, t, self._distance, speed,
+        if t - s.since >= c.persist:
+            s.found = Drift(s.since, t, s.distance, speed,
                                tuple(x / speed for x in v))  # type: ignore[arg-type]
-            return self.found
+            return s.found
         return None
 
     def _start(self, t: float, v: Tuple[float, float, float], speed: float) -> None:
-        self._since, self._v0, self._speed0, self._distance = t, v, speed, 0.0
+        s = self.state
+        s.since, s.v0, s.speed0, s.distance = t, v, speed, 0.0
 
 
 def estimate(payload: Payload, index: int, alpha: Sequence[float],

@@ -7,9 +7,10 @@ An oscillation is ``periods`` full periods in a row whose half-periods each reac
 ``regularity`` of the median of the run: a regular, growing or sustained swing.  Guiding by hand
 is neither regular nor repeated: a push, a pause, a push in another direction.
 """
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
+
+from omnid.snapshot import decode, encode, positional
 
 
 @dataclass(frozen=True)
@@ -34,67 +35,59 @@ class Oscillation:
                 % ("xyz"[self.axis], self.frequency, 1e3 * self.amplitude))
 
 
-class _Axis:
-    def __init__(self) -> None:
-        self.sign = 0
-        self.start = None  # type: Optional[float]
-        self.peak = 0.0
-        self.halves = []  # type: List[Tuple[float, float]]  # (duration s, peak m/s)
+positional(Oscillation)  # (a snapshot writes it as a list)
+
+
+@positional
+@dataclass
+class AxisState:
+    """One axis's half-period in progress: its sign (-1, 0 before the first motion, 1), when it
+    began (s), its peak (m/s), and the half-periods before it (duration s, peak m/s)."""
+
+    sign: int = field(default=0, metadata={"low": -1, "high": 1})
+    start: Optional[float] = None
+    peak: float = 0.0
+    halves: List[Tuple[float, float]] = field(default_factory=list)
+
+
+@dataclass
+class OscillationState:
+    """The observer's state: the three axes', the oscillation once found."""
+
+    axes: List[AxisState] = field(default_factory=lambda: [AxisState() for _ in range(3)],
+                                  metadata={"n": 3})
+    found: Optional[Oscillation] = None
 
 
 class OscillationObserver:
     """``step(t, v)`` per tick with the wrist velocity (3,) m/s; the Oscillation once detected
-    (then every later tick until ``reset``), else None."""
+    (then every later tick until ``reset``), else None.  State: ``state`` (OscillationState)."""
 
     def __init__(self, config: OscillationConfig = OscillationConfig()) -> None:
         self.config = config
-        self._axes = [_Axis(), _Axis(), _Axis()]
-        self.found = None  # type: Optional[Oscillation]
+        self.reset()
 
     def reset(self) -> None:
-        self._axes = [_Axis(), _Axis(), _Axis()]
-        self.found = None
+        self.state = OscillationState()
+
+    @property
+    def found(self) -> Optional[Oscillation]:
+        return self.state.found
 
     def snapshot(self) -> dict:
         """The observer's state as JSON-serialisable lists (a controller's snapshot carries it)."""
-        return {"axes": [[a.sign, a.start, a.peak, [list(h) for h in a.halves]]
-                         for a in self._axes],
-                "found": None if self.found is None else [
-                    self.found.axis, self.found.frequency, self.found.amplitude,
-                    self.found.detected_at]}
+        return encode(self.state)
 
     def restore(self, state: dict) -> None:
-        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
-        try:
-            axes = []
-            for sign, start, peak, halves in state["axes"]:
-                a = _Axis()
-                a.sign, a.start, a.peak = int(sign), None if start is None else float(start), \
-                    float(peak)
-                a.halves = [(float(d), float(p)) for d, p in halves]
-                axes.append(a)
-            found = state["found"]
-            found = None if found is None else Oscillation(int(found[0]), float(found[1]),
-                                                           float(found[2]), float(found[3]))
-            if len(axes) != 3:
-                raise ValueError("expected 3 axes")
-            nums = [x for a in axes for x in ([a.peak] + ([a.start] if a.start is not None
-                                                          else []) + [y for h in a.halves
-                                                                      for y in h])]
-            if found is not None:
-                nums += [found.frequency, found.amplitude, found.detected_at]
-            if not all(math.isfinite(x) for x in nums) or any(a.sign not in (-1, 0, 1)
-                                                               for a in axes):
-                raise ValueError("expected finite numbers and signs in -1, 0, 1")
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError("oscillation observer state: %s" % e)
-        self._axes, self.found = axes, found
+        """snapshot()'s dict back; SnapshotError (naming the key; nothing changed) when it is not
+        one."""
+        self.state = decode(OscillationState, state, "oscillation observer state")
 
     def step(self, t: float, velocity: Sequence[float]) -> Optional[Oscillation]:
-        if self.found is not None:
-            return self.found
-        c = self.config
-        for k, (axis, v) in enumerate(zip(self._axes, velocity)):
+        c, s = self.config, self.state
+        if s.found is not None:
+            return s.found
+        for k, (axis, v) in enumerate(zip(s.axes, velocity)):
             v = float(v)
             sign = 1 if v > 0 else (-1 if v < 0 else 0)
             if sign == 0:
@@ -117,7 +110,7 @@ class OscillationObserver:
             lo, hi = 0.5 / c.f_max, 0.5 / c.f_min
             if all(p >= c.min_amplitude and lo <= d <= hi
                    and abs(d - median) <= c.regularity * median for d, p in run):
-                self.found = Oscillation(k, 0.5 / (sum(d for d, _ in run) / len(run)),
-                                         min(p for _, p in run), t)
-                return self.found
+                s.found = Oscillation(k, 0.5 / (sum(d for d, _ in run) / len(run)),
+                                      min(p for _, p in run), t)
+                return s.found
         return None

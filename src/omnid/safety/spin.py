@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from omnid.errors import OmnidError
+from omnid.snapshot import decode, encode, positional
 
 
 @dataclass(frozen=True)
@@ -71,76 +72,72 @@ class Spin:
                    math.degrees(self.lead)))
 
 
-_STATE = ("last_t", "last_yaw", "yaw_rate", "base_rate", "since", "turned", "peak")
+positional(Spin)  # (a snapshot writes it as a list)
+
+
+@dataclass
+class SpinState:
+    """The spin guard's state: the last tick's time (s) and gimbal yaw (rad), the low-passed
+    rates (rad/s: d(alpha_z)/dt, the base's omega_b), when the run began (s), the payload's turn
+    over it (rad), its fastest rate since (rad/s), and the spin once found."""
+
+    last_t: Optional[float] = None
+    last_yaw: float = 0.0
+    yaw_rate: float = 0.0
+    base_rate: float = 0.0
+    since: Optional[float] = None
+    turned: float = 0.0
+    peak: float = 0.0
+    found: Optional[Spin] = None
 
 
 class SpinGuard:
     """``step(t, base_rate, gimbal_yaw)`` per float tick (base_rate: the base's yaw rate, rad/s,
     from its odometry; gimbal_yaw: alpha_z, rad): the Spin once detected (and on every later tick
-    until ``reset``), else None."""
+    until ``reset``), else None.  State: ``state`` (SpinState)."""
 
     def __init__(self, config: SpinConfig = SpinConfig()) -> None:
         self.config = config
         self.reset()
 
     def reset(self) -> None:
-        self._last_t = None  # type: Optional[float]
-        self._last_yaw = 0.0
-        self._yaw_rate = 0.0   # d(alpha_z)/dt, low-passed
-        self._base_rate = 0.0  # omega_b, low-passed
-        self._since = None  # type: Optional[float]
-        self._turned = 0.0
-        self._peak = 0.0  # |the payload's rate|, the fastest since the run began
-        self.found = None  # type: Optional[Spin]
+        self.state = SpinState()
+
+    @property
+    def found(self) -> Optional[Spin]:
+        return self.state.found
 
     def snapshot(self) -> dict:
-        f = self.found
-        state = {k: getattr(self, "_" + k) for k in _STATE}
-        state["found"] = None if f is None else [f.since, f.detected_at, f.turned, f.rate, f.lead]
-        return state
+        return encode(self.state)
 
     def restore(self, state: dict) -> None:
-        """snapshot()'s dict back; ValueError (nothing changed) when it is not one."""
-        try:
-            values = {}
-            for k in _STATE:
-                v = state[k]
-                values[k] = None if v is None and k in ("last_t", "since") else float(v)
-            f = state["found"]
-            found = None if f is None else Spin(*(float(x) for x in f))
-            numbers = [v for v in values.values() if v is not None] + (
-                [] if f is None else [float(x) for x in f])
-            if not all(math.isfinite(x) for x in numbers):
-                raise ValueError("expected finite numbers")
-        except (KeyError, TypeError, ValueError, IndexError) as e:
-            raise ValueError("spin guard state: %s" % e)
-        for k, v in values.items():
-            setattr(self, "_" + k, v)
-        self.found = found
+        """snapshot()'s dict back; SnapshotError (naming the key; nothing changed) when it is not
+        one."""
+        self.state = decode(SpinState, state, "spin guard state")
 
     def step(self, t: float, base_rate: float, gimbal_yaw: float) -> Optional[Spin]:
-        if self.found is not None:
-            return self.found
-        c = self.config
-        last = self._last_t
-        self._last_t, yaw, self._last_yaw = t, self._last_yaw, float(gimbal_yaw)
+        c, s = self.config, self.state
+        if s.found is not None:
+            return s.found
+        last = s.last_t
+        s.last_t, yaw, s.last_yaw = t, s.last_yaw, float(gimbal_yaw)
         if last is None or not t > last:
-            self._base_rate = float(base_rate)
+            s.base_rate = float(base_rate)
             return None
         dt = t - last
         a = min(1.0, dt / c.smoothing)
         raw = math.remainder(float(gimbal_yaw) - yaw, 2.0 * math.pi) / dt
-        self._yaw_rate += a * (raw - self._yaw_rate)
-        self._base_rate += a * (float(base_rate) - self._base_rate)
-        rate = self._base_rate + self._yaw_rate  # the payload's, over the ground
-        lead = -self._yaw_rate * math.copysign(1.0, rate)
+        s.yaw_rate += a * (raw - s.yaw_rate)
+        s.base_rate += a * (float(base_rate) - s.base_rate)
+        rate = s.base_rate + s.yaw_rate  # the payload's, over the ground
+        lead = -s.yaw_rate * math.copysign(1.0, rate)
         if abs(rate) < c.min_rate or lead < c.min_lead:
-            self._since, self._turned = None, 0.0
+            s.since, s.turned = None, 0.0
             return None
-        if self._since is None or abs(rate) < c.keep * self._peak:  # (again: it slowed)
-            self._since, self._turned, self._peak = last, 0.0, abs(rate)
-        self._peak = max(self._peak, abs(rate))
-        self._turned += rate * dt
-        if t - self._since >= c.persist:
-            self.found = Spin(self._since, t, self._turned, rate, lead)
-        return self.found
+        if s.since is None or abs(rate) < c.keep * s.peak:  # (again: it slowed)
+            s.since, s.turned, s.peak = last, 0.0, abs(rate)
+        s.peak = max(s.peak, abs(rate))
+        s.turned += rate * dt
+        if t - s.since >= c.persist:
+            s.found = Spin(s.since, t, s.turned, rate, lead)
+        return s.found

@@ -17,8 +17,10 @@ Once stopped it stays stopped until an explicit ``resume`` (which the caller gra
 re-running the start-up checks), and only when no source is still asserting a stop: releasing
 the e-stop button does not restart anything by itself.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
+
+from omnid.snapshot import decode, encode, older
 
 SOURCES = ("estop", "enable", "fault", "team", "heartbeat")
 """What can assert a stop.  estop, enable and heartbeat assert while their condition lasts; a
@@ -41,6 +43,27 @@ class StopConfig:
 
 ARM_SPAN = 2.0
 """The heartbeat guard arms after beats without a gap over the timeout for this many timeouts."""
+
+
+@dataclass
+class StopState:
+    """The latch's state as a snapshot carries it (the latch's attributes of the same names; the
+    fields marked older are absent from bags recorded before them)."""
+
+    stopped: bool
+    reason: str
+    since: Optional[float]
+    source: str = field(default="", metadata=older())
+    asserted: Dict[str, str] = field(default_factory=dict)
+    enable_t: Optional[float] = field(default=None, metadata=older())
+    enabled: bool = field(default=False, metadata=older())
+    heartbeat_t: Optional[float] = field(default=None, metadata=older())
+    # (a snapshot from before the arming: the guard watched from the first beat)
+    heartbeat_steady_since: Optional[float] = field(
+        default=None, metadata=older(lambda r: r["heartbeat_t"]))
+    heartbeat_armed: bool = field(
+        default=False, metadata=older(lambda r: r["heartbeat_t"] is not None))
+    history: List[Tuple[float, str]] = field(default_factory=list, metadata=older())
 
 
 class StopLatch:
@@ -156,21 +179,19 @@ class StopLatch:
         return dict(self._asserted)
 
     def snapshot(self) -> dict:
-        return {"stopped": self.stopped, "reason": self.reason, "since": self.since,
-                "source": self.source,
-                "asserted": dict(self._asserted), "enable_t": self._enable_t,
-                "enabled": self._enabled, "heartbeat_t": self._heartbeat_t,
-                "heartbeat_steady_since": self._steady_since, "heartbeat_armed": self._armed}
+        return encode(StopState(self.stopped, self.reason, self.since, self.source,
+                                dict(self._asserted), self._enable_t, self._enabled,
+                                self._heartbeat_t, self._steady_since, self._armed,
+                                list(self.history)))
 
     def restore(self, state: dict) -> None:
-        self.stopped, self.reason = bool(state["stopped"]), str(state["reason"])
-        self.since = None if state["since"] is None else float(state["since"])
-        self.source = str(state.get("source", ""))
-        self._asserted = {str(k): str(v) for k, v in state["asserted"].items()}
-        self._enable_t = state.get("enable_t")
-        self._enabled = bool(state.get("enabled", False))
-        self._heartbeat_t = state.get("heartbeat_t")
-        self._steady_since = state.get("heartbeat_steady_since", self._heartbeat_t)
-        # (a snapshot from before the arming: the guard watched from the first beat)
-        self._armed = bool(state.get("heartbeat_armed", self._heartbeat_t is not None))
+        """snapshot()'s dict back; SnapshotError (naming the key; nothing changed) when it is not
+        one."""
+        s = decode(StopState, state, "stop latch state")  # type: StopState
+        self.stopped, self.reason, self.since, self.source = s.stopped, s.reason, s.since, s.source
+        self._asserted = s.asserted
+        self._enable_t, self._enabled = s.enable_t, s.enabled
+        self._heartbeat_t, self._steady_since = s.heartbeat_t, s.heartbeat_steady_since
+        self._armed = s.heartbeat_armed
+        self.history = s.history
 
