@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Dict, List, Mapping, Optional, Tuple, cast
 
 from omnid import yamlfile
-from omnid.control.arm_controller import ArmControlConfig
+from omnid.control.arm_config import ArmControlConfig
 from omnid.control.base_trajectory import BaseTrajectoryConfig
 from omnid.control.recenter import RecenterConfig
 from omnid.errors import OmnidError

@@ -16,6 +16,12 @@ from omnid.model.payload import Body, Grasp, Payload, payload_shares
 G = 9.81
 
 
+
+def pay_force(ctl, m):
+    """The float's f_pay (N) at measurement m: the statics share at the start-up's weight (the
+    controller's) + f_const (omnid.control.laws.payload_float)."""
+    return np.add(ctl._float_share(m), ctl.f_const)
+
 def random_payload(rng, n):
     angles = np.sort(rng.uniform(0, 2 * math.pi, n))
     radii = rng.uniform(0.4, 1.0, n)
@@ -44,7 +50,7 @@ def test_float_forces_of_a_team_balance_the_payload(n, seed):
         alpha = gimbal_angles(R)
         forces = []
         for i, (ctl, t) in enumerate(robots):
-            f_pay = ctl._float_share(measure(HOME, truth[i], alpha, t))
+            f_pay = pay_force(ctl, measure(HOME, truth[i], alpha, t))
             forces.append(f_pay)
         forces = np.array(forces)
         W = payload.mass * G
@@ -70,7 +76,7 @@ def test_float_with_a_1_cm_com_error_leaves_the_residual_statics_predicts():
     assert [ctl.weight for ctl in robots] == pytest.approx(weights, rel=1e-9)
 
     def forces_at(R):
-        return np.array([ctl._float_share(measure(HOME, real[i], gimbal_angles(R), 2.0))
+        return np.array([pay_force(ctl, measure(HOME, real[i], gimbal_angles(R), 2.0))
                          for i, ctl in enumerate(robots)])
 
     # Level, where they started: exactly the true shares, no residual.
@@ -378,8 +384,8 @@ def test_ill_conditioned_layout_keeps_the_last_good_share_then_holds_when_singul
     truth = payload_shares(payload, rotation_from_rpy(0.3, 0.0, 0.0)).forces
     ctl, _, t = started(Mode.FLOAT, payload, 0, truth[0], alpha=good)
     assert ctl.mode is Mode.FLOAT and ctl.reason == ""
-    kept = ctl._float_share(measure(HOME, truth[0], good, t))
-    level = ctl._float_share(measure(HOME, truth[0], (0.0, 0.0, 0.0), t + DT))
+    kept = pay_force(ctl, measure(HOME, truth[0], good, t))
+    level = pay_force(ctl, measure(HOME, truth[0], (0.0, 0.0, 0.0), t + DT))
     assert "ill-conditioned" in ctl.warning
     fresh_level = payload_shares(payload, np.eye(3)).forces[0]
     assert abs(fresh_level[2] - kept[2]) > 0.5          # the statics at level would differ...

@@ -12,6 +12,13 @@ Every torque mode adds the optional wrist damping -D xdot (zero by default) and 
 layer: the support (f_manip + payload terms) is kept first, the rest scaled down, torques ramped
 between ticks (bumpless), never beyond the SEA limit.
 
+The pieces: the laws are pure functions (omnid.control.laws; boundary, impedance, motion in
+their own modules), the guards one object (omnid.control.arm_guards.ArmGuards), the config
+omnid.control.arm_config; here is the mode machine (``request`` and ``_enter``, its one
+transition), the tick (``_step``: the measurement's checks, the brakes, the start-up, the law,
+f_rest, the dampings and guards, the torque limits), and the controller's own state, one
+dataclass (``ArmState``).
+
 ``step(measurement)`` is a function of the measurement and the object's declared state; mode
 requests are inputs too (``request``), so a recorded session replays to identical commands.
 ``snapshot()`` gives that state as a JSON-ready dict and ``restore()`` takes it back, so a replay
@@ -21,35 +28,38 @@ import dataclasses
 import enum
 import math
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Sequence, Tuple, cast
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, cast
 
+from omnid.control import laws
 from omnid.control.arm import ArmKinematics, ArmKinematicsError, ArmSnapshot
+from omnid.control.arm_config import ArmControlConfig
+from omnid.control.arm_guards import ArmGuards, carried_mass, force_capacity
 from omnid.control.boundary import BoundaryConfig, boundary_force
+from omnid.control.float_check import weight_check
 from omnid.control.gains import ARM_GAINS, GainError
 from omnid.control.gains import check as check_gains
 from omnid.control.gains import values as gain_values
-from omnid.control.impedance import ImpedanceConfig, ImpedanceController
+from omnid.control.impedance import ImpedanceController
 from omnid.control.limits import (
-    LimitsConfig,
     TorqueCounter,
     is_finite_command,
     ramp_torques,
     shape_torques,
 )
-from omnid.control.motion import CartesianTrajectory, MotionConfig, MotionController
-from omnid.control.settle import Settle, SettleConfig
-from omnid.control.startup import StartupAverager, StartupConfig
+from omnid.control.motion import CartesianTrajectory, MotionController
+from omnid.control.settle import Settle
+from omnid.control.startup import StartupAverager
 from omnid.control.types import STARTUP_STROKE, ArmCommand, ArmMeasurement, ArmMode
 from omnid.errors import OmnidError
 from omnid.model.dynamics import GRAVITY
 from omnid.model.float_share import FloatShare
 from omnid.model.payload import Payload, ShareStatus
 from omnid.model.rotations import Floats
-from omnid.safety.constraints import ConstraintStack, SpeedLimits, Verdict  # noqa: F401 (type:)
-from omnid.safety.drift import DriftConfig, DriftGuard
+from omnid.safety.constraints import ConstraintStack, Verdict
+from omnid.safety.drift import DriftGuard
 from omnid.safety.drift import estimate as drift_estimate
-from omnid.safety.guards import OscillationConfig, OscillationObserver
-from omnid.safety.spin import SpinConfig, SpinGuard
+from omnid.safety.guards import OscillationObserver
+from omnid.safety.spin import SpinGuard
 from omnid.safety.stiffness import mode_stiffness, stiffness_refusal
 from omnid.snapshot import SnapshotError, decode, decode_snapshot, encode, encode_snapshot, older
 
@@ -81,80 +91,6 @@ band), f_damping (-b xdot), f_task (the impedance or motion law's force).  All z
 that commands no torque, and on the start-up stroke's (its servo's torques, under the reason
 STARTUP_STROKE)."""
 ZERO_TERMS = (ZERO,) * len(TERMS)
-
-
-class ControlError(OmnidError):
-    """A controller configuration that cannot work."""
-
-
-@dataclass(frozen=True)
-class ArmControlConfig:
-    """Gains, limits and thresholds of the manipulator controller (config/omnid.yaml: control).
-
-    mass_tolerance (fraction), weight_sensing (N) and weight_friction (N): the float's start-up
-    weight check, |measured load - the file's share| <= mass_tolerance x share + the force
-    sensing's accuracy (the paper's +-2 % of 90 N) + the wrist's friction band (the stroke's
-    measurement of it when it ran, else weight_friction), + weight_indeterminate (N) with more
-    than three grasps (the statics is indeterminate there: the springs share the load by their
-    compliance and the set-down, not by the file's minimum-norm shares);
-    wrist_damping (N s/m); velocity_filter (s) time constant of the wrist velocity estimate;
-    approx_spring c (N/m) and approx_epsilon (m) of approximate float; share_warn_below and
-    share_hold_below: conditioning thresholds of the statics share (warn and keep the last
-    well-conditioned share; go to hold); stale_brake_after (s) of stale telemetry before hold
-    gives way to brake; keep_on_missed_reply: a missed reply while the link is not yet stale
-    (ArmMeasurement.link_stale False) sends nothing, so the firmware keeps applying the last
-    command (False, the schema's: hold at once, as bags recorded before it did); release_ticks:
-    ticks allowed for the brakes to report released;
-    boundary_hold_after (s, 0: never) and boundary_hold_force (N): a float whose wrist leans on
-    the workspace boundary with at least that force for that long holds (a share the payload does
-    not have here: a wrong file tipping the payload onto the arms' limits).
-    """
-
-    startup: StartupConfig = StartupConfig()
-    limits: LimitsConfig = LimitsConfig()
-    boundary_stiffness: float = 1000.0
-    mass_tolerance: float = 0.05
-    wrist_damping: float = 0.0
-    velocity_filter: float = 0.02
-    approx_spring: float = 200.0
-    approx_epsilon: float = 0.01
-    share_warn_below: float = 0.05
-    share_hold_below: float = 1e-3
-    stale_brake_after: float = 0.5
-    keep_on_missed_reply: bool = False
-    release_ticks: int = 20
-    task_max_load: float = 15.0
-    boundary_hold_after: float = 0.0
-    boundary_hold_force: float = 1.0
-    weight_sensing: float = 1.8
-    weight_friction: float = 1.0
-    weight_indeterminate: float = 0.0
-    impedance: ImpedanceConfig = ImpedanceConfig()
-    motion: MotionConfig = MotionConfig()
-    speed: SpeedLimits = SpeedLimits()
-    oscillation: OscillationConfig = OscillationConfig()
-    drift: DriftConfig = DriftConfig()
-    spin: SpinConfig = SpinConfig()
-    settle: SettleConfig = SettleConfig()
-
-    def __post_init__(self) -> None:
-        for name in ("boundary_stiffness", "wrist_damping", "boundary_hold_after",
-                     "weight_indeterminate"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ControlError("control.%s: expected a non-negative number, got %r" % (name, v))
-        for name in ("mass_tolerance", "velocity_filter", "approx_spring", "approx_epsilon",
-                     "stale_brake_after", "task_max_load", "boundary_hold_force",
-                     "weight_sensing", "weight_friction"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ControlError("control.%s: expected a positive number, got %r" % (name, v))
-        if not 0 < self.share_hold_below <= self.share_warn_below < 1:
-            raise ControlError("control: expected 0 < share_hold_below <= share_warn_below < 1, "
-                               "got %r and %r" % (self.share_hold_below, self.share_warn_below))
-        if not (isinstance(self.release_ticks, int) and self.release_ticks >= 1):
-            raise ControlError("control.release_ticks: expected a positive integer, got %r"
-                               % (self.release_ticks,))
 
 
 @dataclass
@@ -218,22 +154,6 @@ def _floats(v: Floats) -> list:
     return v.tolist() if hasattr(v, "tolist") else [float(x) for x in v]
 
 
-def force_capacity(snap: ArmSnapshot, force: Sequence[float], direction: Sequence[float],
-                   limit: float) -> float:
-    """The largest force (N) an arm at ``snap`` can add along the unit ``direction`` on top of
-    ``force`` (N) with every joint within ``limit`` (Nm): max f with |J^T (force + f u)| <= limit
-    (0 when ``force`` alone is beyond it)."""
-    base = snap.joint_torques(force)
-    per_newton = snap.joint_torques(direction)
-    capacity = math.inf
-    for t0, c in zip(base, per_newton):
-        if c > 0:
-            capacity = min(capacity, (limit - t0) / c)
-        elif c < 0:
-            capacity = min(capacity, (-limit - t0) / c)
-    return max(0.0, capacity)
-
-
 class ArmController:
     """One robot's manipulator controller (see the module docstring)."""
 
@@ -255,14 +175,10 @@ class ArmController:
                                        g.boundary_band, config.boundary_stiffness)
         self.counter = TorqueCounter()
         # omnid.safety: a sustained swing holds; the payload's speed and energy add damping
-        self.oscillation = OscillationObserver(config.oscillation)
-        self.speed = ConstraintStack(payload.mass if payload is not None
-                                     else kinematics.masses.moving_mass, config.speed) \
-            if config.speed.enabled else None
-        self.verdict = None  # type: Optional[Verdict]  # the stack's, this mode's last tick
-        self.drift = DriftGuard(config.drift)
-        self.spin = SpinGuard(config.spin)  # the base turning the payload: a hold
-        self.settle = Settle(config.settle)  # the float's vertical settle damping (enabled: on)
+        # omnid.safety's parts behind one object: a sustained swing holds; in a float the
+        # payload's speed and energy add damping, a drift or a spin holds
+        self.guards = ArmGuards(config, payload.mass if payload is not None
+                                else kinematics.masses.moving_mass)
         self.drift_estimate = None  # type: Optional[Tuple[float, float, float]]  # drift.estimate
         self.trip = None  # type: Optional[Tuple[Mode, str]]  # a guard's stop: the mode it ended
         self.impedance = ImpedanceController(config.impedance)
@@ -273,7 +189,6 @@ class ArmController:
         self._snapshot = None  # type: Optional[ArmSnapshot]
         self._share = None  # type: Optional[FloatShare]  # (a cache of the payload file)
         self.terms = ZERO_TERMS  # the last step's, in TERMS order (not state: recomputed each step)
-        self.guard_warning = ""  # the guards' warning, last step (recomputed each step)
         self.share_condition = math.nan  # float: the statics share's conditioning, last step
         # N, what the springs carried upward beyond the arm's own weight at the last step whose
         # kinematics held (a payload's share, a hand pressing down), in every mode; NaN before
@@ -320,14 +235,47 @@ class ArmController:
     def z0(self) -> float:
         return self.state.z0
 
+    # the guards' parts, by their names (ArmGuards owns them)
+    @property
+    def oscillation(self) -> OscillationObserver:
+        return self.guards.oscillation
+
+    @property
+    def speed(self) -> Optional[ConstraintStack]:
+        return self.guards.speed
+
+    @property
+    def drift(self) -> DriftGuard:
+        return self.guards.drift
+
+    @property
+    def spin(self) -> SpinGuard:
+        return self.guards.spin
+
+    @property
+    def settle(self) -> Settle:
+        return self.guards.settle
+
+    @property
+    def verdict(self) -> Optional[Verdict]:
+        """The speed stack's, this mode's last tick (None before one)."""
+        return self.guards.verdict
+
+    @property
+    def guard_warning(self) -> str:
+        """The guards' warning, last step (recomputed each step)."""
+        return self.guards.warning
+
     @property
     def last_snapshot(self) -> Optional[ArmSnapshot]:
-        """The arm's kinematics at the last fresh measurement (None before one, or after a reset)."""
+        """The arm's kinematics at the last fresh measurement (None before one, or after a
+        reset)."""
         return self._snapshot
 
     def warnings(self) -> str:
         """The last step's warnings (the statics share's, the guards'), '' when none."""
-        return "; ".join(w for w in (self.state.warning, self.guard_warning, self.state.startup_note) if w)
+        st = self.state
+        return "; ".join(w for w in (st.warning, self.guards.warning, st.startup_note) if w)
 
     # -- requests -------------------------------------------------------------------------------
     def request(self, mode: Mode, trajectory: Optional[CartesianTrajectory] = None,
@@ -384,12 +332,13 @@ class ArmController:
         refused with the reason (naming the key) when a name is unknown or a value is outside
         its range.  The mode and its start-up results are kept: a gain is not a mode change."""
         try:
-            new = check_gains(changes, self.gain_table, "ArmController.retune")  # type: Dict[str, Any]
+            new = check_gains(changes, self.gain_table,
+                              "ArmController.retune")  # type: Dict[str, Any]
         except GainError as e:
             return False, str(e)
         if self.state.mode in TORQUE_MODES:  # live: the mode's stiffness with the new gains
-            refusal = self._stiffness_refusal(self.state.mode, dataclasses.replace(self.config, **new),
-                                              self._snapshot)
+            refusal = self._stiffness_refusal(
+                self.state.mode, dataclasses.replace(self.config, **new), self._snapshot)
             if refusal:
                 return False, "retune refused in %s: %s" % (self.state.mode.value, refusal)
         self._set_gains(new)
@@ -412,30 +361,30 @@ class ArmController:
 
     def _set_gains(self, new: dict) -> None:
         self.config = dataclasses.replace(self.config, **new)
+        self.guards.config = self.config
         self.boundary = dataclasses.replace(self.boundary,
                                             stiffness=self.config.boundary_stiffness)
 
     def _enter(self, mode: Mode, reason: str) -> None:
-        self.oscillation.reset()  # each mode is watched from its own start
-        self.state.startup_note = ""
-        self.settle.reset()
-        self.verdict = None
-        if self.speed is not None:
-            self.speed.reset()
-        if mode is not self.state.mode or mode in STARTUP_MODES:
-            self.state.running = mode not in STARTUP_MODES
-            self._startup.reset(self.state.last_t or 0.0)
-        self.state.mode = mode
-        self.state.reason = reason
-        if mode in (Mode.BRAKE, Mode.HOLD):
-            self.state.previous_torques = None
-            self.state.last_f_com = None
-            self.state.releasing = 0 if mode is Mode.BRAKE else self.state.releasing
-        else:  # a new mode is watched from its own start; a drift's estimate is of its hold
-            self.drift.reset()
-            self.spin.reset()
-            self.state.drift_held = None
-        self.state.boundary_since = None
+        """The mode machine's one transition: into ``mode`` with ``reason``.  Each mode is watched
+        from its own start; a start-up mode (re-)runs its start-up; a hold or brake drops the
+        torque ramp (the next torque mode starts from what the springs carry)."""
+        st = self.state
+        holding = mode in (Mode.BRAKE, Mode.HOLD)
+        self.guards.enter(torque_mode=not holding)
+        st.startup_note = ""
+        if mode is not st.mode or mode in STARTUP_MODES:
+            st.running = mode not in STARTUP_MODES
+            self._startup.reset(st.last_t or 0.0)
+        st.mode = mode
+        st.reason = reason
+        if holding:
+            st.previous_torques = None
+            st.last_f_com = None
+            st.releasing = 0 if mode is Mode.BRAKE else st.releasing
+        else:  # a drift's estimate is of its hold
+            st.drift_held = None
+        st.boundary_since = None
 
     def _safe(self, mode: Mode, reason: str) -> ArmCommand:
         """Go to hold or brake with the reason, and say so in this tick's command."""
@@ -444,41 +393,29 @@ class ArmController:
 
     def _hold_or_brake(self, startup: bool = False) -> ArmCommand:
         arm_mode = ArmMode.BRAKE if self.state.mode is Mode.BRAKE else ArmMode.HOLD
-        return ArmCommand(arm_mode, ZERO, ZERO, self.state.reason or ("start-up" if startup else ""),
-                          release_brakes=self.state.releasing > 0 and arm_mode is ArmMode.HOLD)
+        st = self.state
+        return ArmCommand(arm_mode, ZERO, ZERO, st.reason or ("start-up" if startup else ""),
+                          release_brakes=st.releasing > 0 and arm_mode is ArmMode.HOLD)
 
     # -- the tick -------------------------------------------------------------------------------
     def step(self, m: ArmMeasurement) -> ArmCommand:
         """One control tick; ``terms`` (and, in float, ``share_condition``) say what went in."""
         self.terms = ZERO_TERMS
-        self.guard_warning = ""
+        self.guards.warning = ""
         if self.state.mode is not Mode.FLOAT:
             self.share_condition = math.nan
         return self._step(m)
 
     def _step(self, m: ArmMeasurement) -> ArmCommand:
-        cfg = self.config
+        cfg, st = self.config, self.state
         th, al, tq = _floats(m.proximal_angles), _floats(m.gimbal_angles), _floats(m.spring_torques)
         if not (len(th) == len(al) == len(tq) == 3
                 and all(map(math.isfinite, th + al + tq + [m.t]))):
             self.load = math.nan
             return self._safe(Mode.BRAKE, "non-finite measurement")
         if not m.fresh:
-            if self.state.stale_since is None:
-                self.state.stale_since = m.t
-            if m.t - self.state.stale_since >= cfg.stale_brake_after and self.state.mode is not Mode.BRAKE:
-                return self._safe(Mode.BRAKE, "telemetry stale for %.2f s" % (m.t - self.state.stale_since))
-            if cfg.keep_on_missed_reply and not m.link_stale:  # the firmware keeps the last
-                prev = self.state.previous_torques
-                if self.state.mode in TORQUE_MODES and prev is not None:
-                    return ArmCommand(ArmMode.TORQUE, tuple(prev),  # type: ignore[arg-type]
-                                      self.state.last_f_com or ZERO, MISSED_REPLY, sent=False)
-                return ArmCommand(ArmMode.BRAKE if self.state.mode is Mode.BRAKE else ArmMode.HOLD,
-                                  reason=MISSED_REPLY, sent=False)
-            self.state.previous_torques = None  # resume bumplessly from what the springs carry
-            return ArmCommand(ArmMode.BRAKE if self.state.mode is Mode.BRAKE else ArmMode.HOLD, ZERO,
-                              ZERO, "stale telemetry")
-        self.state.stale_since = None
+            return self._stale_tick(m)
+        st.stale_since = None
         try:
             snap = self.kin.evaluate(th)
         except ArmKinematicsError as e:
@@ -486,120 +423,133 @@ class ArmController:
             self.load = math.nan
             return self._safe(Mode.BRAKE, "kinematics: %s" % e)
         self._snapshot = snap
-        self.state.spring_torques = tq
+        st.spring_torques = tq
         self._update_velocity(m.t, snap.x)
-        if self.state.releasing:
-            if not m.firmware_braked:
-                self.state.releasing = 0
-            else:
-                self.state.releasing -= 1
-                if not self.state.releasing:
-                    return self._safe(Mode.BRAKE, "the brakes did not release")
-        elif m.firmware_braked and self.state.mode is not Mode.BRAKE:
-            return self._safe(Mode.BRAKE, "the firmware braked (watchdog or fault)")
-        if self.state.mode not in TORQUE_MODES:
+        braked = self._brakes(m.firmware_braked)
+        if braked is not None:
+            return braked
+        if st.mode not in TORQUE_MODES:
             self.load = self.kin.carried(snap, tq)[2]
-            if self.state.drift_held is not None and m.t - self.state.drift_held >= cfg.drift.settle:
+            if st.drift_held is not None and m.t - st.drift_held >= cfg.drift.settle:
                 self._estimate_drift(snap, tq, m.gimbal_angles)
             return self._hold_or_brake()
-        found = self.oscillation.step(m.t, self.state.xdot) if cfg.oscillation.enabled else None
-        if found is not None:  # a sustained swing: stop, keep the load
-            return self._trip(found.reason())
+        swing = self.guards.swing(m.t, st.xdot)
+        if swing:  # a sustained swing: stop, keep the load
+            return self._trip(swing)
 
         f_manip = self.kin.f_manip(snap)
         f_springs = snap.wrist_force(tq)
         f_meas = _add(f_springs, _scale(f_manip, -1.0))
         self.load = f_meas[2]
-        if not self.state.running:
+        if not st.running:
             return self._startup_tick(m, snap, f_meas)
-        if self.state.mode in (Mode.IMPEDANCE, Mode.MOTION):
-            # what the springs carry beyond the arm's weight and the law's own last force: a
-            # payload (or a hand pressing down) that these modes would let sink; hold it
-            law = self.impedance.force if self.state.mode is Mode.IMPEDANCE else self.motion.force
-            carried = f_meas[2] - float(law[2])
-            if carried > cfg.task_max_load:
-                return self._safe(Mode.HOLD, "%s: the wrist carries %.1f N beyond the arm's own "
-                                  "weight and the %s force (at most %.0f N: "
-                                  "control.task_max_load); holding" % (
-                                      self.state.mode.value, carried, self.state.mode.value,
-                                      cfg.task_max_load))
-
+        if st.mode in (Mode.IMPEDANCE, Mode.MOTION):
+            overload = self._task_overload(f_meas)
+            if overload:
+                return self._safe(Mode.HOLD, overload)
+        law = self._law(m, snap, f_manip)
+        if isinstance(law, ArmCommand):
+            return law
         # the sums below in the order they always had: the terms are recorded beside them
-        support, other = f_manip, ZERO
-        extra = spring = boundary = damping = task = ZERO
-        if self.state.mode is Mode.GRAVITY_COMP:
-            extra = self.state.f_res
-            support = _add(f_manip, extra)
-        elif self.state.mode is Mode.FLOAT:
-            f_pay = self._float_share(m)
-            if f_pay is None:
-                return self._hold_or_brake()
-            extra = f_pay
-            support = _add(f_manip, f_pay)
-        elif self.state.mode is Mode.APPROX_FLOAT:
-            z = snap.x[2]
-            eps = cfg.approx_epsilon
-            if self.state.z0 - z > eps:
-                self.state.z0 = z + eps
-            elif z - self.state.z0 > eps:
-                self.state.z0 = z - eps
-            extra = self.state.f_pay_prime
-            support = _add(f_manip, extra)
-            other = spring = (0.0, 0.0, cfg.approx_spring * (self.state.z0 - z))
-        elif self.state.mode in (Mode.IMPEDANCE, Mode.MOTION):
-            try:
-                if self.state.mode is Mode.IMPEDANCE:
-                    f = self.impedance.step(m.t, snap.x, self.state.xdot)
-                else:
-                    f = self.motion.step(m.t, snap.x, self.state.xdot, self._task_inertia(snap))
-            except OmnidError as e:  # e.g. time going backwards: stop, keep the load
-                return self._safe(Mode.HOLD, "%s: %s" % (self.state.mode.value, e))
-            other = task = (float(f[0]), float(f[1]), float(f[2]))
-        if self.state.mode in STARTUP_MODES:
+        support, extra, spring, task, other = law
+        boundary = damping = ZERO
+        if st.mode in STARTUP_MODES:  # f_rest
             boundary = boundary_force(self.boundary, snap.x)
             other = _add(other, boundary)
-            if self.state.mode is Mode.FLOAT and cfg.boundary_hold_after > 0:
-                leaning = math.sqrt(sum(f * f for f in boundary))
-                if leaning < cfg.boundary_hold_force:
-                    self.state.boundary_since = None
-                elif self.state.boundary_since is None:
-                    self.state.boundary_since = m.t
-                elif m.t - self.state.boundary_since >= cfg.boundary_hold_after:
-                    return self._trip(
-                        "workspace boundary: the wrist has leaned on the workspace boundary with "
-                        "%.1f N (at least %.1f N) for %.1f s in float: the payload's share here is "
-                        "not the file's (a COM error tipping it) or a hand holds it at the edge"
-                        % (leaning, cfg.boundary_hold_force, m.t - self.state.boundary_since))
+            if st.mode is Mode.FLOAT and cfg.boundary_hold_after > 0:
+                st.boundary_since, lean = self.guards.lean(m.t, boundary, st.boundary_since)
+                if lean:
+                    return self._trip(lean)
         if cfg.wrist_damping:
-            damping = _scale(self.state.xdot, -cfg.wrist_damping)
+            damping = _scale(st.xdot, -cfg.wrist_damping)
             other = _add(other, damping)
-        v_payload = self.payload_velocity(snap.x) if self.state.mode in FLOAT_MODES else ZERO
-        if cfg.settle.enabled and self.state.mode in FLOAT_MODES:
-            fz, _ = self.settle.step(m.t, v_payload[2], max(0.0, extra[2]) / -GRAVITY)
-            damping, other = _add(damping, (0.0, 0.0, fz)), _add(other, (0.0, 0.0, fz))
-        if cfg.drift.enabled and self.state.mode in FLOAT_MODES and self.payload is not None:
-            last = self.state.last_f_com
-            error = math.inf if last is None else math.sqrt(sum(
-                (a - b) ** 2 for a, b in zip(f_springs, last)))
-            drift = self.drift.step(m.t, v_payload, error)
-            if drift is not None:
-                self.state.drift_held = m.t
-                return self._trip(drift.reason())
-        if cfg.spin.enabled and self.state.mode in FLOAT_MODES:
-            spin = self.spin.step(m.t, self.state.base_twist[2], al[2])
-            if spin is not None:
-                return self._trip(spin.reason())
-        if self.speed is not None and self.state.mode in FLOAT_MODES:
-            limited = self._speed_damping(self.speed, m.t, snap, _add(support, other), v_payload,
-                                          max(0.0, extra[2]) / -GRAVITY)
-            if isinstance(limited, ArmCommand):
-                return limited
-            if limited is not None:
-                damping, other = _add(damping, limited), _add(other, limited)
+        if st.mode in FLOAT_MODES:
+            guard, why, damping, other = self.guards.payload(
+                m.t, snap, support, other, damping, carried_mass(extra),
+                self.payload_velocity(snap.x), f_springs, st.last_f_com, st.base_twist[2], al[2],
+                watch_drift=self.payload is not None)
+            if guard == "drift":
+                st.drift_held = m.t  # (its estimate once the held springs settle)
+            if guard:
+                return self._trip(why)
         command = self._torque_command(snap, support, other, tq)
         if command.mode is ArmMode.TORQUE:
             self.terms = (f_manip, extra, spring, boundary, damping, task)
         return command
+
+    def _law(self, m: ArmMeasurement, snap: ArmSnapshot,
+             f_manip: Vec3) -> Union[ArmCommand, Tuple[Vec3, Vec3, Vec3, Vec3, Vec3]]:
+        """The running mode's law (omnid.control.laws; impedance, motion): (the support, its
+        payload term, f_spring, f_task, the other terms so far), or the hold it gives way to."""
+        st, cfg = self.state, self.config
+        if st.mode is Mode.GRAVITY_COMP:
+            extra, support = laws.gravity_comp(f_manip, st.f_res)
+            return support, extra, ZERO, ZERO, ZERO
+        if st.mode is Mode.FLOAT:
+            share = self._float_share(m)
+            if share is None:
+                return self._hold_or_brake()
+            extra, support = laws.payload_float(f_manip, share, st.f_const)
+            return support, extra, ZERO, ZERO, ZERO
+        if st.mode is Mode.APPROX_FLOAT:
+            st.z0, extra, support, spring = laws.approx_float(
+                f_manip, st.f_pay_prime, snap.x[2], st.z0, cfg.approx_spring, cfg.approx_epsilon)
+            return support, extra, spring, ZERO, spring
+        try:
+            if st.mode is Mode.IMPEDANCE:
+                f = self.impedance.step(m.t, snap.x, st.xdot)
+            else:
+                f = self.motion.step(m.t, snap.x, st.xdot, self._task_inertia(snap))
+        except OmnidError as e:  # e.g. time going backwards: stop, keep the load
+            return self._safe(Mode.HOLD, "%s: %s" % (st.mode.value, e))
+        task = (float(f[0]), float(f[1]), float(f[2]))
+        return f_manip, ZERO, ZERO, task, task
+
+    def _stale_tick(self, m: ArmMeasurement) -> ArmCommand:
+        """A tick without fresh telemetry: hold (or keep the firmware's last command while the
+        link is not yet stale, with keep_on_missed_reply), brake once stale_brake_after passed."""
+        cfg, st = self.config, self.state
+        if st.stale_since is None:
+            st.stale_since = m.t
+        if m.t - st.stale_since >= cfg.stale_brake_after and st.mode is not Mode.BRAKE:
+            return self._safe(Mode.BRAKE, "telemetry stale for %.2f s" % (m.t - st.stale_since))
+        held = ArmMode.BRAKE if st.mode is Mode.BRAKE else ArmMode.HOLD
+        if cfg.keep_on_missed_reply and not m.link_stale:  # the firmware keeps the last
+            prev = st.previous_torques
+            if st.mode in TORQUE_MODES and prev is not None:
+                return ArmCommand(ArmMode.TORQUE, prev, st.last_f_com or ZERO, MISSED_REPLY,
+                                  sent=False)
+            return ArmCommand(held, reason=MISSED_REPLY, sent=False)
+        st.previous_torques = None  # resume bumplessly from what the springs carry
+        return ArmCommand(held, ZERO, ZERO, "stale telemetry")
+
+    def _brakes(self, firmware_braked: bool) -> Optional[ArmCommand]:
+        """The brakes' report: counting down their release after a brake, or the firmware's own
+        brake (its watchdog, a fault) outside one; the brake it gives, or None."""
+        st = self.state
+        if st.releasing:
+            if not firmware_braked:
+                st.releasing = 0
+            else:
+                st.releasing -= 1
+                if not st.releasing:
+                    return self._safe(Mode.BRAKE, "the brakes did not release")
+        elif firmware_braked and st.mode is not Mode.BRAKE:
+            return self._safe(Mode.BRAKE, "the firmware braked (watchdog or fault)")
+        return None
+
+    def _task_overload(self, f_meas: Vec3) -> str:
+        """'' or why impedance or motion holds: what the springs carry beyond the arm's weight and
+        the law's own last force, a payload (or a hand pressing down) these modes would let
+        sink."""
+        mode = self.state.mode
+        law = self.impedance.force if mode is Mode.IMPEDANCE else self.motion.force
+        carried = f_meas[2] - float(law[2])
+        if carried <= self.config.task_max_load:
+            return ""
+        return ("%s: the wrist carries %.1f N beyond the arm's own weight and the %s force (at "
+                "most %.0f N: control.task_max_load); holding"
+                % (mode.value, carried, mode.value, self.config.task_max_load))
 
     def _torque_command(self, snap: ArmSnapshot, support: Vec3, other: Vec3,
                         spring_torques: Floats) -> ArmCommand:
@@ -653,25 +603,6 @@ class ArmController:
         trip, self.trip = self.trip, None
         return trip
 
-    def _speed_damping(self, stack: ConstraintStack, t: float, snap: ArmSnapshot, force: Vec3,
-                       v: Vec3, carried: float = math.inf):
-        """The constraint stack's damping force on the payload's velocity ``v`` (None when it
-        adds none), or the hold when the payload is faster than the damping holds off;
-        ``carried`` (kg): this robot's share of the payload, for the damping's cap."""
-        speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        headroom = 0.0
-        if speed > stack.onset_speed:  # (the headroom only where a scaling can be below 1)
-            headroom = self._capacity(snap, force, _scale(v, -1.0 / speed))
-        verdict = self.verdict = stack.step(t, v, headroom, carried)
-        if verdict.stop:
-            return self._trip("speed limit: %s" % verdict.stop)
-        if speed > stack.limits.max_speed:
-            self.guard_warning = ("payload at %.2f m/s over the %.2f m/s limit: %.0f N s/m of "
-                                  "damping" % (speed, stack.limits.max_speed, verdict.damping))
-        if verdict.damping <= 0.0:
-            return None
-        return _scale(v, -verdict.damping)
-
     def _estimate_drift(self, snap: ArmSnapshot, tq: Floats, alpha: Floats) -> None:
         """Once the held springs have settled after a drift: the error the load they carry now
         points to (omnid.safety.drift.estimate), added to the hold's reason."""
@@ -679,9 +610,10 @@ class ArmController:
         measured = snap.wrist_force(tq)[2] - self.kin.f_manip(snap)[2]
         share, com, mass = self.drift_estimate = drift_estimate(
             self.payload, self.grasp_index, _floats(alpha), measured)  # type: ignore[arg-type]
-        self.state.reason += ("; held, this robot carries %.1f N against its share of %.1f N of the "
-                        "file's weight here: as a COM error along the payload's normal %+.0f mm,"
-                        " or as a mass error %+.2f kg" % (measured, share, 1e3 * com, mass))
+        self.state.reason += (
+            "; held, this robot carries %.1f N against its share of %.1f N of the file's weight "
+            "here: as a COM error along the payload's normal %+.0f mm, or as a mass error "
+            "%+.2f kg" % (measured, share, 1e3 * com, mass))
 
     def _capacity(self, snap: ArmSnapshot, force: Vec3, direction: Vec3) -> float:
         """The largest force (N) the arm can add along the unit ``direction`` on top of ``force``
@@ -690,19 +622,22 @@ class ArmController:
 
     # -- pieces ---------------------------------------------------------------------------------
     def _update_velocity(self, t: float, x: Vec3) -> None:
-        if self.state.last_t is not None and t > self.state.last_t and self.state.last_x is not None:
-            dt = t - self.state.last_t
+        st = self.state
+        if st.last_t is not None and t > st.last_t and st.last_x is not None:
+            dt = t - st.last_t
             a = dt / (self.config.velocity_filter + dt)
-            raw = tuple((x[i] - self.state.last_x[i]) / dt for i in range(3))
-            self.state.xdot = tuple(self.state.xdot[i] + a * (raw[i] - self.state.xdot[i]) for i in range(3))  # type: ignore
-        self.state.last_t, self.state.last_x = t, x
+            raw = tuple((x[i] - st.last_x[i]) / dt for i in range(3))
+            st.xdot = tuple(st.xdot[i] + a * (raw[i] - st.xdot[i])  # type: ignore[assignment]
+                            for i in range(3))
+        st.last_t, st.last_x = t, x
 
     def _task_inertia(self, snap: ArmSnapshot) -> Tuple[Vec3, Vec3, Vec3]:
         """Lambda = J^-T M J^-1 = I_j J^-T J^-1 + m_moving I (kg), from the snapshot."""
         Jinv = [[snap.A[r][c] / snap.b[r] for c in range(3)] for r in range(3)]
         ij = self.kin.joint_inertia
         m = self.kin.masses.moving_mass
-        return tuple(tuple(ij * sum(Jinv[k][r] * Jinv[k][c] for k in range(3)) + (m if r == c else 0.0)
+        return tuple(tuple(ij * sum(Jinv[k][r] * Jinv[k][c] for k in range(3))
+                           + (m if r == c else 0.0)
                            for c in range(3)) for r in range(3))  # type: ignore[return-value]
 
     def _share_at_file_weight(self, m: ArmMeasurement) -> Tuple[Vec3, ShareStatus, str]:
@@ -722,13 +657,14 @@ class ArmController:
             self._enter(Mode.HOLD, "singular grasp layout: %s" % message)
             return None
         if status is ShareStatus.ILL_CONDITIONED and self.state.last_share is not None:
-            self.state.warning = "ill-conditioned grasp layout: keeping the last well-conditioned share"
+            self.state.warning = ("ill-conditioned grasp layout: keeping the last "
+                                  "well-conditioned share")
             base = self.state.last_share
         else:
             self.state.warning = ""
             base = _scale(force, self.state.weight / self._share.weight)  # type: ignore[union-attr]
             self.state.last_share = base
-        return _add(base, self.state.f_const)
+        return base
 
     def _startup_tick(self, m: ArmMeasurement, snap: ArmSnapshot, f_meas: Vec3) -> ArmCommand:
         band = None  # type: Optional[float]  # N, the friction the stroke measured (this tick)
@@ -819,39 +755,16 @@ class ArmController:
         if force[2] > capacity:
             return ("float refused: %s: this robot's share of the payload, %.1f N (%.2f kg), is "
                     "beyond its capacity of %.1f N (%.2f kg) here (the %.0f Nm joint limit less "
-                    "the arm's own weight)" % (who, force[2], force[2] / 9.81, capacity,
-                                               capacity / 9.81, cfg.limits.torque_limit))
-        share = force[2]
-        if abs(share / file_weight) < 1e-3:
-            return ("float refused: %s: this robot's share of the weight is ~0; cannot measure it"
-                    % who)
-        # forces, not weights: the load measured against the share, within what the sensing and
-        # the friction can hide (dividing by the share fraction would amplify them)
-        friction = cfg.weight_friction if band is None else band
-        spread = cfg.weight_indeterminate if len(self.payload.grasps) > 3 else 0.0  # type: ignore
-        allowed = cfg.mass_tolerance * abs(share) + cfg.weight_sensing + friction + spread
-        off = f_meas[2] - share
-        if abs(off) > allowed:
-            return ("float refused: %s carries %.1f N against its share of %.1f N of the payload "
-                    "file's %.1f N (%.2f kg) here: %+.1f N, beyond the %.1f N allowed (%.0f %% "
-                    "of the share + %.1f N force sensing + %.1f N friction%s%s): the file's mass "
-                    "or COM is off, or something else bears on the payload"
-                    % (who, f_meas[2], share, file_weight, file_weight / 9.81, off, allowed,
-                       100 * cfg.mass_tolerance, cfg.weight_sensing, friction,
-                       ", measured" if band is not None else "",
-                       " + %.1f N for %d grasps' indeterminate shares"
-                       % (spread, len(self.payload.grasps)) if spread else ""))  # type: ignore
-        if note and cfg.weight_sensing + friction > cfg.mass_tolerance * abs(share):
-            self.state.startup_note = (
-                "%s's share, %.1f N, is too small to check the payload's weight to %.0f %%: "
-                "checked to +-%.0f %% (%.1f N force sensing + %.1f N friction)"
-                % (who, share, 100 * cfg.mass_tolerance, 100 * allowed / abs(share),
-                   cfg.weight_sensing, friction))
-        measured = f_meas[2] * file_weight / share  # the file's weight as this robot sees it
-        self.state.weight = measured
-        predicted = _scale(force, measured / file_weight)
-        self.state.f_const = _add(f_meas, _scale(predicted, -1.0))
-        self.state.last_share = predicted
+                    "the arm's own weight)" % (who, force[2], force[2] / -GRAVITY, capacity,
+                                               capacity / -GRAVITY, cfg.limits.torque_limit))
+        check = weight_check(cfg, who, force, file_weight, f_meas, band,
+                             len(self.payload.grasps))  # type: ignore[union-attr]
+        if check.refusal:
+            return check.refusal
+        if note:
+            self.state.startup_note = check.note
+        self.state.weight, self.state.f_const = check.weight, check.f_const
+        self.state.last_share = check.share
         return ""
 
     # -- snapshots (a replay starts from one; adding them changed nothing above) ----------------
@@ -913,15 +826,15 @@ class ArmController:
             except OmnidError as e:
                 raise SnapshotError("%s: key %r: %s" % (owner, key, e))
         # Every value checked: from here on nothing can fail.
-        self.trip, self.verdict, self.drift_estimate = None, None, None  # (per-step outputs)
+        self.trip, self.guards.verdict, self.drift_estimate = None, None, None  # (per-step outputs)
         self._set_gains(gains)
         self._startup, self.impedance, self.motion = (parts["startup"], parts["impedance"],
                                                       parts["motion"])
-        self.oscillation, self.drift, self.spin = (parts["oscillation"], parts["drift"],
-                                                   parts["spin"])
-        self.settle = parts["settle"]
+        g = self.guards
+        g.oscillation, g.drift, g.spin = parts["oscillation"], parts["drift"], parts["spin"]
+        g.settle = parts["settle"]
         if speed is not None:
-            self.speed = speed
+            g.speed = speed
         (self.counter.ticks, self.counter.other_scaled, self.counter.support_scaled,
          self.counter.nonfinite) = (counter.ticks, counter.other_scaled, counter.support_scaled,
                                     counter.nonfinite)
