@@ -51,7 +51,7 @@ from omnid.config import (
 from omnid.control.arm_controller import TERMS, ZERO_TERMS, Mode
 from omnid.control.base_trajectory import BaseTrajectoryTracker
 from omnid.control.recenter import Recenterer
-from omnid.driver.arm import ArmDriver, robot_arm_controller
+from omnid.driver.arm import INPUT_KINDS, ArmDriver, robot_arm_controller
 from omnid.driver.base import BaseDriver
 from omnid.errors import OmnidError, one_line
 from omnid.link.messages import DeltaTelemetry
@@ -555,22 +555,8 @@ def _replay_ticks(robot: RecordedRobot, driver: Any, controller: Any, recenter: 
             out["corrupt"] = bad
             return None, ""
         for kind, data in robot.inputs.get(n, ()):
-            if kind == "set_point":
-                driver.set_point(data["point"])
-            elif kind == "trajectory":
-                driver.follow(data["waypoints"], data.get("shape", "minimum_jerk"))
-            elif kind == "estop":
-                driver.estop(data.get("pressed", True), data.get("who", "e-stop"))
-            elif kind == "team_stop":
-                driver.team_stop(data.get("reason", "team stop"))
-            elif kind == "resume":
-                driver.resume()
-            elif kind == "enable":
-                driver.enable(data.get("held", False))
-            elif kind == "heartbeat":
-                driver.heartbeat()
-            elif kind == "base_twist":
-                driver.base_twist(data["twist"])
+            if kind in INPUT_KINDS:  # (a kind this driver does not know: not its input)
+                driver.apply_input(kind, data)
         for mode in robot.requests.get(n, ()):
             driver.request(Mode(mode))
         for changes in robot.retunes.get(n, ()):

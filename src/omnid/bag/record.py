@@ -42,7 +42,16 @@ import numpy as np
 from rosbags.rosbag1 import Reader, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+from omnid.bag import fields as F
 from omnid.bag import topics as T
+from omnid.bag.fields import (
+    BagRecordError,
+    check_flag,
+    check_real,
+    check_reals,
+    check_text,
+    check_uint,
+)
 from omnid.control.arm_controller import TERMS
 from omnid.errors import OmnidError
 
@@ -57,13 +66,6 @@ TERM_FIELDS = TERMS
 """DeltaCommandRecord's f_com terms: omnid.control.arm_controller.TERMS, in that order."""
 
 
-INPUT_KINDS = ("set_point", "trajectory", "estop", "team_stop", "resume", "enable",
-               "heartbeat", "base_twist")
-"""ArmInputRecord kinds: the driver's inputs (omnid.driver.arm) applied before a tick."""
-
-
-class BagRecordError(OmnidError):
-    """A record that could not be written (it has been counted in ``BagRecorder.failures``)."""
 
 
 class BagReadError(OmnidError):
@@ -116,60 +118,6 @@ def to_ns(t: float) -> int:
 def to_seconds(ns: int) -> float:
     """Integer ns -> seconds, the float nearest to the exact value."""
     return ns / _NS_PER_S
-
-
-def _is_int(v: object) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-
-
-def _is_real(v: object) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
-
-
-def _uint(value: object, bits: int, what: str) -> int:
-    if not _is_int(value) or not 0 <= value < (1 << bits):  # type: ignore[operator]
-        raise BagRecordError("%s: expected an integer 0..%d, got %r" % (what, (1 << bits) - 1, value))
-    return int(value)  # type: ignore[call-overload]
-
-
-def _real(value: object, what: str) -> float:
-    if not _is_real(value):
-        raise BagRecordError("%s: expected a number, got %r" % (what, value))
-    return float(value)  # type: ignore[arg-type]
-
-
-def _values(values: object, n: int, what: str) -> List[object]:
-    if isinstance(values, (str, bytes)):
-        raise BagRecordError("%s: expected %d values, got %r" % (what, n, values))
-    try:
-        out = list(values)  # type: ignore[call-overload]
-    except TypeError:
-        raise BagRecordError("%s: expected %d values, got %r" % (what, n, values))
-    if len(out) != n:
-        raise BagRecordError("%s: expected %d values, got %d: %r" % (what, n, len(out), values))
-    return out
-
-
-def _uints(values: object, n: int, bits: int, what: str, dtype: Any) -> np.ndarray:
-    return np.array([_uint(v, bits, what) for v in _values(values, n, what)], dtype=dtype)
-
-
-def _reals(values: object, n: int, what: str, dtype: Any = np.float64) -> np.ndarray:
-    return np.array([_real(v, what) for v in _values(values, n, what)], dtype=dtype)
-
-
-def _text(value: object, what: str) -> str:
-    # An enum (ArmMode, LinkState) is recorded by its string value.
-    value = getattr(value, "value", value)
-    if not isinstance(value, str):
-        raise BagRecordError("%s: expected a string, got %r" % (what, value))
-    return value
-
-
-def _flag(value: object, what: str) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise BagRecordError("%s: expected True or False, got %r" % (what, value))
-    return bool(value)
 
 
 # --- the recorder -------------------------------------------------------------------------------
@@ -296,52 +244,25 @@ class BagRecorder:
                       actuator_ticks: Sequence[int], gimbal_ticks: Sequence[int],
                       joint_torques: Sequence[float], status: int, applied_sequence: int,
                       firmware_time_us: int, poll_sequence: int = 0, tick: int = 0) -> None:
-        """omnid/DeltaRawTelemetry: one telemetry reply as received (omnid.link.messages
-        .DeltaTelemetry's fields, in its order, the message's too), and the control tick that
-        consumed it."""
-        def build(seq: int, ns: int) -> Any:
-            return self._types["omnid/msg/DeltaRawTelemetry"](
-                header=self._header(seq, ns, ""),
-                proximal_ticks=_uints(proximal_ticks, 3, 32, "proximal_ticks", np.uint32),
-                actuator_ticks=_uints(actuator_ticks, 3, 32, "actuator_ticks", np.uint32),
-                gimbal_ticks=_uints(gimbal_ticks, 3, 16, "gimbal_ticks", np.uint16),
-                joint_torques=_reals(joint_torques, 3, "joint_torques", np.float32),
-                status=_uint(status, 16, "status"),
-                applied_sequence=_uint(applied_sequence, 32, "applied_sequence"),
-                firmware_time_us=_uint(firmware_time_us, 32, "firmware_time_us"),
-                poll_sequence=_uint(poll_sequence, 32, "poll_sequence"),
-                tick=_uint(tick, 32, "tick"))
-        self._record(self._robot_topic(robot, T.DELTA_RAW), t, build)
+        """omnid/DeltaRawTelemetry (omnid.bag.fields.raw_fields) from its fields."""
+        fields = {"proximal_ticks": proximal_ticks, "actuator_ticks": actuator_ticks,
+                  "gimbal_ticks": gimbal_ticks, "joint_torques": joint_torques,
+                  "status": status, "applied_sequence": applied_sequence,
+                  "firmware_time_us": firmware_time_us, "poll_sequence": poll_sequence,
+                  "tick": tick}
+        self.record_fields(t, robot, T.DELTA_RAW, lambda: fields)
 
     def raw_telemetry_of(self, t: float, robot: str, telemetry: Any, tick: int = 0) -> None:
         """raw_telemetry from an omnid.link.messages.DeltaTelemetry (or anything with its fields;
         one without poll_sequence records 0)."""
-        self.raw_telemetry(t, robot, telemetry.proximal_ticks, telemetry.actuator_ticks,
-                           telemetry.gimbal_ticks, telemetry.joint_torques, telemetry.status,
-                           telemetry.applied_sequence, telemetry.firmware_time_us,
-                           getattr(telemetry, "poll_sequence", 0), tick)
+        self.record_fields(t, robot, T.DELTA_RAW, lambda: F.raw_fields(telemetry, tick))
 
     def command(self, t: float, robot: str, mode: Any, torques: Sequence[float],
                 release_brakes: bool, f_com: Sequence[float], reason: str, sequence: int,
                 tick: int = 0, terms: Optional[Sequence[Sequence[float]]] = None) -> None:
-        """omnid/DeltaCommandRecord: mode ('brake', 'hold', 'torque' or an ArmMode), joint torques
-        (3,) Nm, release_brakes, f_com (3,) N, reason, the link sequence number it was sent under,
-        the control tick, the terms of f_com (six 3-vectors in arm_controller.TERMS order; None:
-        zeros)."""
-        rows = [[0.0, 0.0, 0.0]] * len(TERM_FIELDS) if terms is None else list(terms)
-        if len(rows) != len(TERM_FIELDS):
-            raise BagRecordError("terms: expected %d vectors (%s), got %r"
-                                 % (len(TERM_FIELDS), ", ".join(TERM_FIELDS), terms))
-
-        def build(seq: int, ns: int) -> Any:
-            return self._types["omnid/msg/DeltaCommandRecord"](
-                header=self._header(seq, ns, ""), mode=_text(mode, "mode"),
-                torques=_reals(torques, 3, "torques"),
-                release_brakes=_flag(release_brakes, "release_brakes"),
-                f_com=_reals(f_com, 3, "f_com"), reason=_text(reason, "reason"),
-                sequence=_uint(sequence, 32, "sequence"), tick=_uint(tick, 32, "tick"),
-                **{name: _reals(v, 3, name) for name, v in zip(TERM_FIELDS, rows)})
-        self._record(self._robot_topic(robot, T.DELTA_COMMAND), t, build)
+        """omnid/DeltaCommandRecord (omnid.bag.fields.command_fields)."""
+        self.record_fields(t, robot, T.DELTA_COMMAND, lambda: F.command_fields(
+            mode, torques, release_brakes, f_com, reason, sequence, tick, terms))
 
     def command_of(self, t: float, robot: str, command: Any, sequence: int, tick: int = 0,
                    terms: Optional[Sequence[Sequence[float]]] = None) -> None:
@@ -352,18 +273,9 @@ class BagRecorder:
     def link(self, t: float, robot: str, state: Any, missed: int, attempts: int,
              error: str = "", tick: int = 0, tick_time: float = 0.0, fresh: bool = True,
              telemetry_age: Optional[float] = 0.0) -> None:
-        """omnid/LinkRecord: state ('ok', ... or a LinkState), consecutive missed ticks, polls sent
-        this tick, the link's last error; the tick's input: its number, its clock (s), whether
-        its telemetry was fresh, that telemetry's age (s; None: no telemetry yet, NaN)."""
-        def build(seq: int, ns: int) -> Any:
-            age = math.nan if telemetry_age is None else _real(telemetry_age, "telemetry_age")
-            return self._types["omnid/msg/LinkRecord"](
-                header=self._header(seq, ns, ""), state=_text(state, "state"),
-                missed_ticks=_uint(missed, 32, "missed"), attempts=_uint(attempts, 16, "attempts"),
-                error=_text(error, "error"), tick=_uint(tick, 32, "tick"),
-                tick_time=_real(tick_time, "tick_time"), fresh=_flag(fresh, "fresh"),
-                telemetry_age=age)
-        self._record(self._robot_topic(robot, T.DELTA_LINK), t, build)
+        """omnid/LinkRecord (omnid.bag.fields.link_fields)."""
+        self.record_fields(t, robot, T.DELTA_LINK, lambda: F.link_fields(
+            state, missed, attempts, error, tick, tick_time, fresh, telemetry_age))
 
     def joint_states(self, t: float, robot: str, theta: Sequence[float], phi: Sequence[float],
                      alpha: Sequence[float], torques: Sequence[float]) -> None:
@@ -371,9 +283,9 @@ class BagRecorder:
         SEA torques (3,) Nm on theta_i and on phi_i (a spring carries the same torque at both
         ends), 0 on the passive gimbal joints. No velocities (the field stays empty)."""
         def build(seq: int, ns: int) -> Any:
-            tau = _reals(torques, 3, "torques")
-            position = np.concatenate([_reals(theta, 3, "theta"), _reals(phi, 3, "phi"),
-                                       _reals(alpha, 3, "alpha")])
+            tau = check_reals(torques, 3, "torques")
+            position = np.concatenate([check_reals(theta, 3, "theta"), check_reals(phi, 3, "phi"),
+                                       check_reals(alpha, 3, "alpha")])
             return self._types["sensor_msgs/msg/JointState"](
                 header=self._header(seq, ns, ""), name=T.joint_names(robot), position=position,
                 velocity=np.zeros(0, dtype=np.float64),
@@ -388,7 +300,7 @@ class BagRecorder:
                 force=self._vector3(force, "f"), torque=self._vector3(torque, "torque")))
 
     def _vector3(self, values: Sequence[float], what: str) -> Any:
-        x, y, z = _reals(values, 3, what).tolist()
+        x, y, z = check_reals(values, 3, what).tolist()
         return self._types["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
 
     def wrench(self, t: float, robot: str, f: Sequence[float]) -> None:
@@ -414,7 +326,7 @@ class BagRecorder:
         (v_x, v_y m/s, omega_z rad/s) in base_link (REP 105). Covariances 0 (not estimated)."""
         def build(seq: int, ns: int) -> Any:
             ty = self._types
-            half = _real(yaw, "yaw") / 2.0
+            half = check_real(yaw, "yaw") / 2.0
             pose = ty["geometry_msgs/msg/Pose"](
                 position=self._point((x, y, 0.0), "position"),
                 orientation=ty["geometry_msgs/msg/Quaternion"](
@@ -429,33 +341,21 @@ class BagRecorder:
         self._record(self._robot_topic(robot, T.ODOM), t, build)
 
     def _point(self, values: Sequence[float], what: str) -> Any:
-        x, y, z = _reals(values, 3, what).tolist()
+        x, y, z = check_reals(values, 3, what).tolist()
         return self._types["geometry_msgs/msg/Point"](x=x, y=y, z=z)
 
     def _string(self, text: str, what: str) -> Any:
-        return self._types["std_msgs/msg/String"](data=_text(text, what))
+        return self._types["std_msgs/msg/String"](data=check_text(text, what))
 
     def mode_request(self, t: float, robot: str, mode: str, tick: int = 0,
                      accepted: bool = True, reason: str = "") -> None:
-        """omnid/ModeRequestRecord: the arm mode asked for (its value), the control tick it was
-        applied before, the controller's answer."""
-        def build(seq: int, ns: int) -> Any:
-            return self._types["omnid/msg/ModeRequestRecord"](
-                header=self._header(seq, ns, ""), tick=_uint(tick, 32, "tick"),
-                mode=_text(mode, "mode"), accepted=_flag(accepted, "accepted"),
-                reason=_text(reason, "reason"))
-        self._record(self._robot_topic(robot, T.MODE_REQUEST), t, build)
+        """omnid/ModeRequestRecord (omnid.bag.fields.request_fields)."""
+        self.record_fields(t, robot, T.MODE_REQUEST, lambda: F.request_fields(
+            tick, mode, accepted, reason))
 
     def calibration_step(self, t: float, robot: str, step: Any) -> None:
-        """omnid/CalibrationStep on delta/calibration: one tick of the robot calibration
-        routine (an omnid.driver.robot_calibration.Step)."""
-        def build(seq: int, ns: int) -> Any:
-            return self._types["omnid/msg/CalibrationStep"](
-                header=self._header(seq, ns, ""), tick=_uint(step.tick, 32, "tick"),
-                stage=_text(step.stage, "stage"), load_kg=_real(step.load_kg, "load_kg"),
-                state=_text(step.state, "state"), prompt=_text(step.prompt, "prompt"),
-                reason=_text(step.reason, "reason"))
-        self._record(self._robot_topic(robot, T.DELTA_CALIBRATION), t, build)
+        """omnid/CalibrationStep on delta/calibration (omnid.bag.fields.calibration_fields)."""
+        self.record_fields(t, robot, T.DELTA_CALIBRATION, lambda: F.calibration_fields(step))
 
     def controller_snapshot(self, t: float, robot: str, controller: str, state: Any,
                             tick: int) -> None:
@@ -473,37 +373,18 @@ class BagRecorder:
 
     def arm_input(self, t: float, robot: str, tick: int, kind: str, data: Dict[str, Any],
                   accepted: bool, reason: str) -> None:
-        """omnid/ArmInputRecord on delta/input: a set point or trajectory (omnid.driver.arm.Input)
-        applied before control tick ``tick``, its data as JSON."""
-        def build(seq: int, ns: int) -> Any:
-            if kind not in INPUT_KINDS:
-                raise BagRecordError("kind: expected one of %s, got %r"
-                                     % (", ".join(INPUT_KINDS), kind))
-            return self._types["omnid/msg/ArmInputRecord"](
-                header=self._header(seq, ns, ""), tick=_uint(tick, 32, "tick"), kind=kind,
-                data_json=json.dumps(data, sort_keys=True), accepted=_flag(accepted, "accepted"),
-                reason=_text(reason, "reason"))
-        self._record(self._robot_topic(robot, T.DELTA_INPUT), t, build)
+        """omnid/ArmInputRecord on delta/input (omnid.bag.fields.input_fields)."""
+        self.record_fields(t, robot, T.DELTA_INPUT, lambda: F.input_fields(
+            tick, kind, data, accepted, reason))
 
     def gains_record(self, t: float, robot: str, controller: str, tick: int,
                      changes: Dict[str, float], accepted: bool, reason: str,
                      gains: Dict[str, float]) -> None:
-        """omnid/GainsRecord on delta/gains (controller 'arm') or base/gains ('recenter'): a
-        retune applied before control tick ``tick`` (omnid.driver's Retune), the dicts as JSON."""
-        def build(seq: int, ns: int) -> Any:
-            name = _text(controller, "controller")
-            if name not in T.SNAPSHOT_CONTROLLERS:
-                raise BagRecordError("controller: expected one of %s, got %r"
-                                     % (", ".join(T.SNAPSHOT_CONTROLLERS), name))
-            for what, d in (("changes", changes), ("gains", gains)):
-                if not (isinstance(d, dict) and all(isinstance(k, str) for k in d)):
-                    raise BagRecordError("%s: expected a dict of gain names, got %r" % (what, d))
-            return self._types["omnid/msg/GainsRecord"](
-                header=self._header(seq, ns, ""), controller=name, tick=_uint(tick, 32, "tick"),
-                changes_json=json.dumps(changes, sort_keys=True), accepted=bool(accepted),
-                reason=_text(reason, "reason"), gains_json=json.dumps(gains, sort_keys=True))
+        """omnid/GainsRecord on delta/gains (controller 'arm') or base/gains ('recenter')
+        (omnid.bag.fields.gains_fields)."""
         topic = T.DELTA_GAINS if controller == "arm" else T.BASE_GAINS
-        self._record(self._robot_topic(robot, topic), t, build)
+        self.record_fields(t, robot, topic, lambda: F.gains_fields(
+            controller, tick, changes, accepted, reason, gains))
 
     def base_tick(self, t: float, robot: str, tick: int, tick_time: float, link_state: Any,
                   fresh: bool, source: str, wrist: Optional[Sequence[Any]],
@@ -521,21 +402,21 @@ class BagRecorder:
             tp = list(teleop) if teleop is not None else None
             load = float(arm[1])
             return self._types["omnid/msg/BaseTickRecord"](
-                header=self._header(seq, ns, ""), tick=_uint(tick, 32, "tick"),
-                tick_time=_real(tick_time, "tick_time"), link_state=_text(link_state, "state"),
-                fresh=_flag(fresh, "fresh"), source=_text(source, "source"),
-                has_wrist=w is not None, wrist_time=_real(w[0], "wrist") if w else 0.0,
-                wrist=_reals(w[1:4] if w else (0.0, 0.0, 0.0), 3, "wrist"),
-                compliant=_flag(bool(w[4]), "compliant") if w else False,
-                has_cmd_vel=c is not None, cmd_vel_time=_real(c[0], "cmd_vel") if c else 0.0,
-                cmd_vel=_reals(c[1:4] if c else (0.0, 0.0, 0.0), 3, "cmd_vel"),
-                pose=_reals(pose, 3, "pose"), odom_twist=_reals(odom_twist, 3, "odom_twist"),
-                twist=_reals(twist, 3, "twist"), reason=_text(reason, "reason"),
-                arm_mode=_text(arm[0], "arm_mode"),
-                arm_load=_real(load, "arm_load") if math.isfinite(load) else math.nan,
-                has_teleop=tp is not None, teleop_time=_real(tp[0], "teleop") if tp else 0.0,
-                teleop=_reals(tp[1:4] if tp else (0.0, 0.0, 0.0), 3, "teleop"),
-                teleop_status=_text(teleop_status, "teleop_status"))
+                header=self._header(seq, ns, ""), tick=check_uint(tick, 32, "tick"),
+                tick_time=check_real(tick_time, "tick_time"), link_state=check_text(link_state, "state"),
+                fresh=check_flag(fresh, "fresh"), source=check_text(source, "source"),
+                has_wrist=w is not None, wrist_time=check_real(w[0], "wrist") if w else 0.0,
+                wrist=check_reals(w[1:4] if w else (0.0, 0.0, 0.0), 3, "wrist"),
+                compliant=check_flag(bool(w[4]), "compliant") if w else False,
+                has_cmd_vel=c is not None, cmd_vel_time=check_real(c[0], "cmd_vel") if c else 0.0,
+                cmd_vel=check_reals(c[1:4] if c else (0.0, 0.0, 0.0), 3, "cmd_vel"),
+                pose=check_reals(pose, 3, "pose"), odom_twist=check_reals(odom_twist, 3, "odom_twist"),
+                twist=check_reals(twist, 3, "twist"), reason=check_text(reason, "reason"),
+                arm_mode=check_text(arm[0], "arm_mode"),
+                arm_load=check_real(load, "arm_load") if math.isfinite(load) else math.nan,
+                has_teleop=tp is not None, teleop_time=check_real(tp[0], "teleop") if tp else 0.0,
+                teleop=check_reals(tp[1:4] if tp else (0.0, 0.0, 0.0), 3, "teleop"),
+                teleop_status=check_text(teleop_status, "teleop_status"))
         self._record(self._robot_topic(robot, T.BASE_TICK), t, build)
 
     def base_snapshot(self, t: float, robot: str, state: Any, tick: int) -> None:
@@ -545,35 +426,37 @@ class BagRecorder:
     def _controller_snapshot(self, t: float, robot: str, controller: str,
                              get_state: Callable[[], Any], tick: int,
                              topic: str = T.SNAPSHOT) -> None:
+        self.record_fields(t, robot, topic, lambda: F.snapshot_fields(
+            controller, tick, get_state()))
+
+    def record_fields(self, t: float, robot: str, relative: str,
+                      fields: Callable[[], Dict[str, Any]]) -> None:
+        """One record of robot ``robot``'s topic ``relative`` (omnid.bag.topics) from the
+        fields ``fields()`` gives (omnid.bag.fields: the node's too), each checked against the
+        record type's SPEC; a failure, the fields' own included, is this record's, counted."""
+        topic = "/%s/%s" % (robot, relative)
+
         def build(seq: int, ns: int) -> Any:
-            name = _text(controller, "controller")
-            if name not in T.SNAPSHOT_CONTROLLERS:
-                raise BagRecordError("controller: expected one of %s, got %r"
-                                     % (", ".join(T.SNAPSHOT_CONTROLLERS), name))
-            state = get_state()
-            if isinstance(state, str):
-                text = state
-                if not isinstance(json.loads(text), dict):
-                    raise BagRecordError("state: expected the JSON of a snapshot dict, got %r"
-                                         % (text,))
-            elif isinstance(state, dict):
-                text = json.dumps(state, sort_keys=True)
-            else:
-                raise BagRecordError("state: expected a snapshot dict or its JSON, got %r"
-                                     % (state,))
-            return self._types["omnid/msg/ControllerSnapshot"](
-                header=self._header(seq, ns, ""), controller=name, state_json=text,
-                tick=_uint(tick, 32, "tick"))
-        self._record(self._robot_topic(robot, topic), t, build)
+            typename = self._topics[topic].typename
+            return self._types[typename](header=self._header(seq, ns, ""),
+                                         **F.checked(typename, fields()))
+        self._record(lambda: topic, t, build)
+
+    def arm_tick(self, t: float, robot: str, tick: Any, sequence: int, attempts: int,
+                 error: str = "") -> None:
+        """Every record of one arm tick (an omnid.driver.arm.ArmTick), as the Delta node
+        publishes them (omnid.bag.fields.arm_tick_records)."""
+        for relative, fields in F.arm_tick_records(tick, sequence, attempts, error):
+            self.record_fields(t, robot, relative, lambda f=fields: f)
 
     def payload_truth(self, t: float, position: Sequence[float],
                       quaternion_xyzw: Sequence[float], frame_id: str = T.WORLD_FRAME) -> None:
         """geometry_msgs/PoseStamped: the simulator's payload pose, position (3,) m and orientation
         (x, y, z, w) in frame_id (recorded as given, not normalised)."""
         def build(seq: int, ns: int) -> Any:
-            qx, qy, qz, qw = _reals(quaternion_xyzw, 4, "quaternion_xyzw").tolist()
+            qx, qy, qz, qw = check_reals(quaternion_xyzw, 4, "quaternion_xyzw").tolist()
             return self._types["geometry_msgs/msg/PoseStamped"](
-                header=self._header(seq, ns, _text(frame_id, "frame_id")),
+                header=self._header(seq, ns, check_text(frame_id, "frame_id")),
                 pose=self._types["geometry_msgs/msg/Pose"](
                     position=self._point(position, "position"),
                     orientation=self._types["geometry_msgs/msg/Quaternion"](
@@ -585,7 +468,7 @@ class BagRecorder:
         """geometry_msgs/WrenchStamped: the human's force (3,) N and torque (3,) Nm on the payload,
         in frame_id axes."""
         self._record(lambda: T.HUMAN_WRENCH, t,
-                     lambda seq, ns: self._wrench(seq, ns, _text(frame_id, "frame_id"), f, torque))
+                     lambda seq, ns: self._wrench(seq, ns, check_text(frame_id, "frame_id"), f, torque))
 
     def config(self, t: float, yaml_text: str) -> None:
         """std_msgs/String on /omnid/config (latched): the resolved configuration as YAML. Once per

@@ -161,6 +161,12 @@ class ArmTick:
             and self.running
 
 
+INPUT_KINDS = ("set_point", "trajectory", "estop", "team_stop", "resume", "enable",
+               "heartbeat", "base_twist")
+"""The driver's inputs applied before a tick, as delta/input records them (ArmInputRecord.kind;
+``ArmDriver.apply_input``)."""
+
+
 @dataclass
 class DriverState:
     """The driver's inputs kept for a later request, as a snapshot carries them (under the arm
@@ -297,6 +303,30 @@ class ArmDriver:
             return
         with self._lock:
             self._twist = values
+
+    def apply_input(self, kind: str, data: Dict[str, Any]) -> Optional[ModeRequest]:
+        """An input by the kind and data delta/input records it with (INPUT_KINDS; the named
+        methods' arguments as a dict): what a replay gives back for each recorded one, so it
+        goes through the same method as the node's callback did.  ValueError on a kind that is
+        not one."""
+        if kind == "set_point":
+            return self.set_point(data["point"])
+        if kind == "trajectory":
+            return self.follow(data["waypoints"], data.get("shape", "minimum_jerk"))
+        if kind == "estop":
+            return self.estop(data.get("pressed", True), data.get("who", "e-stop"))
+        if kind == "team_stop":
+            return self.team_stop(data.get("reason", "team stop"))
+        if kind == "resume":
+            return self.resume()
+        if kind == "enable":
+            return self.enable(data.get("held", False))
+        if kind == "heartbeat":
+            return self.heartbeat()
+        if kind == "base_twist":
+            self.base_twist(data["twist"])
+            return None
+        raise ValueError("input kind: expected one of %s, got %r" % (", ".join(INPUT_KINDS), kind))
 
     def resume(self) -> ModeRequest:
         """The explicit resume after a stop: refused while a source still asserts one; accepted,

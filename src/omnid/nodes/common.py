@@ -2,7 +2,6 @@
 one is one fatal line naming it, exit 1), its resolved configuration on a latched topic, and the
 diagnostics helpers."""
 import difflib
-import json
 import os
 import queue
 import sys
@@ -15,6 +14,7 @@ import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import String
 
+from omnid.bag.fields import gains_fields
 from omnid.config import (
     CALIBRATION_FILE,
     SCHEMA_KEYS,
@@ -313,12 +313,11 @@ def gains_server(config_type: Any, gains: Sequence[Any], current: Callable[[], D
 
 def publish_retunes(pub: rospy.Publisher, controller: str, tick: int, stamp: Any,
                     retunes: Sequence[Any]) -> None:
-    """One omnid/GainsRecord per retune applied before ``tick`` (omnid.driver.arm.Retune)."""
+    """One omnid/GainsRecord per retune applied before ``tick`` (omnid.driver.arm.Retune),
+    its fields omnid.bag.fields.gains_fields's (a bag's)."""
     from omnid.msg import GainsRecord
     for changes, accepted, reason, after in retunes:
-        g = GainsRecord(controller=controller, tick=tick, accepted=accepted, reason=reason,
-                        changes_json=json.dumps(changes, sort_keys=True),
-                        gains_json=json.dumps(after, sort_keys=True))
+        g = GainsRecord(**gains_fields(controller, tick, changes, accepted, reason, after))
         g.header.stamp = stamp
         pub.publish(g)
 

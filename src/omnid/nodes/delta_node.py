@@ -51,7 +51,6 @@ boundary stiffness, approximate-float c and epsilon, within the bounded ranges o
 omnid.control.gains; each change is applied in the link thread before the next tick.
 On shutdown the arm brakes (the springs keep the load) before the port closes.
 """
-import json
 import math
 import os
 import queue
@@ -68,6 +67,8 @@ from std_msgs.msg import Bool, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from omnid import yamlfile
+from omnid.bag import topics as T
+from omnid.bag.fields import arm_tick_records
 from omnid.bag.topics import JOINTS
 from omnid.cfg import DeltaGainsConfig
 from omnid.config import (
@@ -116,7 +117,6 @@ from omnid.nodes.common import (
     param,
     publish_config,
     publish_diagnostics,
-    publish_retunes,
     refuse_unknown_params,
     robot_config,
     robot_dir,
@@ -198,17 +198,16 @@ class DeltaNode:
         self.pub_joints = rospy.Publisher("joint_states", JointState, queue_size=10)
         self.pub_wrench = rospy.Publisher("delta/wrench", WrenchStamped, queue_size=10)
         self.pub_state = rospy.Publisher("delta/state", DeltaState, queue_size=10)
-        self.pub_raw = rospy.Publisher("delta/raw", DeltaRawTelemetry, queue_size=50)
-        self.pub_cmd = rospy.Publisher("delta/command", DeltaCommandRecord, queue_size=50)
-        self.pub_link = rospy.Publisher("delta/link", LinkRecord, queue_size=50)
-        self.pub_request = rospy.Publisher("delta/mode_request", ModeRequestRecord,
-                                           queue_size=10)
-        self.pub_snapshot = rospy.Publisher("delta/snapshot", ControllerSnapshot, queue_size=10)
-        self.pub_gains = rospy.Publisher("delta/gains", GainsRecord, queue_size=10)
-        self.pub_input = rospy.Publisher("delta/input", ArmInputRecord, queue_size=10)
         self.pub_markers = rospy.Publisher("delta/markers", MarkerArray, queue_size=2)
-        self.pub_calibration = rospy.Publisher("delta/calibration", CalibrationStep,
-                                               queue_size=50)
+        # the recording's topics (omnid.bag.fields.arm_tick_records): publisher, message type
+        self.records = {relative: (rospy.Publisher(relative, kind, queue_size=size), kind)
+                        for relative, kind, size in (
+                            (T.DELTA_RAW, DeltaRawTelemetry, 50),
+                            (T.DELTA_COMMAND, DeltaCommandRecord, 50),
+                            (T.DELTA_LINK, LinkRecord, 50), (T.MODE_REQUEST, ModeRequestRecord, 10),
+                            (T.SNAPSHOT, ControllerSnapshot, 10), (T.DELTA_GAINS, GainsRecord, 10),
+                            (T.DELTA_INPUT, ArmInputRecord, 10),
+                            (T.DELTA_CALIBRATION, CalibrationStep, 50))}
         self.pub_diag = diagnostics_publisher()
         # the safety state, latched: a late subscriber (team_monitor) hears it at once
         self.pub_safety = rospy.Publisher("safety", SafetyState, queue_size=10, latch=True)
@@ -344,59 +343,23 @@ class DeltaNode:
                 msg.header.stamp = stamp
                 self.pub_team_stop.publish(msg)
         self._stopped_seen = stopped
-        if r.calibration is not None:
-            c = r.calibration
-            step = CalibrationStep(tick=c.tick, stage=c.stage, load_kg=c.load_kg, state=c.state,
-                                   prompt=c.prompt, reason=c.reason)
-            step.header.stamp = stamp
-            self.pub_calibration.publish(step)
-        for kind, data, accepted, reason in r.inputs:
-            rec = ArmInputRecord(tick=r.tick, kind=kind, accepted=accepted, reason=reason,
-                                 data_json=json.dumps(data, sort_keys=True))
-            rec.header.stamp = stamp
-            self.pub_input.publish(rec)
+        for kind, _, accepted, reason in r.inputs:
             if not accepted:
                 rospy.logwarn("%s: %s refused: %s", self.robot, kind, reason)
-        if r.snapshot is not None:
-            snap = ControllerSnapshot(controller="arm", tick=r.tick,
-                                      state_json=json.dumps(r.snapshot, sort_keys=True))
-            snap.header.stamp = stamp
-            self.pub_snapshot.publish(snap)
         for mode, accepted, reason in r.requests:
-            req = ModeRequestRecord(tick=r.tick, mode=mode, accepted=accepted, reason=reason)
-            req.header.stamp = stamp
-            self.pub_request.publish(req)
             if accepted:
                 rospy.loginfo("%s: mode %s (tick %d)", self.robot, mode, r.tick)
             else:
                 rospy.logwarn("%s: mode %s refused: %s", self.robot, mode, reason)
-        publish_retunes(self.pub_gains, "arm", r.tick, stamp, r.retunes)
-        if r.telemetry is not None and r.fresh:
-            t = r.telemetry
-            raw = DeltaRawTelemetry(proximal_ticks=list(t.proximal_ticks),
-                                    actuator_ticks=list(t.actuator_ticks),
-                                    gimbal_ticks=list(t.gimbal_ticks),
-                                    joint_torques=list(t.joint_torques), status=int(t.status),
-                                    applied_sequence=t.applied_sequence,
-                                    firmware_time_us=t.firmware_time_us,
-                                    poll_sequence=getattr(t, "poll_sequence", 0), tick=r.tick)
-            raw.header.stamp = stamp
-            self.pub_raw.publish(raw)
+        # the recording's records (omnid.bag.fields: the same fields a bag of the sim holds)
+        for relative, fields in arm_tick_records(r, report.command_sequence or 0,
+                                                 report.attempts, report.error):
+            pub, kind = self.records[relative]
+            msg = kind(**fields)
+            msg.header.stamp = stamp
+            pub.publish(msg)
         c = r.command
         terms = r.terms or ZERO_TERMS
-        rec = DeltaCommandRecord(mode=c.mode.value, torques=list(c.torques),
-                                 release_brakes=c.release_brakes, f_com=list(c.f_com),
-                                 reason=c.reason, sequence=report.command_sequence or 0,
-                                 tick=r.tick, **{k: list(v) for k, v in zip(TERMS, terms)})
-        rec.header.stamp = stamp
-        self.pub_cmd.publish(rec)
-        link = LinkRecord(state=r.link_state.value, missed_ticks=r.missed_ticks,
-                          attempts=report.attempts, error=report.error
-                          if r.link_state.value != "ok" else "", tick=r.tick, tick_time=r.time,
-                          fresh=r.fresh, telemetry_age=math.nan if r.telemetry_age is None
-                          else r.telemetry_age)
-        link.header.stamp = stamp
-        self.pub_link.publish(link)
         if r.state is not None and r.wrist is not None:  # (no platform without kinematics)
             s = r.state
             centre = [r.wrist[0], r.wrist[1], r.wrist[2] - self.cfg.delta.gimbal_offset]
