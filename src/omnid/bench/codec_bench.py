@@ -30,9 +30,7 @@ from omnid.bench.runner import (
 )
 from omnid.link import frames
 from omnid.link.codec import CobsCrcCodec
-from omnid.link.messages import PAYLOAD_SIZES, DeltaStatus, DeltaTelemetry, MsgType
-
-DELTA_ADDRESS = 0x10
+from omnid.link.messages import DELTA_ADDRESS, PAYLOAD_SIZES, DeltaStatus, DeltaTelemetry, MsgType
 
 TELEMETRY = DeltaTelemetry(
     proximal_ticks=(3123456, 4194304, 7000001), actuator_ticks=(3123501, 4194250, 7000042),

@@ -86,6 +86,9 @@ class BaseStatus(enum.IntFlag):
 
 # the status bits this protocol names: a reply with any other bit set comes from no firmware of
 # this protocol version (the handshake checked it), and its owner counts it as a lost reply
+DELTA_ADDRESS = 0x10
+BASE_ADDRESS = 0x20
+"""The devices' default addresses on their RS-485 links (docs/protocol.md: frames)."""
 DELTA_STATUS_BITS = sum(int(m) for m in DeltaStatus)
 BASE_STATUS_BITS = sum(int(m) for m in BaseStatus)
 

@@ -48,7 +48,7 @@ from omnid.control.recenter import Recenterer
 from omnid.driver.base import SOURCES, BaseDriver, BaseTick, path_points
 from omnid.driver.status import robot_status
 from omnid.errors import OmnidError
-from omnid.link.messages import DeviceKind
+from omnid.link.messages import BASE_ADDRESS, DeviceKind
 from omnid.link.poller import BASE, LinkRunner
 from omnid.msg import BaseTickRecord, ControllerSnapshot, DeltaState, GainsRecord
 from omnid.nodes.common import (
@@ -97,7 +97,7 @@ class BaseNode:
                                  teleop_max_load=self.cfg.control.task_max_load)
         self._teleop_said = ""  # the teleop path's last state logged (a change is logged once)
         self._link_log = LinkErrorLog()
-        self.poller = driver_poller(self.port, 0x20, DeviceKind.BASE, BASE, self.driver.command,
+        self.poller = driver_poller(self.port, BASE_ADDRESS, DeviceKind.BASE, BASE, self.driver.command,
                                     self.driver.check, float(self.rate),
                                     serial=self.cfg.devices.base_serial)
         self.runner = LinkRunner(self.poller, on_report=self._enqueue,

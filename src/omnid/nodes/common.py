@@ -26,6 +26,7 @@ from omnid.config import (
 from omnid.driver.gc_watch import GcWatch
 from omnid.link.poller import DevicePoller, PollerConfig
 from omnid.link.serial_link import BAUDRATES, DEFAULT_BAUDRATE, LinkConfig, LinkError, SerialLink
+from omnid.nodes.params import is_number
 
 SWITCH_INTERVAL = 0.0005
 """s: how long a Python thread may keep the GIL when another wants it (sys.setswitchinterval;
@@ -69,6 +70,10 @@ def refuse_unknown_params(own: Sequence[str], robot_tree: bool = True) -> None:
         fatal("%s: %s" % (name, found))
 
 
+LINK_PARAMS = ("baudrate", "latency", "retries")
+"""The link's private parameters every driver node reads (read_link_params)."""
+
+
 class LinkParams:
     """A driver's link parameters: ~baudrate (one of serial_link.BAUDRATES, the firmware's),
     ~latency (s, the round trip's allowance beyond the wire time: a USB adapter's latency timer,
@@ -109,18 +114,15 @@ def read_link_params() -> LinkParams:
     return LinkParams(int(baudrate), float(latency), int(retries))
 
 
-def is_number(v: Any) -> bool:
-    """A parameter that is a number (YAML's int or float), not a bool or a numeric string."""
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
 ROBOT_DIR_HELP = "each robot's files live in config/robots/<robot>/ (config/robots/README.md)"
 
 
-def robot_dir() -> str:
-    """~robot_dir: this robot's directory (omnid.launch: robots_dir/robot, whose robot.yaml it
-    loads over config/omnid.yaml), '' for none; a directory that is not is the fatal line."""
-    d = param("robot_dir", "", lambda v: isinstance(v, str), "a directory, or ''")
+def robot_dir(value: Optional[str] = None) -> str:
+    """~robot_dir (or ``value``, a params object's): this robot's directory (omnid.launch:
+    robots_dir/robot, whose robot.yaml it loads over config/omnid.yaml), '' for none; a
+    directory that is not is the fatal line."""
+    d = param("robot_dir", "", lambda v: isinstance(v, str), "a directory, or ''") \
+        if value is None else value
     if d and not os.path.isdir(d):
         fatal("%s: parameter ~robot_dir: %s: no such directory (%s)"
               % (rospy.get_name(), d, ROBOT_DIR_HELP))

@@ -19,6 +19,7 @@ import numpy as np
 
 from omnid.link import frames
 from omnid.link.messages import (
+    BASE_ADDRESS,
     BaseCommand,
     BaseCommandKind,
     BasePoll,
@@ -31,7 +32,6 @@ from omnid.model import mecanum
 from omnid.sim.firmware.core import DEFAULT_WATCHDOG_TICKS, FirmwareCore, FirmwareError, check_int
 from omnid.sim.firmware.plants import FirstOrderWheels
 
-BASE_ADDRESS = 0x20
 DEFAULT_GEOMETRY = mecanum.MecanumGeometry(wheel_radius=0.0762, half_track=0.2159,
                                            half_wheelbase=0.1905, encoder_ticks_per_rev=4096)
 """The SuperDroid IG52-DB4 of config/omnid.yaml (m; counts per wheel revolution)."""

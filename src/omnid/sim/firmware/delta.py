@@ -26,6 +26,7 @@ import numpy as np
 
 from omnid.link import frames
 from omnid.link.messages import (
+    DELTA_ADDRESS,
     DeltaCommand,
     DeltaMode,
     DeltaPoll,
@@ -45,7 +46,6 @@ from omnid.sim.firmware.core import (
 from omnid.sim.firmware.drive import DriveParameters, advance, clamp
 from omnid.sim.firmware.plants import BlockedJoints
 
-DELTA_ADDRESS = 0x10
 MOTOR_FRICTION = 0.03
 """Nm at the joint: the Coulomb friction of an unpowered actuator and its drive (relax mode)."""
 COAST_TIME_CONSTANT = 0.02
