@@ -108,7 +108,13 @@ class TeamSimTest(unittest.TestCase):
         def floating():
             return all((cls.w.last(r) is not None and cls.w.last(r).mode == "float"
                         and cls.w.last(r).compliant) for r in ROBOTS)
+        cls.floating = staticmethod(floating)
         cls.w.wait("every robot floats", floating, 90.0)
+
+    def setUp(self):
+        # every step starts from the team floating (a step before it may have held or braked
+        # one and resumed it): the steps do not depend on their order
+        self.w.wait("every robot floats before %s" % self._testMethodName, self.floating, 30.0)
 
     def test_1_loops_run_at_100_hz_by_their_own_clocks(self):
         rospy.rostime.wallsleep(8.5)  # collect 8.5 s of ticks (a measurement window, not a sync)
@@ -325,7 +331,33 @@ class TeamSimTest(unittest.TestCase):
         self.assertEqual(sched, "off")
 
 
+    def test_5b_a_base_back_from_a_watchdog_trip_is_cleared_and_recenters_again(self):
+        self._base_watchdog_trip()
+
     def test_5c_an_estop_holds_one_robot_until_resumed_and_the_others_float_on(self):
+        self._estop_and_resume()
+
+    def _base_watchdog_trip(self):
+        """omnid2's base link cut and restored: its firmware's watchdog trip is counted, the
+        link comes back and the driver clears the latch."""
+        fault = rospy.ServiceProxy("/sim_node/fault", SimFault)
+        fault.wait_for_service(10.0)
+        self.w.wait("omnid2's base diagnostics", lambda: self.w.diag_values("omnid2/base"), 5.0)
+        before = int(self.w.diag_values("omnid2/base")["watchdog_trips"])
+        self.assertTrue(fault("omnid2", "base", "stop", 0).ok)
+        self.w.wait("omnid2's base link lost",
+                    lambda: self.w.diag_values("omnid2/base")["link_state"] != "ok", 5.0)
+        self.assertTrue(fault("omnid2", "base", "start", 0).ok)
+        # its firmware's watchdog tripped while nobody commanded it: the driver clears it
+        self.w.wait("the trip counted and the link back",
+                    lambda: int(self.w.diag_values("omnid2/base")["watchdog_trips"]) > before
+                    and self.w.diag_values("omnid2/base")["link_state"] == "ok", 10.0)
+        self.w.wait("the latch cleared",
+                    lambda: self.w.diag_values("omnid2/base")["watchdog_latched"] == "False", 5.0)
+
+    def _estop_and_resume(self):
+        """omnid3's e-stop: it holds, the others float on, diagnostics say why; a resume is
+        refused while the stop is pressed, a release alone keeps it held, then it floats."""
         pub = rospy.Publisher("/omnid3/estop", Bool, queue_size=1, latch=True)
         pub.publish(Bool(True))
         self.w.wait("omnid3 holds on its e-stop",
@@ -369,29 +401,16 @@ class TeamSimTest(unittest.TestCase):
         self.w.wait(what, lambda: all(self.w.last(r).compliant and self.w.still(r, 1.0, 0.001)
                                       for r in ROBOTS), timeout)
 
-    def test_5b_a_base_back_from_a_watchdog_trip_is_cleared_and_recenters_again(self):
-        fault = rospy.ServiceProxy("/sim_node/fault", SimFault)
-        fault.wait_for_service(10.0)
-        self.w.wait("omnid2's base diagnostics", lambda: self.w.diag_values("omnid2/base"), 5.0)
-        before = int(self.w.diag_values("omnid2/base")["watchdog_trips"])
-        self.assertTrue(fault("omnid2", "base", "stop", 0).ok)
-        self.w.wait("omnid2's base link lost",
-                    lambda: self.w.diag_values("omnid2/base")["link_state"] != "ok", 5.0)
-        self.assertTrue(fault("omnid2", "base", "start", 0).ok)
-        # its firmware's watchdog tripped while nobody commanded it: the driver clears it
-        self.w.wait("the trip counted and the link back",
-                    lambda: int(self.w.diag_values("omnid2/base")["watchdog_trips"]) > before
-                    and self.w.diag_values("omnid2/base")["link_state"] == "ok", 10.0)
-        self.w.wait("the latch cleared",
-                    lambda: self.w.diag_values("omnid2/base")["watchdog_latched"] == "False", 5.0)
-
     def test_3b_a_push_on_human_wrench_moves_the_payload_its_way(self):
         self._push_and_release("the team as it came up")
 
     def test_6_after_the_faults_the_same_push_is_left_in_place(self):
-        # after test_5b's base watchdog trip and test_5c's e-stop and resume: before the rest
-        # radius (recenter.rest_radius) the bases, closing on their rest targets, dragged the
-        # released payload 13-17 mm in 1.5 s here (on the team as it came up: 0.0 mm)
+        # its own faults (not test_5b's and 5c's: each step stands alone, in any order): a base
+        # watchdog trip and an e-stop and resume; before the rest radius (recenter.rest_radius)
+        # the bases, closing on their rest targets, then dragged the released payload 13-17 mm
+        # in 1.5 s here (on the team as it came up: 0.0 mm)
+        self._base_watchdog_trip()
+        self._estop_and_resume()
         self._push_and_release("the team after its faults")
 
     def _push_and_release(self, what):
@@ -553,6 +572,9 @@ class TeamSimTest(unittest.TestCase):
             self.assertIn("beyond the arm's own weight", r.reason)
             self.assertEqual(r.mode, "float")
 
+
 if __name__ == "__main__":
+    if os.environ.get("OMNID_TEST_ORDER") == "reverse":  # the steps stand alone: shown so
+        unittest.TestLoader.sortTestMethodsUsing = staticmethod(lambda a, b: (a < b) - (a > b))
     rospy.init_node("test_team_sim", anonymous=True)
     rostest.rosrun("omnid", "team_sim", TeamSimTest)
