@@ -177,7 +177,7 @@ def test_the_guards_sections_load_and_are_validated(robot):
     assert cfg.control.spin.enabled and cfg.control.spin.persist == 1.5
     assert cfg.recenter.feedforward == 0.0
     for path, value, message in (
-            (("control", "speed", "onset"), 1.5, r"control.speed: onset: expected a fraction"),
+            (("control", "speed", "onset"), 1.5, r"control.speed: SpeedLimits.onset: expected a fraction in \[0, 1\)"),
             (("control", "speed", "enabled"), 1, r"control.speed.enabled: expected true or false"),
             (("control", "oscillation", "periods"), 2.5, r"control.oscillation.periods: expected "
                                                          r"an integer"),

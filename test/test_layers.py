@@ -17,7 +17,7 @@ def got():
 
 def test_every_module_is_in_a_listed_layer(got):
     assert got["unlisted"] == []
-    assert len(got["layers"]) >= 10 and got["layers"][0] == ["errors", "yamlfile", "snapshot"]
+    assert len(got["layers"]) >= 10 and got["layers"][0] == ["errors", "yamlfile", "snapshot", "validate"]
 
 
 def test_no_import_runs_upward(got):

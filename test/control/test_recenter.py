@@ -145,7 +145,7 @@ def test_zero_allowed_where_it_makes_sense_and_numbers_become_floats():
 
 
 def test_dead_zone_yaw_below_pi():
-    with pytest.raises(ControlConfigError, match=r"^RecenterConfig\.dead_zone_yaw: expected less"):
+    with pytest.raises(ControlConfigError, match=r"^RecenterConfig\.dead_zone_yaw: expected a number < pi"):
         RecenterConfig(dead_zone_yaw=math.pi)
 
 

@@ -159,12 +159,18 @@ def test_port_failure_is_lost_and_reopened_later(setup):
 
 
 def test_bad_poller_config_is_refused():
-    with pytest.raises(OmnidError, match="max_attempts >= 1"):
+    with pytest.raises(OmnidError, match=r"^PollerConfig.max_attempts: expected an integer >= 1, "
+                                         r"got 0$"):
         PollerConfig(max_attempts=0)
-    with pytest.raises(OmnidError, match="rate_hz > 0"):
+    with pytest.raises(OmnidError, match="^PollerConfig.rate_hz: expected a positive number"):
         PollerConfig(rate_hz=0)
-    with pytest.raises(OmnidError, match="lost_after, reconnect_interval and foreign_brake > 0"):
+    with pytest.raises(OmnidError, match="^PollerConfig.lost_after: expected a positive number"):
         PollerConfig(lost_after=-1)
+    with pytest.raises(OmnidError, match=r"^PollerConfig.reconnect_max: expected a number >= "
+                                         r"reconnect_interval \(0.25\), got 0.1$"):
+        PollerConfig(reconnect_max=0.1)
+    with pytest.raises(OmnidError, match="max_attempts: expected an integer >= 1, got 2.5"):
+        PollerConfig(max_attempts=2.5)
 
 
 class OutOfRangeLink(ScriptedLink):

@@ -76,5 +76,5 @@ def test_mass_matrix_symmetric_positive_definite(offset):
 def test_bad_masses_by_message():
     with pytest.raises(DynamicsError, match="platform_mass: expected a non-negative number"):
         ArmMasses(platform_mass=-1.0)
-    with pytest.raises(DynamicsError, match=r"proximal_com_fraction: expected within \[0, 1\]"):
+    with pytest.raises(DynamicsError, match=r"proximal_com_fraction: expected a fraction in \[0, 1\]"):
         ArmMasses(proximal_com_fraction=1.5)

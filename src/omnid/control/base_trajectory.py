@@ -26,7 +26,6 @@ from typing import List, Optional, Sequence, Tuple
 from omnid.control.checks import (
     ControlConfigError,
     ControlInputError,
-    check_fields,
     check_input,
     is_number,
 )
@@ -34,6 +33,7 @@ from omnid.control.recenter import TwistLimits, limit_twist
 from omnid.control.types import Twist2D
 from omnid.errors import OmnidError
 from omnid.model.mecanum import Pose2D, wrap_angle
+from omnid.validate import check_config
 
 __all__ = ["BaseTrajectoryConfig", "BaseTrajectoryTracker", "ControlConfigError",
            "TrajectoryError", "TrajectoryPoint", "validate_trajectory"]
@@ -106,10 +106,12 @@ class BaseTrajectoryConfig:
     position_tolerance: float = 0.01
     yaw_tolerance: float = 0.02
 
+    RULES = dict({name: "> 0" for name in (
+        "v_max", "omega_max", "a_max", "alpha_max", "position_tolerance", "yaw_tolerance")},
+        kp_xy=">= 0", kp_yaw=">= 0")
+
     def __post_init__(self) -> None:
-        check_fields(self, positive=("v_max", "omega_max", "a_max", "alpha_max",
-                                     "position_tolerance", "yaw_tolerance"),
-                     non_negative=("kp_xy", "kp_yaw"))
+        check_config(self, ControlConfigError)
 
     @property
     def limits(self) -> TwistLimits:

@@ -1,6 +1,6 @@
-"""The controllers' value checks: a configuration field (check_number, check_fields: a
-ControlConfigError naming owner.field) and a measurement handed to a step (check_input: a
-ControlInputError naming it)."""
+"""The controllers' value checks: a configuration value (check_number: a ControlConfigError
+naming owner.field; a whole config's fields: omnid.validate.check_config) and a measurement
+handed to a step (check_input: a ControlInputError naming it)."""
 import math
 from typing import Tuple
 
@@ -29,16 +29,6 @@ def check_number(owner: str, name: str, value, low: float = 0.0, strict: bool = 
     if (strict and not v > low) or (not strict and not v >= low):
         raise ControlConfigError("%s.%s: expected %s, got %r" % (owner, name, what, value))
     return v
-
-
-def check_fields(obj, positive: Tuple[str, ...] = (), non_negative: Tuple[str, ...] = ()) -> None:
-    """Validate and float-convert the named fields of the frozen dataclass ``obj`` in place."""
-    owner = type(obj).__name__
-    for name in positive:
-        object.__setattr__(obj, name, check_number(owner, name, getattr(obj, name)))
-    for name in non_negative:
-        object.__setattr__(obj, name, check_number(owner, name, getattr(obj, name),
-                                                   strict=False))
 
 
 def check_input(owner: str, name: str, value) -> float:

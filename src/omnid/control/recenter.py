@@ -89,13 +89,14 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, Optional, Sequence, Tuple
 
-from omnid.control.checks import ControlConfigError, ControlInputError, check_fields, check_input
+from omnid.control.checks import ControlConfigError, ControlInputError, check_input
 from omnid.control.gains import BASE_GAINS, GainError
 from omnid.control.gains import check as check_gains
 from omnid.control.gains import values as gain_values
 from omnid.control.types import Twist2D
 from omnid.model.mecanum import wrap_angle
 from omnid.snapshot import SnapshotError, decode_snapshot, encode_snapshot, older
+from omnid.validate import check_config
 
 # -- the shared limiter ---------------------------------------------------------------------------
 
@@ -109,8 +110,10 @@ class TwistLimits:
     a_max: float = 1.0
     alpha_max: float = 2.0
 
+    RULES = {"v_max": "> 0", "omega_max": "> 0", "a_max": "> 0", "alpha_max": "> 0"}
+
     def __post_init__(self) -> None:
-        check_fields(self, positive=("v_max", "omega_max", "a_max", "alpha_max"))
+        check_config(self, ControlConfigError)
 
 
 def limit_twist(previous: Twist2D, desired: Twist2D, dt: float, limits: TwistLimits) -> Twist2D:
@@ -207,20 +210,15 @@ class RecenterConfig:
     rest_radius_yaw: float = 0.0
     keep_start_yaw: bool = False
 
+    RULES = dict({name: "> 0" for name in (
+        "kp_xy", "kp_yaw", "v_max", "omega_max", "a_max", "alpha_max", "rest_time",
+        "rest_release", "rest_yaw_rate", "rest_release_yaw")}, **{name: ">= 0" for name in (
+            "kd_xy", "kd_yaw", "derivative_time_constant", "dead_zone_radius", "rest_speed",
+            "rest_radius")}, feedforward="[0, 1)", dead_zone_yaw=(">= 0", "< pi"),
+        rest_radius_yaw=(">= 0", "< pi"))
+
     def __post_init__(self) -> None:
-        check_fields(self, positive=("kp_xy", "kp_yaw", "v_max", "omega_max", "a_max",
-                                     "alpha_max", "rest_time", "rest_release", "rest_yaw_rate",
-                                     "rest_release_yaw"),
-                     non_negative=("kd_xy", "kd_yaw", "derivative_time_constant",
-                                   "dead_zone_radius", "dead_zone_yaw", "rest_speed",
-                                   "rest_radius", "rest_radius_yaw"))
-        if not 0.0 <= self.feedforward < 1.0:
-            raise ControlConfigError("RecenterConfig.feedforward: expected a fraction in [0, 1), "
-                                     "got %r" % (self.feedforward,))
-        for name in ("dead_zone_yaw", "rest_radius_yaw"):
-            if not getattr(self, name) < math.pi:
-                raise ControlConfigError("RecenterConfig.%s: expected less than pi rad, got %r"
-                                         % (name, getattr(self, name)))
+        check_config(self, ControlConfigError)
 
     @property
     def limits(self) -> TwistLimits:

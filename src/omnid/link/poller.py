@@ -44,6 +44,7 @@ from omnid.link.messages import (
     DeltaTelemetry,
 )
 from omnid.link.serial_link import LinkDown, LinkError, SerialLink
+from omnid.validate import check_config
 
 _log = logging.getLogger(__name__)
 
@@ -78,20 +79,12 @@ class PollerConfig:
     reconnect_max: float = 2.0
     foreign_brake: float = 1.0
 
+    RULES = {"rate_hz": "> 0", "attempt_budget": "(0, 1]", "max_attempts": "int >= 1",
+             "stale_after_ticks": "int >= 1", "lost_after": "> 0", "reconnect_interval": "> 0",
+             "reconnect_max": ">= reconnect_interval", "foreign_brake": "> 0"}
+
     def __post_init__(self) -> None:
-        if not self.rate_hz > 0 or not 0 < self.attempt_budget <= 1:
-            raise OmnidError("poller: expected rate_hz > 0 and 0 < attempt_budget <= 1, got %r, %r"
-                             % (self.rate_hz, self.attempt_budget))
-        if self.max_attempts < 1 or self.stale_after_ticks < 1:
-            raise OmnidError("poller: expected max_attempts >= 1 and stale_after_ticks >= 1, "
-                             "got %r, %r" % (self.max_attempts, self.stale_after_ticks))
-        if not self.lost_after > 0 or not self.reconnect_interval > 0 or not self.foreign_brake > 0:
-            raise OmnidError("poller: expected lost_after, reconnect_interval and foreign_brake "
-                             "> 0, got %r, %r, %r" % (self.lost_after, self.reconnect_interval,
-                                                       self.foreign_brake))
-        if not self.reconnect_max >= self.reconnect_interval:
-            raise OmnidError("poller: expected reconnect_max >= reconnect_interval, got %r"
-                             % (self.reconnect_max,))
+        check_config(self, OmnidError)
 
     @property
     def period(self) -> float:

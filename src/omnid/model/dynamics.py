@@ -19,13 +19,13 @@ link masses the exact holding force is the gradient of the arm's potential energ
 the wrist force whose joint torques J^T f balance gravity.  Both are provided; the controllers use
 the gradient form.
 """
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from omnid.errors import OmnidError
 from omnid.model.delta import DeltaGeometry, forward_kinematics, inverse_jacobian, jacobian
+from omnid.validate import check_config
 
 GRAVITY = -9.81
 """Signed gravitational acceleration along delta_base / base_link z (m/s^2)."""
@@ -46,15 +46,12 @@ class ArmMasses:
     platform_mass: float = 0.45
     gimbal_mass: float = 0.55
 
+    RULES = {"proximal_mass": ">= 0", "proximal_com_fraction": "[0, 1]",
+             "proximal_inertia": ">= 0", "distal_mass": ">= 0", "platform_mass": ">= 0",
+             "gimbal_mass": ">= 0"}
+
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise DynamicsError("ArmMasses.%s: expected a non-negative number, got %r"
-                                    % (f.name, v))
-        if self.proximal_com_fraction > 1.0:
-            raise DynamicsError("ArmMasses.proximal_com_fraction: expected within [0, 1], got %r"
-                                % self.proximal_com_fraction)
+        check_config(self, DynamicsError)
 
     @property
     def moving_mass(self) -> float:

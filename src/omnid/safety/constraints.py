@@ -37,6 +37,7 @@ from typing import List, Optional, Sequence, Tuple
 
 from omnid.errors import OmnidError
 from omnid.snapshot import decode, encode, older
+from omnid.validate import check_config
 
 FALLING = 0.01
 """m/s: a speed this far below its peak over the stop's bound is coming down."""
@@ -72,24 +73,12 @@ class SpeedLimits:
     damping_share: float = 1.0
     damping_rate: float = 0.0
 
+    RULES = {"max_speed": "> 0", "onset": "[0, 1)", "max_energy": ">= 0",
+             "damping_rate": ">= 0", "damping_share": "(0, 1]", "stop_margin": ">= 0",
+             "stop_after": ">= 0"}
+
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.max_speed) and self.max_speed > 0):
-            raise ConstraintError("max_speed: expected a positive m/s, got %r" % (self.max_speed,))
-        if not 0.0 <= self.onset < 1.0:
-            raise ConstraintError("onset: expected a fraction in [0, 1), got %r" % (self.onset,))
-        if not (math.isfinite(self.max_energy) and self.max_energy >= 0):
-            raise ConstraintError("max_energy: expected a positive J (or 0: from the mass), got "
-                                  "%r" % (self.max_energy,))
-        if not (math.isfinite(self.damping_rate) and self.damping_rate >= 0):
-            raise ConstraintError("damping_rate: expected a non-negative 1/s (0: no cap), got %r"
-                                  % (self.damping_rate,))
-        if not 0.0 < self.damping_share <= 1.0:
-            raise ConstraintError("damping_share: expected a fraction in (0, 1], got %r"
-                                  % (self.damping_share,))
-        if not (math.isfinite(self.stop_margin) and math.isfinite(self.stop_after)
-                and self.stop_margin >= 0 and self.stop_after >= 0):
-            raise ConstraintError("stop_margin, stop_after: expected >= 0, got %r, %r"
-                                  % (self.stop_margin, self.stop_after))
+        check_config(self, ConstraintError)
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Callable, List, NamedTuple, Optional, Tuple
 
 from omnid.errors import OmnidError
+from omnid.validate import check_config
 
 
 class FaultError(OmnidError):
@@ -53,11 +54,11 @@ class FaultConfig:
     delay_s: float = 0.0
     seed: int = 0
 
+    RULES = {"drop_probability": "[0, 1]", "corrupt_probability": "[0, 1]",
+             "delay_s": "[0, 3600]", "seed": "int [-9223372036854775808, 9223372036854775807]"}
+
     def __post_init__(self) -> None:
-        _number(self.drop_probability, "FaultConfig.drop_probability", 0.0, 1.0)
-        _number(self.corrupt_probability, "FaultConfig.corrupt_probability", 0.0, 1.0)
-        _number(self.delay_s, "FaultConfig.delay_s", 0.0, 3600.0)
-        _count(self.seed, "FaultConfig.seed", -(1 << 63), (1 << 63) - 1)
+        check_config(self, FaultError)
 
 
 class CloseRequest(NamedTuple):
