@@ -21,15 +21,11 @@ from typing import Any, Dict, Optional, Tuple, Type, Union
 import numpy as np
 
 from omnid.errors import OmnidError
+from omnid.snapshot import is_number
 
 _BOUND = re.compile(r"^(int\s+)?(>=|<=|>|<)\s*(\S+)$")
 _INTERVAL = re.compile(r"^(int\s+)?([\[(])\s*([^,]+?)\s*,\s*([^\])]+?)\s*([\])])$")
 _CONSTANTS = {"pi": math.pi, "inf": math.inf, "-inf": -math.inf}
-
-
-def _is_real(v: Any) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(
-        v, (bool, np.bool_))
 
 
 def _bound(text: str, obj: Any) -> Tuple[float, str]:
@@ -48,7 +44,7 @@ def check_value(rule: str, value: Any, obj: Any = None) -> Tuple[bool, str]:
     """(whether ``value`` keeps ``rule``, what the rule expects in words)."""
     integer = rule.startswith("int ")
     kind = "an integer" if integer else "a number"
-    typed = _is_real(value) and (not integer or isinstance(value, (int, np.integer)))
+    typed = is_number(value) and (not integer or isinstance(value, (int, np.integer)))
     ok = typed and math.isfinite(float(value))
     if rule == "finite":
         return ok, "a finite number"

@@ -40,6 +40,7 @@ from omnid.control.gains import ARM_GAINS, GainError
 from omnid.control.gains import check as check_gains
 from omnid.control.gains import values as gain_values
 from omnid.control.impedance import ImpedanceController
+from omnid.control.laws import add, scale
 from omnid.control.limits import (
     TorqueCounter,
     is_finite_command,
@@ -141,12 +142,6 @@ class CounterState:
     nonfinite: int
 
 
-def _add(a: Sequence[float], b: Sequence[float]) -> Vec3:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _scale(v: Sequence[float], s: float) -> Vec3:
-    return (v[0] * s, v[1] * s, v[2] * s)
 
 
 def _floats(v: Floats) -> list:
@@ -439,7 +434,7 @@ class ArmController:
 
         f_manip = self.kin.f_manip(snap)
         f_springs = snap.wrist_force(tq)
-        f_meas = _add(f_springs, _scale(f_manip, -1.0))
+        f_meas = add(f_springs, scale(f_manip, -1.0))
         self.load = f_meas[2]
         if not st.running:
             return self._startup_tick(m, snap, f_meas)
@@ -455,14 +450,14 @@ class ArmController:
         boundary = damping = ZERO
         if st.mode in STARTUP_MODES:  # f_rest
             boundary = boundary_force(self.boundary, snap.x)
-            other = _add(other, boundary)
+            other = add(other, boundary)
             if st.mode is Mode.FLOAT and cfg.boundary_hold_after > 0:
                 st.boundary_since, lean = self.guards.lean(m.t, boundary, st.boundary_since)
                 if lean:
                     return self._trip(lean)
         if cfg.wrist_damping:
-            damping = _scale(st.xdot, -cfg.wrist_damping)
-            other = _add(other, damping)
+            damping = scale(st.xdot, -cfg.wrist_damping)
+            other = add(other, damping)
         if st.mode in FLOAT_MODES:
             guard, why, damping, other = self.guards.payload(
                 m.t, snap, support, other, damping, carried_mass(extra),
@@ -662,7 +657,7 @@ class ArmController:
             base = self.state.last_share
         else:
             self.state.warning = ""
-            base = _scale(force, self.state.weight / self._share.weight)  # type: ignore[union-attr]
+            base = scale(force, self.state.weight / self._share.weight)  # type: ignore[union-attr]
             self.state.last_share = base
         return base
 
@@ -688,7 +683,7 @@ class ArmController:
                 # the stroke's reading against the still window's: what the friction held
                 band = abs(still[2] - self._startup.done.force[2])
             if servo is not None:
-                support = _add(self.kin.f_manip(snap), self._startup.stroke_force)
+                support = add(self.kin.f_manip(snap), self._startup.stroke_force)
                 command = self._torque_command(snap, support, servo, m.spring_torques)
                 if command.mode is ArmMode.TORQUE:
                     reason = STARTUP_STROKE + (": " + command.reason if command.reason else "")

@@ -12,6 +12,7 @@ from typing import Optional, Sequence, Tuple
 
 from omnid.control.arm import ArmSnapshot
 from omnid.control.arm_config import ArmControlConfig
+from omnid.control.laws import add, scale
 from omnid.control.settle import Settle
 from omnid.model.dynamics import GRAVITY
 from omnid.safety.constraints import ConstraintStack, Verdict
@@ -22,12 +23,6 @@ from omnid.safety.spin import SpinGuard
 Vec3 = Tuple[float, float, float]
 
 
-def _add(a: Sequence[float], b: Sequence[float]) -> Vec3:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _scale(v: Sequence[float], s: float) -> Vec3:
-    return (v[0] * s, v[1] * s, v[2] * s)
 
 
 def force_capacity(snap: ArmSnapshot, force: Sequence[float], direction: Sequence[float],
@@ -107,7 +102,7 @@ class ArmGuards:
         cfg = self.config
         if cfg.settle.enabled:
             fz, _ = self.settle.step(t, v[2], carried)
-            damping, other = _add(damping, (0.0, 0.0, fz)), _add(other, (0.0, 0.0, fz))
+            damping, other = add(damping, (0.0, 0.0, fz)), add(other, (0.0, 0.0, fz))
         if cfg.drift.enabled and watch_drift:
             error = math.inf if last_f_com is None else math.sqrt(sum(
                 (a - b) ** 2 for a, b in zip(f_springs, last_f_com)))
@@ -119,12 +114,12 @@ class ArmGuards:
             if spin is not None:
                 return "spin", spin.reason(), damping, other
         if self.speed is not None:
-            stop, limited = self._speed_damping(self.speed, t, snap, _add(support, other), v,
+            stop, limited = self._speed_damping(self.speed, t, snap, add(support, other), v,
                                                 carried)
             if stop:
                 return "speed", stop, damping, other
             if limited is not None:
-                damping, other = _add(damping, limited), _add(other, limited)
+                damping, other = add(damping, limited), add(other, limited)
         return "", "", damping, other
 
     def _speed_damping(self, stack: ConstraintStack, t: float, snap: ArmSnapshot, force: Vec3,
@@ -135,7 +130,7 @@ class ArmGuards:
         speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         headroom = 0.0
         if speed > stack.onset_speed:  # (the headroom only where a scaling can be below 1)
-            headroom = force_capacity(snap, force, _scale(v, -1.0 / speed),
+            headroom = force_capacity(snap, force, scale(v, -1.0 / speed),
                                       self.config.limits.torque_limit)
         verdict = self.verdict = stack.step(t, v, headroom, carried)
         if verdict.stop:
@@ -145,7 +140,7 @@ class ArmGuards:
                             "damping" % (speed, stack.limits.max_speed, verdict.damping))
         if verdict.damping <= 0.0:
             return "", None
-        return "", _scale(v, -verdict.damping)
+        return "", scale(v, -verdict.damping)
 
 
 def carried_mass(extra: Vec3) -> float:

@@ -19,22 +19,28 @@ from typing import Sequence, Tuple
 Vec3 = Tuple[float, float, float]
 
 
-def _add(a: Sequence[float], b: Sequence[float]) -> Vec3:
+def add(a: Sequence[float], b: Sequence[float]) -> Vec3:
+    """a + b, 3-vectors (the laws' sums and the controller's; scalar, for the tick's speed)."""
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def scale(v: Sequence[float], s: float) -> Vec3:
+    """s v, a 3-vector."""
+    return (v[0] * s, v[1] * s, v[2] * s)
 
 
 def gravity_comp(f_manip: Vec3, f_res: Vec3) -> Tuple[Vec3, Vec3]:
     """(f_res, f_manip + f_res): the start-up's residual f_res (N) held constant on top of the
     arm's own weight, so the payload's measured share at the start-up stays carried."""
-    return f_res, _add(f_manip, f_res)
+    return f_res, add(f_manip, f_res)
 
 
 def payload_float(f_manip: Vec3, share: Vec3, f_const: Vec3) -> Tuple[Vec3, Vec3]:
     """(f_pay, f_manip + f_pay): f_pay = this robot's share of the payload's weight (N, the
     statics of omnid.model.float_share at the gimbal's orientation, scaled to the weight the
     start-up measured) + f_const, what the start-up measured that the model does not predict."""
-    f_pay = _add(share, f_const)
-    return f_pay, _add(f_manip, f_pay)
+    f_pay = add(share, f_const)
+    return f_pay, add(f_manip, f_pay)
 
 
 def approx_float(f_manip: Vec3, f_pay_prime: Vec3, z: float, z0: float, spring: float,
@@ -47,4 +53,4 @@ def approx_float(f_manip: Vec3, f_pay_prime: Vec3, z: float, z0: float, spring: 
         z0 = z + epsilon
     elif z - z0 > epsilon:
         z0 = z - epsilon
-    return z0, f_pay_prime, _add(f_manip, f_pay_prime), (0.0, 0.0, spring * (z0 - z))
+    return z0, f_pay_prime, add(f_manip, f_pay_prime), (0.0, 0.0, spring * (z0 - z))
