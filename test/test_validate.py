@@ -5,6 +5,7 @@ import math
 
 import pytest
 
+from omnid.control.arm_config import ArmControlConfig, ControlError
 from omnid.control.base_trajectory import BaseTrajectoryConfig
 from omnid.control.recenter import RecenterConfig, TwistLimits
 from omnid.errors import OmnidError
@@ -53,7 +54,7 @@ def test_a_bound_may_be_another_field():
 
 
 CONFIGS = [ArmMasses, SpeedLimits, PollerConfig, FaultConfig, TwistLimits, RecenterConfig,
-           BaseTrajectoryConfig]
+           BaseTrajectoryConfig, ArmControlConfig]
 
 
 @pytest.mark.parametrize("cls", CONFIGS, ids=[c.__name__ for c in CONFIGS])
@@ -64,3 +65,17 @@ def test_each_config_s_rules_name_its_fields_and_its_defaults_keep_them(cls):
     for name in cls.RULES:  # and NaN fails on every ruled field, naming it
         with pytest.raises(OmnidError, match=r"^%s\.%s: expected " % (cls.__name__, name)):
             cls(**{name: math.nan})
+
+
+def test_the_arm_controller_s_share_thresholds_keep_their_order():
+    """The share warns before it holds: share_hold_below <= share_warn_below < 1."""
+    ArmControlConfig(share_warn_below=0.2, share_hold_below=0.2)
+    with pytest.raises(ControlError, match=r"^ArmControlConfig.share_hold_below: expected a "
+                                           r"fraction in \(0, share_warn_below \(0.05\)\], got 0.1$"):
+        ArmControlConfig(share_hold_below=0.1)
+    with pytest.raises(ControlError, match=r"^ArmControlConfig.share_warn_below: expected a "
+                                           r"fraction in \(0, 1\), got 1.0$"):
+        ArmControlConfig(share_warn_below=1.0)
+    with pytest.raises(ControlError, match=r"^ArmControlConfig.release_ticks: expected an "
+                                           r"integer >= 1, got 2.5$"):
+        ArmControlConfig(release_ticks=2.5)

@@ -1,7 +1,6 @@
 """The manipulator controller's configuration (config/omnid.yaml: control): its gains, limits
 and thresholds, and the parts' configs it carries (start-up, limits, impedance, motion, the
 guards, the settle damping)."""
-import math
 from dataclasses import dataclass
 
 from omnid.control.impedance import ImpedanceConfig
@@ -14,6 +13,7 @@ from omnid.safety.constraints import SpeedLimits
 from omnid.safety.drift import DriftConfig
 from omnid.safety.guards import OscillationConfig
 from omnid.safety.spin import SpinConfig
+from omnid.validate import check_config
 
 
 class ControlError(OmnidError):
@@ -70,21 +70,14 @@ class ArmControlConfig:
     spin: SpinConfig = SpinConfig()
     settle: SettleConfig = SettleConfig()
 
+    RULES = {
+        "boundary_stiffness": ">= 0", "mass_tolerance": "> 0", "wrist_damping": ">= 0",
+        "velocity_filter": "> 0", "approx_spring": "> 0", "approx_epsilon": "> 0",
+        # hold below the warning: the share warns first, then holds
+        "share_warn_below": "(0, 1)", "share_hold_below": "(0, share_warn_below]",
+        "stale_brake_after": "> 0", "release_ticks": "int >= 1", "task_max_load": "> 0",
+        "boundary_hold_after": ">= 0", "boundary_hold_force": "> 0", "weight_sensing": "> 0",
+        "weight_friction": "> 0", "weight_indeterminate": ">= 0"}
+
     def __post_init__(self) -> None:
-        for name in ("boundary_stiffness", "wrist_damping", "boundary_hold_after",
-                     "weight_indeterminate"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ControlError("control.%s: expected a non-negative number, got %r" % (name, v))
-        for name in ("mass_tolerance", "velocity_filter", "approx_spring", "approx_epsilon",
-                     "stale_brake_after", "task_max_load", "boundary_hold_force",
-                     "weight_sensing", "weight_friction"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ControlError("control.%s: expected a positive number, got %r" % (name, v))
-        if not 0 < self.share_hold_below <= self.share_warn_below < 1:
-            raise ControlError("control: expected 0 < share_hold_below <= share_warn_below < 1, "
-                               "got %r and %r" % (self.share_hold_below, self.share_warn_below))
-        if not (isinstance(self.release_ticks, int) and self.release_ticks >= 1):
-            raise ControlError("control.release_ticks: expected a positive integer, got %r"
-                               % (self.release_ticks,))
+        check_config(self, ControlError)
