@@ -350,6 +350,24 @@ def test_delta_to_state_with_any_calibration(prox, act, gim, prox_zero, act_zero
     _check_state(msg, DeltaCalibration(prox_zero, act_zero, gim_zero))
 
 
+@given(triple(ticks23), triple(ticks23), triple(ticks12), triple(ticks23), triple(ticks23),
+       triple(ticks12))
+def test_to_state_is_the_model_s_conversion_bit_for_bit(prox, act, gim, prox_zero, act_zero,
+                                                         gim_zero):
+    """Issue 20: ticks -> radians is one formula (omnid.model.sea); the link's telemetry gives
+    exactly what the model's array functions give, not an approximation of them."""
+    cal = DeltaCalibration(prox_zero, act_zero, gim_zero)
+    state = DeltaTelemetry(prox, act, gim, (0.0, 0.0, 0.0), 0, 0, 0).to_state(cal)
+    bits = cal.spring.encoder_bits
+    np.testing.assert_array_equal(state.proximal_angles, sea.ticks_to_radians(prox, bits, prox_zero))
+    np.testing.assert_array_equal(state.actuator_angles, sea.ticks_to_radians(act, bits, act_zero))
+    np.testing.assert_array_equal(state.gimbal_angles, sea.ticks_to_radians(gim, 12, gim_zero))
+    zero = np.subtract(act_zero, prox_zero)
+    np.testing.assert_array_equal(state.spring_torques,
+                                  sea.spring_torque_from_ticks(cal.spring, act, prox, zero))
+    assert list(state.proximal_angles) == sea.ticks_to_radians3(prox, bits, prox_zero)
+
+
 @given(triple(ticks23), triple(st.integers(-5000, 5000)), triple(ticks23))
 def test_spring_torque_is_exact_near_the_rollover(prox, deflection, prox_zero):
     # The spring is relaxed at the calibration (actuator_zero == proximal_zero); a deflection of

@@ -388,27 +388,27 @@ class DeltaTelemetry:
                     and 0 <= p0 < modulus and 0 <= p1 < modulus and 0 <= p2 < modulus
                     and 0 <= a0 < modulus and 0 <= a1 < modulus and 0 <= a2 < modulus
                     and 0 <= g0 < gmodulus and 0 <= g1 < gmodulus and 0 <= g2 < gmodulus):
-                # exactly omnid.model.sea's scalar paths (ticks_to_radians3,
-                # spring_torques_from_ticks3): the same operations in the same order
+                # omnid.model.sea's one formula (wrapped_angle), as its scalar paths
+                # (ticks_to_radians3, spring_torques_from_ticks3) use it
                 status = self.status
                 member = _STATUS_MEMBERS.get(status) if type(status) is int else None
                 if member is None:
                     member = DeltaStatus(status)
+                angle = sea.wrapped_angle
                 state = _new(DeltaState)
                 state.__dict__.update(
-                    proximal_angles=_array([float((p0 - pz0 + half) % modulus - half) * scale,
-                                            float((p1 - pz1 + half) % modulus - half) * scale,
-                                            float((p2 - pz2 + half) % modulus - half) * scale]),
-                    actuator_angles=_array([float((a0 - az0 + half) % modulus - half) * scale,
-                                            float((a1 - az1 + half) % modulus - half) * scale,
-                                            float((a2 - az2 + half) % modulus - half) * scale]),
-                    gimbal_angles=_array([float((g0 - gz0 + ghalf) % gmodulus - ghalf) * gscale,
-                                          float((g1 - gz1 + ghalf) % gmodulus - ghalf) * gscale,
-                                          float((g2 - gz2 + ghalf) % gmodulus - ghalf) * gscale]),
-                    spring_torques=_array([
-                        k0 * (float((a0 - p0 - dz0 + half) % modulus - half) * scale),
-                        k1 * (float((a1 - p1 - dz1 + half) % modulus - half) * scale),
-                        k2 * (float((a2 - p2 - dz2 + half) % modulus - half) * scale)]),
+                    proximal_angles=_array([angle(p0 - pz0, modulus, half, scale),
+                                            angle(p1 - pz1, modulus, half, scale),
+                                            angle(p2 - pz2, modulus, half, scale)]),
+                    actuator_angles=_array([angle(a0 - az0, modulus, half, scale),
+                                            angle(a1 - az1, modulus, half, scale),
+                                            angle(a2 - az2, modulus, half, scale)]),
+                    gimbal_angles=_array([angle(g0 - gz0, gmodulus, ghalf, gscale),
+                                          angle(g1 - gz1, gmodulus, ghalf, gscale),
+                                          angle(g2 - gz2, gmodulus, ghalf, gscale)]),
+                    spring_torques=_array([k0 * angle(a0 - p0 - dz0, modulus, half, scale),
+                                           k1 * angle(a1 - p1 - dz1, modulus, half, scale),
+                                           k2 * angle(a2 - p2 - dz2, modulus, half, scale)]),
                     joint_torques=_array(self.joint_torques, dtype=float),
                     status=member, applied_sequence=self.applied_sequence,
                     firmware_time=self.firmware_time_us * 1e-6)
@@ -543,10 +543,6 @@ class _StatusMembers(dict):
 _STATUS_MEMBERS = _StatusMembers()
 
 
-def _bits_ok(bits) -> bool:
-    return type(bits) is int and 1 <= bits <= 32
-
-
 def _zeros_ok(zeros, modulus: int) -> bool:
     if type(zeros) is not tuple or len(zeros) != 3:
         return False
@@ -573,17 +569,17 @@ def _calibration_constants(calibration: DeltaCalibration):
         spring = calibration.spring
         bits = spring.encoder_bits if type(spring) is sea.SeaParameters else None
         gbits = calibration.gimbal_bits
-        if _bits_ok(bits) and _bits_ok(gbits):
-            modulus = 1 << cast(int, bits)  # (_bits_ok: an int)
+        if sea.bits_ok(bits) and sea.bits_ok(gbits):
+            modulus = 1 << cast(int, bits)  # (bits_ok: an int)
             gmodulus = 1 << gbits
             pz, az, gz = (calibration.proximal_zero, calibration.actuator_zero,
                           calibration.gimbal_zero)
             if _zeros_ok(pz, modulus) and _zeros_ok(az, modulus) and _zeros_ok(gz, gmodulus):
                 k0, k1, k2 = calibration.stiffnesses()
-                constants = (modulus, modulus >> 1, sea._TWO_PI / float(modulus),
+                constants = (modulus, modulus >> 1, sea.TWO_PI / float(modulus),
                              pz[0], pz[1], pz[2], az[0], az[1], az[2],
                              az[0] - pz[0], az[1] - pz[1], az[2] - pz[2],
-                             gmodulus, gmodulus >> 1, sea._TWO_PI / float(gmodulus),
+                             gmodulus, gmodulus >> 1, sea.TWO_PI / float(gmodulus),
                              gz[0], gz[1], gz[2], k0, k1, k2)
     if len(_CALIBRATIONS) >= 64:
         _CALIBRATIONS.clear()

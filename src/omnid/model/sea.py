@@ -164,14 +164,22 @@ def clamp_torques(params: SeaParameters, torques: Union[Sequence[float], np.ndar
 # round both round half to even); bad input raises the same EncoderError with the same message,
 # by falling back to the array functions.
 
-_TWO_PI = 2.0 * math.pi
+TWO_PI = 2.0 * math.pi
+
+
+def wrapped_angle(counts: int, modulus: int, half: int, scale: float) -> float:
+    """``counts`` (an int: a reading minus its zero, any range) wrapped to [-half, half) and
+    scaled to rad (``scale`` = 2 pi / modulus): the one tick -> radian formula of every scalar
+    conversion here and of the link's telemetry (omnid.link.messages)."""
+    return float((counts + half) % modulus - half) * scale
 
 
 def _tick_ok(t, bits: int) -> bool:
     return type(t) is int and 0 <= t < (1 << bits)
 
 
-def _bits_ok(bits) -> bool:
+def bits_ok(bits) -> bool:
+    """An encoder resolution the conversions take: an int from 1 to 32 bits."""
     return type(bits) is int and 1 <= bits <= 32
 
 
@@ -182,12 +190,11 @@ def ticks_to_radians_scalar(ticks: int, bits: int, zero_ticks: int = 0,
             and type(direction) is int and _tick_ok(ticks, bits) and _tick_ok(zero_ticks, bits)):
         return float(ticks_to_radians(ticks, bits, zero_ticks, direction))
     modulus = 1 << bits
-    half = modulus >> 1
-    return float(((direction * (ticks - zero_ticks)) + half) % modulus - half) \
-        * (_TWO_PI / float(modulus))
+    return wrapped_angle(direction * (ticks - zero_ticks), modulus, modulus >> 1,
+                         TWO_PI / float(modulus))
 
 
-# (The checks below are inline, in this order: bits an int in 1..32 (_bits_ok), three plain
+# (The checks below are inline, in this order: bits an int in 1..32 (bits_ok), three plain
 # ints in [0, 2**bits), three finite plain floats; so
 # that anything unusual reaches the same fallback, or raises the same exception, as before.)
 
@@ -203,10 +210,10 @@ def ticks_to_radians3(ticks: Sequence[int], bits: int, zero_ticks: Sequence[int]
             if (type(z0) is int and type(z1) is int and type(z2) is int
                     and 0 <= z0 < modulus and 0 <= z1 < modulus and 0 <= z2 < modulus):
                 half = modulus >> 1
-                scale = _TWO_PI / float(modulus)
-                return [float((t0 - z0 + half) % modulus - half) * scale,
-                        float((t1 - z1 + half) % modulus - half) * scale,
-                        float((t2 - z2 + half) % modulus - half) * scale]
+                scale = TWO_PI / float(modulus)
+                return [wrapped_angle(t0 - z0, modulus, half, scale),
+                        wrapped_angle(t1 - z1, modulus, half, scale),
+                        wrapped_angle(t2 - z2, modulus, half, scale)]
     return [float(v) for v in ticks_to_radians(np.asarray(ticks), bits, np.asarray(zero_ticks))]
 
 
@@ -222,9 +229,9 @@ def radians_to_ticks3(angles: Sequence[float], bits: int, zero_ticks: Sequence[i
             if (type(a0) is float and type(a1) is float and type(a2) is float
                     and isfinite(a0) and isfinite(a1) and isfinite(a2)):
                 counts_per_rad = float(modulus)
-                return [(round(a0 * counts_per_rad / _TWO_PI) + z0) % modulus,
-                        (round(a1 * counts_per_rad / _TWO_PI) + z1) % modulus,
-                        (round(a2 * counts_per_rad / _TWO_PI) + z2) % modulus]
+                return [(round(a0 * counts_per_rad / TWO_PI) + z0) % modulus,
+                        (round(a1 * counts_per_rad / TWO_PI) + z1) % modulus,
+                        (round(a2 * counts_per_rad / TWO_PI) + z2) % modulus]
     return [int(t) for t in radians_to_ticks(np.asarray(angles, dtype=float), bits,
                                              np.asarray(zero_ticks))]
 
@@ -247,11 +254,11 @@ def spring_torques_from_ticks3(params: SeaParameters, actuator_ticks: Sequence[i
                 z0, z1, z2 = zero_deflection_ticks
                 if type(z0) is int and type(z1) is int and type(z2) is int:
                     half = modulus >> 1
-                    scale = _TWO_PI / float(modulus)
+                    scale = TWO_PI / float(modulus)
                     k = params.stiffness
-                    return [k * (float((a0 - p0 - z0 + half) % modulus - half) * scale),
-                            k * (float((a1 - p1 - z1 + half) % modulus - half) * scale),
-                            k * (float((a2 - p2 - z2 + half) % modulus - half) * scale)]
+                    return [k * wrapped_angle(a0 - p0 - z0, modulus, half, scale),
+                            k * wrapped_angle(a1 - p1 - z1, modulus, half, scale),
+                            k * wrapped_angle(a2 - p2 - z2, modulus, half, scale)]
     return [float(v) for v in spring_torque_from_ticks(
         params, np.asarray(actuator_ticks), np.asarray(proximal_ticks),
         np.asarray(zero_deflection_ticks, dtype=np.int64))]
