@@ -9,6 +9,7 @@ on first use, the simulator inside the functions that run it.
 import collections
 import functools
 import math
+import os
 import signal
 import subprocess
 import threading
@@ -28,6 +29,7 @@ from omnid.link.messages import (
     Identify,
     Identity,
 )
+from omnid.tools.layers import repository_root
 
 CODEC = CobsCrcCodec()
 DEADLINE = 5.0  # s: generous, for a loaded 2-core machine; never reached when things work
@@ -289,3 +291,15 @@ def interrupt(proc):
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait(timeout=10)
+
+
+def msg_fields(typename):
+    """The field names of msg/<typename>.msg, in order, without the header (the oracle the
+    nodes' message builders are checked against)."""
+    names = []
+    path = os.path.join(repository_root(), "msg", typename + ".msg")
+    for line in open(path, encoding="utf-8"):
+        line = line.split("#")[0].strip()
+        if line and "=" not in line:
+            names.append(line.split()[1])
+    return [n for n in names if n != "header"]

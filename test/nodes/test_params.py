@@ -1,52 +1,82 @@
-"""The nodes' params objects (omnid.nodes.params): read once, checked, each bad value one line
-naming its key; the node's ``:ROS Parameters:`` block is the params class's (it cannot go stale).
-Pure: no ROS master (the node module is read as text, not imported)."""
-import ast
+"""The params helpers every node's params object is built with (omnid.nodes.params): a field's
+default (or one from the environment), its check and its words; the first bad value one line
+naming its key; the ``:ROS Parameters:`` block from the fields.  Pure: a made-up params class."""
 import dataclasses
-import os
+import math
+from dataclasses import dataclass
 
 import pytest
 
-from omnid.nodes.params import DeltaParams, ParamError, names, read_params, ros_parameters_block
-from omnid.tools.layers import package_root
+from omnid.nodes.params import (
+    ParamError,
+    is_flag,
+    is_index,
+    is_name,
+    is_number,
+    is_text,
+    names,
+    priority,
+    read_params,
+    ros_param,
+    ros_parameters_block,
+    within,
+)
+
+
+@dataclass(frozen=True)
+class Made:
+    """A params class with one field of each kind."""
+
+    name: str = ros_param("a", is_name, "a name", "its name")
+    gain: float = ros_param(2.5, within(0.0, 10.0), "0..10", "a gain (N/m)",
+                            default_from=lambda: 4.0)
+    count: int = ros_param(1, is_index, "an index", "how many")
 
 
 def reader(values):
     return lambda name, default: values.get(name, default)
 
 
-def test_the_defaults_are_the_documented_ones(monkeypatch):
-    monkeypatch.delenv("OMNID_ROBOT", raising=False)
-    p = read_params(DeltaParams, reader({}))
-    assert (p.robot, p.port, p.payload, p.grasp, p.mode, p.rate, p.publish_tf,
-            p.allow_uncalibrated, p.rt_priority, p.robot_dir) == (
-        "omnid1", "/dev/ttyUSB0", "", 0, "hold", 100.0, True, False, 10, "")
-    monkeypatch.setenv("OMNID_ROBOT", "omnid3")  # the robot's name from the environment
-    assert read_params(DeltaParams, reader({})).robot == "omnid3"
+def test_the_fields_are_read_with_their_defaults_and_frozen():
+    p = read_params(Made, reader({"name": "b"}))
+    assert (p.name, p.gain, p.count) == ("b", 4.0, 1)  # gain: default_from's, not the field's
+    assert names(Made) == ("name", "gain", "count")
     with pytest.raises(dataclasses.FrozenInstanceError):
-        p.rate = 50.0  # type: ignore[misc]
+        p.count = 2  # type: ignore[misc]
 
 
-BAD = [("robot", "omnid 1"), ("robot", 7), ("port", ""), ("payload", None), ("grasp", -1),
-       ("grasp", True), ("mode", "floating"), ("rate", 5.0), ("rate", float("nan")),
-       ("rate", "100"), ("publish_tf", "yes"), ("allow_uncalibrated", 1), ("rt_priority", 100),
-       ("robot_dir", 3)]
-
-
-@pytest.mark.parametrize("key, value", BAD, ids=["%s=%r" % b for b in BAD])
-def test_a_bad_value_is_one_line_naming_its_key(key, value):
+def test_the_first_bad_value_is_one_line_naming_its_key():
     with pytest.raises(ParamError) as err:
-        read_params(DeltaParams, reader({key: value}), "/omnid1/delta_node")
-    message = str(err.value)
-    assert message.startswith("/omnid1/delta_node: parameter ~%s: expected " % key)
-    assert message.endswith("got %r" % (value,)) and "\n" not in message
+        read_params(Made, reader({"gain": 11.0, "count": -1}), "/node")
+    assert str(err.value) == "/node: parameter ~gain: expected 0..10, got 11.0"
+    with pytest.raises(ParamError) as err:  # no owner: the line starts at the parameter
+        read_params(Made, reader({"count": "3"}))
+    assert str(err.value) == "parameter ~count: expected an index, got '3'"
 
 
-def test_the_node_s_docstring_block_is_the_params_class_s():
-    source = open(os.path.join(package_root(), "nodes", "delta_node.py"), encoding="utf-8").read()
-    doc = ast.get_docstring(ast.parse(source))
-    block = ros_parameters_block(DeltaParams)
-    lines = [line.strip() for line in doc.splitlines()]
-    for line in block.splitlines():
-        assert line.strip() in lines, line
-    assert set(names(DeltaParams)) >= {"robot", "port", "payload", "grasp", "mode", "rate"}
+def test_a_check_that_raises_is_a_bad_value():
+    @dataclass(frozen=True)
+    class Strict:
+        x: int = ros_param(0, lambda v: int(v) >= 0, "an integer >= 0", "x")
+    with pytest.raises(ParamError, match=r"~x: expected an integer >= 0, got 'x'"):
+        read_params(Strict, reader({"x": "x"}))
+
+
+def test_the_block_is_one_line_a_field_with_its_default():
+    assert ros_parameters_block(Made) == (":ROS Parameters:\n"
+                                          "    ``~name`` ('a'): its name\n"
+                                          "    ``~gain`` (2.5): a gain (N/m)\n"
+                                          "    ``~count`` (1): how many")
+
+
+def test_the_checks():
+    assert [is_number(v) for v in (1, 2.5, -0.0, True, math.nan, math.inf, "1", None)] == [
+        True, True, True, False, False, False, False, False]
+    assert [within(1.0, 2.0)(v) for v in (1, 1.5, 2.0, 0.999, 2.001, False)] == [
+        True, True, True, False, False, False]
+    assert [is_index(v) for v in (0, 7, -1, 1.0, True)] == [True, True, False, False, False]
+    assert [priority(v) for v in (0, 99, 100, -1, 5.0)] == [True, True, False, False, False]
+    assert [is_name(v) for v in ("omnid1", "omnid 1", "1x", "", 3)] == [
+        True, False, False, False, False]
+    assert [is_flag(v) for v in (True, False, 1, "true")] == [True, True, False, False]
+    assert [is_text(v) for v in ("", "a", None, 1)] == [True, True, False, False]

@@ -1,30 +1,37 @@
-"""delta_node's messages from its ticks: pure conversions (an ArmTick and the robot's geometry in,
-a ROS message out; nothing is published here).
+"""delta_node's messages from its ticks, pure: an ArmTick and the robot's geometry in, a
+message's values out (nothing is published here).
 
-The recording's records come from omnid.bag.fields (one builder, the bag's too); these are the
-rest: joint_states, delta/wrench, delta/state, the TF of the platform and gimbal, delta/markers,
-safety.
+Each builder returns a message's values as a dict, nested like the message (``{"header":
+{"stamp": ..., "frame_id": ...}, "wrench": {...}}``); ``fill`` sets them on the ROS message the
+node made (omnid.nodes.delta_publishers).  Where a message holds a list of sub-messages, the
+values hold tuples: a marker's ``points`` (x, y, z), a status's ``values`` (key, value); a
+marker's ``type`` is its constant's name and its ``lifetime`` seconds.  Nothing here imports
+rospy or a message type, so the conversions are tested on numbers without ROS.
+
+The recording's records are omnid.bag.fields's (the bag's too); these are the rest:
+joint_states, delta/wrench, delta/state, the TF of the platform and gimbal, delta/markers,
+safety, the team's stop; and the waypoints a delta/trajectory asks for.
 """
 import math
-from typing import Any, List, Optional, Sequence, Tuple
-
-import rospy
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, TransformStamped, WrenchStamped
-from sensor_msgs.msg import JointState
-from visualization_msgs.msg import Marker, MarkerArray
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig
 from omnid.control.arm_controller import TERMS, ZERO_TERMS
 from omnid.driver.arm import ArmTick
-from omnid.driver.status import ERROR, OK, WARN
 from omnid.model import visual
 from omnid.model.delta import link_segments
 from omnid.model.rotations import quaternion_rzyx
 from omnid.model.urdf import CHASSIS_HEIGHT
-from omnid.msg import DeltaState, SafetyState
+from omnid.nodes.values import LEVELS, Values
 
-LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR}
+Vec3 = Tuple[float, float, float]
+
+
+MARKER_LIFETIME = 0.5  # s: a marker the node stops drawing (its link lost) fades from rviz
+
+
+def xyz(v: Sequence[float]) -> Values:
+    return {"x": v[0], "y": v[1], "z": v[2]}
 
 
 class Frames:
@@ -37,30 +44,27 @@ class Frames:
 
 
 def joint_state(r: ArmTick, names: Sequence[str], gimbal_offset: float,
-                stamp: Any) -> Optional[JointState]:
+                stamp: Any) -> Optional[Values]:
     """theta1..3, phi1..3, alpha_x/y/z and the platform's virtual prismatic joints (the gimbal
     centre less the offset); efforts the SEA torques on theta and phi (None without kinematics)."""
     if r.state is None or r.wrist is None:
         return None
     s = r.state
     centre = [r.wrist[0], r.wrist[1], r.wrist[2] - gimbal_offset]
-    js = JointState(name=list(names), position=list(s.proximal_angles)
-                    + list(s.actuator_angles) + list(s.gimbal_angles) + centre,
-                    effort=list(s.spring_torques) * 2 + [0.0] * 6)
-    js.header.stamp = stamp
-    return js
+    return {"header": {"stamp": stamp}, "name": list(names),
+            "position": list(s.proximal_angles) + list(s.actuator_angles)
+            + list(s.gimbal_angles) + centre,
+            "effort": list(s.spring_torques) * 2 + [0.0] * 6}
 
 
-def wrench(r: ArmTick, frame: str, stamp: Any) -> WrenchStamped:
-    """f_com, on the payload, in <robot>/delta_base."""
-    w = WrenchStamped()
-    w.header.stamp, w.header.frame_id = stamp, frame
-    w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = r.command.f_com
-    return w
+def wrench(r: ArmTick, frame: str, stamp: Any) -> Values:
+    """geometry_msgs/WrenchStamped: f_com, on the payload, in <robot>/delta_base."""
+    return {"header": {"stamp": stamp, "frame_id": frame},
+            "wrench": {"force": xyz(r.command.f_com)}}
 
 
 def delta_state(r: ArmTick, stopped: bool, dropped: int, home: Sequence[float], radius: float,
-                frame: str, stamp: Any) -> DeltaState:
+                frame: str, stamp: Any) -> Values:
     """omnid/DeltaState: the tick's mode, command, wrist, its offset from home and margin to the
     workspace sphere (radius m), the link, the records dropped, the f_com terms."""
     c = r.command
@@ -68,106 +72,126 @@ def delta_state(r: ArmTick, stopped: bool, dropped: int, home: Sequence[float], 
     wrist = r.wrist if r.wrist is not None else (math.nan,) * 3
     offset = tuple(a - b for a, b in zip(wrist, home))
     margin = radius - math.sqrt(sum(x * x for x in offset))
-    st = DeltaState(tick=r.tick, tick_time=r.time, mode=r.mode, stopped=stopped,
-                    compliant=r.compliant, reason=r.reason, warning=r.warning,
-                    command_mode=c.mode.value, torques=list(c.torques), f_com=list(c.f_com),
-                    wrist=list(wrist), wrist_offset=list(offset),
-                    gimbal_yaw=float(r.state.gimbal_angles[2]) if r.state is not None else 0.0,
-                    workspace_margin=margin, link_state=r.link_state.value, fresh=r.fresh,
-                    missed_ticks=r.missed_ticks, dropped_records=dropped,
-                    share_condition=r.share_condition, load=r.load,
-                    **{k: list(v) for k, v in zip(TERMS, terms)})
-    st.header.stamp, st.header.frame_id = stamp, frame
-    return st
+    values = {"header": {"stamp": stamp, "frame_id": frame}, "tick": r.tick,
+              "tick_time": r.time, "mode": r.mode, "stopped": stopped,
+              "compliant": r.compliant, "reason": r.reason, "warning": r.warning,
+              "command_mode": c.mode.value, "torques": list(c.torques), "f_com": list(c.f_com),
+              "wrist": list(wrist), "wrist_offset": list(offset),
+              "gimbal_yaw": float(r.state.gimbal_angles[2]) if r.state is not None else 0.0,
+              "workspace_margin": margin, "link_state": r.link_state.value, "fresh": r.fresh,
+              "missed_ticks": r.missed_ticks, "dropped_records": dropped,
+              "share_condition": r.share_condition, "load": r.load}  # type: Values
+    values.update({k: list(v) for k, v in zip(TERMS, terms)})
+    return values
 
 
 def gimbal_transforms(r: ArmTick, frames: Frames, gimbal_offset: float,
-                      stamp: Any) -> List[TransformStamped]:
-    """delta_base -> platform (the gimbal centre less the offset) -> gimbal (its orientation
-    Rz Ry Rx, omnid.model.gimbal); [] without kinematics."""
+                      stamp: Any) -> List[Values]:
+    """geometry_msgs/TransformStamped delta_base -> platform (the gimbal centre less the
+    offset) -> gimbal (its orientation Rz Ry Rx, omnid.model.gimbal); [] without kinematics."""
     if r.state is None or r.wrist is None:
         return []
-    plat = TransformStamped()
-    plat.header.stamp, plat.header.frame_id, plat.child_frame_id = stamp, frames.delta, \
-        frames.platform
-    pt = plat.transform.translation
-    pt.x, pt.y, pt.z = r.wrist[0], r.wrist[1], r.wrist[2] - gimbal_offset
-    plat.transform.rotation.w = 1.0
-    t = TransformStamped()
-    t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, frames.platform, frames.wrist
-    t.transform.translation.z = gimbal_offset
     ax, ay, az = (float(a) for a in r.state.gimbal_angles)
-    q = t.transform.rotation
-    q.x, q.y, q.z, q.w = quaternion_rzyx(az, ay, ax)
-    return [plat, t]
+    qx, qy, qz, qw = quaternion_rzyx(az, ay, ax)
+    return [{"header": {"stamp": stamp, "frame_id": frames.delta},
+             "child_frame_id": frames.platform,
+             "transform": {"translation": xyz((r.wrist[0], r.wrist[1],
+                                               r.wrist[2] - gimbal_offset)),
+                           "rotation": {"w": 1.0}}},
+            {"header": {"stamp": stamp, "frame_id": frames.platform},
+             "child_frame_id": frames.wrist,
+             "transform": {"translation": {"z": gimbal_offset},
+                           "rotation": {"x": qx, "y": qy, "z": qz, "w": qw}}}]
 
 
 def arm_markers(r: ArmTick, cfg: RobotConfig, frames: Frames, home: Sequence[float],
                 solids: Sequence[Tuple[Any, Tuple[Any, Any]]], stopped: bool, source: str,
-                stamp: Any) -> MarkerArray:
-    """The closed-chain Delta (links as lines, coloured by the mode: omnid.model.visual), the
-    gimbal, the wrist force (an arrow, 5 mm per N), the workspace sphere and a label (name,
-    mode, reason) in <robot>/delta_base; the base (chassis and wheels) in <robot>/base_link;
-    the payload's solids this robot draws (omnid.model.visual) in <robot>/gimbal."""
+                stamp: Any) -> Optional[List[Values]]:
+    """visualization_msgs/Marker's of delta/markers: the closed-chain Delta (links as lines,
+    coloured by the mode: omnid.model.visual), the gimbal, the wrist force (an arrow, 5 mm per
+    N), the workspace sphere and a label (name, mode, reason) in <robot>/delta_base; the base
+    (chassis and wheels) in <robot>/base_link; the payload's solids this robot draws
+    (omnid.model.visual) in <robot>/gimbal.  None without kinematics (the node draws only
+    ticks that have them)."""
     robot = frames.robot
+    state, wrist = r.state, r.wrist
+    if state is None or wrist is None:
+        return None
 
-    def marker(mid, kind, scale, rgba, frame=None, ns=None):
-        m = Marker()
-        m.header.stamp, m.header.frame_id = stamp, frame or frames.delta
-        m.ns, m.id, m.type, m.action = ns or robot, mid, kind, Marker.ADD
-        m.scale.x, m.scale.y, m.scale.z = scale
-        m.color.r, m.color.g, m.color.b, m.color.a = rgba
-        m.pose.orientation.w = 1.0
-        m.lifetime = rospy.Duration(0.5)
-        return m
-    links = marker(0, Marker.LINE_LIST, (0.012, 0.0, 0.0), visual.arm_colour(r.mode, stopped))
-    for a, b in link_segments(cfg.delta, r.state.proximal_angles, r.wrist):
-        links.points += [Point(*a), Point(*b)]
-    gimbal = marker(1, Marker.SPHERE, (0.04, 0.04, 0.04), (0.2, 0.4, 0.9, 1.0))
-    gimbal.pose.position = Point(*r.wrist)
-    force = marker(2, Marker.ARROW, (0.01, 0.02, 0.02), (0.9, 0.3, 0.1, 1.0))
+    def marker(mid: int, kind: str, scale: Sequence[float], rgba: Sequence[float],
+               frame: Optional[str] = None, ns: Optional[str] = None) -> Values:
+        return {"header": {"stamp": stamp, "frame_id": frame or frames.delta},
+                "ns": ns or robot, "id": mid, "type": kind, "action": "ADD",
+                "scale": xyz(scale), "points": [],
+                "color": {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]},
+                "pose": {"position": xyz((0.0, 0.0, 0.0)), "orientation": {"w": 1.0}},
+                "lifetime": MARKER_LIFETIME}
+    links = marker(0, "LINE_LIST", (0.012, 0.0, 0.0), visual.arm_colour(r.mode, stopped))
+    for a, b in link_segments(cfg.delta, state.proximal_angles, wrist):
+        links["points"] += [tuple(a), tuple(b)]
+    gimbal = marker(1, "SPHERE", (0.04, 0.04, 0.04), (0.2, 0.4, 0.9, 1.0))
+    gimbal["pose"]["position"] = xyz(wrist)
+    force = marker(2, "ARROW", (0.01, 0.02, 0.02), (0.9, 0.3, 0.1, 1.0))
     f = r.command.f_com
-    force.points = [Point(*r.wrist), Point(*(w + 0.005 * fi for w, fi in zip(r.wrist, f)))]
-    sphere = marker(3, Marker.SPHERE, (2 * cfg.delta.workspace_radius,) * 3, (0.3, 0.8, 0.3, 0.15))
-    sphere.pose.position = Point(*home)
-    label = marker(4, Marker.TEXT_VIEW_FACING, (0.0, 0.0, 0.08), visual.LABEL_COLOUR)
-    label.text = visual.arm_label(robot, r.mode, r.reason, stopped, source)
-    label.pose.position = Point(home[0], home[1], home[2] + cfg.delta.workspace_radius + 0.2)
+    force["points"] = [tuple(wrist), tuple(w + 0.005 * fi for w, fi in zip(wrist, f))]
+    sphere = marker(3, "SPHERE", (2 * cfg.delta.workspace_radius,) * 3, (0.3, 0.8, 0.3, 0.15))
+    sphere["pose"]["position"] = xyz(home)
+    label = marker(4, "TEXT_VIEW_FACING", (0.0, 0.0, 0.08), visual.LABEL_COLOUR)
+    label["text"] = visual.arm_label(robot, r.mode, r.reason, stopped, source)
+    label["pose"]["position"] = xyz((home[0], home[1],
+                                     home[2] + cfg.delta.workspace_radius + 0.2))
     out = [links, gimbal, force, sphere, label]
     b = cfg.base
-    chassis = marker(5, Marker.CUBE, (2 * (b.half_wheelbase + b.wheel_radius), 2 * b.half_track,
-                                      CHASSIS_HEIGHT), (0.35, 0.37, 0.42, 1.0), frames.base)
-    chassis.pose.position.z = -CHASSIS_HEIGHT / 2
+    chassis = marker(5, "CUBE", (2 * (b.half_wheelbase + b.wheel_radius), 2 * b.half_track,
+                                 CHASSIS_HEIGHT), (0.35, 0.37, 0.42, 1.0), frames.base)
+    chassis["pose"]["position"]["z"] = -CHASSIS_HEIGHT / 2
     out.append(chassis)
     for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
-        wheel = marker(6 + k, Marker.CYLINDER, (2 * b.wheel_radius, 2 * b.wheel_radius, 0.05),
+        wheel = marker(6 + k, "CYLINDER", (2 * b.wheel_radius, 2 * b.wheel_radius, 0.05),
                        (0.12, 0.12, 0.14, 1.0), frames.base)
-        wheel.pose.position = Point(sx * b.half_wheelbase, sy * b.half_track,
-                                    -CHASSIS_HEIGHT - 0.02)
-        wheel.pose.orientation.x = wheel.pose.orientation.w = math.sqrt(0.5)  # axis along y
+        wheel["pose"]["position"] = xyz((sx * b.half_wheelbase, sy * b.half_track,
+                                         -CHASSIS_HEIGHT - 0.02))
+        wheel["pose"]["orientation"] = {"x": math.sqrt(0.5), "w": math.sqrt(0.5)}  # axis: y
         out.append(wheel)
-    kinds = {"box": Marker.CUBE, "cylinder": Marker.CYLINDER, "sphere": Marker.SPHERE}
+    kinds = {"box": "CUBE", "cylinder": "CYLINDER", "sphere": "SPHERE"}
     for k, (solid, (pos, q)) in enumerate(solids):
         m = marker(k, kinds[solid.kind], solid.size, visual.PAYLOAD_COLOUR, frames.wrist,
                    "%s/payload" % robot)
-        m.pose.position = Point(*pos)
-        o = m.pose.orientation
-        o.x, o.y, o.z, o.w = q
+        m["pose"] = {"position": xyz(pos), "orientation": {"x": q[0], "y": q[1], "z": q[2],
+                                                           "w": q[3]}}
         out.append(m)
-    return MarkerArray(markers=out)
+    return out
 
 
-def safety_state(robot: str, status: Tuple[int, str, dict], driver: Any, stamp: Any) -> SafetyState:
+def safety_state(robot: str, status: Tuple[str, str, Dict[str, str]], driver: Any,
+                 stamp: Any) -> Values:
     """omnid/SafetyState from omnid.driver.status.safety_status's (level, message, values) and
     the driver's stop latch and last tick."""
     level, message, values = status
     stop, c = driver.stop, driver.controller
     link = driver.last.link_state.value if driver.last is not None else ""
-    msg = SafetyState(robot=robot, level=LEVELS[level],
-                      collaborative=values.get("collaborative") == "true",
-                      mode=c.mode.value, reason=c.reason, message=message,
-                      stopped=bool(stop.stopped), stop_source=stop.source or "",
-                      stop_reason=stop.reason or "", link=link,
-                      values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
-    msg.header.stamp = stamp
-    return msg
+    return {"header": {"stamp": stamp}, "robot": robot, "level": LEVELS[level],
+            "collaborative": values.get("collaborative") == "true",
+            "mode": c.mode.value, "reason": c.reason, "message": message,
+            "stopped": bool(stop.stopped), "stop_source": stop.source or "",
+            "stop_reason": stop.reason or "", "link": link,
+            "values": [(str(k), str(v)) for k, v in values.items()]}
+
+
+def team_stop(robot: str, stop: Any, stamp: Any) -> Values:
+    """omnid/TeamStop: this robot's stop (omnid.safety.stop.StopLatch) for the rest of the team."""
+    return {"header": {"stamp": stamp}, "robot": robot, "source": stop.source or "",
+            "reason": stop.reason}
+
+
+def own_stop(stopped: bool, was_stopped: bool, source: Optional[str]) -> bool:
+    """Whether a stop just tripped here, to tell the team: not one propagated to us (source
+    "team"), and once per stop."""
+    return bool(stopped and not was_stopped and source != "team")
+
+
+def trajectory_points(path: Any) -> List[Tuple[float, Vec3]]:
+    """delta/trajectory's (nav_msgs/Path) waypoints: (s after the path's stamp, position)."""
+    t0 = path.header.stamp
+    return [((p.header.stamp - t0).to_sec(), (p.pose.position.x, p.pose.position.y,
+                                              p.pose.position.z)) for p in path.poses]

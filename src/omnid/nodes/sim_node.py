@@ -9,90 +9,77 @@ waits for its port).  The controllers run in the drivers, never here.
 Publishes ground truth: ``/payload/truth`` (geometry_msgs/PoseStamped, ``world``, 50 Hz, stamped
 with the simulated instant of the pose: the node's start time plus the simulated time),
 ``/sim/robots`` (geometry_msgs/PoseArray, world, stamped as the payload's: each robot's true
-base_link pose, in the robots' order), ``/sim/support`` (std_msgs/Float64MultiArray: each robot's vertical force on the payload, N),
-``/human/applied`` (geometry_msgs/WrenchStamped, what the humans apply, world), and the TF
-``world -> <robot>/odom`` (each robot's odom where it started, latched static).  Takes
+base_link pose, in the robots' order), ``/sim/support`` (std_msgs/Float64MultiArray: each
+robot's vertical force on the payload, N), ``/human/applied`` (geometry_msgs/WrenchStamped, what
+the humans apply, world), and the TF ``world -> <robot>/odom`` (each robot's odom where it
+started, latched static); the messages are omnid.nodes.sim_node_messages's.  Takes
 ``/human/wrench`` (geometry_msgs/WrenchStamped, world, at the payload's COM, held for
 ``~human_hold`` s after each message), and ``~push_at`` (s of sim time, < 0: none): the
 scenario's scripted human move (its ``move`` segments) starting then.
 Services: ``~fault`` (omnid/SimFault: stop or start one robot's device, or garble its replies).
-Diagnostics: ``sim/realtime`` once a second (the loop's lag, slips, real-time factor, and every
-emulated firmware's watchdog trip: which device, how long after its last command).
+Diagnostics: ``sim/realtime`` once a second (omnid.nodes.sim_node_status: the loop's lag, slips,
+real-time factor, and every emulated firmware's watchdog trip: which device, how long after its
+last command).
+
+:ROS Parameters:
+    ``~scenario`` ('pvc_float'): the scenario: its payload file and plant-error profile, and its scripted human move
+    ``~robots`` (None): how many robots, 1..N for the N grasps of the scenario's payload; None: N
+    ``~link_dir`` ('/tmp/omnid'): where the emulators' links go: <link_dir>/<robot>/delta, .../base
+    ``~push_at`` (-1.0): s of sim time: the scenario's scripted human move starts then; < 0: none
+    ``~human_hold`` (0.5): s each /human/wrench message is held for
+    ``~rt_priority`` (0): the simulator loop's SCHED_FIFO priority (0: none)
+    A bad value, a scenario without a payload, or more robots than its grasps
+    (omnid.nodes.sim_node_params.sim_team) is one fatal line naming it.
 """
-import math
 import os
 import sys
-from typing import Optional
+from typing import Any, Dict, Optional
 
 import rospy
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import Pose, PoseArray, PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseArray, PoseStamped, WrenchStamped
 from std_msgs.msg import Float64MultiArray
 
-from omnid import scenarios
 from omnid.bag.topics import robot_names
-from omnid.config import load_robot_config
 from omnid.driver.gc_watch import GcWatch
 from omnid.driver.status import SIM_STATUS
-from omnid.model.rotations import quaternion_xyzw
+from omnid.nodes import sim_node_messages as M
 from omnid.nodes.common import (
     SWITCH_INTERVAL,
     diagnostic,
     diagnostics_publisher,
     fatal,
     odom_frames,
-    param,
     publish_diagnostics,
     refuse_unknown_params,
 )
-from omnid.scenarios.common import load_spec, setup_team
+from omnid.nodes.params import ParamError, names, read_params
+from omnid.nodes.sim_node_params import SimParams, sim_team
+from omnid.nodes.sim_node_status import RealtimeStatus
+from omnid.scenarios.common import setup_team
 from omnid.sim.humans import LET_GO, PathTracker
 from omnid.sim.realtime import RealTimeTeam
 from omnid.srv import SimFault, SimFaultResponse
 
 
-def _quaternion(R):
-    return tuple(quaternion_xyzw(R))
-
-LAG_WARN = 0.005
-"""s behind the wall clock past which a second of the simulator's loop counts as late (the
-drivers wait 4 ms for a reply)."""
-
-
 class SimNode:
-    def __init__(self) -> None:
-        refuse_unknown_params(("scenario", "robots", "link_dir", "push_at", "human_hold",
-                               "rt_priority"), robot_tree=False)
-        name = param("scenario", "pvc_float", lambda v: v in scenarios.SCENARIOS,
-                     "one of " + ", ".join(sorted(scenarios.SCENARIOS)))
-        self.spec = load_spec(name)
-        if "payload" not in self.spec:
-            fatal("%s: parameter ~scenario: %s has no payload to simulate a team with"
-                  % (rospy.get_name(), name))
-        n_max = len(scenarios.scenario_payload(self.spec, None).grasps)
-        robots = param("robots", n_max, lambda v: isinstance(v, int) and 1 <= v <= n_max,
-                       "1..%d robots (the grasps of the payload)" % n_max)
-        self.link_dir = param("link_dir", "/tmp/omnid", lambda v: isinstance(v, str) and v,
-                              "a directory")
-        self.push_at = float(param("push_at", -1.0, lambda v: math.isfinite(float(v)), "s"))
-        self.human_hold = float(param("human_hold", 0.5, lambda v: 0 < float(v) <= 10, "s"))
-        self.cfg = load_robot_config()
+    def __init__(self, p: SimParams, spec: dict, robots: int) -> None:
+        self.spec, self.link_dir = spec, p.link_dir
+        self.push_at, self.human_hold = float(p.push_at), float(p.human_hold)
         sim = setup_team(self.spec, None, robots)
         self.names = robot_names(robots)
-        rt = param("rt_priority", 0, lambda v: isinstance(v, int) and 0 <= v <= 99,
-                   "a SCHED_FIFO priority 1..99, or 0 for none")
-        self.team = RealTimeTeam(sim, self.link_dir, self.names, realtime_priority=rt)
+        self.team = RealTimeTeam(sim, self.link_dir, self.names,
+                                 realtime_priority=p.rt_priority)
         self.pushed = False
-        self._trips_reported = 0
         self.release_t = None  # type: Optional[float]
+        self.status = RealtimeStatus(self.names)
         self.pub_truth = rospy.Publisher("/payload/truth", PoseStamped, queue_size=10)
         self.pub_bases = rospy.Publisher("/sim/robots", PoseArray, queue_size=10)
         self.pub_support = rospy.Publisher("/sim/support", Float64MultiArray, queue_size=10)
         self.pub_human = rospy.Publisher("/human/applied", WrenchStamped, queue_size=10)
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
         self.pub_diag = diagnostics_publisher()
-        self._slips_reported = 0
         rospy.Subscriber("/human/wrench", WrenchStamped, self._human, queue_size=1)
         rospy.Service("~fault", SimFault, self._fault)
 
@@ -143,28 +130,14 @@ class SimNode:
                       get("displacement", (0, 0, 0)))
 
     def _publish(self, _event) -> None:
-        truth = self.team.truth()
-        stamp = rospy.Time.now()
-        p = PoseStamped()  # stamped with the simulated time of the pose (start + sim t)
-        p.header.stamp = self.t0 + rospy.Duration.from_sec(truth["t"] - self.sim_t0)
-        p.header.frame_id = "world"
-        p.pose.position.x, p.pose.position.y, p.pose.position.z = truth["p"]
-        (p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z,
-         p.pose.orientation.w) = _quaternion(truth["R"])
+        truth = self.team.truth()  # type: Dict[str, Any]
+        # the truth stamped with the simulated time of the pose (start + sim t)
+        p = M.payload_truth(truth["p"], truth["R"], self.t0 + rospy.Duration.from_sec(
+            truth["t"] - self.sim_t0))
         self.pub_truth.publish(p)
-        bases = PoseArray()  # each robot's base_link, true, in world (the names' order)
-        bases.header = p.header
-        for x, y, yaw in truth["bases"]:
-            b = Pose()
-            b.position.x, b.position.y = x, y
-            b.orientation.z, b.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-            bases.poses.append(b)
-        self.pub_bases.publish(bases)
-        self.pub_support.publish(Float64MultiArray(data=list(truth["support"])))
-        w = WrenchStamped()
-        w.header.stamp, w.header.frame_id = stamp, "world"
-        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = truth["human_force"]
-        self.pub_human.publish(w)
+        self.pub_bases.publish(M.base_poses(truth["bases"], p.header))
+        self.pub_support.publish(M.support(truth["support"]))
+        self.pub_human.publish(M.human_applied(truth["human_force"], rospy.Time.now()))
         if self.push_at >= 0 and not self.pushed and truth["t"] >= self.push_at:
             self.pushed = True
             self._start_push()
@@ -174,35 +147,19 @@ class SimNode:
 
     def _diagnostics(self, _event) -> None:
         """sim/realtime on /diagnostics, once a second: whether the emulated hardware kept the
-        wall clock (WARN for a second in which it slipped or lagged past LAG_WARN)."""
-        t = self.team.timing()
-        slipped = t["slips"] > self._slips_reported
-        self._slips_reported = t["slips"]
-        late = slipped or t["lag_max_s"] > LAG_WARN
-        msg = ("behind the wall clock (the machine is short of CPU): worst lag %.1f ms%s"
-               % (1e3 * t["lag_max_s"], ", slipped" if slipped else "")) if late else "real time"
-        trips = self.team.trips[self._trips_reported:]
-        self._trips_reported += len(trips)
-        if trips:  # an emulated device's watchdog: its host left it without a command
-            msg += "; watchdog tripped: %s" % ", ".join(
-                "%s/%s %.0f ms after its last command (%.0f ms on the wall clock)"
-                % (self.names[tr.robot], tr.device, 1e3 * tr.firmware_s, 1e3 * tr.wall_s)
-                for tr in trips)
-        values = dict(t, scheduling=self.team.realtime, sim_time_s=round(self.team.t, 3))
-        if self.team.trips:  # the last trip: which device, how long after its last command
-            tr = self.team.trips[-1]
-            values.update(last_trip="%s/%s" % (self.names[tr.robot], tr.device),
-                          last_trip_after_command_ms=round(1e3 * tr.firmware_s, 1),
-                          last_trip_after_command_wall_ms=round(1e3 * tr.wall_s, 1))
+        wall clock (WARN for a second in which it slipped or lagged past LAG_WARN, or a
+        watchdog tripped)."""
+        warn, msg, values = self.status(self.team.timing(), self.team.trips, self.team.realtime,
+                                        self.team.t)
         publish_diagnostics(self.pub_diag, [diagnostic(
-            SIM_STATUS, DiagnosticStatus.WARN if late or trips else DiagnosticStatus.OK, msg,
-            values)])
+            SIM_STATUS, DiagnosticStatus.WARN if warn else DiagnosticStatus.OK, msg, values)])
 
     def run(self) -> None:
         self.t0, self.sim_t0 = rospy.Time.now(), self.team.t
         GcWatch().settle()  # the emulators' loop must not stop for a full collection either
         self.team.start()
-        self.static_tf.sendTransform(odom_frames(zip(self.names, self.team.truth()["bases"])))
+        truth = self.team.truth()  # type: Dict[str, Any]
+        self.static_tf.sendTransform(odom_frames(list(zip(self.names, truth["bases"]))))
         rospy.Timer(rospy.Duration(0.02), self._publish)
         rospy.Timer(rospy.Duration(1.0), self._diagnostics)
         rospy.on_shutdown(self.team.stop)
@@ -215,4 +172,10 @@ class SimNode:
 def main() -> None:
     rospy.init_node("sim_node")
     sys.setswitchinterval(SWITCH_INTERVAL)
-    SimNode().run()
+    refuse_unknown_params(names(SimParams), robot_tree=False)
+    try:  # read once, checked: a bad value is one fatal line naming it
+        p = read_params(SimParams, lambda n, d: rospy.get_param("~" + n, d), rospy.get_name())
+        spec, robots = sim_team(p, rospy.get_name())
+    except ParamError as e:
+        fatal(str(e))
+    SimNode(p, spec, robots).run()
