@@ -1,5 +1,6 @@
 """Fast readers of the per-tick records a replay reads most (thousands per robot per minute):
-omnid/DeltaRawTelemetry, omnid/DeltaCommandRecord, omnid/LinkRecord and geometry_msgs/Twist,
+omnid/DeltaRawTelemetry, omnid/DeltaCommandRecord, omnid/LinkRecord, omnid/BaseTickRecord and
+geometry_msgs/Twist,
 straight from their ROS 1 serialisation with ``struct`` (little-endian; strings as a uint32
 length and bytes; fixed arrays inline).  rosbags' general deserialiser builds a dataclass with
 numpy arrays per message, which made reading the bag half of a replay's time.
@@ -75,6 +76,30 @@ def link_record(buf: bytes) -> Record:
                   tick_time=tick_time, fresh=fresh, telemetry_age=age)
 
 
+_BASE_A = struct.Struct("<Id")
+_BASE_B = struct.Struct("<?d3d??d3d3d3d3d")
+_BASE_C = struct.Struct("<d?d3d")
+
+
+def base_tick_record(buf: bytes) -> Record:
+    pos = _skip_header(buf)
+    tick, tick_time = _BASE_A.unpack_from(buf, pos)
+    link_state, pos = _string(buf, pos + _BASE_A.size)
+    fresh = buf[pos] != 0
+    source, pos = _string(buf, pos + 1)
+    b = _BASE_B.unpack_from(buf, pos)
+    reason, pos = _string(buf, pos + _BASE_B.size)
+    arm_mode, pos = _string(buf, pos)
+    c = _BASE_C.unpack_from(buf, pos)
+    teleop_status, _ = _string(buf, pos + _BASE_C.size)
+    return Record(tick=tick, tick_time=tick_time, link_state=link_state, fresh=fresh,
+                  source=source, has_wrist=b[0], wrist_time=b[1], wrist=b[2:5], compliant=b[5],
+                  has_cmd_vel=b[6], cmd_vel_time=b[7], cmd_vel=b[8:11], pose=b[11:14],
+                  odom_twist=b[14:17], twist=b[17:20], reason=reason, arm_mode=arm_mode,
+                  arm_load=c[0], has_teleop=c[1], teleop_time=c[2], teleop=c[3:6],
+                  teleop_status=teleop_status)
+
+
 _TWIST = struct.Struct("<6d")
 
 
@@ -87,6 +112,7 @@ READERS = {
     "omnid/msg/DeltaRawTelemetry": raw_telemetry,
     "omnid/msg/DeltaCommandRecord": command_record,
     "omnid/msg/LinkRecord": link_record,
+    "omnid/msg/BaseTickRecord": base_tick_record,
     "geometry_msgs/msg/Twist": twist,
 }  # type: Dict[str, Callable[[bytes], Record]]
 """rosbags type name -> reader."""

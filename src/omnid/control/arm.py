@@ -27,7 +27,7 @@ class ArmKinematicsError(OmnidError):
     """The arm's configuration has no regular kinematics (out of reach or singular)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ArmSnapshot:
     """The arm at one configuration: gimbal centre x (m, delta_base), the constraint rows A
     (distal-link vectors, m) and diagonal b (m^2/rad), and the singularity measure in [0, 1]."""
@@ -38,12 +38,30 @@ class ArmSnapshot:
     b: Vec3
     regularity: float
     A_inv: Mat3
+    cos_theta: Optional[Vec3] = None  # cos theta_i, as evaluate() took them (the gravity torques')
+
+    def __init__(self, theta: Vec3, x: Vec3, A: Mat3, b: Vec3, regularity: float, A_inv: Mat3,
+                 cos_theta: Optional[Vec3] = None) -> None:
+        # One per tick: the fields set at once (a frozen dataclass's own __init__ sets each
+        # through object.__setattr__, which was a few per cent of the tick).
+        self.__dict__.update(theta=theta, x=x, A=A, b=b, regularity=regularity, A_inv=A_inv,
+                             cos_theta=cos_theta)
 
     def jacobian(self) -> Mat3:
         """J = A^-1 B (m/rad)."""
-        inv = self.A_inv
-        b = self.b
-        return tuple(tuple(inv[r][c] * b[c] for c in range(3)) for r in range(3))  # type: ignore
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self.A_inv
+        b0, b1, b2 = self.b
+        return ((i00 * b0, i01 * b1, i02 * b2), (i10 * b0, i11 * b1, i12 * b2),
+                (i20 * b0, i21 * b1, i22 * b2))
+
+    def jacobian_flat(self) -> Tuple[float, float, float, float, float, float, float, float,
+                                     float]:
+        """J as 9 floats row-major, J[row][column] at 3 row + column (the torque limits' form:
+        omnid.control.limits.shape_floats)."""
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self.A_inv
+        b0, b1, b2 = self.b
+        return (i00 * b0, i01 * b1, i02 * b2, i10 * b0, i11 * b1, i12 * b2,
+                i20 * b0, i21 * b1, i22 * b2)
 
     def joint_torques(self, f: Sequence[float]) -> Vec3:
         """tau = J^T f (Nm) for a wrist force f (N)."""
@@ -75,8 +93,10 @@ def _det(M: Sequence[Sequence[float]]) -> float:
             + M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]))
 
 
-def _inverse(M: Mat3) -> Mat3:
-    d = _det(M)
+def _inverse(M: Mat3, d: Optional[float] = None) -> Mat3:
+    """M^-1; ``d``: det M when the caller has it (the same value _det gives)."""
+    if d is None:
+        d = _det(M)
     if d == 0.0:
         raise ArmKinematicsError("singular constraint matrix")
     i = 1.0 / d
@@ -107,6 +127,7 @@ class ArmKinematics:
         self._link_gravity = -GRAVITY * (m.proximal_mass * m.proximal_com_fraction * self._L
                                          + 0.5 * m.distal_mass * self._L)
         self._moving_weight = -GRAVITY * m.moving_mass
+        self._gimbal_offset = geometry.gimbal_offset
         self.joint_inertia = joint_inertia(geometry, self.masses)
 
     def evaluate(self, theta: Sequence[float]) -> ArmSnapshot:
@@ -115,16 +136,24 @@ class ArmKinematics:
         t0, t1, t2 = float(theta[0]), float(theta[1]), float(theta[2])
         if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
             raise ArmKinematicsError("proximal angles: expected finite radians, got %r" % (theta,))
-        for k, t in enumerate((t0, t1, t2)):
-            # Past the hard stops (plus a calibration margin) the encoder or its zero is wrong.
-            if not self._low <= t <= self._high:
-                raise ArmKinematicsError("proximal angle %d: %.1f deg is outside the joint limits"
-                                         % (k + 1, math.degrees(t)))
-        elbows = []
-        for (c, s), t in zip(self._u, (t0, t1, t2)):
-            radial = self._radial0 + L * math.cos(t)
-            elbows.append((radial * c, radial * s, L * math.sin(t)))
-        p1, p2, p3 = elbows
+        low, high = self._low, self._high
+        if not (low <= t0 <= high and low <= t1 <= high and low <= t2 <= high):
+            for k, t in enumerate((t0, t1, t2)):
+                # Past the hard stops (plus a calibration margin) the encoder or its zero is wrong.
+                if not low <= t <= high:
+                    raise ArmKinematicsError("proximal angle %d: %.1f deg is outside the joint "
+                                             "limits" % (k + 1, math.degrees(t)))
+        # Written out per leg, each cos and sin taken once (the values, and the order of every
+        # sum, are the loop's this replaced: the recorded bags replay bit-exact).
+        (c0, s0), (c1, s1), (c2, s2) = self._u
+        ct0, st0, ct1, st1, ct2, st2 = (math.cos(t0), math.sin(t0), math.cos(t1), math.sin(t1),
+                                        math.cos(t2), math.sin(t2))
+        radial = self._radial0 + L * ct0
+        p1 = (radial * c0, radial * s0, L * st0)
+        radial = self._radial0 + L * ct1
+        p2 = (radial * c1, radial * s1, L * st1)
+        radial = self._radial0 + L * ct2
+        p3 = (radial * c2, radial * s2, L * st2)
         ex = (p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2])
         d = math.sqrt(ex[0] * ex[0] + ex[1] * ex[1] + ex[2] * ex[2])
         ex = (ex[0] / d, ex[1] / d, ex[2] / d)
@@ -145,33 +174,39 @@ class ArmKinematics:
         if z2 < 0.0:
             raise ArmKinematicsError("forward kinematics: out of reach at theta = %r" % (theta,))
         zz = math.sqrt(z2)
-        p = (p1[0] + xx * ex[0] + yy * ey[0] + zz * ez[0],
-             p1[1] + xx * ex[1] + yy * ey[1] + zz * ez[1],
-             p1[2] + xx * ex[2] + yy * ey[2] + zz * ez[2])
-        rows = []
-        bs = []
-        for (c, s), t, e in zip(self._u, (t0, t1, t2), elbows):
-            r = (p[0] - e[0], p[1] - e[1], p[2] - e[2])
-            de = (-L * math.sin(t) * c, -L * math.sin(t) * s, L * math.cos(t))
-            rows.append(r)
-            bs.append(r[0] * de[0] + r[1] * de[1] + r[2] * de[2])
-        A = (rows[0], rows[1], rows[2])
+        px = p1[0] + xx * ex[0] + yy * ey[0] + zz * ez[0]
+        py = p1[1] + xx * ex[1] + yy * ey[1] + zz * ez[1]
+        pz = p1[2] + xx * ex[2] + yy * ey[2] + zz * ez[2]
+        # row i: the distal link p - e_i; b_i = row i . de_i/dtheta_i,
+        # de_i/dtheta_i = (-L sin t_i c_i, -L sin t_i s_i, L cos t_i)
+        r0 = (px - p1[0], py - p1[1], pz - p1[2])
+        r1 = (px - p2[0], py - p2[1], pz - p2[2])
+        r2 = (px - p3[0], py - p3[1], pz - p3[2])
+        b0 = r0[0] * (-L * st0 * c0) + r0[1] * (-L * st0 * s0) + r0[2] * (L * ct0)
+        b1 = r1[0] * (-L * st1 * c1) + r1[1] * (-L * st1 * s1) + r1[2] * (L * ct1)
+        b2 = r2[0] * (-L * st2 * c2) + r2[1] * (-L * st2 * s2) + r2[2] * (L * ct2)
+        A = (r0, r1, r2)
         # Regularity: |det A| / l^3 (the direct singularity, 1 for orthogonal links) and the
         # smallest |b_i| / (l L) (the inverse one), whichever is worse.
-        regularity = min(abs(_det(A)) / (l * l * l), min(abs(b) for b in bs) / (l * L))
+        det = _det(A)
+        regularity = min(abs(det) / (l * l * l), min(abs(b0), abs(b1), abs(b2)) / (l * L))
         if regularity < self.min_regularity:
             raise ArmKinematicsError("singular configuration (regularity %.2e) at theta = %r"
                                      % (regularity, (t0, t1, t2)))
-        x = (p[0], p[1], p[2] + self.geometry.gimbal_offset)
-        return ArmSnapshot((t0, t1, t2), x, A, (bs[0], bs[1], bs[2]), regularity, _inverse(A))
+        x = (px, py, pz + self._gimbal_offset)
+        return ArmSnapshot((t0, t1, t2), x, A, (b0, b1, b2), regularity, _inverse(A, det),
+                           (ct0, ct1, ct2))
 
     def gravity_torques(self, snap: ArmSnapshot) -> Vec3:
         """dV/dtheta (Nm): the joint torques that hold the arm's own moving parts."""
         # The moving mass's share: (-g) m J[2, i] = J^T (0, 0, -g m) -> b_i (A^-T e_z)_i m (-g).
         up = snap.joint_torques((0.0, 0.0, self._moving_weight))
         k = self._link_gravity
-        t = snap.theta
-        return (k * math.cos(t[0]) + up[0], k * math.cos(t[1]) + up[1], k * math.cos(t[2]) + up[2])
+        c = snap.cos_theta
+        if c is None:
+            t = snap.theta
+            c = (math.cos(t[0]), math.cos(t[1]), math.cos(t[2]))
+        return (k * c[0] + up[0], k * c[1] + up[1], k * c[2] + up[2])
 
     def f_manip(self, snap: ArmSnapshot) -> Vec3:
         """The wrist force (N) that holds the arm against gravity: J^-T dV/dtheta."""

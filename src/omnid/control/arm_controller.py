@@ -44,8 +44,8 @@ from omnid.control.laws import add, scale
 from omnid.control.limits import (
     TorqueCounter,
     is_finite_command,
-    ramp_torques,
-    shape_torques,
+    ramp_floats,
+    shape_floats,
 )
 from omnid.control.motion import CartesianTrajectory, MotionController
 from omnid.control.settle import Settle
@@ -270,6 +270,8 @@ class ArmController:
     def warnings(self) -> str:
         """The last step's warnings (the statics share's, the guards'), '' when none."""
         st = self.state
+        if not (st.warning or self.guards.warning or st.startup_note):
+            return ""  # (the tick's usual answer, without building a join)
         return "; ".join(w for w in (st.warning, self.guards.warning, st.startup_note) if w)
 
     # -- requests -------------------------------------------------------------------------------
@@ -548,17 +550,21 @@ class ArmController:
 
     def _torque_command(self, snap: ArmSnapshot, support: Vec3, other: Vec3,
                         spring_torques: Floats) -> ArmCommand:
+        # The limits' unchecked forms (shape_floats, ramp_floats): every value here is a float
+        # the tick made, and the limits were checked when configured.
         limits = self.config.limits
-        shaped = shape_torques(snap.jacobian(), support, other, limits)
-        self.counter.record(shaped)
-        if not is_finite_command(shaped):
+        shaped = shape_floats(snap.jacobian_flat(), support, other, limits)
+        finite = is_finite_command(shaped)
+        self.counter.record(shaped, finite)
+        if not finite:
             return self._safe(Mode.BRAKE, "non-finite command")
         previous = self.state.previous_torques
         if previous is None:  # from hold/brake: start from what the springs carry now
-            previous = cast(Vec3, tuple(max(-limits.torque_limit, min(limits.torque_limit, t))
-                                        for t in spring_torques))
-        torques = cast(Vec3, tuple(float(t) for t in ramp_torques(previous, shaped.torques,
-                                                                  limits.max_torque_step)))
+            lim = limits.torque_limit
+            t0, t1, t2 = (float(t) for t in spring_torques)
+            previous = (max(-lim, min(lim, t0)), max(-lim, min(lim, t1)), max(-lim, min(lim, t2)))
+        r0, r1, r2 = ramp_floats(previous, shaped.torques, limits.max_torque_step)
+        torques = (float(r0), float(r1), float(r2))
         self.state.previous_torques = torques
         f_com = snap.wrist_force(torques)
         self.state.last_f_com = f_com
@@ -621,9 +627,11 @@ class ArmController:
         if st.last_t is not None and t > st.last_t and st.last_x is not None:
             dt = t - st.last_t
             a = dt / (self.config.velocity_filter + dt)
-            raw = tuple((x[i] - st.last_x[i]) / dt for i in range(3))
-            st.xdot = tuple(st.xdot[i] + a * (raw[i] - st.xdot[i])  # type: ignore[assignment]
-                            for i in range(3))
+            last, v = st.last_x, st.xdot
+            raw0, raw1, raw2 = ((x[0] - last[0]) / dt, (x[1] - last[1]) / dt,
+                                (x[2] - last[2]) / dt)
+            st.xdot = (v[0] + a * (raw0 - v[0]), v[1] + a * (raw1 - v[1]),
+                       v[2] + a * (raw2 - v[2]))
         st.last_t, st.last_x = t, x
 
     def _task_inertia(self, snap: ArmSnapshot) -> Tuple[Vec3, Vec3, Vec3]:

@@ -77,7 +77,8 @@ class ArmGuards:
         boundary_hold_force for boundary_hold_after s, since ``since`` (s, None: not leaning):
         (the new since, '' or the hold's reason)."""
         cfg = self.config
-        leaning = math.sqrt(sum(f * f for f in boundary))
+        leaning = math.sqrt(boundary[0] * boundary[0] + boundary[1] * boundary[1]
+                            + boundary[2] * boundary[2])
         if leaning < cfg.boundary_hold_force:
             return None, ""
         if since is None:
@@ -104,8 +105,10 @@ class ArmGuards:
             fz, _ = self.settle.step(t, v[2], carried)
             damping, other = add(damping, (0.0, 0.0, fz)), add(other, (0.0, 0.0, fz))
         if cfg.drift.enabled and watch_drift:
-            error = math.inf if last_f_com is None else math.sqrt(sum(
-                (a - b) ** 2 for a, b in zip(f_springs, last_f_com)))
+            # (written out: the sum the generator made, in its order)
+            error = math.inf if last_f_com is None else math.sqrt(
+                (f_springs[0] - last_f_com[0]) ** 2 + (f_springs[1] - last_f_com[1]) ** 2
+                + (f_springs[2] - last_f_com[2]) ** 2)
             drift = self.drift.step(t, v, error)
             if drift is not None:
                 return "drift", drift.reason(), damping, other

@@ -46,7 +46,7 @@ arrays; the limited path adds a few dozen more, still without numpy.
 """
 import math
 from dataclasses import dataclass
-from typing import Dict, Tuple
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
@@ -97,7 +97,7 @@ class LimitsConfig:
                              "got %r" % (RATED_TORQUE, self.torque_limit))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ShapedTorques:
     """One tick's shaped command.
 
@@ -114,6 +114,13 @@ class ShapedTorques:
     support_scale: float
     limited: bool
     reason: str
+
+    def __init__(self, torques: Vector3, f_com: Vector3, other_scale: float,
+                 support_scale: float, limited: bool, reason: str) -> None:
+        # One per tick: the fields set at once (a frozen dataclass's own __init__ sets each
+        # through object.__setattr__, several times slower)
+        self.__dict__.update(torques=torques, f_com=f_com, other_scale=other_scale,
+                             support_scale=support_scale, limited=limited, reason=reason)
 
 
 _NONFINITE_INPUT = ShapedTorques(_ZERO3, _ZERO3, 0.0, 0.0, True, REASON_NONFINITE_INPUT)
@@ -153,9 +160,18 @@ def shape_torques(J, f_support, f_other, config: LimitsConfig) -> ShapedTorques:
     sequences; f_support, f_other: (3,) N.  Never raises on non-finite values (see
     :func:`is_finite_command`); raises LimitsError only on a wrong shape or a non-number.
     """
-    j = _matrix3(J)
-    s0, s1, s2 = _vector3(f_support, "f_support")
-    o0, o1, o2 = _vector3(f_other, "f_other")
+    return shape_floats(_matrix3(J), _vector3(f_support, "f_support"),
+                        _vector3(f_other, "f_other"), config)
+
+
+def shape_floats(j: _Matrix3, f_support: Vector3, f_other: Vector3,
+                 config: LimitsConfig) -> ShapedTorques:
+    """:func:`shape_torques` for inputs already in its working form, the control tick's: ``j``
+    J as 9 floats row-major (J[row][column] at 3 row + column: ArmSnapshot.jacobian_flat),
+    the forces as 3 floats each.  Unchecked (the tick's values are floats by construction, and
+    checking them again every tick was a tenth of its time)."""
+    s0, s1, s2 = f_support
+    o0, o1, o2 = f_other
     limit = config.torque_limit
     max_force = config.max_force
     # Common path: the demand fits as it is, and is passed on exactly.
@@ -298,8 +314,14 @@ def ramp_torques(previous, target, max_step: float) -> Vector3:
     the caller must already be braking (:func:`is_finite_command`).
     """
     step = _positive(max_step, "max_step")
-    p0, p1, p2 = _vector3(previous, "previous")
-    g0, g1, g2 = _vector3(target, "target")
+    return ramp_floats(_vector3(previous, "previous"), _vector3(target, "target"), step)
+
+
+def ramp_floats(previous: Vector3, target: Vector3, step: float) -> Vector3:
+    """:func:`ramp_torques` for inputs already floats and a ``step`` already checked positive
+    (the control tick's: its limits were checked when configured)."""
+    p0, p1, p2 = previous
+    g0, g1, g2 = target
     target_ok = math.isfinite(g0) and math.isfinite(g1) and math.isfinite(g2)
     previous_ok = math.isfinite(p0) and math.isfinite(p1) and math.isfinite(p2)
     if not target_ok:
@@ -328,10 +350,11 @@ class TorqueCounter:
         self.support_scaled = 0
         self.nonfinite = 0
 
-    def record(self, shaped: ShapedTorques) -> None:
-        """Count one tick's result of :func:`shape_torques`."""
+    def record(self, shaped: ShapedTorques, finite: Optional[bool] = None) -> None:
+        """Count one tick's result of :func:`shape_torques`; ``finite``: its
+        :func:`is_finite_command`, when the caller has it already."""
         self.ticks += 1
-        if not is_finite_command(shaped):
+        if not (is_finite_command(shaped) if finite is None else finite):
             self.nonfinite += 1
         elif shaped.support_scale < 1.0:
             self.support_scaled += 1

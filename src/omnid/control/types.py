@@ -20,7 +20,7 @@ class ArmMode(enum.Enum):
                        # home jig (omnid.driver.robot_calibration); never a controller's output
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ArmMeasurement:
     """One tick of the Delta's sensors, in SI units.
 
@@ -42,13 +42,23 @@ class ArmMeasurement:
     firmware_braked: bool = False
     link_stale: bool = True
 
+    def __init__(self, t: float, proximal_angles: np.ndarray, actuator_angles: np.ndarray,
+                 gimbal_angles: np.ndarray, spring_torques: np.ndarray, fresh: bool = True,
+                 firmware_braked: bool = False, link_stale: bool = True) -> None:
+        # One per tick: the fields set at once (a frozen dataclass's own __init__ sets each
+        # through object.__setattr__, several times slower)
+        self.__dict__.update(t=t, proximal_angles=proximal_angles,
+                             actuator_angles=actuator_angles, gimbal_angles=gimbal_angles,
+                             spring_torques=spring_torques, fresh=fresh,
+                             firmware_braked=firmware_braked, link_stale=link_stale)
+
 
 STARTUP_STROKE = "start-up stroke"
 """The reason of the start-up stroke's torque commands (omnid.control.startup): the arm servoes
 its wrist then, it does not give way to people."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ArmCommand:
     """mode; torques (3,) Nm (used in TORQUE mode, zeros otherwise); f_com (3,) N the wrist force
     they realise; reason: why this command (a refusal, a safety trigger), '' in normal running;
@@ -61,6 +71,13 @@ class ArmCommand:
     reason: str = ""
     release_brakes: bool = False
     sent: bool = True  # False: nothing goes on the wire this tick (a missed reply in the tier)
+
+    def __init__(self, mode: ArmMode, torques: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 f_com: Tuple[float, float, float] = (0.0, 0.0, 0.0), reason: str = "",
+                 release_brakes: bool = False, sent: bool = True) -> None:
+        # One per tick: as ArmMeasurement's
+        self.__dict__.update(mode=mode, torques=torques, f_com=f_com, reason=reason,
+                             release_brakes=release_brakes, sent=sent)
 
 
 @dataclass(frozen=True)

@@ -201,6 +201,11 @@ class ArmDriver:
         self.controller = controller
         self.on_tick = on_tick
         self.calibration = cfg.delta_calibration()
+        # the last conversion (telemetry, calibration, state): a tick handed the reply it was
+        # checked on but not the check's result (a replay, a stale tick's last fresh reply)
+        # converts it once, not again (DeltaTelemetry and DeltaState are frozen: the same
+        # object converts to the same state)
+        self._converted = None  # type: Optional[Tuple[DeltaTelemetry, DeltaCalibration, Any]]
         self.kin = ArmKinematics(cfg.delta, cfg.masses)
         self.home = tuple(float(v) for v in cfg.delta.home_position)
         self.last = None  # type: Optional[ArmTick]
@@ -622,7 +627,15 @@ class ArmDriver:
         if telemetry.status & ~DELTA_STATUS_BITS:
             raise ValueError("status 0x%04x: bits no firmware of this protocol sets"
                              % (telemetry.status,))
-        return telemetry.to_state(self.calibration)
+        return self._to_state(telemetry)
+
+    def _to_state(self, telemetry: DeltaTelemetry) -> DeltaState:
+        last = self._converted
+        if last is not None and last[0] is telemetry and last[1] is self.calibration:
+            return last[2]
+        state = telemetry.to_state(self.calibration)
+        self._converted = (telemetry, self.calibration, state)
+        return state
 
     def command(self, inp: TickInput) -> Optional[DeltaCommand]:
         """The DevicePoller's command function (see the module docstring)."""
@@ -637,7 +650,7 @@ class ArmDriver:
         state = m = wrist = None
         if telemetry is not None and not self._shutdown:
             state = inp.converted if isinstance(inp.converted, DeltaState) \
-                else telemetry.to_state(self.calibration)
+                else self._to_state(telemetry)
             m = self.measurement(inp, state)
         with self._lock:
             pending = bool(self._requests)

@@ -39,26 +39,30 @@ class FloatShare:
         Rg = rotation_from_rpy(*payload.grasps[index].rpy)
         self._grasp_t = tuple(tuple(float(Rg[c2][r]) for c2 in range(3)) for r in range(3))
 
-    def _payload_rotation(self, alpha: Floats):
-        W = rzyx_rows(alpha)
-        G = self._grasp_t  # R_payload = R_wrist Rg^T; only its two horizontal rows matter
-        return tuple((w[0] * G[0][0] + w[1] * G[1][0] + w[2] * G[2][0],
-                      w[0] * G[0][1] + w[1] * G[1][1] + w[2] * G[2][1],
-                      w[0] * G[0][2] + w[1] * G[1][2] + w[2] * G[2][2]) for w in W[:2])
+    def _payload_rotation(self, alpha: Floats) -> Tuple[Vec3, Vec3]:
+        w, v, _ = rzyx_rows(alpha)
+        # R_payload = R_wrist Rg^T; only its two horizontal rows matter
+        (g00, g01, g02), (g10, g11, g12), (g20, g21, g22) = self._grasp_t
+        return ((w[0] * g00 + w[1] * g10 + w[2] * g20, w[0] * g01 + w[1] * g11 + w[2] * g21,
+                 w[0] * g02 + w[1] * g12 + w[2] * g22),
+                (v[0] * g00 + v[1] * g10 + v[2] * g20, v[0] * g01 + v[1] * g11 + v[2] * g21,
+                 v[0] * g02 + v[1] * g12 + v[2] * g22))
 
     def share(self, alpha: Floats) -> Tuple[Vec3, ShareStatus, float, str]:
         if not self.fast:
             return self._reference(alpha)
-        R = self._payload_rotation(alpha)
-        n = len(self._offsets)
-        xs = [R[0][0] * d[0] + R[0][1] * d[1] + R[0][2] * d[2] for d in self._offsets]
-        ys = [R[1][0] * d[0] + R[1][1] * d[1] + R[1][2] * d[2] for d in self._offsets]
+        (r00, r01, r02), (r10, r11, r12) = self._payload_rotation(alpha)
+        offsets = self._offsets
+        n = len(offsets)
+        # (list comprehensions and sum() over lists: the generators' sums, in their order)
+        xs = [r00 * d[0] + r01 * d[1] + r02 * d[2] for d in offsets]
+        ys = [r10 * d[0] + r11 * d[1] + r12 * d[2] for d in offsets]
         ox, oy = sum(xs) / n, sum(ys) / n
         rx = [x - ox for x in xs]
         ry = [y - oy for y in ys]
-        sxx = sum(v * v for v in rx)
-        syy = sum(v * v for v in ry)
-        sxy = sum(a * b for a, b in zip(rx, ry))
+        sxx = sum([v * v for v in rx])
+        syy = sum([v * v for v in ry])
+        sxy = sum([a * b for a, b in zip(rx, ry)])
         trace = sxx + syy
         if trace <= 0.0:
             return self._reference(alpha)

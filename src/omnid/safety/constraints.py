@@ -81,7 +81,7 @@ class SpeedLimits:
         check_config(self, ConstraintError)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Active:
     """One constraint's state: its name, the value it watches (m/s or J), its bound, its
     scaling."""
@@ -91,8 +91,13 @@ class Active:
     bound: float
     scaling: float
 
+    def __init__(self, name: str, value: float, bound: float, scaling: float) -> None:
+        # Two per float tick: the fields set at once (a frozen dataclass's own __init__ sets
+        # each through object.__setattr__, several times slower)
+        self.__dict__.update(name=name, value=value, bound=bound, scaling=scaling)
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, init=False)
 class Verdict:
     """The stack's answer for one tick: the scaling that applies, the damping it asks for
     (N s/m, never negative), every constraint's state, and a stop reason ('' when none)."""
@@ -101,6 +106,12 @@ class Verdict:
     damping: float
     constraints: Tuple[Active, ...]
     stop: str = ""
+
+    def __init__(self, scaling: float, damping: float, constraints: Tuple[Active, ...],
+                 stop: str = "") -> None:
+        # One per float tick: as Active's
+        self.__dict__.update(scaling=scaling, damping=damping, constraints=constraints,
+                             stop=stop)
 
     def active(self) -> List[Active]:
         """The constraints that scale (s < 1)."""
@@ -178,9 +189,10 @@ class ConstraintStack:
 
     def step(self, t: float, velocity: Sequence[float], headroom: float,
              carried: float = math.inf) -> Verdict:
-        speed = math.sqrt(sum(float(v) * float(v) for v in velocity))
+        v0, v1, v2 = float(velocity[0]), float(velocity[1]), float(velocity[2])
+        speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # (per tick: written out)
         cs = self.scalings(speed)
-        s = min(c.scaling for c in cs)
+        s = min(cs[0].scaling, cs[1].scaling)
         b_max = self.b_max(headroom, carried)
         damping = (1.0 - s) * b_max
         stop, st = "", self.state

@@ -105,7 +105,9 @@ class DriftState:
 
 
 def _norm(v: Sequence[float]) -> float:
-    return math.sqrt(sum(float(x) * float(x) for x in v))
+    # (per tick: written out for a 3-vector, the same sum in the same order)
+    x, y, z = float(v[0]), float(v[1]), float(v[2])
+    return math.sqrt(x * x + y * y + z * z)
 
 
 class DriftGuard:
