@@ -97,6 +97,8 @@ rviz-shot: build $(WS)/.rviz
 
 bench: build $(WS)/.rviz
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m omnid bench
+	@echo "== firmware/: the decoder's cycles per frame on an emulated Cortex-M4 (unicorn)"
+	@$(MAKE) --no-print-directory -C firmware cycles PYTHON=$(VPY)
 
 # --- tests ------------------------------------------------------------------------------------
 lint: build
@@ -118,10 +120,12 @@ test: build lint $(WS)/.py38 $(WS)/.rviz
 	@# this machine's 2 cores, and after minutes of the suites a shared VM's CPU runs slower
 	@echo "== make demo's run and its claims (test/ros/test_demo.py)"
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros/test_demo.py
+	@echo "== firmware/: the C library's unit tests and fuzz (ASan+UBSan), the Cortex-M4 build and its size"
+	@$(MAKE) --no-print-directory -C firmware test cross
 	@echo "== ROS-free tests, ROS Python ($$($(VPY) --version))"
 	@cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test --ignore=test/ros
 	@echo "== ROS-free tests, Noetic's versions (Python 3.8, numpy 1.17, rosbags 0.9.23)"
-	@cd $(ROOT) && $(PY38ENV)/bin/python -m pytest -q -p no:cacheprovider test --ignore=test/ros -m "not ros_python and not readme"
+	@cd $(ROOT) && $(PY38ENV)/bin/python -m pytest -q -p no:cacheprovider test --ignore=test/ros -m "not ros_python and not readme and not firmware"
 	@echo "== node tests against a real ROS master"
 	@$(DEVEL) cd $(ROOT) && $(VPY) -m pytest -q -p no:cacheprovider test/ros --ignore=test/ros/test_demo.py
 	@echo "== rostest and launch-file checks (catkin run_tests)"

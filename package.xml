@@ -53,6 +53,8 @@
   <test_depend>rviz</test_depend>
   <test_depend>xvfb</test_depend>
   <test_depend>imagemagick</test_depend>
+  <!-- firmware/: the C device library's Cortex-M4 build (make -C firmware cross) -->
+  <test_depend>gcc-arm-none-eabi</test_depend>
 
   <export>
   </export>

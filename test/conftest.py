@@ -14,6 +14,9 @@ def pytest_configure(config):
                                        "run under the ROS Python, deselected in the Python 3.8 run")
     config.addinivalue_line("markers", "readme: re-measures docs/results.md's numbers; run under "
                                        "the ROS Python only (deselected in the Python 3.8 run)")
+    config.addinivalue_line("markers", "firmware: the C device library (firmware/) against the "
+                                       "host, built with make; run under the ROS Python only "
+                                       "(deselected in the Python 3.8 run)")
 
 
 settings.register_profile(

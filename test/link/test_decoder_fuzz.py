@@ -307,7 +307,8 @@ def test_n_corrupted_frames_are_n_drops(n):
     ([100, 3, 4], 0),           # a step back (restarted peer) is not a gap ...
     ([100, 3, 5], 1),           # ... and numbering goes on from where it stepped back to
     ([0, 0x7FFF], 0x7FFE),      # the largest jump counted forward
-    ([0, 0x8001], 0),           # beyond half the range it is a step back
+    ([0, 0x8000], 0),           # half the range and beyond is a step back (docs/protocol.md:
+    ([0, 0x8001], 0),           # 2 <= d < 0x8000 a jump of d - 1, d >= 0x8000 a step back)
 ])
 def test_sequence_gaps(sequences, gap):
     decoder = CODEC.decoder()

@@ -245,9 +245,9 @@ class FrameDecoder:
             return None
         last = self._last_sequence.get(address)
         if last is not None:
-            gap = (sequence - last - 1) & 0xFFFF
-            if gap and gap < 0x8000:
-                self.errors.sequence_gap += gap
+            step = (sequence - last) & 0xFFFF  # docs/protocol.md: 2 <= step < 0x8000 a jump
+            if 2 <= step < 0x8000:                # of step - 1 lost frames; >= 0x8000 a step back
+                self.errors.sequence_gap += step - 1
         self._last_sequence[address] = sequence
         self.frames += 1
         return Frame(version, address, msg_type, sequence, body[_HEADER_SIZE:-2])
