@@ -10,7 +10,7 @@ import math
 import os
 import re
 import sys
-from typing import List, Optional, Sequence
+from typing import List, NoReturn, Optional, Sequence
 
 import numpy as np
 
@@ -57,7 +57,7 @@ EXIT_GAPS = 4  # replay: every command matched, but the record has a gap or a tr
 class _Parser(argparse.ArgumentParser):
     """argparse that fails with one line (not the usage block) and status 2."""
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         sys.stderr.write("%s: error: %s\n" % (self.prog, message))
         sys.exit(EXIT_USAGE)
 

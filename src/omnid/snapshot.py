@@ -82,8 +82,8 @@ def encode(value: Any, tp: Any = None) -> Any:
     inner = _optional_of(tp)
     if inner is not None:
         return encode(value, inner)
-    if dataclasses.is_dataclass(tp):
-        hints = _hints(tp)  # type: ignore[arg-type]
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        hints = _hints(tp)
         items = [(f.name, encode(getattr(value, f.name), hints[f.name]))
                  for f in dataclasses.fields(tp)]
         if tp in _POSITIONAL:
@@ -208,8 +208,10 @@ def _decode_dataclass(cls: Any, value: Any, where: str) -> Any:
             read[f.name] = older(read)
         elif f.default is not dataclasses.MISSING:
             read[f.name] = f.default
-        else:
-            read[f.name] = f.default_factory()  # type: ignore[misc]
+        elif f.default_factory is not dataclasses.MISSING:
+            read[f.name] = f.default_factory()
+        else:  # (older=True on a field without a default: the class's own mistake)
+            raise TypeError("%s.%s: older=True needs a default" % (cls.__name__, f.name))
     state = cls(**read)
     check = getattr(state, "check", None)
     problem = check() if check is not None else ""

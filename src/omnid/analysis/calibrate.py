@@ -412,7 +412,7 @@ def estimate(forces: Sequence[Sequence[Any]], rotations: Sequence[Sequence[Any]]
             raise CalibrationError("segment %d: the arms carry %.3f kg: no payload on them"
                                    % (k + 1, m))
     gs = d["gs"]
-    spread = max(math.degrees(math.acos(max(-1.0, min(1.0, float(a @ b) / (
+    spread = max(math.degrees(math.acos(max(-1.0, min(1.0, float(a @ b) / float(
         np.linalg.norm(a) * np.linalg.norm(b)))))) for a in gs for b in gs)
 
     # each error source's effect (a 1-sigma perturbation, the estimate's change)
@@ -486,7 +486,7 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
     if len(names) != len(payload.grasps):
         raise CalibrationError("%s holds %d robots' records; %s has %d grasps"
                                % (bag, len(names), payload.name, len(payload.grasps)))
-    per_robot, strokes, grasps, cfgs, offsets = [], [], [], [], []  # type: ignore[var-annotated]
+    per_robot, strokes, grasps, cfgs, offsets = [], [], [], [], []
     batch = True  # one tick count for the team (omnid sim --bag), else each robot its own
     for name in names:
         try:
@@ -520,7 +520,8 @@ def calibrate_payload(bag: str, payload_path: str, window: float = 1.0,
         if batch:
             segs = [[seg] * len(names) for seg in segments(per_robot, int(round(window * rate)))]
         else:  # the nodes: each robot's ticks placed on the bag's clock
-            segs = time_segments(per_robot, times, window)  # type: ignore[arg-type]
+            assert times is not None  # (kept whenever not batch)
+            segs = time_segments(per_robot, times, window)
     forces, rotations = [], []
     for k, per in enumerate(segs):
         fs, Rs = [], []

@@ -57,6 +57,7 @@ from omnid.errors import OmnidError, one_line
 from omnid.link.messages import DeltaTelemetry
 from omnid.link.poller import LinkState, TickInput
 from omnid.model.mecanum import Pose2D
+from omnid.sim.rigid import vec3
 from omnid.sim.team import recenter_twist
 from omnid.snapshot import SnapshotError
 from omnid.yamlfile import YamlFileError, loads
@@ -114,8 +115,8 @@ def read_records(path: str, only: Optional[str] = None
             if topic == T.CONFIG:
                 session = _yaml(m.data, topic)
                 continue
-            found = where.get(topic, False)
-            if found is False:
+            found = where.get(topic)
+            if found is None and topic not in where:  # (None: a topic of no robot's)
                 parts = topic.split("/")
                 if len(parts) < 3 or not parts[1].startswith(T.ROBOT_PREFIX) \
                         or parts[1] == "omnid":
@@ -332,11 +333,11 @@ def tick_rate(robot: RecordedRobot, default: float = 100.0) -> float:
     return rates[len(rates) // 2] if rates else default
 
 
-def telemetry_of(raw: Any) -> Any:
-    return DeltaTelemetry(tuple(int(v) for v in raw.proximal_ticks),
-                          tuple(int(v) for v in raw.actuator_ticks),
-                          tuple(int(v) for v in raw.gimbal_ticks),
-                          tuple(float(v) for v in raw.joint_torques), int(raw.status),
+def telemetry_of(raw: Any) -> DeltaTelemetry:
+    return DeltaTelemetry(vec3(int(v) for v in raw.proximal_ticks),
+                          vec3(int(v) for v in raw.actuator_ticks),
+                          vec3(int(v) for v in raw.gimbal_ticks),
+                          vec3(float(v) for v in raw.joint_torques), int(raw.status),
                           int(raw.applied_sequence), int(raw.firmware_time_us),
                           int(raw.poll_sequence))
 
@@ -517,10 +518,11 @@ def _replay_base(robot: RecordedRobot, tolerance: float, out: Dict[str, Any],
                           teleop, (getattr(rec, "arm_mode", ""),
                                    float(getattr(rec, "arm_load", math.nan))))
         driver.odometry.pose = Pose2D(*rec.pose)  # the pose and twist this tick's twist used
-        driver.odometry.twist = tuple(float(v) for v in rec.odom_twist)
+        driver.odometry.twist = vec3(float(v) for v in rec.odom_twist)
         driver.set_stopped(rec.source == "stop" and driver.source != "stop")  # the robot's stop
         driver.command(TickInput(n, float(rec.tick_time), LinkState(rec.link_state), None,
                                  False, None))
+        assert driver.last is not None  # (command() records every tick)
         d = _diff(driver.last.command, rec.twist)
         out["max_twist_diff"] = max(out["max_twist_diff"], d)
         out["base_ticks"] += 1

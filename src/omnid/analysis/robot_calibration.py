@@ -156,14 +156,14 @@ def fit_robot(robot: Any, setup: Any, max_band: float = 0.2) -> Dict[str, Any]:
     both = bool(np.any(signs > 0) and np.any(signs < 0))
     k, c, residual, stderr, friction = [], [], [], [], []
     for j in range(3):
-        d = np.array([r[3][j] for r in rows])
-        tau = np.array([r[4][j] for r in rows])
+        dj = np.array([r[3][j] for r in rows])
+        tauj = np.array([r[4][j] for r in rows])
         # tau_static = k d + c + s f: s = +1 loading (friction holds f of the load), -1 unloading
-        columns = [d, np.ones_like(d)] + ([signs] if both else [])
+        columns = [dj, np.ones_like(dj)] + ([signs] if both else [])
         A = np.stack(columns, axis=1)
-        sol, _, _, _ = np.linalg.lstsq(A, tau, rcond=None)
-        res = tau - A @ sol
-        dof = max(1, len(d) - A.shape[1])
+        sol, _, _, _ = np.linalg.lstsq(A, tauj, rcond=None)
+        res = tauj - A @ sol
+        dof = max(1, len(dj) - A.shape[1])
         sigma2 = float(res @ res) / dof
         cov = sigma2 * np.linalg.inv(A.T @ A)
         k.append(float(sol[0]))

@@ -66,7 +66,9 @@ TERM_FIELDS = TERMS
 """DeltaCommandRecord's f_com terms: omnid.control.arm_controller.TERMS, in that order."""
 
 
-
+def _constant(fields: Dict[str, Any]) -> Callable[[], Dict[str, Any]]:
+    """``fields`` as the builder record_fields calls (the arm tick's are built already)."""
+    return lambda: fields
 
 class BagReadError(OmnidError):
     """A bag that cannot be read with this package's message types."""
@@ -447,7 +449,7 @@ class BagRecorder:
         """Every record of one arm tick (an omnid.driver.arm.ArmTick), as the Delta node
         publishes them (omnid.bag.fields.arm_tick_records)."""
         for relative, fields in F.arm_tick_records(tick, sequence, attempts, error):
-            self.record_fields(t, robot, relative, lambda f=fields: f)
+            self.record_fields(t, robot, relative, _constant(fields))
 
     def payload_truth(self, t: float, position: Sequence[float],
                       quaternion_xyzw: Sequence[float], frame_id: str = T.WORLD_FRAME) -> None:
@@ -580,7 +582,7 @@ def read_bag(path: PathLike, topics: Optional[Iterable[str]] = None,
     store = make_typestore(msg_dir)
     wanted = None if topics is None else set(topics)
     aliases = {}  # type: Dict[str, str]
-    with Reader(Path(path)) as reader:
+    with Reader(str(path)) as reader:
         connections = checked_connections(reader, store, path, wanted, missing_ok, aliases)
         if not connections:
             return

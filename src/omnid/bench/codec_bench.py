@@ -52,7 +52,7 @@ def telemetry_wire(sequence: int = 7) -> bytes:
 def frame_encode(timing: Timing) -> Results:
     payload = telemetry_payload()
     op = timed(frames.encode_frame, DELTA_ADDRESS, int(MsgType.DELTA_TELEMETRY), 7, payload)
-    if len(op()) != 61:  # type: ignore[arg-type]
+    if len(op()) != 61:
         raise RuntimeError("frame_encode: expected a 61-byte Delta telemetry frame")
     return {"frame_encode_us": distribution(time_per_op(op, timing), "us")}
 
@@ -62,7 +62,7 @@ def frame_decode(timing: Timing) -> Results:
     wire = telemetry_wire()
     decoder = frames.FrameDecoder(PAYLOAD_SIZES)
     op = timed(decoder.feed, wire)
-    (frame,) = op()  # type: ignore[misc]
+    (frame,) = op()
     if frame.payload != telemetry_payload():
         raise RuntimeError("frame_decode: the frame did not survive")
     samples = time_per_op(op, timing)
@@ -76,7 +76,7 @@ def frame_decode(timing: Timing) -> Results:
 def message_decode(timing: Timing) -> Results:
     decoder = CobsCrcCodec().decoder()
     op = timed(decoder.feed, telemetry_wire())
-    (packet,) = op()  # type: ignore[misc]
+    (packet,) = op()
     if packet.message != TELEMETRY:
         raise RuntimeError("message_decode: the message did not survive")
     return {"message_decode_us": distribution(time_per_op(op, timing), "us")}
@@ -173,7 +173,7 @@ def codec_vs_dynamixel(timing: Timing) -> Results:
     # Their decode: rxPacket of a status packet carrying our payload.
     rx_port = LoopbackPort(dynamixel_status_packet(p2, DELTA_ADDRESS, payload))
     rx_op = timed(handler.rxPacket, rx_port, False)
-    rxpacket, result = rx_op()  # type: ignore[misc]
+    rxpacket, result = rx_op()
     if result != success or bytes(rxpacket[9:9 + len(payload)]) != payload:
         raise RuntimeError("dynamixel rxPacket: expected the payload back, got result %r" % result)
     theirs_decode = distribution(time_per_op(rx_op, timing), "us")

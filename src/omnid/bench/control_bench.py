@@ -28,8 +28,8 @@ def _controller():
     alpha = gimbal_angles(R)
     load = payload_shares(payload, R).forces[0]
     theta = inverse_kinematics(cfg.delta, cfg.delta.home_position + [0.02, -0.01, 0.02])
-    snap = kin.evaluate(theta)
-    tau = np.array(snap.joint_torques(np.add(kin.f_manip(snap), load)))
+    snap = kin.evaluate([float(v) for v in theta])
+    tau = np.asarray(snap.joint_torques([float(v) for v in np.add(kin.f_manip(snap), load)]))
     ctl = ArmController(kin, cfg.control, payload, 0)
 
     def measurement(t):
@@ -51,7 +51,7 @@ def control_tick(timing: Timing) -> Results:
     ctl, m = _controller()
     op = timed(ctl.step, m)
     cmd = op()
-    if not all(math.isfinite(v) for v in cmd.torques):  # type: ignore[attr-defined]
+    if not all(math.isfinite(v) for v in cmd.torques):
         raise RuntimeError("control bench: non-finite torques")
     ops = max(1, timing.ops_per_batch // 10)
     return {"control_tick_us": distribution(time_per_op(op, Timing(ops, timing.batches)), "us")}

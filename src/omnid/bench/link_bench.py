@@ -6,8 +6,10 @@ emulator running in a thread of this process as in the simulator.  This is the h
 one tick's I/O; at 1 Mbaud on real RS-485 the two frames' 69 bytes add about 0.7 ms of wire time.
 """
 import os
+import subprocess
 import sys
 import tempfile
+from typing import List, Optional
 
 from omnid.bench.runner import Results, Timing, register
 from omnid.config import load_robot_config
@@ -67,12 +69,12 @@ def node_loop_latency(timing: Timing) -> Results:
     records = queue.Queue()  # type: queue.Queue
     driver = ArmDriver(cfg, ArmController(ArmKinematics(cfg.delta, cfg.masses), cfg.control),
                        snapshot_every=100)  # as delta_node: a snapshot every second
-    samples = []
+    samples = []  # type: List[float]
     with tempfile.TemporaryDirectory(prefix="omnid-bench-") as tmp:
         path = os.path.join(tmp, "omnid1", "delta")
         with _emulator_process(tmp, path):
             link = SerialLink(LinkConfig(port=path, address=0x10, kind=DeviceKind.DELTA))
-            got = [None]
+            got = [None]  # type: List[Optional[float]]
             request, send = link.request, link.send
 
             def timed_request(*a, **kw):
@@ -87,7 +89,7 @@ def node_loop_latency(timing: Timing) -> Results:
                     got[0] = None
                 return seq
 
-            link.request, link.send = timed_request, timed_send  # type: ignore[assignment]
+            link.request, link.send = timed_request, timed_send  # type: ignore[method-assign]
             poller = DevicePoller(link, DELTA, driver.command, PollerConfig(rate_hz=100.0),
                                   check=driver.check)
             switch = sys.getswitchinterval()
@@ -139,10 +141,10 @@ class _emulator_process:
     """``python -m omnid emulate`` serving one Delta under ``tmp`` until the block ends."""
 
     def __init__(self, tmp: str, path: str) -> None:
-        self.tmp, self.path, self.proc = tmp, path, None
+        self.tmp, self.path = tmp, path
+        self.proc = None  # type: Optional[subprocess.Popen]
 
     def __enter__(self) -> "_emulator_process":
-        import subprocess
         import time
         src = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         env = dict(os.environ, PYTHONPATH=src + os.pathsep + os.environ.get("PYTHONPATH", ""))
@@ -152,15 +154,15 @@ class _emulator_process:
         deadline = time.monotonic() + 10.0
         while not os.path.exists(self.path):
             if self.proc.poll() is not None or time.monotonic() > deadline:
+                stderr = self.proc.stderr
                 self.__exit__()
-                raise RuntimeError("the emulator did not come up: %s"
-                                   % self.proc.stderr.read().decode(errors="replace"))
+                raise RuntimeError("the emulator did not come up: %s" % (
+                    stderr.read().decode(errors="replace") if stderr is not None else ""))
             time.sleep(0.02)  # polling for the link to appear; bounded by the deadline
         return self
 
     def __exit__(self, *exc: object) -> None:
         import signal
-        import subprocess
         if self.proc is not None and self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
             try:

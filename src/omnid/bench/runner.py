@@ -36,10 +36,12 @@ import time
 import traceback
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple, TypeVar
 
 Figure = Dict[str, object]
 Results = Dict[str, Figure]
+
+R = TypeVar("R")
 
 
 class BenchmarkUnavailable(Exception):
@@ -184,7 +186,7 @@ def _describe(e: BaseException) -> str:
     tb = traceback.extract_tb(e.__traceback__)
     if tb:
         frame = tb[-1]
-        where = " (%s:%d in %s)" % (os.path.basename(frame.filename), frame.lineno, frame.name)
+        where = " (%s:%d in %s)" % (os.path.basename(frame.filename), frame.lineno or 0, frame.name)
     message = _one_line(str(e), 300)
     return ("%s: %s" % (type(e).__name__, message) if message else type(e).__name__) + where
 
@@ -250,7 +252,7 @@ def distribution(samples_ns: Sequence[float], unit: str = "us") -> Figure:
             "unit": unit}
 
 
-def timed(fn: Callable[..., object], *args: object) -> Callable[[], object]:
+def timed(fn: Callable[..., R], *args: object) -> Callable[[], R]:
     """``fn(*args)`` as a zero-argument operation for :func:`time_per_op`."""
     return functools.partial(fn, *args)
 

@@ -30,7 +30,7 @@ import os
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, Deque, List, Optional, Set, Tuple, Type, Union, cast
+from typing import Any, Callable, Deque, List, Optional, Set, Tuple, Type, Union, cast
 
 from omnid.errors import OmnidError
 from omnid.link.messages import (
@@ -135,7 +135,7 @@ class TickReport:
 
 
 CommandFn = Callable[[TickInput], Optional[object]]
-CheckFn = Callable[[object], object]
+CheckFn = Callable[[Any], object]  # (a reply of the device's telemetry type)
 
 
 class DevicePoller:

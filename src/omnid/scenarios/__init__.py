@@ -36,7 +36,7 @@ from omnid.scenarios.carry import (
 from omnid.scenarios.common import HANDS_OFF_MIN, TAPS, load_spec, scenario_payload
 from omnid.sim import plant_errors
 from omnid.sim import robot_calibration as robot_routine
-from omnid.sim.batch import ScenarioError
+from omnid.sim.batch import Metrics, ScenarioError
 from omnid.sim.random_payload import draw
 from omnid.yamlfile import read
 
@@ -53,7 +53,7 @@ SCENARIOS = {
     "deadband": deadband,
     "payload_calibration": calibration_holds,
     "robot_calibration": None,  # omnid.sim.robot_calibration.run (see run_scenario)
-}  # type: Dict[str, Optional[Callable[..., Dict[str, object]]]]
+}  # type: Dict[str, Optional[Callable[..., Metrics]]]
 
 
 BARE_ARM = ("walk_the_dog", "robot_calibration")
@@ -79,7 +79,7 @@ def check_arguments(name: str, duration: Optional[float], robots: Optional[int],
         if payload is not None:
             raise ScenarioError("--payload: %s runs one Omnid with nothing on its wrist; it takes "
                                 "no payload file" % name)
-        if robots not in (None, 1):
+        if robots is not None and robots != 1:
             raise ScenarioError("--robots: %s runs one Omnid, got %d" % (name, robots))
         if name == "robot_calibration" and duration is not None:
             raise ScenarioError("--duration: robot_calibration runs its routine to its end; it "
@@ -111,7 +111,7 @@ def check_arguments(name: str, duration: Optional[float], robots: Optional[int],
 
 def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[int] = None,
                  payload: Optional[str] = None, bag: Optional[str] = None,
-                 overrides: Optional[Dict[str, object]] = None) -> Dict[str, object]:
+                 overrides: Optional[Dict[str, object]] = None) -> Metrics:
     """Run scenario ``name`` (see the module docstring) and return its metrics.  ``overrides``:
     top-level keys of its spec replaced (a test's variant; recorded in the bag's spec).
 
@@ -148,7 +148,9 @@ def run_scenario(name: str, duration: Optional[float] = None, robots: Optional[i
                                               "robot": robot_tree, "calibrations": cals}))
         TAPS.append(tap)
     try:
-        m = SCENARIOS[name](spec, duration, robots, payload)  # type: ignore[misc]
+        run = SCENARIOS[name]
+        assert run is not None  # (robot_calibration returned above)
+        m = run(spec, duration, robots, payload)
     finally:
         if tap is not None:
             TAPS.remove(tap)

@@ -1,12 +1,12 @@
 """The articulated payload: two bodies on a hinge, folded by the people holding it, carried by the
 team (the paper's articulated demonstration)."""
 import math
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from omnid.control.arm_controller import Mode
 from omnid.model.manipulability import grasp_force_rank, payload_manipulability
 from omnid.scenarios.common import run_for, setup_team, start_float, supports
-from omnid.sim.batch import Recorder
+from omnid.sim.batch import Metrics, Recorder
 from omnid.sim.humans import PathTracker
 from omnid.sim.rigid import rodrigues
 from omnid.sim.team import TeamSim
@@ -42,7 +42,7 @@ def moment_about(line_point, u, point, force) -> float:
 
 
 def articulated(spec: dict, duration: Optional[float], robots: Optional[int],
-                payload: Optional[str]) -> Dict[str, object]:
+                payload: Optional[str]) -> Metrics:
     """Three Omnids in approximate float under the hinged two-panel payload, two humans (one hand
     per panel, gripping): each of the 7 payload dof moved in turn, then the fold that brings the
     three wrists into line, and a roll about that line which only the humans can drive."""
@@ -50,14 +50,14 @@ def articulated(spec: dict, duration: Optional[float], robots: Optional[int],
     ph = sim.physics
     rec = Recorder(sim)
     reason = start_float(sim, rec, spec.get("startup_timeout", 4.0), Mode.APPROX_FLOAT)
-    out = {}  # type: Dict[str, object]
+    out = {}  # type: Metrics
     hands = spec["hands"]
     peaks = [0.0 for _ in hands]
     if not reason:
         run_for(sim, rec, spec.get("settle", 0.2))
         rec.set_reference()
         rec.track_forces = True
-        dofs = {}  # type: Dict[str, Dict[str, float]]
+        dofs = {}  # type: Dict[str, Metrics]
 
         def watch(s: TeamSim) -> None:
             for i, h in enumerate(ph.humans):
@@ -131,7 +131,7 @@ def articulated(spec: dict, duration: Optional[float], robots: Optional[int],
             dofs[name] = res
             peaks[:] = [max(a, b) for a, b in zip(peaks, seg_peaks)]
             if name == "hinge":
-                out["collinear"] = collinear(sim, payload_manipulability)
+                out["collinear"] = collinear(sim, payload_manipulability, humans)
         rec.track_forces = False
         ph.humans[:] = []
         out["dofs"] = dofs
@@ -220,7 +220,7 @@ def fold_target(seg: dict, payload) -> float:
     return math.degrees(best)
 
 
-def collinear(sim: TeamSim, payload_manipulability) -> Dict[str, object]:
+def collinear(sim: TeamSim, payload_manipulability, hands: Sequence[PathTracker]) -> Metrics:
     """The wrists' line after the fold: how far wrist 3 is off it, the moments about it (robots,
     humans, gravity; Nm) and the manipulability rank there and at the nominal pose."""
     ph = sim.physics
@@ -233,13 +233,14 @@ def collinear(sim: TeamSim, payload_manipulability) -> Dict[str, object]:
     dist = math.sqrt(max(0.0, sum(x * x for x in d) - along * along))
     robots = sum(moment_about(w[0], u, wi, r.force) for wi, r in zip(w, ph.robots))
     humans = 0.0
-    for h in ph.humans:
+    for h in hands:  # (the physics' humans)
         b = ph.bodies[h.body]
         humans += moment_about(w[0], u, b.point(h.handle), h.last_force)
         humans += sum(h.last_torque[k] * u[k] for k in range(3))
     gravity = sum(moment_about(w[0], u, b.point(com), (0.0, 0.0, -m * ph.g))
                   for b, (m, com) in zip(ph.bodies, ph.loads))
     pay = sim.payload
+    assert pay is not None  # (the hinged payload)
     hinges = pay.hinges
     grasps_now = []  # the grasps in a payload frame that follows body 0 (hinge angle folded in)
     R0 = ph.bodies[0].R

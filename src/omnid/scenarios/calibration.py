@@ -11,9 +11,10 @@ from omnid.config import default_config_dir, load_robot_config
 from omnid.control.arm_controller import Mode
 from omnid.scenarios.common import scenario_payload, setup_team
 from omnid.sim import plant_errors
-from omnid.sim.batch import Recorder
+from omnid.sim.batch import Metrics, Recorder
 from omnid.sim.humans import PathTracker, RampPush, SteadyPush
 from omnid.sim.random_payload import draw
+from omnid.sim.rigid import vec3
 from omnid.sim.team import TICKS_PER_CONTROL, TeamSim
 from omnid.team import payload_routine as pr
 
@@ -34,11 +35,11 @@ def calibration_case(spec: dict, payload: Optional[str]) -> Tuple[Any, Any]:
     d = rng.normal(size=3)
     d[2] *= 0.3  # (a payload's COM is off its drawing mostly sideways)
     d *= float(spec.get("com_offset_m", 0.05)) * rng.uniform(0.4, 1.0) / np.linalg.norm(d)
-    return case.payload, dataclasses.replace(errors, com_error=tuple(float(v) for v in d))
+    return case.payload, dataclasses.replace(errors, com_error=vec3(float(v) for v in d))
 
 
 def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[int],
-                      payload: Optional[str]) -> Dict[str, object]:
+                      payload: Optional[str]) -> Metrics:
     """The payload calibration routine people run (omnid.team.payload_routine), with scripted
     people following its prompts: the payload set down (the robots hold, then start ``mode``,
     gravity_comp: each supports what it measured, no file's share to check, so a payload far
@@ -64,7 +65,7 @@ def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[in
         hand.update({"kp": max(13.0 * body.mass, 200.0), "kd": max(6.0 * body.mass, 90.0),
                      "ff_mass": body.mass, "kr": max(16.0 * izz, 100.0),
                      "dr": max(6.5 * izz, 40.0)})
-    tilts = [tuple(float(a) for a in t) for t in spec.get("tilts_deg", ())]
+    tilts = [vec3(float(a) for a in t) for t in spec.get("tilts_deg", ())]
     stages = [pr.DEFAULT_STAGES[0]] + [
         pr.Stage("turn %s" % pr.turn_text(t), t, "hold the payload, turn it by %s (a rotation "
                  "vector, world axes) and keep it there" % pr.turn_text(t)) if any(t) else
@@ -119,7 +120,7 @@ def calibration_holds(spec: dict, duration: Optional[float], robots: Optional[in
                     on_start()
 
     reached = []  # type: List[List[float]]
-    touch = spec.get("touch")
+    touch = spec.get("touch") or {}  # (a hand resting on the payload at one step, or none)
 
     def orientation() -> None:
         R = sim.physics.body.R

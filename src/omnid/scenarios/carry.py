@@ -24,14 +24,14 @@ from omnid.scenarios.common import (
     vertical_shove,
 )
 from omnid.sim import plant_errors
-from omnid.sim.batch import Recorder, build_team
+from omnid.sim.batch import Metrics, Recorder, build_team
 from omnid.sim.humans import PathTracker, RampPush
 from omnid.sim.random_payload import draw
 from omnid.sim.team import TeamSim
 
 
 def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
-                 payload: Optional[str]) -> Dict[str, object]:
+                 payload: Optional[str]) -> Metrics:
     """Float; then each of ``actions`` in turn (a path: move, lift, turn, tilt; or a vertical
     ``shove`` of ``force`` N), after each the hands let go for ``hands_off`` s (the last for
     ``last_hands_off``, or ``duration``).  ``releases``: per action its name and the release checks
@@ -41,7 +41,7 @@ def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
     sim = setup_team(spec, payload, robots)
     rec = Recorder(sim)
     reason = start_float(sim, rec, spec.get("startup_timeout", 4.0))
-    releases = []  # type: List[Dict[str, object]]
+    releases = []  # type: List[Metrics]
     actions = spec.get("actions", [])
     if not reason:
         run_for(sim, rec, spec.get("settle", 0.5))
@@ -71,7 +71,7 @@ def release_each(spec: dict, duration: Optional[float], robots: Optional[int],
 
 
 def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
-                   payload: Optional[str]) -> Dict[str, object]:
+                   payload: Optional[str]) -> Metrics:
     """The payload and plant profile of ``seed`` (omnid.sim.random_payload.draw) on one Omnid
     per grasp: the model's verdict (predicted), then the team's.  A feasible case floats, a hand
     guides it 0.3 m (a direction from the seed) turning it 10 deg and lets go, ``hands_off`` s
@@ -91,7 +91,7 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
     b = sim.physics.body
     body = p.bodies[0]
     watch = float(duration if duration is not None else spec.get("hands_off", 10.0))
-    releases = []  # type: List[Dict[str, object]]
+    releases = []  # type: List[Metrics]
     runaway = ""
     if not reason:
         run_for(sim, rec, spec.get("settle", 0.5))
@@ -115,19 +115,22 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
             r["action"] = "shove_up_20N"
             releases.append(r)
         for r in releases:  # a runaway or a drop, without a stop, is the failure to catch
-            if r["release_floats"] and (r["release_drift_m"] > 0.05 or  # type: ignore
-                                        r["release_speed_m_s"] > 0.01):  # type: ignore
+            if r["release_floats"] and (r["release_drift_m"] > 0.05 or
+                                        r["release_speed_m_s"] > 0.01):
                 runaway = "%s: a runaway after the release" % r["action"]
         if start[2] - b.p[2] > 0.02:
             runaway = runaway or "a drop: %.0f mm below the start" % (1e3 * (start[2] - b.p[2]))
     m = rec.metrics()
     pr = case.prediction
     named = any("omnid%d (grasp %d)" % (i + 1, i + 1) in reason for i in pr.over)
+    predicted = "feasible"
+    if not pr.feasible:
+        assert pr.robot is not None  # (a refusal names its robot)
+        predicted = "refused: robot %d: %s" % (pr.robot, pr.why)
     m.update({"refused": bool(reason), "reason": reason, "seed": seed,
               "robots": len(p.grasps), "mass_kg": body.mass, "com_m": list(body.com),
               "shares_N": list(case.shares), "capacities_N": list(case.capacities),
-              "predicted": "feasible" if pr.feasible else "refused: robot %d: %s" % (
-                  pr.robot, pr.why), "redraws": case.redraws, "releases": releases,
+              "predicted": predicted, "redraws": case.redraws, "releases": releases,
               "runaway": runaway})
     m["claims"] = {
         "verdict_as_predicted": (not reason) if pr.feasible else (bool(reason) and named),
@@ -138,12 +141,12 @@ def random_payload(spec: dict, duration: Optional[float], robots: Optional[int],
 
 
 def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
-                payload: Optional[str]) -> Dict[str, object]:
+                payload: Optional[str]) -> Metrics:
     """Float start-up; a quiet period (drift, tilt); a human moves the payload along a path."""
     sim = setup_team(spec, payload, robots)
     rec = Recorder(sim)
     reason = start_float(sim, rec, spec.get("startup_timeout", 4.0))
-    out = {}  # type: Dict[str, object]
+    out = {}  # type: Metrics
     if not reason:
         run_for(sim, rec, spec.get("settle", 0.2))
         rec.set_reference()
@@ -193,7 +196,7 @@ def float_carry(spec: dict, duration: Optional[float], robots: Optional[int],
 
 
 def quiet_float(spec: dict, duration: Optional[float], robots: Optional[int],
-                payload: Optional[str]) -> Dict[str, object]:
+                payload: Optional[str]) -> Metrics:
     """Float start-up, then a quiet period with no human: drift, tilt, and each robot's support
     as a fraction of its capacity at its pose (the most it can add on top of holding itself)."""
     sim = setup_team(spec, payload, robots)
@@ -226,7 +229,7 @@ def quiet_float(spec: dict, duration: Optional[float], robots: Optional[int],
 
 
 def overload(spec: dict, duration: Optional[float], robots: Optional[int],
-             payload: Optional[str]) -> Dict[str, object]:
+             payload: Optional[str]) -> Metrics:
     """One Omnid asked to float a mass resting on a stand: the start-up must refuse."""
     sim = setup_team(spec, payload, robots, stand=True, preload=False)
     rec = Recorder(sim)
@@ -269,7 +272,7 @@ def breakaways(spec: dict, duration: Optional[float], robots: Optional[int],
 
 
 def deadband(spec: dict, duration: Optional[float], robots: Optional[int],
-             payload: Optional[str]) -> Dict[str, object]:
+             payload: Optional[str]) -> Metrics:
     """One Omnid floating a mass: ramped pushes in several directions find the breakaway force.
     (After the set-down the wrist's friction may keep part of the weight the springs took; the
     start-up reads the springs without it and the float under-supports by that part, which shows
@@ -287,7 +290,7 @@ def deadband(spec: dict, duration: Optional[float], robots: Optional[int],
 
 
 def walk_the_dog(spec: dict, duration: Optional[float], robots: Optional[int],
-                 payload: Optional[str]) -> Dict[str, object]:
+                 payload: Optional[str]) -> Metrics:
     """One Omnid, nothing on its wrist, gravity compensation with recentering: a light touch on
     the wrist leads it along a path and the base follows under it."""
     cfg = coupled(load_robot_config(), spec)
@@ -298,7 +301,7 @@ def walk_the_dog(spec: dict, duration: Optional[float], robots: Optional[int],
     sim.taps.extend(TAPS)
     rec = Recorder(sim)
     reason = start_float(sim, rec, spec.get("startup_timeout", 4.0), Mode.GRAVITY_COMP)
-    out = {}  # type: Dict[str, object]
+    out = {}  # type: Metrics
     if not reason:
         run_for(sim, rec, spec.get("settle", 0.2))
         rec.set_reference()

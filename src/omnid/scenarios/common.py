@@ -13,7 +13,7 @@ from omnid.control.types import ArmMode
 from omnid.model.mecanum import wrap_angle
 from omnid.model.stiffness import wrist_stiffness
 from omnid.sim import plant_errors
-from omnid.sim.batch import Recorder, ScenarioError, build_team, tilt_deg
+from omnid.sim.batch import Metrics, Recorder, ScenarioError, build_team, tilt_deg
 from omnid.sim.humans import PathTracker, SteadyPush
 from omnid.sim.team import TeamSim
 from omnid.yamlfile import read
@@ -114,10 +114,10 @@ def start_float(sim: TeamSim, rec: Recorder, timeout: float, mode: Mode = Mode.F
     return "%s start-up did not finish within %.1f s" % (mode.value, timeout)
 
 
-def supports(m: Dict[str, object], least: float = 0.2) -> bool:
+def supports(m: Metrics, least: float = 0.2) -> bool:
     """No robot's support fell below ``least`` of its static share while the payload was held."""
     mins = m["support_share_min"]
-    return all(v is not None and v >= least for v in mins)  # type: ignore[union-attr]
+    return all(v is not None and v >= least for v in mins)
 
 
 def run_for(sim: TeamSim, rec: Recorder, duration: float) -> None:
@@ -137,7 +137,7 @@ HANDS_OFF_MIN = 6.0
 """s: the shortest hands-off watch (its checks run from 1 s on, its speed over the last 5 s)."""
 
 def hands_off(sim: TeamSim, rec: Recorder, seconds: float,
-               on_tick: Optional[Callable[[TeamSim], None]] = None) -> Dict[str, object]:
+               on_tick: Optional[Callable[[TeamSim], None]] = None) -> Metrics:
     """Nobody touches the payload for ``seconds`` s after the last hand let go: from 1 s on,
     its drift (m), yaw (deg), tilt (deg), mean speed over the last 5 s (m/s), and whether every
     robot still floats at the end (issue 16's release checks)."""
@@ -169,7 +169,7 @@ REST_SPEED = 0.002
 
 
 def vertical_shove(sim: TeamSim, rec: Recorder, force: float, duration: float = 0.5,
-                   watch: float = 10.0) -> Dict[str, object]:
+                   watch: float = 10.0) -> Metrics:
     """A hand shoves the floating payload's COM vertically with ``force`` N (up > 0) for
     ``duration`` s and lets go; ``watch`` s hands off.  Heights in m from where the shove began:
     at the release, the lowest after it; ``rest_after_s`` (s after the release from which the
@@ -211,7 +211,7 @@ def vertical_shove(sim: TeamSim, rec: Recorder, force: float, duration: float = 
             seen["support"] = min(seen["support"],
                                   sum(r.force[2] for r in s.physics.robots) / weight)
 
-    out = hands_off(sim, rec, watch, after)  # type: Dict[str, object]
+    out = hands_off(sim, rec, watch, after)  # type: Metrics
     stops = [(i, l.controller.reason) for i, l in enumerate(sim.links)
              if l.controller.mode is not Mode.FLOAT]
     out.update({"force_n": float(force), "released_m": released, "lowest_m": seen["low"],
@@ -226,7 +226,9 @@ def path_action(sim: TeamSim, rec: Recorder, act: dict, hand: dict) -> None:
     """A hand moves the payload along one minimum-jerk path (``act``: displacement m and/or
     turn_deg about the world vertical or a rotation vector in deg, duration s; ``hand``: the PD's
     defaults, as float_carry's ``move``), holds the end point ``settle`` s and lets go."""
-    get = lambda k, d=None: act.get(k, hand.get(k, d))  # noqa: E731
+    def get(k: str, d: Any = None) -> Any:  # (a spec's value: its kind is the spec's)
+        return act.get(k, hand.get(k, d))
+
     turn = get("turn_deg", 0.0)
     turn = [math.radians(a) for a in turn] if isinstance(turn, (list, tuple)) \
         else math.radians(turn)
@@ -245,20 +247,20 @@ SPEED_STOP = re.compile(r"(stopped: omnid\d+ stopped: )?speed limit:")
 """A robot's own speed-limit stop, or (team coupling) another's, propagated to it."""
 
 
-def stays(r: Dict[str, object]) -> bool:
+def stays(r: Metrics) -> bool:
     """Issue 16's release checks on one release (release_each's).  The one exception: a shove
     the monitored speed turned into a stop (every robot that stopped, by the speed limit: its own
     or, with team coupling, another's) holds the payload, never 2 cm below where it began (up)
     or was let go (down), within 5 cm."""
     stops = r.get("stopped") or []
-    if "force_n" in r and stops and all(SPEED_STOP.match(why)  # type: ignore
-                                        for _, why in stops):  # type: ignore
-        floor = min(0.0, r["released_m"])  # type: ignore[type-var]
-        return r["lowest_m"] > floor - 0.02 and r["release_drift_m"] < 0.05  # type: ignore
+    if "force_n" in r and stops and all(SPEED_STOP.match(why)
+                                        for _, why in stops):
+        floor = min(0.0, r["released_m"])
+        return r["lowest_m"] > floor - 0.02 and r["release_drift_m"] < 0.05
     ok = all(r[k] < bound for k, bound in RELEASE_BOUNDS.items()) and bool(r["release_floats"])
     if "force_n" in r:  # a shove: at rest within 1 s, never 2 cm below where it began (up)
         # or where it was let go (down), the support >= 0.9 m g while it descends
-        floor = min(0.0, r["released_m"])  # type: ignore[type-var]
+        floor = min(0.0, r["released_m"])
         ok = ok and r["rest_after_s"] is not None and r["rest_after_s"] < 1.0 \
             and r["lowest_m"] > floor - 0.02 \
             and (r["support_min_mg"] is None or r["support_min_mg"] >= 0.9)

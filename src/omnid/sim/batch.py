@@ -21,7 +21,7 @@ ending ``_deg``.
 """
 import math
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -31,8 +31,12 @@ from omnid.model.payload import Body, Payload, payload_shares
 from omnid.sim.delta_chain import DeltaChain
 from omnid.sim.physics import G, HingeJoint, RobotState, Stand, TeamPhysics, joint_torques_for
 from omnid.sim.plant_errors import PlantErrors
-from omnid.sim.rigid import combined_body
+from omnid.sim.rigid import combined_body, vec3
 from omnid.sim.team import TeamSim
+
+Metrics = Dict[str, Any]
+"""A run's metrics by name (Recorder.metrics, the scenarios' results): numbers, lists of them,
+strings or None, each name's kind fixed by the code that writes it and read back by name."""
 
 
 class ScenarioError(OmnidError):
@@ -47,7 +51,7 @@ def truth_payload(payload: Payload, errors: PlantErrors) -> Payload:
     e = errors.com_error if len(payload.grasps) > 1 else (0.0, 0.0, 0.0)
     bodies = list(payload.bodies)
     b = bodies[0]
-    bodies[0] = Body(b.mass, tuple(b.com[k] + e[k] for k in range(3)), b.inertia)
+    bodies[0] = Body(b.mass, vec3(b.com[k] + e[k] for k in range(3)), b.inertia)
     return Payload(payload.name + "_truth", tuple(bodies), payload.grasps, payload.hinges)
 
 
@@ -73,11 +77,11 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
     for i, g in enumerate(payload.grasps):
         e = errors.robot(i)
         states.append(RobotState(
-            grasp=tuple(g.position), body=g.body, x=g.position[0] - home[0],
-            y=g.position[1] - home[1], grasp_rpy=tuple(g.rpy), masses=e.true_masses(cfg.masses),
-            torque_gain_error=tuple(e.torque_gain_error), torque_bias=tuple(e.torque_bias),
+            grasp=g.position, body=g.body, x=g.position[0] - home[0],
+            y=g.position[1] - home[1], grasp_rpy=g.rpy, masses=e.true_masses(cfg.masses),
+            torque_gain_error=e.torque_gain_error, torque_bias=e.torque_bias,
             stiction=e.stiction, coulomb=e.coulomb, chain=DeltaChain.build(cfg.delta, e.geometry),
-            gimbal_friction=tuple(e.gimbal_friction)))
+            gimbal_friction=e.gimbal_friction))
     z0 = home[2] - payload.grasps[0].position[2]
     bodies = []
     for j, tb in enumerate(truth.bodies):  # each body with its robots' moving masses lumped on
@@ -85,12 +89,12 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
                              [(s.masses.moving_mass, s.grasp) for s in states if s.body == j])
         body.p = [body.com[0], body.com[1], body.com[2] + z0]
         bodies.append(body)
-    hinges = [HingeJoint(h.parent, h.child, tuple(h.point), tuple(h.axis))
+    hinges = [HingeJoint(h.parent, h.child, h.point, h.axis)
               for h in truth.hinges]
     st = None
     tb = truth.bodies[0]
     if stand:
-        st = Stand(tuple(tb.com), tb.com[2] + z0)
+        st = Stand(tb.com, tb.com[2] + z0)
     physics = TeamPhysics(bodies, [b.mass for b in truth.bodies], [b.com for b in truth.bodies],
                           cfg.delta, states, cfg.sea.stiffness, errors.base_lag, gravity, st,
                           humans, hinges=hinges)
@@ -98,16 +102,18 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
     if preload and gravity or stand:  # braked at power-on: the springs carry the arm alone
         phis = [_arm_alone_phi(cfg, s) for s in states]
     if preload and gravity and not stand:  # people lower the payload onto the braked arms
-        physics.stand = Stand(tuple(tb.com), tb.com[2] + z0)
+        physics.stand = Stand(tb.com, tb.com[2] + z0)
     slips = [errors.robot(i).wheel_slip for i in range(n)]
-    built = dict(encoder_zero=[errors.robot(i).encoder_zero for i in range(n)],
-                 calibrations=[errors.calibration(i) for i in range(n)])
+    zeros = [errors.robot(i).encoder_zero for i in range(n)]
+    cals = [errors.calibration(i) for i in range(n)]
     if physics.stand is not None and not stand:
         # the set-down, before any host: its own firmwares, braked from power-on; the team
         # then starts at t = 0 from the actuator angles and the physics it left
-        phis = set_down(TeamSim(cfg, payload, physics, phis, control, recenter, slips, **built))
+        phis = set_down(TeamSim(cfg, payload, physics, phis, control, recenter, slips,
+                                encoder_zero=zeros, calibrations=cals))
         physics.t, physics.ticks = 0.0, 0
-    return TeamSim(cfg, payload, physics, phis, control, recenter, slips, **built)
+    return TeamSim(cfg, payload, physics, phis, control, recenter, slips, encoder_zero=zeros,
+                   calibrations=cals)
 
 
 SET_DOWN_SPEED = 0.02
@@ -126,6 +132,7 @@ def set_down(sim: TeamSim, speed: float = SET_DOWN_SPEED, drop: float = SET_DOWN
     and braked; no host talks to them yet).  Returns each firmware's actuator angles (rad)
     then: braked, they are where the next power-on finds them."""
     st = sim.physics.stand
+    assert st is not None  # (build_team sets one down only under a stand)
     z0 = st.z
     n = int(math.ceil(drop / speed * 800.0))
     for i in range(n):
@@ -145,6 +152,7 @@ def _arm_alone_phi(cfg: RobotConfig, s: RobotState,
     if s.chain is not None:  # the arm as built: its own statics
         links, moving = TeamPhysics._chain_terms_of(s, G)
         tau = s.chain.joint_torques(s.theta, s.wrist, list(force), links, moving)
+        assert tau is not None  # (a start pose is regular)
     else:
         tau = joint_torques_for(cfg.delta, s.masses, s.theta, s.wrist, list(force))
     return [s.theta[k] + ((1.0 + s.torque_gain_error[k]) * tau[k] + s.torque_bias[k])
@@ -158,10 +166,10 @@ def _build_bare(cfg: RobotConfig, errors: PlantErrors, humans: Sequence, gravity
     e = errors.robot(0)
     state = RobotState(grasp=(0.0, 0.0, 0.0), x=-home[0], y=-home[1],
                        masses=e.true_masses(cfg.masses),
-                       torque_gain_error=tuple(e.torque_gain_error),
-                       torque_bias=tuple(e.torque_bias), stiction=e.stiction, coulomb=e.coulomb,
+                       torque_gain_error=e.torque_gain_error,
+                       torque_bias=e.torque_bias, stiction=e.stiction, coulomb=e.coulomb,
                        chain=DeltaChain.build(cfg.delta, e.geometry),
-                       gimbal_friction=tuple(e.gimbal_friction))
+                       gimbal_friction=e.gimbal_friction)
     body = combined_body(0.0, (0.0, 0.0, 0.0), [0.0] * 9, [(state.masses.moving_mass,
                                                            (0.0, 0.0, 0.0))])
     body.p = [0.0, 0.0, home[2]]
@@ -232,11 +240,12 @@ class Recorder:
             self.tilt = max(self.tilt, tilt_deg(b.R, R0))
         dt = 0.01
         a = dt / (self.filter_tc + dt)
-        if self._v_prev is not None:
-            acc = [(b.v[k] - self._v_prev[k]) / dt for k in range(3)]
-            fi = [b.mass * x for x in acc]
-            self._fi = [self._fi[k] + a * (fi[k] - self._fi[k]) for k in range(3)]
-            ti = [(b.Lw[k] - self._L_prev[k]) / dt for k in range(3)]  # dL/dt about the COM
+        v_prev, L_prev = self._v_prev, self._L_prev
+        if v_prev is not None and L_prev is not None:  # (both kept from the first sample on)
+            acc = [(b.v[k] - v_prev[k]) / dt for k in range(3)]
+            f_acc = [b.mass * x for x in acc]
+            self._fi = [self._fi[k] + a * (f_acc[k] - self._fi[k]) for k in range(3)]
+            ti = [(b.Lw[k] - L_prev[k]) / dt for k in range(3)]  # dL/dt about the COM
             self._ti = [self._ti[k] + a * (ti[k] - self._ti[k]) for k in range(3)]
         self._v_prev = list(b.v)
         self._L_prev = list(b.Lw)
@@ -277,7 +286,7 @@ class Recorder:
             if self.reference is not None and self.shares[i] > 0.0:
                 self.share_min[i] = min(self.share_min[i], r.force[2] / self.shares[i])
 
-    def metrics(self) -> Dict[str, object]:
+    def metrics(self) -> Metrics:
         """The common metric dict (see omnid.scenarios)."""
         sim = self.sim
         wall = time.perf_counter() - self.wall_start

@@ -105,6 +105,7 @@ class PathTracker:
         tq = [0.0, 0.0, 0.0]
         if self.kr > 0.0:
             R, Rr, wr = body.R, self.R0, [0.0, 0.0, 0.0]
+            assert Rr is not None  # (taken with the origin, above)
             if any(self.turn):  # the reference: R0 turned along the path's profile
                 s, ds, _ = min_jerk((t - self.start) / self.duration)
                 Rr = matmul(rodrigues(self.turn, s), Rr)
@@ -196,6 +197,7 @@ class PushAndStop:
         if self.phase == "wait" and t >= self.start:
             self.phase, self.origin = "push", list(body.p)
         if self.phase == "push":
+            assert self.origin is not None  # (taken as the push began)
             moved = math.sqrt(sum((a - b) ** 2 for a, b in zip(body.p, self.origin)))
             if moved >= self.distance:
                 self.phase = "brake"

@@ -49,7 +49,8 @@ import numpy as np
 from omnid.model.delta import DeltaGeometry
 from omnid.model.dynamics import ArmMasses
 from omnid.model.rotations import rotation_from_rpy
-from omnid.sim.rigid import RigidBody, combined_body, cross, matmul  # noqa: F401 (re-export)
+from omnid.sim.delta_chain import DeltaChain
+from omnid.sim.rigid import RigidBody, combined_body, cross, matmul, vec3  # noqa: F401 (re-export)
 
 G = 9.81
 """m/s^2, magnitude of gravity (world -z)."""
@@ -178,15 +179,15 @@ def _spd_inverse(A: Sequence[Sequence[float]]) -> List[List[float]]:
                 acc -= Li[k] * Lj[k]
             Li[j] = acc / d
     # L^-1 (lower), then A^-1 = L^-T L^-1
-    Li = [[0.0] * n for _ in range(n)]
+    Linv = [[0.0] * n for _ in range(n)]
     for i in range(n):
-        Li[i][i] = 1.0 / L[i][i]
+        Linv[i][i] = 1.0 / L[i][i]
         for j in range(i):
             acc = 0.0
             for k in range(j, i):
-                acc -= L[i][k] * Li[k][j]
-            Li[i][j] = acc / L[i][i]
-    return [[sum(Li[k][p] * Li[k][q] for k in range(max(p, q), n)) for q in range(n)]
+                acc -= L[i][k] * Linv[k][j]
+            Linv[i][j] = acc / L[i][i]
+    return [[sum(Linv[k][p] * Linv[k][q] for k in range(max(p, q), n)) for q in range(n)]
             for p in range(n)]
 
 
@@ -244,7 +245,7 @@ class RobotState:
     wheel_driven: bool = False  # the twist is set by a wheel plant (omnid.sim.team.BasePlant)
     # the arm as built (omnid.sim.delta_chain.DeltaChain: each leg's own lengths, solved as a
     # closed chain); None: the drawing's closed form below
-    chain: Optional[object] = None
+    chain: Optional[DeltaChain] = None
     # Nm, per axis (delta_base x, y, z): the gimbal's bearings' Coulomb friction on the payload
     gimbal_friction: Tuple[float, float, float] = (0.0, 0.0, 0.0)
     # the arm's inertia (TeamPhysics.arm_inertia), derived each step: each leg's d theta / dx
@@ -256,7 +257,7 @@ class RobotState:
     vrel: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
     vbase: Optional[Tuple[float, float]] = None
     vbase_prev: Optional[Tuple[float, float]] = None
-    grasp_world: Vec = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    grasp_world: Sequence[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
 Wrench = Callable[[float, RigidBody], Tuple[Sequence[float], ...]]
@@ -382,10 +383,11 @@ class TeamPhysics:
     @staticmethod
     def _chain_terms_of(r: RobotState, g: float) -> Tuple[List[float], float]:
         """(each leg's link weight, the moving weight) of a robot's chain and masses at g."""
-        m = r.masses
+        m, chain = r.masses, r.chain
+        assert chain is not None  # (asked for robots with a chain only)
         links = [g * (m.proximal_mass * m.proximal_com_fraction * leg.proximal
                       + 0.5 * m.distal_mass * leg.proximal)
-                 for leg in r.chain.legs]  # type: ignore[attr-defined]
+                 for leg in chain.legs]
         return links, g * m.moving_mass
 
     def _chain_terms(self, r: RobotState) -> Tuple[List[float], float]:
@@ -410,10 +412,10 @@ class TeamPhysics:
                 or hit[2] is not self.geometry:
             m = r.masses
             lengths = [leg.proximal for leg in r.chain.legs] if r.chain is not None \
-                else [self.geometry.proximal_length] * 3  # type: ignore[attr-defined]
-            inertias = tuple(m.proximal_inertia
-                             + m.proximal_mass * (m.proximal_com_fraction * L) ** 2
-                             + 0.5 * m.distal_mass * L * L for L in lengths)
+                else [self.geometry.proximal_length] * 3
+            inertias = vec3(m.proximal_inertia
+                            + m.proximal_mass * (m.proximal_com_fraction * L) ** 2
+                            + 0.5 * m.distal_mass * L * L for L in lengths)
             hit = (r.masses, r.chain, self.geometry, inertias)
             self._mass_terms_cache[key] = hit
         return hit[3]
@@ -467,7 +469,7 @@ class TeamPhysics:
                                        h2 + d2 * ws / dist]
             chain = r.chain
             theta = _ik3(gc, xs[0], xs[1], xs[2]) if chain is None \
-                else chain.solve(xs, r.theta)  # type: ignore[attr-defined]
+                else chain.solve(xs, r.theta)
             if theta is not None:
                 r.theta = theta
             if r.anchor is None:
@@ -556,8 +558,7 @@ class TeamPhysics:
         x = r.wrist
         rates = [] if self.arm_inertia else None  # type: Optional[list]
         if r.chain is not None:
-            f = r.chain.wrist_force(theta, x, tau, *self._chain_terms(r),  # type: ignore
-                                    rates=rates)
+            f = r.chain.wrist_force(theta, x, tau, *self._chain_terms(r), rates=rates)
         else:
             link, moving_weight = self._mass_terms(r.masses)
             gc = self._gc
@@ -597,6 +598,7 @@ class TeamPhysics:
         if r.stiction > 0.0:  # elasto-plastic bristle friction
             # breakaway on the bristle's deflection; damping only while it sticks; |f| <= stiction
             kb, a = r.bristle_stiffness, r.anchor
+            assert a is not None  # (update_kinematics sets it)
             fs = [-kb * (x[0] - a[0]), -kb * (x[1] - a[1]), -kb * (x[2] - a[2])]
             mag = math.sqrt(fs[0] ** 2 + fs[1] ** 2 + fs[2] ** 2)
             if mag > r.stiction:
@@ -704,9 +706,11 @@ class TeamPhysics:
             gw = r.grasp_world
             d0, d1, d2 = gw[0] - bp[0], gw[1] - bp[1], gw[2] - bp[2]
             legs = []
+            rates = r.rates
+            assert rates is not None  # (_arm_inertia passes the robots with rates only)
             for j in range(3):
                 Ij = inertias[j]
-                gx, gy, gz = r.rates[j]
+                gx, gy, gz = rates[j]
                 ux, uy = c * gx - s * gy, s * gx + c * gy
                 u = (ux, uy, gz, d1 * gz - d2 * uy, d2 * ux - d0 * gz, d0 * uy - d1 * ux)
                 legs.append((Ij, u))
@@ -776,13 +780,13 @@ class TeamPhysics:
             wrench = human(self.t, b)
             fh = wrench[0]
             pw = b.point(wrench[1])
-            m = self._apply(b, Fs[i], Ts[i], fh, pw)
+            mh = self._apply(b, Fs[i], Ts[i], fh, pw)
             if len(wrench) > 2:  # a pure torque (Nm, world) from a gripping human
                 for k in range(3):
                     Ts[i][k] += wrench[2][k]
-                    m[k] += wrench[2][k]
+                    mh[k] += wrench[2][k]
             hf = [hf[k] + fh[k] for k in range(3)]
-            ht = [ht[k] + m[k] for k in range(3)]
+            ht = [ht[k] + mh[k] for k in range(3)]
         self.human_force, self.human_torque = hf, ht
         st = self.stand
         if st is not None:

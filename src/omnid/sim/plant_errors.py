@@ -43,6 +43,7 @@ import yaml
 
 from omnid.errors import OmnidError
 from omnid.model.dynamics import ArmMasses
+from omnid.sim.rigid import vec3
 from omnid.yamlfile import read
 
 FULL_SCALE = 9.0
@@ -115,8 +116,8 @@ def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
         g = rng.uniform(-1, 1, 3) * gain
         st = rng.uniform(*deadband)
         ms = 1.0 + rng.uniform(-1, 1, 6) * mass_fraction
-        out.append(RobotErrors(tuple(round(float(v), 5) for v in bias),
-                               tuple(round(float(v), 5) for v in g), round(float(st), 4),
+        out.append(RobotErrors(vec3(round(float(v), 5) for v in bias),
+                               vec3(round(float(v), 5) for v in g), round(float(st), 4),
                                round(0.8 * float(st), 4), tuple(round(float(v), 5) for v in ms)))
     slips = np.random.RandomState(seed + 1).uniform(*wheel_slip, robots)
     out = [dataclasses.replace(r, wheel_slip=round(float(sl), 4)) for r, sl in zip(out, slips)]
@@ -127,15 +128,15 @@ def generate(seed: int = 2024, robots: int = 4, torque_fraction: float = 0.02,
             [float(built.uniform(-1, 1)) * gimbal_tolerance]
         gf = built.uniform(gimbal_friction[0], gimbal_friction[1], 3)
         made.append(dataclasses.replace(r, geometry=tuple(round(float(v), 7) for v in geo),
-                                        gimbal_friction=tuple(round(float(v), 5) for v in gf)))
+                                        gimbal_friction=vec3(round(float(v), 5) for v in gf)))
     zeros = np.random.RandomState(seed + 3).uniform(-1, 1, (robots, 3)) * encoder_zero
-    out = [dataclasses.replace(r, encoder_zero=tuple(round(float(v), 7) for v in z))
+    out = [dataclasses.replace(r, encoder_zero=vec3(round(float(v), 7) for v in z))
            for r, z in zip(made, zeros)]
     az = rng.uniform(-math.pi, math.pi)
     el = rng.uniform(-1, 1) * math.radians(15.0)
     e = com_error * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
                               math.sin(el)])
-    return PlantErrors(tuple(out), tuple(round(float(v), 6) for v in e),
+    return PlantErrors(tuple(out), vec3(round(float(v), 6) for v in e),
                        round(float(rng.uniform(*base_lag)), 4), seed)
 
 
@@ -146,14 +147,14 @@ def to_dict(errors: PlantErrors) -> dict:
 
 
 def from_dict(data: dict) -> PlantErrors:
-    robots = tuple(RobotErrors(tuple(r["torque_bias"]), tuple(r["torque_gain_error"]),
+    robots = tuple(RobotErrors(vec3(r["torque_bias"]), vec3(r["torque_gain_error"]),
                                float(r["stiction"]), float(r["coulomb"]), tuple(r["mass_scale"]),
                                float(r.get("wheel_slip", 0.0)),
                                tuple(float(v) for v in r.get("geometry", (0.0,) * 13)),
-                               tuple(float(v) for v in r.get("gimbal_friction", (0.0,) * 3)),
-                               tuple(float(v) for v in r.get("encoder_zero", (0.0,) * 3)))
+                               vec3(float(v) for v in r.get("gimbal_friction", (0.0,) * 3)),
+                               vec3(float(v) for v in r.get("encoder_zero", (0.0,) * 3)))
                    for r in data["robots"])
-    return PlantErrors(robots, tuple(data["com_error"]), float(data["base_lag"]),
+    return PlantErrors(robots, vec3(data["com_error"]), float(data["base_lag"]),
                        int(data.get("seed", -1)))
 
 

@@ -108,7 +108,7 @@ def capacity(cfg, dz: float = 0.0) -> float:
     less its own weight there: ArmController's check at the float's start-up)."""
     kin = ArmKinematics(cfg.delta, cfg.masses)
     theta = inverse_kinematics(cfg.delta, np.asarray(cfg.delta.home_position) + [0.0, 0.0, dz])
-    snap = kin.evaluate(theta)
+    snap = kin.evaluate(theta.tolist())
     return float(force_capacity(snap, kin.f_manip(snap), (0.0, 0.0, 1.0),
                                 cfg.control.limits.torque_limit))
 

@@ -26,10 +26,12 @@ import os
 import select
 import threading
 import time
-from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
+from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
 
 from omnid.bag.topics import robot_names
 from omnid.link.poller import sched_fifo
+from omnid.sim.firmware.base import BaseFirmware
+from omnid.sim.firmware.delta import DeltaFirmware
 from omnid.sim.physics import RigidBody
 from omnid.sim.pty import PtyPort
 from omnid.sim.team import TeamSim
@@ -51,14 +53,18 @@ class Trip(NamedTuple):
     wall_s: float
 
 
+Firmware = Union[DeltaFirmware, BaseFirmware]
+"""A device the loop steps and serves: a robot's Delta or its base."""
+
+
 class ExternalWrench:
     """A human whose wrench is set from outside (a topic): force (N, world) at a payload-frame
     point, and a torque (Nm, world), each held until ``until`` (s of simulated time)."""
 
     def __init__(self, handle: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         self.handle = tuple(float(h) for h in handle)
-        self.force = (0.0, 0.0, 0.0)
-        self.torque = (0.0, 0.0, 0.0)
+        self.force = (0.0, 0.0, 0.0)  # type: Tuple[float, ...]
+        self.torque = (0.0, 0.0, 0.0)  # type: Tuple[float, ...]
         self.until = -1.0
         self.last_force = [0.0, 0.0, 0.0]
         self.last_torque = [0.0, 0.0, 0.0]
@@ -93,7 +99,7 @@ class RealTimeTeam:
         self.realtime_priority = int(realtime_priority)
         self.realtime = "off"  # what the loop's thread got (SCHED_FIFO, or why not)
         self.lock = threading.RLock()
-        self.devices = []  # type: List[Tuple[int, str, object, str]]
+        self.devices = []  # type: List[Tuple[int, str, Firmware, str]]
         for i, name in enumerate(self.names):
             self.devices.append((i, "delta", sim.links[i].firmware,
                                  os.path.join(link_dir, name, "delta")))

@@ -5,11 +5,20 @@ point masses).  Units SI; world frame z up.
 """
 import math
 from dataclasses import dataclass, field
-from typing import List, Sequence, Tuple
+from typing import Iterable, List, Sequence, Tuple, TypeVar
 
 import numpy as np
 
 Vec = List[float]
+Vec3 = Tuple[float, float, float]
+_T = TypeVar("_T")
+
+
+def vec3(values: Iterable[_T]) -> Tuple[_T, _T, _T]:
+    """Three values as a 3-tuple, each as it is (ValueError unless there are exactly three):
+    what a 3-vector field is given from a generator or a file's list."""
+    a, b, c = values
+    return a, b, c
 
 
 def cross(a: Sequence[float], b: Sequence[float]) -> Vec:
@@ -154,7 +163,7 @@ def combined_body(mass: float, com: Sequence[float], inertia: Sequence[float],
     parts = [(mass, np.asarray(com, float), np.asarray(inertia, float).reshape(3, 3))]
     parts += [(m, np.asarray(r, float), np.zeros((3, 3))) for m, r in lumps]
     M = sum(m for m, _, _ in parts)
-    c = sum(m * r for m, r, _ in parts) / M
+    c = sum((m * r for m, r, _ in parts), np.zeros(3)) / M
     I = np.eye(3) * inertia_floor
     for m, r, Ic in parts:
         d = r - c

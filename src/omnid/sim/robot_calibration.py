@@ -86,8 +86,9 @@ def run(spec: dict, bag: Optional[str] = None) -> Dict[str, object]:
             t = tick / 100.0
             reply = fw.receive(codec.encode(DELTA_ADDRESS, seq, DeltaPoll()), fw_tick)
             seq = (seq + 1) & 0xFFFF
-            packets = [p for p in decoder.feed(reply) if isinstance(p.message, DeltaTelemetry)]
-            telemetry = packets[-1].message if packets else None
+            replies = [p.message for p in decoder.feed(reply)
+                       if isinstance(p.message, DeltaTelemetry)]
+            telemetry = replies[-1] if replies else None
             if telemetry is not None:
                 last = telemetry
             cmd, step = routine.step(tick, telemetry)

@@ -9,7 +9,7 @@ protocol frames once per firmware tick, and read the spring torque the firmware 
   by correlation over whole periods, and the -3 dB bandwidth (paper: between 20 and 30 Hz).
 """
 import math
-from typing import Dict, List, Sequence
+from typing import Any, Dict, List, Sequence
 
 from omnid.link.codec import CobsCrcCodec
 from omnid.link.messages import CommandFlags, DeltaCommand, DeltaMode
@@ -42,7 +42,7 @@ class _Bench:
         return float(self.fw.spring_torques()[0])
 
 
-def sea_step(step: float = 5.0, duration: float = 0.3) -> Dict[str, object]:
+def sea_step(step: float = 5.0, duration: float = 0.3) -> Dict[str, Any]:
     bench = _Bench()
     bench.command(0.0)
     for _ in range(40):
@@ -66,7 +66,7 @@ def sea_step(step: float = 5.0, duration: float = 0.3) -> Dict[str, object]:
 
 
 def sea_freq(frequencies: Sequence[float] = (1, 2, 5, 10, 15, 20, 25, 30, 40, 60),
-             offset: float = 5.0, amplitude: float = 1.0) -> Dict[str, object]:
+             offset: float = 5.0, amplitude: float = 1.0) -> Dict[str, Any]:
     gains, phases = [], []
     for f in frequencies:
         bench = _Bench()

@@ -19,6 +19,7 @@ profile's base lag) whose kinematic chassis twist, reduced by the robot's wheel 
 base in the physics, so odometry over-reports the travel by the slip, as on a real floor.
 """
 import math
+import random  # noqa: F401 (reply_loss_rng's type comment)
 from typing import Any, Callable, List, Optional, Sequence, Tuple
 
 from omnid.config import RobotConfig, robot_config_with_calibration
@@ -33,6 +34,7 @@ from omnid.link.messages import (
     BasePoll,
     BaseTelemetry,
     DeltaPoll,
+    DeltaState,  # noqa: F401 (last_state's type comment)
     DeltaStatus,
     DeltaTelemetry,
 )
@@ -174,12 +176,12 @@ class BaseLink:
         return self.firmware.receive(wire, tick)
 
     def _poll(self, tick: int) -> BaseTelemetry:
-        packets = [p for p in self.decoder.feed(self._send(BasePoll(), tick))
+        replies = [p.message for p in self.decoder.feed(self._send(BasePoll(), tick))
                    if isinstance(p.message, BaseTelemetry)]
-        if not packets:
+        if not replies:
             raise RuntimeError("no telemetry from the base firmware at tick %d" % tick)
-        self.last_telemetry = packets[-1].message
-        return self.last_telemetry
+        self.last_telemetry = telemetry = replies[-1]
+        return telemetry
 
     def tick(self, tick: int, t: float) -> List[float]:
         """The base node's tick: poll, then BaseDriver.command on the reply (its inputs set
@@ -187,7 +189,9 @@ class BaseLink:
         tel = self._poll(tick)
         command = self.driver.command(TickInput(tick, t, LinkState.OK, tel, True, 0.0))
         self._send(command, tick)
-        return list(self.driver.last.command)  # type: ignore[union-attr]
+        record = self.driver.last
+        assert record is not None  # (command() records every tick)
+        return list(record.command)
 
     def drive(self, tick: int, twist: Optional[Sequence[float]]) -> None:
         """Poll (odometry), then command ``twist`` (base_link) or, with None, stop, bypassing
@@ -235,11 +239,12 @@ class RobotLink:
         self.home = [float(v) for v in cfg.delta.home_position]
         self.torque_limit_reports = 0
         self.brake_commands = 0
-        self.last_command = None
+        self.last_command = None  # type: Optional[ArmCommand]
         self.last_command_sequence = 0
-        self.last_telemetry = None  # the raw DeltaTelemetry the controller last consumed
-        self.last_state = None
-        self.wrist = None  # measured gimbal centre (m, delta_base)
+        # the raw telemetry the controller last consumed
+        self.last_telemetry = None  # type: Optional[DeltaTelemetry]
+        self.last_state = None  # type: Optional[DeltaState]
+        self.wrist = None  # type: Optional[List[float]]  # measured gimbal centre (m, delta_base)
         self._was_unbraked = False
         # a lossy link (a test's fault): each tick's reply lost with this probability, drawn
         # from reply_loss_rng; the tick then runs as the DevicePoller runs one without a reply
@@ -275,14 +280,16 @@ class RobotLink:
             return
         self.missed_ticks = 0
         reply = self._send(DeltaPoll(), tick)
-        packets = [p for p in self.decoder.feed(reply) if isinstance(p.message, DeltaTelemetry)]
-        if not packets:
+        replies = [p.message for p in self.decoder.feed(reply)
+                   if isinstance(p.message, DeltaTelemetry)]
+        if not replies:
             raise RuntimeError("no telemetry from the Delta firmware at tick %d" % tick)
-        self.last_telemetry = packets[-1].message
+        self.last_telemetry = replies[-1]
         # the Delta node's own tick (omnid.driver.arm): to_state, the controller, the command
         command = self.driver.command(TickInput(tick, tick / 800.0, LinkState.OK,
                                                 self.last_telemetry, True, 0.0))
         record = self.driver.last
+        assert record is not None and record.state is not None  # (a fresh telemetry's tick)
         state, cmd = record.state, record.command
         self.last_state, self.last_command = state, cmd
         self.wrist = list(record.wrist) if record.wrist is not None else None

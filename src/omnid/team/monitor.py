@@ -80,7 +80,8 @@ class TeamMonitor:
     def update(self, wrists: Sequence[Optional[Sequence[float]]],
                thetas: Sequence[Optional[Sequence[float]]]) -> TeamView:
         grasps = self.payload.grasps
-        have = [i for i, w in enumerate(wrists[:len(grasps)]) if w is not None]
+        heard = [(i, w) for i, w in enumerate(wrists[:len(grasps)]) if w is not None]
+        have = [i for i, _ in heard]
         warnings = []  # type: List[str]
         advice = []  # type: List[str]
         position = rotation = None
@@ -89,9 +90,10 @@ class TeamMonitor:
         n_p = 6 + len(self.payload.hinges)
         if len(have) >= 3:
             model = [grasps[i].position for i in have]
-            R, p, residual = fit_pose(model, [wrists[i] for i in have])
-            position, rotation = tuple(float(v) for v in p), R
-            local = [list(R.T @ (np.asarray(wrists[i], dtype=float) - p)) for i in have]
+            measured = [w for _, w in heard]
+            R, p, residual = fit_pose(model, measured)
+            position, rotation = (float(p[0]), float(p[1]), float(p[2])), R
+            local = [list(R.T @ (np.asarray(w, dtype=float) - p)) for w in measured]
             bodies = [grasps[i].body for i in have]
             fr = grasp_force_rank(local, self.payload.hinges, bodies, rtol=self.rtol)
             force_rank, ratio = fr[0], fr[2]

@@ -311,8 +311,8 @@ class PayloadRoutine:
             if held and obs.tick > held[-1][0] + 1 + STROKE_GAP:
                 held.clear()  # (a few lost records are not a break in the hold)
             held.append((obs.tick,) + self.samplers[robot].sample(obs.telemetry))
-            window = int(round(self.cfg.still_window * self._rate))
-            while held[0][0] <= obs.tick - window:
+            width = int(round(self.cfg.still_window * self._rate))
+            while held[0][0] <= obs.tick - width:
                 del held[0]
 
     def update(self, t: float, rate: float = 100.0) -> Optional[str]:
@@ -381,6 +381,7 @@ class PayloadRoutine:
             self._pending = self.cfg.mode
             self._go("start", t)
             return
+        assert self._since is not None  # (update sets it first)
         if t - self._since > self.cfg.still_timeout:
             self._retry("the payload did not come to rest in %.0f s: %s"
                         % (self.cfg.still_timeout, why), "let_go")
@@ -396,6 +397,7 @@ class PayloadRoutine:
         if failed:
             self._retry("robot %d's start-up: %s" % (failed[0][0] + 1, failed[0][1]), "wait")
             return
+        assert self._since is not None  # (update sets it first)
         if not all(self._done):
             if t - self._since > self.cfg.startup_timeout:
                 late = [i + 1 for i, d in enumerate(self._done) if not d]

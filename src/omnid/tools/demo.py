@@ -135,7 +135,10 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
     nothing else); the support sums to the weight within 3 %; every link healthy and no robot's
     safety status an error."""
     from omnid.bag.record import read_bag
-    truth, human, support, diags = [], [], [], {}  # type: ignore[var-annotated]
+    truth = []  # type: List[Tuple[float, Tuple[float, float, float], float]]
+    human = []  # type: List[Tuple[float, Tuple[float, float, float]]]
+    support = []  # type: List[List[float]]
+    diags = {}  # type: Dict[str, dict]  # each status's values, its _level and _message
     clock = []  # type: List[Tuple[float, float, int, float]]
     ready = None  # type: Optional[float]
     modes = {}  # type: Dict[str, str]
@@ -261,31 +264,32 @@ def summarize(bag: str, push_at: float, out=sys.stdout, robots: int = 3) -> int:
               "3 %%)\n" % (", ".join("%.1f" % s for s in means), sum(means), mass * 9.81))
     healthy = True
     for name in sorted(diags):
-        d = diags[name]
+        values = diags[name]
         if name.endswith("/safety"):  # a robot's guards (omnid.driver.status)
-            level = {0: "ok", 1: "warn", 2: "error"}.get(d["_level"], str(d["_level"]))
-            out.write("  %-14s %-5s %s\n" % (name, level, d["_message"]))
-            healthy = healthy and d["_level"] < 2
+            level = {0: "ok", 1: "warn", 2: "error"}.get(values["_level"], str(values["_level"]))
+            out.write("  %-14s %-5s %s\n" % (name, level, values["_message"]))
+            healthy = healthy and values["_level"] < 2
             continue
         if name == "sim/realtime":  # the emulated hardware's clock (sim_node), over the run
             lag, slips = _clock_since(clock, ready)
             out.write("  %-14s worst lag behind the wall clock %.1f ms, %d slips from the float "
                       "on (real-time factor %s)\n"
-                      % (name, 1e3 * lag, slips, d.get("real_time_factor", "?")[:4]))
+                      % (name, 1e3 * lag, slips, values.get("real_time_factor", "?")[:4]))
             continue
-        if "link_state" not in d:  # the team monitor's status: an observer, not a link
+        if "link_state" not in values:  # the team monitor's status: an observer, not a link
             out.write("  %-14s rank %s of %s, force rank %s, payload stiffness %s N/m, %s Nm/rad\n"
-                      % (name, d.get("rank"), d.get("n_p"), d.get("force_rank"),
-                         d.get("payload_translational_stiffness"),
-                         d.get("payload_rotational_stiffness")))
+                      % (name, values.get("rank"), values.get("n_p"), values.get("force_rank"),
+                         values.get("payload_translational_stiffness"),
+                         values.get("payload_rotational_stiffness")))
             continue
-        extra = ", watchdog trips %s" % d["watchdog_trips"] if "watchdog_trips" in d else ""
+        extra = ", watchdog trips %s" % values["watchdog_trips"] if "watchdog_trips" in values \
+            else ""
         out.write("  %-14s link %-5s frames out %s in %s, timeouts %s, corrupt %s, collector "
                   "pause max %s ms%s\n"
-                  % (name, d.get("link_state"), d.get("frames_out"), d.get("frames_in"),
-                     d.get("timeouts", "-"), d.get("corrupt_frames"), d.get("gc_pause_max_ms"),
-                     extra))
-        healthy = healthy and d.get("link_state") == "ok"
+                  % (name, values.get("link_state"), values.get("frames_out"),
+                     values.get("frames_in"), values.get("timeouts", "-"),
+                     values.get("corrupt_frames"), values.get("gc_pause_max_ms"), extra))
+        healthy = healthy and values.get("link_state") == "ok"
     ok_moved = abs(moved - 0.5) <= 0.05 and let_go is not None and after_s >= 1.0 and \
         after_drift < 0.005
     ok = drift < 0.005 and healthy and ok_support and \

@@ -36,7 +36,7 @@ import struct
 import sys
 import threading
 import xmlrpc.client
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, NoReturn, Optional, Sequence, Tuple
 
 from omnid import yamlfile
 from omnid.config import (
@@ -502,7 +502,7 @@ def text(results: Sequence[Dict[str, Any]]) -> str:
 class _Parser(argparse.ArgumentParser):
     """argparse that fails with one line and status 2 (as omnid's CLI)."""
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise DoctorUsage(message)
 
 

@@ -9,7 +9,7 @@ never a traceback or a hang: test/test_hostile_files.py runs them.
 """
 import os
 import re
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from omnid.config import default_config_dir
 from omnid.yamlfile import MAX_BYTES
@@ -118,7 +118,7 @@ def cases(folder: str, data_dir: str) -> List[Tuple[str, List[str]]]:
 
 
 def attack(folder: str, data_dir: str, timeout: float = 60.0, jobs: int = 2,
-           python: Optional[str] = None) -> Dict[str, object]:
+           python: Optional[str] = None) -> Dict[str, Any]:
     """Run every case (``cases``) as ``python -m omnid ...``, ``jobs`` at a time, each bounded
     by ``timeout`` s; the counts (tracebacks, hangs, multi-line errors, silent accepts: a case
     that exits 0, or other than 2) and each failing case with what it printed."""
@@ -180,6 +180,6 @@ def main(argv: Optional[List[str]] = None) -> int:
     else:
         print("%d runs: %s" % (result["runs"], ", ".join(
             "%s %d" % kv for kv in result["counts"].items())))
-        for f in result["failures"]:  # type: ignore[attr-defined]
+        for f in result["failures"]:
             print("  %s: %s: %s" % (f["case"], f["kind"], f["said"]))
     return 1 if result["failures"] else 0

@@ -17,7 +17,7 @@ import json
 import os
 import re
 import sys
-from typing import Dict, List, Optional, Sequence, Set, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Set, Tuple
 
 OPTIONAL = ("rosbags", "matplotlib", "rospy", "rosgraph", "roslaunch", "rosbag", "tf2_ros",
             "dynamic_reconfigure", "genpy", "rostest", "rosnode", "rosservice", "hypothesis")
@@ -124,7 +124,7 @@ def needs_optional(mods: Dict[str, str]) -> Set[str]:
     needs = set()
     for name, path in mods.items():
         tree = ast.parse(open(path, encoding="utf-8").read(), path)
-        deps = set()
+        deps = set()  # type: Set[str]
         for node in tree.body:
             for n in ast.walk(node):
                 if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)):
@@ -148,8 +148,9 @@ def needs_optional(mods: Dict[str, str]) -> Set[str]:
     return needs
 
 
-def measure(readme: Optional[str] = None, root: Optional[str] = None) -> Dict[str, object]:
-    """The figures (module docstring) of the package at ``root`` (default: this one)."""
+def measure(readme: Optional[str] = None, root: Optional[str] = None) -> Dict[str, Any]:
+    """The figures (module docstring) of the package at ``root`` (default: this one): "modules"
+    a count, "layers" the README's list, each other key a list of lines."""
     mods = modules(root)
     layers = read_layers(readme or os.path.join(repository_root(), "README.md"))
     graph = imports(mods)
@@ -177,7 +178,8 @@ def measure(readme: Optional[str] = None, root: Optional[str] = None) -> Dict[st
             big.append("%s: %d lines" % (name, n))
         for node in ast.walk(ast.parse(text, path)):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                length = node.end_lineno - node.lineno + 1 if hasattr(node, "end_lineno") else 0
+                end = getattr(node, "end_lineno", None)
+                length = end - node.lineno + 1 if end is not None else 0
                 if length > 80:
                     long_functions.append("%s.%s: %d lines" % (name, node.name, length))
     return {"modules": len(mods), "layers": layers, "unlisted": unlisted,
@@ -199,7 +201,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print("%d modules in %d layers" % (got["modules"], len(got["layers"])))
     for key in ("unlisted", "back_arrows", "private_imports", "function_level_imports",
                 "modules_over_400_lines", "functions_over_80_lines"):
-        items = got[key]  # type: ignore[assignment]
+        items = got[key]  # type: List[str]
         print("%s: %d" % (key, len(items)))
         for item in items:
             print("  " + item)

@@ -13,7 +13,7 @@ command without RELEASE_BRAKES is applied as stop (and acknowledged); one with i
 latch.  Power-on state: stopped, not latched.
 """
 import math
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -30,7 +30,7 @@ from omnid.link.messages import (
 )
 from omnid.model import mecanum
 from omnid.sim.firmware.core import DEFAULT_WATCHDOG_TICKS, FirmwareCore, FirmwareError, check_int
-from omnid.sim.firmware.plants import FirstOrderWheels
+from omnid.sim.firmware.plants import FirstOrderWheels, WheelPlant
 
 DEFAULT_GEOMETRY = mecanum.MecanumGeometry(wheel_radius=0.0762, half_track=0.2159,
                                            half_wheelbase=0.1905, encoder_ticks_per_rev=4096)
@@ -48,7 +48,7 @@ def wrap_int32(value: int) -> int:
     return ((int(value) + (1 << 31)) % (1 << 32)) - (1 << 31)
 
 
-class BaseFirmware(FirmwareCore):
+class BaseFirmware(FirmwareCore[BaseCommand, BaseTelemetry]):
     """The mobile-base controller.
 
     geometry: MecanumGeometry (default DEFAULT_GEOMETRY); wheels: a wheel plant (default
@@ -62,7 +62,7 @@ class BaseFirmware(FirmwareCore):
     WATCHDOG_EVENT = "stop"
 
     def __init__(self, geometry: Optional[mecanum.MecanumGeometry] = None,
-                 wheels: Optional[object] = None, serial_number: int = 0,
+                 wheels: Optional[WheelPlant] = None, serial_number: int = 0,
                  address: int = BASE_ADDRESS, device_kind: int = int(DeviceKind.BASE),
                  protocol_version: int = frames.PROTOCOL_VERSION, firmware_version: int = 0x0100,
                  speed_limit: float = DEFAULT_SPEED_LIMIT, time_constant: float = 0.05,
@@ -82,7 +82,8 @@ class BaseFirmware(FirmwareCore):
             raise FirmwareError("speed_limit: expected a positive number of rad/s, got %r"
                                 % (speed_limit,))
         self.speed_limit = float(speed_limit)
-        self.wheels = wheels if wheels is not None else FirstOrderWheels(time_constant)
+        self.wheels = wheels if wheels is not None \
+            else FirstOrderWheels(time_constant)  # type: WheelPlant
         for method in ("speeds", "angles", "step"):
             if not callable(getattr(self.wheels, method, None)):
                 raise FirmwareError("wheels: expected an object with %s(), got %r"
@@ -102,11 +103,12 @@ class BaseFirmware(FirmwareCore):
         """The wheel speeds in force (4,) rad/s, after the limit."""
         return self._command_speeds.copy()
 
-    def wheel_ticks(self):
+    def wheel_ticks(self) -> Tuple[int, int, int, int]:
         """The four counters (fl, fr, rl, rr), signed 32-bit, from the integrated wheel angles."""
         angles = np.asarray(self.wheels.angles(), dtype=float)
-        return tuple(wrap_int32(t0 + int(math.floor(a * self._counts_per_rad)))
-                     for t0, a in zip(self.initial_ticks, angles))
+        t0, t1, t2, t3 = (wrap_int32(t + int(math.floor(a * self._counts_per_rad)))
+                          for t, a in zip(self.initial_ticks, angles))
+        return t0, t1, t2, t3
 
     def status(self) -> BaseStatus:
         """The status bits the next telemetry would carry."""
@@ -167,7 +169,8 @@ class BaseFirmware(FirmwareCore):
 
     def _telemetry(self) -> BaseTelemetry:
         speeds = np.asarray(self.wheels.speeds(), dtype=float)
-        return BaseTelemetry(self.wheel_ticks(), tuple(float(w) for w in speeds),
+        w0, w1, w2, w3 = (float(w) for w in speeds)
+        return BaseTelemetry(self.wheel_ticks(), (w0, w1, w2, w3),
                              int(self.status()), self.applied_sequence, self.firmware_time_us)
 
     def _after_telemetry(self) -> None:

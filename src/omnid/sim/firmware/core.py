@@ -17,13 +17,21 @@ what a command and a watchdog trip do.
 import abc
 import collections
 import dataclasses
-from typing import Callable, Deque, Dict, List, NamedTuple, Optional, Type
+from typing import Callable, Deque, Dict, Generic, List, NamedTuple, Optional, Type, TypeVar
 
 from omnid.errors import OmnidError
 from omnid.link import frames
 from omnid.link.codec import CobsCrcCodec
 from omnid.link.frames import BROADCAST
-from omnid.link.messages import CommandFlags, Identify, Identity
+from omnid.link.messages import (
+    BaseCommand,
+    BaseTelemetry,
+    CommandFlags,
+    DeltaCommand,
+    DeltaTelemetry,
+    Identify,
+    Identity,
+)
 
 LOOP_HZ = 800
 """The firmware loop rate, Hz."""
@@ -34,6 +42,11 @@ US_PER_TICK = 1250
 DEFAULT_WATCHDOG_TICKS = 40
 """50 ms at 800 Hz."""
 _RELEASE_BRAKES = int(CommandFlags.RELEASE_BRAKES)
+
+CommandT = TypeVar("CommandT", DeltaCommand, BaseCommand)
+"""The command message a device takes (its COMMAND)."""
+TelemetryT = TypeVar("TelemetryT", DeltaTelemetry, BaseTelemetry)
+"""The telemetry message a device answers a poll with."""
 
 
 class FirmwareError(OmnidError):
@@ -63,7 +76,7 @@ def check_int(value, name: str, low: int, high: int) -> int:
     return v
 
 
-class FirmwareCore(abc.ABC):
+class FirmwareCore(abc.ABC, Generic[CommandT, TelemetryT]):
     """Shared firmware machinery; see the module docstring.
 
     address: bus address (both directions); identity: what IDENTITY reports (device_kind,
@@ -73,8 +86,8 @@ class FirmwareCore(abc.ABC):
     device still decodes the host's version 1); event_limit: events kept (oldest dropped).
     """
 
-    POLL = None  # type: Optional[Type]
-    COMMAND = None  # type: Optional[Type]
+    POLL = None  # type: Optional[type]
+    COMMAND = None  # type: Optional[Type[CommandT]]
     WATCHDOG_EVENT = "stop"
 
     def __init__(self, address: int, identity: Identity,
@@ -207,7 +220,7 @@ class FirmwareCore(abc.ABC):
         self._tx_sequence = (self._tx_sequence + 1) & 0xFFFF
         return wire
 
-    def _command(self, command: object, sequence: int) -> None:
+    def _command(self, command: CommandT, sequence: int) -> None:
         if not self._valid(command):
             self.command_rejected = True
             self._event("rejected", sequence)
@@ -233,16 +246,16 @@ class FirmwareCore(abc.ABC):
         """The watchdog tripped: stop (brake the Delta, stop the wheels)."""
 
     @abc.abstractmethod
-    def _telemetry(self) -> object:
+    def _telemetry(self) -> TelemetryT:
         """The telemetry message, sampled now."""
 
     def _after_telemetry(self) -> None:
         """Telemetry went out: clear the flags that report 'since the last telemetry'."""
 
     @abc.abstractmethod
-    def _valid(self, command: object) -> bool:
+    def _valid(self, command: CommandT) -> bool:
         """Whether a command is valid (known mode/kind, finite values)."""
 
     @abc.abstractmethod
-    def _apply(self, command: object, release: bool) -> bool:
+    def _apply(self, command: CommandT, release: bool) -> bool:
         """Apply a valid command; return True if it released a brake or a latched stop."""

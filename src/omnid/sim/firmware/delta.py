@@ -20,7 +20,7 @@ while the fault lasts, and leaves the plant unstepped until the readings are fin
 """
 import dataclasses
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -44,7 +44,7 @@ from omnid.sim.firmware.core import (
     check_int,
 )
 from omnid.sim.firmware.drive import DriveParameters, advance, clamp
-from omnid.sim.firmware.plants import BlockedJoints
+from omnid.sim.firmware.plants import BlockedJoints, DeltaPlant
 
 MOTOR_FRICTION = 0.03
 """Nm at the joint: the Coulomb friction of an unpowered actuator and its drive (relax mode)."""
@@ -52,6 +52,8 @@ COAST_TIME_CONSTANT = 0.02
 """s: how fast an unpowered actuator's spring unwinds (the drive's viscous drag over k)."""
 HOME_THETA = math.radians(36.6)
 """rad: the paper's home pose, every leg (the default plant sits there)."""
+Zero = Union[np.ndarray, Sequence[int]]
+"""An encoder's zero readings (3,) ticks."""
 
 
 def _ticks3(values: Sequence[int], bits: int, name: str) -> np.ndarray:
@@ -60,7 +62,7 @@ def _ticks3(values: Sequence[int], bits: int, name: str) -> np.ndarray:
     return np.array([check_int(v, name, 0, (1 << bits) - 1) for v in values], dtype=np.int64)
 
 
-class DeltaFirmware(FirmwareCore):
+class DeltaFirmware(FirmwareCore[DeltaCommand, DeltaTelemetry]):
     """The Delta controller.  Power-on state: braked, phi = theta (springs relaxed).
 
     plant: a Delta plant (default BlockedJoints at the home pose); serial_number, device_kind,
@@ -84,7 +86,7 @@ class DeltaFirmware(FirmwareCore):
     COMMAND = DeltaCommand
     WATCHDOG_EVENT = "brake"
 
-    def __init__(self, plant: Optional[object] = None, serial_number: int = 0,
+    def __init__(self, plant: Optional[DeltaPlant] = None, serial_number: int = 0,
                  address: int = DELTA_ADDRESS, device_kind: int = int(DeviceKind.DELTA),
                  protocol_version: int = frames.PROTOCOL_VERSION, firmware_version: int = 0x0100,
                  params: sea.SeaParameters = sea.SeaParameters(),
@@ -108,16 +110,18 @@ class DeltaFirmware(FirmwareCore):
             raise FirmwareError("params: expected omnid.model.sea.SeaParameters, got %r"
                                 % (params,))
         self.params = params
-        self.plant = plant if plant is not None else BlockedJoints(np.full(3, HOME_THETA))
+        self.plant = plant if plant is not None \
+            else BlockedJoints(np.full(3, HOME_THETA))  # type: DeltaPlant
         for method in ("proximal_angles", "gimbal_angles", "step"):
             if not callable(getattr(self.plant, method, None)):
                 raise FirmwareError("plant: expected an object with %s(), got %r"
                                     % (method, self.plant))
         self.gimbal_bits = check_int(gimbal_bits, "gimbal_bits", 1, 16)
         bits = params.encoder_bits
-        self.proximal_zero = _ticks3(proximal_zero, bits, "proximal_zero")
-        self.actuator_zero = _ticks3(actuator_zero, bits, "actuator_zero")
-        self.gimbal_zero = _ticks3(gimbal_zero, self.gimbal_bits, "gimbal_zero")
+        # a test may set a zero to a plain sequence afterwards (_telemetry takes either)
+        self.proximal_zero = _ticks3(proximal_zero, bits, "proximal_zero")  # type: Zero
+        self.actuator_zero = _ticks3(actuator_zero, bits, "actuator_zero")  # type: Zero
+        self.gimbal_zero = _ticks3(gimbal_zero, self.gimbal_bits, "gimbal_zero")  # type: Zero
         if not isinstance(drive, DriveParameters):
             raise FirmwareError("drive: expected omnid.sim.firmware.drive.DriveParameters, got %r"
                                 % (drive,))
@@ -389,12 +393,8 @@ class DeltaFirmware(FirmwareCore):
         theta, alpha = readings if readings is not None else self._last_readings
         # the scalar paths check what they are given as the array functions do (and fall back
         # to them for anything unusual, e.g. zeros changed to something odd after construction)
-        pz = self.proximal_zero.tolist() if hasattr(self.proximal_zero, "tolist") \
-            else self.proximal_zero
-        az = self.actuator_zero.tolist() if hasattr(self.actuator_zero, "tolist") \
-            else self.actuator_zero
-        gz = self.gimbal_zero.tolist() if hasattr(self.gimbal_zero, "tolist") \
-            else self.gimbal_zero
+        pz, az, gz = _zero_list(self.proximal_zero), _zero_list(self.actuator_zero), \
+            _zero_list(self.gimbal_zero)
         fast = _telemetry_ticks(theta, self._phi, alpha, bits, self.gimbal_bits, pz, az, gz,
                                 self.params.stiffness)
         if fast is not None:
@@ -447,6 +447,11 @@ _COMMAND_REJECTED = int(DeltaStatus.COMMAND_REJECTED)
 
 
 _TWO_PI = 2.0 * math.pi
+
+
+def _zero_list(zero: Zero) -> Sequence[int]:
+    """A zero as omnid.model.sea's scalar paths take it: an array's list, anything else as is."""
+    return zero.tolist() if hasattr(zero, "tolist") else zero
 
 
 def _telemetry_ticks(theta, phi, alpha, bits, gimbal_bits, pz, az, gz, stiffness):

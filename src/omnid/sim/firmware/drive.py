@@ -29,6 +29,7 @@ one, else marked an assumption with its reasoning.
 """
 import math
 from dataclasses import dataclass, fields
+from functools import cached_property
 from typing import Tuple
 
 from omnid.errors import OmnidError
@@ -101,20 +102,17 @@ class DriveParameters:
             if getattr(self, name) <= 0.0:
                 raise OmnidError("drive.%s: expected a positive number, got %r"
                                  % (name, getattr(self, name)))
-        # derived once (the firmware's tick reads them): the parameters are frozen
-        object.__setattr__(self, "_inertia",
-                           self.motor_inertia * self.gear_ratio ** 2 + self.yoke_inertia)
-        object.__setattr__(self, "_brake", self.brake_torque * self.gear_ratio)
 
-    @property
+    # derived once, on the first read (the firmware's tick reads them): the parameters are frozen
+    @cached_property
     def inertia(self) -> float:
         """kg m^2: the actuator's inertia at the joint, J_motor N^2 + J_yoke."""
-        return self._inertia  # type: ignore[attr-defined]
+        return self.motor_inertia * self.gear_ratio ** 2 + self.yoke_inertia
 
-    @property
+    @cached_property
     def brake_joint_torque(self) -> float:
         """Nm at the joint: what the brake holds, its rating times the reduction."""
-        return self._brake  # type: ignore[attr-defined]
+        return self.brake_torque * self.gear_ratio
 
 
 def spring_torque(k: float, travel: float, stop: float, deflection: float) -> float:

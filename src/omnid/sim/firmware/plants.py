@@ -6,15 +6,16 @@ alpha = (alpha_x, alpha_y, alpha_z) (rad).  Any object with
 
     proximal_angles() -> (3,)    gimbal_angles() -> (3,)    step(dt, spring_torques (3,))
 
-will do (the team physics implements the same interface).  Wheel plants take the commanded
-wheel speeds (4,) rad/s [fl, fr, rl, rr] and report speeds (rad/s) and integrated angles (rad):
+will do (the team physics implements the same interface: DeltaPlant).  Wheel plants take the
+commanded wheel speeds (4,) rad/s [fl, fr, rl, rr] and report speeds (rad/s) and integrated
+angles (rad):
 
     speeds() -> (4,)    angles() -> (4,)    step(dt, commanded_speeds (4,))
 
-so slip or a motor model can replace the first-order wheels later.
+so slip or a motor model can replace the first-order wheels later (WheelPlant).
 """
 import math
-from typing import Callable, Optional, Sequence
+from typing import Callable, Optional, Protocol, Sequence, Union
 
 import numpy as np
 
@@ -22,6 +23,34 @@ from omnid.errors import OmnidError
 
 GravityTorque = Callable[[np.ndarray], np.ndarray]
 """theta (3,) rad -> the torque gravity exerts on each proximal joint (3,) Nm (+ lifts)."""
+Floats = Union[Sequence[float], np.ndarray]
+"""n numbers: a list or tuple of floats, or a numpy array (what a plant returns and is given)."""
+
+
+class DeltaPlant(Protocol):
+    """What the Delta firmware drives (the module docstring)."""
+
+    def proximal_angles(self) -> Floats:
+        """theta (3,) rad."""
+
+    def gimbal_angles(self) -> Floats:
+        """alpha (3,) rad, (x, y, z)."""
+
+    def step(self, dt: float, spring_torques: Floats) -> None:
+        """Advance dt s under the springs' torques (3,) Nm."""
+
+
+class WheelPlant(Protocol):
+    """What the base firmware drives (the module docstring)."""
+
+    def speeds(self) -> Floats:
+        """Wheel speeds (4,) rad/s [fl, fr, rl, rr]."""
+
+    def angles(self) -> Floats:
+        """Integrated wheel angles (4,) rad [fl, fr, rl, rr]."""
+
+    def step(self, dt: float, commanded_speeds: Floats) -> None:
+        """Advance dt s toward the commanded wheel speeds (4,) rad/s."""
 
 
 class PlantError(OmnidError):
@@ -63,7 +92,7 @@ class BlockedJoints:
     The spring torques do no work; the last ones are kept in ``last_spring_torques`` (Nm).
     """
 
-    def __init__(self, theta: Sequence[float], gimbal: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+    def __init__(self, theta: Floats, gimbal: Floats = (0.0, 0.0, 0.0)) -> None:
         self._theta = _vector(theta, 3, "BlockedJoints.theta")
         self._gimbal = _vector(gimbal, 3, "BlockedJoints.gimbal")
         self.last_spring_torques = np.zeros(3)
@@ -84,7 +113,7 @@ class BlockedJoints:
         """alpha (3,) rad, (x, y, z)."""
         self._gimbal = _vector(alpha, 3, "alpha")
 
-    def step(self, dt: float, spring_torques: Sequence[float]) -> None:
+    def step(self, dt: float, spring_torques: Floats) -> None:
         _dt(dt)
         self.last_spring_torques = _vector(spring_torques, 3, "spring_torques")
 
@@ -124,7 +153,7 @@ class FreeJoints:
     def set_gimbal_angles(self, alpha: Sequence[float]) -> None:
         self._gimbal = _vector(alpha, 3, "alpha")
 
-    def step(self, dt: float, spring_torques: Sequence[float]) -> None:
+    def step(self, dt: float, spring_torques: Floats) -> None:
         h = _dt(dt)
         tau = _vector(spring_torques, 3, "spring_torques")
         total = tau - self._damping * self._omega
@@ -156,7 +185,7 @@ class FirstOrderWheels:
         """Integrated wheel angles (4,) rad since start, unbounded [fl, fr, rl, rr]."""
         return self._angles.copy()
 
-    def step(self, dt: float, commanded_speeds: Sequence[float]) -> None:
+    def step(self, dt: float, commanded_speeds: Floats) -> None:
         h = _dt(dt)
         cmd = _vector(commanded_speeds, 4, "commanded_speeds")
         decay = math.exp(-h / self.time_constant)
