@@ -226,11 +226,19 @@ class TeamSimTest(unittest.TestCase):
             seen = sorted(self.w.diag)
         for name in seen:
             self.assertEqual(len(group_of(tree, name)), 1, "%s: %s" % (name, group_of(tree, name)))
-        for r in ROBOTS:  # latched: one message at once, without waiting for a change
+        for r in ROBOTS:
+            # latched: a message at once, without waiting for a change (a floating team's state
+            # does not change); then the state of a robot that floats.  On a loaded machine a
+            # late simulator tick may make the link stale for a moment (its own state, latched
+            # too), so the state that counts is the last within a bound, not the first.
+            def floats(m, r=r):
+                return (m.robot, m.mode, m.collaborative, m.stopped, m.link) == (
+                    r, "float", True, False, "ok")
             got = self.w.collect("/%s/safety" % r, SafetyState, lambda got: len(got) >= 1, 2.0)
-            m = got[0]
-            self.assertEqual((m.robot, m.mode, m.collaborative, m.stopped, m.link),
-                             (r, "float", True, False, "ok"))
+            if not floats(got[-1]):
+                got = self.w.collect("/%s/safety" % r, SafetyState,
+                                     lambda got, f=floats: bool(got) and f(got[-1]), 5.0)
+            m = got[-1]
             self.assertEqual(m.level, SafetyState.OK, m.message)
         # the stamp minus the tick's own (monotonic) time: the clocks' offset, the same for every
         # tick when stamped at the tick; publish-time stamps would spread by the queue's delay

@@ -27,6 +27,7 @@ from omnid.driver.gc_watch import GcWatch
 from omnid.link.poller import DevicePoller, PollerConfig
 from omnid.link.serial_link import BAUDRATES, DEFAULT_BAUDRATE, LinkConfig, LinkError, SerialLink
 from omnid.nodes.params import is_number
+from omnid.nodes.stamps import TickStamps
 
 SWITCH_INTERVAL = 0.0005
 """s: how long a Python thread may keep the GIL when another wants it (sys.setswitchinterval;
@@ -190,11 +191,18 @@ def odom_frames(starts: Sequence[Any]) -> list:
     return out
 
 
-def tick_stamp(tick_time: float, clock: Callable[[], float] = time.monotonic) -> rospy.Time:
+_STAMPS = TickStamps(rospy.get_time)
+
+
+def tick_stamp(tick_time: float) -> rospy.Time:
     """The ROS time of a control tick that started at ``tick_time`` (s, on the link's monotonic
-    clock): now less the time since, so the publisher thread computes it off the control loop,
-    whenever it gets round to the tick, and every message of the tick carries the same stamp."""
-    return rospy.Time.from_sec(rospy.get_time() - max(0.0, clock() - tick_time))
+    clock), the same for every message of the tick, whenever the publisher thread gets round to
+    it: the tick's time plus the clocks' measured offset (``omnid.nodes.stamps``).  Under
+    simulated time (``/use_sim_time``) the offset is not steady, and the stamp is now less the
+    time since the tick."""
+    if rospy.rostime.is_wallclock():
+        return rospy.Time.from_sec(_STAMPS.stamp(tick_time))
+    return rospy.Time.from_sec(rospy.get_time() - max(0.0, time.monotonic() - tick_time))
 
 
 def diagnostics_publisher() -> rospy.Publisher:
