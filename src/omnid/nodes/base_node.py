@@ -36,7 +36,6 @@ On shutdown the base stops before the port closes.
 """
 import os
 import queue
-import sys
 import time
 
 import rospy
@@ -61,25 +60,22 @@ from omnid.nodes.base_params import BaseParams
 from omnid.nodes.base_publish import TickPublisher
 from omnid.nodes.common import (
     LINK_PARAMS,
-    SWITCH_INTERVAL,
     GcWatch,
     LinkErrorLog,
     diagnostic,
     diagnostics_publisher,
     driver_poller,
-    fatal,
     gains_server,
     link_level,
     link_values,
     publish_config,
     publish_diagnostics,
-    refuse_unknown_params,
     robot_config,
     robot_dir,
     start_driver,
+    start_node,
     stop_driver,
 )
-from omnid.nodes.params import ParamError, names, read_params
 
 
 class BaseNode:
@@ -170,12 +166,4 @@ class BaseNode:
 
 
 def main() -> None:
-    rospy.init_node("base_node")
-    sys.setswitchinterval(SWITCH_INTERVAL)
-    refuse_unknown_params(names(BaseParams) + LINK_PARAMS)
-    try:  # read once, checked: a bad value is one fatal line naming it
-        params = read_params(BaseParams, lambda n, d: rospy.get_param("~" + n, d),
-                             rospy.get_name())
-    except ParamError as e:
-        fatal(str(e))
-    BaseNode(params).run()
+    BaseNode(start_node("base_node", BaseParams, LINK_PARAMS)).run()

@@ -7,7 +7,7 @@ import queue
 import sys
 import threading
 import time
-from typing import Any, Callable, Dict, Optional, Sequence
+from typing import Any, Callable, Dict, NoReturn, Optional, Sequence, Type, TypeVar
 
 import rospy
 import yaml
@@ -26,7 +26,7 @@ from omnid.config import (
 from omnid.driver.gc_watch import GcWatch
 from omnid.link.poller import DevicePoller, PollerConfig
 from omnid.link.serial_link import BAUDRATES, DEFAULT_BAUDRATE, LinkConfig, LinkError, SerialLink
-from omnid.nodes.params import is_number
+from omnid.nodes.params import ParamError, is_number, names, read_params
 from omnid.nodes.stamps import TickStamps
 
 SWITCH_INTERVAL = 0.0005
@@ -36,10 +36,36 @@ thread for a whole default interval, or a 10 ms tick would be late by half its p
 
 
 
-def fatal(message: str) -> None:
+def fatal(message: str) -> NoReturn:
     """One fatal line, exit status 1 (a bad parameter stops the node at start-up)."""
     rospy.logfatal(message)
     sys.exit(1)
+
+
+P = TypeVar("P")
+R = TypeVar("R")
+
+
+def start_node(name: str, cls: Type[P], extra: Sequence[str] = (), robot_tree: bool = True,
+               link_threads: bool = True) -> P:
+    """Every node's start: ``rospy.init_node(name)``; for a node with link threads, the GIL switch
+    interval they need (``SWITCH_INTERVAL``); any private parameter the node does not know (its
+    params class's, ``extra`` and, with ``robot_tree``, the robot tree's sections) refused; then
+    its parameters read once into ``cls``, checked.  A bad one is one fatal line naming it."""
+    rospy.init_node(name)
+    if link_threads:
+        sys.setswitchinterval(SWITCH_INTERVAL)
+    refuse_unknown_params(names(cls) + tuple(extra), robot_tree)
+    return or_fatal(read_params, cls, lambda n, d: rospy.get_param("~" + n, d),
+                    rospy.get_name())
+
+
+def or_fatal(check: Callable[..., R], *args: Any) -> R:
+    """``check(*args)``, or its ParamError as the one fatal line (a node's start-up check)."""
+    try:
+        return check(*args)
+    except ParamError as e:
+        fatal(str(e))
 
 
 def unknown_param(names: Sequence[str], prefix: str, own: Sequence[str],

@@ -31,7 +31,6 @@ set_mode, stop, calibrate and ``~gains`` (omnid.nodes.delta_services).  docs/nod
 """
 import os
 import queue
-import sys
 
 import rospy
 
@@ -46,7 +45,6 @@ from omnid.model import visual
 from omnid.nodes import delta_messages as M
 from omnid.nodes.common import (
     LINK_PARAMS,
-    SWITCH_INTERVAL,
     GcWatch,
     LinkErrorLog,
     diagnostics_publisher,
@@ -56,10 +54,10 @@ from omnid.nodes.common import (
     link_values,
     publish_config,
     publish_diagnostics,
-    refuse_unknown_params,
     robot_config,
     robot_dir,
     start_driver,
+    start_node,
     stop_driver,
     tick_stamp,
 )
@@ -69,7 +67,7 @@ from omnid.nodes.delta_params import DeltaParams
 from omnid.nodes.delta_publishers import DeltaPublishers, safety_msg, say, status_msg
 from omnid.nodes.delta_services import DeltaInputs
 from omnid.nodes.delta_startup import config_record, read_payload
-from omnid.nodes.params import ParamError, names, read_params
+from omnid.nodes.params import ParamError
 
 QUEUE_SIZE = 200  # 2 s of ticks
 
@@ -177,12 +175,4 @@ class DeltaNode:
 
 
 def main() -> None:
-    rospy.init_node("delta_node")
-    sys.setswitchinterval(SWITCH_INTERVAL)
-    refuse_unknown_params(names(DeltaParams) + LINK_PARAMS)
-    try:  # read once, checked: a bad value is one fatal line naming it
-        params = read_params(DeltaParams, lambda n, d: rospy.get_param("~" + n, d),
-                             rospy.get_name())
-    except ParamError as e:
-        fatal(str(e))
-    DeltaNode(params).run()
+    DeltaNode(start_node("delta_node", DeltaParams, LINK_PARAMS)).run()

@@ -32,7 +32,6 @@ last command).
     (omnid.nodes.sim_node_params.sim_team) is one fatal line naming it.
 """
 import os
-import sys
 from typing import Any, Dict, Optional
 
 import rospy
@@ -46,15 +45,13 @@ from omnid.driver.gc_watch import GcWatch
 from omnid.driver.status import SIM_STATUS
 from omnid.nodes import sim_node_messages as M
 from omnid.nodes.common import (
-    SWITCH_INTERVAL,
     diagnostic,
     diagnostics_publisher,
-    fatal,
     odom_frames,
+    or_fatal,
     publish_diagnostics,
-    refuse_unknown_params,
+    start_node,
 )
-from omnid.nodes.params import ParamError, names, read_params
 from omnid.nodes.sim_node_params import SimParams, sim_team
 from omnid.nodes.sim_node_status import RealtimeStatus
 from omnid.scenarios.common import setup_team
@@ -170,12 +167,6 @@ class SimNode:
 
 
 def main() -> None:
-    rospy.init_node("sim_node")
-    sys.setswitchinterval(SWITCH_INTERVAL)
-    refuse_unknown_params(names(SimParams), robot_tree=False)
-    try:  # read once, checked: a bad value is one fatal line naming it
-        p = read_params(SimParams, lambda n, d: rospy.get_param("~" + n, d), rospy.get_name())
-        spec, robots = sim_team(p, rospy.get_name())
-    except ParamError as e:
-        fatal(str(e))
+    p = start_node("sim_node", SimParams, robot_tree=False)
+    spec, robots = or_fatal(sim_team, p, rospy.get_name())
     SimNode(p, spec, robots).run()

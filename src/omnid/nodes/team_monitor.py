@@ -39,13 +39,12 @@ from omnid.nodes import team_monitor_messages as M
 from omnid.nodes.common import (
     diagnostic,
     diagnostics_publisher,
-    fatal,
     odom_frames,
+    or_fatal,
     publish_diagnostics,
-    refuse_unknown_params,
     robot_config,
+    start_node,
 )
-from omnid.nodes.params import ParamError, names, read_params
 from omnid.nodes.team_monitor_params import TeamMonitorParams, TeamSetup, team_setup
 from omnid.nodes.team_monitor_status import advice_kinds, heard, team_diagnostic
 from omnid.nodes.values import LEVEL_NAMES, LEVELS
@@ -172,16 +171,10 @@ class TeamMonitorNode:
 
 
 def main() -> None:
-    rospy.init_node("team_monitor")
     try:
-        refuse_unknown_params(names(TeamMonitorParams))
+        p = start_node("team_monitor", TeamMonitorParams, link_threads=False)
         cfg = robot_config()
-        try:  # read once, checked: a bad value, or files that disagree, is one fatal line
-            p = read_params(TeamMonitorParams, lambda n, d: rospy.get_param("~" + n, d),
-                            rospy.get_name())
-            setup = team_setup(p, rospy.get_name())
-        except ParamError as e:
-            fatal(str(e))
+        setup = or_fatal(team_setup, p, rospy.get_name())  # files that disagree: one fatal line
         TeamMonitorNode(cfg, p, setup).run()
     except (rospy.ROSInterruptException, KeyboardInterrupt):
         pass  # Ctrl-C: nothing to say
