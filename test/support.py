@@ -23,7 +23,9 @@ from omnid.link.messages import (
     BaseCommand,
     BasePoll,
     BaseTelemetry,
+    CommandFlags,
     DeltaCommand,
+    DeltaMode,
     DeltaPoll,
     DeltaTelemetry,
     Identify,
@@ -57,7 +59,7 @@ def wait_until(predicate: Callable[[], Any], timeout: float = DEADLINE,
 # -- host ends of a link --------------------------------------------------------------------------
 
 class SerialHost:
-    """The robot PC's end: pyserial on the link path, the protocol's codec."""
+    """The robot PC's end as bytes: pyserial on the link path, the protocol's codec."""
 
     def __init__(self, path, address=0x10):
         import serial  # here, so that modules without pyserial can still import this one
@@ -122,6 +124,44 @@ class CoreHost:
         seq, packets = self.send(message, tick)
         assert packets == []
         return seq
+
+
+def host_link(path, kind="delta", **kw):
+    """The package's SerialLink to the ``kind`` ("delta" or "base") device at ``path``, with the
+    device's protocol address, as a driver node opens it; ``kw``: LinkConfig's other fields."""
+    from omnid.link.messages import BASE_ADDRESS, DELTA_ADDRESS, DeviceKind
+    from omnid.link.serial_link import LinkConfig, SerialLink
+
+    address, device = {"delta": (DELTA_ADDRESS, DeviceKind.DELTA),
+                       "base": (BASE_ADDRESS, DeviceKind.BASE)}[kind]
+    return SerialLink(LinkConfig(port=path, address=address, kind=device, **kw))
+
+
+def torque_then_hold(inp):
+    """A Delta command function: release the brakes, 1, -1, 0.5 Nm; hold when the link is
+    stale."""
+    from omnid.link.poller import LinkState
+
+    if inp.state is LinkState.STALE:
+        return DeltaCommand(DeltaMode.HOLD)
+    return DeltaCommand(DeltaMode.TORQUE, (1.0, -1.0, 0.5), CommandFlags.RELEASE_BRAKES)
+
+
+def poll_link(link, profile, command_fn, config=None, check=None, on_report=None):
+    """``link`` connected by the package's DevicePoller with ``profile`` (poller.DELTA or BASE):
+    (the poller, its LinkRunner, the ReportLog every report goes to, then ``on_report``)."""
+    from omnid.link.poller import DevicePoller, LinkRunner, PollerConfig, ReportLog
+
+    log = ReportLog()
+    poller = DevicePoller(link, profile, command_fn, config or PollerConfig(), check=check)
+    poller.connect()
+
+    def report(r):
+        log(r)
+        if on_report is not None:
+            on_report(r)
+
+    return poller, LinkRunner(poller, on_report=report), log
 
 
 # -- hypothesis strategies for the message catalogue ----------------------------------------------

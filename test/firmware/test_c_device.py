@@ -28,7 +28,7 @@ import time
 from typing import Dict, List, Optional, Tuple
 
 import pytest
-from support import wait_until
+from support import host_link, poll_link, torque_then_hold, wait_until
 
 from omnid.config import load_robot_config
 from omnid.control.arm_controller import Mode
@@ -66,13 +66,9 @@ from omnid.link.messages import (
 from omnid.link.poller import (
     BASE,
     DELTA,
-    DevicePoller,
-    LinkRunner,
     LinkState,
-    PollerConfig,
-    ReportLog,
 )
-from omnid.link.serial_link import LinkConfig, SerialLink
+from omnid.link.serial_link import SerialLink
 
 pytestmark = pytest.mark.firmware
 
@@ -437,32 +433,12 @@ def device(tools, tmp_path):
         d.stop()
 
 
-def torque_then_hold(inp):
-    """test_link_pty's command function: 1, -1, 0.5 Nm with RELEASE_BRAKES; hold when stale."""
-    if inp.state is LinkState.STALE:
-        return DeltaCommand(DeltaMode.HOLD)
-    return DeltaCommand(DeltaMode.TORQUE, (1.0, -1.0, 0.5), CommandFlags.RELEASE_BRAKES)
-
-
 def delta_link(path: str) -> SerialLink:
-    return SerialLink(LinkConfig(port=path, address=0x10, kind=DeviceKind.DELTA, baudrate=BAUD))
+    return host_link(path, "delta", baudrate=BAUD)
 
 
 def base_link(path: str) -> SerialLink:
-    return SerialLink(LinkConfig(port=path, address=0x20, kind=DeviceKind.BASE, baudrate=BAUD))
-
-
-def run(link: SerialLink, profile, command_fn, check=None, on_report=None):
-    log = ReportLog()
-    poller = DevicePoller(link, profile, command_fn, PollerConfig(), check=check)
-    poller.connect()
-
-    def report(r):
-        log(r)
-        if on_report is not None:
-            on_report(r)
-
-    return poller, LinkRunner(poller, on_report=report), log
+    return host_link(path, "base", baudrate=BAUD)
 
 
 def fresh_status(link: SerialLink, poll, telemetry_type, attempts: int = 5) -> Optional[int]:
@@ -484,7 +460,7 @@ def test_a_minute_at_100_hz_against_the_c_delta(device):
     # the proximal readings near the encoders' wrap: the +1 Nm actuator wraps past 2^23, the
     # -1 Nm one below 0 (the arm's pose does not matter to this command function)
     dev = device("delta", serial=101, proximal="0x7FFFF0,0x000010,0x400000")
-    poller, runner, log = run(delta_link(dev.path), DELTA, torque_then_hold)
+    poller, runner, log = poll_link(delta_link(dev.path), DELTA, torque_then_hold)
     ident = poller.link.identity
     assert ident is not None and ident.device_kind == DeviceKind.DELTA
     assert ident.protocol_version == 1 and ident.firmware_version == 0x0100
@@ -559,7 +535,7 @@ def test_a_minute_at_100_hz_against_the_c_delta(device):
 
 def test_the_c_delta_brakes_on_its_watchdog_latches_and_recovers_on_release(device):
     dev = device("delta")
-    poller, runner, log = run(delta_link(dev.path), DELTA, torque_then_hold)
+    poller, runner, log = poll_link(delta_link(dev.path), DELTA, torque_then_hold)
     with runner:
         wait_until(lambda: len(log.items()) >= 20, 10.0, "20 ticks")
     # the host has stopped: no more commands (LinkRunner.stop closed the port after its last)
@@ -611,7 +587,7 @@ def test_the_c_delta_reports_the_e_stop_and_the_arm_driver_brakes(device):
     ctrl = robot_arm_controller(cfg)
     drv = ArmDriver(cfg, ctrl)
     dev = device("delta")  # the plant's proximal links at the arm's home
-    poller, runner, log = run(delta_link(dev.path), DELTA, drv.command, check=drv.check)
+    poller, runner, log = poll_link(delta_link(dev.path), DELTA, drv.command, check=drv.check)
     released = DeltaStatus.TORQUE_ACTIVE | DeltaStatus.HOLDING
     timeout = 60.0 if dev.bench else 5.0
 
@@ -672,7 +648,7 @@ def test_the_c_base_follows_the_base_driver_trips_recovers_and_stops_on_the_e_st
         return r[-1].telemetry if r else None
 
     expected = v / cfg.base.wheel_radius
-    poller, runner, log = run(base_link(dev.path), BASE, drv.command, check=drv.check,
+    poller, runner, log = poll_link(base_link(dev.path), BASE, drv.command, check=drv.check,
                               on_report=keep_cmd_vel)
     assert poller.link.identity.device_kind == DeviceKind.BASE
     with runner:
@@ -692,7 +668,7 @@ def test_the_c_base_follows_the_base_driver_trips_recovers_and_stops_on_the_e_st
     finally:
         link.close()
     # the driver resumes: RELEASE_BRAKES on its next twist, the trip counted once
-    poller, runner, log = run(base_link(dev.path), BASE, drv.command, check=drv.check,
+    poller, runner, log = poll_link(base_link(dev.path), BASE, drv.command, check=drv.check,
                               on_report=keep_cmd_vel)
     with runner:
         wait_until(lambda: len(log.items()) >= 60, 10.0, "60 ticks")

@@ -6,7 +6,7 @@ The host opens the emulator's stable link path with pyserial exactly as it would
 import os
 
 import pytest
-from support import wait_until
+from support import host_link, poll_link, torque_then_hold, wait_until
 
 from omnid.link.messages import (
     BaseCommand,
@@ -22,7 +22,6 @@ from omnid.link.poller import (
     DevicePoller,
     LinkRunner,
     LinkState,
-    PollerConfig,
     ReportLog,
 )
 from omnid.link.serial_link import HandshakeError, LinkConfig, LinkError, SerialLink
@@ -30,15 +29,8 @@ from omnid.sim.firmware.faults import FaultInjector
 from omnid.sim.firmware.runner import BaseEmulator, DeltaEmulator
 
 
-def torque_then_hold(inp):
-    """Release the brakes, command 1 Nm per joint; hold when the link is stale."""
-    if inp.state is LinkState.STALE:
-        return DeltaCommand(DeltaMode.HOLD)
-    return DeltaCommand(DeltaMode.TORQUE, (1.0, -1.0, 0.5), CommandFlags.RELEASE_BRAKES)
-
-
 def delta_link(path, **kw):
-    return SerialLink(LinkConfig(port=path, address=0x10, kind=DeviceKind.DELTA, **kw))
+    return host_link(path, "delta", **kw)
 
 
 @pytest.fixture()
@@ -46,11 +38,8 @@ def link_dir(tmp_path):
     return str(tmp_path / "omnid1")
 
 
-def run_delta(path, command_fn=torque_then_hold, config=PollerConfig()):
-    log = ReportLog()
-    poller = DevicePoller(delta_link(path), DELTA, command_fn, config)
-    poller.connect()
-    return poller, LinkRunner(poller, on_report=log), log
+def run_delta(path, command_fn=torque_then_hold, config=None):
+    return poll_link(delta_link(path), DELTA, command_fn, config)
 
 
 def test_100_hz_for_10_s_loses_nothing_and_acknowledges_every_command(link_dir):
