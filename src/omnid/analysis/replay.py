@@ -334,38 +334,56 @@ def tick_rate(robot: RecordedRobot, default: float = 100.0) -> float:
 
 
 def telemetry_of(raw: Any) -> DeltaTelemetry:
-    return DeltaTelemetry(vec3(int(v) for v in raw.proximal_ticks),
-                          vec3(int(v) for v in raw.actuator_ticks),
-                          vec3(int(v) for v in raw.gimbal_ticks),
-                          vec3(float(v) for v in raw.joint_torques), int(raw.status),
+    return DeltaTelemetry(vec3(map(int, raw.proximal_ticks)),
+                          vec3(map(int, raw.actuator_ticks)),
+                          vec3(map(int, raw.gimbal_ticks)),
+                          vec3(map(float, raw.joint_torques)), int(raw.status),
                           int(raw.applied_sequence), int(raw.firmware_time_us),
                           int(raw.poll_sequence))
 
 
 def _diff(a: Any, b: Any) -> float:
-    d = max(abs(float(x) - float(y)) for x, y in zip(a, b))
-    return d if d == d else math.inf  # (a NaN on either side is never a match)
+    """The largest difference of two vectors' elements; inf where one is NaN on either side (a
+    NaN is never a match, wherever it stands)."""
+    d = 0.0
+    for x, y in zip(a, b):
+        e = abs(float(x) - float(y))
+        if e > d:
+            d = e
+        elif e != e:
+            return math.inf
+    return d
 
 
 def _finite(values: Any) -> bool:
-    """Every number in ``values`` (nested lists, tuples and dicts of them) finite."""
-    if isinstance(values, dict):
-        return all(_finite(v) for v in values.values())
-    if isinstance(values, (list, tuple)):
-        return all(_finite(v) for v in values)
-    if isinstance(values, bool) or not isinstance(values, (int, float)):
-        return True  # (text, flags: not numbers)
-    return math.isfinite(values)
+    """Every number in ``values`` (nested lists, tuples and dicts of them) finite; text, flags
+    and integers (always finite) pass.  Iterative, floats first: it runs on every input of every
+    tick."""
+    todo = [values]
+    pop, extend = todo.pop, todo.extend
+    while todo:
+        v = pop()
+        if type(v) is float:
+            if not math.isfinite(v):
+                return False
+        elif isinstance(v, (list, tuple)):
+            extend(v)
+        elif isinstance(v, dict):
+            extend(v.values())
+        elif isinstance(v, float) and not math.isfinite(v):  # (a float subclass: numpy's float64)
+            return False
+    return True
 
 
 def _corrupt(n: int, want: Any, twist: Any, link: Any, inputs: Any) -> str:
     """Why tick ``n``'s records cannot be judged ('' when they can): a recorded command, twist,
     tick time or input that is not finite is a corrupt record, never a match."""
-    if not _finite(list(want.torques) + list(want.f_com)):
+    isfinite = math.isfinite  # (the recorded vectors are numbers: their readers made them)
+    if not (all(map(isfinite, want.torques)) and all(map(isfinite, want.f_com))):
         return "tick %d: the recorded command is not finite" % n
-    if twist is not None and not _finite(list(twist)):
+    if twist is not None and not all(map(isfinite, twist)):
         return "tick %d: the recorded base twist is not finite" % n
-    if not _finite([float(link.tick_time)]):
+    if not isfinite(float(link.tick_time)):
         return "tick %d: the recorded tick time is not finite" % n
     for kind, data in inputs:
         if not _finite(data):
@@ -518,7 +536,7 @@ def _replay_base(robot: RecordedRobot, tolerance: float, out: Dict[str, Any],
                           teleop, (getattr(rec, "arm_mode", ""),
                                    float(getattr(rec, "arm_load", math.nan))))
         driver.odometry.pose = Pose2D(*rec.pose)  # the pose and twist this tick's twist used
-        driver.odometry.twist = vec3(float(v) for v in rec.odom_twist)
+        driver.odometry.twist = vec3(map(float, rec.odom_twist))
         driver.set_stopped(rec.source == "stop" and driver.source != "stop")  # the robot's stop
         driver.command(TickInput(n, float(rec.tick_time), LinkState(rec.link_state), None,
                                  False, None))
