@@ -65,3 +65,15 @@ def test_the_record_is_json_the_bench_wrote():
     with open(os.path.join(ROOT, B.RECORD), encoding="utf-8") as f:
         rec = json.load(f)
     assert set(rec) == {"machine", "figures"} and rec["machine"]
+
+
+@pytest.mark.parametrize("results, says", [
+    ([1, 2], "expected a mapping"),
+    ({"a": 3.0}, "a: expected a figure with a unit"),
+    ({"a": {"p50": 1.0, "unit": 5}}, "a: expected a figure with a unit"),
+    ({"a": {"p50": 1.0, "p99": "fast", "unit": "us"}}, "a: expected numbers for p50, p99"),
+    ({"a": {"value": None, "unit": "x"}}, "expected numbers"),
+])
+def test_a_hostile_run_file_is_one_error_naming_the_figure(results, says):
+    with pytest.raises(ValueError, match=says):
+        B.record({"machine": "", "figures": {}}, results, "2026-12-25", "abc")

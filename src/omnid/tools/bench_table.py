@@ -25,6 +25,7 @@ import sys
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from omnid.bench import runner
+from omnid.snapshot import is_number
 from omnid.tools.layers import repository_root
 
 RECORD = "docs/bench.json"
@@ -92,6 +93,16 @@ def record(old: Dict[str, Any], results: Dict[str, Any], day: str, commit: str
            ) -> Dict[str, Any]:
     """``old`` with each figure of ``results`` (run_all's) replaced by it, dated; a figure with
     an error or skipped is refused (ValueError naming it): a record holds measurements."""
+    if not isinstance(results, dict):
+        raise ValueError("expected a mapping of figure names to figures, got %s"
+                         % type(results).__name__)
+    for name, fig in results.items():
+        if not (isinstance(fig, dict) and isinstance(fig.get("unit"), str)):
+            raise ValueError("%s: expected a figure with a unit, got %r" % (name, fig))
+        keys = ("p50", "p99") if "p50" in fig else ("value",)
+        if "error" not in fig and "skipped" not in fig and not all(
+                is_number(fig.get(k)) for k in keys):
+            raise ValueError("%s: expected numbers for %s, got %r" % (name, ", ".join(keys), fig))
     bad = sorted(n for n, fig in results.items() if "error" in fig or "skipped" in fig)
     if bad:
         raise ValueError("not recorded, the bench did not measure: %s" % ", ".join(
