@@ -73,6 +73,32 @@ def check_value(rule: str, value: Any, obj: Any = None) -> Tuple[bool, str]:
     return ok, words
 
 
+def finite_numbers(values: Any) -> bool:
+    """Every number in ``values`` finite: a number, or nested lists, tuples, dicts (their values)
+    and arrays of them; text, flags and integers (always finite) pass, and a NaN or an infinity
+    anywhere fails.  The one test of "is every number in it finite" for the configs, the
+    controllers' inputs and replay's records.  Iterative, with a flat sequence of numbers taken in
+    one ``map``: replay runs it on every record of every tick."""
+    todo = [values]
+    pop, extend, isfinite = todo.pop, todo.extend, math.isfinite
+    while todo:
+        v = pop()
+        if isinstance(v, (list, tuple)):
+            try:
+                if not all(map(isfinite, v)):
+                    return False
+            except (TypeError, OverflowError):  # (a nested one, text, or an int past floats)
+                extend(v)
+        elif isinstance(v, float):  # (a float subclass too: numpy's float64)
+            if not isfinite(v):
+                return False
+        elif isinstance(v, dict):
+            extend(v.values())
+        elif isinstance(v, np.ndarray):
+            extend(v.tolist() if v.ndim else [v.item()])
+    return True
+
+
 Rules = Dict[str, Union[str, Tuple[str, ...]]]
 
 

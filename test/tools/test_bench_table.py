@@ -24,7 +24,10 @@ def test_the_table_in_results_md_is_the_records_rendering():
 
 def test_every_registered_figure_has_a_row_and_a_dated_measurement():
     runner._load_builtin()
+    with open(os.path.join(ROOT, B.RECORD), encoding="utf-8") as f:
+        assert set(json.load(f)) == {"machine", "figures"}  # (plain JSON, nothing else in it)
     rec = B.load(os.path.join(ROOT, B.RECORD))
+    assert rec["machine"], "docs/bench.json names no machine"
     no_row, unmeasured, stale = B.missing(rec, runner.REGISTRY.names())
     assert (no_row, unmeasured, stale) == ([], [], [])
     for name, fig in rec["figures"].items():
@@ -59,12 +62,6 @@ def test_the_cells_carry_three_digits_and_the_unit():
     assert "| 22.0× | 20.2× |" in row["replay_real_time_factor"]
     assert "| 0 trips |  | 2026-12-24, `def` |" in row["hog_watchdog_trips"]
     assert "not measured" in row["frame_encode_us"]
-
-
-def test_the_record_is_json_the_bench_wrote():
-    with open(os.path.join(ROOT, B.RECORD), encoding="utf-8") as f:
-        rec = json.load(f)
-    assert set(rec) == {"machine", "figures"} and rec["machine"]
 
 
 @pytest.mark.parametrize("results, says", [

@@ -60,6 +60,7 @@ from omnid.model.mecanum import Pose2D
 from omnid.sim.rigid import vec3
 from omnid.sim.team import recenter_twist
 from omnid.snapshot import SnapshotError
+from omnid.validate import finite_numbers
 from omnid.yamlfile import YamlFileError, loads
 
 __all__ = ["ReplayError", "replay", "replay_robot", "format_result", "read_records",
@@ -355,38 +356,17 @@ def _diff(a: Any, b: Any) -> float:
     return d
 
 
-def _finite(values: Any) -> bool:
-    """Every number in ``values`` (nested lists, tuples and dicts of them) finite; text, flags
-    and integers (always finite) pass.  Iterative, floats first: it runs on every input of every
-    tick."""
-    todo = [values]
-    pop, extend = todo.pop, todo.extend
-    while todo:
-        v = pop()
-        if type(v) is float:
-            if not math.isfinite(v):
-                return False
-        elif isinstance(v, (list, tuple)):
-            extend(v)
-        elif isinstance(v, dict):
-            extend(v.values())
-        elif isinstance(v, float) and not math.isfinite(v):  # (a float subclass: numpy's float64)
-            return False
-    return True
-
-
 def _corrupt(n: int, want: Any, twist: Any, link: Any, inputs: Any) -> str:
     """Why tick ``n``'s records cannot be judged ('' when they can): a recorded command, twist,
     tick time or input that is not finite is a corrupt record, never a match."""
-    isfinite = math.isfinite  # (the recorded vectors are numbers: their readers made them)
-    if not (all(map(isfinite, want.torques)) and all(map(isfinite, want.f_com))):
+    if not (finite_numbers(want.torques) and finite_numbers(want.f_com)):
         return "tick %d: the recorded command is not finite" % n
-    if twist is not None and not all(map(isfinite, twist)):
+    if twist is not None and not finite_numbers(twist):
         return "tick %d: the recorded base twist is not finite" % n
-    if not isfinite(float(link.tick_time)):
+    if not math.isfinite(float(link.tick_time)):
         return "tick %d: the recorded tick time is not finite" % n
     for kind, data in inputs:
-        if not _finite(data):
+        if not finite_numbers(data):
             return "tick %d: the recorded input %s is not finite" % (n, kind)
     return ""
 
@@ -521,7 +501,7 @@ def _replay_base(robot: RecordedRobot, tolerance: float, out: Dict[str, Any],
         if rec is None:
             out["ended"] = out["ended"] or "the record has no base tick %d (a gap)" % n
             return
-        if not _finite([list(rec.wrist), list(rec.pose), list(rec.odom_twist), list(rec.twist),
+        if not finite_numbers([list(rec.wrist), list(rec.pose), list(rec.odom_twist), list(rec.twist),
                         list(rec.cmd_vel), float(rec.tick_time)]):
             out["corrupt"] = out.get("corrupt") or "base tick %d: a recorded value is not finite" % n
             return

@@ -34,7 +34,10 @@ class TickStamps:
         self._wall = wall
         self._mono = mono
         self._best = None  # type: Optional[Tuple[float, float, float]]  # (at, width, offset)
-        self._due = 0.0  # mono time of the next measurement
+        # The mono time of the next measurement: kept apart from the offset's own time
+        # (``_best[0]``) because a refused measurement leaves the old offset standing, and it
+        # must still be retried REFRESH later, not on every tick until one is accepted.
+        self._due = 0.0
 
     def measure(self) -> Tuple[float, float]:
         """One measurement: (bracket width, wall - mono at the bracket's middle), both s."""
