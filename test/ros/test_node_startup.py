@@ -128,6 +128,23 @@ def test_an_unknown_or_over_the_ceiling_parameter_stops_the_node_naming_it(tmp_p
 
 
 
+@pytest.mark.parametrize("args, key", [
+    (["speed:=5.0"], "parameter ~speed: expected m/s within 0.01..1, got 5.0"),
+    (["turn:=fast"], "parameter ~turn: expected rad/s within 0.01..2, got 'fast'"),
+])
+def test_a_bad_teleop_parameter_stops_it_naming_the_key(args, key):
+    """teleop_keyboard reads its params once (omnid.nodes.teleop_params); a speed past 1 m/s
+    would drive a base faster than anyone placing it by keys could stop."""
+    env = dict(os.environ, ROS_HOME=os.environ.get("ROS_HOME", "/tmp/omnid-ros-home"))
+    r = subprocess.run(["roslaunch", "-p", str(free_port()), "omnid", "teleop.launch"] + args,
+                       env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, universal_newlines=True, timeout=60)
+    fatal = [line for line in r.stdout.splitlines() if "[FATAL]" in line]
+    assert len(fatal) == 1, r.stdout
+    assert "/omnid1/teleop_keyboard: " + key in fatal[0], fatal[0]
+    assert "exit code 1" in r.stdout and "Traceback" not in r.stdout
+
+
 def test_a_missing_port_is_an_error_on_the_console_within_seconds(tmp_path):
     """Issue 17: with no device at its port delta_node said only "Delta on ... at 100 Hz" and
     /diagnostics "link connecting".  The first failed open is now an ERROR naming the port."""

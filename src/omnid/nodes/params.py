@@ -29,6 +29,12 @@ def ros_param(default: Any, check: Callable[[Any], bool], expected: str, doc: st
         "check": check, "expected": expected, "doc": doc, "default_from": default_from})
 
 
+@dataclasses.dataclass(frozen=True)
+class NoParams:
+    """The params of a node that reads no private parameter of its own (robot_params: only the
+    robot tree, which its loader checks)."""
+
+
 def read_params(cls: Type[P], get: Callable[[str, Any], Any], owner: str = "") -> P:
     """``cls`` with every field read by ``get(name, default)`` and checked: ParamError
     ``"<owner>: parameter ~<name>: expected <what>, got <value>"`` on the first that fails."""

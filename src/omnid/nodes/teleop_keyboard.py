@@ -7,11 +7,16 @@ geometry_msgs/Twist on ``base/teleop`` (in the robot's namespace: base_node's te
 a terminal (a pipe) it reads the same keys from it, a character at a time (for scripts and
 tests); at the pipe's end it stops the base and exits.
 
-Parameters (private): ``~speed`` (m/s, 0.1), ``~turn`` (rad/s, 0.3), ``~hold`` (s a key lasts
-without a repeat, 0.6), ``~rate`` (Hz, 10).  The base refuses the twists while its arm floats a
-payload or carries more than control.task_max_load, and stops 0.5 s after the last one.
-Run it from a terminal: ``roslaunch omnid teleop.launch robot:=omnid2`` or
-``ROS_NAMESPACE=omnid2 rosrun omnid teleop_keyboard``.
+The base refuses the twists while its arm floats a payload or carries more than
+control.task_max_load, and stops 0.5 s after the last one.  Run it from a terminal: ``roslaunch
+omnid teleop.launch robot:=omnid2`` or ``ROS_NAMESPACE=omnid2 rosrun omnid teleop_keyboard``.
+
+:ROS Parameters:
+    ``~speed`` (0.1): m/s of a linear key's twist
+    ``~turn`` (0.3): rad/s of a turning key's twist
+    ``~hold`` (0.6): s a key's twist lasts without a repeat
+    ``~rate`` (10.0): Hz the twist is published at while a key's twist lasts
+    A value out of its range is one fatal line naming it (omnid.nodes.teleop_params).
 """
 import os
 import select
@@ -21,22 +26,15 @@ import time
 import rospy
 from geometry_msgs.msg import Twist
 
-from omnid.nodes.common import is_number, param, refuse_unknown_params
+from omnid.nodes.common import start_node
+from omnid.nodes.teleop_params import TeleopParams
 from omnid.tools.teleop_keys import HELP, KeyTeleop, split_keys
 
 
-def _number(name, default, lo, hi):
-    return param(name, default, lambda v: is_number(v) and lo <= v <= hi,
-                 "a number within %g..%g" % (lo, hi))
-
-
 def main() -> None:
-    rospy.init_node("teleop_keyboard")
-    refuse_unknown_params(("speed", "turn", "hold", "rate"))
-    keys = KeyTeleop(speed=float(_number("speed", 0.1, 0.01, 1.0)),
-                     turn=float(_number("turn", 0.3, 0.01, 2.0)),
-                     hold=float(_number("hold", 0.6, 0.1, 2.0)))
-    period = 1.0 / float(_number("rate", 10.0, 2.0, 50.0))
+    p = start_node("teleop_keyboard", TeleopParams, robot_tree=False, link_threads=False)
+    keys = KeyTeleop(speed=float(p.speed), turn=float(p.turn), hold=float(p.hold))
+    period = 1.0 / float(p.rate)
     pub = rospy.Publisher("base/teleop", Twist, queue_size=1)
     fd = sys.stdin.fileno()
     tty = os.isatty(fd)
