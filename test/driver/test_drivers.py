@@ -18,6 +18,7 @@ from omnid.link.messages import (
     BaseCommandKind,
     BasePoll,
     BaseTelemetry,
+    DeltaCalibration,
     DeltaMode,
     DeltaPoll,
     DeltaTelemetry,
@@ -458,6 +459,11 @@ def test_the_drivers_check_refuses_a_crc_valid_reply_they_cannot_convert():
         with pytest.raises(error):
             drv.check(bad)
     drv.check(dataclasses.replace(good, status=0xFF))  # (every bit the protocol names)
+    # a NaN or infinite measured torque in a CRC-valid reply reached the record and the bag
+    for torques in ((math.nan, 0.0, 0.0), (0.0, math.inf, 0.0), (0.0, 0.0, -math.inf)):
+        with pytest.raises(ValueError, match="joint torques .*: not finite"):
+            drv.check(dataclasses.replace(good, joint_torques=torques))
+    drv.check(dataclasses.replace(good, joint_torques=(9.0, -9.0, 1e30)))  # (finite: recorded)
     base = BaseDriver(CFG.base, Recenterer(CFG.recenter))
     base.check(base_telemetry())
     with pytest.raises(ValueError, match="non-finite"):
@@ -518,3 +524,35 @@ def test_an_emulators_port_is_a_pty_and_an_adapter_is_not(tmp_path):
         os.close(master)
         os.close(slave)
     assert not emulated_port("/dev/null") and not emulated_port(str(tmp_path / "absent"))
+
+
+def test_no_set_point_on_the_wire_exceeds_the_torque_limit_after_the_calibration():
+    """The controller holds its torques within sea.torque_limit in the springs' true units; a
+    calibration's gain and zero (a spring 10 % softer, a zero 2000 counts off) turned a 9 Nm
+    command into a 10.09 Nm set-point.  The wire is now held within the limit, and a NaN still
+    reaches the encoder (which refuses it: the poller brakes), never a clamped -9 Nm."""
+    from omnid.control.types import ArmCommand
+    from omnid.driver.arm import to_delta_command
+    from omnid.model import sea
+    limit = CFG.sea.torque_limit
+    soft = tuple(0.9 * CFG.sea.stiffness for _ in range(3))
+    cal = DeltaCalibration((0, 0, 0), (2000, 2000, (1 << 23) - 2000), spring=CFG.sea,
+                           joint_stiffness=soft)
+    assert not cal.nominal
+    over = cal.firmware_torques((limit, limit, -limit))
+    assert over[0] > limit + 1.0 and over[2] < -limit  # (the case as it went out before)
+    for torques in ((limit, limit, -limit), (-limit, 0.5 * limit, limit), (1.0, -2.0, 3.0)):
+        sent = to_delta_command(ArmCommand(ArmMode.TORQUE, torques), cal, limit)
+        assert all(abs(t) <= limit for t in sent.torques), sent.torques
+        inside = cal.firmware_torques(torques)
+        assert sent.torques == tuple(max(-limit, min(limit, t)) for t in inside)
+    # within the limit nothing changes, calibrated or nominal
+    assert to_delta_command(ArmCommand(ArmMode.TORQUE, (1.0, -2.0, 3.0)), cal, limit).torques \
+        == cal.firmware_torques((1.0, -2.0, 3.0))
+    assert to_delta_command(ArmCommand(ArmMode.TORQUE, (8.0, -9.0, 3.0)), None, limit).torques \
+        == (8.0, -9.0, 3.0)
+    nan = to_delta_command(ArmCommand(ArmMode.TORQUE, (math.nan, 0.0, 0.0)), cal, limit)
+    assert math.isnan(nan.torques[0])
+    assert to_delta_command(ArmCommand(ArmMode.BRAKE, (9.0, 9.0, 9.0)), cal, limit).torques == (
+        0.0, 0.0, 0.0)
+    assert sea.RATED_TORQUE >= limit

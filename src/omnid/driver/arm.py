@@ -622,11 +622,16 @@ class ArmDriver:
         the result to command() in TickInput.converted); raises EncoderError on ticks beyond
         the encoders' range, which the poller counts as a lost reply.  (The ticks are integers
         and the calibration is finite, so the angles are; the controller brakes on a non-finite
-        measurement all the same.)  A status with a bit this protocol does not name raises
-        ValueError: no firmware of this protocol sends one."""
+        measurement all the same.)  A status with a bit this protocol does not name, or a
+        non-finite measured joint torque (the firmware's own estimate: the controller does not
+        use it, but it is recorded and shown), raises ValueError: no working firmware of this
+        protocol sends one."""
         if telemetry.status & ~DELTA_STATUS_BITS:
             raise ValueError("status 0x%04x: bits no firmware of this protocol sets"
                              % (telemetry.status,))
+        t0, t1, t2 = telemetry.joint_torques
+        if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
+            raise ValueError("joint torques %r: not finite" % (tuple(telemetry.joint_torques),))
         return self._to_state(telemetry)
 
     def _to_state(self, telemetry: DeltaTelemetry) -> DeltaState:
@@ -707,7 +712,7 @@ class ArmDriver:
             self.on_tick(record)
         if not cmd.sent:  # a missed reply inside the stale tier: the firmware keeps the last
             return None
-        return to_delta_command(cmd, self.calibration)
+        return to_delta_command(cmd, self.calibration, self.cfg.sea.torque_limit)
 
 
     def _check_entered(self, r: ModeRequest) -> None:
@@ -782,11 +787,24 @@ def _mm(x: Sequence[float]) -> str:
     return "(%s) mm" % ", ".join("%.0f" % (1e3 * v) for v in x)
 
 
-def to_delta_command(cmd: ArmCommand,
-                     calibration: Optional[DeltaCalibration] = None) -> DeltaCommand:
+def _within(t: float, limit: float) -> float:
+    """``t`` clamped to +-``limit``; a NaN stays NaN (the encoder refuses it and the poller
+    sends the brake: a NaN clamped by min/max would go out as a full -limit torque)."""
+    return limit if t > limit else -limit if t < -limit else t
+
+
+def to_delta_command(cmd: ArmCommand, calibration: Optional[DeltaCalibration] = None,
+                     limit: float = math.inf) -> DeltaCommand:
     """The firmware's command for an ArmCommand (torques only in TORQUE mode), its torques
-    turned into the firmware's set-points by the arm's calibration (unchanged when nominal)."""
+    turned into the firmware's set-points by the arm's calibration (unchanged when nominal) and
+    held within +-``limit`` (Nm in the firmware's units: sea.torque_limit, where the firmware
+    clamps).  The controller keeps its torques within the limit in the springs' true units; a
+    calibration's gain and zero offset can carry a set-point past it (a spring 10 % softer with
+    a 2000-count zero: 9 Nm went out as 10.09), and no command on the wire exceeds the limit."""
     torques = cast(Vec3, tuple(cmd.torques)) if cmd.mode is ArmMode.TORQUE else (0.0, 0.0, 0.0)
-    if cmd.mode is ArmMode.TORQUE and calibration is not None and not calibration.nominal:
-        torques = calibration.firmware_torques(torques)
+    if cmd.mode is ArmMode.TORQUE:
+        if calibration is not None and not calibration.nominal:
+            torques = calibration.firmware_torques(torques)
+        torques = (_within(torques[0], limit), _within(torques[1], limit),
+                   _within(torques[2], limit))
     return DeltaCommand(_MODES[cmd.mode], torques, _RELEASE if cmd.release_brakes else 0)
