@@ -188,3 +188,33 @@ def test_encoder_refuses_a_non_integral_header_byte():
 
 def test_frame_error_is_a_value_error():
     assert issubclass(FrameError, ValueError)
+
+
+def test_a_device_counts_one_stream_over_its_frames_and_identify_to_broadcast():
+    """docs/protocol.md: a device counts sequence gaps over the frames it accepts, those
+    addressed to it and IDENTIFY to 0xFF, as one stream from its one peer.  The emulators
+    keyed 0xFF apart, so IDENTIFY to 0x10, IDENTIFY to 0xFF, POLL to 0x10 (0, 1, 2) was a gap."""
+    from omnid.link.frames import BROADCAST, FrameDecoder
+    from omnid.link.messages import PAYLOAD_SIZES, MsgType
+    ident, poll = int(MsgType.IDENTIFY), int(MsgType.DELTA_POLL)
+
+    def frame(address, msg_type, seq):
+        return encode_frame(address, msg_type, seq, bytes(PAYLOAD_SIZES[msg_type]))
+
+    device = FrameDecoder(PAYLOAD_SIZES, device_address=0x10, identify_type=ident)
+    host = FrameDecoder(PAYLOAD_SIZES)
+    stream = [frame(0x10, ident, 0), frame(BROADCAST, ident, 1), frame(0x10, poll, 2),
+              frame(0x20, poll, 900),        # another device's: not this device's stream
+              frame(BROADCAST, poll, 700),   # only IDENTIFY is taken from 0xFF
+              frame(0x10, poll, 3)]
+    got = device.feed(b"".join(stream))
+    assert len(got) == 6 and device.errors.sequence_gap == 0
+    device.feed(frame(0x10, poll, 6))  # 4 and 5 lost
+    assert device.errors.sequence_gap == 2
+    device.feed(frame(BROADCAST, ident, 9))  # 7 and 8 lost: the broadcast is in the stream
+    assert device.errors.sequence_gap == 4
+    # the host's decoder keys each address apart (each device is a peer with its own count)
+    tel = int(MsgType.DELTA_TELEMETRY)
+    host.feed(b"".join(frame(a, tel, s) for a, s in ((0x10, 5), (0x20, 100), (0x10, 6),
+                                                     (0x20, 101), (0x10, 8))))
+    assert host.errors.sequence_gap == 1

@@ -1,5 +1,6 @@
 """The tick engine's tiers, driven tick by tick with a scripted link (no port, no threads)."""
 import dataclasses
+import math
 from typing import List, Optional
 
 import pytest
@@ -256,3 +257,53 @@ def test_after_a_reconnect_what_the_firmware_applied_before_is_not_foreign(setup
     link.applied = 12345  # a previous session's command
     r = run(poller, link, 3)
     assert all(x.state is LinkState.OK for x in r) and poller.foreign == 0
+
+
+class EncodingLink(ScriptedLink):
+    """Encodes every message as the serial link does before it is sent: a message the
+    protocol cannot carry raises there."""
+
+    def send(self, message: object) -> int:
+        from omnid.link.codec import CobsCrcCodec
+        CobsCrcCodec().encode(0x10, self.seq & 0xFFFF, message)
+        return super().send(message)
+
+
+@pytest.mark.parametrize("bad", [(math.nan, 0.0, 0.0), (0.0, math.inf, 0.0), (0.0, 0.0, 1e39)])
+def test_a_command_the_protocol_cannot_carry_brakes_that_tick_and_the_link_stays_up(bad):
+    """A controller's NaN torque (or one past float32) raised out of the tick, and no brake
+    went out until the firmware's watchdog fired 50 ms later; it is now the brake, this tick."""
+    link = EncodingLink()
+    wanted = [False]
+
+    def command(inp):
+        return DeltaCommand(DeltaMode.TORQUE, bad if wanted[0] else (1.0, 1.0, 1.0))
+
+    poller = DevicePoller(link, DELTA, command, PollerConfig(rate_hz=100.0))
+    run(poller, link, 3)
+    wanted[0] = True
+    reports = run(poller, link, 3)
+    assert all(r.state is LinkState.OK and r.fresh for r in reports)
+    assert all(r.command == DELTA.brake_command and r.command_sequence is not None
+               for r in reports)
+    assert "command cannot be sent: " in poller.last_error
+    commands = [m for m in link.sent if isinstance(m, DeltaCommand)]
+    assert commands[-3:] == [DELTA.brake_command] * 3
+    assert all(math.isfinite(t) for c in commands for t in c.torques)
+    wanted[0] = False
+    back = run(poller, link, 1)[0]
+    assert back.command.mode == DeltaMode.TORQUE and back.acknowledged
+
+
+def test_a_message_that_cannot_be_encoded_spends_no_sequence_number():
+    from omnid.link.messages import MessageError
+    from omnid.link.serial_link import SerialLink
+    link = SerialLink(LinkConfig(port="/dev/scripted", address=0x10, kind=DeviceKind.DELTA))
+    written = []
+    link._port = object()  # (open, as far as send is concerned)
+    link._write = written.append  # type: ignore[method-assign]
+    first = link.send(DeltaCommand(DeltaMode.HOLD))
+    with pytest.raises(MessageError):
+        link.send(DeltaCommand(DeltaMode.TORQUE, (math.nan, 0.0, 0.0)))
+    assert link.send(DeltaCommand(DeltaMode.HOLD)) == (first + 1) & 0xFFFF
+    assert len(written) == 2

@@ -5,10 +5,10 @@ make a stream decoder) and passes it to :class:`omnid.link.serial_link.SerialLin
 the link changes.
 """
 import abc
-from typing import Dict, List, NamedTuple
+from typing import Dict, List, NamedTuple, Optional
 
 from omnid.link import frames
-from omnid.link.messages import CATALOGUE, PAYLOAD_SIZES
+from omnid.link.messages import CATALOGUE, PAYLOAD_SIZES, MsgType
 
 _encode_frame = frames.encode_frame
 _TYPE_BYTES = {cls: int(cls.TYPE) for cls in CATALOGUE.values()}
@@ -53,8 +53,9 @@ class Codec(abc.ABC):
 
 
 class _CobsCrcDecoder(StreamDecoder):
-    def __init__(self, version: int) -> None:
-        self._frames = frames.FrameDecoder(PAYLOAD_SIZES, version)
+    def __init__(self, version: int, device_address: Optional[int] = None) -> None:
+        self._frames = frames.FrameDecoder(PAYLOAD_SIZES, version, device_address,
+                                           int(MsgType.IDENTIFY))
 
     def feed(self, data: bytes) -> List[Packet]:
         catalogue = CATALOGUE
@@ -88,5 +89,7 @@ class CobsCrcCodec(Codec):
         return _encode_frame(address, msg_type, sequence,
                              message.pack(), self.version)  # type: ignore[attr-defined]
 
-    def decoder(self) -> StreamDecoder:
-        return _CobsCrcDecoder(self.version)
+    def decoder(self, device_address: Optional[int] = None) -> StreamDecoder:
+        """A host's decoder, or with ``device_address`` a device's (its sequence count over the
+        frames it accepts: omnid.link.frames.FrameDecoder)."""
+        return _CobsCrcDecoder(self.version, device_address)

@@ -145,14 +145,20 @@ class FrameDecoder:
 
     ``payload_sizes`` maps each known message type to its fixed payload size; frames of other
     types, wrong sizes, other versions or with bad CRCs are counted in ``errors`` and dropped.
-    Sequence numbers are checked per address (each sender numbers every frame it sends, 16 bits,
+    Sequence numbers are checked per peer (each sender numbers every frame it sends, 16 bits,
     wrapping): a jump forward counts the frames missed; a repeat or a step back (a restarted
-    device) is not a gap.
+    device) is not a gap.  On the host (``device_address`` None) each address is a peer.  On a
+    device at ``device_address`` the host is its one peer, and docs/protocol.md counts over the
+    frames the device accepts: those addressed to it and IDENTIFY (``identify_type``) to 0xFF,
+    as one stream; frames for other addresses are not counted.
     """
 
-    def __init__(self, payload_sizes: Dict[int, int], version: int = PROTOCOL_VERSION) -> None:
+    def __init__(self, payload_sizes: Dict[int, int], version: int = PROTOCOL_VERSION,
+                 device_address: Optional[int] = None, identify_type: int = -1) -> None:
         self.payload_sizes = dict(payload_sizes)
         self.version = version
+        self.device_address = device_address
+        self.identify_type = identify_type
         self.errors = ErrorCounts()
         self.frames = 0
         self.versions_seen = {}  # type: Dict[int, int]
@@ -243,11 +249,16 @@ class FrameDecoder:
         if len(body) - OVERHEAD != size:
             self.errors.length += 1
             return None
-        last = self._last_sequence.get(address)
-        if last is not None:
-            step = (sequence - last) & 0xFFFF  # docs/protocol.md: 2 <= step < 0x8000 a jump
-            if 2 <= step < 0x8000:                # of step - 1 lost frames; >= 0x8000 a step back
-                self.errors.sequence_gap += step - 1
-        self._last_sequence[address] = sequence
+        peer = address  # type: Optional[int]
+        own = self.device_address
+        if own is not None and address != own:  # (a device: the host's frames to it, one stream)
+            peer = own if address == BROADCAST and msg_type == self.identify_type else None
+        if peer is not None:
+            last = self._last_sequence.get(peer)
+            if last is not None:
+                step = (sequence - last) & 0xFFFF  # docs/protocol.md: 2 <= step < 0x8000 a jump
+                if 2 <= step < 0x8000:             # of step - 1 lost frames; >= 0x8000 a step back
+                    self.errors.sequence_gap += step - 1
+            self._last_sequence[peer] = sequence
         self.frames += 1
         return Frame(version, address, msg_type, sequence, body[_HEADER_SIZE:-2])

@@ -42,6 +42,7 @@ from omnid.link.messages import (
     DeltaMode,
     DeltaPoll,
     DeltaTelemetry,
+    MessageError,
 )
 from omnid.link.serial_link import LinkDown, LinkError, SerialLink
 from omnid.validate import check_config
@@ -325,7 +326,15 @@ class DevicePoller:
             else:
                 command = asked
                 if command is not None:
-                    sequence = self.link.send(command)
+                    try:
+                        sequence = self.link.send(command)
+                    except MessageError as e:  # (a NaN torque, a mode with no wire value)
+                        # a command the protocol cannot carry is a controller's bug, answered
+                        # as one: the brake, this tick (the payload stays held), never nothing
+                        _log.error("command cannot be sent (%s); sending the brake command", e)
+                        self.last_error = "command cannot be sent: %s" % (e,)
+                        command = self.profile.brake_command
+                        sequence = self.link.send(command)
         except LinkDown as e:
             self._lose(str(e))
             self._next_reconnect = now + cfg.reconnect_interval

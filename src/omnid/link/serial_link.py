@@ -359,8 +359,10 @@ class SerialLink:
         if self._port is None:
             raise LinkDown("%s: not open" % self.config.port)
         seq = self._sequence
-        self._sequence = (self._sequence + 1) & 0xFFFF
+        # (encoded before the sequence is spent: a message the protocol cannot carry raises
+        # MessageError and leaves no gap in the device's count)
         data = self.codec.encode(self.config.address, seq, message)
+        self._sequence = (seq + 1) & 0xFFFF
         try:
             self._write(data)
         except (serial.SerialException, serial.SerialTimeoutException, OSError) as e:

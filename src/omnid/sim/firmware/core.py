@@ -104,7 +104,7 @@ class FirmwareCore(abc.ABC, Generic[CommandT, TelemetryT]):
         self.identity = identity
         self.watchdog_ticks = check_int(watchdog_ticks, "watchdog_ticks", 1, 1 << 30)
         self._tx_codec = CobsCrcCodec(check_int(frame_version, "frame_version", 0, 255))
-        self._decoder = CobsCrcCodec().decoder()
+        self._decoder = CobsCrcCodec().decoder(self.address)  # (counts as docs/protocol.md)
         self._events = collections.deque(
             maxlen=check_int(event_limit, "event_limit", 1, 1 << 24))  # type: Deque[Event]
         self._tick = 0
