@@ -63,8 +63,11 @@ def dropped(counts) -> int:
 
 
 def delimited_chunks(stream: bytes) -> List[bytes]:
-    """The non-empty chunks the decoder must account for: each ends in a delimiter."""
-    return [c for c in stream.split(b"\x00")[:-1] if c]
+    """The non-empty runs the decoder must account for: each ends in a delimiter, or is the
+    stream's undelimited tail once it is over a frame's 65 encoded bytes (docs/protocol.md:
+    counted when the 66th arrives)."""
+    runs = stream.split(b"\x00")
+    return [c for c in runs[:-1] if c] + ([runs[-1]] if len(runs[-1]) > 65 else [])
 
 
 def raw_body_frame(body: bytes) -> bytes:

@@ -218,3 +218,24 @@ def test_a_device_counts_one_stream_over_its_frames_and_identify_to_broadcast():
     host.feed(b"".join(frame(a, tel, s) for a, s in ((0x10, 5), (0x20, 100), (0x10, 6),
                                                      (0x20, 101), (0x10, 8))))
     assert host.errors.sequence_gap == 1
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 65, 66, 67, 10000])
+def test_a_stream_with_no_delimiter_is_counted_when_the_66th_byte_arrives(chunk):
+    """docs/protocol.md: more than 65 bytes without a delimiter count ``length`` once, when the
+    66th arrives.  The decoder counted it only at the next delimiter, so line noise (a wrong baud
+    rate) that never sends a 0x00 showed no error at all."""
+    from omnid.link.frames import FrameDecoder
+    from omnid.link.messages import PAYLOAD_SIZES
+    noise = bytes(range(1, 256)) * 40  # (10 200 bytes, no 0x00)
+    d = FrameDecoder(PAYLOAD_SIZES)
+    d.feed(noise[:65])
+    assert d.errors.length == 0  # (65 encoded bytes: a maximum frame may still end)
+    for i in range(65, len(noise), chunk):
+        d.feed(noise[i:i + chunk])
+    assert d.errors.length == 1 and d.errors.framing == 0
+    good = encode_frame(0x10, 0x90, 7, bytes(PAYLOAD_SIZES[0x90]))
+    got = d.feed(good)  # its delimiter ends the overflow; the next frame decodes
+    assert d.errors.length == 1 and not got
+    got = d.feed(good)
+    assert len(got) == 1 and got[0].sequence == 7 and d.errors.length == 1

@@ -193,9 +193,8 @@ class FrameDecoder:
                 self._buffer += chunk
                 chunk = bytes(self._buffer)
                 self._buffer.clear()
-            if self._overflow:
+            if self._overflow:  # (counted when it overflowed)
                 self._overflow = False
-                self.errors.length += 1
                 continue
             if chunk:
                 frame = self._decode(chunk)
@@ -204,10 +203,13 @@ class FrameDecoder:
         tail = data[start:]
         if tail and not self._overflow:
             self._buffer += tail
-            if len(self._buffer) > MAX_FRAME:
-                # No delimiter within a maximum frame: drop until the next delimiter.
+            if len(self._buffer) > MAX_FRAME - 1:
+                # No delimiter within a maximum frame (65 encoded bytes): counted now, when the
+                # 66th arrives (docs/protocol.md; line noise that never sends a 0x00 shows up),
+                # then dropped up to the next delimiter.
                 self._buffer.clear()
                 self._overflow = True
+                self.errors.length += 1
         return out
 
     def _decode(self, chunk: bytes) -> Optional[Frame]:
