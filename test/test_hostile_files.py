@@ -7,6 +7,7 @@ bomb, 10 000 levels of nesting, a FIFO, a directory, a file over the 4 MiB bound
 a double's range, a mass of 1e-300 kg, a COM a kilometre off, YAML that does not parse, and a list
 where a mapping belongs."""
 import os
+import re
 import subprocess
 import sys
 
@@ -46,6 +47,29 @@ def test_every_loader_refuses_every_hostile_file_in_one_line(hostile, loader):
         if loader in (load_payload, yamlfile.read) or name not in (
                 "big_integer", "a_list", "tiny_mass", "far_com"):
             assert says in text, (name, text)
+
+
+def test_an_exponent_without_a_point_is_a_number_and_its_range_is_checked(tmp_path):
+    """YAML 1.1 read ``mass: 1e308`` as text: "expected a number, got '1e308'" for what is a
+    number.  The package's reader takes YAML 1.2's exponent floats; the range check then speaks."""
+    text = open(os.path.join(ROOT, "config", "payloads", "pvc_pipes.yaml")).read()
+    assert yamlfile.loads("a: 1e308\nb: -5E-3\nc: 12\nd: 1_0e2\ne: 1e\n", "t") == {
+        "a": 1e308, "b": -0.005, "c": 12, "d": 1000.0, "e": "1e"}
+    for value, says in (("1e308", "mass: expected within [0.01, 1000.0], got 1e+308"),
+                        ("1e-300", "mass: expected within [0.01, 1000.0], got 1e-300")):
+        bad = tmp_path / "exp.yaml"
+        bad.write_text(re.sub(r"^mass:.*$", "mass: " + value, text, count=1, flags=re.M))
+        with pytest.raises(ConfigError, match=re.escape(says)):
+            load_payload(str(bad))
+    good = tmp_path / "good.yaml"
+    good.write_text(re.sub(r"^mass:.*$", "mass: 156e-1", text, count=1, flags=re.M))
+    assert load_payload(str(good)).mass == pytest.approx(15.6)
+
+
+def test_a_key_twice_is_refused_at_any_depth_naming_its_line():
+    with pytest.raises(yamlfile.YamlFileError, match="f.yaml: line 4: key 'k' given twice"):
+        yamlfile.loads("a:\n  b: [1, 2]\n  k: 1\n  k: 2\n", "f.yaml")
+    assert yamlfile.loads("- {k: 1}\n- {k: 2}\n", "f.yaml") == [{"k": 1}, {"k": 2}]
 
 
 def test_a_loader_error_is_a_config_error():

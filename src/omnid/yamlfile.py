@@ -9,11 +9,17 @@ from some loader).  ``read(path)`` refuses, in one line naming the file:
 - bytes that are not UTF-8, naming the offset of the first bad one;
 - any alias or anchor (the package ships none; ``&a [*a, *a, ...]`` nests into 10^9 nodes);
 - nesting deeper than ``MAX_DEPTH`` mappings and sequences (the composer recurses);
-- YAML that does not parse, with its line.
+- YAML that does not parse, with its line;
+- a key given twice in one mapping, with its line (YAML's last-one-wins would silently take
+  ``mass: 20`` written under ``mass: 15.6``).
+
+A number with an exponent and no point (``1e308``, ``5e-3``) is a float, as in YAML 1.2 (YAML
+1.1, PyYAML's, reads it as text, so ``mass: 1e3`` was "expected a number, got '1e3'").
 
 ``loads(text, source)`` does the same for text already in memory (a bag's configuration).
 """
 import os
+import re
 import stat
 from typing import Any
 
@@ -30,11 +36,26 @@ class YamlFileError(OmnidError):
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that refuses aliases and anchors and bounds the nesting."""
+    """SafeLoader that refuses aliases, anchors and duplicate keys, bounds the nesting, and
+    reads YAML 1.2's exponent floats."""
 
     def __init__(self, stream: Any) -> None:
         super().__init__(stream)
         self._depth = 0
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                duplicate = key in seen
+                seen.add(key)
+            except TypeError:  # (an unhashable key: the constructor says so, with its line)
+                break
+            if duplicate:
+                raise YamlFileError("line %d: key %r given twice in one mapping"
+                                    % (key_node.start_mark.line + 1, key))
+        return super().construct_mapping(node, deep)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
@@ -52,6 +73,11 @@ class _Loader(yaml.SafeLoader):
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
+
+
+_Loader.add_implicit_resolver(  # (copies SafeLoader's resolvers first: SafeLoader is unchanged)
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*(\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
 
 
 def loads(text: str, source: str) -> Any:

@@ -43,6 +43,8 @@ def corpus(folder: str) -> Dict[str, Tuple[str, str]]:
     put("tiny_mass", with_line("mass", "1.0e-300"), "mass: expected within [0.01, 1000.0]")
     put("far_com", with_line("com", "[1000.0, 0.0, 0.0]"), "expected each within +-20 m")
     put("broken", b"mass: [1, 2\n", "not valid YAML")
+    put("duplicate_key", (payload + "\nmass: 20.0\n").encode(),
+        "key 'mass' given twice in one mapping")
     put("a_list", b"- 1\n- 2\n", "expected")
     fifo = os.path.join(folder, "fifo.yaml")
     os.mkfifo(fifo)
