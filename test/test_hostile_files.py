@@ -100,11 +100,11 @@ def test_every_cli_that_reads_a_file_answers_a_hostile_one_with_exit_2_in_one_li
 def test_the_attack_on_every_cli_finds_no_traceback_hang_multi_line_error_or_silent_accept(
         tmp_path):
     """Issue 17's measure, re-run by ``omnid hostile``: every CLI on the corpus and on the worst
-    case of every number, count, vector and folder argument (156 runs), each bounded."""
+    case of every number, count, vector and folder argument (167 runs), each bounded."""
     from omnid.tools.hostile import attack
     result = attack(str(tmp_path), os.path.join(ROOT, "test", "data"), timeout=60.0)
     assert result["failures"] == [], result["failures"]
-    assert result["runs"] >= 150
+    assert result["runs"] >= 165
     answers = result["answers"]
     # each refusal names what it refused
     assert "--duration: expected seconds within (0, 3600]" in answers["sim --duration inf"]
@@ -112,3 +112,13 @@ def test_the_attack_on_every_cli_finds_no_traceback_hang_multi_line_error_or_sil
     assert "--tolerance: expected a number within [0, 1]" in answers["replay --tolerance nan"]
     assert "--mass: expected kg within [0.01, 1000]" in answers["plot --mass 0"]
     assert "does not exist" in answers["plot --out a missing folder"]
+    # ... in the words of the problem, its option named once
+    assert "a directory, not a bag" in answers["replay folder"]
+    assert "a directory, not a bag" in answers["report folder"]
+    assert "key 'mass' given twice" in answers["sim --payload duplicate_key"]
+    assert "cannot make the link there" in answers["emulate --dir a file"]
+    assert "--robot-dir: " in answers["urdf --robot-dir a missing folder"]
+    assert "no such directory" in answers["urdf --robot-dir a file"]
+    assert "argument --rpy: expected angles within +-2 pi rad" in answers["shares --rpy 7"]
+    assert "argument --rpy: expected 3 comma-separated finite" in answers["shares --rpy nan"]
+    assert "argument --grasp: expected" in answers["manipulability --grasp nan"]

@@ -58,6 +58,8 @@ class _Parser(argparse.ArgumentParser):
     """argparse that fails with one line (not the usage block) and status 2."""
 
     def error(self, message: str) -> NoReturn:
+        # (a type function's message names its option, as argparse's prefix does: once)
+        message = re.sub(r"^argument (\S+): \1: ", r"argument \1: ", message)
         sys.stderr.write("%s: error: %s\n" % (self.prog, message))
         sys.exit(EXIT_USAGE)
 
@@ -99,8 +101,16 @@ def _ints(text: str) -> List[int]:
                                          "got %r" % text)
 
 
+RPY_RANGE = 2.0 * math.pi
+"""rad: an orientation's roll, pitch or yaw beyond one turn is a typing slip, not a pose."""
+
+
 def _rpy(text: str) -> List[float]:
-    return _floats(text, 3, "--rpy")
+    values = _floats(text, 3, "--rpy")
+    if any(abs(v) > RPY_RANGE for v in values):
+        raise argparse.ArgumentTypeError("--rpy: expected angles within +-2 pi rad (one turn), "
+                                         "got %r" % text)
+    return values
 
 
 def _print_table(rows: Sequence[Sequence[str]]) -> None:
@@ -118,6 +128,8 @@ def cmd_urdf(args: argparse.Namespace) -> int:
         data = yamlfile.read(path)
         source = path
         if args.robot_dir:
+            if not os.path.isdir(args.robot_dir):  # (as the nodes' ~robot_dir and doctor say)
+                raise OmnidError("--robot-dir: %s: no such directory" % args.robot_dir)
             robot_file = os.path.join(args.robot_dir, "robot.yaml")
             if os.path.exists(robot_file):
                 data = merged_tree(data, yamlfile.read(robot_file))

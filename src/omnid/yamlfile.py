@@ -20,12 +20,11 @@ A number with an exponent and no point (``1e308``, ``5e-3``) is a float, as in Y
 """
 import os
 import re
-import stat
 from typing import Any
 
 import yaml
 
-from omnid.errors import OmnidError, one_line
+from omnid.errors import OmnidError, one_line, unreadable
 
 MAX_BYTES = 4 * 1024 * 1024
 MAX_DEPTH = 32
@@ -100,14 +99,13 @@ def loads(text: str, source: str) -> Any:
 
 def read(path: str, max_bytes: int = MAX_BYTES) -> Any:
     """The YAML file at ``path`` as Python data; YamlFileError naming the file otherwise."""
+    problem = unreadable(path, "YAML file")
+    if problem:
+        raise YamlFileError("%s: %s" % (path, problem))
     try:
         st = os.stat(path)
-    except OSError as e:
+    except OSError as e:  # (gone since)
         raise YamlFileError("%s: cannot read: %s" % (path, e.strerror or e))
-    if not stat.S_ISREG(st.st_mode):
-        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(
-            st.st_mode) else "not a regular file"
-        raise YamlFileError("%s: cannot read: %s, not a YAML file" % (path, kind))
     if st.st_size > max_bytes:
         raise YamlFileError("%s: cannot read: %d bytes, more than the %d a YAML file here may be"
                             % (path, st.st_size, max_bytes))

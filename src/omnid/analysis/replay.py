@@ -53,7 +53,7 @@ from omnid.control.base_trajectory import BaseTrajectoryTracker
 from omnid.control.recenter import Recenterer
 from omnid.driver.arm import INPUT_KINDS, ArmDriver, robot_arm_controller
 from omnid.driver.base import BaseDriver
-from omnid.errors import OmnidError, one_line
+from omnid.errors import OmnidError, one_line, unreadable
 from omnid.link.messages import DeltaTelemetry
 from omnid.link.poller import LinkState, TickInput
 from omnid.model.mecanum import Pose2D
@@ -105,8 +105,9 @@ def read_records(path: str, only: Optional[str] = None
     """Every robot's records by tick (or only robot ``only``'s) and the session's configuration,
     from a bag (calibrate and plot read bags through this too); a restarted node's runs apart
     (RUN_STRIDE)."""
-    if not os.path.isfile(path):
-        raise ReplayError("%s: no such file" % path)
+    problem = unreadable(path, "bag")
+    if problem:
+        raise ReplayError("%s: %s" % (path, problem))
     robots = {}  # type: Dict[str, RecordedRobot]
     session = None
     try:
@@ -638,8 +639,9 @@ def replay(path: str, robot: Optional[str] = None, tolerance: float = DEFAULT_TO
     robots) they replay in that many processes."""
     if not (isinstance(tolerance, (int, float)) and tolerance >= 0):
         raise ReplayError("tolerance: expected a number >= 0, got %r" % (tolerance,))
-    if not os.path.isfile(path):
-        raise ReplayError("%s: no such file" % path)
+    problem = unreadable(path, "bag")
+    if problem:
+        raise ReplayError("%s: %s" % (path, problem))
     names = _robot_names(path)
     if robot is not None:
         if robot not in names:

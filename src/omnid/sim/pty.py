@@ -29,10 +29,13 @@ class PtyError(OmnidError):
 def _point_link(link_path: str, target: str) -> None:
     """Make ``link_path`` a symlink to ``target`` atomically, creating parent directories."""
     parent = os.path.dirname(os.path.abspath(link_path))
-    os.makedirs(parent, exist_ok=True)
     temp = os.path.join(parent, ".%s.%d.%d.tmp" % (os.path.basename(link_path), os.getpid(),
                                                    next(_temp_names)))
-    os.symlink(target, temp)
+    try:  # (a file where a folder of the path belongs, a read-only folder: one line, no trace)
+        os.makedirs(parent, exist_ok=True)
+        os.symlink(target, temp)
+    except OSError as e:
+        raise PtyError("%s: cannot make the link there: %s" % (link_path, e.strerror or e))
     try:
         os.replace(temp, link_path)
     except OSError:

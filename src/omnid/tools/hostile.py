@@ -68,12 +68,15 @@ def cases(folder: str, data_dir: str) -> List[Tuple[str, List[str]]]:
     line on stderr (``attack``).  ``data_dir``: a folder with a session bag (test/data)."""
     files = corpus(folder)
     bag = os.path.join(data_dir, "float.bag")
+    # (absolute: the attack runs in ``folder``, where a relative path names nothing, and every
+    # case that used one failed on the missing file, not on the value it was there to try)
+    pvc = os.path.join(default_config_dir(), "payloads", "pvc_pipes.yaml")
     missing = os.path.join(folder, "no_such_folder", "out")
     out = []  # type: List[Tuple[str, List[str]]]
     for name, (path, _) in sorted(files.items()):
         out += [("params --config %s" % name, ["params", "--config", path]),
                 ("shares --payload %s" % name, ["shares", "--payload", path]),
-                ("shares --robot %s" % name, ["shares", "--payload", "payloads/pvc_pipes.yaml",
+                ("shares --robot %s" % name, ["shares", "--payload", pvc,
                                               "--robot", path]),
                 ("sim --payload %s" % name, ["sim", "--scenario", "pvc_float", "--duration",
                                              "0.5", "--payload", path]),
@@ -89,8 +92,9 @@ def cases(folder: str, data_dir: str) -> List[Tuple[str, List[str]]]:
                 else ("replay --tolerance 2", ["replay", bag, "--tolerance", "2"]),
                 ("replay --gain %s" % v, ["replay", bag, "--gain", "kp=%s" % v]),
                 ("plot --mass %s" % v, ["plot", bag, "--out", folder, "--mass", v]),
-                ("shares --rpy %s" % v, ["shares", "--payload", "payloads/pvc_pipes.yaml",
-                                         "--rpy", "%s,0,0" % v])]
+                ("shares --rpy %s" % (v if v not in ("-1", "0") else "7"),  # (-1, 0: angles;
+                 ["shares", "--payload", pvc, "--rpy",                   # 7 rad: past a turn)
+                  "%s,0,0" % (v if v not in ("-1", "0") else "7")])]
     for v in ("nan", "inf", "1e308", "1" + "0" * 400):  # (0 and -1 are grasps like any other)
         out += [("manipulability --grasp %s" % v, ["manipulability", "--grasp", "%s,0,0" % v,
                                                    "--grasp", "-1,0,0", "--grasp", "0,1,0"])]
@@ -105,7 +109,7 @@ def cases(folder: str, data_dir: str) -> List[Tuple[str, List[str]]]:
             ("sim --seed -1", ["sim", "--scenario", "random_payload", "--seed", "-1"]),
             ("plot --out a missing folder", ["plot", bag, "--out", missing]),
             ("calibrate payload --out a missing folder",
-             ["calibrate", "payload", bag, "--payload", "payloads/pvc_pipes.yaml", "--out",
+             ["calibrate", "payload", bag, "--payload", pvc, "--out",
               missing + ".yaml"]),
             ("emulate --devices unknown", ["emulate", "--dir", folder, "--devices", "arm"]),
             ("emulate --robot a path", ["emulate", "--dir", folder, "--robot", "../x"]),
@@ -115,7 +119,10 @@ def cases(folder: str, data_dir: str) -> List[Tuple[str, List[str]]]:
                                             "0,0,0,nan,0,1"]),
             ("sim --duration past an hour", ["sim", "--scenario", "pvc_float", "--duration",
                                              "3601"]),
-            ("bench unknown", ["bench", "no_such_benchmark"])]
+            ("bench unknown", ["bench", "no_such_benchmark"]),
+            ("emulate --dir a file", ["emulate", "--dir", files["broken"][0]]),
+            ("urdf --robot-dir a missing folder", ["urdf", "--robot-dir", missing]),
+            ("urdf --robot-dir a file", ["urdf", "--robot-dir", files["broken"][0]])]
     return out
 
 
