@@ -37,7 +37,7 @@ from omnid.model.derived import home_properties
 from omnid.model.manipulability import Hinge, payload_manipulability
 from omnid.model.payload import ShareStatus, payload_shares, rotation_from_rpy
 from omnid.model.urdf import robot_urdf
-from omnid.scenarios import run_scenario
+from omnid.scenarios import SCENARIOS, run_scenario
 from omnid.sim import sea_scenarios
 from omnid.sim.firmware.runner import BaseEmulator, DeltaEmulator
 from omnid.tools import (
@@ -178,7 +178,10 @@ def cmd_manipulability(args: argparse.Namespace) -> int:
     grasps = args.grasp or []
     if not grasps:
         raise OmnidError("--grasp: expected at least one X,Y,Z")
-    hinges = [Hinge(point=tuple(h[:3]), axis=tuple(h[3:])) for h in (args.hinge or [])]
+    try:
+        hinges = [Hinge(point=tuple(h[:3]), axis=tuple(h[3:])) for h in (args.hinge or [])]
+    except OmnidError as e:  # (a zero axis: the option named, not the class)
+        raise OmnidError("--hinge: %s" % str(e).replace("Hinge.", ""))
     body_of_grasp = args.body_of_grasp
     if hinges and body_of_grasp is None:
         raise OmnidError("--body-of-grasp: expected one body index per grasp with --hinge")
@@ -236,8 +239,10 @@ def cmd_shares(args: argparse.Namespace) -> int:
                                                "  OVER CAPACITY" if bad else ""))
     for i, (f, bad) in enumerate(zip(forces, over)):
         if bad:
-            sys.stderr.write("omnid shares: robot %d's share %.1f N is beyond its capacity of "
-                             "%.1f N: the float would refuse it\n" % (i, f[2], capacity))
+            sys.stderr.write("omnid shares: robot %d's share %.1f N%s is beyond its capacity of "
+                             "%.1f N: the float would refuse it\n" % (
+                                 i, f[2], " (it would pull the payload down)" if f[2] < 0 else "",
+                                 capacity))
     return 1 if any(over) else 0
 
 
@@ -294,16 +299,19 @@ def cmd_sim(args: argparse.Namespace) -> int:
         if args.bag is not None:
             folder = os.path.dirname(os.path.abspath(args.bag))
             if not os.path.isdir(folder):
-                raise OmnidError("--bag: the folder %s does not exist" % folder)
-        try:
-            if args.seed is not None and args.scenario != "random_payload":
-                raise OmnidError("--seed: only random_payload draws its case from a seed; %s "
-                                 "takes none" % args.scenario)
-            metrics = run_scenario(args.scenario, duration=args.duration, robots=args.robots,
-                                   payload=args.payload, bag=args.bag,
-                                   overrides=None if args.seed is None else {"seed": args.seed})
-        except KeyError as e:
-            raise OmnidError("--scenario: unknown scenario %s" % e)
+                raise OmnidError("--bag: the folder %s %s" % (
+                    folder, "is a file" if os.path.lexists(folder) else "does not exist"))
+        # (asked before the run, not read off a KeyError: a scenario's own KeyError is a bug
+        # to see, and the message said "unknown scenario" twice)
+        if args.scenario not in SCENARIOS:
+            raise OmnidError("--scenario: unknown scenario %r; known: %s"
+                             % (args.scenario, ", ".join(sorted(SCENARIOS))))
+        if args.seed is not None and args.scenario != "random_payload":
+            raise OmnidError("--seed: only random_payload draws its case from a seed; %s "
+                             "takes none" % args.scenario)
+        metrics = run_scenario(args.scenario, duration=args.duration, robots=args.robots,
+                               payload=args.payload, bag=args.bag,
+                               overrides=None if args.seed is None else {"seed": args.seed})
     if args.json:
         print(json.dumps(metrics, indent=2, sort_keys=True, default=float))
     else:
@@ -457,7 +465,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "sea_step, sea_freq)")
     p.add_argument("--payload", help="payload file (default: the scenario's)")
     p.add_argument("--robots", type=int, help="number of robots (default: the scenario's)")
-    p.add_argument("--duration", type=float, help="s of virtual time (default: the scenario's)")
+    p.add_argument("--duration", type=float,
+                   help="s of virtual time of the scenario's main phase (pvc_float: the quiet "
+                        "hold after its move; the set-down and the move come before it; "
+                        "default: the scenario's)")
     p.add_argument("--seed", type=int, help="random_payload: the case to draw (default: its file's)")
     p.add_argument("--bag", help="record the session to this ROS 1 bag")
     p.add_argument("--json", action="store_true", help="print JSON")

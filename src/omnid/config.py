@@ -519,10 +519,14 @@ def payload_from_dict(data: Any, source: str = "<payload>") -> Payload:
 
     def body(sec: _Section) -> Body:
         sec.unknown_keys(("mass", "com", "inertia", "name"))
-        return Body(mass=sec.number("mass", low=PAYLOAD_MASS[0], high=PAYLOAD_MASS[1]),
-                    com=sec.vec3("com", limit=PAYLOAD_EXTENT, unit="m"),
-                    inertia=sec.vector("inertia", 9, default=(0.0,) * 9, limit=PAYLOAD_INERTIA,
-                                       unit="kg m^2"))
+        mass = sec.number("mass", low=PAYLOAD_MASS[0], high=PAYLOAD_MASS[1])
+        com = sec.vec3("com", limit=PAYLOAD_EXTENT, unit="m")
+        inertia = sec.vector("inertia", 9, default=(0.0,) * 9, limit=PAYLOAD_INERTIA,
+                             unit="kg m^2")
+        try:
+            return Body(mass=mass, com=com, inertia=inertia)
+        except OmnidError as e:  # (mass and com are checked above: the inertia's shape is left)
+            raise sec.error("inertia", str(e).replace("Body.inertia ", ""))
 
     if "bodies" in top.data:
         if "mass" in top.data:

@@ -373,6 +373,9 @@ def test_child_bodies_of_a_chain():
     (lambda: Body(1.0, "abc"), r"expected Body.com to be 3 finite numbers, got 'abc'"),
     (lambda: Body(1.0, (0, 0, 0), (1, 2, 0, 0, 1, 0, 0, 0, 1)), r"expected Body.inertia symm"),
     (lambda: Body(1.0, (0, 0, 0), (-1, 0, 0, 0, 1, 0, 0, 0, 1)), r"positive semi-definite"),
+    # I_zz = sum m (x^2 + y^2) = I_xx + I_yy - 2 sum m z^2: no body has I_zz > I_xx + I_yy
+    (lambda: Body(1.0, (0, 0, 0), (1, 0, 0, 0, 1, 0, 0, 0, 100)), r"at most the sum of the other"),
+    (lambda: Body(1.0, (0, 0, 0), (2, 0, 0, 0, 0, 0, 0, 0, 0)), r"at most the sum of the other"),
     (lambda: Grasp((0, float("inf"), 0)), r"expected Grasp.position to be 3 finite"),
     (lambda: Grasp((0, 0, 0), body=-1), r"expected Grasp.body to be an integer >= 0, got -1"),
     (lambda: Grasp((0, 0, 0), body=True), r"expected Grasp.body to be an integer"),
@@ -443,3 +446,11 @@ def test_bad_arguments_raise(call, match):
 
 def test_payload_error_is_an_omnid_value_error():
     assert issubclass(PayloadError, OmnidError) and issubclass(PayloadError, ValueError)
+
+
+@pytest.mark.parametrize("moments", [(1.0, 1.0, 2.0), (0.0, 0.0, 0.0), (0.0, 1.0, 1.0),
+                                     (4.0, 6.5, 9.8), (3.0, 3.0, 3.0)])
+def test_a_body_on_the_triangle_inequality_is_a_body(moments):
+    """A flat plate (I_zz = I_xx + I_yy), a point mass, a rod: the edge cases are real."""
+    a, b, c = moments
+    assert Body(1.0, (0, 0, 0), (a, 0, 0, 0, b, 0, 0, 0, c)).inertia[8] == c

@@ -101,3 +101,16 @@ def test_bases_run_through_their_firmware_and_odometry_over_reports_by_the_slip(
     assert travelled == pytest.approx((1.0 - slip) * odom, rel=1e-3)
     assert odom == pytest.approx(0.2 * (2.0 - 0.097), rel=0.02)  # less the lag's 0.1 s
     assert sim.bases[0].odom_twist[0] == pytest.approx(0.2, rel=1e-3)
+
+
+def test_a_layout_the_statics_refuse_is_not_simulated():
+    """`omnid shares` refused two robots at one grasp as singular; the simulator ran it into an
+    oscillation stop and a run that "completed".  It now refuses what the statics refuse."""
+    from omnid.model.payload import Payload
+    from omnid.sim.batch import ScenarioError
+    same = Payload(PVC.name, PVC.bodies, (PVC.grasps[0], PVC.grasps[0], PVC.grasps[2]))
+    with pytest.raises(ScenarioError, match="payload pvc_pipes on 3 robots: singular grasp"):
+        build_team(CFG, same, PAPER)
+    with pytest.raises(ScenarioError, match="on 2 robots: expected the COM over the line"):
+        build_team(CFG, PVC, PAPER, robots=2)
+    assert len(build_team(CFG, PVC, PAPER, robots=1).physics.robots) == 1  # (it hangs: fine)

@@ -77,7 +77,8 @@ def _index(value: int, name: str) -> int:
 class Body:
     """One rigid body of the payload.  mass: kg, > 0.  com: (3,) m, its centre of mass in the
     payload frame.  inertia: 9 numbers, row-major 3x3 about its COM in payload-frame axes, kg m^2,
-    symmetric positive semi-definite (zeros allowed: a point mass)."""
+    symmetric positive semi-definite (zeros allowed: a point mass), each principal moment at most
+    the sum of the other two (the triangle inequality every real mass distribution keeps)."""
 
     mass: float
     com: Tuple[float, float, float]
@@ -91,9 +92,14 @@ class Body:
         tol = 1e-9 * max(1.0, float(np.max(np.abs(inertia))))
         if np.max(np.abs(inertia - inertia.T)) > tol:
             raise PayloadError("expected Body.inertia symmetric, got {!r}".format(self.inertia))
-        if np.min(np.linalg.eigvalsh(inertia)) < -tol:
+        moments = np.linalg.eigvalsh(inertia)  # (ascending: the principal moments)
+        if moments[0] < -tol:
             raise PayloadError("expected Body.inertia positive semi-definite, got {!r}"
                                .format(self.inertia))
+        if moments[2] > moments[0] + moments[1] + tol:  # (I_zz = sum m (x^2 + y^2) <= I_xx + I_yy)
+            raise PayloadError("expected Body.inertia a body's (each principal moment at most the "
+                               "sum of the other two), got principal moments {}".format(
+                                   tuple(round(float(v), 6) for v in moments)))
         _set(self, mass=mass, com=_vector(self.com, 3, "Body.com"),
              inertia=tuple(float(v) for v in inertia.ravel()))
 

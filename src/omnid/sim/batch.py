@@ -27,7 +27,7 @@ import numpy as np
 
 from omnid.config import RobotConfig
 from omnid.errors import OmnidError
-from omnid.model.payload import Body, Payload, payload_shares
+from omnid.model.payload import Body, Payload, PayloadError, ShareStatus, payload_shares
 from omnid.sim.delta_chain import DeltaChain
 from omnid.sim.physics import G, HingeJoint, RobotState, Stand, TeamPhysics, joint_torques_for
 from omnid.sim.plant_errors import PlantErrors
@@ -71,6 +71,15 @@ def build_team(cfg: RobotConfig, payload: Optional[Payload], errors: PlantErrors
                             % (len(payload.grasps), payload.name, robots))
     if n < len(payload.grasps):
         payload = Payload(payload.name, payload.bodies, payload.grasps[:n], payload.hinges)
+    # the team's statics, as `omnid shares` solves them: a layout it refuses is not simulated
+    # (two robots at one grasp ran into an oscillation stop and a run that "completed")
+    try:
+        statics = payload_shares(payload, np.eye(3))
+    except PayloadError as refused:  # (two robots, the COM off the line between them)
+        raise ScenarioError("payload %s on %d robots: %s" % (payload.name, n, refused))
+    if statics.status is ShareStatus.SINGULAR and not payload.hinges:
+        raise ScenarioError("payload %s on %d robots: singular grasp layout: %s"
+                            % (payload.name, n, statics.message))
     truth = truth_payload(payload, errors)
     home = [float(v) for v in cfg.delta.home_position]
     states = []
