@@ -238,6 +238,37 @@ def test_leaving_brake_asks_the_firmware_to_release_and_brakes_if_it_does_not():
     assert ctl.mode is Mode.BRAKE and ctl.reason == "the brakes did not release"
 
 
+def test_hold_asked_for_from_brake_releases_into_hold_not_a_false_fault():
+    """A hold requested from brake went out without RELEASE_BRAKES: the firmware stayed braked
+    and the brake check reported "the firmware braked (watchdog or fault)", so delta_node's
+    ~mode:=hold start-up ended in brake with a fault nobody had.  It now releases into hold."""
+    ctl = ArmController(KIN)
+    ctl.step(measure(HOME, (0, 0, 20.0), braked=True))
+    assert ctl.mode is Mode.BRAKE
+    assert ctl.request(Mode.HOLD) == (True, "")
+    cmd = ctl.step(measure(HOME, (0, 0, 20.0), t=DT, braked=True))
+    assert cmd.mode is ArmMode.HOLD and cmd.release_brakes
+    for k in range(2, 40):  # the firmware released: hold, and no more RELEASE_BRAKES
+        cmd = ctl.step(measure(HOME, (0, 0, 20.0), t=k * DT))
+        assert cmd.mode is ArmMode.HOLD and ctl.mode is Mode.HOLD, ctl.reason
+    assert not cmd.release_brakes and "firmware braked" not in ctl.reason
+    # a firmware that never releases: brake, saying so (never a fault it did not have)
+    ctl = ArmController(KIN)
+    ctl.step(measure(HOME, (0, 0, 0), braked=True))
+    ctl.request(Mode.HOLD)
+    for k in range(1, 40):
+        cmd = ctl.step(measure(HOME, (0, 0, 0), t=k * DT, braked=True))
+    assert ctl.mode is Mode.BRAKE and ctl.reason == "the brakes did not release"
+    # out of a torque mode a hold needs no release, and a brake asked for is never released
+    ctl, _, t = started(Mode.GRAVITY_COMP)
+    ctl.request(Mode.HOLD)
+    assert not ctl.step(measure(HOME, (0, 0, 0), t=t)).release_brakes
+    ctl.request(Mode.BRAKE)
+    assert ctl.request(Mode.BRAKE) == (True, "")
+    cmd = ctl.step(measure(HOME, (0, 0, 0), t=t + DT, braked=True))
+    assert cmd.mode is ArmMode.BRAKE and not cmd.release_brakes
+
+
 def test_firmware_brake_while_running_is_followed():
     ctl, _, t = started(Mode.GRAVITY_COMP)
     cmd = ctl.step(measure(HOME, (0, 0, 0), t=t, braked=True))

@@ -281,6 +281,13 @@ class ArmController:
         """Ask for a mode; refused (with the reason, the current mode kept) when unsafe.  ``why``:
         the reason brake and hold report (a stop says which)."""
         if mode in (Mode.BRAKE, Mode.HOLD):
+            if mode is Mode.HOLD and self.state.mode is Mode.BRAKE:
+                # Out of a brake only RELEASE_BRAKES moves the firmware (docs/protocol.md): a hold
+                # asked for from brake releases into hold, the actuators servoed where they are.
+                # Without it the firmware stayed braked and the brake check called that a fault
+                # ("the firmware braked (watchdog or fault)"), and ~mode:=hold never held.  A
+                # stop or a guard holds through _safe, never here: it never releases a brake.
+                self.state.releasing = self.config.release_ticks
             self._enter(mode, why)
             return True, ""
         snap = self._snapshot
