@@ -159,6 +159,23 @@ def test_port_failure_is_lost_and_reopened_later(setup):
     assert link.stats.snapshot()["reconnects"] == 1
 
 
+def test_an_outage_says_its_own_cause_never_an_earlier_one(setup):
+    """The diagnostics show last_error while the link is not OK.  An I/O error, a recovery,
+    then a silent device: the stale link was reported with the old "write failed"."""
+    link, poller = setup
+    run(poller, link, 3)
+    link.fail_io = True
+    assert "write failed" in run(poller, link, 1)[0].error
+    link.fail_io = False
+    assert run(poller, link, 30)[-1].state is LinkState.OK
+    reports = run(poller, link, 3, answer=False)
+    assert reports[-1].state is LinkState.STALE
+    assert reports[-1].error == poller.last_error == "no telemetry for 3 ticks"
+    # an error said in this outage stays its own (a reply that could not be converted, say)
+    poller.last_error = "reply not convertible (counted as lost): x"
+    assert run(poller, link, 2, answer=False)[-1].error.startswith("reply not convertible")
+
+
 def test_bad_poller_config_is_refused():
     with pytest.raises(OmnidError, match=r"^PollerConfig.max_attempts: expected an integer >= 1, "
                                          r"got 0$"):

@@ -154,7 +154,9 @@ class DevicePoller:
         self.state = LinkState.CONNECTING
         self.tick_count = 0
         self.missed_ticks = 0
-        self.last_error = ""
+        self._last_error = ""
+        self._error_tick = 0  # the tick last_error was said at
+        self._good_tick = 0  # the last tick with fresh telemetry
         self.acknowledged = 0
         self.unacknowledged = 0
         self._telemetry = None  # type: Optional[object]
@@ -200,6 +202,18 @@ class DevicePoller:
                 ", raise the baud rate or lower the rate"
                 % (lc.port, 1e3 * need, 1e3 * lc.reply_deadline, 1e3 * lc.latency, lc.baudrate,
                    1e3 * self.config.period, self.config.rate_hz))
+
+    @property
+    def last_error(self) -> str:
+        """What last went wrong on the link, for the diagnostics while it is not OK ('' for
+        nothing): an outage says its own cause, never one from before the link recovered (going
+        stale replaces an older error with the telemetry it lacks)."""
+        return self._last_error
+
+    @last_error.setter
+    def last_error(self, text: str) -> None:
+        self._last_error = text
+        self._error_tick = self.tick_count
 
     def _reconnect(self, now: float) -> bool:
         if now < self._next_reconnect:
@@ -300,11 +314,14 @@ class DevicePoller:
             self._stale_since = None
             self._brake_sent = False
             self.state = LinkState.OK
+            self._good_tick = self.tick_count
         else:
             self.missed_ticks += 1
             if self.missed_ticks >= cfg.stale_after_ticks:
                 if self._stale_since is None:
                     self._stale_since = now
+                    if self._error_tick <= self._good_tick:  # (an error of an earlier outage)
+                        self.last_error = "no telemetry for %d ticks" % self.missed_ticks
                 if self.state is not LinkState.LOST:
                     self.state = LinkState.STALE
                 if now - self._stale_since >= cfg.lost_after:
